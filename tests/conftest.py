@@ -1,0 +1,50 @@
+"""Shared fixtures and strategies."""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+import pytest
+from hypothesis import strategies as st
+
+from twosphere_cli.params import Swimmer
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+SHARED = REPO.parent / "shared"
+
+
+def swimmer_spread(seed: int = 1, n: int = 40, near_contact: bool = True) -> Swimmer:
+    """A spread of dimensional swimmers, a != 1, including touching and tiny strokes."""
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(0.3, 3.0, n)
+    b = a * rng.uniform(0.1, 4.0, n)
+    gap = a * rng.uniform(0.05, 4.0, n)
+    d = a + b + gap
+    fraction = rng.uniform(0.0, 1.0, n)
+    if near_contact:
+        fraction[:5] = 1.0  # touching at closest approach
+        fraction[5:8] = 1e-3  # tiny stroke
+    return Swimmer.from_units(
+        a=a, b=b, d=d, f=fraction * gap, eta=rng.uniform(0.1, 3.0, n),
+        rho=rng.uniform(0.2, 3.0, n), rho_a=rng.uniform(0.0, 4.0, n),
+        rho_b=rng.uniform(0.0, 4.0, n), omega=rng.uniform(0.2, 5.0, n),
+    )
+
+
+@pytest.fixture
+def spread() -> Swimmer:
+    return swimmer_spread()
+
+
+@st.composite
+def groups(draw, min_gap=0.3, max_xi=4.0):
+    """Dimensionless groups of a valid swimmer (hypothesis strategy)."""
+    xi = draw(st.floats(0.2, max_xi))
+    gap = draw(st.floats(min_gap, 4.0))
+    fraction = draw(st.floats(0.0, 0.95))
+    return dict(
+        xi=xi, delta=1 + xi + gap, eps=fraction * gap,
+        R=10 ** draw(st.floats(-1.5, 1.5)),
+        sigma_a=draw(st.floats(0.0, 3.0)), sigma_b=draw(st.floats(0.0, 3.0)),
+    )

@@ -1,0 +1,93 @@
+"""The public Python API: broadcasting, scalars, units, validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import twosphere_cli as ts
+from twosphere_cli.params import Swimmer, table1_groups
+
+
+def test_scalar_in_float_out():
+    V = ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117)
+    assert isinstance(V, float)
+
+
+@pytest.mark.parametrize("method", list(ts.METHODS))
+def test_broadcasting(method):
+    R = np.array([[0.5], [2.0]])
+    eps = np.array([0.5, 1.0, 1.5])
+    V = ts.velocity(xi=0.5, delta=3.5, eps=eps, R=R, method=method)
+    assert V.shape == (2, 3)
+    for i in range(2):
+        for j in range(3):
+            assert V[i, j] == pytest.approx(
+                ts.velocity(xi=0.5, delta=3.5, eps=eps[j], R=R[i, 0], method=method), rel=1e-12)
+
+
+@pytest.mark.parametrize("method", list(ts.METHODS))
+def test_units_round_trip(method):
+    """V depends only on the groups: a dimensional swimmer gives the same V, and the speed
+    is V a omega in the user's units."""
+    a, b, d, f, eta, rho, rho_a, rho_b, omega = 2e-3, 1e-3, 7e-3, 3e-3, 1e-3, 1e3, 1.1e3, 0.9e3, 12.0
+    swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a, rho_b=rho_b,
+                                 omega=omega)
+    g = {k: float(v) for k, v in swimmer.groups().items()}
+    assert g["R"] == pytest.approx(a**2 * omega * rho / eta)
+    V = ts.velocity(**g, method=method)
+    speed = ts.mean_swimming_speed(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a,
+                                   rho_b=rho_b, omega=omega, method=method)
+    assert speed == pytest.approx(V * a * omega, rel=1e-10)
+
+
+def test_table1_groups():
+    R, sigma = table1_groups([0.1, 50], [1, 2])
+    np.testing.assert_allclose(R, [0.1, 100])
+    np.testing.assert_allclose(sigma, [1, 0.5])
+
+
+BAD = [
+    (dict(xi=0.5, delta=3.5, eps=2.5, R=1), "overlap"),
+    (dict(xi=-0.5, delta=3.5, eps=1, R=1), "xi"),
+    (dict(xi=0.5, delta=0, eps=1, R=1), "delta"),
+    (dict(xi=0.5, delta=3.5, eps=-1, R=1), "eps"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=-1), "R"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=1, sigma_a=-1), "sigma_a"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=np.nan), "R must be finite"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=np.inf), "R must be finite"),
+    (dict(xi="half", delta=3.5, eps=1, R=1), "xi = 'half' is not a number"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=1, model="stokes"), "allowed: oseen, oseen-star, oseen-dipole"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=1, method="magic"), "allowed: first-harmonic, harmonics, exact"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=1, method="harmonics", harmonics=0), "harmonics"),
+]
+
+
+@pytest.mark.parametrize("kwargs, message", BAD)
+def test_invalid_input_names_the_parameter(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ts.velocity(**kwargs)
+
+
+@pytest.mark.parametrize("name, value", [("a", 0), ("b", -1), ("d", 0), ("eta", 0), ("omega", 0),
+                                         ("rho", -1), ("rho_a", -1), ("rho_b", -1), ("f", -1)])
+def test_invalid_units(name, value):
+    values = dict(a=1, b=0.5, d=3.5, f=1, eta=1, rho=1, rho_a=1, rho_b=1, omega=1)
+    values[name] = value
+    with pytest.raises(ValueError, match=rf"^{name} = "):
+        ts.mean_swimming_speed(**values)
+
+
+def test_overlap_message_gives_numbers():
+    with pytest.raises(ValueError, match=r"f = 3 > d - a - b = 2"):
+        Swimmer.from_units(a=1, b=0.5, d=3.5, f=3, eta=1, rho=1, rho_a=1, rho_b=1, omega=1)
+
+
+def test_touching_is_allowed_and_finite():
+    for method in ts.METHODS:
+        V = ts.velocity(xi=0.5, delta=3.5, eps=3.5 - 1 - 0.5, R=3.0, method=method)
+        assert np.isfinite(V) and V > 0
+
+
+def test_version_is_exposed():
+    assert ts.__version__ and ts.__version__ != "0+unknown"

@@ -1,0 +1,67 @@
+"""Property tests (hypothesis): symmetries and limits every method must obey."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import twosphere_cli as ts
+from tests.conftest import groups
+
+METHODS = st.sampled_from(["first-harmonic", "harmonics", "exact"])
+MODELS = st.sampled_from(list(ts.MODELS))
+
+
+def exchanged(g):
+    """The same swimmer with the spheres' labels exchanged (b becomes the unit length)."""
+    xi = g["xi"]
+    return dict(xi=1 / xi, delta=g["delta"] / xi, eps=g["eps"] / xi, R=g["R"] * xi**2,
+                sigma_a=g["sigma_b"], sigma_b=g["sigma_a"])
+
+
+@settings(max_examples=60, deadline=None)
+@given(groups(), MODELS, METHODS)
+def test_exchanging_spheres_reverses_swimming(g, model, method):
+    """SPEC section 2: V(b, a, rho_b, rho_a) b = -V(a, b, rho_a, rho_b) a."""
+    V = ts.velocity(**g, model=model, method=method, harmonics=8)
+    V_swapped = ts.velocity(**exchanged(g), model=model, method=method, harmonics=8)
+    scale = abs(ts.solution(**g, model=model, method=method).U1c) + abs(V)
+    assert abs(V_swapped * g["xi"] + V) <= 1e-9 * scale + 1e-15
+
+
+@settings(max_examples=40, deadline=None)
+@given(groups(), MODELS, METHODS)
+def test_velocity_vanishes_like_eps_squared(g, model, method):
+    """V = v2 eps^2 + v4 eps^4 + ...: V/eps^2 has a finite limit, approached like eps^2
+    (successive differences of V/eps^2 at eps, eps/2, eps/4 shrink by a factor 4)."""
+    eps = np.array([4e-2, 2e-2, 1e-2]) * (g["delta"] - 1 - g["xi"])
+    V = ts.velocity(**{**g, "eps": eps}, model=model, method=method, harmonics=8)
+    ratio = V / eps**2
+    assert np.all(np.isfinite(ratio))
+    coarse, fine = ratio[0] - ratio[1], ratio[1] - ratio[2]
+    if abs(fine) > 1e-7 * abs(ratio[2]) + 1e-13:  # above the rounding floor
+        assert 3.0 < coarse / fine < 5.0, (coarse, fine)
+
+
+@settings(max_examples=60, deadline=None)
+@given(groups(), MODELS, st.lists(st.floats(1e-3, 1e3), min_size=1, max_size=5))
+def test_first_harmonic_scaling_form(g, model, R_values):
+    """Eq. 4.5: with A, B, C computed at one R, A R/(B + C R^2) gives V^(1) at any R."""
+    scaling = ts.solution(**g, model=model).scaling
+    R = np.array(R_values)
+    direct = ts.velocity(**{**g, "R": R}, model=model)
+    np.testing.assert_allclose(scaling.velocity(R), direct, rtol=1e-10, atol=1e-16)
+    # and Eq. 4.8 in terms of R_x, V_x (a maximum exists when C > 0: massive spheres)
+    if not scaling.C > 0:
+        return
+    eq_4_8 = 2 * scaling.R_x * scaling.V_x * R / (scaling.R_x**2 + R**2)
+    np.testing.assert_allclose(eq_4_8, direct, rtol=1e-10, atol=1e-16)
+
+
+@settings(max_examples=40, deadline=None)
+@given(groups(), MODELS, METHODS)
+def test_results_are_finite(g, model, method):
+    result = ts.solution(**g, model=model, method=method)
+    assert np.isfinite(result.V)
+    assert np.all(np.isfinite(result.coefficients))

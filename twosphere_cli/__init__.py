@@ -1,0 +1,115 @@
+"""twosphere: the mean swimming velocity of a two-sphere swimmer at intermediate Reynolds number.
+
+The physics is B. U. Felderhof, *Optimizing the mean swimming velocity of a model two-sphere
+swimmer* (arXiv 2206.05272): the Oseen, Oseen* and Oseen-Dipole models, solved in the
+first-harmonic approximation, by harmonic balance of any order, and exactly.
+
+Quick start::
+
+    >>> import twosphere_cli as ts
+    >>> round(ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117), 7)
+    0.0088452
+    >>> round(ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, method="exact"), 7)
+    0.0085855
+
+Layers (each imports only those below it): ``params`` (groups, units, validity),
+``physics`` (models and Fourier moments), ``solvers`` (the three methods), ``studies``
+(sweeps, optimization, expansions, power), then the case files, figures and the CLI.
+"""
+
+from __future__ import annotations
+
+from importlib import metadata as _metadata
+
+import numpy as _np
+
+from .params import MODELS, Swimmer, speed_from_velocity_function
+from .solvers import METHODS, ScalingForm, Solution, solve
+
+try:
+    __version__ = _metadata.version("twosphere")
+except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0+unknown"
+
+__all__ = [
+    "MODELS",
+    "METHODS",
+    "Swimmer",
+    "Solution",
+    "ScalingForm",
+    "solve",
+    "solution",
+    "velocity",
+    "mean_swimming_speed",
+    "speed_from_velocity_function",
+    "__version__",
+]
+
+
+def solution(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
+             method="first-harmonic", harmonics=8, **options) -> Solution:
+    """The whole solution for the dimensionless groups (vectorized by broadcasting).
+
+    Parameters are those of :func:`velocity`.  The returned :class:`Solution` carries ``V``,
+    the Fourier coefficients of ``U_sw(t)``, an error estimate and, for ``first-harmonic``,
+    the scaling form (``A, B, C, R_x, V_x``, half width) and the moments.
+    """
+    swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b)
+    return solve(swimmer, model, method, harmonics=harmonics, **options)
+
+
+def _plain(value):
+    value = _np.asarray(value, dtype=float) + 0.0  # + 0.0 turns -0.0 into 0.0
+    return float(value) if value.ndim == 0 else value
+
+
+def velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
+             method="first-harmonic", harmonics=8):
+    """Velocity function ``V = mean(U_sw)/(a omega)`` (Eq. 1.2).
+
+    Parameters
+    ----------
+    xi, delta, eps : array_like
+        ``b/a``, ``d/a`` and ``f/a`` (Eq. 4.4); the spheres may not overlap,
+        ``eps <= delta - 1 - xi``.
+    R : array_like
+        Scale number ``a^2 omega rho / eta``.
+    sigma_a, sigma_b : array_like
+        ``rho_a/rho`` and ``rho_b/rho``.
+    model : {"oseen", "oseen-star", "oseen-dipole"}
+    method : {"first-harmonic", "harmonics", "exact"}
+    harmonics : int
+        Order ``N`` for ``method="harmonics"``.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        A float for scalar input, else an array of the broadcast shape.
+
+    Raises
+    ------
+    ValueError
+        For a parameter outside its range (naming it and the range), overlapping spheres, or
+        an unknown model or method.
+
+    Examples
+    --------
+    >>> velocity(xi=0.5, delta=3.5, eps=[0.5, 1, 2], R=3.117).round(6)
+    array([0.000528, 0.002055, 0.008845])
+    """
+    return _plain(solution(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b,
+                           model=model, method=method, harmonics=harmonics).V)
+
+
+def mean_swimming_speed(*, a, b, d, f, eta, rho, rho_a, rho_b, omega, model="oseen-dipole",
+                        method="first-harmonic", harmonics=8):
+    """Mean swimming speed ``V a omega`` in the units of the input (Eq. 1.2).
+
+    All arguments are dimensional, in one consistent system of units (e.g. SI: m, Pa s,
+    kg/m^3, rad/s).  Positive speed is along the axis from sphere 1 (radius ``a``) to
+    sphere 2.
+    """
+    swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a, rho_b=rho_b,
+                                 omega=omega)
+    result = solve(swimmer, model, method, harmonics=harmonics)
+    return _plain(speed_from_velocity_function(result.V, swimmer))

@@ -1,0 +1,261 @@
+"""The swimmer's parameters, their dimensionless groups, and the validity rules.
+
+A :class:`Swimmer` holds the dimensional parameters of Sec. I of the paper (radii ``a, b``,
+mean distance ``d``, stroke amplitude ``f``, fluid viscosity ``eta`` and density ``rho``,
+sphere densities ``rho_a, rho_b`` and angular frequency ``omega``) as numpy arrays broadcast
+to one shape, so that every function of the numeric core evaluates a whole parameter grid at
+once.
+
+A swimmer given by its dimensionless groups (Eq. 4.4 and SPEC section 2)
+
+    xi = b/a,  delta = d/a,  eps = f/a,  sigma_a = rho_a/rho,  sigma_b = rho_b/rho,
+    R = a^2 omega rho / eta
+
+is represented in the natural units ``a = omega = eta = 1``, in which ``rho = R`` and
+``rho_a = R sigma_a``.  The velocity function ``V = mean(U)/(a omega)`` (Eq. 1.2) does not
+depend on that choice.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "Swimmer",
+    "MODELS",
+    "check_model",
+    "speed_from_velocity_function",
+    "table1_groups",
+]
+
+#: The three models of SPEC section 1.
+MODELS = ("oseen", "oseen-star", "oseen-dipole")
+
+# Touching at closest approach (f = d - a - b) is allowed; a relative slack of a few ulps
+# lets ``eps = delta - 1 - xi`` computed in floating point count as touching.
+_CONTACT_SLACK = 1e-12
+
+
+def check_model(model: str) -> str:
+    """Return ``model`` if it names one of :data:`MODELS`, else raise ``ValueError``."""
+    if model not in MODELS:
+        raise ValueError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
+    return model
+
+
+def _as_float_array(name: str, value: Any) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r} is not a number") from None
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name} must be finite (got {_first_bad(array, ~np.isfinite(array))})")
+    return array
+
+
+def _first_bad(array: np.ndarray, bad: np.ndarray) -> str:
+    values = np.broadcast_to(array, bad.shape)[bad]
+    return f"{values.flat[0]:g}" if values.size else "?"
+
+
+def _require(name: str, array: np.ndarray, ok: np.ndarray, allowed: str) -> None:
+    if not np.all(ok):
+        raise ValueError(f"{name} = {_first_bad(array, ~ok)} is not allowed; {name} must be {allowed}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Swimmer:
+    """A two-sphere swimmer with prescribed stroke ``x(t) = d + f sin(omega t)`` (Eq. 1.1).
+
+    Parameters
+    ----------
+    a, b : array_like
+        Sphere radii, ``> 0``.
+    d : array_like
+        Mean centre-to-centre distance, ``> 0``.
+    f : array_like
+        Stroke amplitude, ``0 <= f <= d - a - b`` (the spheres never overlap; touching at
+        closest approach is allowed).
+    eta : array_like
+        Fluid shear viscosity, ``> 0``.
+    rho, rho_a, rho_b : array_like
+        Mass densities of the fluid and of the two spheres, ``>= 0``.
+    omega : array_like
+        Angular frequency of the stroke, ``> 0``.
+
+    Raises
+    ------
+    ValueError
+        If any value is not finite or outside its allowed range; the message names the
+        parameter and the range.
+
+    Notes
+    -----
+    All fields are stored as float arrays broadcast to a common shape (``shape``).  Use
+    :meth:`from_groups` for the dimensionless groups of Eq. 4.4 and :meth:`from_units` for
+    dimensional input.
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    d: np.ndarray
+    f: np.ndarray
+    eta: np.ndarray
+    rho: np.ndarray
+    rho_a: np.ndarray
+    rho_b: np.ndarray
+    omega: np.ndarray
+
+    def __post_init__(self) -> None:
+        names = [field.name for field in dataclasses.fields(self)]
+        arrays = [_as_float_array(name, getattr(self, name)) for name in names]
+        try:
+            arrays = np.broadcast_arrays(*arrays)
+        except ValueError:
+            shapes = ", ".join(f"{n}{np.shape(x)}" for n, x in zip(names, arrays))
+            raise ValueError(f"parameter shapes do not broadcast: {shapes}") from None
+        for name, array in zip(names, arrays):
+            object.__setattr__(self, name, array)
+        for name in ("a", "b", "d", "eta", "omega"):
+            _require(name, getattr(self, name), getattr(self, name) > 0, "> 0")
+        for name in ("rho", "rho_a", "rho_b", "f"):
+            _require(name, getattr(self, name), getattr(self, name) >= 0, ">= 0")
+        gap = self.d - self.a - self.b
+        overlap = self.f > gap + _CONTACT_SLACK * self.d
+        if np.any(overlap):
+            i = np.flatnonzero(overlap.ravel())[0]
+            f, g = self.f.ravel()[i], gap.ravel()[i]
+            xi, delta, eps = (x.ravel()[i] / self.a.ravel()[i] for x in (self.b, self.d, self.f))
+            raise ValueError(
+                f"the spheres overlap: f = {f:g} > d - a - b = {g:g} "
+                f"(eps = {eps:g} > delta - 1 - xi = {delta - 1 - xi:g}); "
+                "the stroke amplitude must satisfy f <= d - a - b"
+            )
+
+    # ----------------------------------------------------------------- constructors
+    @classmethod
+    def from_groups(cls, *, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0) -> "Swimmer":
+        """Swimmer from the dimensionless groups of Eq. 4.4, in units ``a = omega = eta = 1``.
+
+        Parameters
+        ----------
+        xi : array_like
+            Radius ratio ``b/a``, ``> 0``.
+        delta : array_like
+            Distance ratio ``d/a``; ``delta >= 1 + xi + eps``.
+        eps : array_like
+            Amplitude ratio ``f/a``, ``>= 0``.
+        R : array_like
+            Scale number ``a^2 omega rho / eta``, ``>= 0``.
+        sigma_a, sigma_b : array_like
+            Density ratios ``rho_a/rho`` and ``rho_b/rho``, ``>= 0``.
+        """
+        groups = {
+            name: _as_float_array(name, value)
+            for name, value in dict(
+                xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b
+            ).items()
+        }
+        for name in ("xi", "delta"):
+            _require(name, groups[name], groups[name] > 0, "> 0")
+        for name in ("eps", "R", "sigma_a", "sigma_b"):
+            _require(name, groups[name], groups[name] >= 0, ">= 0")
+        R = groups["R"]
+        return cls(
+            a=1.0,
+            b=groups["xi"],
+            d=groups["delta"],
+            f=groups["eps"],
+            eta=1.0,
+            rho=R,
+            rho_a=R * groups["sigma_a"],
+            rho_b=R * groups["sigma_b"],
+            omega=1.0,
+        )
+
+    @classmethod
+    def from_units(cls, *, a, b, d, f, eta, rho, rho_a, rho_b, omega) -> "Swimmer":
+        """Swimmer from dimensional values in any consistent system of units."""
+        return cls(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a, rho_b=rho_b, omega=omega)
+
+    # ----------------------------------------------------------------- groups
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return self.a.shape
+
+    @property
+    def xi(self) -> np.ndarray:
+        return self.b / self.a
+
+    @property
+    def delta(self) -> np.ndarray:
+        return self.d / self.a
+
+    @property
+    def eps(self) -> np.ndarray:
+        return self.f / self.a
+
+    @property
+    def R(self) -> np.ndarray:
+        """Scale number ``a^2 omega rho / eta`` (Sec. I)."""
+        return self.a**2 * self.omega * self.rho / self.eta
+
+    @property
+    def sigma_a(self) -> np.ndarray:
+        """``rho_a / rho`` (Eq. 4.4); infinite for a fluid of zero density."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.rho > 0, self.rho_a / self.rho, np.inf)
+
+    @property
+    def sigma_b(self) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.rho > 0, self.rho_b / self.rho, np.inf)
+
+    def groups(self) -> dict[str, np.ndarray]:
+        """The dimensionless groups ``xi, delta, eps, R, sigma_a, sigma_b``."""
+        return dict(
+            xi=self.xi, delta=self.delta, eps=self.eps, R=self.R,
+            sigma_a=self.sigma_a, sigma_b=self.sigma_b,
+        )
+
+    # ----------------------------------------------------------------- array helpers
+    def expand(self, axes: int = 1) -> "Swimmer":
+        """The same swimmer with ``axes`` trailing length-1 axes, to broadcast against time."""
+        index = (...,) + (None,) * axes
+        return _unchecked(self, {name: getattr(self, name)[index] for name in _FIELDS})
+
+    def __getitem__(self, index) -> "Swimmer":
+        return _unchecked(self, {name: getattr(self, name)[index] for name in _FIELDS})
+
+    def ravel(self) -> "Swimmer":
+        return _unchecked(self, {name: getattr(self, name).ravel() for name in _FIELDS})
+
+
+_FIELDS = tuple(field.name for field in dataclasses.fields(Swimmer))
+
+
+def _unchecked(template: Swimmer, values: dict[str, np.ndarray]) -> Swimmer:
+    """A Swimmer built from already validated arrays (no re-validation: views only)."""
+    new = object.__new__(Swimmer)
+    for name, value in values.items():
+        object.__setattr__(new, name, value)
+    return new
+
+
+def speed_from_velocity_function(V, swimmer: Swimmer) -> np.ndarray:
+    """Mean swimming speed ``V a omega`` in the swimmer's units (Eq. 1.2)."""
+    return np.asarray(V) * swimmer.a * swimmer.omega
+
+
+def table1_groups(R_a, S_a):
+    """Convert Table I's ``(R_a, S_a)`` to ``(R, sigma)`` with ``rho_a = rho_b``.
+
+    ``R_a = a^2 omega rho_a / eta`` and ``S_a = rho / rho_a`` (Sec. VIII), so ``R = R_a S_a``
+    and ``sigma_a = sigma_b = 1/S_a`` (SPEC section 2).
+    """
+    R_a = np.asarray(R_a, dtype=float)
+    S_a = np.asarray(S_a, dtype=float)
+    return R_a * S_a, 1.0 / S_a

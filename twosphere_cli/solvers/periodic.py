@@ -1,0 +1,139 @@
+"""The exact periodic solution of Eq. 2.5 by an integrating factor, evaluated spectrally.
+
+With ``P = M U`` and phase ``tau = omega t``, Eq. 2.5 reads ``P' + g P = F`` with
+``g = Z/(omega M) > 0`` and ``F = I/omega``.  Its periodic solution is
+
+    P(tau) = exp(-phi(tau)) int_{-inf}^{tau} exp(phi(s)) F(s) ds,     phi' = g
+
+(SPEC section 3.3).  Written with ``exp(phi)`` directly this overflows or loses all digits
+when ``g`` is large (small ``R``: ``phi`` varies by ``~1/R`` over a period).  The time change
+
+    theta(tau) = phi(tau) / g_0 = tau + phi~(tau) / g_0,    g_0 = mean(g),
+
+turns the equation into one with the constant rate ``g_0``:
+``dP/dtheta + g_0 P = g_0 F / g``.  In ``theta``-harmonics its periodic solution is simply
+``P_k = J_k / (g_0 + i k)`` with
+
+    J_k = (1/2pi) int J(theta) e^{-ik theta} dtheta = mean over tau of F(tau) e^{-ik theta(tau)},
+
+an integral of an analytic periodic function, exact to rounding by the trapezoidal rule.
+No exponential of ``phi`` is ever formed, so the method is stable for every ``R``.
+``J_0 = mean(F) = 0`` exactly, because ``I = d(G_m + G_f)/dt`` (Eqs. 2.11, 2.14).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import Swimmer
+from ..physics.moments import fourier_coefficients, sample_coefficients
+from .result import Solution
+
+__all__ = ["solve_exact", "periodic_velocity"]
+
+
+def periodic_velocity(friction, mass, drive, omega, modes: int):
+    """Samples of the periodic ``U(tau)`` on the phase grid, and a truncation estimate.
+
+    Parameters
+    ----------
+    friction, mass, drive : numpy.ndarray
+        ``Z``, ``M``, ``I`` on the uniform phase grid (trailing axis, ``n`` samples).
+    omega : numpy.ndarray
+    modes : int
+        Number ``K`` of ``theta``-harmonics kept in ``P``; ``K < n/2``.
+
+    Returns
+    -------
+    U : numpy.ndarray
+        ``U = P/M`` on the grid.
+    U_coarse : numpy.ndarray
+        The same with ``K/2`` harmonics (for the error estimate).
+    """
+    samples = friction.shape[-1]
+    w = np.asarray(omega)[..., None]
+    massless = np.all(mass <= 0, axis=-1, keepdims=True)
+    mass_safe = np.where(massless, 1.0, mass)
+    rate = friction / (w * mass_safe)
+    force = drive / w
+    rate_coefficients = fourier_coefficients(rate)
+    g0 = rate_coefficients[..., :1].real
+    k = np.arange(rate_coefficients.shape[-1])
+    # phi~ = antiderivative of g - g0 (zero mean); theta = tau + phi~/g0.
+    phi_coefficients = np.where(k > 0, rate_coefficients / np.where(k > 0, 1j * k, 1), 0)
+    phi_tilde = np.fft.irfft(phi_coefficients * samples, n=samples, axis=-1)
+    tau = 2 * np.pi * np.arange(samples) / samples
+    theta = tau + phi_tilde / g0
+    powers = _powers(np.exp(1j * theta), modes)  # e^{ik theta_j}, k = 1..K
+    # J_k for k = 1..K (F is real, so conj(sum F e^{ik theta}) = sum F e^{-ik theta});
+    # J_0 = 0 exactly (the impetus is a total derivative).
+    J = np.einsum("...j,...jk->...k", force, powers).conj() / samples
+    Pk = J / (g0 + 1j * np.arange(1, modes + 1))
+    P = 2 * np.einsum("...jk,...k->...j", powers, Pk).real
+    half = modes // 2
+    P_coarse = 2 * np.einsum("...jk,...k->...j", powers[..., :half], Pk[..., :half]).real
+    static = force * w / np.where(massless, friction, 1.0)  # U = I/Z without inertia
+    U = np.where(massless, static, P / mass_safe)
+    U_coarse = np.where(massless, static, P_coarse / mass_safe)
+    return U, U_coarse
+
+
+def _powers(base, count: int, block: int = 8):
+    """``base**k`` for ``k = 1..count`` (trailing axis), as a product of two short cumprods."""
+    blocks = -(-count // block)
+    small = np.cumprod(np.repeat(base[..., None], block, axis=-1), axis=-1)  # base^1..base^B
+    step = small[..., -1:]
+    big = np.cumprod(np.concatenate(
+        [np.ones_like(step), np.repeat(step, blocks - 1, axis=-1)], axis=-1), axis=-1)
+    powers = big[..., :, None] * small[..., None, :]  # base^(B m + r)
+    return powers.reshape(base.shape + (blocks * block,))[..., :count]
+
+
+#: Parameter points per chunk: bounds the ``points x samples x modes`` work array.
+CHUNK = 256
+
+
+def solve_exact(swimmer: Swimmer, model: str, *, samples: int = 128, modes: int = 48) -> Solution:
+    """Mean swimming velocity of the exact periodic solution of Eq. 2.5.
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    model : str
+    samples : int
+        Phase-grid points ``n`` for ``Z, M, I``.
+    modes : int
+        ``theta``-harmonics ``K`` of ``P`` (``K < n/2``).
+
+    Returns
+    -------
+    Solution
+        ``coefficients`` are the ``tau``-harmonics of ``U`` from its samples;
+        ``error_estimate`` is ``|V(K) - V(K/2)|``, a bound on the truncation error.
+    """
+    if not 2 <= modes < samples // 2:
+        raise ValueError(f"modes = {modes} is not allowed; need 2 <= modes < samples/2 = {samples // 2}")
+    flat = swimmer.ravel()
+    U = np.empty(flat.shape + (samples,))
+    U_coarse = np.empty_like(U)
+    for start in range(0, flat.a.size, CHUNK):
+        part = flat[start:start + CHUNK]
+        friction, mass, drive = sample_coefficients(part, model, samples)
+        U[start:start + CHUNK], U_coarse[start:start + CHUNK] = periodic_velocity(
+            friction, mass, drive, part.omega, modes
+        )
+    U = U.reshape(swimmer.shape + (samples,))
+    U_coarse = U_coarse.reshape(U.shape)
+    unit = swimmer.a * swimmer.omega
+    coefficients = fourier_coefficients(U) / unit[..., None]
+    V = np.mean(U, axis=-1) / unit
+    error = np.abs(np.mean(U_coarse, axis=-1) / unit - V)
+    return Solution(
+        V=V,
+        model=model,
+        method="exact",
+        harmonics=None,
+        coefficients=coefficients,
+        error_estimate=error,
+        swimmer=swimmer,
+    )
