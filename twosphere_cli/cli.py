@@ -1,21 +1,658 @@
-"""The ``twosphere`` command line (subcommands are added by the CLI issue)."""
+"""The ``twosphere`` command line: parse, validate, call a study, write.
+
+Every command reads an optional TOML case file and flags (flags win), resolves them into a
+full case, runs one study, and writes CSV + figures + the resolved case into ``--out``
+(all or nothing).  Exit codes: 0 success, 2 bad input (one line naming the key or flag),
+1 a computation that failed.
+"""
 
 from __future__ import annotations
 
+import functools
+import os
+import pathlib
+import sys
+from typing import Any, Callable
+
 import click
+import numpy as np
+import pandas as pd
 
 from . import __version__
+from . import cases as case_files
+from .cases import CaseError
+from .output import OutputError, format_rows, staged_output, terminate_as_interrupt
+from .params import MODELS
+from .solvers import METHODS
+
+# ----------------------------------------------------------------------------- errors
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class UserError(click.ClickException):
+    """Bad input: exit code 2, one line."""
+
+    exit_code = 2
+
+
+class ComputationError(click.ClickException):
+    """A computation that failed: exit code 1."""
+
+    exit_code = 1
+
+
+class TwosphereGroup(click.Group):
+    """Adds the aliases ``sweep`` and ``optimize`` and maps exceptions to exit codes."""
+
+    aliases = {"sweep": "sweep-R", "optimize": "optimize-xi"}
+
+    def get_command(self, ctx, name):
+        return super().get_command(ctx, self.aliases.get(name, name))
+
+    def resolve_command(self, ctx, args):
+        name, command, rest = super().resolve_command(ctx, args)
+        return (command.name if command else name), command, rest
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except (click.ClickException, click.exceptions.Exit, click.Abort):
+            raise
+        except KeyboardInterrupt:
+            click.echo("twosphere: interrupted; earlier outputs are unchanged", err=True)
+            ctx.exit(130)
+        except (CaseError, OutputError, ValueError) as error:
+            raise UserError(str(error)) from None
+        except Exception as error:  # a computation failed: one line, no traceback
+            if os.environ.get("TWOSPHERE_DEBUG"):
+                raise
+            raise ComputationError(f"computation failed: {type(error).__name__}: {error} "
+                                   "(set TWOSPHERE_DEBUG=1 for a traceback)") from None
+
+
+# ----------------------------------------------------------------------------- options
+
+
+class ValueSpec(click.ParamType):
+    """A number, a list ``a,b,c`` or a range ``start:stop:num[:log]``."""
+
+    name = "VALUE"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, (dict, list, float)):
+            return value
+        try:
+            return case_files.parse_flag_value(param.opts[0] if param else "value", value)
+        except CaseError as error:
+            self.fail(str(error), param, ctx)
+
+
+VALUE = ValueSpec()
+
+#: (flag, section, key, help) for every value a case file can hold; defined once.
+SWIMMER_FLAGS = [
+    ("--xi", "swimmer", "xi", "radius ratio b/a"),
+    ("--delta", "swimmer", "delta", "distance ratio d/a"),
+    ("--eps", "swimmer", "eps", "amplitude ratio f/a"),
+    ("--sigma-a", "swimmer", "sigma_a", "density ratio rho_a/rho (default 1)"),
+    ("--sigma-b", "swimmer", "sigma_b", "density ratio rho_b/rho (default 1)"),
+    ("--a", "swimmer", "a", "radius a (units)"),
+    ("--b", "swimmer", "b", "radius b (units)"),
+    ("--d", "swimmer", "d", "mean distance d (units)"),
+    ("--f", "swimmer", "f", "stroke amplitude f (units)"),
+    ("--rho-a", "swimmer", "rho_a", "density of sphere a (units)"),
+    ("--rho-b", "swimmer", "rho_b", "density of sphere b (units)"),
+    ("--R", "fluid", "R", "scale number a^2 omega rho/eta"),
+    ("--eta", "fluid", "eta", "fluid viscosity (units)"),
+    ("--rho", "fluid", "rho", "fluid density (units)"),
+    ("--omega", "fluid", "omega", "angular frequency (units)"),
+]
+
+
+def shared_options(command: Callable) -> Callable:
+    """The options every subcommand shares: case file, swimmer, fluid, solver, output."""
+    decorators = [
+        click.argument("case", required=False, type=click.Path(dir_okay=False)),
+        *[click.option(flag, "opt_" + key, type=VALUE, metavar="VALUE", help=text)
+          for flag, _, key, text in SWIMMER_FLAGS],
+        click.option("--stroke", type=click.Choice(case_files.STROKES),
+                     help="stroke rule instead of --eps: f = d-2a or f = d-a-b"),
+        click.option("--model", "models", multiple=True, type=click.Choice(MODELS),
+                     help="model (repeatable; default oseen-dipole)"),
+        click.option("--method", "methods", multiple=True, type=click.Choice(list(METHODS)),
+                     help="solution method (repeatable)"),
+        click.option("--harmonics", type=click.IntRange(min=1),
+                     help="order N of --method harmonics (default 8)"),
+        click.option("--out", "out_dir", type=click.Path(file_okay=True),
+                     help="output directory (default outputs/)"),
+        click.option("--name", help="base name of the output files"),
+        click.option("--fig-format", "fig_formats", help="figure formats, e.g. png,pdf,svg"),
+        click.option("--no-figure", is_flag=True, help="write no figure"),
+        click.option("--format", "fmt", type=click.Choice(["table", "csv", "json"]),
+                     default="table", show_default=True, help="what goes to stdout"),
+        click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
+        click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+                     help="local worker processes for chunked evaluation"),
+        click.option("--scheduler", help="Dask scheduler address, or 'local' (needs the "
+                     "[dask] extra)"),
+        click.option("--force", is_flag=True, help=f"allow more than {case_files.MAX_POINTS:,} points"),
+    ]
+    for decorator in reversed(decorators):
+        command = decorator(command)
+    return command
+
+
+def _flag_overrides(options: dict) -> dict:
+    overrides: dict[str, dict] = {}
+    for flag, section, key, _ in SWIMMER_FLAGS:
+        value = options.get("opt_" + key)
+        if value is not None:
+            overrides.setdefault(section, {})[key] = value
+    if options.get("stroke"):
+        overrides.setdefault("swimmer", {})["stroke"] = options["stroke"]
+    if options.get("models"):
+        overrides.setdefault("solver", {})["model"] = list(options["models"])
+    if options.get("methods"):
+        overrides.setdefault("solver", {})["method"] = list(options["methods"])
+    if options.get("harmonics"):
+        overrides.setdefault("solver", {})["harmonics"] = options["harmonics"]
+    output = {}
+    if options.get("out_dir"):
+        output["dir"] = options["out_dir"]
+    if options.get("name"):
+        output["name"] = options["name"]
+    if options.get("no_figure"):
+        output["figure"] = False
+    if options.get("fig_formats"):
+        formats = [f.strip() for f in options["fig_formats"].split(",") if f.strip()]
+        for fmt in formats:
+            if fmt not in case_files.FIGURE_FORMATS:
+                raise click.BadParameter(f"{fmt!r} is not one of {', '.join(case_files.FIGURE_FORMATS)}",
+                                         param_hint="'--fig-format'")
+        output["figure_formats"] = formats
+    if output:
+        overrides["output"] = output
+    return overrides
+
+
+# ----------------------------------------------------------------------------- the run
+
+
+class Run:
+    """One command's resolved case, its outputs and its messages."""
+
+    def __init__(self, command: str, options: dict, defaults: dict, extra: dict | None = None):
+        self.command = command
+        self.options = options
+        path = options.get("case")
+        base = case_files.load_case(path) if path else {}
+        if path and base.get("command") and case_files_command(base["command"]) != command:
+            raise CaseError(f"{path}: command = {base['command']!r} but this is "
+                            f"'twosphere {command}'")
+        case = case_files.merge(defaults, base)
+        case = case_files.merge(case, _flag_overrides(options))
+        case = case_files.merge(case, extra or {})
+        case["command"] = command
+        _fill_defaults(case)
+        default_name = pathlib.Path(path).stem if path else command
+        case.setdefault("output", {}).setdefault("name", default_name)
+        case["output"].setdefault("dir", "outputs")
+        case["output"].setdefault("figure", True)
+        case["output"].setdefault("figure_formats", ["png"])
+        case["twosphere_version"] = __version__
+        self.case = case_files.parse_case(case, path or "flags")
+        self.solver = self.case.get("solver", {})
+        self.models = self.solver.get("model", ["oseen-dipole"])
+        self.methods = self.solver.get("method", ["first-harmonic"])
+        self.harmonics = self.solver.get("harmonics", 8)
+
+    # -- values
+    def groups(self, required=("xi", "delta", "eps", "R")) -> dict[str, Any]:
+        values = case_files.resolve_values(self.case, {"sigma_a": 1.0, "sigma_b": 1.0})
+        for key in required:
+            if values.get(key) is None:
+                flag = "--" + key.replace("_", "-")
+                raise CaseError(f"missing {key}: give {flag} or swimmer.{key} / fluid.{key} "
+                                "in the case file")
+        return values
+
+    def check_size(self, points: int) -> None:
+        if points > case_files.MAX_POINTS and not self.options.get("force"):
+            raise CaseError(f"{points:,} points is more than {case_files.MAX_POINTS:,}; "
+                            "narrow the ranges or pass --force")
+
+    def evaluator(self):
+        """A chunked (optionally parallel) evaluator for velocity tables."""
+        return None  # TODO(chunks): wire the chunked engine
+
+    def progress_factory(self):
+        if self.options.get("quiet") or not sys.stderr.isatty():
+            return None
+
+        def factory(total: int, label: str):
+            bar = click.progressbar(length=total, label=label, file=sys.stderr)
+            bar.__enter__()
+            return bar
+
+        return factory
+
+    # -- output
+    @property
+    def output(self) -> dict:
+        return self.case["output"]
+
+    def write(self, table: pd.DataFrame, figures: list[tuple[str, Any]] = (),
+              extra_files: dict[str, str] | None = None, stdout_table=None) -> list[pathlib.Path]:
+        name = self.output["name"]
+        with terminate_as_interrupt(), staged_output(self.output["dir"]) as out:
+            out.write_csv(f"{name}.csv", table)
+            for suffix, figure in figures if self.output.get("figure", True) else ():
+                for fmt in self.output.get("figure_formats", ["png"]):
+                    out.write_figure(f"{name}{suffix}.{fmt}", figure)
+            for filename, text in (extra_files or {}).items():
+                out.write_text(filename, text)
+            out.write_text(f"{name}.case.toml", case_files.dump_case(self.case))
+            paths = [final for _, final in out._staged]
+        self.echo(stdout_table if stdout_table is not None else table)
+        if not self.options.get("quiet"):
+            click.echo(f"wrote {', '.join(str(p) for p in paths)}", err=True)
+        self.warn(table)
+        return paths
+
+    def echo(self, table: pd.DataFrame) -> None:
+        if not self.options.get("quiet"):
+            click.echo(format_rows(table, self.options.get("fmt", "table")))
+
+    def warn(self, table: pd.DataFrame) -> None:
+        if "note" in table and not self.options.get("quiet"):
+            notes = table["note"][table["note"].astype(str) != ""]
+            for note, count in notes.value_counts().items():
+                click.echo(f"warning: {count} row(s): {note}", err=True)
+
+
+def _fill_defaults(case: dict) -> None:
+    """Write the defaults into the case, so that the resolved case re-runs exactly."""
+    solver = case.setdefault("solver", {})
+    solver.setdefault("model", ["oseen-dipole"])
+    solver.setdefault("method", ["first-harmonic"])
+    solver.setdefault("harmonics", 8)
+    swimmer = case.setdefault("swimmer", {})
+    if not any(key in swimmer for key in case_files.UNIT_KEYS):
+        swimmer.setdefault("sigma_a", 1.0)
+        swimmer.setdefault("sigma_b", 1.0)
+    if case["command"] == "optimize-xi" and "eps" not in swimmer:
+        swimmer.setdefault("stroke", "d-2a")
+
+
+def case_files_command(name: str) -> str:
+    return TwosphereGroup.aliases.get(name, name)
+
+
+def command_body(function: Callable) -> Callable:
+    """Pass the click options as one dict."""
+    @functools.wraps(function)
+    def wrapper(**options):
+        return function(options)
+
+    return wrapper
+
+
+# ----------------------------------------------------------------------------- commands
+
+
+@click.group(cls=TwosphereGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="twosphere")
 def main() -> None:
     """Mean swimming velocity of a two-sphere swimmer (Felderhof, arXiv 2206.05272).
 
+    Every command takes an optional TOML case file and flags (flags override the file).
+    Values are numbers, lists (0.5,1,2) or ranges (0.01:100:121:log).
+
+    \b
+    Examples:
+      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 --format json
+      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --method exact --method first-harmonic
+      twosphere optimize --delta 3.5 --format json
+      twosphere reproduce --check
+    """
+
+
+@main.command("velocity")
+@shared_options
+@command_body
+def velocity_command(options):
+    """V at one point or a small grid, for each model and method.
+
+    For first-harmonic also A, B, C (V = A R/(B + C R^2)), R_x, V_x and the half width.
+    Prints only, unless --out is given (then CSV and the resolved case are written).
+
     \b
     Example:
-      twosphere --version
+      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 \\
+          --model oseen-dipole --method first-harmonic --method exact --format json
     """
+    from .studies.sweeps import combine, velocity_table
+
+    run = Run("velocity", options, {})
+    values = run.groups()
+    speed = values.pop("speed", None)
+    points = combine({k: values[k] for k in ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")})
+    run.check_size(points["xi"].size * len(run.models) * len(run.methods))
+    table = velocity_table(points, models=run.models, methods=run.methods,
+                           harmonics=run.harmonics, evaluate=run.evaluator())
+    if speed is not None:
+        kind, factor = speed
+        table["mean_speed"] = table["V"] * (factor * table["R"] if kind == "per_R" else factor)
+    table = _drop_empty(table, keep=("note",))
+    if options.get("out_dir"):
+        run.write(table)
+    else:
+        run.echo(table)
+        run.warn(table)
+
+
+def _drop_empty(table: pd.DataFrame, keep=()) -> pd.DataFrame:
+    """Drop columns that apply to no row (e.g. A, B, C without first-harmonic)."""
+    empty = [c for c in table.columns if c not in keep and table[c].isna().all()]
+    return table.drop(columns=empty)
+
+
+CURVE_STYLES = {  # Fig. 5 caption
+    "exact": ("solid", "exact"),
+    "harmonics": ("dotted", "harmonics N"),
+    "first-harmonic": ("short-dash", r"$V^{(1)}$"),
+    "asymptotic": ("long-dash", "Eq. 6.1"),
+    "hubert": ("dot-dash", "Eq. 6.1, bare densities (Hubert et al.)"),
+}
+MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red"}
+MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash"}
+
+
+@main.command("sweep-R")
+@shared_options
+@click.option("--over", type=click.Choice(case_files.SWEEP_VARIABLES),
+              help="sweep this group instead of R: R_x, V_x at each value (Figs. 6-7)")
+@click.option("--curve", "curves", multiple=True, type=click.Choice(case_files.CURVES),
+              help="curves of V(R) to draw (repeatable; default: the --method values)")
+@command_body
+def sweep_command(options):
+    """V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
+
+    Curves: exact, first-harmonic, harmonics, asymptotic (Eq. 6.1) and hubert (Eq. 6.1 with
+    bare densities).  Alias: sweep.
+
+    \b
+    Examples:
+      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
+          --curve exact --curve first-harmonic --curve asymptotic --curve hubert
+      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:2.5:50 \\
+          --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
+    """
+    extra: dict = {}
+    if options.get("over"):
+        extra.setdefault("sweep", {})["over"] = options["over"]
+    if options.get("curves"):
+        extra.setdefault("sweep", {})["curves"] = list(options["curves"])
+    run = Run("sweep-R", options, {"fluid": {"R": {"start": 0.01, "stop": 100.0, "num": 121,
+                                                   "spacing": "log"}}}, extra)
+    over = run.case.get("sweep", {}).get("over", "R")
+    if over == "R":
+        return _sweep_R(run)
+    return _sweep_group(run, over)
+
+
+def _sweep_R(run: Run):
+    from .studies.sweeps import combine, velocity_table
+
+    values = run.groups()
+    values.pop("speed", None)
+    if np.ndim(values["R"]) == 0:
+        raise CaseError("sweep-R needs a range or list of R (e.g. --R 0.01:100:121:log)")
+    curves = run.case.get("sweep", {}).get("curves") or run.methods
+    points = combine({k: values[k] for k in ("xi", "delta", "eps", "sigma_a", "sigma_b", "R")})
+    methods = [c for c in curves if c in METHODS]
+    run.check_size(points["R"].size * len(run.models) * max(1, len(methods)))
+    tables = []
+    if methods:
+        tables.append(velocity_table(points, models=run.models, methods=methods,
+                                     harmonics=run.harmonics, evaluate=run.evaluator()))
+    for law in (c for c in curves if c in ("asymptotic", "hubert")):
+        from .studies.asymptotics import asymptotic_velocity
+
+        V = asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
+        tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
+                                    "note": ""}))
+    table = _drop_empty(pd.concat(tables, ignore_index=True), keep=("note",))
+    figure = _v_of_R_figure(run, table, curves)
+    run.write(table, [("", figure)])
+
+
+def _title(run: Run, fallback: str) -> str:
+    return run.case.get("title") or fallback
+
+
+def _v_of_R_figure(run, table, curves):
+    from .figures import line_figure
+
+    single = table.drop_duplicates(["xi", "delta", "eps", "sigma_a", "sigma_b"])
+    if len(single) != 1:
+        return None
+    p = single.iloc[0]
+    lines = []
+    for curve in curves:
+        style, label = CURVE_STYLES[curve]
+        if curve in ("asymptotic", "hubert"):
+            lines.append({"where": {"method": curve}, "label": label, "style": style})
+            continue
+        for model in run.models:
+            lines.append({"where": {"method": curve, "model": model},
+                          "label": f"{label}, {model}" if len(run.models) > 1 else label,
+                          "style": style, "color": MODEL_COLORS[model]})
+    title = _title(run, "V(R)") + (f"\n$\\xi={p.xi:g}$, $\\delta={p.delta:g}$, "
+                                   f"$\\varepsilon={p.eps:g}$, $\\sigma_a={p.sigma_a:g}$, "
+                                   f"$\\sigma_b={p.sigma_b:g}$")
+    return line_figure(table, x="R", y="V", curves=lines, title=title, xscale="log")
+
+
+def _sweep_group(run: Run, over: str):
+    from .figures import line_figure
+    from .studies.sweeps import combine, peak_table
+
+    values = run.groups(required=("xi", "delta", "eps"))
+    values.pop("speed", None)
+    if over == "sigma":
+        values["sigma_b"] = values["sigma_a"]
+        over_key = "sigma_a"
+    else:
+        over_key = over
+    if np.ndim(values[over_key]) == 0:
+        raise CaseError(f"sweep --over {over} needs a range or list of {over_key}")
+    points = combine({k: values[k] for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")})
+    if over == "sigma":
+        points = {k: v for k, v in points.items()}
+        points["sigma_b"] = points["sigma_a"]
+    run.check_size(points["xi"].size * len(run.models) * len(run.methods))
+    table = peak_table(points, models=run.models, methods=run.methods, harmonics=run.harmonics)
+    figure_spec = run.case.get("figure", {})
+    figures = []
+    quantities = [figure_spec["quantity"]] if "quantity" in figure_spec else ["R_x", "V_x"]
+    for quantity in quantities:
+        lines = [{"where": {"model": m, "method": meth},
+                  "label": f"{m}, {meth}", "style": MODEL_STYLES[m] if meth == "first-harmonic"
+                  else "dotted", "color": MODEL_COLORS[m]}
+                 for m in run.models for meth in run.methods]
+        figures.append((f"-{quantity}" if len(quantities) > 1 else "",
+                        line_figure(table, x=over_key, y=quantity, curves=lines,
+                                    title=_title(run, f"{quantity} over {over}"))))
+    run.write(table, figures)
+
+
+@main.command("optimize-xi")
+@shared_options
+@click.option("--small-amplitude", is_flag=True,
+              help="optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) instead")
+@command_body
+def optimize_command(options):
+    """The radius ratio xi_x and scale number R_xx that maximize V at given delta.
+
+    Defaults: oseen-dipole, sigma_a = sigma_b = 1, stroke f = d - 2a, first harmonic;
+    --method exact optimizes the exact V.  A range of delta gives a curve (Figs. 8-12).
+    Alias: optimize.
+
+    \b
+    Examples:
+      twosphere optimize --delta 3.5 --format json
+      twosphere optimize --delta 2.5:10:40 --model oseen-dipole --model oseen-star
+      twosphere optimize --delta 2:20:40 --small-amplitude
+    """
+    from .figures import line_figure
+    from .studies.sweeps import optimum_table
+
+    extra = {"optimize": {"small_amplitude": True}} if options.get("small_amplitude") else {}
+    run = Run("optimize-xi", options, {}, extra)
+    values = case_files.resolve_values(run.case, {"sigma_a": 1.0, "sigma_b": 1.0})
+    if values.get("delta") is None:
+        raise CaseError("missing delta: give --delta or swimmer.delta in the case file")
+    for key in ("xi", "R"):
+        if key in run.case.get("swimmer", {}) or key in run.case.get("fluid", {}):
+            raise CaseError(f"optimize-xi chooses {key} itself; remove {key} from the input")
+    delta = np.atleast_1d(values["delta"])
+    run.check_size(delta.size * len(run.models))
+    small = run.case.get("optimize", {}).get("small_amplitude", False)
+    if small:
+        from .studies.asymptotics import small_amplitude_optimum_table
+
+        table = small_amplitude_optimum_table(delta, sigma_a=values["sigma_a"],
+                                              sigma_b=values["sigma_b"], models=run.models)
+        table["note"] = ""
+        quantities, hlines = ["xi_x", "V_2xx_per_eps2"], {}
+    else:
+        method = run.methods[0]
+        if len(run.methods) > 1:
+            raise CaseError("optimize-xi takes one --method")
+        stroke = run.case.get("swimmer", {}).get("stroke", "d-2a")
+        eps = values.get("eps")
+        table = optimum_table(delta, sigma_a=values["sigma_a"], sigma_b=values["sigma_b"],
+                              models=run.models, method=method, stroke=stroke, eps=eps,
+                              harmonics=run.harmonics)
+        quantities = ["xi_x", "R_xx", "V_xx"]
+    figures = []
+    if delta.size > 1:
+        for quantity in quantities:
+            lines = [{"where": {"model": m}, "label": m, "style": MODEL_STYLES[m],
+                      "color": MODEL_COLORS[m]} for m in run.models]
+            figures.append((f"-{quantity}", line_figure(
+                table, x="delta", y=quantity, curves=lines,
+                title=_title(run, f"{quantity}(delta)"))))
+    run.write(table, figures)
+
+
+@main.command("expand")
+@shared_options
+@command_body
+def expand_command(options):
+    """The amplitude expansion of Sec. V: coefficients, v_2, v_4, and V^(1)(eps) beside it.
+
+    \b
+    Example:
+      twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
+    """
+    from .figures import line_figure
+    from .studies.expansion import expansion_table, velocity_expansion
+
+    run = Run("expand", options, {"expand": {}})
+    values = run.groups(required=("xi", "delta", "R"))
+    values.pop("speed", None)
+    eps = values.get("eps")
+    if eps is None or np.ndim(eps) == 0:
+        eps = np.linspace(0.0, 0.9 * (float(values["delta"]) - 1 - float(values["xi"])), 61)
+    for key in ("xi", "delta", "R", "sigma_a", "sigma_b"):
+        if np.ndim(values[key]):
+            raise CaseError(f"expand takes a single {key}")
+    model = run.models[0]
+    scalars = {k: float(values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
+    table = expansion_table(**scalars, model=model, eps=np.asarray(eps))
+    table["note"] = ""
+    summary = velocity_expansion(**scalars, model=model)
+    lines = [{"where": {}, "label": r"$V^{(1)}$", "style": "solid"}]
+    figure = line_figure(table, x="eps", y="V1", curves=lines,
+                         title=_title(run, "amplitude expansion"), ylabel=r"$V$")
+    axis = figure.axes[0]
+    axis.plot(table["eps"], table["V1_expanded"], linestyle=(0, (9, 4)), color="black",
+              label="coefficients expanded to $\\varepsilon^4$ (Sec. V)")
+    axis.plot(table["eps"], table["V_eps4"], linestyle=(0, (1, 2)), color="tab:blue",
+              label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$")
+    axis.legend(fontsize=8, frameon=False)
+    summary_table = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
+                                   "v4": float(summary.v4)}])
+    run.write(table, [("", figure)], stdout_table=summary_table)
+
+
+@main.command("power")
+@shared_options
+@click.option("--R-a", "R_a", type=VALUE, metavar="VALUE", help="R_a = a^2 omega rho_a/eta")
+@click.option("--S-a", "S_a", type=VALUE, metavar="VALUE", help="S_a = rho/rho_a")
+@click.option("--grid/--pairs", default=None, help="outer product of R_a and S_a (default) "
+              "or pairs in order")
+@click.option("--table1", "table1", is_flag=True, help="the 12 points of Table I, with the "
+              "paper's values beside ours")
+@command_body
+def power_command(options):
+    """Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
+
+    \b
+    Examples:
+      twosphere power --table1
+      twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method first-harmonic --method exact
+    """
+    from .studies import power as power_study
+
+    extra: dict = {}
+    for key in ("R_a", "S_a"):
+        if options.get(key) is not None:
+            extra.setdefault("power", {})[key] = options[key]
+    if options.get("grid") is not None:
+        extra.setdefault("power", {})["grid"] = options["grid"]
+    defaults = {"swimmer": {"xi": 0.5, "delta": 3.5, "eps": 2.0}}
+    run = Run("power", options, {} if options.get("case") else defaults, extra)
+    values = run.groups(required=("xi", "delta", "eps"))
+    for key in ("xi", "delta", "eps"):
+        if np.ndim(values[key]):
+            raise CaseError(f"power takes a single {key}")
+    swimmer = {k: float(values[k]) for k in ("xi", "delta", "eps")}
+    methods = run.solver.get("method", ["first-harmonic", "exact"])
+    if options.get("table1"):
+        from importlib import resources
+        import tomllib
+
+        published = tomllib.loads(resources.files("twosphere_cli.data")
+                                  .joinpath("published-values.toml").read_text())["table1"]
+        table = power_study.table1(published["rows"])
+        table["note"] = ""
+        run.write(table, [], {f"{run.output['name']}.md": power_study.table1_markdown(table)})
+        return
+    settings = run.case.get("power", {})
+    R_a = case_files.values_of(settings.get("R_a", {"start": 0.05, "stop": 100.0, "num": 25,
+                                                     "spacing": "log"}))
+    S_a = case_files.values_of(settings.get("S_a", {"start": 0.5, "stop": 2.0, "num": 13,
+                                                     "spacing": "log"}))
+    grid = settings.get("grid", True)
+    if grid:
+        R_a, S_a = (g.ravel() for g in np.meshgrid(np.atleast_1d(R_a), np.atleast_1d(S_a)))
+    elif np.size(R_a) != np.size(S_a):
+        raise CaseError("--pairs needs as many R_a as S_a values")
+    run.check_size(np.size(R_a) * len(methods))
+    table = power_study.power_table(R_a=np.atleast_1d(R_a), S_a=np.atleast_1d(S_a), **swimmer,
+                                    model=run.models[0], methods=tuple(methods),
+                                    harmonics=run.harmonics)
+    table["note"] = ""
+    figures = []
+    if grid and np.unique(R_a).size > 1 and np.unique(S_a).size > 1:
+        from .figures import surface_figure
+
+        panels = [{"where": {"method": m}, "label": f"{m}"} for m in methods]
+        figures.append(("", surface_figure(table, x="R_a", y="S_a", z="D_hat", panels=panels,
+                                           title=_title(run, "dissipation D_hat(R_a, S_a)"))))
+    run.write(table, figures)
 
 
 if __name__ == "__main__":

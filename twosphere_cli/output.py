@@ -1,0 +1,187 @@
+"""Writing results: CSV/JSON/table text, and all-or-nothing file output.
+
+Every file of a run is first written to a hidden temporary file in the output directory;
+only when the whole run has succeeded are they moved into place (``os.replace``, atomic on
+one file system).  A failed or interrupted run (exception, Ctrl-C, SIGTERM) removes its
+temporary files and leaves earlier outputs exactly as they were.  Names may not leave the
+output directory.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import pathlib
+import signal
+import tempfile
+from contextlib import contextmanager
+from typing import Callable, Iterator
+
+import numpy as np
+import pandas as pd
+
+__all__ = [
+    "OutputError",
+    "StagedOutput",
+    "staged_output",
+    "check_output_dir",
+    "format_rows",
+    "records",
+    "terminate_as_interrupt",
+]
+
+
+class OutputError(OSError):
+    """The output directory or a file in it cannot be written (a user error)."""
+
+
+def check_output_dir(path) -> pathlib.Path:
+    """The output directory, created if missing; an error if it is a file or not writable."""
+    directory = pathlib.Path(path)
+    if directory.exists() and not directory.is_dir():
+        raise OutputError(f"output path {str(directory)!r} is a file, not a directory")
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise OutputError(f"cannot create output directory {str(directory)!r}: "
+                          f"{error.strerror}") from None
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise OutputError(f"output directory {str(directory)!r} is not writable")
+    return directory
+
+
+class StagedOutput:
+    """Files staged in an output directory, committed together at the end of a run."""
+
+    def __init__(self, directory) -> None:
+        self.directory = check_output_dir(directory)
+        self._staged: list[tuple[pathlib.Path, pathlib.Path]] = []
+
+    def path(self, name: str) -> pathlib.Path:
+        """The final path of ``name``, which must stay inside the output directory."""
+        if not name or os.sep in name or (os.altsep and os.altsep in name) or name in (".", ".."):
+            raise OutputError(f"output name {name!r} must be a plain file name")
+        return self.directory / name
+
+    def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
+        """Stage ``name``: ``writer(temporary_path)`` writes the content."""
+        final = self.path(name)
+        handle, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
+                                             dir=self.directory)
+        os.close(handle)
+        temporary = pathlib.Path(temporary)
+        self._staged.append((temporary, final))
+        writer(temporary)
+        return final
+
+    def write_text(self, name: str, text: str) -> pathlib.Path:
+        return self.write(name, lambda p: p.write_text(text, encoding="utf-8"))
+
+    def write_csv(self, name: str, table: pd.DataFrame) -> pathlib.Path:
+        _refuse_silent_nan(name, table)
+        return self.write(name, lambda p: table.to_csv(p, index=False, float_format="%.12g"))
+
+    def write_figure(self, name: str, figure) -> pathlib.Path:
+        fmt = name.rsplit(".", 1)[-1]
+        return self.write(name, lambda p: figure.savefig(p, format=fmt, dpi=150))
+
+    def commit(self) -> list[pathlib.Path]:
+        """Move every staged file into place; returns the final paths."""
+        finals = []
+        for temporary, final in self._staged:
+            os.replace(temporary, final)
+            finals.append(final)
+        self._staged.clear()
+        return finals
+
+    def discard(self) -> None:
+        for temporary, _ in self._staged:
+            try:
+                temporary.unlink()
+            except FileNotFoundError:
+                pass
+        self._staged.clear()
+
+
+@contextmanager
+def staged_output(directory) -> Iterator[StagedOutput]:
+    """``with staged_output(dir) as out: out.write_csv(...)``: all files or none."""
+    staged = StagedOutput(directory)
+    try:
+        yield staged
+    except BaseException:
+        staged.discard()
+        raise
+    staged.commit()
+
+
+#: Result columns that may be NaN only on a row whose ``note`` says why.
+RESULT_COLUMNS = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2")
+
+
+def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
+    """No NaN is written silently: a NaN result must come with a ``note`` on its row.
+
+    Columns that do not apply to a row (e.g. ``A, B, C`` of an exact solution) are left
+    empty in the CSV; results (:data:`RESULT_COLUMNS`) are checked.
+    """
+    notes = table["note"].astype(str) if "note" in table else pd.Series("", index=table.index)
+    for column in RESULT_COLUMNS:
+        if column in table:
+            silent = table[column].isna() & (notes == "")
+            if silent.any():
+                raise RuntimeError(f"{name}: {int(silent.sum())} NaN value(s) of {column} "
+                                   "without a note; refusing to write them")
+
+
+@contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """Turn SIGTERM into ``KeyboardInterrupt`` while a run is under way, so that staged
+    files are removed as on Ctrl-C."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not in the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+# --------------------------------------------------------------------------- stdout
+def _clean(value):
+    if isinstance(value, (np.floating, float)):
+        value = float(value)
+        return None if math.isnan(value) else value
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def records(table: pd.DataFrame) -> list[dict]:
+    """Rows as plain dicts (NaN as None) for JSON."""
+    return [{k: _clean(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
+
+
+def format_rows(table: pd.DataFrame, fmt: str, *, max_rows: int = 40) -> str:
+    """``table`` for stdout as ``table`` (aligned text), ``csv`` or ``json``.
+
+    JSON is one object for a single row and a list otherwise (scripts can rely on it).
+    """
+    if fmt == "json":
+        rows = records(table)
+        return json.dumps(rows[0] if len(rows) == 1 else rows, indent=2, allow_nan=False)
+    if fmt == "csv":
+        return table.to_csv(index=False, float_format="%.12g").rstrip("\n")
+    shown = table if len(table) <= max_rows else table.head(max_rows)
+    text = shown.to_string(index=False, float_format=lambda v: f"{v:.6g}")
+    if len(table) > max_rows:
+        text += f"\n... ({len(table) - max_rows} more rows)"
+    return text

@@ -1,0 +1,35 @@
+"""The relaxation analogy of Sec. IV (Fig. 1): absorption of one and of two relaxation poles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["absorption", "two_pole_absorption", "relaxation_table"]
+
+
+def absorption(omega, chi0=1.0, gamma=1.0):
+    """``chi''(omega) = chi_0 gamma omega / (gamma^2 + omega^2)`` (Eq. 4.11).
+
+    The imaginary part of ``chi(omega) = chi_0 gamma / (gamma - i omega)`` (Eq. 4.10); the
+    same frequency dependence as ``V^(1)(R) = A R/(B + C R^2)`` (Eq. 4.5).
+    """
+    omega = np.asarray(omega, dtype=float)
+    return chi0 * gamma * omega / (gamma**2 + omega**2)
+
+
+def two_pole_absorption(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0):
+    """``chi''_2(omega)``: Eq. 4.11 plus a second pole ``chi_02 gamma_2/(gamma_2 - i omega)``
+    (Eq. 4.12).  With a negative residue it reverses sign at high frequency."""
+    return absorption(omega, chi0, gamma) + absorption(omega, chi02, gamma2)
+
+
+def relaxation_table(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0) -> pd.DataFrame:
+    """Fig. 1 data: ``omega``, ``chi''`` and ``chi''_2``."""
+    omega = np.asarray(omega, dtype=float)
+    return pd.DataFrame({
+        "omega": omega,
+        "chi_single": absorption(omega, chi0, gamma),
+        "chi_two_poles": two_pole_absorption(omega, chi0, gamma, chi02, gamma2),
+        "note": "",
+    })
