@@ -87,12 +87,13 @@ class RMaximum:
 
 
 def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-                    method="first-harmonic", harmonics=8, iterations=60) -> RMaximum:
+                    method="first-harmonic", harmonics=8, iterations=60,
+                    bracket=20.0) -> RMaximum:
     """``R_x`` and ``V_x = max_R V`` for each parameter point (Eq. 4.6, Sec. VII).
 
     For ``first-harmonic`` this is the closed form ``R_x = sqrt(B/C)``,
     ``V_x = A R_x/(2B)``.  For ``harmonics`` and ``exact`` it is a golden-section search
-    in ``log R`` inside ``[R_x^(1)/20, 20 R_x^(1)]``.
+    in ``log R`` inside ``[R_x^(1)/bracket, bracket R_x^(1)]``.
     """
     check_method(method)
     base = dict(xi=xi, delta=delta, eps=eps, sigma_a=sigma_a, sigma_b=sigma_b)
@@ -106,7 +107,7 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
         return solve(swimmer, model, method, harmonics=harmonics).V.reshape(shape)
 
     guess = np.log(first.R_x)
-    log_R, V = maximize(exact_velocity, guess - np.log(20), guess + np.log(20),
+    log_R, V = maximize(exact_velocity, guess - np.log(bracket), guess + np.log(bracket),
                         iterations=iterations)
     return RMaximum(R_x=np.exp(log_R), V_x=V)
 
@@ -174,7 +175,9 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
     eps : array_like, optional
         Fixed amplitude.
     grid, iterations : int
-        Coarse scan points and golden-section steps over ``xi``.
+        Coarse scan points and golden-section steps over ``xi`` (and over ``log R`` for
+        the searches of ``harmonics`` and ``exact``, which start from ``R_x^(1)`` within a
+        factor 3: the exact optimum lies within a few per cent of it).
     """
     delta = np.asarray(delta, dtype=float)
     lo, hi = radius_ratio_bounds(delta, stroke, eps)
@@ -183,7 +186,7 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         amplitude = stroke_amplitude(delta, xi, stroke, eps)
         return maximize_over_R(xi=xi, delta=delta, eps=amplitude, sigma_a=sigma_a,
                                sigma_b=sigma_b, model=model, method=method,
-                               harmonics=harmonics, iterations=iterations)
+                               harmonics=harmonics, iterations=iterations, bracket=3.0)
 
     xi_x, _ = maximize(lambda xi: peak(xi).V_x, lo, hi, grid=grid, iterations=iterations)
     best = peak(xi_x)

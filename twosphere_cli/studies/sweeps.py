@@ -138,17 +138,23 @@ def peak_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int
     return table
 
 
-def optimum_table(delta, *, sigma_a, sigma_b, models, method, stroke="d-2a", eps=None,
+def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", eps=None,
                   harmonics: int = 8) -> pd.DataFrame:
-    """``xi_x, R_xx, V_xx`` over ``delta`` for each model (Figs. 8-12; Sec. VII)."""
+    """``xi_x, R_xx, V_xx`` over ``delta`` for each model and method (Figs. 8-12; Sec. VII).
+
+    ``method="exact"`` optimizes the exact ``V`` (coarser searches: 12 + 25 steps in ``xi``,
+    25 in ``R``, enough for curves; the first harmonic uses 24 + 50).
+    """
     from .optimize import optimize_radius_ratio
 
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
     frames = []
-    for model in models:
+    for model, method in itertools.product(models, methods):
+        search = dict(grid=24, iterations=50) if method == "first-harmonic" else dict(
+            grid=12, iterations=25)
         best = optimize_radius_ratio(points["delta"], sigma_a=points["sigma_a"],
                                      sigma_b=points["sigma_b"], model=model, method=method,
-                                     stroke=stroke, eps=eps, harmonics=harmonics)
+                                     stroke=stroke, eps=eps, harmonics=harmonics, **search)
         frames.append(pd.DataFrame({**points, "model": model, "method": method,
                                     "stroke": stroke if eps is None else "fixed eps",
                                     "eps": best.eps, "xi_x": best.xi_x, "R_xx": best.R_xx,
