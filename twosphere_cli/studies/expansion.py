@@ -17,7 +17,8 @@ Every coefficient is a function of ``(xi, delta)`` only: the functions here are 
 formulas in units ``a = 1``.  The printed dimensional forms (Eqs. 5.3-5.19, in ``a, b, d``)
 were all checked to be homogeneous of degree zero in the lengths and to agree with a numerical
 expansion of the quadrature moments at ``a = 1`` and at ``a = 8, b = 5, d = 28``; no misprint
-was found in Sec. V.
+was found in the coefficients (only a sign in the root-sum form of ``mu_1``, Eq. 5.13, see
+:func:`expansion_coefficients`).
 
 ``A, B, C`` here follow the normalization of Eqs. 6.7-6.9 (``B0 = z0_0^3``,
 ``C0 = m0_0^2 z0_0``), which is one half of the ``A, B, C`` of
@@ -97,6 +98,12 @@ def expansion_coefficients(xi, delta) -> ExpansionCoefficients:
     sums ``mu_1 .. mu_4`` (right-hand sides of Eqs. 5.13, 5.15), with
     ``alpha = 1``, ``beta = sqrt(xi)``.  Each formula was checked against a polynomial fit in
     ``eps`` of the quadrature moments (tests/test_expansion.py); none needed correction.
+
+    One inconsistency inside Eq. 5.13: the printed root sum
+    ``mu_1 = sum_j [w_j (d - (-1)^j w_j^2 alpha beta)^2]^(-1)`` equals *minus* its printed
+    closed form ``-36 d^5 alpha^5 beta^5/(d^6 - a^3 b^3)^2``.  The closed form is the right
+    one (it reproduces the quadrature ``m1s_1``), so the sum lacks a minus sign; the sums of
+    ``mu_2, mu_3, mu_4`` agree with their closed forms.
     """
     b, d = _groups(xi, delta)
     ab = b  # a = 1
