@@ -303,6 +303,14 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     model : {"oseen-dipole", "oseen-star", "oseen"}
     grid, iterations : int
         Coarse scan points and golden-section steps.
+
+    Notes
+    -----
+    The approach to the asymptote is slow, ``O(1/delta)``: ``V_2xx delta^2`` is 0.0281 at
+    ``delta = 3.5`` (half of 0.05647, as the paper's own Hubert values ``V_2x = 0.002194``
+    against ``V_asx = 0.00444`` show), 0.0459 at 10 and 0.0554 at 100.  The paper's remark
+    that the Fig. 4 curves "nearly coincide" with ``0.05647/delta^2`` holds only at large
+    ``delta`` (or on a logarithmic scale).
     """
     delta = np.asarray(delta, dtype=float)
     shape = np.broadcast(delta, np.asarray(sigma_a), np.asarray(sigma_b)).shape
