@@ -40,6 +40,16 @@ Schema (every section and key optional; see ``SCHEMA`` and the README)::
     S_a = [1, 2]
     grid = true
 
+    [relaxation]                     # relaxation (Fig. 1): Eqs. 4.11-4.12
+    omega = { start = 0.01, stop = 1000, num = 241, spacing = "log" }
+    chi0 = 1.0
+    gamma = 1.0
+    chi02 = -1.0
+    gamma2 = 10.0
+
+    [figure]
+    quantity = "R_x"                 # which quantity a one-figure case draws
+
     [output]
     dir = "outputs"
     name = "fig05"
@@ -123,11 +133,12 @@ SCHEMA: dict[str, Any] = {
     "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES)},
     "optimize": {"small_amplitude": Kind("bool")},
     "expand": {"eps": NUMBER},
-    "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool")},
+    "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
     "output": {"dir": Kind("text"), "name": Kind("text"), "figure": Kind("bool"),
                "figure_formats": Kind("names", FIGURE_FORMATS)},
+    "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
     "figure": {"quantity": Kind("choice", ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx",
-                                           "D_hat", "L", "V_2xx")),
+                                           "D_hat", "L", "V_2xx_per_eps2", "R_2xx")),
                "xscale": Kind("choice", ("linear", "log")),
                "yscale": Kind("choice", ("linear", "log"))},
     "twosphere_version": Kind("text"),

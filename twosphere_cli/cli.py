@@ -108,9 +108,30 @@ SWIMMER_FLAGS = [
 ]
 
 
+def _apply(command: Callable, decorators: list) -> Callable:
+    for decorator in reversed(decorators):
+        command = decorator(command)
+    return command
+
+
+def output_options(command: Callable) -> Callable:
+    """Where results go and what stdout shows."""
+    return _apply(command, [
+        click.option("--out", "out_dir", type=click.Path(file_okay=True),
+                     help="output directory (default outputs/)"),
+        click.option("--name", help="base name of the output files"),
+        click.option("--fig-format", "fig_formats", help="figure formats, e.g. png,pdf,svg"),
+        click.option("--no-figure", is_flag=True, help="write no figure"),
+        click.option("--format", "fmt", type=click.Choice(["table", "csv", "json"]),
+                     default="table", show_default=True, help="what goes to stdout"),
+        click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
+    ])
+
+
 def shared_options(command: Callable) -> Callable:
-    """The options every subcommand shares: case file, swimmer, fluid, solver, output."""
-    decorators = [
+    """The options every physics subcommand shares: case file, swimmer, fluid, solver,
+    output and evaluation."""
+    return _apply(command, [
         click.argument("case", required=False, type=click.Path(dir_okay=False)),
         *[click.option(flag, "opt_" + key, type=VALUE, metavar="VALUE", help=text)
           for flag, _, key, text in SWIMMER_FLAGS],
@@ -122,23 +143,13 @@ def shared_options(command: Callable) -> Callable:
                      help="solution method (repeatable)"),
         click.option("--harmonics", type=click.IntRange(min=1),
                      help="order N of --method harmonics (default 8)"),
-        click.option("--out", "out_dir", type=click.Path(file_okay=True),
-                     help="output directory (default outputs/)"),
-        click.option("--name", help="base name of the output files"),
-        click.option("--fig-format", "fig_formats", help="figure formats, e.g. png,pdf,svg"),
-        click.option("--no-figure", is_flag=True, help="write no figure"),
-        click.option("--format", "fmt", type=click.Choice(["table", "csv", "json"]),
-                     default="table", show_default=True, help="what goes to stdout"),
-        click.option("--quiet", "-q", is_flag=True, help="print nothing but errors"),
+        output_options,
         click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
                      help="local worker processes for chunked evaluation"),
         click.option("--scheduler", help="Dask scheduler address, or 'local' (needs the "
                      "[dask] extra)"),
         click.option("--force", is_flag=True, help=f"allow more than {case_files.MAX_POINTS:,} points"),
-    ]
-    for decorator in reversed(decorators):
-        command = decorator(command)
-    return command
+    ])
 
 
 def _flag_overrides(options: dict) -> dict:
@@ -175,6 +186,9 @@ def _flag_overrides(options: dict) -> dict:
 
 
 # ----------------------------------------------------------------------------- the run
+
+#: Study tables by computation, while ``twosphere reproduce`` runs (None: no caching).
+STUDY_CACHE: dict | None = None
 
 
 class Run:
@@ -234,6 +248,30 @@ class Run:
             return bar
 
         return factory
+
+    def compute(self, study: Callable[[], pd.DataFrame]) -> pd.DataFrame:
+        """Run ``study``, or reuse its table when :data:`STUDY_CACHE` is on and an identical
+        computation (same case but for output, figure and title) already ran."""
+        if STUDY_CACHE is None:
+            return study()
+        key = case_files.dump_case({k: v for k, v in self.case.items()
+                                    if k not in ("output", "figure", "title")})
+        if key not in STUDY_CACHE:
+            STUDY_CACHE[key] = study()
+        return STUDY_CACHE[key].copy()
+
+    def quantities(self, defaults: list[str]) -> list[tuple[str, str]]:
+        """``(file suffix, quantity)`` of the figures: the case's ``figure.quantity`` alone
+        (no suffix), or one figure per default quantity."""
+        chosen = self.case.get("figure", {}).get("quantity")
+        if chosen:
+            return [("", chosen)]
+        return [(f"-{quantity}", quantity) for quantity in defaults]
+
+    def scales(self, x: str = "linear", y: str = "linear") -> dict:
+        """Axis scales: the case's ``figure.xscale``/``yscale`` over the command's default."""
+        spec = self.case.get("figure", {})
+        return {"xscale": spec.get("xscale", x), "yscale": spec.get("yscale", y)}
 
     # -- output
     @property
@@ -365,6 +403,7 @@ CURVE_STYLES = {  # Fig. 5 caption
 }
 MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red"}
 MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash"}
+MODEL_NAMES = {"oseen-dipole": "Oseen-Dipole", "oseen-star": "Oseen*", "oseen": "Oseen"}
 
 
 @main.command("sweep-R")
@@ -450,7 +489,7 @@ def _v_of_R_figure(run, table, curves):
     title = _title(run, "V(R)") + (f"\n$\\xi={p.xi:g}$, $\\delta={p.delta:g}$, "
                                    f"$\\varepsilon={p.eps:g}$, $\\sigma_a={p.sigma_a:g}$, "
                                    f"$\\sigma_b={p.sigma_b:g}$")
-    return line_figure(table, x="R", y="V", curves=lines, title=title, xscale="log")
+    return line_figure(table, x="R", y="V", curves=lines, title=title, **run.scales(x="log"))
 
 
 def _sweep_group(run: Run, over: str):
@@ -471,18 +510,15 @@ def _sweep_group(run: Run, over: str):
         points = {k: v for k, v in points.items()}
         points["sigma_b"] = points["sigma_a"]
     run.check_size(points["xi"].size * len(run.models) * len(run.methods))
-    table = peak_table(points, models=run.models, methods=run.methods, harmonics=run.harmonics)
-    figure_spec = run.case.get("figure", {})
+    table = run.compute(lambda: peak_table(points, models=run.models, methods=run.methods,
+                                           harmonics=run.harmonics))
     figures = []
-    quantities = [figure_spec["quantity"]] if "quantity" in figure_spec else ["R_x", "V_x"]
-    for quantity in quantities:
-        lines = [{"where": {"model": m, "method": meth},
-                  "label": f"{m}, {meth}", "style": MODEL_STYLES[m] if meth == "first-harmonic"
-                  else "dotted", "color": MODEL_COLORS[m]}
-                 for m in run.models for meth in run.methods]
-        figures.append((f"-{quantity}" if len(quantities) > 1 else "",
-                        line_figure(table, x=over_key, y=quantity, curves=lines,
-                                    title=_title(run, f"{quantity} over {over}"))))
+    for suffix, quantity in run.quantities(["R_x", "V_x"]):
+        lines = [_model_line(m, meth, len(run.methods) > 1)
+                 for meth in run.methods for m in run.models]
+        figures.append((suffix, line_figure(table, x=over_key, y=quantity, curves=lines,
+                                            title=_title(run, f"{quantity} over {over}"),
+                                            **run.scales())))
     run.write(table, figures)
 
 
@@ -518,32 +554,61 @@ def optimize_command(options):
     delta = np.atleast_1d(values["delta"])
     run.check_size(delta.size * len(run.models))
     small = run.case.get("optimize", {}).get("small_amplitude", False)
+    sigma = {k: float(np.atleast_1d(values[k])[0]) if np.size(values[k]) == 1 else values[k]
+             for k in ("sigma_a", "sigma_b")}
+    hlines = {}
     if small:
-        from .studies.asymptotics import small_amplitude_optimum_table
+        from .studies.asymptotics import optimal_asymptotic_ratio, small_amplitude_optimum_table
 
-        table = small_amplitude_optimum_table(delta, sigma_a=values["sigma_a"],
-                                              sigma_b=values["sigma_b"], models=run.models)
-        table["note"] = ""
-        quantities, hlines = ["xi_x", "V_2xx_per_eps2"], {}
+        for key, value in sigma.items():
+            if np.ndim(value):
+                raise CaseError(f"optimize-xi --small-amplitude takes a single {key}")
+        table = run.compute(lambda: small_amplitude_optimum_table(delta, **sigma, models=run.models)
+                            .assign(method="small-amplitude", note=""))
+        default_quantities = ["xi_x", "V_2xx_per_eps2"]
+        hlines = {"xi_x": [(optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]}
+        methods = ["small-amplitude"]
     else:
-        method = run.methods[0]
-        if len(run.methods) > 1:
-            raise CaseError("optimize-xi takes one --method")
         stroke = run.case.get("swimmer", {}).get("stroke", "d-2a")
         eps = values.get("eps")
-        table = optimum_table(delta, sigma_a=values["sigma_a"], sigma_b=values["sigma_b"],
-                              models=run.models, method=method, stroke=stroke, eps=eps,
-                              harmonics=run.harmonics)
-        quantities = ["xi_x", "R_xx", "V_xx"]
+        table = run.compute(lambda: optimum_table(
+            delta, **sigma, models=run.models, methods=run.methods, stroke=stroke, eps=eps,
+            harmonics=run.harmonics))
+        default_quantities = ["xi_x", "R_xx", "V_xx"]
+        methods = run.methods
     figures = []
     if delta.size > 1:
-        for quantity in quantities:
-            lines = [{"where": {"model": m}, "label": m, "style": MODEL_STYLES[m],
-                      "color": MODEL_COLORS[m]} for m in run.models]
-            figures.append((f"-{quantity}", line_figure(
-                table, x="delta", y=quantity, curves=lines,
-                title=_title(run, f"{quantity}(delta)"))))
+        for suffix, quantity in run.quantities(default_quantities):
+            lines = [_model_line(model, method, len(methods) > 1)
+                     for method in methods for model in run.models]
+            figure = line_figure(table, x="delta", y=quantity, curves=lines,
+                                 hlines=hlines.get(quantity, ()), **run.scales(),
+                                 title=_title(run, f"{quantity}(delta)") + _sigma_title(sigma))
+            if quantity == "V_2xx_per_eps2" and "V_asxx_per_eps2" in table:
+                asymptote = table.drop_duplicates("delta").sort_values("delta")
+                figure.axes[0].plot(asymptote["delta"], asymptote["V_asxx_per_eps2"],
+                                    linestyle=(0, (3, 3)), color="0.35",
+                                    label=r"$0.05647/\delta^2$ (below Eq. 6.6)")
+                figure.axes[0].legend(fontsize=8, frameon=False)
+            figures.append((suffix, figure))
     run.write(table, figures)
+
+
+def _sigma_title(sigma: dict) -> str:
+    if all(np.ndim(v) == 0 for v in sigma.values()):
+        return f"\n$\\sigma_a = {float(sigma['sigma_a']):g}$, $\\sigma_b = {float(sigma['sigma_b']):g}$"
+    return ""
+
+
+def _model_line(model: str, method: str, several_methods: bool) -> dict:
+    """Paper's styles for the models' first-harmonic (or small-amplitude) curves; other
+    methods (ours, not in the paper) dotted."""
+    ours = method not in ("first-harmonic", "small-amplitude")
+    label = MODEL_NAMES.get(model, model)
+    if several_methods or ours:
+        label += f", {method}" + (" (ours)" if ours else "")
+    return {"where": {"model": model, "method": method}, "label": label,
+            "style": "dotted" if ours else MODEL_STYLES[model], "color": MODEL_COLORS[model]}
 
 
 @main.command("expand")
@@ -574,7 +639,7 @@ def expand_command(options):
     table["note"] = ""
     summary = velocity_expansion(**scalars, model=model)
     lines = [{"where": {}, "label": r"$V^{(1)}$", "style": "solid"}]
-    figure = line_figure(table, x="eps", y="V1", curves=lines,
+    figure = line_figure(table, x="eps", y="V1", curves=lines, **run.scales(),
                          title=_title(run, "amplitude expansion"), ylabel=r"$V$")
     axis = figure.axes[0]
     axis.plot(table["eps"], table["V1_expanded"], linestyle=(0, (9, 4)), color="black",
@@ -612,6 +677,8 @@ def power_command(options):
             extra.setdefault("power", {})[key] = options[key]
     if options.get("grid") is not None:
         extra.setdefault("power", {})["grid"] = options["grid"]
+    if options.get("table1"):
+        extra.setdefault("power", {})["table1"] = True
     defaults = {"swimmer": {"xi": 0.5, "delta": 3.5, "eps": 2.0}}
     run = Run("power", options, {} if options.get("case") else defaults, extra)
     values = run.groups(required=("xi", "delta", "eps"))
@@ -620,7 +687,8 @@ def power_command(options):
             raise CaseError(f"power takes a single {key}")
     swimmer = {k: float(values[k]) for k in ("xi", "delta", "eps")}
     methods = run.solver.get("method", ["first-harmonic", "exact"])
-    if options.get("table1"):
+    settings = run.case.get("power", {})
+    if settings.get("table1"):
         from importlib import resources
         import tomllib
 
@@ -630,7 +698,6 @@ def power_command(options):
         table["note"] = ""
         run.write(table, [], {f"{run.output['name']}.md": power_study.table1_markdown(table)})
         return
-    settings = run.case.get("power", {})
     R_a = case_files.values_of(settings.get("R_a", {"start": 0.05, "stop": 100.0, "num": 25,
                                                      "spacing": "log"}))
     S_a = case_files.values_of(settings.get("S_a", {"start": 0.5, "stop": 2.0, "num": 13,
@@ -653,6 +720,69 @@ def power_command(options):
         figures.append(("", surface_figure(table, x="R_a", y="S_a", z="D_hat", panels=panels,
                                            title=_title(run, "dissipation D_hat(R_a, S_a)"))))
     run.write(table, figures)
+
+
+@main.command("relaxation")
+@click.argument("case", required=False, type=click.Path(dir_okay=False))
+@output_options
+@command_body
+def relaxation_command(options):
+    """chi''(omega) of one and of two relaxation poles (Sec. IV, Eqs. 4.11-4.12; Fig. 1).
+
+    The single pole has the frequency dependence of V^(1)(R); a second pole of negative
+    residue reverses the sign at high frequency, like the swimming reversal of Dombrowski
+    and Klotsa.
+
+    \b
+    Example:
+      twosphere relaxation cases/fig01.toml --out outputs
+    """
+    from .figures import line_figure
+    from .studies.relaxation import relaxation_table
+
+    run = Run("relaxation", options, {"relaxation": {
+        "omega": {"start": 0.01, "stop": 1000.0, "num": 241, "spacing": "log"},
+        "chi0": 1.0, "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}})
+    settings = {k: case_files.values_of(v) for k, v in run.case["relaxation"].items()}
+    for key, value in settings.items():
+        if key != "omega" and np.ndim(value):
+            raise CaseError(f"relaxation.{key} must be a single number")
+    table = relaxation_table(settings.pop("omega"), **{k: float(v) for k, v in settings.items()})
+    lines = [{"where": {}, "label": r"$\chi''(\omega)$, Eq. 4.11", "style": "long-dash"}]
+    figure = line_figure(table, x="omega", y="chi_single", curves=lines, **run.scales(x="log"),
+                         title=_title(run, "relaxation"), ylabel=r"$\chi''$")
+    figure.axes[0].plot(table["omega"], table["chi_two_poles"], color="black",
+                        label=r"$\chi''_2(\omega)$, Eq. 4.12")
+    figure.axes[0].axhline(0, color="0.6", linewidth=0.8)
+    figure.axes[0].legend(fontsize=8, frameon=False)
+    run.write(table, [("", figure)])
+
+
+@main.command("reproduce")
+@click.option("--out", "out_dir", default="outputs", show_default=True, type=click.Path(),
+              help="output directory")
+@click.option("--only", help="comma-separated case names, e.g. fig05,table1")
+@click.option("--check", is_flag=True, help="exit 1 if a published value differs beyond its "
+              "printed digits without a documented note (a CI gate)")
+@click.option("--quiet", "-q", is_flag=True, help="print nothing but errors")
+def reproduce_command(out_dir, only, check, quiet):
+    """Every figure (1-13), Table I and the published-values report, from the case files.
+
+    Writes figNN.png + figNN.csv, table1.csv + table1.md, reproduction.md + .csv (every
+    number the paper states against ours) into --out.
+
+    \b
+    Examples:
+      twosphere reproduce
+      twosphere reproduce --only fig05,table1 --out /tmp/check
+      twosphere reproduce --check
+    """
+    from .reproduce import reproduce
+
+    failures = reproduce(out_dir, only=only, quiet=quiet)
+    if check and failures:
+        raise ComputationError(f"{failures} published value(s) differ without a documented "
+                               "note (see reproduction.md)")
 
 
 if __name__ == "__main__":

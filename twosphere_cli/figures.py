@@ -80,6 +80,11 @@ def line_figure(table: pd.DataFrame, *, x: str, y: str, curves: list[dict], titl
                   color=curve.get("color", "black"), linewidth=1.6, label=curve["label"])
     for value, label, style in hlines:
         axes.axhline(value, linestyle=LINESTYLES[style], color="0.35", linewidth=1.2, label=label)
+    if hlines:  # keep reference lines off the frame
+        low, high = axes.get_ylim()
+        values = [value for value, _, _ in hlines]
+        span = max(high, *values) - min(low, *values)
+        axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
     axes.set_xscale(xscale)
     axes.set_yscale(yscale)
     axes.set_xlabel(xlabel or label_of(x))

@@ -123,13 +123,20 @@ RESULT_COLUMNS = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2x
 def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
     """No NaN is written silently: a NaN result must come with a ``note`` on its row.
 
-    Columns that do not apply to a row (e.g. ``A, B, C`` of an exact solution) are left
-    empty in the CSV; results (:data:`RESULT_COLUMNS`) are checked.
+    A result column that is NaN for every row of a method does not apply to it (e.g.
+    ``R_x`` of an exact solution) and is left empty in the CSV; any other NaN among
+    :data:`RESULT_COLUMNS` needs a note on its row.
     """
     notes = table["note"].astype(str) if "note" in table else pd.Series("", index=table.index)
+    groups = table.groupby("method").groups.values() if "method" in table else [table.index]
     for column in RESULT_COLUMNS:
-        if column in table:
-            silent = table[column].isna() & (notes == "")
+        if column not in table:
+            continue
+        for rows in groups:
+            values = table.loc[rows, column]
+            if values.isna().all():
+                continue
+            silent = values.isna() & (notes.loc[rows] == "")
             if silent.any():
                 raise RuntimeError(f"{name}: {int(silent.sum())} NaN value(s) of {column} "
                                    "without a note; refusing to write them")

@@ -1,0 +1,113 @@
+"""Issue 6: every figure and Table I from the case files, and the published-values report."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from tests.conftest import REPO
+from twosphere_cli.cli import main
+from twosphere_cli.report import published_values, rounds_to_printed
+
+COMMITTED = REPO / "outputs"
+CASES = sorted(p.stem for p in (REPO / "cases").glob("*.toml"))
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    result = CliRunner().invoke(main, ["reproduce", "--out", str(out), "--check", "--quiet"])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_every_figure_and_table1_has_a_case():
+    assert CASES == [f"fig{n:02d}" for n in range(1, 14)] + ["table1"]
+
+
+def test_reproduce_writes_every_figure_with_its_data(reproduced):
+    for name in CASES:
+        assert (reproduced / f"{name}.csv").stat().st_size > 0
+        assert (reproduced / f"{name}.case.toml").exists()
+        if name != "table1":
+            assert (reproduced / f"{name}.png").stat().st_size > 10_000
+    assert (reproduced / "table1.md").read_text().count("\n|") >= 13
+
+
+def test_report_lists_every_published_value(reproduced):
+    report = pd.read_csv(reproduced / "reproduction.csv")
+    entries, table = published_values()
+    assert len(entries) == 34
+    assert len(report) == 34 + 2 * len(table["rows"]) == 58
+    assert set(report["status"]) <= {"reproduced", "differs, see note"}
+    assert (report["status"] == "differs, see note").sum() == (report["note"].notna()
+                                                               & (report["status"] != "reproduced")).sum()
+    # Table I: the L^(1) column to all printed digits (SPEC 5.6)
+    L_rows = report[report["id"].str.startswith("table1-L")]
+    assert len(L_rows) == 12 and (L_rows["status"] == "reproduced").all()
+    text = (reproduced / "reproduction.md").read_text()
+    for key in ("SPEC 5.1", "SPEC 5.2", "SPEC 5.3", "SPEC 5.4", "SPEC 5.5", "SPEC 5.6", "SPEC 5.7"):
+        assert key in text
+
+
+def test_committed_outputs_are_current(reproduced):
+    """outputs/ holds the committed result of twosphere reproduce: the CSVs regenerate to
+    1e-9 relative (so they never go stale)."""
+    committed = sorted(COMMITTED.glob("*.csv"))
+    assert {p.name for p in committed} == {p.name for p in reproduced.glob("*.csv")}
+    for path in committed:
+        old, new = pd.read_csv(path), pd.read_csv(reproduced / path.name)
+        assert list(old.columns) == list(new.columns), path.name
+        for column in old.columns:
+            if pd.api.types.is_numeric_dtype(old[column]):
+                np.testing.assert_allclose(new[column], old[column], rtol=1e-9, atol=1e-15,
+                                           err_msg=f"{path.name}:{column}")
+            else:
+                assert old[column].fillna("").equals(new[column].fillna("")), f"{path.name}:{column}"
+
+
+def test_rounding_rule():
+    assert rounds_to_printed(0.57011, "0.570")
+    assert not rounds_to_printed(0.5619, "0.561")
+    assert rounds_to_printed(752.05e-6, "752e-6")
+    assert not rounds_to_printed(566.88e-6, "569e-6")
+    assert rounds_to_printed(69.58e-5, "70e-5")
+
+
+def test_check_fails_on_an_unexplained_difference(tmp_path, monkeypatch):
+    """--check is a gate: a published value that differs without a note exits 1."""
+    from twosphere_cli import report
+
+    original = report._compute
+    monkeypatch.setattr(report, "_compute",
+                        lambda entry: original(entry) * (1.01 if entry["id"] == "sec7-case1-Rx1" else 1))
+    result = CliRunner().invoke(main, ["reproduce", "--only", "fig01", "--out", str(tmp_path),
+                                       "--check", "--quiet"])
+    assert result.exit_code == 1
+    assert "differ without a documented note" in result.output
+
+
+def test_only_rejects_unknown_case(tmp_path):
+    result = CliRunner().invoke(main, ["reproduce", "--only", "fig99", "--out", str(tmp_path)])
+    assert result.exit_code == 2 and "fig99" in result.output
+
+
+def test_installed_package_reproduces_from_any_directory(tmp_path):
+    """The case files ship inside the package: the console script run elsewhere finds them."""
+    beside = pathlib.Path(sys.executable).with_name("twosphere")
+    exe = str(beside) if beside.exists() else shutil.which("twosphere")
+    if exe is None:
+        pytest.skip("console script not installed")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    completed = subprocess.run([exe, "reproduce", "--only", "fig01,table1", "--out", "out", "-q"],
+                               cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert completed.returncode == 0, completed.stderr
+    assert (tmp_path / "out" / "fig01.png").exists() and (tmp_path / "out" / "table1.md").exists()
