@@ -41,6 +41,11 @@ NOTES = {
                 "are up to ~0.8 % above Eq. 3.5 (the printed L^(1) follows our V^(1), not the "
                 "printed one); the headings mix 10^6 and 10^5.",
     "SPEC 5.7": "Eq. 3.3, third line, misses a parenthesis: (Z_1s - omega M_1c) U_0.",
+    "ours-5.13": "Eq. 5.13: the printed root sum for mu_1 equals minus its printed closed form; "
+                 "the closed form is right (it matches the quadrature m_1s,1).",
+    "ours-fig4": "Fig. 4: V_2xx/eps^2 approaches 0.05647/delta^2 only as O(1/delta) (it is about "
+                 "half of it at delta = 3.5, as the paper's own V_2x = 0.002194 against "
+                 "V_asx = 0.00444 shows), so the curves 'nearly coincide' only at large delta.",
     "ours-xi-star": "xi_x(3.5) in the Oseen* model is 0.5619 (a fine scan confirms it, for "
                     "sigma = 1 and 0.5 alike); the printed 0.561 is that value truncated, not "
                     "rounded.",
