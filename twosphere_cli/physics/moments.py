@@ -285,24 +285,123 @@ def _mass_sine(swimmer: Swimmer, root_sum):
 
 # --------------------------------------------------------------------------- collections
 def closed_form_moments(swimmer: Swimmer, model: str = "oseen-dipole") -> Moments:
-    """All first-harmonic moments from the paper's closed forms (Eqs. 3.6-3.19)."""
-    m1, m2 = models.sphere_masses(swimmer, model)
+    """All first-harmonic moments from the paper's closed forms (Eqs. 3.6-3.19).
+
+    The same formulas as the single-moment functions above (:func:`mean_friction`,
+    :func:`friction_sine_moment`, ...), fused so that the square roots are shared and the
+    dipole root sums run in real arithmetic (see :func:`_fused_moments`); they agree with the
+    single-moment functions to rounding (tested).  Evaluated in cache-sized blocks of
+    :data:`BLOCK` points.
+    """
+    check_model(model)
+    shape = swimmer.shape
+    size = int(np.prod(shape))
+    fields = [getattr(swimmer, name).reshape(-1) for name in _MOMENT_FIELDS]
+    if size <= BLOCK:
+        return Moments(*(v.reshape(shape) for v in _fused_moments(*fields, model=model)))
+    out = [np.empty(size) for _ in range(6)]
+    for start in range(0, size, BLOCK):
+        part = slice(start, start + BLOCK)
+        for target, value in zip(out, _fused_moments(*(v[part] for v in fields), model=model)):
+            target[part] = value
+    return Moments(*(v.reshape(shape) for v in out))
+
+
+#: Points per block of :func:`closed_form_moments`: the block's temporaries stay in cache.
+BLOCK = 4096
+
+_MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "rho_a", "rho_b", "omega")
+
+# Real and imaginary parts of the complex sixth roots w_1 = e^{i pi/3}, w_2 = e^{2i pi/3}.
+_W1 = (0.5, np.sqrt(3) / 2)
+_W2 = (-0.5, np.sqrt(3) / 2)
+
+
+def _fused_moments(a, b, d, f, eta, rho, rho_a, rho_b, omega, *, model):
+    """``Z0, Z1s, M0, M1s, I1c, I1s`` of flat parameter arrays (see :func:`closed_form_moments`).
+
+    Notes
+    -----
+    Friction (Eqs. 3.6-3.10), with ``X_pm = 2d +- 3s``, ``s = sqrt(ab)``,
+    ``q_pm = sqrt(X_pm^2 - 4f^2)``, ``e_pm = 1/(X_pm + q_pm)``, ``(alpha +- beta)^2 = a + b +- 2s``:
+
+        Z_0  = 3 pi eta [2(a+b) - 3s ((a+b+2s)/q_+ - (a+b-2s)/q_-)]
+        Z_1s = 36 pi eta s f [(a+b+2s) e_+/q_+ - (a+b-2s) e_-/q_-]
+        I_1c = 3 pi eta omega f (a-b) [1 - 3s (e_+ - e_-)]
+
+    ``Z_1s`` is :func:`friction_sine_moment`'s form with ``h(4f^2/X^2) = 1/sqrt(1-u) - 1 =
+    4f^2 e/q``, which needs no division by ``f`` (``Z_1s = 0`` exactly at ``f = 0``).
+
+    Dipole sums (:func:`_dipole_sums`): for the complex roots ``x = x_r + i x_i``,
+    ``x^2 - f^2 = p + i q`` with ``p > 0`` for non-overlapping spheres, so the principal root
+    is ``W = W_r + i W_i``, ``W_r = sqrt((|x^2 - f^2| + p)/2)``, ``W_i = q/(2 W_r)``, without
+    cancellation; ``1/(x + W) = (u - iv)/(u^2 + v^2)`` with ``u + iv = x + W``.  The mass sine
+    sum is divided by ``f`` analytically (``M_1s = 0`` exactly at ``f = 0``).
+    """
+    s = np.sqrt(a * b)
+    ab = a + b
+    f2 = f * f
+    four_f2 = 4 * f2
+    x_plus = 2 * d + 3 * s
+    x_minus = 2 * d - 3 * s
+    q_plus = np.sqrt(x_plus * x_plus - four_f2)
+    q_minus = np.sqrt(x_minus * x_minus - four_f2)
+    e_plus = 1 / (x_plus + q_plus)
+    e_minus = 1 / (x_minus + q_minus)
+    c_plus = (ab + 2 * s) / q_plus
+    c_minus = (ab - 2 * s) / q_minus
+    pi_eta = np.pi * eta
+    Z0 = 3 * pi_eta * (2 * ab - 3 * s * (c_plus - c_minus))
+    Z1s = 36 * pi_eta * s * f * (c_plus * e_plus - c_minus * e_minus)
+    I1c = 3 * pi_eta * omega * f * (a - b) * (1 - 3 * s * (e_plus - e_minus))
+    a3, b3 = a * a * a, b * b * b
+    if model == "oseen":
+        m1, m2 = 4 * np.pi / 3 * a3 * rho_a, 4 * np.pi / 3 * b3 * rho_b
+    else:
+        m1, m2 = 2 * np.pi / 3 * a3 * (2 * rho_a + rho), 2 * np.pi / 3 * b3 * (2 * rho_b + rho)
     M0 = m1 + m2
-    I1s = -0.5 * (m1 - m2) * swimmer.omega**2 * swimmer.f
-    M1s = np.zeros(swimmer.shape)
-    if model == "oseen-dipole":  # the three dipole sums share their square roots
-        impetus_sum, mass_sum, sine_sum = _dipole_sums(swimmer)
-        M0 = M0 + _interaction_mass(swimmer, mass_sum)
-        M1s = _mass_sine(swimmer, sine_sum)
-        I1s = I1s + _dipole_impetus(swimmer, impetus_sum)
-    return Moments(
-        Z0=mean_friction(swimmer),
-        Z1s=friction_sine_moment(swimmer),
-        M0=M0,
-        M1s=M1s,
-        I1c=impetus_cosine_moment(swimmer),
-        I1s=I1s,
-    )
+    I1s = -0.5 * (m1 - m2) * omega * omega * f
+    if model != "oseen-dipole":
+        return Z0, Z1s, M0, np.zeros_like(M0), I1c, I1s
+    a15, b15 = a * np.sqrt(a), b * np.sqrt(b)
+    c_odd = (a15 - b15) ** 2
+    c_even = (a15 + b15) ** 2
+    # Real roots w_3 = -1 (c_odd) and w_6 = 1 (c_even): x = d -+ s.
+    x = d - s
+    W = np.sqrt((x - f) * (x + f))
+    r = 1 / (x + W)
+    iW = 1 / W
+    impetus_sum = f * (-r)
+    mass_sum = -c_odd * iW
+    sine_sum = -c_odd * f * r * iW
+    x = d + s
+    W = np.sqrt((x - f) * (x + f))
+    r = 1 / (x + W)
+    iW = 1 / W
+    impetus_sum += f * r
+    mass_sum += c_even * iW
+    sine_sum += c_even * f * r * iW
+    # Complex roots w_1 (c_odd) and w_2 (c_even), each with its conjugate (weight 2).
+    for (wr, wi), c in ((_W1, c_odd), (_W2, c_even)):
+        xr = d + wr * s
+        xi = wi * s
+        p = xr * xr - xi * xi - f2
+        q = 2 * xr * xi
+        modulus = np.sqrt(p * p + q * q)  # |W|^2
+        Wr = np.sqrt(0.5 * (modulus + p))
+        Wi = 0.5 * q / Wr
+        u = xr + Wr
+        v = xi + Wi
+        inv_D = 1 / (u * u + v * v)
+        inv_mod = 1 / modulus
+        impetus_sum += 2 * f * (wr * u + wi * v) * inv_D
+        mass_sum += 2 * c * (wr * Wr + wi * Wi) * inv_mod
+        sine_sum += 2 * c * f * (wr * (u * Wr - v * Wi) + wi * (u * Wi + v * Wr)) * (inv_D * inv_mod)
+    rho_s = np.pi / 3 * rho * s
+    M0 = M0 - rho_s * mass_sum
+    M1s = 2 * rho_s * sine_sum
+    I1s = I1s + rho_s * omega * omega * (a3 - b3) * impetus_sum
+    return Z0, Z1s, M0, M1s, I1c, I1s
 
 
 def phase_grid(samples: int) -> np.ndarray:

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import Swimmer
-from ..physics.moments import closed_form_moments, quadrature_moments
-from .result import Solution, scaling_form
+from ..physics.moments import BLOCK, Moments, closed_form_moments, quadrature_moments
+from .result import ScalingForm, Solution, flat_view, scaling_form
 
 __all__ = ["solve_first_harmonic", "first_harmonic_coefficients"]
+
+MOMENT_NAMES = ("Z0", "Z1s", "M0", "M1s", "I1c", "I1s")
 
 
 def first_harmonic_coefficients(moments, omega):
@@ -66,22 +68,45 @@ def solve_first_harmonic(swimmer: Swimmer, model: str, *, moments: str = "closed
         moments.
     """
     if moments == "closed-form":
-        values = closed_form_moments(swimmer, model)
+        moment_function = closed_form_moments
     elif moments == "quadrature":
-        values = quadrature_moments(swimmer, model, samples)
+        def moment_function(part, model):
+            return quadrature_moments(part, model, samples)
     else:
         raise ValueError(f"moments = {moments!r} is not known; allowed: closed-form, quadrature")
-    U0, U1c, U1s = first_harmonic_coefficients(values, swimmer.omega)
-    unit = swimmer.a * swimmer.omega
-    coefficients = np.stack([U0 + 0j, (U1c - 1j * U1s) / 2], axis=-1) / unit[..., None]
+    shape = swimmer.shape
+    flat = flat_view(swimmer)
+    size = flat.a.size
+    # Blocks of cache size: no full-size temporaries (each would be a fresh allocation,
+    # page-faulted anew), outputs written in place.
+    names = ("V", "c1", "A", "B", "C") + MOMENT_NAMES
+    out = {name: np.empty(size, dtype=complex if name == "c1" else float) for name in names}
+    block = BLOCK if moments == "closed-form" else max(1, BLOCK * 16 // max(samples, 16))
+    for start in range(0, size, block):
+        part = flat[start:start + block]
+        values = moment_function(part, model)
+        U0, U1c, U1s = first_harmonic_coefficients(values, part.omega)
+        scaling = scaling_form(values, part)
+        unit = part.a * part.omega
+        where = slice(start, start + block)
+        out["V"][where] = U0 / unit
+        c1 = out["c1"][where]
+        c1.real = U1c / 2 / unit
+        c1.imag = -U1s / 2 / unit
+        for name in ("A", "B", "C"):
+            out[name][where] = getattr(scaling, name)
+        for name in MOMENT_NAMES:
+            out[name][where] = getattr(values, name)
+    full = {name: value.reshape(shape) for name, value in out.items()}
+    coefficients = np.stack([full["V"] + 0j, full["c1"]], axis=-1)
     return Solution(
-        V=U0 / unit,
+        V=full["V"],
         model=model,
         method="first-harmonic",
         harmonics=1,
         coefficients=coefficients,
-        error_estimate=np.full(swimmer.shape, np.nan),
+        error_estimate=np.full(shape, np.nan),
         swimmer=swimmer,
-        scaling=scaling_form(values, swimmer),
-        moments=values,
+        scaling=ScalingForm(A=full["A"], B=full["B"], C=full["C"]),
+        moments=Moments(**{name: full[name] for name in MOMENT_NAMES}),
     )

@@ -7,10 +7,16 @@ from typing import Optional
 
 import numpy as np
 
-from ..params import Swimmer
+from ..params import _FIELDS, Swimmer, _unchecked
 from ..physics.moments import Moments
 
-__all__ = ["ScalingForm", "Solution", "scaling_form"]
+__all__ = ["ScalingForm", "Solution", "scaling_form", "flat_view"]
+
+
+def flat_view(swimmer: Swimmer) -> Swimmer:
+    """``swimmer`` with 1-D fields, as views where possible (unlike :meth:`Swimmer.ravel`,
+    broadcast fields of a 1-D swimmer are not copied)."""
+    return _unchecked(swimmer, {name: getattr(swimmer, name).reshape(-1) for name in _FIELDS})
 
 
 @dataclasses.dataclass(frozen=True)
