@@ -41,7 +41,13 @@ def test_velocity_vanishes_like_eps_squared(g, model, method):
     assert np.all(np.isfinite(ratio))
     coarse, fine = ratio[0] - ratio[1], ratio[1] - ratio[2]
     if abs(fine) > 1e-7 * abs(ratio[2]) + 1e-13:  # above the rounding floor
-        assert 3.0 < coarse / fine < 5.0, (coarse, fine)
+        # Where the limit v2 itself vanishes (e.g. Z_1s = O(eps^3) at d = 3a/2 for b < a,
+        # the smallest example hypothesis tries), V/eps^2 -> 0 and the differences shrink
+        # faster than 4; require only that they shrink at least like eps^2.
+        amplitude = abs(ts.solution(**{**g, "eps": eps[2]}, model=model,
+                                    method=method).U1c) / eps[2]
+        degenerate = abs(ratio[2]) < 1e-6 * amplitude
+        assert 3.0 < coarse / fine and (degenerate or coarse / fine < 5.0), (coarse, fine)
 
 
 @settings(max_examples=60, deadline=None)
