@@ -33,6 +33,7 @@ __all__ = [
     "friction_impetus",
     "friction_impetus_potential",
     "impetus",
+    "impetus_of_phase",
 ]
 
 
@@ -163,9 +164,15 @@ def mass_impetus_potential(t, swimmer: Swimmer, model: str = "oseen-dipole"):
 def mass_impetus(t, swimmer: Swimmer, model: str = "oseen-dipole"):
     """Mass impetus ``I_m = dG_m/dt`` (Eq. 2.11), differentiated analytically."""
     check_model(model)
-    x = distance(t, swimmer)
-    rate = distance_rate(t, swimmer)
-    acceleration = -swimmer.f * swimmer.omega**2 * np.sin(swimmer.omega * t)
+    phase = swimmer.omega * t
+    sin, cos = np.sin(phase), np.cos(phase)
+    return _mass_impetus_of_stroke(swimmer.d + swimmer.f * sin, sin, cos, swimmer, model)
+
+
+def _mass_impetus_of_stroke(x, sin, cos, swimmer: Swimmer, model: str):
+    """:func:`mass_impetus` at distance ``x`` and stroke phase ``sin, cos`` of ``omega t``."""
+    rate = swimmer.f * swimmer.omega * cos
+    acceleration = -swimmer.f * swimmer.omega**2 * sin
     difference = _mass_difference(x, swimmer, model)
     if model == "oseen-dipole":
         a3, b3 = swimmer.a**3, swimmer.b**3
@@ -180,9 +187,13 @@ def friction_impetus(t, swimmer: Swimmer):
 
     ``I_f(t) = 12 pi eta omega (a - b) f cos(omega t) x^2 / (4x^2 - 9ab)``.
     """
+    return _friction_impetus_of_stroke(distance(t, swimmer), np.cos(swimmer.omega * t), swimmer)
+
+
+def _friction_impetus_of_stroke(x, cos, swimmer: Swimmer):
+    """:func:`friction_impetus` at distance ``x`` and ``cos(omega t)``."""
     a, b = swimmer.a, swimmer.b
-    x = distance(t, swimmer)
-    return 12 * np.pi * swimmer.eta * (a - b) * distance_rate(t, swimmer) * x**2 / (
+    return 12 * np.pi * swimmer.eta * (a - b) * (swimmer.f * swimmer.omega * cos) * x**2 / (
         4 * x**2 - 9 * a * b
     )
 
@@ -204,4 +215,17 @@ def friction_impetus_potential(t, swimmer: Swimmer):
 
 def impetus(t, swimmer: Swimmer, model: str = "oseen-dipole"):
     """Impetus ``I(t) = dG_m/dt + I_f`` driving Eq. 2.5 (Eqs. 2.7, 2.10-2.13)."""
-    return mass_impetus(t, swimmer, model) + friction_impetus(t, swimmer)
+    check_model(model)
+    phase = swimmer.omega * t
+    return impetus_of_phase(np.sin(phase), np.cos(phase), swimmer, model)
+
+
+def impetus_of_phase(sin, cos, swimmer: Swimmer, model: str = "oseen-dipole"):
+    """:func:`impetus` given ``sin(omega t)`` and ``cos(omega t)`` (no trigonometry here).
+
+    For sampling on a fixed phase grid, where the sines and cosines are computed once.
+    """
+    x = swimmer.d + swimmer.f * sin
+    return _mass_impetus_of_stroke(x, sin, cos, swimmer, model) + _friction_impetus_of_stroke(
+        x, cos, swimmer
+    )

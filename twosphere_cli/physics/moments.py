@@ -420,15 +420,19 @@ def fourier_coefficients(values, axis: int = -1):
 
 
 def sample_coefficients(swimmer: Swimmer, model: str, samples: int):
-    """``Z(t)``, ``M(t)`` and ``I(t)`` of Eq. 2.5 on :func:`phase_grid` (trailing axis)."""
+    """``Z(t)``, ``M(t)`` and ``I(t)`` of Eq. 2.5 on :func:`phase_grid` (trailing axis).
+
+    The phase grid's sines and cosines are computed once and shared by all parameter points
+    and by the three functions.
+    """
     check_model(model)
     tau = phase_grid(samples)
+    sin, cos = np.sin(tau), np.cos(tau)
     expanded = swimmer.expand()
-    t = tau / expanded.omega
-    x = models.distance(t, expanded)
+    x = expanded.d + expanded.f * sin
     friction = models.friction_coefficient(x, expanded)
     mass = models.total_mass(x, expanded, model)
-    drive = models.impetus(t, expanded, model)
+    drive = models.impetus_of_phase(sin, cos, expanded, model)
     friction, mass, drive = np.broadcast_arrays(friction, mass, drive)
     return friction, mass, drive
 

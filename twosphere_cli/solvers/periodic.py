@@ -64,29 +64,64 @@ def periodic_velocity(friction, mass, drive, omega, modes: int):
     phi_tilde = np.fft.irfft(phi_coefficients * samples, n=samples, axis=-1)
     tau = 2 * np.pi * np.arange(samples) / samples
     theta = tau + phi_tilde / g0
-    powers = _powers(np.exp(1j * theta), modes)  # e^{ik theta_j}, k = 1..K
-    # J_k for k = 1..K (F is real, so conj(sum F e^{ik theta}) = sum F e^{-ik theta});
-    # J_0 = 0 exactly (the impetus is a total derivative).
-    J = np.einsum("...j,...jk->...k", force, powers).conj() / samples
-    Pk = J / (g0 + 1j * np.arange(1, modes + 1))
-    P = 2 * np.einsum("...jk,...k->...j", powers, Pk).real
+    base = np.exp(1j * theta)
+    # P_k = J_k / (g0 + ik) with J_k = mean_j F_j e^{-ik theta_j}, k = 1..K; J_0 = 0 exactly
+    # (the impetus is a total derivative).
+    weights = 1 / (samples * (g0 + 1j * np.arange(1, modes + 1)))
+    lead = base.shape[:-1]
+    base, weights = base.reshape(-1, samples), weights.reshape(-1, modes)
+    complex_force = force.reshape(-1, samples).astype(complex)
+    P = np.empty(base.shape)
+    P_coarse = np.empty(base.shape)
     half = modes // 2
-    P_coarse = 2 * np.einsum("...jk,...k->...j", powers[..., :half], Pk[..., :half]).real
+    # Blocks of a few points keep the powers e^{ik theta_j} (block x K x n) in cache; the two
+    # transforms are batched matrix products (BLAS).
+    work = np.empty((min(POWER_BLOCK, base.shape[0]), _padded(modes), samples), dtype=complex)
+    for start in range(0, base.shape[0], POWER_BLOCK):
+        part = slice(start, start + POWER_BLOCK)
+        z = base[part]
+        powers = _powers(z, modes, work[: z.shape[0]])  # (points, K, n): e^{ik theta_j}
+        # F is real, so conj(sum_j F_j e^{ik theta_j}) = sum_j F_j e^{-ik theta_j}.
+        J = np.matmul(powers, complex_force[part, :, None])[..., 0].conj()
+        Pk = (J * weights[part])[:, None, :]
+        low = np.matmul(Pk[..., :half], powers[:, :half]).real[:, 0]
+        high = np.matmul(Pk[..., half:], powers[:, half:]).real[:, 0]
+        P_coarse[part] = 2 * low
+        P[part] = 2 * (low + high)
+    P, P_coarse = P.reshape(lead + (samples,)), P_coarse.reshape(lead + (samples,))
     static = force * w / np.where(massless, friction, 1.0)  # U = I/Z without inertia
     U = np.where(massless, static, P / mass_safe)
     U_coarse = np.where(massless, static, P_coarse / mass_safe)
     return U, U_coarse
 
 
-def _powers(base, count: int, block: int = 8):
-    """``base**k`` for ``k = 1..count`` (trailing axis), as a product of two short cumprods."""
-    blocks = -(-count // block)
-    small = np.cumprod(np.repeat(base[..., None], block, axis=-1), axis=-1)  # base^1..base^B
-    step = small[..., -1:]
-    big = np.cumprod(np.concatenate(
-        [np.ones_like(step), np.repeat(step, blocks - 1, axis=-1)], axis=-1), axis=-1)
-    powers = big[..., :, None] * small[..., None, :]  # base^(B m + r)
-    return powers.reshape(base.shape + (blocks * block,))[..., :count]
+#: Parameter points per block of :func:`periodic_velocity`'s powers (kept in cache).
+POWER_BLOCK = 16
+
+_POWER_STEP = 8
+
+
+def _padded(count: int) -> int:
+    return -(-count // _POWER_STEP) * _POWER_STEP
+
+
+def _powers(base, count: int, out):
+    """``base**k`` for ``k = 1..count`` into ``out[:, k - 1, :]`` (``base``: points x n).
+
+    Sequential products within blocks of ``B = 8`` and across blocks (``base^(B m + r) =
+    (base^B)^m base^r``), so the rounding error grows like ``B + K/B`` products, not ``K``.
+    """
+    block = _POWER_STEP
+    out[:, 0, :] = base
+    for r in range(1, block):
+        np.multiply(out[:, r - 1, :], base, out=out[:, r, :])
+    small = out[:, :block, :]
+    step = out[:, block - 1:block, :].copy()
+    anchor = step.copy()
+    for m in range(1, out.shape[1] // block):
+        np.multiply(anchor, small, out=out[:, m * block:(m + 1) * block, :])
+        anchor *= step
+    return out[:, :count, :]
 
 
 #: Parameter points per chunk: bounds the ``points x samples x modes`` work array.
