@@ -1,0 +1,232 @@
+"""Speed benchmark: the three spectral methods against time-stepping with solve_ivp.
+
+Run from anywhere in the checkout (this checkout's package is imported, not an installed one):
+
+    python benchmarks/bench.py            # the full run of issue 7 (about a minute)
+    python benchmarks/bench.py --quick    # a smaller smoke run (a few seconds)
+
+On one core (BLAS threads are set to 1 before numpy is imported) and in one run it times, per
+parameter point:
+
+* ``first-harmonic`` on 10^6 points, ``harmonics`` (N = 8) and ``exact`` on 10^4 points,
+  each the best of three repeats of one vectorized ``solve`` call;
+* the baseline a user would otherwise write: ``solve_ivp`` time-stepping from rest until the
+  transient has died (``time_stepping_velocity(..., strategy="transient")``) on 10 points,
+  with ``rtol`` tightened per point (from 1e-9, by factors of 10) until its relative error
+  against ``exact`` is at most 1e-8; only the final, matched-accuracy run is timed;
+* a 10^7-point first-harmonic sweep through :func:`twosphere_cli.chunks.evaluate`, in a
+  child process so that its peak resident memory is its own.
+
+It prints points/s, the speed-up over the baseline and the relative error against ``exact``
+for each method, and the peak memory.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+              "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS"):
+    os.environ[_name] = "1"  # one core; must precede the numpy import
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import pathlib  # noqa: E402
+import platform  # noqa: E402
+import resource  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+try:  # belt and braces: also limit an already-initialised BLAS
+    from threadpoolctl import threadpool_limits  # noqa: E402
+
+    threadpool_limits(1)
+except ImportError:
+    pass
+
+from twosphere_cli import chunks  # noqa: E402
+from twosphere_cli.params import Swimmer  # noqa: E402
+from twosphere_cli.solvers import solve  # noqa: E402
+from twosphere_cli.solvers.time_stepping import time_stepping_velocity  # noqa: E402
+
+MODEL = "oseen-dipole"
+MATCHED = 1e-8  # required relative error of the baseline against exact
+GiB = 2**30
+
+
+def random_groups(n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    """Valid swimmers spread over the parameter space (touching strokes included)."""
+    rng = np.random.default_rng(seed)
+    xi = rng.uniform(0.2, 4.0, n)
+    gap = rng.uniform(0.05, 4.0, n)
+    return dict(xi=xi, delta=1 + xi + gap, eps=rng.uniform(0.0, 1.0, n) * gap,
+                R=10 ** rng.uniform(-1.5, 1.5, n), sigma_a=rng.uniform(0.0, 3.0, n),
+                sigma_b=rng.uniform(0.0, 3.0, n))
+
+
+def best_of(repeats: int, func):
+    times, result = [], None
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = func()
+        times.append(time.perf_counter() - start)
+    return min(times), result
+
+
+def peak_rss_bytes() -> int:
+    """Peak resident memory of this process.
+
+    ``VmHWM`` of /proc/self/status where there is one: unlike ``getrusage``'s ``ru_maxrss``
+    (which on Linux a child inherits from its parent across fork and exec) it is this
+    process's own.
+    """
+    try:
+        for line in pathlib.Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # KiB on Linux
+
+
+def relative_error(V, reference):
+    return np.abs(np.asarray(V) - reference) / np.abs(reference)
+
+
+# --------------------------------------------------------------------------- memory demo
+def memory_demo(points: int) -> dict:
+    """A first-harmonic sweep of ``points`` points through chunks.evaluate (child process).
+
+    The grid is 100 radius ratios times ``points/100`` scale numbers, given as open-grid
+    columns, so the inputs cost nothing; the outputs (V and its NaN error estimate, 16 bytes
+    a point) are the only full-size arrays.
+    """
+    rows = 100
+    xi = np.linspace(0.2, 4.0, rows)[:, None]
+    R = np.logspace(-2, 2, points // rows)[None, :]
+    columns = dict(xi=xi, delta=1.5 * (1 + xi) + 1.0, eps=0.25 * (1 + xi), R=R)
+    calls = []
+    before = peak_rss_bytes()
+    start = time.perf_counter()
+    out = chunks.evaluate(chunks.velocity_chunk, columns, progress=calls.append,
+                          options=dict(model=MODEL, method="first-harmonic"))
+    seconds = time.perf_counter() - start
+    assert sum(calls) == out["V"].size == points and np.all(np.isfinite(out["V"]))
+    return dict(points=points, seconds=seconds, chunks=len(calls),
+                chunk_size=chunks.default_chunk_size("first-harmonic"),
+                peak_rss=peak_rss_bytes(), rss_before=before)
+
+
+def run_memory_demo(points: int) -> dict:
+    command = [sys.executable, str(pathlib.Path(__file__).resolve()), "--memory-demo", str(points)]
+    done = subprocess.run(command, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+# --------------------------------------------------------------------------- baseline
+def baseline(groups: dict[str, np.ndarray], V_exact: np.ndarray, U1c: np.ndarray, count: int):
+    """solve_ivp "transient" at matched accuracy on ``count`` points.
+
+    Points whose mean velocity is a tiny residue of the oscillation (``|V| < 1e-3 |U_1c|``)
+    are skipped: there time-stepping needs far tighter tolerances for 1e-8 in V (and slows
+    down further), so leaving them out favours the baseline.
+    """
+    usable = np.flatnonzero(np.abs(V_exact) >= 1e-3 * np.abs(U1c))[:count]
+    rows = []
+    for i in usable:
+        swimmer = Swimmer.from_groups(**{k: v[i] for k, v in groups.items()})
+        rtol = 1e-9
+        while True:
+            start = time.perf_counter()
+            V = time_stepping_velocity(swimmer, MODEL, strategy="transient", rtol=rtol)
+            seconds = time.perf_counter() - start
+            error = abs(V - V_exact[i]) / abs(V_exact[i])
+            if error <= MATCHED or rtol <= 1e-12:
+                break
+            rtol /= 10
+        rows.append(dict(index=int(i), rtol=rtol, seconds=seconds, error=error))
+    return rows
+
+
+# --------------------------------------------------------------------------- main
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smaller point counts")
+    parser.add_argument("--memory-demo", type=int, metavar="POINTS", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.memory_demo:
+        print(json.dumps(memory_demo(args.memory_demo)))
+        return
+
+    n_fh, n_spectral, n_base, n_sweep, repeats = (
+        (10**5, 10**3, 3, 10**6, 2) if args.quick else (10**6, 10**4, 10, 10**7, 3)
+    )
+    print(f"twosphere benchmark ({'quick' if args.quick else 'full'}): model {MODEL}, one core "
+          f"(BLAS threads = 1), numpy {np.__version__}, {platform.processor() or platform.machine()}")
+    print(f"timings: best of {repeats} vectorized solve() calls; baseline: one call per point\n")
+
+    fh_groups = random_groups(n_fh, seed=0)
+    sp_groups = random_groups(n_spectral, seed=1)
+    fh_swimmer = Swimmer.from_groups(**fh_groups)
+    sp_swimmer = Swimmer.from_groups(**sp_groups)
+
+    t_fh, _ = best_of(repeats, lambda: solve(fh_swimmer, MODEL, "first-harmonic"))
+    t_ex, exact = best_of(repeats, lambda: solve(sp_swimmer, MODEL, "exact"))
+    t_hb, harm = best_of(repeats, lambda: solve(sp_swimmer, MODEL, "harmonics", harmonics=8))
+    V_exact = exact.V
+    # accuracy of the approximations, on the exact run's points
+    fh_on_sp = solve(sp_swimmer, MODEL, "first-harmonic").V
+    base = baseline(sp_groups, V_exact, exact.U1c, n_base)
+    t_base = sum(r["seconds"] for r in base) / len(base)
+    peak_main = peak_rss_bytes()
+    demo = run_memory_demo(n_sweep)
+
+    def err(V):
+        e = relative_error(V, V_exact)
+        return f"{np.median(e):.1e} / {np.max(e):.1e}"
+
+    rows = [
+        ("first-harmonic", n_fh, t_fh, err(fh_on_sp)),
+        ("harmonics N=8", n_spectral, t_hb, err(harm.V)),
+        ("exact", n_spectral, t_ex, "(reference)"),
+        ("solve_ivp transient", len(base), t_base * len(base),
+         f"{np.median([r['error'] for r in base]):.1e} / {max(r['error'] for r in base):.1e}"),
+        (f"first-harmonic sweep", demo["points"], demo["seconds"], "(chunks.evaluate)"),
+    ]
+    header = (f"{'method':<22}{'points':>12}{'seconds':>10}{'points/s':>12}"
+              f"{'x baseline':>12}   rel. error vs exact (median / max)")
+    print(header)
+    print("-" * len(header))
+    base_rate = len(base) / (t_base * len(base))
+    for name, points, seconds, error in rows:
+        rate = points / seconds
+        print(f"{name:<22}{points:>12,}{seconds:>10.3f}{rate:>12.3g}{rate / base_rate:>12.3g}"
+              f"   {error}")
+    print()
+    print("baseline per point (rtol tightened until |V/V_exact - 1| <= 1e-8):")
+    for r in base:
+        g = {k: v[r["index"]] for k, v in sp_groups.items()}
+        print(f"  point {r['index']:>5}: xi={g['xi']:.3f} delta={g['delta']:.3f} "
+              f"eps={g['eps']:.3f} R={g['R']:.3g}  rtol={r['rtol']:.0e}  "
+              f"{r['seconds']:.3f} s  rel. error {r['error']:.1e}")
+    matched = all(r["error"] <= MATCHED for r in base)
+    print(f"  matched accuracy (all <= 1e-8): {'yes' if matched else 'NO'}")
+    print()
+    estimate = exact.error_estimate / np.abs(V_exact)
+    print(f"exact: error estimate |V(K) - V(K/2)| / |V|, median {np.median(estimate):.1e}, "
+          f"max {np.max(estimate):.1e}")
+    print(f"peak memory: benchmark process {peak_main / GiB:.2f} GiB; "
+          f"{demo['points']:.0e}-point first-harmonic sweep through chunks.evaluate "
+          f"({demo['chunks']} chunks of {demo['chunk_size']}) {demo['peak_rss'] / GiB:.3f} GiB "
+          f"peak RSS ({'< 1 GiB' if demo['peak_rss'] < GiB else 'OVER 1 GiB'}; "
+          f"{demo['rss_before'] / GiB:.3f} GiB before the sweep)")
+
+
+if __name__ == "__main__":
+    main()
