@@ -21,6 +21,7 @@ import pandas as pd
 from . import __version__
 from . import cases as case_files
 from .cases import CaseError
+from .chunks import DaskNotInstalled
 from .output import OutputError, format_rows, staged_output, terminate_as_interrupt
 from .params import MODELS
 from .solvers import METHODS
@@ -60,7 +61,7 @@ class TwosphereGroup(click.Group):
         except KeyboardInterrupt:
             click.echo("twosphere: interrupted; earlier outputs are unchanged", err=True)
             ctx.exit(130)
-        except (CaseError, OutputError, ValueError) as error:
+        except (CaseError, OutputError, ValueError, DaskNotInstalled) as error:
             raise UserError(str(error)) from None
         except Exception as error:  # a computation failed: one line, no traceback
             if os.environ.get("TWOSPHERE_DEBUG"):
@@ -235,19 +236,28 @@ class Run:
                             "narrow the ranges or pass --force")
 
     def evaluator(self):
-        """A chunked (optionally parallel) evaluator for velocity tables."""
-        return None  # TODO(chunks): wire the chunked engine
+        """Velocity-table evaluation in chunks (bounded memory, a progress bar on a
+        terminal), over ``--jobs`` local processes or a Dask ``--scheduler``."""
+        from . import chunks
+        from .studies.sweeps import velocity_columns
 
-    def progress_factory(self):
-        if self.options.get("quiet") or not sys.stderr.isatty():
-            return None
+        jobs, scheduler = self.options.get("jobs", 1), self.options.get("scheduler")
+        show = not self.options.get("quiet") and sys.stderr.isatty()
 
-        def factory(total: int, label: str):
-            bar = click.progressbar(length=total, label=label, file=sys.stderr)
-            bar.__enter__()
-            return bar
+        def evaluate(*, model, method, harmonics, **points):
+            size = int(np.size(next(iter(points.values()))))
+            options = {"model": model, "method": method, "harmonics": harmonics}
+            chunk_size = chunks.default_chunk_size(method, harmonics)
+            if not show or size <= chunk_size:
+                return chunks.evaluate(velocity_columns, points, options=options,
+                                       chunk_size=chunk_size, jobs=jobs, scheduler=scheduler)
+            with click.progressbar(length=size, label=f"{model} {method}",
+                                   file=sys.stderr) as bar:
+                return chunks.evaluate(velocity_columns, points, options=options,
+                                       chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
+                                       progress=bar.update)
 
-        return factory
+        return evaluate
 
     def compute(self, study: Callable[[], pd.DataFrame]) -> pd.DataFrame:
         """Run ``study``, or reuse its table when :data:`STUDY_CACHE` is on and an identical

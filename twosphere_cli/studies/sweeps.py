@@ -19,6 +19,7 @@ from .optimize import maximize_over_R
 __all__ = [
     "GROUPS",
     "combine",
+    "velocity_columns",
     "velocity_table",
     "peak_table",
     "optimum_table",
@@ -45,7 +46,11 @@ def combine(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: g.ravel() for k, g in zip(arrays, grids)}
 
 
-def _direct(*, model, method, harmonics, **groups) -> dict:
+def velocity_columns(*, model, method, harmonics, **groups) -> dict:
+    """``V``, ``error_estimate`` and (first-harmonic) the scaling columns at flat points.
+
+    Module-level and picklable: the unit of work of a chunked or parallel evaluation.
+    """
     result = solve(Swimmer.from_groups(**groups), model, method, harmonics=harmonics)
     out = {"V": result.V, "error_estimate": result.error_estimate}
     if result.scaling is not None:
@@ -77,7 +82,7 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         error_estimate``, the first-harmonic scaling columns, and ``note`` (why a value is
         missing or should not be trusted; empty when fine).
     """
-    evaluate = evaluate or _direct
+    evaluate = evaluate or velocity_columns
     frames = []
     for model, method in itertools.product(models, methods):
         values = evaluate(model=model, method=method, harmonics=harmonics, **points)
