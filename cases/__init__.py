@@ -1,1 +1,1 @@
-"""The case files of twosphere reproduce (shipped inside the package as twosphere_cli.cases)."""
+"""The case files of twosphere reproduce (shipped inside the package as twosphere_cli.paper_cases)."""

@@ -1,6 +1,6 @@
 """``twosphere reproduce``: run every case file, then report every published number.
 
-The case files (``cases/*.toml`` in the repository, ``twosphere_cli.cases`` once installed)
+The case files (``cases/*.toml`` in the repository, ``twosphere_cli.paper_cases`` once installed)
 each name their subcommand; each is run exactly as ``twosphere COMMAND CASE --out DIR``
 would run it, so a figure is always regenerated from its case file.  Studies shared by
 several figures (e.g. Figs. 8-10) are computed once.
@@ -26,7 +26,7 @@ __all__ = ["case_directory", "case_paths", "reproduce"]
 def case_directory():
     """The shipped case files (installed package), else the repository's ``cases/``."""
     try:
-        directory = resources.files("twosphere_cli.cases")
+        directory = resources.files("twosphere_cli.paper_cases")
         if any(entry.name.endswith(".toml") for entry in directory.iterdir()):
             return directory
     except (ModuleNotFoundError, TypeError):  # a source tree, or an editable install
