@@ -118,6 +118,8 @@ def staged_output(directory) -> Iterator[StagedOutput]:
 
 #: Result columns that may be NaN only on a row whose ``note`` says why.
 RESULT_COLUMNS = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2")
+#: Results of a peak table, but only first-harmonic extras in a table of ``V``.
+SCALING_COLUMNS = ("R_x", "V_x")
 
 
 def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
@@ -130,6 +132,10 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
     for column in RESULT_COLUMNS:
         if column in table:
             silent = table[column].isna() & (notes == "")
+            if column in SCALING_COLUMNS and "V" in table and "method" in table:
+                # beside V, R_x and V_x are the first-harmonic scaling form (Eq. 4.6):
+                # they do not apply to exact or harmonics rows
+                silent &= table["method"] == "first-harmonic"
             if silent.any():
                 raise RuntimeError(f"{name}: {int(silent.sum())} NaN value(s) of {column} "
                                    "without a note; refusing to write them")
