@@ -72,6 +72,7 @@ class StagedOutput:
         os.close(handle)
         temporary = pathlib.Path(temporary)
         self._staged.append((temporary, final))
+        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
         writer(temporary)
         return final
 
@@ -102,6 +103,12 @@ class StagedOutput:
             except FileNotFoundError:
                 pass
         self._staged.clear()
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 @contextmanager
