@@ -78,6 +78,7 @@ __all__ = [
     "resolve_values",
     "parse_flag_value",
     "dump_case",
+    "points_in",
     "MAX_POINTS",
 ]
 
@@ -190,6 +191,30 @@ def values_of(spec) -> np.ndarray:
             return np.geomspace(spec["start"], spec["stop"], spec["num"])
         return np.linspace(spec["start"], spec["stop"], spec["num"])
     return np.asarray(spec, dtype=float)
+
+
+def spec_size(spec) -> int:
+    """How many numbers a validated value spec stands for, without making them."""
+    if isinstance(spec, dict):
+        return int(spec["num"])
+    return len(spec) if isinstance(spec, list) else 1
+
+
+def points_in(case: dict) -> tuple[int, str]:
+    """The size of the outer product of every numeric value in ``case`` (no arrays made),
+    and which keys hold more than one value (``"fluid.R (121)"``)."""
+    total, keys = 1, []
+    for section, kinds in SCHEMA.items():
+        if isinstance(kinds, dict):
+            for key, value in case.get(section, {}).items():
+                if kinds.get(key) is NUMBER:
+                    size = spec_size(value)
+                    if section == "power" and key == "S_a" and case["power"].get("grid") is False:
+                        size = 1  # --pairs: S_a goes along with R_a
+                    total *= size
+                    if size > 1:
+                        keys.append(f"{section}.{key} ({size:,})")
+    return total, ", ".join(keys)
 
 
 def parse_flag_value(flag: str, text: str):

@@ -200,6 +200,8 @@ class Run:
         case["output"].setdefault("figure_formats", ["png"])
         case["twosphere_version"] = __version__
         self.case = case_files.parse_case(case, path or "flags")
+        # before any array is made: a range of 10^9 points must not exhaust the memory
+        self.check_size(*case_files.points_in(self.case))
         self.solver = self.case.get("solver", {})
         self.models = self.solver.get("model", ["oseen-dipole"])
         self.methods = self.solver.get("method", ["first-harmonic"])
@@ -215,10 +217,10 @@ class Run:
                                 "in the case file")
         return values
 
-    def check_size(self, points: int) -> None:
+    def check_size(self, points: int, keys: str = "") -> None:
         if points > case_files.MAX_POINTS and not self.options.get("force"):
-            raise CaseError(f"{points:,} points is more than {case_files.MAX_POINTS:,}; "
-                            "narrow the ranges or pass --force")
+            raise CaseError(f"{points:,} points{' from ' + keys if keys else ''} is more than "
+                            f"{case_files.MAX_POINTS:,}; narrow the ranges or pass --force")
 
     def evaluator(self):
         """A chunked (optionally parallel) evaluator for velocity tables."""
