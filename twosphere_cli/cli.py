@@ -200,6 +200,10 @@ class Run:
         case["output"].setdefault("figure_formats", ["png"])
         case["twosphere_version"] = __version__
         self.case = case_files.parse_case(case, path or "flags")
+        name = self.case["output"]["name"]
+        if not name or name in (".", "..") or "/" in name or os.sep in name:
+            raise CaseError(f"output.name = {name!r} (--name) must be a plain file name; "
+                            "give the directory with --out")
         # before any array is made: a range of 10^9 points must not exhaust the memory
         self.check_size(*case_files.points_in(self.case))
         self.solver = self.case.get("solver", {})
