@@ -390,7 +390,7 @@ def sweep_command(options):
     Examples:
       twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
           --curve exact --curve first-harmonic --curve asymptotic --curve hubert
-      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:2.5:50 \\
+      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
           --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
     """
     extra: dict = {}
