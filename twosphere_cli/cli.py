@@ -174,6 +174,32 @@ def _flag_overrides(options: dict) -> dict:
     return overrides
 
 
+#: (section, keys, their alternatives): a value given on a higher level (file over
+#: defaults, flag over file) replaces the lower level's alternatives to it, e.g. ``--eps``
+#: replaces a file's ``stroke`` and ``--eta --rho --omega`` replace a default ``R`` range.
+ALTERNATIVES = [
+    ("swimmer", ("eps",), ("f", "stroke")),
+    ("swimmer", ("f",), ("eps", "stroke")),
+    ("swimmer", ("stroke",), ("eps", "f")),
+    ("swimmer", case_files.GROUP_KEYS, case_files.UNIT_KEYS),
+    ("swimmer", case_files.UNIT_KEYS, case_files.GROUP_KEYS),
+    ("fluid", ("R",), ("eta", "rho", "omega")),
+    ("fluid", ("eta", "rho", "omega"), ("R",)),
+]
+
+
+def _without_alternatives(lower: dict, higher: dict) -> dict:
+    """``lower`` without the keys that ``higher`` replaces by giving an alternative."""
+    lower = case_files.merge({}, lower)
+    for section, keys, alternatives in ALTERNATIVES:
+        given = higher.get(section, {})
+        if isinstance(given, dict) and any(k in given for k in keys):
+            for key in alternatives:
+                if key not in given and isinstance(lower.get(section), dict):
+                    lower[section].pop(key, None)
+    return lower
+
+
 # ----------------------------------------------------------------------------- the run
 
 
@@ -188,8 +214,9 @@ class Run:
         if path and base.get("command") and case_files_command(base["command"]) != command:
             raise CaseError(f"{path}: command = {base['command']!r} but this is "
                             f"'twosphere {command}'")
-        case = case_files.merge(defaults, base)
-        case = case_files.merge(case, _flag_overrides(options))
+        flags = _flag_overrides(options)
+        case = case_files.merge(_without_alternatives(defaults, base), base)
+        case = case_files.merge(_without_alternatives(case, flags), flags)
         case = case_files.merge(case, extra or {})
         case["command"] = command
         _fill_defaults(case)
