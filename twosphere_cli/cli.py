@@ -276,15 +276,22 @@ class Run:
     def write(self, table: pd.DataFrame, figures: list[tuple[str, Any]] = (),
               extra_files: dict[str, str] | None = None, stdout_table=None) -> list[pathlib.Path]:
         name = self.output["name"]
-        with terminate_as_interrupt(), staged_output(self.output["dir"]) as out:
-            out.write_csv(f"{name}.csv", table)
-            for suffix, figure in figures if self.output.get("figure", True) else ():
-                for fmt in self.output.get("figure_formats", ["png"]):
-                    out.write_figure(f"{name}{suffix}.{fmt}", figure)
-            for filename, text in (extra_files or {}).items():
-                out.write_text(filename, text)
-            out.write_text(f"{name}.case.toml", case_files.dump_case(self.case))
-            paths = [final for _, final in out._staged]
+        try:
+            with terminate_as_interrupt(), staged_output(self.output["dir"]) as out:
+                out.write_csv(f"{name}.csv", table)
+                for suffix, figure in figures if self.output.get("figure", True) else ():
+                    for fmt in self.output.get("figure_formats", ["png"]):
+                        out.write_figure(f"{name}{suffix}.{fmt}", figure)
+                for filename, text in (extra_files or {}).items():
+                    out.write_text(filename, text)
+                out.write_text(f"{name}.case.toml", case_files.dump_case(self.case))
+                paths = [final for _, final in out._staged]
+        finally:  # pyplot keeps every figure open until closed
+            import matplotlib.pyplot as plt
+
+            for _, figure in figures:
+                if figure is not None:
+                    plt.close(figure)
         self.echo(stdout_table if stdout_table is not None else table)
         if not self.options.get("quiet"):
             click.echo(f"wrote {', '.join(str(p) for p in paths)}", err=True)
