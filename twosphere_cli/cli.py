@@ -280,6 +280,8 @@ class Run:
             with terminate_as_interrupt(), staged_output(self.output["dir"]) as out:
                 out.write_csv(f"{name}.csv", table)
                 for suffix, figure in figures if self.output.get("figure", True) else ():
+                    if figure is None:  # nothing to draw (e.g. V(R) of several swimmers)
+                        continue
                     for fmt in self.output.get("figure_formats", ["png"]):
                         out.write_figure(f"{name}{suffix}.{fmt}", figure)
                 for filename, text in (extra_files or {}).items():
