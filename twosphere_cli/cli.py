@@ -654,14 +654,16 @@ def power_command(options):
             extra.setdefault("power", {})[key] = options[key]
     if options.get("grid") is not None:
         extra.setdefault("power", {})["grid"] = options["grid"]
-    defaults = {"swimmer": {"xi": 0.5, "delta": 3.5, "eps": 2.0}}
-    run = Run("power", options, {} if options.get("case") else defaults, extra)
+    defaults = {"solver": {"method": ["first-harmonic", "exact"]}}
+    if not options.get("case"):
+        defaults["swimmer"] = {"xi": 0.5, "delta": 3.5, "eps": 2.0}
+    run = Run("power", options, defaults, extra)
     values = run.groups(required=("xi", "delta", "eps"))
     for key in ("xi", "delta", "eps"):
         if np.ndim(values[key]):
             raise CaseError(f"power takes a single {key}")
     swimmer = {k: float(values[k]) for k in ("xi", "delta", "eps")}
-    methods = run.solver.get("method", ["first-harmonic", "exact"])
+    methods = run.solver["method"]
     if options.get("table1"):
         from importlib import resources
         import tomllib
