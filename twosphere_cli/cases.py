@@ -383,6 +383,17 @@ def resolve_values(case: dict, defaults: dict[str, Any]) -> dict[str, np.ndarray
         for name, arr in dict(rho_a=rho_a, rho_b=rho_b).items():
             if np.any(arr < 0):
                 raise CaseError(f"{name} must be >= 0")
+        if "f" in swimmer:  # checked here, in the user's units, not later as eps
+            f = values_of(swimmer["f"])
+            if np.any(f < 0):
+                raise CaseError(f"f = {f.min():g} is not allowed; f must be >= 0")
+            # lists combine as an outer product, so the worst combination is evaluated
+            f_max, d_min, b_max = f.max(), d.min(), b.max()
+            if f_max > d_min - a - b_max + 1e-12 * d_min:
+                raise CaseError(f"the spheres overlap: f = {f_max:g} > d - a - b = "
+                                f"{d_min - a - b_max:g} (a = {float(a):g}, b = {b_max:g}, "
+                                f"d = {d_min:g}); the stroke amplitude must satisfy "
+                                "f <= d - a - b")
         out.update(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta,
                    sigma_a=rho_a / rho, sigma_b=rho_b / rho)
         out["eps"] = values_of(swimmer["f"]) / a if "f" in swimmer else None
