@@ -244,8 +244,9 @@ class Run:
         for key in required:
             if values.get(key) is None:
                 flag = "--" + key.replace("_", "-")
-                raise CaseError(f"missing {key}: give {flag} or swimmer.{key} / fluid.{key} "
-                                "in the case file")
+                section = "fluid" if key == "R" else "swimmer"
+                raise CaseError(f"missing {key}: give {flag} or {section}.{key} in the case "
+                                "file")
         return values
 
     def check_size(self, points: int, keys: str = "") -> None:
