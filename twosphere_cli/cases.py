@@ -88,6 +88,7 @@ __all__ = [
     "resolve_values",
     "parse_flag_value",
     "dump_case",
+    "points_in",
     "MAX_POINTS",
 ]
 
@@ -201,6 +202,30 @@ def values_of(spec) -> np.ndarray:
             return np.geomspace(spec["start"], spec["stop"], spec["num"])
         return np.linspace(spec["start"], spec["stop"], spec["num"])
     return np.asarray(spec, dtype=float)
+
+
+def spec_size(spec) -> int:
+    """How many numbers a validated value spec stands for, without making them."""
+    if isinstance(spec, dict):
+        return int(spec["num"])
+    return len(spec) if isinstance(spec, list) else 1
+
+
+def points_in(case: dict) -> tuple[int, str]:
+    """The size of the outer product of every numeric value in ``case`` (no arrays made),
+    and which keys hold more than one value (``"fluid.R (121)"``)."""
+    total, keys = 1, []
+    for section, kinds in SCHEMA.items():
+        if isinstance(kinds, dict):
+            for key, value in case.get(section, {}).items():
+                if kinds.get(key) is NUMBER:
+                    size = spec_size(value)
+                    if section == "power" and key == "S_a" and case["power"].get("grid") is False:
+                        size = 1  # --pairs: S_a goes along with R_a
+                    total *= size
+                    if size > 1:
+                        keys.append(f"{section}.{key} ({size:,})")
+    return total, ", ".join(keys)
 
 
 def parse_flag_value(flag: str, text: str):
@@ -369,6 +394,17 @@ def resolve_values(case: dict, defaults: dict[str, Any]) -> dict[str, np.ndarray
         for name, arr in dict(rho_a=rho_a, rho_b=rho_b).items():
             if np.any(arr < 0):
                 raise CaseError(f"{name} must be >= 0")
+        if "f" in swimmer:  # checked here, in the user's units, not later as eps
+            f = values_of(swimmer["f"])
+            if np.any(f < 0):
+                raise CaseError(f"f = {f.min():g} is not allowed; f must be >= 0")
+            # lists combine as an outer product, so the worst combination is evaluated
+            f_max, d_min, b_max = f.max(), d.min(), b.max()
+            if f_max > d_min - a - b_max + 1e-12 * d_min:
+                raise CaseError(f"the spheres overlap: f = {f_max:g} > d - a - b = "
+                                f"{d_min - a - b_max:g} (a = {float(a):g}, b = {b_max:g}, "
+                                f"d = {d_min:g}); the stroke amplitude must satisfy "
+                                "f <= d - a - b")
         out.update(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta,
                    sigma_a=rho_a / rho, sigma_b=rho_b / rho)
         out["eps"] = values_of(swimmer["f"]) / a if "f" in swimmer else None

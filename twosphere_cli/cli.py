@@ -186,6 +186,32 @@ def _flag_overrides(options: dict) -> dict:
     return overrides
 
 
+#: (section, keys, their alternatives): a value given on a higher level (file over
+#: defaults, flag over file) replaces the lower level's alternatives to it, e.g. ``--eps``
+#: replaces a file's ``stroke`` and ``--eta --rho --omega`` replace a default ``R`` range.
+ALTERNATIVES = [
+    ("swimmer", ("eps",), ("f", "stroke")),
+    ("swimmer", ("f",), ("eps", "stroke")),
+    ("swimmer", ("stroke",), ("eps", "f")),
+    ("swimmer", case_files.GROUP_KEYS, case_files.UNIT_KEYS),
+    ("swimmer", case_files.UNIT_KEYS, case_files.GROUP_KEYS),
+    ("fluid", ("R",), ("eta", "rho", "omega")),
+    ("fluid", ("eta", "rho", "omega"), ("R",)),
+]
+
+
+def _without_alternatives(lower: dict, higher: dict) -> dict:
+    """``lower`` without the keys that ``higher`` replaces by giving an alternative."""
+    lower = case_files.merge({}, lower)
+    for section, keys, alternatives in ALTERNATIVES:
+        given = higher.get(section, {})
+        if isinstance(given, dict) and any(k in given for k in keys):
+            for key in alternatives:
+                if key not in given and isinstance(lower.get(section), dict):
+                    lower[section].pop(key, None)
+    return lower
+
+
 # ----------------------------------------------------------------------------- the run
 
 #: Study tables by computation, while ``twosphere reproduce`` runs (None: no caching).
@@ -203,8 +229,9 @@ class Run:
         if path and base.get("command") and case_files_command(base["command"]) != command:
             raise CaseError(f"{path}: command = {base['command']!r} but this is "
                             f"'twosphere {command}'")
-        case = case_files.merge(defaults, base)
-        case = case_files.merge(case, _flag_overrides(options))
+        flags = _flag_overrides(options)
+        case = case_files.merge(_without_alternatives(defaults, base), base)
+        case = case_files.merge(_without_alternatives(case, flags), flags)
         case = case_files.merge(case, extra or {})
         case["command"] = command
         _fill_defaults(case)
@@ -215,6 +242,12 @@ class Run:
         case["output"].setdefault("figure_formats", ["png"])
         case["twosphere_version"] = __version__
         self.case = case_files.parse_case(case, path or "flags")
+        name = self.case["output"]["name"]
+        if not name or name in (".", "..") or "/" in name or os.sep in name:
+            raise CaseError(f"output.name = {name!r} (--name) must be a plain file name; "
+                            "give the directory with --out")
+        # before any array is made: a range of 10^9 points must not exhaust the memory
+        self.check_size(*case_files.points_in(self.case))
         self.solver = self.case.get("solver", {})
         self.models = self.solver.get("model", ["oseen-dipole"])
         self.methods = self.solver.get("method", ["first-harmonic"])
@@ -226,14 +259,15 @@ class Run:
         for key in required:
             if values.get(key) is None:
                 flag = "--" + key.replace("_", "-")
-                raise CaseError(f"missing {key}: give {flag} or swimmer.{key} / fluid.{key} "
-                                "in the case file")
+                section = "fluid" if key == "R" else "swimmer"
+                raise CaseError(f"missing {key}: give {flag} or {section}.{key} in the case "
+                                "file")
         return values
 
-    def check_size(self, points: int) -> None:
+    def check_size(self, points: int, keys: str = "") -> None:
         if points > case_files.MAX_POINTS and not self.options.get("force"):
-            raise CaseError(f"{points:,} points is more than {case_files.MAX_POINTS:,}; "
-                            "narrow the ranges or pass --force")
+            raise CaseError(f"{points:,} points{' from ' + keys if keys else ''} is more than "
+                            f"{case_files.MAX_POINTS:,}; narrow the ranges or pass --force")
 
     def evaluator(self):
         """Velocity-table evaluation in chunks (bounded memory, a progress bar on a
@@ -291,15 +325,24 @@ class Run:
     def write(self, table: pd.DataFrame, figures: list[tuple[str, Any]] = (),
               extra_files: dict[str, str] | None = None, stdout_table=None) -> list[pathlib.Path]:
         name = self.output["name"]
-        with terminate_as_interrupt(), staged_output(self.output["dir"]) as out:
-            out.write_csv(f"{name}.csv", table)
-            for suffix, figure in figures if self.output.get("figure", True) else ():
-                for fmt in self.output.get("figure_formats", ["png"]):
-                    out.write_figure(f"{name}{suffix}.{fmt}", figure)
-            for filename, text in (extra_files or {}).items():
-                out.write_text(filename, text)
-            out.write_text(f"{name}.case.toml", case_files.dump_case(self.case))
-            paths = [final for _, final in out._staged]
+        try:
+            with terminate_as_interrupt(), staged_output(self.output["dir"]) as out:
+                out.write_csv(f"{name}.csv", table)
+                for suffix, figure in figures if self.output.get("figure", True) else ():
+                    if figure is None:  # nothing to draw (e.g. V(R) of several swimmers)
+                        continue
+                    for fmt in self.output.get("figure_formats", ["png"]):
+                        out.write_figure(f"{name}{suffix}.{fmt}", figure)
+                for filename, text in (extra_files or {}).items():
+                    out.write_text(filename, text)
+                out.write_text(f"{name}.case.toml", case_files.dump_case(self.case))
+                paths = [final for _, final in out._staged]
+        finally:  # pyplot keeps every figure open until closed
+            import matplotlib.pyplot as plt
+
+            for _, figure in figures:
+                if figure is not None:
+                    plt.close(figure)
         self.echo(stdout_table if stdout_table is not None else table)
         if not self.options.get("quiet"):
             click.echo(f"wrote {', '.join(str(p) for p in paths)}", err=True)
@@ -433,7 +476,7 @@ def sweep_command(options):
     Examples:
       twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
           --curve exact --curve first-harmonic --curve asymptotic --curve hubert
-      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:2.5:50 \\
+      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
           --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
     """
     extra: dict = {}
@@ -689,14 +732,16 @@ def power_command(options):
         extra.setdefault("power", {})["grid"] = options["grid"]
     if options.get("table1"):
         extra.setdefault("power", {})["table1"] = True
-    defaults = {"swimmer": {"xi": 0.5, "delta": 3.5, "eps": 2.0}}
-    run = Run("power", options, {} if options.get("case") else defaults, extra)
+    defaults = {"solver": {"method": ["first-harmonic", "exact"]}}
+    if not options.get("case"):
+        defaults["swimmer"] = {"xi": 0.5, "delta": 3.5, "eps": 2.0}
+    run = Run("power", options, defaults, extra)
     values = run.groups(required=("xi", "delta", "eps"))
     for key in ("xi", "delta", "eps"):
         if np.ndim(values[key]):
             raise CaseError(f"power takes a single {key}")
     swimmer = {k: float(values[k]) for k in ("xi", "delta", "eps")}
-    methods = run.solver.get("method", ["first-harmonic", "exact"])
+    methods = run.solver["method"]
     settings = run.case.get("power", {})
     if settings.get("table1"):
         from importlib import resources
