@@ -144,6 +144,9 @@ BAD_INPUTS = [
                               "--rho", 1, "--omega", 1, "--rho-b", -2], ["rho_b", ">= 0"]),
     ("negative-rho", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1,
                             "--rho", -1, "--omega", 1], ["rho", "> 0"]),
+    ("units-without-densities", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1,
+                                       "--rho", 1, "--omega", 1, "--rho-a", 1],
+     ["swimmer.rho_b", "--rho-b"]),
     ("negative-f", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", -1, "--eta", 1,
                           "--rho", 1, "--omega", 1], ["f = -1", ">= 0"]),
     ("negative-sigma", None, [*GOOD, "--sigma-a", -1], ["sigma_a = -1", ">= 0"]),
@@ -534,10 +537,6 @@ def test_extreme_parameters_through_the_cli(tmp_path, monkeypatch):
             assert np.allclose(table["V"], 0.0, atol=1e-15)
 
 
-@pytest.mark.xfail(strict=True, reason="harmonic balance loses V to rounding where "
-                   "|V| << eps (xi >= 5, R >= 1e2): up to 28 % off exact at xi = 20, R = 1e4, "
-                   "while its error estimate claims convergence and no note is given "
-                   "(solvers/harmonic_balance.py, studies/sweeps.py: not the CLI's to fix)")
 def test_harmonics_at_large_xi_and_R_is_converged_or_noted(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = invoke(["velocity", "--xi", 20, "--delta", 22.5, "--eps", 0.5, "--R", "1e2,1e4",
@@ -545,9 +544,15 @@ def test_harmonics_at_large_xi_and_R_is_converged_or_noted(tmp_path, monkeypatch
                      "--format", "json"])
     rows = json.loads(result.stdout)
     exact = {r["R"]: r["V"] for r in rows if r["method"] == "exact"}
+    """Harmonic balance loses V to rounding where |V| << eps (xi >= 5, R >= 1e2: up to
+    28 % off exact at xi = 20, R = 1e4); its error estimate has a rounding floor so that
+    such a row is noted, and an un-noted row is right."""
     for row in rows:
         if row["method"] == "harmonics" and not row["note"]:
             assert row["V"] == pytest.approx(exact[row["R"]], rel=1e-4, abs=0)
+        if row["method"] == "harmonics":
+            error = abs(row["V"] - exact[row["R"]])
+            assert error <= row["error_estimate"], (row["R"], error, row["error_estimate"])
 
 
 def test_contact_and_zero_amplitude_are_finite():

@@ -405,6 +405,11 @@ def resolve_values(case: dict, defaults: dict[str, Any]) -> dict[str, np.ndarray
                                 f"{d_min - a - b_max:g} (a = {float(a):g}, b = {b_max:g}, "
                                 f"d = {d_min:g}); the stroke amplitude must satisfy "
                                 "f <= d - a - b")
+        densities_missing = [k for k in ("rho_a", "rho_b") if k not in swimmer]
+        if densities_missing:  # no silent massless spheres
+            raise CaseError("a swimmer in units needs the sphere densities: missing "
+                            + ", ".join("swimmer." + k for k in densities_missing)
+                            + " (--rho-a, --rho-b; 0 for massless spheres)")
         out.update(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta,
                    sigma_a=rho_a / rho, sigma_b=rho_b / rho)
         out["eps"] = values_of(swimmer["f"]) / a if "f" in swimmer else None

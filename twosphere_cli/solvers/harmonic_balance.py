@@ -72,7 +72,8 @@ def solve_harmonics(swimmer: Swimmer, model: str, *, harmonics: int = 8,
         Order ``N >= 1``.
     estimate_error : bool
         Also solve at order ``N - 1`` and report ``|V_N - V_{N-1}|`` as ``error_estimate``
-        (an upper bound for exponential convergence).
+        (an upper bound for exponential convergence), floored at the rounding error of the
+        mean, which grows like ``sqrt(N omega M_0 / Z_0)`` (large ``R`` and ``xi``).
     """
     order = int(harmonics)
     if order < 1 or order != harmonics:
@@ -86,6 +87,13 @@ def solve_harmonics(swimmer: Swimmer, model: str, *, harmonics: int = 8,
     if estimate_error and order > 1:
         lower = harmonic_balance_coefficients(friction, mass, drive, swimmer.omega, order - 1)
         error = np.abs(lower[..., order - 1].real / unit - V)
+        # Rounding floor: the mean u_0 is fixed by the friction row alone, against mass rows
+        # larger by s ~ N omega M_0/Z_0; where V is far below the oscillation (large R and
+        # xi) it is lost to rounding, which truncation cannot show.  Measured against exact
+        # (xi = 20, R = 1e2..1e4) the lost part grows like eps |u| sqrt(s).
+        stiffness = 1 + order * swimmer.omega * np.abs(mass.mean(-1)) / np.abs(friction.mean(-1))
+        amplitude = np.sum(np.abs(coefficients), axis=-1)
+        error = np.maximum(error, 4 * np.finfo(float).eps * amplitude * np.sqrt(stiffness))
     else:
         error = np.full(swimmer.shape, np.nan)
     # f = 0 gives a zero right-hand side and so exactly zero coefficients.

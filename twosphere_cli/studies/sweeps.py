@@ -52,7 +52,7 @@ def velocity_columns(*, model, method, harmonics, **groups) -> dict:
     Module-level and picklable: the unit of work of a chunked or parallel evaluation.
     """
     result = solve(Swimmer.from_groups(**groups), model, method, harmonics=harmonics)
-    out = {"V": result.V, "error_estimate": result.error_estimate}
+    out = {"V": result.V + 0.0, "error_estimate": result.error_estimate}  # + 0.0: no -0
     if result.scaling is not None:
         s = result.scaling
         out.update(A=s.A, B=s.B, C=s.C, R_x=s.R_x, V_x=s.V_x, half_width=s.half_width)
@@ -120,6 +120,8 @@ def _notes(table: pd.DataFrame) -> pd.Series:
         first_V, exact_V = V[rows["first-harmonic"]], V[rows["exact"]]
         with np.errstate(divide="ignore", invalid="ignore"):
             gap = np.abs(first_V - exact_V) / np.abs(exact_V)
+        # V at rounding level (zero stroke, the Stokes limit R -> 0) has no meaningful gap
+        gap[np.maximum(np.abs(first_V), np.abs(exact_V)) < 1e-14] = 0.0
         for j in np.flatnonzero(gap > APPROXIMATION_WARNING):
             text = f"V^(1) differs from exact by {100 * gap[j]:.0f} %"
             for i in (rows["first-harmonic"][j], rows["exact"][j]):
