@@ -25,15 +25,6 @@ POINT = ["--xi", "0.5", "--delta", "3.5", "--eps", "2", "--R", "3.117"]
 COMMON_KEYS = {"V", "xi", "delta", "eps", "R", "sigma_a", "sigma_b", "model", "method"}
 
 
-def feature(name: str):
-    """``pytest.importorskip(name)``, but only from this checkout: the editable install's
-    finder would otherwise fill a module missing here from another checkout."""
-    module = pytest.importorskip(name)
-    if not pathlib.Path(module.__file__).resolve().is_relative_to(ROOT):
-        pytest.skip(f"{name} is not in this checkout (found {module.__file__})")
-    return module
-
-
 @pytest.fixture(autouse=True)
 def in_tmp(tmp_path, monkeypatch):
     """Every test runs in its own directory (the default output dir is ./outputs)."""
@@ -151,7 +142,6 @@ def test_sweep_over_eps(in_tmp):
 
 
 def test_sweep_curves_asymptotic_and_hubert(in_tmp):
-    feature("twosphere_cli.studies.asymptotics")
     run("sweep-R", "--xi", 0.5, "--delta", 3.5, "--eps", 2, "--R", "0.1:10:5:log",
         "--curve", "exact", "--curve", "first-harmonic", "--curve", "asymptotic",
         "--curve", "hubert", "--out", "o", "-q")
@@ -180,7 +170,6 @@ def test_optimize_delta_range_writes_figures(in_tmp):
 
 
 def test_optimize_small_amplitude(in_tmp):
-    feature("twosphere_cli.studies.asymptotics")
     run("optimize", "--delta", "3:6:4", "--small-amplitude", "--out", "o", "-q")
     table = pd.read_csv(in_tmp / "o" / "optimize-xi.csv")
     assert len(table) == 4 and table["xi_x"].notna().all()
@@ -190,7 +179,6 @@ def test_optimize_small_amplitude(in_tmp):
 
 
 def test_expand(in_tmp):
-    feature("twosphere_cli.studies.expansion")
     result = run("expand", "--xi", 0.5, "--delta", 3.5, "--R", 2, "--eps", "0:1.5:7",
                  "--out", "o", "--format", "json")
     summary = json.loads(result.stdout)
@@ -227,7 +215,6 @@ def test_power_pairs(in_tmp):
 
 
 def test_jobs_give_the_same_csv(in_tmp):
-    feature("twosphere_cli.chunks")
     args = ["sweep-R", "--xi", 0.5, "--delta", 3.5, "--eps", 2, "--R", "0.1:10:40:log",
             "--method", "exact", "--no-figure", "-q"]
     run(*args, "--out", "one")

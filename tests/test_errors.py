@@ -36,15 +36,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 GOOD = ["--xi", "0.5", "--delta", "3.5", "--eps", "2", "--R", "1"]
 
 
-def feature(name: str):
-    """``pytest.importorskip(name)``, but only from this checkout: the editable install's
-    finder would otherwise fill a module missing here from another checkout."""
-    module = pytest.importorskip(name)
-    if not pathlib.Path(module.__file__).resolve().is_relative_to(ROOT):
-        pytest.skip(f"{name} is not in this checkout (found {module.__file__})")
-    return module
-
-
 def snapshot(directory: pathlib.Path) -> dict[str, bytes]:
     """Every file under ``directory`` (hidden ones too) with its bytes."""
     return {str(p.relative_to(directory)): p.read_bytes()
@@ -218,8 +209,6 @@ def test_bad_input(workdir, command, case_text, flags, needles):
 @pytest.mark.parametrize("command", ["velocity", "optimize", "power", "expand"])
 def test_bad_input_every_command(workdir, command):
     """The same checks are shared by every subcommand (one decorator, one resolver)."""
-    if command == "expand":
-        feature("twosphere_cli.studies.expansion")
     before = snapshot(workdir / "out")
     for flags, needle in ((["--xi", "nan"], "--xi"), (["--model", "x"], "'x'"),
                           (["--name", "../e"], "plain file name"),
