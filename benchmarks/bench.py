@@ -197,7 +197,7 @@ def main() -> None:
         ("exact", n_spectral, t_ex, "(reference)"),
         ("solve_ivp transient", len(base), t_base * len(base),
          f"{np.median([r['error'] for r in base]):.1e} / {max(r['error'] for r in base):.1e}"),
-        (f"first-harmonic sweep", demo["points"], demo["seconds"], "(chunks.evaluate)"),
+        ("first-harmonic sweep", demo["points"], demo["seconds"], "(chunks.evaluate)"),
     ]
     header = (f"{'method':<22}{'points':>12}{'seconds':>10}{'points/s':>12}"
               f"{'x baseline':>12}   rel. error vs exact (median / max)")

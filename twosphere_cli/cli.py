@@ -336,7 +336,7 @@ class Run:
                 for filename, text in (extra_files or {}).items():
                     out.write_text(filename, text)
                 out.write_text(f"{name}.case.toml", case_files.dump_case(self.case))
-                paths = [final for _, final in out._staged]
+                paths = out.paths
         finally:  # pyplot keeps every figure open until closed
             import matplotlib.pyplot as plt
 

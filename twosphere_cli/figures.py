@@ -50,10 +50,6 @@ LABELS = {
     "chi2": r"$\chi''(\omega)$",
 }
 
-MODEL_NAMES = {"oseen": "Oseen", "oseen-star": "Oseen*", "oseen-dipole": "Oseen-Dipole"}
-METHOD_NAMES = {"first-harmonic": r"$V^{(1)}$", "exact": "exact", "harmonics": "harmonics",
-                "asymptotic": "Eq. 6.1", "hubert": "Hubert (Eq. 6.1, bare densities)"}
-
 
 def label_of(key: str) -> str:
     return LABELS.get(key, key)

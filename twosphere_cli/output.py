@@ -87,6 +87,11 @@ class StagedOutput:
         fmt = name.rsplit(".", 1)[-1]
         return self.write(name, lambda p: figure.savefig(p, format=fmt, dpi=150))
 
+    @property
+    def paths(self) -> list[pathlib.Path]:
+        """The final paths of the files staged so far."""
+        return [final for _, final in self._staged]
+
     def commit(self) -> list[pathlib.Path]:
         """Move every staged file into place; returns the final paths."""
         finals = []

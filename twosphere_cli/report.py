@@ -9,12 +9,10 @@ where the paper is known to be inconsistent (SPEC section 5, or a finding of our
 
 from __future__ import annotations
 
-import dataclasses
 import decimal
 import re
 import tomllib
 from importlib import resources
-from typing import Callable
 
 import numpy as np
 import pandas as pd
