@@ -326,7 +326,8 @@ def velocity_chunk(*, model: str = "oseen-dipole", method: str = "first-harmonic
     -------
     dict
         ``V`` (Eq. 1.2) and ``error_estimate`` (NaN for ``first-harmonic``), one value per
-        point.
+        point; for ``first-harmonic`` also the scaling form ``A, B, C, R_x, V_x,
+        half_width`` (Eqs. 4.5-4.7).
     """
     from .params import Swimmer
     from .solvers import solve
@@ -342,4 +343,8 @@ def velocity_chunk(*, model: str = "oseen-dipole", method: str = "first-harmonic
             f"(sigma_a, sigma_b optional) nor the units {', '.join(UNIT_NAMES)}"
         )
     solution = solve(swimmer, model, method, harmonics=harmonics)
-    return {"V": solution.V, "error_estimate": solution.error_estimate}
+    out = {"V": solution.V + 0.0, "error_estimate": solution.error_estimate}  # + 0.0: no -0
+    if solution.scaling is not None:
+        s = solution.scaling
+        out.update(A=s.A, B=s.B, C=s.C, R_x=s.R_x, V_x=s.V_x, half_width=s.half_width)
+    return out

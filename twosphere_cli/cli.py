@@ -273,7 +273,6 @@ class Run:
         """Velocity-table evaluation in chunks (bounded memory, a progress bar on a
         terminal), over ``--jobs`` local processes or a Dask ``--scheduler``."""
         from . import chunks
-        from .studies.sweeps import velocity_columns
 
         jobs, scheduler = self.options.get("jobs", 1), self.options.get("scheduler")
         show = not self.options.get("quiet") and sys.stderr.isatty()
@@ -283,11 +282,11 @@ class Run:
             options = {"model": model, "method": method, "harmonics": harmonics}
             chunk_size = chunks.default_chunk_size(method, harmonics)
             if not show or size <= chunk_size:
-                return chunks.evaluate(velocity_columns, points, options=options,
+                return chunks.evaluate(chunks.velocity_chunk, points, options=options,
                                        chunk_size=chunk_size, jobs=jobs, scheduler=scheduler)
             with click.progressbar(length=size, label=f"{model} {method}",
                                    file=sys.stderr) as bar:
-                return chunks.evaluate(velocity_columns, points, options=options,
+                return chunks.evaluate(chunks.velocity_chunk, points, options=options,
                                        chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
                                        progress=bar.update)
 

@@ -12,14 +12,12 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from ..params import Swimmer
-from ..solvers import solve
+from ..chunks import velocity_chunk
 from .optimize import maximize_over_R
 
 __all__ = [
     "GROUPS",
     "combine",
-    "velocity_columns",
     "velocity_table",
     "peak_table",
     "optimum_table",
@@ -46,19 +44,6 @@ def combine(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: g.ravel() for k, g in zip(arrays, grids)}
 
 
-def velocity_columns(*, model, method, harmonics, **groups) -> dict:
-    """``V``, ``error_estimate`` and (first-harmonic) the scaling columns at flat points.
-
-    Module-level and picklable: the unit of work of a chunked or parallel evaluation.
-    """
-    result = solve(Swimmer.from_groups(**groups), model, method, harmonics=harmonics)
-    out = {"V": result.V + 0.0, "error_estimate": result.error_estimate}  # + 0.0: no -0
-    if result.scaling is not None:
-        s = result.scaling
-        out.update(A=s.A, B=s.B, C=s.C, R_x=s.R_x, V_x=s.V_x, half_width=s.half_width)
-    return out
-
-
 def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8,
                    evaluate: Optional[Evaluator] = None) -> pd.DataFrame:
     """``V`` at every point for every model and method (long format).
@@ -73,7 +58,8 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
     evaluate : callable, optional
         ``evaluate(model=, method=, harmonics=, **points) -> dict of arrays`` (``V``,
         ``error_estimate`` and, for first-harmonic, ``A, B, C, R_x, V_x, half_width``); the
-        CLI passes a chunked, optionally parallel evaluator.  Default: one direct call.
+        CLI passes a chunked, optionally parallel evaluator.  Default: one direct call of
+        :func:`twosphere_cli.chunks.velocity_chunk`, the same unit of work.
 
     Returns
     -------
@@ -82,7 +68,7 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         error_estimate``, the first-harmonic scaling columns, and ``note`` (why a value is
         missing or should not be trusted; empty when fine).
     """
-    evaluate = evaluate or velocity_columns
+    evaluate = evaluate or velocity_chunk
     frames = []
     for model, method in itertools.product(models, methods):
         values = evaluate(model=model, method=method, harmonics=harmonics, **points)
