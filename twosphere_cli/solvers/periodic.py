@@ -52,7 +52,9 @@ def periodic_velocity(friction, mass, drive, omega, modes: int):
     """
     samples = friction.shape[-1]
     w = np.asarray(omega)[..., None]
-    massless = np.all(mass <= 0, axis=-1, keepdims=True)
+    # No inertia (or so little that omega M/Z is below rounding, where Z/(omega M) would
+    # overflow): U = I/Z is the periodic solution to double precision.
+    massless = np.all(w * mass <= np.finfo(float).eps * friction, axis=-1, keepdims=True)
     mass_safe = np.where(massless, 1.0, mass)
     rate = friction / (w * mass_safe)
     force = drive / w
