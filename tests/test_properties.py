@@ -34,19 +34,26 @@ def test_exchanging_spheres_reverses_swimming(g, model, method):
 @given(groups(), MODELS, METHODS)
 def test_velocity_vanishes_like_eps_squared(g, model, method):
     """V = v2 eps^2 + v4 eps^4 + ...: V/eps^2 has a finite limit, approached like eps^2
-    (successive differences of V/eps^2 at eps, eps/2, eps/4 shrink by a factor 4)."""
-    eps = np.array([4e-2, 2e-2, 1e-2]) * (g["delta"] - 1 - g["xi"])
+    (successive differences of V/eps^2 at eps, eps/2, eps/4 shrink by a factor 4).
+
+    The factor 4 holds once v4 eps^2 dominates v6 eps^4; where v4 happens to be small the
+    largest strokes are not yet in that regime, so the check uses the smallest strokes whose
+    differences are still above the rounding floor."""
+    eps = 0.04 / 2.0 ** np.arange(5) * (g["delta"] - 1 - g["xi"])
     V = ts.velocity(**{**g, "eps": eps}, model=model, method=method, harmonics=8)
     ratio = V / eps**2
     assert np.all(np.isfinite(ratio))
-    coarse, fine = ratio[0] - ratio[1], ratio[1] - ratio[2]
-    if abs(fine) > 1e-7 * abs(ratio[2]) + 1e-13:  # above the rounding floor
+    differences = ratio[:-1] - ratio[1:]
+    above_floor = np.flatnonzero(np.abs(differences[1:]) > 1e-7 * abs(ratio[-1]) + 1e-13)
+    if above_floor.size:
+        i = above_floor[-1]  # the smallest strokes still above rounding
+        coarse, fine = differences[i], differences[i + 1]
         # Where the limit v2 itself vanishes (e.g. Z_1s = O(eps^3) at d = 3a/2 for b < a,
         # the smallest example hypothesis tries), V/eps^2 -> 0 and the differences shrink
         # faster than 4; require only that they shrink at least like eps^2.
-        amplitude = abs(ts.solution(**{**g, "eps": eps[2]}, model=model,
-                                    method=method).U1c) / eps[2]
-        degenerate = abs(ratio[2]) < 1e-6 * amplitude
+        amplitude = abs(ts.solution(**{**g, "eps": eps[i + 2]}, model=model,
+                                    method=method).U1c) / eps[i + 2]
+        degenerate = abs(ratio[i + 2]) < 1e-6 * amplitude
         assert 3.0 < coarse / fine and (degenerate or coarse / fine < 5.0), (coarse, fine)
 
 
