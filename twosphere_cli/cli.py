@@ -8,6 +8,7 @@ full case, runs one study, and writes CSV + figures + the resolved case into ``-
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import pathlib
@@ -22,7 +23,8 @@ from . import __version__
 from . import cases as case_files
 from .cases import CaseError
 from .chunks import DaskNotInstalled
-from .output import OutputError, format_rows, staged_output, terminate_as_interrupt
+from .output import (OutputError, check_file_name, format_rows, staged_output,
+                     terminate_as_interrupt)
 from .params import MODELS
 from .solvers import METHODS
 
@@ -242,16 +244,17 @@ class Run:
         case["output"].setdefault("figure_formats", ["png"])
         case["twosphere_version"] = __version__
         self.case = case_files.parse_case(case, path or "flags")
-        name = self.case["output"]["name"]
-        if not name or name in (".", "..") or "/" in name or os.sep in name:
-            raise CaseError(f"output.name = {name!r} (--name) must be a plain file name; "
-                            "give the directory with --out")
+        try:  # before the output directory is made
+            check_file_name(self.case["output"]["name"])
+        except OutputError:
+            raise CaseError(f"output.name = {self.case['output']['name']!r} (--name) must be a "
+                            "plain file name; give the directory with --out") from None
         # before any array is made: a range of 10^9 points must not exhaust the memory
         self.check_size(*case_files.points_in(self.case))
-        self.solver = self.case.get("solver", {})
-        self.models = self.solver.get("model", ["oseen-dipole"])
-        self.methods = self.solver.get("method", ["first-harmonic"])
-        self.harmonics = self.solver.get("harmonics", 8)
+        self.solver = self.case["solver"]  # defaults filled in by _fill_defaults
+        self.models = self.solver["model"]
+        self.methods = self.solver["method"]
+        self.harmonics = self.solver["harmonics"]
 
     # -- values
     def groups(self, required=("xi", "delta", "eps", "R")) -> dict[str, Any]:
@@ -281,14 +284,12 @@ class Run:
             size = int(np.size(next(iter(points.values()))))
             options = {"model": model, "method": method, "harmonics": harmonics}
             chunk_size = chunks.default_chunk_size(method, harmonics)
-            if not show or size <= chunk_size:
-                return chunks.evaluate(chunks.velocity_chunk, points, options=options,
-                                       chunk_size=chunk_size, jobs=jobs, scheduler=scheduler)
-            with click.progressbar(length=size, label=f"{model} {method}",
-                                   file=sys.stderr) as bar:
+            bar = (click.progressbar(length=size, label=f"{model} {method}", file=sys.stderr)
+                   if show and size > chunk_size else contextlib.nullcontext())
+            with bar:
                 return chunks.evaluate(chunks.velocity_chunk, points, options=options,
                                        chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
-                                       progress=bar.update)
+                                       progress=getattr(bar, "update", None))
 
         return evaluate
 
@@ -743,12 +744,9 @@ def power_command(options):
     methods = run.solver["method"]
     settings = run.case.get("power", {})
     if settings.get("table1"):
-        from importlib import resources
-        import tomllib
+        from .report import published_values
 
-        published = tomllib.loads(resources.files("twosphere_cli.data")
-                                  .joinpath("published-values.toml").read_text())["table1"]
-        table = power_study.table1(published["rows"])
+        table = power_study.table1(published_values()[1]["rows"])
         table["note"] = ""
         run.write(table, [], {f"{run.output['name']}.md": power_study.table1_markdown(table)})
         return

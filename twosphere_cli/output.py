@@ -26,6 +26,7 @@ __all__ = [
     "StagedOutput",
     "staged_output",
     "check_output_dir",
+    "check_file_name",
     "format_rows",
     "records",
     "terminate_as_interrupt",
@@ -51,6 +52,13 @@ def check_output_dir(path) -> pathlib.Path:
     return directory
 
 
+def check_file_name(name: str) -> str:
+    """``name`` if it is a plain file name (it cannot leave the output directory)."""
+    if not name or os.sep in name or (os.altsep and os.altsep in name) or name in (".", ".."):
+        raise OutputError(f"output name {name!r} must be a plain file name")
+    return name
+
+
 class StagedOutput:
     """Files staged in an output directory, committed together at the end of a run."""
 
@@ -60,9 +68,7 @@ class StagedOutput:
 
     def path(self, name: str) -> pathlib.Path:
         """The final path of ``name``, which must stay inside the output directory."""
-        if not name or os.sep in name or (os.altsep and os.altsep in name) or name in (".", ".."):
-            raise OutputError(f"output name {name!r} must be a plain file name")
-        return self.directory / name
+        return self.directory / check_file_name(name)
 
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
         """Stage ``name``: ``writer(temporary_path)`` writes the content."""
