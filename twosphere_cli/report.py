@@ -217,11 +217,7 @@ def reproduction_table() -> pd.DataFrame:
 
 def reproduction_markdown(report: pd.DataFrame) -> str:
     """The report as Markdown: summary line, the table, and the notes."""
-    counts = report["status"].value_counts()
-    summary = (f"{len(report)} published numbers: {counts.get('reproduced', 0)} reproduced, "
-               f"{counts.get('differs, see note', 0)} differ with a documented note, "
-               f"{counts.get('differs', 0)} differ without one.")
-    lines = ["# Published values against ours", "", summary, "",
+    lines = ["# Published values against ours", "", summary_line(report), "",
              "A value is *reproduced* when ours rounds to the printed digits.", "",
              "| id | where | quantity | model | published | ours | deviation | status | note |",
              "|---|---|---|---|---:|---:|---:|---|---|"]
@@ -235,4 +231,8 @@ def reproduction_markdown(report: pd.DataFrame) -> str:
 
 
 def summary_line(report: pd.DataFrame) -> str:
-    return reproduction_markdown(report).splitlines()[2]
+    """``N published numbers: ... reproduced, ... differ ...``."""
+    counts = report["status"].value_counts()
+    return (f"{len(report)} published numbers: {counts.get('reproduced', 0)} reproduced, "
+            f"{counts.get('differs, see note', 0)} differ with a documented note, "
+            f"{counts.get('differs', 0)} differ without one.")

@@ -69,7 +69,6 @@ def reproduce(out_dir, *, only: str | None = None, quiet: bool = False) -> int:
     failures = int((report["status"] == "differs").sum())
     if not quiet:
         click.echo(summary_line(report))
-    if not quiet:
         click.echo(f"reproduce: done in {time.perf_counter() - start:.1f} s, outputs in {out_dir}",
                    err=True)
     return failures
