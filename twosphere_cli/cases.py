@@ -74,6 +74,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from .errors import UserError
 from .params import MODELS
 from .solvers import METHODS
 
@@ -102,7 +103,7 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 MAX_POINTS = 20_000_000
 
 
-class CaseError(ValueError):
+class CaseError(UserError):
     """Invalid or inconsistent case input; the message names the key or flag."""
 
 

@@ -31,6 +31,8 @@ from typing import Any, Optional
 
 import numpy as np
 
+from .errors import UserError
+
 __all__ = [
     "evaluate",
     "velocity_chunk",
@@ -47,7 +49,7 @@ GROUP_NAMES = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
 UNIT_NAMES = ("a", "b", "d", "f", "eta", "rho", "rho_a", "rho_b", "omega")
 
 
-class DaskNotInstalled(ImportError):
+class DaskNotInstalled(UserError, ImportError):
     """A Dask scheduler was asked for but the optional extra is not installed."""
 
 

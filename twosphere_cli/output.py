@@ -21,6 +21,8 @@ from typing import Callable, Iterator
 import numpy as np
 import pandas as pd
 
+from .errors import UserError
+
 __all__ = [
     "OutputError",
     "StagedOutput",
@@ -33,7 +35,7 @@ __all__ = [
 ]
 
 
-class OutputError(OSError):
+class OutputError(UserError, OSError):
     """The output directory or a file in it cannot be written (a user error)."""
 
 
