@@ -40,15 +40,24 @@ def run(*args, code=0):
 
 
 def run_json(*args):
-    return json.loads(run(*args, "--format", "json").stdout)
+    """The rows of ``--format json``: always an array."""
+    rows = json.loads(run(*args, "--format", "json").stdout)
+    assert isinstance(rows, list)
+    return rows
+
+
+def run_row(*args):
+    """The one row of ``--format json`` (an array of one)."""
+    rows = run_json(*args)
+    assert len(rows) == 1, rows
+    return rows[0]
 
 
 # ----------------------------------------------------------------------------- velocity
 
 
 def test_velocity_first_harmonic_json_contract():
-    row = run_json("velocity", *POINT, "--model", "oseen-dipole", "--method", "first-harmonic")
-    assert isinstance(row, dict)
+    row = run_row("velocity", *POINT, "--model", "oseen-dipole", "--method", "first-harmonic")
     assert COMMON_KEYS | {"A", "B", "C", "R_x", "V_x"} <= set(row)
     assert row["V"] == pytest.approx(0.0088452, abs=5e-8)
     assert row["R_x"] == pytest.approx(3.117, abs=1e-3)
@@ -62,13 +71,13 @@ def test_velocity_first_harmonic_json_contract():
 
 
 def test_velocity_exact_and_harmonics_json():
-    exact = run_json("velocity", *POINT, "--method", "exact")
+    exact = run_row("velocity", *POINT, "--method", "exact")
     assert COMMON_KEYS <= set(exact) and exact["method"] == "exact"
     assert exact["V"] == pytest.approx(0.0085855, abs=5e-8)
-    harmonics = run_json("velocity", *POINT, "--method", "harmonics", "--harmonics", 12)
+    harmonics = run_row("velocity", *POINT, "--method", "harmonics", "--harmonics", 12)
     assert COMMON_KEYS <= set(harmonics) and harmonics["harmonics"] == 12
     assert harmonics["V"] == pytest.approx(exact["V"], rel=1e-7)
-    one = run_json("velocity", *POINT, "--method", "harmonics", "--harmonics", 1)
+    one = run_row("velocity", *POINT, "--method", "harmonics", "--harmonics", 1)
     assert one["V"] == pytest.approx(0.0089927, abs=5e-8)  # N = 1 is not V^(1)
 
 
@@ -84,7 +93,7 @@ def test_velocity_repeated_model_and_method_give_a_list():
 def test_velocity_in_units_reports_mean_speed():
     units = dict(a=8, b=5, d=28, f=10, eta=1 / 6, rho=1, rho_a=8, rho_b=8, omega=0.5)
     args = [x for k, v in units.items() for x in (f"--{k.replace('_', '-')}", v)]
-    row = run_json("velocity", *args, "--method", "exact")
+    row = run_row("velocity", *args, "--method", "exact")
     import twosphere_cli as ts
 
     assert row["xi"] == pytest.approx(5 / 8) and row["delta"] == pytest.approx(3.5)
@@ -155,7 +164,7 @@ def test_sweep_curves_asymptotic_and_hubert(in_tmp):
 
 @pytest.mark.parametrize("name", ["optimize-xi", "optimize"])
 def test_optimize_single_delta_json(name):
-    row = run_json(name, "--delta", 3.5, "--out", "o")
+    row = run_row(name, "--delta", 3.5, "--out", "o")
     assert row["xi_x"] == pytest.approx(0.570, abs=1e-3)
     assert row["V_xx"] == pytest.approx(0.00533, abs=5e-6)
     assert row["R_xx"] == pytest.approx(3.05, abs=0.02)  # paper: 3.054 (SPEC 5.5)
@@ -182,7 +191,7 @@ def test_expand(in_tmp):
     result = run("expand", "--xi", 0.5, "--delta", 3.5, "--R", 2, "--eps", "0:1.5:7",
                  "--out", "o", "--format", "json")
     summary = json.loads(result.stdout)
-    assert {"v2", "v4"} <= set(summary)
+    assert len(summary) == 1 and {"v2", "v4"} <= set(summary[0])
     assert (in_tmp / "o" / "expand.png").exists()
     assert len(pd.read_csv(in_tmp / "o" / "expand.csv")) == 7
 
@@ -230,10 +239,10 @@ def test_flag_overrides_file(in_tmp):
     (in_tmp / "c.toml").write_text(
         'command = "velocity"\n[swimmer]\nxi = 0.5\ndelta = 3.5\neps = 1.0\n'
         '[fluid]\nR = 1.0\n[solver]\nmethod = "exact"\n')
-    from_file = run_json("velocity", "c.toml")
+    from_file = run_row("velocity", "c.toml")
     assert (from_file["eps"], from_file["R"], from_file["method"]) == (1.0, 1.0, "exact")
-    row = run_json("velocity", "c.toml", "--eps", 2, "--R", 3.117, "--method",
-                   "first-harmonic", "--out", "o")
+    row = run_row("velocity", "c.toml", "--eps", 2, "--R", 3.117, "--method",
+                  "first-harmonic", "--out", "o")
     assert (row["eps"], row["R"], row["method"]) == (2.0, 3.117, "first-harmonic")
     assert row["V"] == pytest.approx(0.0088452, abs=5e-8)
     written = tomllib.loads((in_tmp / "o" / "c.case.toml").read_text())
@@ -246,10 +255,10 @@ def test_flag_replaces_the_files_alternative(in_tmp):
     """A flag may give the alternative to a file value (units for R, eps for a stroke)."""
     (in_tmp / "c.toml").write_text('[swimmer]\nxi = 0.5\ndelta = 3.5\neps = 2.0\n'
                                    '[fluid]\nR = 1.0\n')
-    row = run_json("velocity", "c.toml", "--eta", 1, "--rho", 3.117, "--omega", 1)
+    row = run_row("velocity", "c.toml", "--eta", 1, "--rho", 3.117, "--omega", 1)
     assert row["R"] == pytest.approx(3.117)
     run("optimize", "--delta", 3.5, "--out", "o", "-q")
-    row = run_json("optimize", "o/optimize-xi.case.toml", "--eps", 1)  # file has a stroke
+    row = run_row("optimize", "o/optimize-xi.case.toml", "--eps", 1)  # file has a stroke
     assert row["eps"] == 1.0 and row["stroke"] == "fixed eps"
     # a sweep in units over omega replaces the default R range
     run("sweep-R", "--a", 1, "--b", 0.5, "--d", 3.5, "--f", 2, "--eta", 1, "--rho", 1,
@@ -321,10 +330,11 @@ def test_no_figure(in_tmp):
     ["optimize", "--delta", 3.5, "--out", "o", "--format", "json"],
     ["power", "--table1", "--out", "o"],
 ])
-def test_quiet_prints_nothing_on_stdout(args):
+def test_quiet_silences_stderr_not_the_results(args):
+    """-q silences the messages on stderr, never the results on stdout."""
     result = run(*args, "--quiet")
-    assert result.stdout == ""
     assert result.stderr == ""
+    assert result.stdout.strip() and result.stdout == run(*args).stdout
 
 
 def test_outputs_are_ordinary_files(in_tmp):
@@ -374,7 +384,7 @@ def test_console_script_in_a_subprocess(tmp_path):
         [script, "velocity", *POINT, "--method", "first-harmonic", "--format", "json"],
         capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120)
     assert completed.returncode == 0, completed.stderr
-    row = json.loads(completed.stdout)
+    row, = json.loads(completed.stdout)
     assert row["V"] == pytest.approx(0.0088452, abs=5e-8)
     bad = subprocess.run([script, "velocity", "--xi", "half"], capture_output=True, text=True,
                          cwd=tmp_path, env=env, timeout=120)

@@ -30,7 +30,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from twosphere_cli import cases
-from twosphere_cli.cli import SWIMMER_FLAGS, main
+from twosphere_cli.cli import main
+
+#: The value flags of the swimmer and the fluid.
+SWIMMER_FLAGS = [(flag,) for (section, key), flag in cases.FLAG_NAMES.items()
+                 if section in ("swimmer", "fluid") and key != "stroke"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 GOOD = ["--xi", "0.5", "--delta", "3.5", "--eps", "2", "--R", "1"]
@@ -109,7 +113,8 @@ BAD_INPUTS = [
     ("eps-and-f", None, [*GOOD, "--f", 1], ["swimmer.eps", "swimmer.f"]),
     ("eps-and-f-file", BASE + '[swimmer]\n' if False else BASE.replace("eps = 2.0", "eps = 2.0\nf = 1.0"),
      [], ["swimmer.eps", "swimmer.f"]),
-    ("stroke-and-eps", None, [*GOOD, "--stroke", "d-2a"], ["stroke", "eps"]),
+    ("stroke-and-eps", None, ["optimize", "--delta", 3.5, "--eps", 1, "--stroke", "d-2a"],
+     ["--stroke", "--eps", "mutually exclusive"]),
     ("groups-and-units", None, [*GOOD[:-2], "--a", 1, "--b", 0.5, "--d", 3.5, "--eta", 1,
                                 "--rho", 1, "--omega", 1], ["groups or in units", "swimmer.xi",
                                                             "swimmer.a"]),
@@ -175,7 +180,8 @@ BAD_INPUTS = [
      ["solver.model", "'osen'", "oseen-star"]),
     ("unknown-method-file", BASE + '[solver]\nmethod = ["exact", "rk4"]\n', [],
      ["solver.method", "'rk4'", "first-harmonic"]),
-    ("unknown-figure-format", None, [*GOOD, "--fig-format", "png,bmp"], ["'bmp'", "svg"]),
+    ("unknown-figure-format", None, ["sweep-R", *GOOD, "--fig-format", "png,bmp"],
+     ["'bmp'", "svg"]),
     ("harmonics-zero", None, [*GOOD, "--harmonics", 0], ["--harmonics"]),
     # output names must stay inside the output directory
     ("name-escapes", None, [*GOOD, "--name", "../escape"], ["../escape", "plain file name"]),
@@ -194,8 +200,8 @@ def test_bad_input(workdir, command, case_text, flags, needles):
     if case_text is not None:
         (workdir / "bad.toml").write_text(case_text)
         args.append("bad.toml")
-    if flags and flags[0] == "optimize":
-        command, flags = "optimize", flags[1:]
+    if flags and flags[0] in ("optimize", "sweep-R"):
+        command, flags = flags[0], flags[1:]
     before = snapshot(workdir / "out")
     outside = sorted(p.name for p in workdir.iterdir())
     named = "--name" in flags or "name =" in (case_text or "")
@@ -210,9 +216,14 @@ def test_bad_input(workdir, command, case_text, flags, needles):
 def test_bad_input_every_command(workdir, command):
     """The same checks are shared by every subcommand (one decorator, one resolver)."""
     before = snapshot(workdir / "out")
-    for flags, needle in ((["--xi", "nan"], "--xi"), (["--model", "x"], "'x'"),
-                          (["--name", "../e"], "plain file name"),
-                          (["--delta", "3.5", "--eps", "1", "--f", "1"], "swimmer.f")):
+    conflict = ((["--delta", "3.5", "--eps", "1", "--stroke", "d-2a"], "--stroke")
+                if command == "optimize" else
+                (["--delta", "3.5", "--eps", "1", "--R-a", "1", "--table1"], "--table1")
+                if command == "power" else
+                (["--delta", "3.5", "--eps", "1", "--f", "1"], "--f"))
+    value = "--delta" if command == "optimize" else "--xi"
+    for flags, needle in (([value, "nan"], value), (["--model", "x"], "'x'"),
+                          (["--name", "../e"], "plain file name"), conflict):
         assert_user_error(invoke([command, *flags, "--out", "out"]), needle)
     assert snapshot(workdir / "out") == before
 
@@ -576,5 +587,5 @@ def test_first_harmonic_far_from_exact_is_warned(tmp_path, monkeypatch):
     assert "warning" not in quiet.stderr
     # --quiet silences the warning line but keeps the note in the CSV
     silent = invoke(["velocity", *point, "--out", "q", "-q"])
-    assert silent.output == ""
+    assert silent.stderr == ""
     assert pd.read_csv(tmp_path / "q" / "velocity.csv")["note"].str.contains("12 %").all()

@@ -1,18 +1,21 @@
-"""TOML case files: schema, loading (tomllib), validation, flag overrides, dumping (tomli-w).
+"""TOML case files: the schema, loading, and resolution into one typed :class:`Case`.
 
-A case says what to compute.  Every value may come from the file or from a flag (flags win);
-where flags suffice no file is needed.  The resolved case (defaults filled in, package
-version recorded) is written beside the outputs so that any result can be re-run exactly.
+A case says what to compute.  Every value may come from a case file or from a flag (flags
+win), on top of the command's defaults; :func:`resolve` merges the three levels in one place,
+validates every value, refuses every key or flag that the command (or its mode) does not
+use, and returns a :class:`Case` whose ``document`` is exactly what runs (defaults filled in,
+package version recorded).  That document is written beside the outputs as
+``NAME.case.toml``, so re-running it reproduces the result.
 
-Schema (every section and key optional; see ``SCHEMA`` and the README)::
+Schema (every section and key optional; which keys a command uses is in :data:`USES`)::
 
-    command = "sweep-R"              # the subcommand the case is for (used by reproduce)
+    command = "sweep-R"              # the subcommand the case is for
     title = "Fig. 5"
 
     [swimmer]                        # groups ...
     xi = 0.5                         # b/a
     delta = 3.5                      # d/a
-    eps = 2.0                        # f/a   (or stroke = "d-a-b" | "d-2a")
+    eps = 2.0                        # f/a   (optimize-xi: or stroke = "d-2a" | "d-a-b")
     sigma_a = 1.0                    # rho_a/rho
     sigma_b = 1.0                    # rho_b/rho
     # ... or units: a, b, d, f, rho_a, rho_b (with [fluid] eta, rho, omega)
@@ -23,22 +26,20 @@ Schema (every section and key optional; see ``SCHEMA`` and the README)::
     [solver]
     model = ["oseen-dipole"]         # oseen | oseen-star | oseen-dipole
     method = ["exact", "first-harmonic"]
-    harmonics = 8
+    harmonics = 8                    # only with method "harmonics"
 
     [sweep]                          # sweep-R
-    over = "R"                       # or eps, xi, delta, sigma_a, sigma_b: R_x, V_x per value
-    curves = ["exact", "first-harmonic", "asymptotic", "hubert"]
+    over = "R"                       # or eps, xi, delta, sigma_a, sigma_b, sigma: R_x, V_x
+    curves = ["exact", "first-harmonic", "asymptotic", "hubert"]   # V(R) curves (over R)
 
-    [optimize]                       # optimize-xi: over xi (and R) at each swimmer.delta,
+    [optimize]                       # optimize-xi: over xi and R at each swimmer.delta,
     small_amplitude = false          # with swimmer.stroke (default "d-2a") or swimmer.eps
-
-    [expand]                         # expand: the eps values of the V^(1)(eps) curve
-    eps = { start = 0, stop = 1.5, num = 61 }
 
     [power]                          # power
     R_a = [0.1, 1, 10, 100]
     S_a = [1, 2]
-    grid = true
+    grid = true                      # outer product (true) or pairs in order (false)
+    table1 = false                   # the paper's Table I (fixes everything else)
 
     [relaxation]                     # relaxation (Fig. 1): Eqs. 4.11-4.12
     omega = { start = 0.01, stop = 1000, num = 241, spacing = "log" }
@@ -49,6 +50,8 @@ Schema (every section and key optional; see ``SCHEMA`` and the README)::
 
     [figure]
     quantity = "R_x"                 # which quantity a one-figure case draws
+    xscale = "log"
+    yscale = "linear"
 
     [output]
     dir = "outputs"
@@ -69,7 +72,7 @@ import difflib
 import math
 import pathlib
 import tomllib
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 import tomli_w
@@ -80,33 +83,53 @@ from .solvers import METHODS
 
 __all__ = [
     "CaseError",
+    "Case",
+    "Output",
+    "FigureOptions",
     "SCHEMA",
+    "USES",
+    "COMMANDS",
+    "ALIASES",
     "CURVES",
     "SWEEP_VARIABLES",
+    "FLAG_NAMES",
+    "resolve",
     "load_case",
     "parse_case",
-    "merge",
-    "resolve_values",
     "parse_flag_value",
+    "values_of",
     "dump_case",
-    "points_in",
     "MAX_POINTS",
+    "MAX_CASE_BYTES",
 ]
 
 #: Curves ``sweep-R`` can draw: the three methods and the two small-amplitude laws.
 CURVES = ("exact", "first-harmonic", "harmonics", "asymptotic", "hubert")
+LAWS = ("asymptotic", "hubert")
 #: Groups ``sweep --over`` can sweep (R_x, V_x at each value).
 SWEEP_VARIABLES = ("R", "eps", "xi", "delta", "sigma_a", "sigma_b", "sigma")
 STROKES = ("d-2a", "d-a-b")
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Larger evaluations need ``--force`` (10^7 first-harmonic points take a few seconds).
 MAX_POINTS = 20_000_000
+#: A case file is a few hundred bytes; anything beyond this is not one.
+MAX_CASE_BYTES = 1 << 20
+#: Output names: the longest file made from one (``NAME-V_2xx_per_eps2.png``) must fit the
+#: file system's 255-byte limit.
+MAX_NAME_BYTES = 200
+#: Harmonic balance of order N solves a (2N+1)-square system per point.
+MAX_HARMONICS = 1000
+
+#: The subcommands a case can be for, and their aliases.
+COMMANDS = ("velocity", "sweep-R", "optimize-xi", "expand", "power", "relaxation")
+ALIASES = {"sweep": "sweep-R", "optimize": "optimize-xi"}
 
 
 class CaseError(UserError):
     """Invalid or inconsistent case input; the message names the key or flag."""
 
 
+# --------------------------------------------------------------------------- schema
 @dataclasses.dataclass(frozen=True)
 class Kind:
     """What a key holds: ``number`` (value spec), ``names`` (list of choices), ``choice``,
@@ -115,36 +138,229 @@ class Kind:
     kind: str
     choices: tuple[str, ...] = ()
     minimum: float | None = None
+    maximum: float | None = None
 
 
 NUMBER = Kind("number")
+GROUP_KEYS = ("xi", "delta", "eps", "sigma_a", "sigma_b")
+UNIT_KEYS = ("a", "b", "d", "f", "rho_a", "rho_b")
+FLUID_UNIT_KEYS = ("eta", "rho", "omega")
+QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2",
+              "R_2xx")
+
 SCHEMA: dict[str, Any] = {
-    "command": Kind("text"),
+    "command": Kind("choice", COMMANDS + tuple(ALIASES)),
     "title": Kind("text"),
     "swimmer": {
-        **{key: NUMBER for key in ("xi", "delta", "eps", "sigma_a", "sigma_b",
-                                   "a", "b", "d", "f", "rho_a", "rho_b")},
+        **{key: NUMBER for key in GROUP_KEYS + UNIT_KEYS},
         "stroke": Kind("choice", STROKES),
     },
-    "fluid": {key: NUMBER for key in ("R", "eta", "rho", "omega")},
+    "fluid": {key: NUMBER for key in ("R",) + FLUID_UNIT_KEYS},
     "solver": {
-        "model": Kind("names", MODELS),
+        "model": Kind("names", tuple(MODELS)),
         "method": Kind("names", tuple(METHODS)),
-        "harmonics": Kind("int", minimum=1),
+        "harmonics": Kind("int", minimum=1, maximum=MAX_HARMONICS),
     },
     "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES)},
     "optimize": {"small_amplitude": Kind("bool")},
-    "expand": {"eps": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
-    "output": {"dir": Kind("text"), "name": Kind("text"), "figure": Kind("bool"),
-               "figure_formats": Kind("names", FIGURE_FORMATS)},
     "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
-    "figure": {"quantity": Kind("choice", ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx",
-                                           "D_hat", "L", "V_2xx_per_eps2", "R_2xx")),
+    "figure": {"quantity": Kind("choice", QUANTITIES),
                "xscale": Kind("choice", ("linear", "log")),
                "yscale": Kind("choice", ("linear", "log"))},
+    "output": {"dir": Kind("text"), "name": Kind("text"), "figure": Kind("bool"),
+               "figure_formats": Kind("names", FIGURE_FORMATS)},
     "twosphere_version": Kind("text"),
 }
+
+#: The flag that sets each case key (for messages that name what the user typed).
+FLAG_NAMES = {
+    **{("swimmer", key): "--" + key.replace("_", "-") for key in GROUP_KEYS + UNIT_KEYS},
+    ("swimmer", "stroke"): "--stroke",
+    **{("fluid", key): "--" + key for key in ("R",) + FLUID_UNIT_KEYS},
+    ("solver", "model"): "--model", ("solver", "method"): "--method",
+    ("solver", "harmonics"): "--harmonics",
+    ("sweep", "over"): "--over", ("sweep", "curves"): "--curve",
+    ("optimize", "small_amplitude"): "--small-amplitude",
+    ("power", "R_a"): "--R-a", ("power", "S_a"): "--S-a", ("power", "grid"): "--grid/--pairs",
+    ("power", "table1"): "--table1",
+    ("output", "dir"): "--out", ("output", "name"): "--name",
+    ("output", "figure"): "--no-figure", ("output", "figure_formats"): "--fig-format",
+}
+
+
+def _keys(section: str, *keys: str) -> set[tuple[str, str]]:
+    return {(section, key) for key in keys}
+
+
+_SWIMMER_ALL = _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
+_SOLVER = _keys("solver", "model", "method", "harmonics")
+_FILES = _keys("output", "dir", "name")
+_DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys("figure", "xscale",
+                                                                         "yscale")
+
+#: (command, mode) -> the case keys it uses; every other key given is refused.
+USES: dict[tuple[str, str], set[tuple[str, str]]] = {
+    ("velocity", "grid"): _SWIMMER_ALL | _SOLVER | _FILES,
+    ("sweep-R", "over-R"): _SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
+    ("sweep-R", "over-group"): (_keys("swimmer", *GROUP_KEYS) | _SOLVER | _DRAWN
+                                | _keys("sweep", "over") | _keys("figure", "quantity")),
+    ("optimize-xi", "large-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps",
+                                               "stroke") | _SOLVER | _DRAWN
+                                         | _keys("optimize", "small_amplitude")
+                                         | _keys("figure", "quantity")),
+    ("optimize-xi", "small-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b")
+                                         | _keys("solver", "model") | _DRAWN
+                                         | _keys("optimize", "small_amplitude")
+                                         | _keys("figure", "quantity")),
+    ("expand", "expansion"): (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS)
+                              | _keys("fluid", "R", *FLUID_UNIT_KEYS) | _keys("solver", "model")
+                              | _DRAWN),
+    ("power", "grid"): (_keys("swimmer", "xi", "delta", "eps") | _SOLVER | _DRAWN
+                        | _keys("power", "R_a", "S_a", "grid", "table1")
+                        | _keys("figure", "quantity")),
+    ("power", "table1"): _FILES | _keys("power", "table1"),
+    ("relaxation", "relaxation"): (_keys("relaxation", "omega", "chi0", "gamma", "chi02",
+                                         "gamma2") | _DRAWN),
+}
+
+#: Figure quantities each mode can draw (``figure.quantity``), the first the default order.
+QUANTITIES_OF = {
+    ("sweep-R", "over-group"): ("R_x", "V_x"),
+    ("optimize-xi", "large-amplitude"): ("xi_x", "R_xx", "V_xx"),
+    ("optimize-xi", "small-amplitude"): ("xi_x", "V_2xx_per_eps2", "R_2xx"),
+    ("power", "grid"): ("D_hat", "V", "L"),
+}
+
+_TABLE1_FIXES = ("Table I fixes xi = 0.5, delta = 3.5, eps = 2, the Oseen-Dipole model, "
+                 "both methods and its 12 (R_a, S_a) points")
+
+#: Why a key does not apply, by (command, mode) and section or key; the fallback names the
+#: command and mode.
+_REASONS = {
+    ("velocity", "grid"): {"figure": "velocity draws no figure",
+                           ("output", "figure"): "velocity draws no figure",
+                           ("output", "figure_formats"): "velocity draws no figure"},
+    ("sweep-R", "over-group"): {"fluid": "the peak R_x is searched over R",
+                                "units": "sweep --over takes the swimmer as groups "
+                                         "(xi, delta, eps, sigma_a, sigma_b)",
+                                ("sweep", "curves"): "curves are V(R) curves (sweep over R)"},
+    ("sweep-R", "over-R"): {("figure", "quantity"): "sweep over R draws V(R)"},
+    ("optimize-xi", "large-amplitude"): {
+        ("swimmer", "xi"): "optimize-xi chooses xi itself",
+        "fluid": "optimize-xi chooses R itself",
+        "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, sigma_b, eps)"},
+    ("optimize-xi", "small-amplitude"): {
+        ("swimmer", "xi"): "optimize-xi chooses xi itself",
+        ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 (Eq. 6.10)",
+        ("swimmer", "stroke"): "the small-amplitude optimum is per eps^2 (Eq. 6.10)",
+        "fluid": "optimize-xi chooses R itself",
+        "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, sigma_b)",
+        ("solver", "method"): "the small-amplitude theory (Sec. VI) is its own method",
+        ("solver", "harmonics"): "the small-amplitude theory (Sec. VI) is its own method"},
+    ("expand", "expansion"): {
+        ("solver", "method"): "expand compares V^(1), its Sec. V expansion and the exact V",
+        ("solver", "harmonics"): "expand compares V^(1), its Sec. V expansion and the exact V",
+        ("swimmer", "stroke"): "expand sweeps eps"},
+    ("power", "grid"): {
+        ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = rho/rho_a (--S-a)",
+        ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = rho/rho_a (--S-a)",
+        "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
+        "units": "power takes the swimmer as groups (xi, delta, eps)"},
+    ("power", "table1"): {"*": _TABLE1_FIXES,
+                          ("output", "figure"): "Table I is a table (no figure)",
+                          ("output", "figure_formats"): "Table I is a table (no figure)",
+                          "figure": "Table I is a table (no figure)"},
+}
+
+_MODE_PHRASES = {
+    ("sweep-R", "over-group"): "with --over {over}",
+    ("sweep-R", "over-R"): "to sweep-R over R",
+    ("optimize-xi", "small-amplitude"): "with --small-amplitude",
+    ("power", "table1"): "with --table1",
+}
+
+
+# --------------------------------------------------------------------------- the case
+@dataclasses.dataclass(frozen=True)
+class Output:
+    """Where a run's files go: ``dir`` (``None``: print only), base ``name``, figures."""
+
+    dir: Optional[str]
+    name: str
+    figure: bool = True
+    figure_formats: tuple[str, ...] = ("png",)
+
+
+@dataclasses.dataclass(frozen=True)
+class FigureOptions:
+    """``figure.quantity`` (``None``: the command's default figures) and the axis scales
+    (``None``: the command's default)."""
+
+    quantity: Optional[str] = None
+    xscale: Optional[str] = None
+    yscale: Optional[str] = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One resolved case: what a command computes, exactly, and where it writes.
+
+    Attributes
+    ----------
+    command, mode : str
+        The canonical subcommand and its mode (a key of :data:`USES`).
+    document : dict
+        The resolved case document (defaults filled in, version recorded): written beside
+        the outputs as ``NAME.case.toml``; re-running it reproduces the run.
+    source : str
+        The case file's path, or ``"flags"``.
+    values : dict
+        The swimmer's dimensionless groups ``xi, delta, eps, sigma_a, sigma_b, R`` as 0-d or
+        1-d float arrays (not yet combined), converted from units where units were given;
+        ``None`` where the mode does not use a group (or a stroke rule stands in for eps).
+    speed : tuple or None
+        With units: ``("constant", a omega)`` or ``("per_R", eta/(a rho))``, the factor that
+        turns ``V`` into the mean speed in the user's units.
+    models, methods : tuple of str
+    harmonics : int or None
+        The order of the ``harmonics`` method (``None`` when it is not used).
+    settings : dict
+        The command's own section (``sweep``, ``optimize``, ``power``, ``relaxation``) with
+        value specs turned into arrays.
+    output : Output
+    figure : FigureOptions
+    title : str or None
+    """
+
+    command: str
+    mode: str
+    document: dict
+    source: str
+    values: dict
+    speed: Optional[tuple]
+    models: tuple
+    methods: tuple
+    harmonics: Optional[int]
+    settings: dict
+    output: Output
+    figure: FigureOptions
+    title: Optional[str] = None
+
+    def study_key(self) -> str:
+        """What the computation depends on (the document without output, figure, title):
+        equal keys give equal tables."""
+        return dump_case({k: v for k, v in self.document.items()
+                          if k not in ("output", "figure", "title")})
+
+    def with_output(self, **changes) -> "Case":
+        """The same case writing elsewhere (``dir``, ``name``, ...)."""
+        output = dataclasses.replace(self.output, **changes)
+        document = copy.deepcopy(self.document)
+        document.setdefault("output", {}).update(
+            {k: list(v) if isinstance(v, tuple) else v for k, v in changes.items()
+             if v is not None})
+        return dataclasses.replace(self, output=output, document=document)
 
 
 # --------------------------------------------------------------------------- values
@@ -156,9 +372,13 @@ def _suggest(key: str, valid) -> str:
 def _number(where: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise CaseError(f"{where} = {value!r} is not a number")
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # a TOML integer beyond double precision
+        raise CaseError(f"{where} = {value} must be finite") from None
+    if not math.isfinite(number):
         raise CaseError(f"{where} = {value!r} must be finite")
-    return float(value)
+    return number
 
 
 def _range(where: str, spec: dict) -> dict:
@@ -205,28 +425,19 @@ def values_of(spec) -> np.ndarray:
     return np.asarray(spec, dtype=float)
 
 
-def spec_size(spec) -> int:
+def _spec_size(spec) -> int:
     """How many numbers a validated value spec stands for, without making them."""
     if isinstance(spec, dict):
         return int(spec["num"])
     return len(spec) if isinstance(spec, list) else 1
 
 
-def points_in(case: dict) -> tuple[int, str]:
-    """The size of the outer product of every numeric value in ``case`` (no arrays made),
-    and which keys hold more than one value (``"fluid.R (121)"``)."""
-    total, keys = 1, []
-    for section, kinds in SCHEMA.items():
-        if isinstance(kinds, dict):
-            for key, value in case.get(section, {}).items():
-                if kinds.get(key) is NUMBER:
-                    size = spec_size(value)
-                    if section == "power" and key == "S_a" and case["power"].get("grid") is False:
-                        size = 1  # --pairs: S_a goes along with R_a
-                    total *= size
-                    if size > 1:
-                        keys.append(f"{section}.{key} ({size:,})")
-    return total, ", ".join(keys)
+def _spec_bounds(spec) -> tuple[float, float]:
+    """Smallest and largest number of a validated value spec, without making them."""
+    if isinstance(spec, dict):
+        return spec["start"], (spec["stop"] if spec["num"] > 1 else spec["start"])
+    values = spec if isinstance(spec, list) else [spec]
+    return min(values), max(values)
 
 
 def parse_flag_value(flag: str, text: str):
@@ -264,8 +475,11 @@ def _check(where: str, kind: Kind, value: Any):
             raise CaseError(f"{where} = {value!r} must be true or false")
         return value
     if kind.kind == "int":
-        if isinstance(value, bool) or not isinstance(value, int) or value < (kind.minimum or 0):
-            raise CaseError(f"{where} = {value!r} must be a whole number >= {kind.minimum:g}")
+        if (isinstance(value, bool) or not isinstance(value, int) or value < kind.minimum
+                or (kind.maximum is not None and value > kind.maximum)):
+            allowed = (f"from {kind.minimum:g} to {kind.maximum:g}" if kind.maximum is not None
+                       else f">= {kind.minimum:g}")
+            raise CaseError(f"{where} = {value!r} must be a whole number {allowed}")
         return value
     if kind.kind == "choice":
         if value not in kind.choices:
@@ -282,10 +496,16 @@ def _check(where: str, kind: Kind, value: Any):
     return list(dict.fromkeys(names))
 
 
+#: Sections of earlier versions, and where their values are now.
+_MOVED = {"expand": "the eps values of 'twosphere expand' are swimmer.eps"}
+
+
 def parse_case(document: dict, source: str = "case") -> dict:
     """Validate a case document against :data:`SCHEMA` (unknown keys are errors)."""
     case: dict[str, Any] = {}
     for key, value in document.items():
+        if key in _MOVED:
+            raise CaseError(f"{source}: unknown key {key!r}: {_MOVED[key]}")
         if key not in SCHEMA:
             raise CaseError(f"{source}: unknown key {key!r}{_suggest(key, SCHEMA)}")
         kind = SCHEMA[key]
@@ -307,13 +527,27 @@ def load_case(path) -> dict:
     """Read and validate a TOML case file; syntax errors name the line and column."""
     path = pathlib.Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as handle:
+            data = handle.read(MAX_CASE_BYTES + 1)
     except OSError as error:
         raise CaseError(f"cannot read case file {str(path)!r}: {error.strerror}") from None
+    if len(data) > MAX_CASE_BYTES:
+        raise CaseError(f"case file {str(path)!r} is larger than {MAX_CASE_BYTES >> 20} MiB; "
+                        "a case file is a short TOML text")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise CaseError(f"case file {str(path)!r} is not UTF-8 text (a TOML case file is "
+                        "expected)") from None
+    if "\x00" in text:
+        raise CaseError(f"case file {str(path)!r} contains NUL bytes (a TOML case file is "
+                        "expected)")
     try:
         document = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise CaseError(f"{path}: invalid TOML: {error}") from None
+    except RecursionError:
+        raise CaseError(f"{path}: invalid TOML: arrays or tables nested too deeply") from None
     return parse_case(document, str(path))
 
 
@@ -322,9 +556,9 @@ def merge(base: dict, overrides: dict) -> dict:
     merged = copy.deepcopy(base)
     for key, value in overrides.items():
         if isinstance(value, dict):
-            merged.setdefault(key, {}).update(value)
+            merged.setdefault(key, {}).update(copy.deepcopy(value))
         else:
-            merged[key] = value
+            merged[key] = copy.deepcopy(value)
     return merged
 
 
@@ -344,94 +578,526 @@ def dump_case(case: dict) -> str:
 
 
 # --------------------------------------------------------------------------- resolution
-UNIT_KEYS = ("a", "b", "d", "f", "rho_a", "rho_b")
-GROUP_KEYS = ("xi", "delta", "eps", "sigma_a", "sigma_b")
+#: (section, keys, their alternatives): a value given on a higher level (file over
+#: defaults, flag over file) replaces the lower level's alternatives to it, e.g. ``--eps``
+#: replaces a file's ``stroke`` and ``--eta --rho --omega`` replace a default ``R`` range.
+ALTERNATIVES = [
+    ("swimmer", ("eps",), ("f", "stroke")),
+    ("swimmer", ("f",), ("eps", "stroke")),
+    ("swimmer", ("stroke",), ("eps", "f")),
+    ("swimmer", GROUP_KEYS, UNIT_KEYS),
+    ("swimmer", UNIT_KEYS, GROUP_KEYS),
+    ("fluid", ("R",), FLUID_UNIT_KEYS),
+    ("fluid", FLUID_UNIT_KEYS, ("R",)),
+]
 
 
-def resolve_values(case: dict, defaults: dict[str, Any]) -> dict[str, np.ndarray]:
-    """The swimmer and fluid as dimensionless groups (arrays), with consistency checks.
+def _without_alternatives(lower: dict, higher: dict) -> dict:
+    """``lower`` without the keys that ``higher`` replaces by giving an alternative."""
+    lower = copy.deepcopy(lower)
+    for section, keys, alternatives in ALTERNATIVES:
+        given = higher.get(section, {})
+        if isinstance(given, dict) and any(k in given for k in keys):
+            for key in alternatives:
+                if key not in given and isinstance(lower.get(section), dict):
+                    lower[section].pop(key, None)
+    return lower
 
-    Returns the groups ``xi, delta, eps, R, sigma_a, sigma_b`` (each a 0-d or 1-d array, not
-    yet combined) converted from units where units were given.  ``eps`` is ``None`` when a
-    stroke rule stands in for it.  With units, ``speed`` says how to turn ``V`` into the
-    mean speed in those units.
-    """
-    swimmer = case.get("swimmer", {})
-    fluid = case.get("fluid", {})
+
+def canonical_command(name: str) -> str:
+    return ALIASES.get(name, name)
+
+
+def _mode(command: str, document: dict) -> str:
+    if command == "velocity":
+        return "grid"
+    if command == "sweep-R":
+        return "over-R" if document.get("sweep", {}).get("over", "R") == "R" else "over-group"
+    if command == "optimize-xi":
+        small = document.get("optimize", {}).get("small_amplitude", False)
+        return "small-amplitude" if small else "large-amplitude"
+    if command == "expand":
+        return "expansion"
+    if command == "power":
+        return "table1" if document.get("power", {}).get("table1", False) else "grid"
+    if command == "relaxation":
+        return "relaxation"
+    raise CaseError(f"unknown command {command!r}; known: {', '.join(COMMANDS)}")
+
+
+def _defaults(command: str, mode: str, user: dict) -> dict:
+    """The command's defaults in this mode (only keys the mode uses)."""
+    solver = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
+    groups = {"sigma_a": 1.0, "sigma_b": 1.0}
+    if command == "velocity":
+        return {"swimmer": groups, "solver": solver}
+    if command == "sweep-R" and mode == "over-R":
+        return {"swimmer": groups, "solver": solver, "sweep": {"over": "R"},
+                "fluid": {"R": {"start": 0.01, "stop": 100.0, "num": 121, "spacing": "log"}}}
+    if command == "sweep-R":  # over one group; --over sigma sets sigma_b = sigma_a itself
+        if user.get("sweep", {}).get("over") == "sigma":
+            groups = {"sigma_a": 1.0}
+        return {"swimmer": groups, "solver": solver}
+    if command == "optimize-xi" and mode == "large-amplitude":
+        return {"swimmer": {**groups, "stroke": "d-2a"}, "solver": solver,
+                "optimize": {"small_amplitude": False}}
+    if command == "optimize-xi":
+        return {"swimmer": groups, "solver": {"model": ["oseen-dipole"]},
+                "optimize": {"small_amplitude": True}}
+    if command == "expand":
+        return {"swimmer": groups, "solver": {"model": ["oseen-dipole"]}}
+    if command == "power" and mode == "grid":
+        return {"swimmer": {"xi": 0.5, "delta": 3.5, "eps": 2.0},
+                "solver": {"model": ["oseen-dipole"], "method": ["first-harmonic", "exact"]},
+                "power": {"R_a": {"start": 0.05, "stop": 100.0, "num": 25, "spacing": "log"},
+                          "S_a": {"start": 0.5, "stop": 2.0, "num": 13, "spacing": "log"},
+                          "grid": True}}
+    if command == "power":
+        return {"power": {"table1": True}}
+    return {"relaxation": {"omega": {"start": 0.01, "stop": 1000.0, "num": 241,
+                                     "spacing": "log"},
+                           "chi0": 1.0, "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}}
+
+
+class _Names:
+    """How to name a key in a message: the flag the user typed, or the file's key."""
+
+    def __init__(self, path: Optional[str], from_flags: set[tuple[str, str]]):
+        self.path, self.from_flags = path, from_flags
+
+    def __call__(self, section: str, key: str) -> str:
+        if (section, key) in self.from_flags:
+            return FLAG_NAMES.get((section, key), f"{section}.{key}")
+        where = f"{self.path}: " if self.path else ""
+        return f"{where}{section}.{key}"
+
+
+def _keys_of(document: dict) -> set[tuple[str, str]]:
+    return {(section, key) for section, value in document.items() if isinstance(value, dict)
+            for key in value}
+
+
+def _check_applies(command: str, mode: str, document: dict, given: set, name: _Names) -> None:
+    """Refuse every given key the command and mode do not use, saying why."""
+    uses = USES[(command, mode)]
+    reasons = _REASONS.get((command, mode), {})
+    phrase = _MODE_PHRASES.get((command, mode), "to {command}").format(
+        command=command, over=document.get("sweep", {}).get("over", ""))
+    for section, key in sorted(given):
+        if (section, key) in uses:
+            continue
+        unit = (section == "swimmer" and key in UNIT_KEYS) or (
+            section == "fluid" and key in FLUID_UNIT_KEYS)
+        reason = (reasons.get((section, key)) or (reasons.get("units") if unit else None)
+                  or reasons.get(section) or reasons.get("*"))
+        if reason is None:
+            used = sorted({s for s, _ in uses})
+            reason = f"{command} uses only the sections {', '.join(used)}"
+        raise CaseError(f"{name(section, key)} does not apply {phrase}: {reason}")
+
+
+def _format_pair(x: float, y: float) -> tuple[str, str]:
+    """Two numbers with just enough digits to tell them apart (``4.0000001 > 4``)."""
+    for digits in (6, 9, 12, 17):
+        a, b = f"{x:.{digits}g}", f"{y:.{digits}g}"
+        if a != b:
+            return a, b
+    return repr(x), repr(y)
+
+
+def _check_groups(values: dict, name: _Names, rule_eps=None) -> None:
+    """Ranges and the no-overlap rule of the groups, worst combination of the lists."""
+    positive = {"xi": "> 0", "delta": "> 0"}
+    for key, array in values.items():
+        if array is None or key in ("speed",):
+            continue
+        section = "fluid" if key == "R" else "swimmer"
+        low = float(np.min(array)) if np.size(array) else 0.0
+        if key in positive and low <= 0:
+            raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be > 0")
+        if key not in positive and low < 0:
+            raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be >= 0")
+    eps = values.get("eps")
+    if eps is not None and values.get("xi") is not None and values.get("delta") is not None:
+        worst_eps, gap = float(np.max(eps)), float(np.min(values["delta"]) - 1
+                                                    - np.max(values["xi"]))
+        if worst_eps > gap + 1e-12 * float(np.min(values["delta"])):
+            e, g = _format_pair(worst_eps, gap)
+            raise CaseError(f"the spheres overlap: eps = {e} > delta - 1 - xi = {g} "
+                            f"({name('swimmer', 'eps')}); the stroke amplitude must satisfy "
+                            "eps <= delta - 1 - xi")
+
+
+def _groups_from_units(document: dict, name: _Names) -> dict:
+    """The groups of a swimmer given in units (with the fluid in units)."""
+    swimmer, fluid = document.get("swimmer", {}), document.get("fluid", {})
+    missing = [k for k in ("a", "b", "d") if k not in swimmer]
+    if missing:
+        raise CaseError(f"a swimmer in units needs {', '.join('swimmer.' + k for k in missing)}"
+                        f" ({', '.join('--' + k for k in missing)})")
+    fluid_missing = [k for k in FLUID_UNIT_KEYS if k not in fluid]
+    if fluid_missing:
+        raise CaseError("a swimmer in units needs the fluid in units too: missing "
+                        + ", ".join("fluid." + k for k in fluid_missing))
+    densities_missing = [k for k in ("rho_a", "rho_b") if k not in swimmer]
+    a, b, d = (values_of(swimmer[k]) for k in ("a", "b", "d"))
+    eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
+    # each list must map onto one group, so that lists still combine as an outer product
+    for section, key, array in (("swimmer", "a", a), ("fluid", "rho", rho)):
+        if array.ndim:
+            raise CaseError(f"{name(section, key)} must be a single number (it enters several "
+                            "groups)")
+    if eta.ndim and omega.ndim:
+        raise CaseError(f"{name('fluid', 'eta')} and {name('fluid', 'omega')} cannot both be "
+                        "lists (both enter R)")
+    for section, key, array in (("swimmer", "a", a), ("swimmer", "b", b), ("swimmer", "d", d),
+                                ("fluid", "eta", eta), ("fluid", "omega", omega),
+                                ("fluid", "rho", rho)):
+        if np.any(array <= 0):
+            raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
+                            f"{name(section, key)} must be > 0")
+    for key in ("rho_a", "rho_b", "f"):
+        if key in swimmer and np.any(values_of(swimmer[key]) < 0):
+            raise CaseError(f"{key} = {float(np.min(values_of(swimmer[key]))):g} is not "
+                            f"allowed; {name('swimmer', key)} must be >= 0")
+    if "f" in swimmer:  # checked here, in the user's units, not later as eps
+        f = values_of(swimmer["f"])
+        f_max, d_min, b_max = float(f.max()), float(d.min()), float(b.max())
+        gap = d_min - float(a) - b_max
+        if f_max > gap + 1e-12 * d_min:
+            shown_f, shown_gap = _format_pair(f_max, gap)
+            raise CaseError(f"the spheres overlap: f = {shown_f} > d - a - b = {shown_gap} "
+                            f"(a = {float(a):g}, b = {b_max:g}, d = {d_min:g}); the stroke "
+                            "amplitude must satisfy f <= d - a - b")
+    if densities_missing:  # no silent massless spheres
+        raise CaseError("a swimmer in units needs the sphere densities: missing "
+                        + ", ".join("swimmer." + k for k in densities_missing)
+                        + " (--rho-a, --rho-b; 0 for massless spheres)")
+    rho_a, rho_b = values_of(swimmer["rho_a"]), values_of(swimmer["rho_b"])
+    out = dict(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta, sigma_a=rho_a / rho,
+               sigma_b=rho_b / rho, eps=values_of(swimmer["f"]) / a if "f" in swimmer else None)
+    # mean speed = V a omega; with omega swept, a omega = R eta / (a rho) follows R
+    speed = (("per_R", float(eta / (a * rho))) if omega.ndim else ("constant", float(a * omega)))
+    return {**out, "speed": speed}
+
+
+def _groups_of(document: dict, name: _Names) -> dict:
+    """The dimensionless groups the document gives (arrays, or None where absent)."""
+    swimmer, fluid = document.get("swimmer", {}), document.get("fluid", {})
     units = [k for k in UNIT_KEYS if k in swimmer]
     groups = [k for k in GROUP_KEYS if k in swimmer]
-    if "eps" in swimmer and "f" in swimmer:
-        raise CaseError("swimmer.eps and swimmer.f are mutually exclusive (give one)")
-    if "R" in fluid and any(k in fluid for k in ("eta", "rho", "omega")):
-        raise CaseError("fluid.R and fluid.eta/rho/omega are mutually exclusive (give R, or "
-                        "eta, rho and omega)")
-    if "stroke" in swimmer and ("eps" in swimmer or "f" in swimmer):
-        raise CaseError("swimmer.stroke and swimmer.eps/f are mutually exclusive")
+    for section, key, other in (("swimmer", "eps", "f"), ("swimmer", "stroke", "eps"),
+                                ("swimmer", "stroke", "f")):
+        if key in document.get(section, {}) and other in document.get(section, {}):
+            raise CaseError(f"{name(section, key)} and {name(section, other)} are mutually "
+                            f"exclusive (swimmer.{key} and swimmer.{other}: give one)")
+    if "R" in fluid and any(k in fluid for k in FLUID_UNIT_KEYS):
+        given = next(k for k in FLUID_UNIT_KEYS if k in fluid)
+        raise CaseError(f"{name('fluid', 'R')} and {name('fluid', given)} are mutually "
+                        "exclusive (fluid.R, or fluid.eta, rho and omega)")
     if units and groups:
         raise CaseError(f"give the swimmer as groups or in units, not both: got "
                         f"{', '.join('swimmer.' + k for k in groups + units)}")
-    out: dict[str, Any] = {}
     if units:
-        missing = [k for k in ("a", "b", "d") if k not in swimmer]
+        return _groups_from_units(document, name)
+    out: dict[str, Any] = {key: values_of(swimmer[key]) if key in swimmer else None
+                           for key in GROUP_KEYS}
+    if any(k in fluid for k in FLUID_UNIT_KEYS):
+        missing = [k for k in FLUID_UNIT_KEYS if k not in fluid]
         if missing:
-            raise CaseError(f"a swimmer in units needs {', '.join('swimmer.' + k for k in missing)}")
-        fluid_missing = [k for k in ("eta", "rho", "omega") if k not in fluid]
-        if fluid_missing:
-            raise CaseError("a swimmer in units needs the fluid in units too: missing "
-                            + ", ".join("fluid." + k for k in fluid_missing))
-        a, b, d = (values_of(swimmer[k]) for k in ("a", "b", "d"))
-        eta, rho, omega = (values_of(fluid[k]) for k in ("eta", "rho", "omega"))
-        rho_a = values_of(swimmer.get("rho_a", 0.0))
-        rho_b = values_of(swimmer.get("rho_b", 0.0))
-        # each list must map onto one group, so that lists still combine as an outer product
-        for name, arr in (("swimmer.a", a), ("fluid.rho", rho)):
-            if arr.ndim:
-                raise CaseError(f"{name} must be a single number (it enters several groups)")
-        if sum(arr.ndim > 0 for arr in (eta, omega)) > 1:
-            raise CaseError("fluid.eta and fluid.omega cannot both be lists (both enter R)")
-        for name, arr in dict(a=a, b=b, d=d, eta=eta, omega=omega, rho=rho).items():
-            if np.any(arr <= 0):
-                raise CaseError(f"{name} = {arr.flat[0]:g} is not allowed; {name} must be > 0")
-        for name, arr in dict(rho_a=rho_a, rho_b=rho_b).items():
-            if np.any(arr < 0):
-                raise CaseError(f"{name} must be >= 0")
-        if "f" in swimmer:  # checked here, in the user's units, not later as eps
-            f = values_of(swimmer["f"])
-            if np.any(f < 0):
-                raise CaseError(f"f = {f.min():g} is not allowed; f must be >= 0")
-            # lists combine as an outer product, so the worst combination is evaluated
-            f_max, d_min, b_max = f.max(), d.min(), b.max()
-            if f_max > d_min - a - b_max + 1e-12 * d_min:
-                raise CaseError(f"the spheres overlap: f = {f_max:g} > d - a - b = "
-                                f"{d_min - a - b_max:g} (a = {float(a):g}, b = {b_max:g}, "
-                                f"d = {d_min:g}); the stroke amplitude must satisfy "
-                                "f <= d - a - b")
-        densities_missing = [k for k in ("rho_a", "rho_b") if k not in swimmer]
-        if densities_missing:  # no silent massless spheres
-            raise CaseError("a swimmer in units needs the sphere densities: missing "
-                            + ", ".join("swimmer." + k for k in densities_missing)
-                            + " (--rho-a, --rho-b; 0 for massless spheres)")
-        out.update(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta,
-                   sigma_a=rho_a / rho, sigma_b=rho_b / rho)
-        out["eps"] = values_of(swimmer["f"]) / a if "f" in swimmer else None
-        # mean speed = V a omega; with omega swept, a omega = R eta / (a rho) follows R
-        out["speed"] = (("per_R", float(eta / (a * rho))) if omega.ndim
-                        else ("constant", float(a * omega)))
+            raise CaseError("fluid in units needs " + ", ".join("fluid." + k for k in missing))
+        eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
+        for key, array in (("eta", eta), ("rho", rho), ("omega", omega)):
+            if np.any(array <= 0) if key != "rho" else np.any(array < 0):
+                allowed = ">= 0" if key == "rho" else "> 0"
+                raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
+                                f"{name('fluid', key)} must be {allowed}")
+        if sum(np.ndim(v) > 0 for v in (eta, rho, omega)) > 1:
+            raise CaseError("at most one of fluid.eta, rho and omega can be a list (all three "
+                            "enter R)")
+        out["R"] = omega * rho / eta  # a = 1 in the groups
     else:
-        for key in ("xi", "delta", "sigma_a", "sigma_b"):
-            out[key] = values_of(swimmer[key]) if key in swimmer else (
-                None if defaults.get(key) is None else np.asarray(defaults[key], dtype=float))
-        out["eps"] = values_of(swimmer["eps"]) if "eps" in swimmer else (
-            None if defaults.get("eps") is None or "stroke" in swimmer
-            else np.asarray(defaults["eps"], dtype=float))
-        if any(k in fluid for k in ("eta", "rho", "omega")):
-            missing = [k for k in ("eta", "rho", "omega") if k not in fluid]
-            if missing:
-                raise CaseError("fluid in units needs " + ", ".join("fluid." + k for k in missing))
-            eta, rho, omega = (values_of(fluid[k]) for k in ("eta", "rho", "omega"))
-            out["R"] = omega * rho / eta  # a = 1 in the groups
-        else:
-            out["R"] = values_of(fluid["R"]) if "R" in fluid else (
-                None if defaults.get("R") is None else np.asarray(defaults["R"], dtype=float))
+        out["R"] = values_of(fluid["R"]) if "R" in fluid else None
+    out["speed"] = None
     return out
 
+
+def _require(values: dict, keys, name: _Names, command: str) -> None:
+    for key in keys:
+        if values.get(key) is None:
+            section = "fluid" if key == "R" else "swimmer"
+            flag = FLAG_NAMES[(section, key)]
+            raise CaseError(f"missing {key}: give {flag} or {section}.{key} in the case file")
+
+
+def _single(values: dict, keys, name: _Names, why: str) -> None:
+    for key in keys:
+        if values.get(key) is not None and np.ndim(values[key]):
+            section = "fluid" if key == "R" else "swimmer"
+            raise CaseError(f"{name(section, key)} must be a single number ({np.size(values[key])}"
+                            f" given): {why}")
+
+
+def _count(*sizes) -> int:
+    return math.prod(int(s) for s in sizes)
+
+
+def _size(spec_or_array) -> int:
+    return 1 if spec_or_array is None else int(np.size(spec_or_array))
+
+
+def _check_points(document: dict, force: bool, extra: int = 1) -> None:
+    """Refuse more than :data:`MAX_POINTS` points before any array is made."""
+    total, keys = extra, []
+    for section, kinds in SCHEMA.items():
+        if not isinstance(kinds, dict):
+            continue
+        for key, value in document.get(section, {}).items():
+            if kinds.get(key) is NUMBER:
+                size = _spec_size(value)
+                if section == "power" and key == "S_a" and document["power"].get("grid") is False:
+                    size = 1  # pairs: S_a goes along with R_a
+                total *= size
+                if size > 1:
+                    keys.append(f"{section}.{key} ({size:,})")
+    if total > MAX_POINTS and not force:
+        where = f" from {', '.join(keys)}" if keys else ""
+        raise CaseError(f"{total:,} points{where} is more than {MAX_POINTS:,}; narrow the ranges "
+                        "or pass --force")
+
+
+def _check_name(output: dict, name: _Names) -> None:
+    text = output["name"]
+    label = name("output", "name")
+    if "\x00" in text or any(ord(c) < 32 for c in text):
+        raise CaseError(f"{label} contains a control character (NUL, newline, ...); give a "
+                        "plain file name")
+    if not text or "/" in text or text in (".", ".."):
+        raise CaseError(f"output.name = {text!r} ({label}) must be a plain file name; give the "
+                        "directory with --out")
+    if len(text.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES:
+        raise CaseError(f"{label} is {len(text)} characters long; an output name may have at "
+                        f"most {MAX_NAME_BYTES} bytes")
+    directory = output.get("dir")
+    if directory is not None and "\x00" in directory:
+        raise CaseError(f"{name('output', 'dir')} contains a NUL character")
+
+
+def _settings(command: str, document: dict) -> dict:
+    section = {"sweep-R": "sweep", "optimize-xi": "optimize", "power": "power",
+               "relaxation": "relaxation"}.get(command)
+    settings = dict(document.get(section, {})) if section else {}
+    for key, value in settings.items():
+        if SCHEMA[section].get(key) is NUMBER:
+            settings[key] = values_of(value)
+    return settings
+
+
+def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: bool = False,
+            version: str = "") -> Case:
+    """Resolve a case file and flags into one :class:`Case` for ``command``.
+
+    Parameters
+    ----------
+    command : str
+        A subcommand or alias (``sweep``, ``optimize``).
+    path : path-like, optional
+        The TOML case file.
+    flags : dict, optional
+        Values from the command line, shaped like a case document (``{"swimmer": {"xi":
+        0.5}}``), numeric values already parsed by :func:`parse_flag_value`.
+    force : bool
+        Allow more than :data:`MAX_POINTS` points.
+    version : str
+        Recorded as ``twosphere_version``.
+
+    Raises
+    ------
+    CaseError
+        For anything the user can correct, naming the key or flag: unknown or misspelled
+        keys, wrong types, values out of range, overlapping spheres, mutually exclusive
+        alternatives, missing values, a key or flag the command or its mode does not use
+        (with the reason), too many points.
+    """
+    command = canonical_command(command)
+    if command not in COMMANDS:
+        raise CaseError(f"unknown command {command!r}; known: {', '.join(COMMANDS)}")
+    source = str(path) if path is not None else "flags"
+    from_file = load_case(path) if path is not None else {}
+    if "command" in from_file and canonical_command(from_file["command"]) != command:
+        raise CaseError(f"{path}: command = {from_file['command']!r} but this is "
+                        f"'twosphere {command}'")
+    from_flags = parse_case(flags or {}, "flags")
+    name = _Names(source if path is not None else None, _keys_of(from_flags))
+    user = merge(_without_alternatives(from_file, from_flags), from_flags)
+    mode = _mode(command, user)
+    given = _keys_of(user)
+    document = merge(_without_alternatives(_defaults(command, mode, user), user), user)
+    _check_applies(command, mode, document, given, name)
+    document["command"] = command
+    stem = pathlib.Path(path).stem if path is not None else command
+    output = document.setdefault("output", {})
+    output.setdefault("name", stem)
+    draws = ("output", "figure") in USES[(command, mode)]
+    if command != "velocity":
+        output.setdefault("dir", "outputs")
+    if draws:
+        output.setdefault("figure", True)
+        output.setdefault("figure_formats", ["png"])
+    _check_name(output, name)
+    document["twosphere_version"] = version or document.get("twosphere_version", "")
+    solver = document.get("solver", {})
+    if ("sweep", "curves") in given and ("solver", "method") not in given:
+        # the curves name the methods to compute (--curve exact --curve asymptotic)
+        solver["method"] = [c for c in document["sweep"]["curves"] if c in METHODS] or [
+            "first-harmonic"]
+    methods = tuple(solver.get("method", ()))
+    if "harmonics" in methods:
+        solver.setdefault("harmonics", 8)
+    elif "harmonics" in solver:
+        raise CaseError(f"{name('solver', 'harmonics')} applies only with --method harmonics "
+                        f"(methods: {', '.join(methods) or 'none'})")
+    _check_points(document, force)
+    values = _groups_of(document, name) if ("swimmer", "xi") in USES[(command, mode)] or (
+        "swimmer", "delta") in USES[(command, mode)] else {}
+    settings = _settings(command, document)
+    _check_mode(command, mode, document, values, settings, name, force, given)
+    figure = document.get("figure", {})
+    return Case(
+        command=command,
+        mode=mode,
+        document=document,
+        source=source,
+        values={k: v for k, v in values.items() if k != "speed"},
+        speed=values.get("speed"),
+        models=tuple(solver.get("model", ())),
+        methods=methods,
+        harmonics=solver.get("harmonics"),
+        settings=settings,
+        output=Output(dir=output.get("dir"), name=output["name"],
+                      figure=output.get("figure", False),
+                      figure_formats=tuple(output.get("figure_formats", ()))),
+        figure=FigureOptions(quantity=figure.get("quantity"), xscale=figure.get("xscale"),
+                             yscale=figure.get("yscale")),
+        title=document.get("title"),
+    )
+
+
+def _check_mode(command, mode, document, values, settings, name, force, given) -> None:
+    """The checks that depend on the command and its mode (values already range-checked)."""
+    models, methods = document.get("solver", {}).get("model", []), document.get(
+        "solver", {}).get("method", [])
+    quantity = document.get("figure", {}).get("quantity")
+    if quantity is not None and (command, mode) in QUANTITIES_OF:
+        allowed = QUANTITIES_OF[(command, mode)]
+        if quantity not in allowed:
+            raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
+                            f"allowed: {', '.join(allowed)}")
+    per_point = len(models or [1]) * len(methods or [1])
+    if command == "velocity":
+        _require(values, ("xi", "delta", "eps", "R"), name, command)
+        _check_groups(values, name)
+        _check_total(values, ("xi", "delta", "eps", "R", "sigma_a", "sigma_b"), per_point, force)
+    elif command == "sweep-R" and mode == "over-R":
+        _require(values, ("xi", "delta", "eps", "R"), name, command)
+        _check_groups(values, name)
+        if np.ndim(values["R"]) == 0:
+            raise CaseError(f"sweep-R needs a range or list of R ({name('fluid', 'R')}, e.g. "
+                            "--R 0.01:100:121:log)")
+        curves = document.get("sweep", {}).get("curves")
+        if curves is not None:
+            missing = [c for c in curves if c not in LAWS and c not in methods]
+            if missing:
+                raise CaseError(f"{name('sweep', 'curves')} = {', '.join(missing)} needs "
+                                f"{name('solver', 'method')} to include {', '.join(missing)}")
+        laws = sum(c in LAWS for c in (curves or ()))
+        _check_total(values, ("xi", "delta", "eps", "R", "sigma_a", "sigma_b"),
+                     per_point + laws, force)
+    elif command == "sweep-R":
+        over = document["sweep"]["over"]
+        _require(values, ("xi", "delta", "eps"), name, command)
+        _check_groups(values, name)
+        key = "sigma_a" if over == "sigma" else over
+        if over == "sigma" and ("swimmer", "sigma_b") in given:
+            raise CaseError(f"{name('swimmer', 'sigma_b')} does not apply with --over sigma: "
+                            "sigma_b = sigma_a there")
+        if np.ndim(values[key]) == 0:
+            raise CaseError(f"sweep --over {over} needs a range or list of {key} "
+                            f"({name('swimmer', key)})")
+        keys = ("xi", "delta", "eps", "sigma_a") + (() if over == "sigma" else ("sigma_b",))
+        _check_total(values, keys, per_point, force)
+    elif command == "optimize-xi":
+        _require(values, ("delta",), name, command)
+        _check_groups({k: v for k, v in values.items() if k in ("delta", "sigma_a", "sigma_b",
+                                                                   "eps")}, name)
+        _single(values, ("sigma_a", "sigma_b"), name,
+                "optimize-xi draws xi_x(delta) for one pair of densities")
+        delta_low = float(np.min(values["delta"]))
+        eps = values.get("eps")
+        stroke = document.get("swimmer", {}).get("stroke")
+        if mode == "large-amplitude":
+            if eps is not None:
+                worst = float(np.max(eps))
+                if delta_low - 1 - worst <= 1e-3:
+                    raise CaseError(f"no radius ratio avoids overlap at delta = {delta_low:g}, "
+                                    f"eps = {worst:g}: need delta - 1 - eps > 0.001 "
+                                    f"({name('swimmer', 'delta')})")
+            elif stroke == "d-2a" and delta_low <= 2:
+                raise CaseError(f"delta = {delta_low:g} is not allowed with stroke = 'd-2a' "
+                                f"(eps = delta - 2 must be > 0): {name('swimmer', 'delta')} "
+                                "must be > 2")
+            elif stroke == "d-a-b" and delta_low <= 1.001:
+                raise CaseError(f"delta = {delta_low:g} leaves no room for a second sphere: "
+                                f"{name('swimmer', 'delta')} must be > 1.001")
+        elif delta_low <= 1:
+            raise CaseError(f"delta = {delta_low:g} is not allowed: {name('swimmer', 'delta')} "
+                            "must be > 1")
+        _check_total(values, ("delta", "eps"), per_point, force)
+    elif command == "expand":
+        _require(values, ("xi", "delta", "R"), name, command)
+        _single(values, ("xi", "delta", "R", "sigma_a", "sigma_b"), name,
+                "expand expands V^(1)(eps) of one swimmer")
+        if values.get("eps") is None:  # default: up to nine tenths of contact
+            gap = float(values["delta"] - 1 - values["xi"])
+            if gap <= 0:
+                raise CaseError(f"the spheres overlap at rest: delta = "
+                                f"{float(values['delta']):g} <= 1 + xi = "
+                                f"{1 + float(values['xi']):g}")
+            spec = {"start": 0.0, "stop": 0.9 * gap, "num": 61, "spacing": "linear"}
+            document["swimmer"]["eps"] = spec
+            values["eps"] = values_of(spec)
+        elif np.ndim(values["eps"]) == 0:
+            raise CaseError(f"expand needs a range or list of eps ({name('swimmer', 'eps')}): "
+                            "it draws V^(1)(eps)")
+        _check_groups(values, name)
+        if len(models) > 1:
+            raise CaseError(f"{name('solver', 'model')} names {len(models)} models; expand "
+                            "expands one model at a time")
+    elif command == "power" and mode == "grid":
+        _single(values, ("xi", "delta", "eps"), name, "the power study is over (R_a, S_a)")
+        _check_groups(values, name)
+        R_a, S_a = settings["R_a"], settings["S_a"]
+        for key, array in (("R_a", R_a), ("S_a", S_a)):
+            if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
+                allowed = "> 0" if key == "S_a" else ">= 0"
+                raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
+                                f"{name('power', key)} must be {allowed}")
+        if not settings["grid"] and np.size(R_a) != np.size(S_a):
+            raise CaseError(f"--pairs needs as many R_a as S_a values (got {np.size(R_a)} and "
+                            f"{np.size(S_a)})")
+        grid = np.size(R_a) * (np.size(S_a) if settings["grid"] else 1)
+        if grid * per_point > MAX_POINTS and not force:
+            raise CaseError(f"{grid * per_point:,} points is more than {MAX_POINTS:,}; narrow "
+                            "the ranges or pass --force")
+    elif command == "relaxation":
+        for key, value in settings.items():
+            if key != "omega" and np.ndim(value):
+                raise CaseError(f"relaxation.{key} must be a single number")
+
+
+def _check_total(values: dict, keys, per_point: int, force: bool) -> None:
+    total = _count(*(_size(values.get(k)) for k in keys)) * per_point
+    if total > MAX_POINTS and not force:
+        lists = [f"{k} ({_size(values.get(k)):,})" for k in keys if _size(values.get(k)) > 1]
+        raise CaseError(f"{total:,} points from {', '.join(lists) or 'the case'} is more than "
+                        f"{MAX_POINTS:,}; narrow the ranges or pass --force")

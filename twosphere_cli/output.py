@@ -197,18 +197,64 @@ def records(table: pd.DataFrame) -> list[dict]:
     return [{k: _clean(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
 
 
-def format_rows(table: pd.DataFrame, fmt: str, *, max_rows: int = 40) -> str:
-    """``table`` for stdout as ``table`` (aligned text), ``csv`` or ``json``.
+def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
+                max_rows: int = 40) -> str:
+    """``table`` for stdout as ``table`` (aligned text), ``csv``, ``json`` or ``ndjson``.
 
-    JSON is one object for a single row and a list otherwise (scripts can rely on it).
+    JSON is always an array of row objects (one row or many: scripts can rely on it);
+    NDJSON is one object a line.  NaN is ``null``.  The aligned table is cut at
+    ``max_rows`` rows only on a terminal (``terminal=True``), saying how to get all rows; a
+    pipe or a file gets every row.
     """
     if fmt == "json":
-        rows = records(table)
-        return json.dumps(rows[0] if len(rows) == 1 else rows, indent=2, allow_nan=False)
+        return json.dumps(records(table), indent=2, allow_nan=False)
+    if fmt == "ndjson":
+        return "\n".join(json.dumps(row, allow_nan=False) for row in records(table))
     if fmt == "csv":
         return table.to_csv(index=False, float_format="%.12g").rstrip("\n")
-    shown = table if len(table) <= max_rows else table.head(max_rows)
+    if fmt != "table":
+        raise ValueError(f"format = {fmt!r} is not known; allowed: table, csv, json, ndjson")
+    cut = terminal and len(table) > max_rows
+    shown = table.head(max_rows) if cut else table
     text = shown.to_string(index=False, float_format=lambda v: f"{v:.6g}")
-    if len(table) > max_rows:
-        text += f"\n... ({len(table) - max_rows} more rows)"
+    if cut:
+        text += (f"\n... ({len(table) - max_rows} more rows; pipe the output, or use --format "
+                 "csv or --out, for all rows)")
     return text
+
+
+def note_counts(table: pd.DataFrame) -> dict[str, int]:
+    """How many rows carry each non-empty ``note`` (for warnings on stderr)."""
+    if "note" not in table:
+        return {}
+    notes = table["note"][table["note"].astype(str) != ""]
+    return {str(note): int(count) for note, count in notes.value_counts().items()}
+
+
+# --------------------------------------------------------------------------- a run's files
+def write_result(case, result) -> list[pathlib.Path]:
+    """Write a run: ``NAME.csv``, its figures, extra files and ``NAME.case.toml``, all or none.
+
+    ``case`` is a resolved :class:`~twosphere_cli.cases.Case` (its ``output`` says where and
+    in which formats; its ``document`` is written as the case file), ``result`` a
+    :class:`~twosphere_cli.runs.RunResult`.  Figures are drawn from ``result.table``.
+    Returns the paths written.
+    """
+    from . import figures
+    from .cases import dump_case
+
+    output = case.output
+    with terminate_as_interrupt(), staged_output(output.dir) as out:
+        out.write_csv(f"{output.name}.csv", result.table)
+        for spec in result.figures if output.figure else ():
+            figure = figures.draw(spec, result.table)
+            try:
+                for fmt in output.figure_formats:
+                    out.write_figure(f"{output.name}{spec.suffix}.{fmt}", figure)
+            finally:  # pyplot keeps every figure open until closed
+                figures.close(figure)
+        for suffix, text in result.files.items():
+            out.write_text(f"{output.name}{suffix}", text)
+        out.write_text(f"{output.name}.case.toml", dump_case(case.document))
+        paths = out.paths
+    return paths

@@ -1,9 +1,14 @@
-"""``twosphere reproduce``: run every case file, then report every published number.
+"""``twosphere reproduce``: run every shipped case, then report every published number.
 
-The case files (``cases/*.toml`` in the repository, ``twosphere_cli.paper_cases`` once installed)
-each name their subcommand; each is run exactly as ``twosphere COMMAND CASE --out DIR``
-would run it, so a figure is always regenerated from its case file.  Studies shared by
-several figures (e.g. Figs. 8-10) are computed once.
+The case files (``cases/*.toml`` in the repository, ``twosphere_cli.paper_cases`` once
+installed) each name their subcommand; each is resolved, run and written exactly as
+``twosphere COMMAND CASE --out DIR`` would (:func:`twosphere_cli.cases.resolve`,
+:func:`twosphere_cli.runs.run`, :func:`twosphere_cli.output.write_result`), so a figure is
+always regenerated from its case file.  Studies shared by several figures (e.g. Figs. 8-10)
+are computed once, through a cache local to one call of :func:`reproduce`.
+
+An interrupt (Ctrl-C, SIGTERM) stops the whole run: the cases already written stay, the
+report is not written.
 """
 
 from __future__ import annotations
@@ -12,15 +17,14 @@ import pathlib
 import time
 import tomllib
 from importlib import resources
+from typing import Callable, Optional
 
-import click
-
-from . import cli
+from . import __version__, cases, runs
 from .cases import CaseError
-from .output import staged_output, terminate_as_interrupt
+from .output import staged_output, terminate_as_interrupt, write_result
 from .report import reproduction_markdown, reproduction_table, summary_line
 
-__all__ = ["case_directory", "case_paths", "reproduce"]
+__all__ = ["case_directory", "case_paths", "reproduce", "Reproduction"]
 
 
 def case_directory():
@@ -34,41 +38,68 @@ def case_directory():
     return pathlib.Path(__file__).resolve().parents[1] / "cases"
 
 
-def case_paths(only: str | None = None) -> list[pathlib.Path]:
-    """Case files by name (``fig01`` ... ``fig13``, ``table1``), optionally a subset."""
+def shipped_cases() -> dict[str, pathlib.Path]:
+    """Every shipped case file by name (``fig01`` ... ``fig13``, ``table1``)."""
     directory = case_directory()
-    found = {entry.name[:-5]: entry for entry in directory.iterdir() if entry.name.endswith(".toml")}
-    if only:
-        wanted = [name.strip() for name in only.split(",") if name.strip()]
-        unknown = [name for name in wanted if name not in found]
-        if unknown:
-            raise CaseError(f"--only: unknown case(s) {', '.join(unknown)}; "
-                            f"known: {', '.join(sorted(found))}")
-        return [pathlib.Path(str(found[name])) for name in wanted if name in found]
-    return [pathlib.Path(str(found[name])) for name in sorted(found)]
+    return {entry.name[:-5]: pathlib.Path(str(entry)) for entry in sorted(
+        directory.iterdir(), key=lambda e: e.name) if entry.name.endswith(".toml")}
 
 
-def reproduce(out_dir, *, only: str | None = None, quiet: bool = False) -> int:
-    """Run the cases and write the report; returns the number of unexplained differences."""
+def case_paths(only: Optional[str] = None) -> list[pathlib.Path]:
+    """Case files by name, optionally a comma-separated subset (``"fig05,table1"``)."""
+    found = shipped_cases()
+    if not only:
+        return list(found.values())
+    wanted = [name.strip() for name in only.split(",") if name.strip()]
+    unknown = [name for name in wanted if name not in found]
+    if unknown:
+        raise CaseError(f"--only: unknown case(s) {', '.join(unknown)}; "
+                        f"known: {', '.join(found)}")
+    return [found[name] for name in wanted]
+
+
+class Reproduction:
+    """The outcome of :func:`reproduce`: the report table and its summary."""
+
+    def __init__(self, report):
+        self.report = report
+
+    @property
+    def failures(self) -> int:
+        """Published values that differ without a documented note."""
+        return int((self.report["status"] == "differs").sum())
+
+    @property
+    def summary(self) -> str:
+        return summary_line(self.report)
+
+
+def reproduce(out_dir, *, only: Optional[str] = None,
+              log: Optional[Callable[[str], None]] = None) -> Reproduction:
+    """Run the shipped cases into ``out_dir`` and write the published-values report.
+
+    Parameters
+    ----------
+    out_dir : path-like
+    only : str, optional
+        Comma-separated case names.
+    log : callable, optional
+        Called with one line per finished case.
+    """
     start = time.perf_counter()
-    cli.STUDY_CACHE = {}
-    try:
-        for path in case_paths(only):
-            command = tomllib.loads(path.read_text())["command"]
-            began = time.perf_counter()
-            cli.main.main([command, str(path), "--out", str(out_dir), "--quiet"],
-                          prog_name="twosphere", standalone_mode=False)
-            if not quiet:
-                click.echo(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)", err=True)
-    finally:
-        cli.STUDY_CACHE = None
-    report = reproduction_table()  # always: it is cheap, and --check needs it
+    cache: dict = {}
+    for path in case_paths(only):
+        began = time.perf_counter()
+        command = tomllib.loads(path.read_text(encoding="utf-8"))["command"]
+        case = cases.resolve(command, path, {"output": {"dir": str(out_dir)}},
+                             version=__version__)
+        write_result(case, runs.run(case, cache=cache))
+        if log:
+            log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")
+    report = reproduction_table()
     with terminate_as_interrupt(), staged_output(out_dir) as out:
         out.write_csv("reproduction.csv", report)
         out.write_text("reproduction.md", reproduction_markdown(report))
-    failures = int((report["status"] == "differs").sum())
-    if not quiet:
-        click.echo(summary_line(report))
-        click.echo(f"reproduce: done in {time.perf_counter() - start:.1f} s, outputs in {out_dir}",
-                   err=True)
-    return failures
+    if log:
+        log(f"reproduce: done in {time.perf_counter() - start:.1f} s, outputs in {out_dir}")
+    return Reproduction(report)

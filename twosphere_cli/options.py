@@ -1,0 +1,185 @@
+"""The options of the ``twosphere`` commands, defined once and applied by group.
+
+Each option knows the ``--help`` heading it is listed under (swimmer, units, solver,
+output, parallel) and, where it sets a case value, the case key (``key=(section, key)``), so
+:func:`flags_of` turns the parsed command line into a case document for
+:func:`twosphere_cli.cases.resolve`.  A command takes only the groups it uses.
+"""
+
+from __future__ import annotations
+
+import click
+
+from . import cases
+from .params import MODELS
+from .solvers import METHODS
+
+
+
+class ValueSpec(click.ParamType):
+    """A number, a list ``a,b,c`` or a range ``start:stop:num[:log]``."""
+
+    name = "VALUE"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, (dict, list, float)):
+            return value
+        try:
+            return cases.parse_flag_value(param.opts[0] if param else "value", value)
+        except cases.CaseError as error:
+            self.fail(str(error), param, ctx)
+
+
+VALUE = ValueSpec()
+
+
+class Option(click.Option):
+    """An option shown under a ``group`` heading in ``--help``; ``key=(section, key)``
+    makes it a case value (``to_case`` turns the parsed value into the document's)."""
+
+    def __init__(self, *args, group="Options", key=None, to_case=None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.group, self.key, self.to_case = group, key, to_case or (lambda v: v)
+
+
+class Command(click.Command):
+    """Options listed by group in ``--help`` (in the order of first appearance, ``Other``
+    last); the short help in ``twosphere --help`` is the docstring's first line, whole."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        if self.help and not self.short_help:
+            self.short_help = self.help.strip().splitlines()[0].rstrip(".")
+
+    def format_options(self, ctx, formatter):
+        groups: dict[str, list] = {}
+        for param in self.get_params(ctx):
+            record = param.get_help_record(ctx) if isinstance(param, click.Option) else None
+            if record:
+                groups.setdefault(getattr(param, "group", "Other"), []).append(record)
+        groups["Other"] = groups.pop("Other", [])
+        for title, records in groups.items():
+            with formatter.section(title):
+                formatter.write_dl(records)
+
+
+def option(*decls, group, key=None, to_case=None, **kwargs):
+    return click.option(*decls, cls=Option, group=group, key=key, to_case=to_case, **kwargs)
+
+
+def value_option(flag, section, key, text, group):
+    return option(flag, "opt_" + key, type=VALUE, metavar="VALUE", help=text, group=group,
+                  key=(section, key))
+
+
+def names(values):
+    return list(values) if values else None
+
+
+def _formats(text):
+    formats = [f.strip() for f in text.split(",") if f.strip()]
+    for fmt in formats:
+        if fmt not in cases.FIGURE_FORMATS:
+            raise click.BadParameter(f"{fmt!r} is not one of {', '.join(cases.FIGURE_FORMATS)}",
+                                     param_hint="'--fig-format'")
+    return formats
+
+
+GROUPS = {  # flag, key, help
+    "xi": ("--xi", "radius ratio b/a"), "delta": ("--delta", "distance ratio d/a"),
+    "eps": ("--eps", "amplitude ratio f/a"),
+    "sigma_a": ("--sigma-a", "density ratio rho_a/rho (default 1)"),
+    "sigma_b": ("--sigma-b", "density ratio rho_b/rho (default 1)"),
+}
+UNITS = {"a": "radius a", "b": "radius b", "d": "mean distance d", "f": "stroke amplitude f",
+         "rho_a": "density of sphere a", "rho_b": "density of sphere b"}
+FLUID = {"eta": "fluid viscosity", "rho": "fluid density", "omega": "angular frequency"}
+
+
+def swimmer_options(*keys):
+    """The swimmer as dimensionless groups (all of them, or ``keys``)."""
+    return [value_option(GROUPS[k][0], "swimmer", k, GROUPS[k][1], "Swimmer (groups)")
+            for k in (keys or GROUPS)]
+
+
+FLUID_R = [value_option("--R", "fluid", "R", "scale number a^2 omega rho/eta",
+                        "Swimmer (groups)")]
+IN_UNITS = "Swimmer in units (any consistent system)"
+UNIT_OPTIONS = (
+    [value_option("--" + k.replace("_", "-"), "swimmer", k, text, IN_UNITS)
+     for k, text in UNITS.items()]
+    + [value_option("--" + k, "fluid", k, text, IN_UNITS) for k, text in FLUID.items()])
+
+
+def solver_options(method=True):
+    choices = [option("--model", "models", multiple=True, type=click.Choice(list(MODELS)),
+                      help="model (repeatable; default oseen-dipole)", group="Solver",
+                      key=("solver", "model"), to_case=names)]
+    if method:
+        choices += [option("--method", "methods", multiple=True, type=click.Choice(list(METHODS)),
+                           help="solution method (repeatable; default first-harmonic)",
+                           group="Solver", key=("solver", "method"), to_case=names),
+                    option("--harmonics", type=click.IntRange(1, cases.MAX_HARMONICS),
+                           help="order N of --method harmonics (default 8)", group="Solver",
+                           key=("solver", "harmonics"))]
+    return choices
+
+
+def output_options(figure=True):
+    """Where the files go and what stdout shows (``figure``: the command draws)."""
+    files = [option("--out", "out_dir", type=click.Path(), group="Output",
+                    help="output directory" + (" (default outputs/)" if figure else
+                                               " (default: print only)"),
+                    key=("output", "dir")),
+             option("--name", group="Output", help="base name of the output files",
+                    key=("output", "name"))]
+    if figure:
+        files += [option("--fig-format", "fig_formats", group="Output",
+                         help="figure formats, e.g. png,pdf,svg", key=("output", "figure_formats"),
+                         to_case=lambda text: _formats(text) if text else None),
+                  option("--no-figure", is_flag=True, default=None, group="Output",
+                         help="write no figure", key=("output", "figure"),
+                         to_case=lambda v: False if v else None)]
+    return files + [
+        option("--format", "fmt", type=click.Choice(["table", "csv", "json", "ndjson"]),
+               default="table", show_default=True, group="Output",
+               help="what goes to stdout (json: always an array; ndjson: one object a line)"),
+        option("--quiet", "-q", is_flag=True, group="Output",
+               help="no messages on stderr (results still go to stdout)"),
+    ]
+
+
+PARALLEL_OPTIONS = [
+    option("--jobs", type=click.IntRange(min=1), default=1, show_default=True, group="Parallel",
+           help="local worker processes for chunked evaluation"),
+    option("--scheduler", group="Parallel",
+           help="Dask scheduler address, or 'local' (needs the [dask] extra)"),
+]
+FORCE = [option("--force", is_flag=True, group="Other",
+                help=f"allow more than {cases.MAX_POINTS:,} points")]
+CASE = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
+
+
+def apply(*groups):
+    """Decorate a command with option groups (lists of click decorators)."""
+    decorators = [d for group in groups for d in group]
+
+    def decorate(function):
+        for decorator in reversed(decorators):
+            function = decorator(function)
+        return function
+
+    return decorate
+
+
+def flags_of(ctx: click.Context) -> dict:
+    """The case values given as flags, shaped like a case document."""
+    document: dict = {}
+    for param in ctx.command.params:
+        key = getattr(param, "key", None)
+        if key is None or ctx.get_parameter_source(param.name).name == "DEFAULT":
+            continue
+        value = param.to_case(ctx.params[param.name])
+        if value is not None:
+            document.setdefault(key[0], {})[key[1]] = value
+    return document

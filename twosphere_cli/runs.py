@@ -1,0 +1,377 @@
+"""One recipe per command: a resolved :class:`~twosphere_cli.cases.Case` in, a table, figure
+specifications and extra files out.
+
+No click, no files, no drawing: :func:`run` is what ``twosphere COMMAND`` computes, callable
+from Python (``runs.run(cases.resolve("sweep-R", "cases/fig05.toml"))``) and by
+``twosphere reproduce``.  The CLI and :mod:`twosphere_cli.reproduce` write the result with
+:func:`twosphere_cli.output.write_result`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable, Optional
+
+import numpy as np
+import pandas as pd
+
+from .cases import LAWS, Case
+from .figures import (CURVE_STYLES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES, Curve, HLine,
+                      LineFigure, Panel, SurfaceFigure)
+from .solvers import METHODS
+
+__all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
+
+#: ``evaluate(model=, method=, harmonics=, **points) -> dict of arrays``: how a velocity
+#: table is evaluated (default: one call per model and method; the CLI passes a chunked,
+#: optionally parallel evaluator, see :func:`twosphere_cli.chunks.evaluate`).
+Evaluator = Callable[..., dict]
+
+
+@dataclasses.dataclass
+class RunResult:
+    """What a command produced.
+
+    ``table`` is written as ``NAME.csv``; each figure spec is drawn from it and written as
+    ``NAME{suffix}.{format}``; ``files`` maps a file suffix (``".md"``) to its text;
+    ``stdout`` is what goes to standard output if not the table itself.
+    """
+
+    table: pd.DataFrame
+    figures: list = dataclasses.field(default_factory=list)
+    files: dict = dataclasses.field(default_factory=dict)
+    stdout: Optional[pd.DataFrame] = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Recipe:
+    """How one command computes.
+
+    ``table(case, evaluate) -> DataFrame`` does the computation; ``present(case, table) ->
+    RunResult`` adds the figure specifications, extra files and stdout table (no physics);
+    ``parallel(case)`` says whether the table is evaluated through the chunked
+    (``--jobs``/``--scheduler``) evaluator.
+    """
+
+    table: Callable[[Case, Optional[Evaluator]], pd.DataFrame]
+    present: Callable[[Case, pd.DataFrame], RunResult]
+    parallel: Callable[[Case], bool] = lambda case: False
+
+
+def run(case: Case, *, evaluate: Optional[Evaluator] = None,
+        cache: Optional[dict] = None) -> RunResult:
+    """Compute ``case`` by its command's recipe.
+
+    Parameters
+    ----------
+    case : Case
+        From :func:`twosphere_cli.cases.resolve`.
+    evaluate : callable, optional
+        Chunked evaluator for velocity tables (used where :func:`uses_parallel_evaluation`).
+    cache : dict, optional
+        Tables by :meth:`Case.study_key`: a case whose computation equals an earlier one
+        (same case but for output, figure and title) reuses its table.  ``twosphere
+        reproduce`` passes one dict for all of its cases.
+    """
+    recipe = RECIPES[case.command]
+    if cache is None:
+        table = recipe.table(case, evaluate)
+    else:
+        key = case.study_key()
+        if key not in cache:
+            cache[key] = recipe.table(case, evaluate)
+        table = cache[key].copy()
+    return recipe.present(case, table)
+
+
+def uses_parallel_evaluation(case: Case) -> bool:
+    """Whether ``--jobs``/``--scheduler`` apply to ``case``."""
+    return RECIPES[case.command].parallel(case)
+
+
+# ----------------------------------------------------------------------------- helpers
+def _combine(values: dict, keys) -> dict[str, np.ndarray]:
+    """Outer product of the 1-d arrays among ``values[keys]`` (scalars broadcast), flat."""
+    from .studies.sweeps import combine
+
+    return combine({key: values[key] for key in keys})
+
+
+def _drop_empty(table: pd.DataFrame, keep=("note",)) -> pd.DataFrame:
+    """Drop columns that apply to no row (e.g. A, B, C without first-harmonic)."""
+    empty = [c for c in table.columns if c not in keep and table[c].isna().all()]
+    return table.drop(columns=empty)
+
+
+def _scales(case: Case, x="linear", y="linear") -> dict:
+    return {"xscale": case.figure.xscale or x, "yscale": case.figure.yscale or y}
+
+
+def _quantities(case: Case, defaults) -> list[tuple[str, str]]:
+    """``(file suffix, quantity)``: the case's ``figure.quantity`` alone (no suffix), or one
+    figure per default quantity."""
+    if case.figure.quantity:
+        return [("", case.figure.quantity)]
+    return [(f"-{quantity}", quantity) for quantity in defaults]
+
+
+def _model_curve(model: str, method: str, several_methods: bool) -> Curve:
+    """The paper's style for a model's first-harmonic (or small-amplitude) curve; other
+    methods (ours, not in the paper) dotted."""
+    ours = method not in ("first-harmonic", "small-amplitude")
+    label = MODEL_NAMES.get(model, model)
+    if several_methods or ours:
+        label += f", {method}" + (" (ours)" if ours else "")
+    return Curve(where={"model": model, "method": method}, label=label,
+                 style="dotted" if ours else MODEL_STYLES.get(model, "solid"),
+                 color=MODEL_COLORS.get(model, "black"))
+
+
+def _title(case: Case, fallback: str) -> str:
+    return case.title or fallback
+
+
+# ----------------------------------------------------------------------------- velocity
+VELOCITY_GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
+
+
+def _velocity_table(case: Case, points: dict, methods, evaluate) -> pd.DataFrame:
+    from .studies.sweeps import velocity_table
+
+    return velocity_table(points, models=case.models, methods=methods,
+                          harmonics=case.harmonics or 8, evaluate=evaluate)
+
+
+def _mean_speed(case: Case, table: pd.DataFrame) -> pd.DataFrame:
+    """With units: the mean speed ``V a omega`` in the user's units."""
+    if case.speed is not None:
+        kind, factor = case.speed
+        table["mean_speed"] = table["V"] * (factor * table["R"] if kind == "per_R" else factor)
+    return table
+
+
+def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """``V`` at every point of the grid, for each model and method."""
+    points = _combine(case.values, VELOCITY_GROUPS)
+    table = _velocity_table(case, points, case.methods, evaluate)
+    return _drop_empty(_mean_speed(case, table))
+
+
+def velocity_result(case: Case, table: pd.DataFrame) -> RunResult:
+    return RunResult(table)
+
+
+# ----------------------------------------------------------------------------- sweep-R
+def _sweep_curves(case: Case) -> list[str]:
+    curves = case.settings.get("curves")
+    return list(curves) if curves else list(case.methods)
+
+
+def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """``V(R)`` (over R) or the peak ``R_x, V_x`` at every value of another group."""
+    if case.mode == "over-R":
+        points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b", "R"))
+        curves = _sweep_curves(case)
+        tables = [_velocity_table(case, points, [c for c in case.methods], evaluate)]
+        from .studies.asymptotics import asymptotic_velocity
+
+        for law in (c for c in curves if c in LAWS):
+            V = asymptotic_velocity(**points,
+                                    variant="oseen-star" if law == "asymptotic" else "hubert")
+            tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
+                                        "note": ""}))
+        return _drop_empty(_mean_speed(case, pd.concat(tables, ignore_index=True)))
+    from .studies.sweeps import peak_table
+
+    over = case.settings["over"]
+    if over == "sigma":  # one density for both spheres: sigma_b follows sigma_a
+        points = _combine(case.values, ("xi", "delta", "eps", "sigma_a"))
+        points["sigma_b"] = points["sigma_a"]
+    else:
+        points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b"))
+    return peak_table(points, models=case.models, methods=case.methods,
+                      harmonics=case.harmonics or 8)
+
+
+def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
+    if case.mode == "over-R":
+        return RunResult(table, _v_of_R_figures(case, table))
+    over = case.settings["over"]
+    x = "sigma_a" if over == "sigma" else over
+    figures = []
+    for suffix, quantity in _quantities(case, ["R_x", "V_x"]):
+        curves = [_model_curve(m, method, len(case.methods) > 1)
+                  for method in case.methods for m in case.models]
+        figures.append(LineFigure(suffix=suffix, x=x, y=quantity, curves=curves,
+                                  title=_title(case, f"{quantity} over {over}"),
+                                  **_scales(case)))
+    return RunResult(table, figures)
+
+
+def _v_of_R_figures(case: Case, table: pd.DataFrame) -> list:
+    swimmers = table.drop_duplicates(["xi", "delta", "eps", "sigma_a", "sigma_b"])
+    if len(swimmers) != 1:
+        return []  # V(R) of several swimmers: the CSV only
+    p = swimmers.iloc[0]
+    curves = []
+    for curve in _sweep_curves(case):
+        style, label = CURVE_STYLES[curve]
+        if curve in LAWS:
+            curves.append(Curve(where={"method": curve}, label=label, style=style))
+            continue
+        for model in case.models:
+            curves.append(Curve(where={"method": curve, "model": model},
+                                label=f"{label}, {model}" if len(case.models) > 1 else label,
+                                style=style, color=MODEL_COLORS.get(model, "black")))
+    title = _title(case, "V(R)") + (f"\n$\\xi={p.xi:g}$, $\\delta={p.delta:g}$, "
+                                    f"$\\varepsilon={p.eps:g}$, $\\sigma_a={p.sigma_a:g}$, "
+                                    f"$\\sigma_b={p.sigma_b:g}$")
+    return [LineFigure(suffix="", x="R", y="V", curves=curves, title=title,
+                       **_scales(case, x="log"))]
+
+
+# ----------------------------------------------------------------------------- optimize-xi
+def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """The optimum ``xi_x`` (and ``R_xx``, ``V_xx``) at each ``delta``."""
+    delta = np.atleast_1d(case.values["delta"])
+    sigma = {k: float(case.values[k]) for k in ("sigma_a", "sigma_b")}
+    if case.mode == "small-amplitude":
+        from .studies.asymptotics import small_amplitude_optimum_table
+
+        return small_amplitude_optimum_table(delta, **sigma, models=case.models).assign(
+            method="small-amplitude", note="")
+    from .studies.sweeps import optimum_table
+
+    stroke = case.document["swimmer"].get("stroke", "d-2a")
+    return optimum_table(delta, **sigma, models=case.models, methods=case.methods,
+                         stroke=stroke, eps=case.values.get("eps"),
+                         harmonics=case.harmonics or 8)
+
+
+def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
+    from .studies.asymptotics import optimal_asymptotic_ratio
+
+    if table["delta"].nunique() < 2:
+        return RunResult(table)
+    small = case.mode == "small-amplitude"
+    methods = ["small-amplitude"] if small else list(case.methods)
+    defaults = ["xi_x", "V_2xx_per_eps2"] if small else ["xi_x", "R_xx", "V_xx"]
+    sigma_a, sigma_b = (float(case.values[k]) for k in ("sigma_a", "sigma_b"))
+    subtitle = f"\n$\\sigma_a = {sigma_a:g}$, $\\sigma_b = {sigma_b:g}$"
+    figures = []
+    for suffix, quantity in _quantities(case, defaults):
+        curves = [_model_curve(model, method, len(methods) > 1)
+                  for method in methods for model in case.models]
+        hlines = []
+        if small and quantity == "xi_x":
+            hlines = [HLine(optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]
+        if quantity == "V_2xx_per_eps2" and "V_asxx_per_eps2" in table:
+            curves.append(Curve(where={"model": case.models[0]}, y="V_asxx_per_eps2",
+                                label=r"$0.05647/\delta^2$ (below Eq. 6.6)",
+                                style="short-dash", color="0.35"))
+        figures.append(LineFigure(suffix=suffix, x="delta", y=quantity, curves=curves,
+                                  hlines=hlines, title=_title(case, f"{quantity}(delta)")
+                                  + subtitle, **_scales(case)))
+    return RunResult(table, figures)
+
+
+# ----------------------------------------------------------------------------- expand
+def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """Sec. V: ``V^(1)(eps)``, its expansion and the exact ``V``; ``v2, v4`` on stdout."""
+    from .studies.expansion import expansion_table
+
+    scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
+    table = expansion_table(**scalars, model=case.models[0],
+                            eps=np.atleast_1d(case.values["eps"]))
+    table["note"] = ""
+    return table
+
+
+def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
+    from .studies.expansion import velocity_expansion
+
+    scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
+    model = case.models[0]
+    summary = velocity_expansion(**scalars, model=model)
+    stdout = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
+                            "v4": float(summary.v4)}])
+    curves = [Curve(where={}, label=r"$V^{(1)}$", style="solid"),
+              Curve(where={}, y="V1_expanded", style="long-dash",
+                    label="coefficients expanded to $\\varepsilon^4$ (Sec. V)"),
+              Curve(where={}, y="V_eps4", style="dotted", color="tab:blue",
+                    label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$")]
+    figure = LineFigure(suffix="", x="eps", y="V1", curves=curves, ylabel=r"$V$",
+                        title=_title(case, "amplitude expansion"), **_scales(case))
+    return RunResult(table, [figure], stdout=stdout)
+
+
+# ----------------------------------------------------------------------------- power
+def power_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """Sec. VIII: ``V``, ``D_hat``, ``L`` over ``(R_a, S_a)``, or Table I."""
+    from .studies import power as power_study
+
+    if case.mode == "table1":
+        from .report import published_values
+
+        table = power_study.table1(published_values()[1]["rows"])
+        table["note"] = ""
+        return table
+    swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "eps")}
+    R_a, S_a = np.atleast_1d(case.settings["R_a"]), np.atleast_1d(case.settings["S_a"])
+    if case.settings["grid"]:
+        R_a, S_a = (g.ravel() for g in np.meshgrid(R_a, S_a))
+    frames = [power_study.power_table(R_a=R_a, S_a=S_a, **swimmer, model=model,
+                                      methods=case.methods, harmonics=case.harmonics or 8)
+              for model in case.models]
+    table = pd.concat(frames, ignore_index=True)
+    table["note"] = ""
+    return table
+
+
+def power_result(case: Case, table: pd.DataFrame) -> RunResult:
+    from .studies import power as power_study
+
+    if case.mode == "table1":
+        return RunResult(table, files={".md": power_study.table1_markdown(table)})
+    if not (case.settings["grid"] and table["R_a"].nunique() > 1 and table["S_a"].nunique() > 1):
+        return RunResult(table)
+    panels = [Panel(where={"model": model, "method": method},
+                    label=method if len(case.models) == 1 else f"{model}, {method}")
+              for model in case.models for method in case.methods]
+    quantity = case.figure.quantity or "D_hat"
+    names = {"D_hat": "dissipation D_hat", "V": "velocity V", "L": "efficiency L"}
+    figure = SurfaceFigure(suffix="", x="R_a", y="S_a", z=quantity, panels=panels,
+                           title=_title(case, f"{names[quantity]}(R_a, S_a)"),
+                           **_scales(case, x="log", y="log"))
+    return RunResult(table, [figure])
+
+
+# ----------------------------------------------------------------------------- relaxation
+def relaxation_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """Fig. 1: ``chi''(omega)`` of one and of two relaxation poles (Eqs. 4.11, 4.12)."""
+    from .studies.relaxation import relaxation_table as study
+
+    settings = dict(case.settings)
+    omega = settings.pop("omega")
+    return study(omega, **{k: float(v) for k, v in settings.items()})
+
+
+def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
+    curves = [Curve(where={}, label=r"$\chi''(\omega)$, Eq. 4.11", style="long-dash"),
+              Curve(where={}, y="chi_two_poles", label=r"$\chi''_2(\omega)$, Eq. 4.12",
+                    style="solid")]
+    figure = LineFigure(suffix="", x="omega", y="chi_single", curves=curves,
+                        hlines=[HLine(0.0, None, "solid")], ylabel=r"$\chi''$",
+                        title=_title(case, "relaxation"), **_scales(case, x="log"))
+    return RunResult(table, [figure])
+
+
+# ----------------------------------------------------------------------------- registry
+RECIPES: dict[str, Recipe] = {
+    "velocity": Recipe(velocity_table, velocity_result, lambda case: True),
+    "sweep-R": Recipe(sweep_table, sweep_result, lambda case: case.mode == "over-R"),
+    "optimize-xi": Recipe(optimize_table, optimize_result),
+    "expand": Recipe(expand_table, expand_result),
+    "power": Recipe(power_table, power_result),
+    "relaxation": Recipe(relaxation_table, relaxation_result),
+}
