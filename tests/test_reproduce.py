@@ -61,10 +61,13 @@ def test_report_lists_every_published_value(reproduced):
 def test_committed_outputs_are_current(reproduced):
     """outputs/ holds the committed result of twosphere reproduce: the CSVs regenerate to
     1e-9 relative (so they never go stale)."""
-    committed = sorted(COMMITTED.glob("*.csv"))
-    assert {p.name for p in committed} == {p.name for p in reproduced.glob("*.csv")}
-    for path in committed:
-        old, new = pd.read_csv(path), pd.read_csv(reproduced / path.name)
+    # only what reproduce writes: other runs into outputs/ (twosphere optimize --delta 3.5
+    # at the repository root) leave files there that are none of this test's business
+    written = sorted(reproduced.glob("*.csv"))
+    assert len(written) == len(CASES) + 1  # every case, and reproduction.csv
+    for path in written:
+        assert (COMMITTED / path.name).exists(), f"{path.name} is not committed"
+        old, new = pd.read_csv(COMMITTED / path.name), pd.read_csv(path)
         assert list(old.columns) == list(new.columns), path.name
         for column in old.columns:
             if pd.api.types.is_numeric_dtype(old[column]):

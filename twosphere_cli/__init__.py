@@ -42,8 +42,25 @@ __all__ = [
     "velocity",
     "mean_swimming_speed",
     "speed_from_velocity_function",
+    "sweep",
+    "optimize",
+    "expand",
+    "power",
+    "run_case",
     "__version__",
 ]
+
+#: The DataFrame studies of :mod:`twosphere_cli.api`, imported on first use (they need
+#: pandas and the case resolver; ``import twosphere_cli`` stays light).
+_STUDIES = ("sweep", "optimize", "expand", "power", "run_case")
+
+
+def __getattr__(name):
+    if name in _STUDIES:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'twosphere_cli' has no attribute {name!r}")
 
 
 def solution(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",

@@ -154,6 +154,7 @@ SCHEMA: dict[str, Any] = {
     "swimmer": {
         **{key: NUMBER for key in GROUP_KEYS + UNIT_KEYS},
         "stroke": Kind("choice", STROKES),
+        "skip_invalid": Kind("bool"),
     },
     "fluid": {key: NUMBER for key in ("R",) + FLUID_UNIT_KEYS},
     "solver": {
@@ -176,7 +177,7 @@ SCHEMA: dict[str, Any] = {
 #: The flag that sets each case key (for messages that name what the user typed).
 FLAG_NAMES = {
     **{("swimmer", key): "--" + key.replace("_", "-") for key in GROUP_KEYS + UNIT_KEYS},
-    ("swimmer", "stroke"): "--stroke",
+    ("swimmer", "stroke"): "--stroke", ("swimmer", "skip_invalid"): "--skip-invalid",
     **{("fluid", key): "--" + key for key in ("R",) + FLUID_UNIT_KEYS},
     ("solver", "model"): "--model", ("solver", "method"): "--method",
     ("solver", "harmonics"): "--harmonics",
@@ -193,7 +194,8 @@ def _keys(section: str, *keys: str) -> set[tuple[str, str]]:
     return {(section, key) for key in keys}
 
 
-_SWIMMER_ALL = _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
+_SWIMMER_ALL = (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid")
+                | _keys("fluid", "R", *FLUID_UNIT_KEYS))
 _SOLVER = _keys("solver", "model", "method", "harmonics")
 _FILES = _keys("output", "dir", "name")
 _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys("figure", "xscale",
@@ -203,8 +205,8 @@ _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys("figure", 
 USES: dict[tuple[str, str], set[tuple[str, str]]] = {
     ("velocity", "grid"): _SWIMMER_ALL | _SOLVER | _FILES,
     ("sweep-R", "over-R"): _SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
-    ("sweep-R", "over-group"): (_keys("swimmer", *GROUP_KEYS) | _SOLVER | _DRAWN
-                                | _keys("sweep", "over") | _keys("figure", "quantity")),
+    ("sweep-R", "over-group"): (_keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER
+                                | _DRAWN | _keys("sweep", "over") | _keys("figure", "quantity")),
     ("optimize-xi", "large-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps",
                                                "stroke") | _SOLVER | _DRAWN
                                          | _keys("optimize", "small_amplitude")
@@ -346,6 +348,11 @@ class Case:
     output: Output
     figure: FigureOptions
     title: Optional[str] = None
+
+    @property
+    def skip_invalid(self) -> bool:
+        """Points whose spheres overlap stay as rows with empty results and a note."""
+        return bool(self.document.get("swimmer", {}).get("skip_invalid", False))
 
     def study_key(self) -> str:
         """What the computation depends on (the document without output, figure, title):
@@ -705,8 +712,11 @@ def _format_pair(x: float, y: float) -> tuple[str, str]:
     return repr(x), repr(y)
 
 
-def _check_groups(values: dict, name: _Names, rule_eps=None) -> None:
-    """Ranges and the no-overlap rule of the groups, worst combination of the lists."""
+def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
+                  grid: bool = False) -> None:
+    """Ranges and the no-overlap rule of the groups, worst combination of the lists
+    (``overlap_allowed``: the points that overlap are skipped, see ``--skip-invalid``;
+    ``grid``: the command could skip them, say so)."""
     positive = {"xi": "> 0", "delta": "> 0"}
     for key, array in values.items():
         if array is None or key in ("speed",):
@@ -718,14 +728,18 @@ def _check_groups(values: dict, name: _Names, rule_eps=None) -> None:
         if key not in positive and low < 0:
             raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be >= 0")
     eps = values.get("eps")
+    if overlap_allowed:
+        return
     if eps is not None and values.get("xi") is not None and values.get("delta") is not None:
         worst_eps, gap = float(np.max(eps)), float(np.min(values["delta"]) - 1
                                                     - np.max(values["xi"]))
         if worst_eps > gap + 1e-12 * float(np.min(values["delta"])):
             e, g = _format_pair(worst_eps, gap)
+            several = grid and any(np.ndim(values[k]) for k in ("xi", "delta", "eps"))
             raise CaseError(f"the spheres overlap: eps = {e} > delta - 1 - xi = {g} "
                             f"({name('swimmer', 'eps')}); the stroke amplitude must satisfy "
-                            "eps <= delta - 1 - xi")
+                            "eps <= delta - 1 - xi"
+                            + ("; --skip-invalid skips such points of a grid" if several else ""))
 
 
 def _groups_from_units(document: dict, name: _Names) -> dict:
@@ -760,7 +774,7 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
         if key in swimmer and np.any(values_of(swimmer[key]) < 0):
             raise CaseError(f"{key} = {float(np.min(values_of(swimmer[key]))):g} is not "
                             f"allowed; {name('swimmer', key)} must be >= 0")
-    if "f" in swimmer:  # checked here, in the user's units, not later as eps
+    if "f" in swimmer and not swimmer.get("skip_invalid"):  # in the user's units, not as eps
         f = values_of(swimmer["f"])
         f_max, d_min, b_max = float(f.max()), float(d.min()), float(b.max())
         gap = d_min - float(a) - b_max
@@ -994,13 +1008,14 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
             raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
                             f"allowed: {', '.join(allowed)}")
     per_point = len(models or [1]) * len(methods or [1])
+    skip = document.get("swimmer", {}).get("skip_invalid", False)
     if command == "velocity":
         _require(values, ("xi", "delta", "eps", "R"), name, command)
-        _check_groups(values, name)
+        _check_groups(values, name, skip, grid=True)
         _check_total(values, ("xi", "delta", "eps", "R", "sigma_a", "sigma_b"), per_point, force)
     elif command == "sweep-R" and mode == "over-R":
         _require(values, ("xi", "delta", "eps", "R"), name, command)
-        _check_groups(values, name)
+        _check_groups(values, name, skip, grid=True)
         if np.ndim(values["R"]) == 0:
             raise CaseError(f"sweep-R needs a range or list of R ({name('fluid', 'R')}, e.g. "
                             "--R 0.01:100:121:log)")
@@ -1016,7 +1031,7 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
     elif command == "sweep-R":
         over = document["sweep"]["over"]
         _require(values, ("xi", "delta", "eps"), name, command)
-        _check_groups(values, name)
+        _check_groups(values, name, skip, grid=True)
         key = "sigma_a" if over == "sigma" else over
         if over == "sigma" and ("swimmer", "sigma_b") in given:
             raise CaseError(f"{name('swimmer', 'sigma_b')} does not apply with --over sigma: "

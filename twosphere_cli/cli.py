@@ -21,8 +21,8 @@ import numpy as np
 
 from . import __version__, cases
 from .errors import UserError
-from .options import (CASE, FLUID_R, FORCE, PARALLEL_OPTIONS, UNIT_OPTIONS, Command, apply,
-                      flags_of, names, option, output_options, solver_options,
+from .options import (CASE, FLUID_R, FORCE, PARALLEL_OPTIONS, SKIP_INVALID, UNIT_OPTIONS,
+                      Command, apply, flags_of, names, option, output_options, solver_options,
                       swimmer_options, value_option)
 
 # ----------------------------------------------------------------------------- errors
@@ -177,7 +177,7 @@ def main() -> None:
     """
 
 
-@command("velocity", CASE, swimmer_options(), FLUID_R, UNIT_OPTIONS, solver_options(),
+@command("velocity", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS, solver_options(),
          output_options(figure=False), PARALLEL_OPTIONS, FORCE)
 def velocity_command():
     """V at one point or a grid of points, for each model and method.
@@ -192,7 +192,7 @@ def velocity_command():
     """
 
 
-@command("sweep-R", CASE, swimmer_options(), FLUID_R, UNIT_OPTIONS, [
+@command("sweep-R", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS, [
     option("--over", type=click.Choice(cases.SWEEP_VARIABLES), group="Sweep",
            key=("sweep", "over"), help="sweep this group instead of R: R_x, V_x at each value "
            "(Figs. 6-7)"),
@@ -283,6 +283,45 @@ def relaxation_command():
     Example:
       twosphere relaxation fig01 --out outputs
     """
+
+
+@main.group("cases", invoke_without_command=True)
+@click.pass_context
+def cases_group(ctx):
+    """The case files shipped with twosphere: one per figure (1-13) and Table I.
+
+    Without a subcommand: one line per case (name, command, title).  A shipped case runs by
+    its name from any directory.
+
+    \b
+    Examples:
+      twosphere cases
+      twosphere cases show fig05 > my-case.toml
+      twosphere sweep-R fig05 --R 0.1:10:50:log --out results
+    """
+    from .reproduce import shipped_cases
+
+    if ctx.invoked_subcommand is None:
+        for name, path in shipped_cases().items():
+            case = cases.load_case(path)
+            click.echo(f"{name:<8}  {case.get('command', ''):<12}  {case.get('title', '')}")
+
+
+@cases_group.command("show")
+@click.argument("name")
+def cases_show(name):
+    """Print a shipped case file (TOML, with its comments).
+
+    \b
+    Example:
+      twosphere cases show fig05
+    """
+    from .reproduce import shipped_cases
+
+    found = shipped_cases()
+    if name not in found:
+        raise BadInput(f"no shipped case {name!r}; known: {', '.join(found)}")
+    click.echo(found[name].read_text(encoding="utf-8"), nl=False)
 
 
 @main.command("reproduce", cls=Command)

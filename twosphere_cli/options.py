@@ -22,8 +22,10 @@ class ValueSpec(click.ParamType):
     name = "VALUE"
 
     def convert(self, value, param, ctx):
-        if isinstance(value, (dict, list, float)):
+        if isinstance(value, (dict, list)):
             return value
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            value = repr(float(value))  # from Python (CliRunner, defaults): validate the same
         try:
             return cases.parse_flag_value(param.opts[0] if param else "value", value)
         except cases.CaseError as error:
@@ -100,6 +102,12 @@ def swimmer_options(*keys):
     """The swimmer as dimensionless groups (all of them, or ``keys``)."""
     return [value_option(GROUPS[k][0], "swimmer", k, GROUPS[k][1], "Swimmer (groups)")
             for k in (keys or GROUPS)]
+
+
+SKIP_INVALID = [option("--skip-invalid", is_flag=True, default=None, group="Swimmer (groups)",
+                       key=("swimmer", "skip_invalid"), to_case=lambda v: True if v else None,
+                       help="keep going past points whose spheres overlap (their row stays, "
+                       "V empty, note says why)")]
 
 
 FLUID_R = [value_option("--R", "fluid", "R", "scale number a^2 omega rho/eta",

@@ -15,10 +15,10 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from .cases import LAWS, Case
+from .cases import LAWS, Case, CaseError
 from .figures import (CURVE_STYLES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES, Curve, HLine,
                       LineFigure, Panel, SurfaceFigure)
-from .solvers import METHODS
+from .threads import single_blas_thread
 
 __all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
 
@@ -74,13 +74,14 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
         reproduce`` passes one dict for all of its cases.
     """
     recipe = RECIPES[case.command]
-    if cache is None:
-        table = recipe.table(case, evaluate)
-    else:
-        key = case.study_key()
-        if key not in cache:
-            cache[key] = recipe.table(case, evaluate)
+    key = case.study_key() if cache is not None else None
+    if key is not None and key in cache:
         table = cache[key].copy()
+    else:
+        with single_blas_thread():
+            table = recipe.table(case, evaluate)
+        if key is not None:
+            cache[key] = table.copy()
     return recipe.present(case, table)
 
 
@@ -95,6 +96,41 @@ def _combine(values: dict, keys) -> dict[str, np.ndarray]:
     from .studies.sweeps import combine
 
     return combine({key: values[key] for key in keys})
+
+
+#: Touching at closest approach (eps = delta - 1 - xi) is allowed, to a few ulps.
+_CONTACT_SLACK = 1e-12
+OVERLAP_NOTE = "skipped: the spheres overlap (eps > delta - 1 - xi)"
+
+
+def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
+    """``compute(points)``, or with ``--skip-invalid`` ``compute`` of the points whose
+    spheres do not overlap, the others kept as rows with empty results and a note.
+
+    ``compute`` returns blocks (per model, method, curve) of one row per point, in the
+    points' order; the skipped rows are put back in their places in every block.
+    """
+    valid = points["eps"] <= points["delta"] - 1 - points["xi"] + _CONTACT_SLACK * points[
+        "delta"]
+    if not case.skip_invalid or valid.all():
+        return compute(points)
+    if not valid.any():
+        raise CaseError("every point of the grid has overlapping spheres (eps > delta - 1 - xi)"
+                        "; --skip-invalid leaves nothing to compute")
+    table = compute({key: value[valid] for key, value in points.items()})
+    count = int(valid.sum())
+    blocks = len(table) // count
+    table["_block"] = np.repeat(np.arange(blocks), count)
+    table["_point"] = np.tile(np.flatnonzero(valid), blocks)
+    first = table.iloc[::count][[c for c in ("model", "method", "harmonics") if c in table]]
+    skipped = pd.concat(
+        [pd.DataFrame({**{k: v[~valid] for k, v in points.items()},
+                       **{c: row[c] for c in first.columns}, "_block": b,
+                       "_point": np.flatnonzero(~valid), "note": OVERLAP_NOTE})
+         for b, (_, row) in enumerate(first.iterrows())], ignore_index=True)
+    whole = pd.concat([table, skipped], ignore_index=True).sort_values(
+        ["_block", "_point"], kind="stable")
+    return whole.drop(columns=["_block", "_point"]).reset_index(drop=True)
 
 
 def _drop_empty(table: pd.DataFrame, keep=("note",)) -> pd.DataFrame:
@@ -153,7 +189,8 @@ def _mean_speed(case: Case, table: pd.DataFrame) -> pd.DataFrame:
 def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V`` at every point of the grid, for each model and method."""
     points = _combine(case.values, VELOCITY_GROUPS)
-    table = _velocity_table(case, points, case.methods, evaluate)
+    table = _skipping_invalid(case, points, lambda points: _velocity_table(
+        case, points, case.methods, evaluate))
     return _drop_empty(_mean_speed(case, table))
 
 
@@ -171,16 +208,9 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V(R)`` (over R) or the peak ``R_x, V_x`` at every value of another group."""
     if case.mode == "over-R":
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b", "R"))
-        curves = _sweep_curves(case)
-        tables = [_velocity_table(case, points, [c for c in case.methods], evaluate)]
-        from .studies.asymptotics import asymptotic_velocity
-
-        for law in (c for c in curves if c in LAWS):
-            V = asymptotic_velocity(**points,
-                                    variant="oseen-star" if law == "asymptotic" else "hubert")
-            tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
-                                        "note": ""}))
-        return _drop_empty(_mean_speed(case, pd.concat(tables, ignore_index=True)))
+        table = _skipping_invalid(case, points, lambda points: _v_of_R_table(
+            case, points, evaluate))
+        return _drop_empty(_mean_speed(case, table))
     from .studies.sweeps import peak_table
 
     over = case.settings["over"]
@@ -189,8 +219,20 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
         points["sigma_b"] = points["sigma_a"]
     else:
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b"))
-    return peak_table(points, models=case.models, methods=case.methods,
-                      harmonics=case.harmonics or 8)
+    return _skipping_invalid(case, points, lambda points: peak_table(
+        points, models=case.models, methods=case.methods, harmonics=case.harmonics or 8))
+
+
+def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
+    """The V(R) curves: the methods' velocity table, then the small-amplitude laws."""
+    from .studies.asymptotics import asymptotic_velocity
+
+    tables = [_velocity_table(case, points, case.methods, evaluate)]
+    for law in (c for c in _sweep_curves(case) if c in LAWS):
+        V = asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
+        tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
+                                    "note": ""}))
+    return pd.concat(tables, ignore_index=True)
 
 
 def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:

@@ -1,0 +1,25 @@
+"""One BLAS thread for the numeric kernels.
+
+The solvers make many small matrix products and solves (a few dozen harmonics, blocks of a
+few points); a multi-threaded BLAS (OpenBLAS) spawns and spins its threads on each short
+call.  On a busy machine that made ``twosphere optimize --delta 2.5:10:4 --method exact``
+take 25.8 s against 2.1 s with one thread.  :func:`single_blas_thread` limits BLAS to one
+thread for the duration of a computation (``threadpoolctl``); parallelism comes from
+``--jobs`` and Dask, one process per core.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+__all__ = ["single_blas_thread"]
+
+
+@contextlib.contextmanager
+def single_blas_thread():
+    """Limit BLAS to one thread inside the block (re-entrant; ~0.3 ms, for the libraries
+    loaded at that moment: numpy's and, once imported, scipy's)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
