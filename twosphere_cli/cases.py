@@ -439,14 +439,6 @@ def _spec_size(spec) -> int:
     return len(spec) if isinstance(spec, list) else 1
 
 
-def _spec_bounds(spec) -> tuple[float, float]:
-    """Smallest and largest number of a validated value spec, without making them."""
-    if isinstance(spec, dict):
-        return spec["start"], (spec["stop"] if spec["num"] > 1 else spec["start"])
-    values = spec if isinstance(spec, list) else [spec]
-    return min(values), max(values)
-
-
 def parse_flag_value(flag: str, text: str):
     """A command-line value: ``2``, ``0.5,1,2`` or ``start:stop:num[:linear|log]``."""
     text = text.strip()
@@ -836,9 +828,15 @@ def _groups_of(document: dict, name: _Names) -> dict:
     return out
 
 
-def _require(values: dict, keys, name: _Names, command: str) -> None:
+#: The unit key that stands for a group when the swimmer is given in units.
+_UNIT_OF = {"xi": "b", "delta": "d", "eps": "f"}
+
+
+def _require(values: dict, keys) -> None:
     for key in keys:
         if values.get(key) is None:
+            if values.get("speed") is not None and key in _UNIT_OF:  # a swimmer in units
+                key = _UNIT_OF[key]
             section = "fluid" if key == "R" else "swimmer"
             flag = FLAG_NAMES[(section, key)]
             raise CaseError(f"missing {key}: give {flag} or {section}.{key} in the case file")
@@ -850,10 +848,6 @@ def _single(values: dict, keys, name: _Names, why: str) -> None:
             section = "fluid" if key == "R" else "swimmer"
             raise CaseError(f"{name(section, key)} must be a single number ({np.size(values[key])}"
                             f" given): {why}")
-
-
-def _count(*sizes) -> int:
-    return math.prod(int(s) for s in sizes)
 
 
 def _size(spec_or_array) -> int:
@@ -1010,11 +1004,11 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
     per_point = len(models or [1]) * len(methods or [1])
     skip = document.get("swimmer", {}).get("skip_invalid", False)
     if command == "velocity":
-        _require(values, ("xi", "delta", "eps", "R"), name, command)
+        _require(values, ("xi", "delta", "eps", "R"))
         _check_groups(values, name, skip, grid=True)
         _check_total(values, ("xi", "delta", "eps", "R", "sigma_a", "sigma_b"), per_point, force)
     elif command == "sweep-R" and mode == "over-R":
-        _require(values, ("xi", "delta", "eps", "R"), name, command)
+        _require(values, ("xi", "delta", "eps", "R"))
         _check_groups(values, name, skip, grid=True)
         if np.ndim(values["R"]) == 0:
             raise CaseError(f"sweep-R needs a range or list of R ({name('fluid', 'R')}, e.g. "
@@ -1030,7 +1024,7 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
                      per_point + laws, force)
     elif command == "sweep-R":
         over = document["sweep"]["over"]
-        _require(values, ("xi", "delta", "eps"), name, command)
+        _require(values, ("xi", "delta", "eps"))
         _check_groups(values, name, skip, grid=True)
         key = "sigma_a" if over == "sigma" else over
         if over == "sigma" and ("swimmer", "sigma_b") in given:
@@ -1042,7 +1036,7 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         keys = ("xi", "delta", "eps", "sigma_a") + (() if over == "sigma" else ("sigma_b",))
         _check_total(values, keys, per_point, force)
     elif command == "optimize-xi":
-        _require(values, ("delta",), name, command)
+        _require(values, ("delta",))
         _check_groups({k: v for k, v in values.items() if k in ("delta", "sigma_a", "sigma_b",
                                                                    "eps")}, name)
         _single(values, ("sigma_a", "sigma_b"), name,
@@ -1069,7 +1063,7 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
                             "must be > 1")
         _check_total(values, ("delta", "eps"), per_point, force)
     elif command == "expand":
-        _require(values, ("xi", "delta", "R"), name, command)
+        _require(values, ("xi", "delta", "R"))
         _single(values, ("xi", "delta", "R", "sigma_a", "sigma_b"), name,
                 "expand expands V^(1)(eps) of one swimmer")
         if values.get("eps") is None:  # default: up to nine tenths of contact
@@ -1111,7 +1105,7 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
 
 
 def _check_total(values: dict, keys, per_point: int, force: bool) -> None:
-    total = _count(*(_size(values.get(k)) for k in keys)) * per_point
+    total = math.prod(_size(values.get(k)) for k in keys) * per_point
     if total > MAX_POINTS and not force:
         lists = [f"{k} ({_size(values.get(k)):,})" for k in keys if _size(values.get(k)) > 1]
         raise CaseError(f"{total:,} points from {', '.join(lists) or 'the case'} is more than "
