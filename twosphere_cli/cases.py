@@ -34,6 +34,8 @@ Schema (every section and key optional; which keys a command uses is in :data:`U
 
     [optimize]                       # optimize-xi: over xi and R at each swimmer.delta,
     small_amplitude = false          # with swimmer.stroke (default "d-2a") or swimmer.eps
+    exact_delta = { start = 2.25, stop = 10, num = 40 }   # the exact (and harmonics) optimum
+                                     # at these delta instead (it costs ~1000 solves a point)
 
     [power]                          # power
     R_a = [0.1, 1, 10, 100]
@@ -41,7 +43,7 @@ Schema (every section and key optional; which keys a command uses is in :data:`U
     grid = true                      # outer product (true) or pairs in order (false)
     table1 = false                   # the paper's Table I (fixes everything else)
 
-    [relaxation]                     # relaxation (Fig. 1): Eqs. 4.11-4.12
+    [relaxation]                     # relaxation (Fig. 1): Eqs. (4.12), (4.13) as printed
     omega = { start = 0.01, stop = 1000, num = 241, spacing = "log" }
     chi0 = 1.0
     gamma = 1.0
@@ -52,6 +54,8 @@ Schema (every section and key optional; which keys a command uses is in :data:`U
     quantity = "R_x"                 # which quantity a one-figure case draws
     xscale = "log"
     yscale = "linear"
+    style = "paper"                  # paper (default) | talk | a path to a .mplstyle file
+    annotation = '$a = 8$, $b = 5$'   # a line of (math) text under the fixed parameters
 
     [output]
     dir = "outputs"
@@ -94,6 +98,7 @@ __all__ = [
     "SWEEP_VARIABLES",
     "FLAG_NAMES",
     "resolve",
+    "check_style",
     "load_case",
     "parse_case",
     "parse_flag_value",
@@ -163,12 +168,13 @@ SCHEMA: dict[str, Any] = {
         "harmonics": Kind("int", minimum=1, maximum=MAX_HARMONICS),
     },
     "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES)},
-    "optimize": {"small_amplitude": Kind("bool")},
+    "optimize": {"small_amplitude": Kind("bool"), "exact_delta": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
     "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
     "figure": {"quantity": Kind("choice", QUANTITIES),
                "xscale": Kind("choice", ("linear", "log")),
-               "yscale": Kind("choice", ("linear", "log"))},
+               "yscale": Kind("choice", ("linear", "log")),
+               "style": Kind("text"), "annotation": Kind("text")},
     "output": {"dir": Kind("text"), "name": Kind("text"), "figure": Kind("bool"),
                "figure_formats": Kind("names", FIGURE_FORMATS)},
     "twosphere_version": Kind("text"),
@@ -183,6 +189,7 @@ FLAG_NAMES = {
     ("solver", "harmonics"): "--harmonics",
     ("sweep", "over"): "--over", ("sweep", "curves"): "--curve",
     ("optimize", "small_amplitude"): "--small-amplitude",
+    ("optimize", "exact_delta"): "--exact-delta", ("figure", "style"): "--style",
     ("power", "R_a"): "--R-a", ("power", "S_a"): "--S-a", ("power", "grid"): "--grid/--pairs",
     ("power", "table1"): "--table1",
     ("output", "dir"): "--out", ("output", "name"): "--name",
@@ -198,8 +205,8 @@ _SWIMMER_ALL = (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid")
                 | _keys("fluid", "R", *FLUID_UNIT_KEYS))
 _SOLVER = _keys("solver", "model", "method", "harmonics")
 _FILES = _keys("output", "dir", "name")
-_DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys("figure", "xscale",
-                                                                         "yscale")
+_DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
+    "figure", "xscale", "yscale", "style", "annotation")
 
 #: (command, mode) -> the case keys it uses; every other key given is refused.
 USES: dict[tuple[str, str], set[tuple[str, str]]] = {
@@ -209,7 +216,8 @@ USES: dict[tuple[str, str], set[tuple[str, str]]] = {
                                 | _DRAWN | _keys("sweep", "over") | _keys("figure", "quantity")),
     ("optimize-xi", "large-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps",
                                                "stroke") | _SOLVER | _DRAWN
-                                         | _keys("optimize", "small_amplitude")
+                                         | _keys("optimize", "small_amplitude",
+                                                 "exact_delta")
                                          | _keys("figure", "quantity")),
     ("optimize-xi", "small-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b")
                                          | _keys("solver", "model") | _DRAWN
@@ -259,7 +267,8 @@ _REASONS = {
         "fluid": "optimize-xi chooses R itself",
         "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, sigma_b)",
         ("solver", "method"): "the small-amplitude theory (Sec. VI) is its own method",
-        ("solver", "harmonics"): "the small-amplitude theory (Sec. VI) is its own method"},
+        ("solver", "harmonics"): "the small-amplitude theory (Sec. VI) is its own method",
+        ("optimize", "exact_delta"): "the small-amplitude theory (Sec. VI) is its own method"},
     ("expand", "expansion"): {
         ("solver", "method"): "expand compares V^(1), its Sec. V expansion and the exact V",
         ("solver", "harmonics"): "expand compares V^(1), its Sec. V expansion and the exact V",
@@ -296,12 +305,15 @@ class Output:
 
 @dataclasses.dataclass(frozen=True)
 class FigureOptions:
-    """``figure.quantity`` (``None``: the command's default figures) and the axis scales
-    (``None``: the command's default)."""
+    """``figure.quantity`` (``None``: the command's default figures), the axis scales
+    (``None``: the command's default), the style (a shipped style's name or a style file:
+    :func:`twosphere_cli.figures.style_path`) and a line of annotation (math text)."""
 
     quantity: Optional[str] = None
     xscale: Optional[str] = None
     yscale: Optional[str] = None
+    style: Optional[str] = None
+    annotation: Optional[str] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -871,6 +883,8 @@ def _check_points(document: dict, force: bool, extra: int = 1) -> None:
                 size = _spec_size(value)
                 if section == "power" and key == "S_a" and document["power"].get("grid") is False:
                     size = 1  # pairs: S_a goes along with R_a
+                if (section, key) == ("optimize", "exact_delta"):
+                    size = 1  # instead of swimmer.delta, for some methods
                 total *= size
                 if size > 1:
                     keys.append(f"{section}.{key} ({size:,})")
@@ -895,6 +909,22 @@ def _check_name(output: dict, name: _Names) -> None:
     directory = output.get("dir")
     if directory is not None and "\x00" in directory:
         raise CaseError(f"{name('output', 'dir')} contains a NUL character")
+
+
+def check_style(style: str, label: str = "--style") -> None:
+    """A shipped style's name or a readable style file (checked before anything is
+    computed); ``label`` names the flag or key in the message."""
+    from .figures import style_path
+
+    try:
+        style_path(style)
+    except ValueError as error:
+        raise CaseError(f"{label}: {error}") from None
+
+
+def _unbalanced_math(text: str) -> bool:
+    """Whether ``text`` has an odd number of unescaped ``$`` (matplotlib would fail)."""
+    return (text.count("$") - text.count(r"\$")) % 2 == 1
 
 
 def _settings(command: str, document: dict) -> dict:
@@ -956,9 +986,19 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     if command != "velocity":
         output.setdefault("dir", "outputs")
     if draws:
+        from .figures import DEFAULT_STYLE
+
         output.setdefault("figure", True)
         output.setdefault("figure_formats", ["png"])
+        document.setdefault("figure", {}).setdefault("style", DEFAULT_STYLE)
+        check_style(document["figure"]["style"], name("figure", "style"))
     _check_name(output, name)
+    for section, key in ((None, "title"), ("figure", "annotation")):
+        text = document.get(section, {}).get(key) if section else document.get(key)
+        if text is not None and _unbalanced_math(text):
+            where = name(section, key) if section else f"{source}: {key}"
+            raise CaseError(f"{where} = {text!r} has an unpaired '$' (math text is written "
+                            "between two $)")
     document["twosphere_version"] = version or document.get("twosphere_version", "")
     solver = document.get("solver", {})
     if ("sweep", "curves") in given and ("solver", "method") not in given:
@@ -992,7 +1032,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                       figure=output.get("figure", False),
                       figure_formats=tuple(output.get("figure_formats", ()))),
         figure=FigureOptions(quantity=figure.get("quantity"), xscale=figure.get("xscale"),
-                             yscale=figure.get("yscale")),
+                             yscale=figure.get("yscale"), style=figure.get("style"),
+                             annotation=figure.get("annotation")),
         title=document.get("title"),
     )
 
@@ -1048,6 +1089,13 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         _single(values, ("sigma_a", "sigma_b"), name,
                 "optimize-xi draws xi_x(delta) for one pair of densities")
         delta_low = float(np.min(values["delta"]))
+        if "exact_delta" in settings:
+            costly = [m for m in methods if m != "first-harmonic"]
+            if not costly:
+                raise CaseError(f"{name('optimize', 'exact_delta')} applies only with --method "
+                                "exact or harmonics (it samples their optimum apart from the "
+                                "first harmonic's)")
+            delta_low = min(delta_low, float(np.min(settings["exact_delta"])))
         eps = values.get("eps")
         stroke = document.get("swimmer", {}).get("stroke")
         if mode == "large-amplitude":

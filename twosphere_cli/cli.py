@@ -222,6 +222,8 @@ def sweep_command():
     option("--small-amplitude", is_flag=True, default=None, group="Solver",
            key=("optimize", "small_amplitude"), to_case=lambda v: True if v else None,
            help="optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) instead"),
+    value_option("--exact-delta", "optimize", "exact_delta", "delta values of the exact and "
+                 "harmonics optima, if not --delta (they cost ~1000 solves a point)", "Solver"),
 ], solver_options(), output_options(), FORCE)
 def optimize_command():
     """The radius ratio xi_x and scale number R_xx that maximize V at given delta.
@@ -273,7 +275,7 @@ def power_command():
 
 @command("relaxation", CASE, output_options())
 def relaxation_command():
-    """chi''(omega) of one and of two relaxation poles (Sec. IV, Eqs. 4.11-4.12; Fig. 1).
+    """chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
 
     The single pole has the frequency dependence of V^(1)(R); a second pole of negative
     residue reverses the sign at high frequency, like the swimming reversal of Dombrowski
@@ -328,11 +330,14 @@ def cases_show(name):
 @apply([option("--out", "out_dir", default="outputs", show_default=True, type=click.Path(),
                group="Output", help="output directory"),
         option("--only", group="Output", help="comma-separated case names, e.g. fig05,table1"),
+        option("--style", metavar="NAME|PATH", group="Output",
+               help="figure style of every figure instead of the cases' (paper, talk, or a "
+               ".mplstyle file)"),
         option("--check", is_flag=True, group="Output",
                help="exit 1 if a published value differs beyond its printed digits without a "
                "documented note (a CI gate)"),
         option("--quiet", "-q", is_flag=True, group="Output", help="no messages on stderr")])
-def reproduce_command(out_dir, only, check, quiet):
+def reproduce_command(out_dir, only, style, check, quiet):
     """Every figure (1-13), Table I and the published-values report, from the case files.
 
     Writes figNN.png + figNN.csv, table1.csv + table1.md, reproduction.md + .csv (every
@@ -353,7 +358,7 @@ def reproduce_command(out_dir, only, check, quiet):
     try:
         with terminate_as_interrupt(), warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
-            outcome = reproduce(out_dir, only=only, log=log)
+            outcome = reproduce(out_dir, only=only, log=log, style=style)
     except KeyboardInterrupt as error:
         error.outcome = "cases written before the interrupt are kept; no report was written"
         raise

@@ -1,51 +1,73 @@
-"""Figure specifications, and their drawing from a run's table (no physics here).
+"""Figure specifications, styles, and the drawing of a spec from a run's table (no physics).
 
 A recipe (:mod:`twosphere_cli.runs`) describes each figure as a :class:`LineFigure` or
 :class:`SurfaceFigure`: which columns of the run's table to plot, which rows make each curve,
 and the paper's line style of each.  :func:`draw` turns a spec and the table into a
 matplotlib ``Figure``; the table is written beside it as CSV, so every figure can be
-re-plotted from its data.
+re-plotted from its data.  The one derived quantity drawn, the lower panel of ratios
+(:attr:`LineFigure.ratio_to`), is computed here from two columns of the table at equal
+abscissae: the CSV holds both.
+
+Styles are matplotlib style sheets: the shipped ones are in ``twosphere_cli/styles``
+(:func:`style_names`: ``paper``, the default, and ``talk``), and any ``.mplstyle`` file
+works too.  Draw and save inside :func:`styled`; a style that sets ``axes.titlecolor: none``
+(``paper``) gets no title, since a caption carries it.  Sizes come from the style's
+``figure.figsize`` (panels stack below each other when it is narrower than 5 in).
 
 Importing this module neither imports pyplot nor selects a backend (the command line selects
 Agg); drawing imports pyplot on first use.  Line styles follow the paper's captions (solid,
 long dashes, short dashes, dot-dash); curves the paper does not have (e.g. our exact values
-next to ``V^(1)``) are drawn dotted and labelled as ours.
+next to ``V^(1)``) are drawn as open circles and labelled "(ours)".
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import math
+import os
+import pathlib
 from typing import Optional
 
 import numpy as np
 import pandas as pd
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
-           "draw", "close", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
-           "CURVE_STYLES"]
+           "draw", "close", "styled", "style_names", "style_path", "DEFAULT_STYLE",
+           "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES", "METHOD_NAMES",
+           "CURVE_STYLES", "OURS"]
 
+#: Line styles by name: keyword arguments of ``Axes.plot`` (dash lengths in units of the
+#: line width, so they scale with the style's ``lines.linewidth``).
 LINESTYLES = {
-    "solid": "-",
-    "long-dash": (0, (9, 4)),
-    "short-dash": (0, (3, 3)),
-    "dot-dash": "-.",
-    "dotted": (0, (1, 2)),
+    "solid": {"linestyle": "-"},
+    "long-dash": {"linestyle": (0, (7, 3))},
+    "short-dash": {"linestyle": (0, (2.5, 2))},
+    "dot-dash": {"linestyle": (0, (5, 2, 1, 2))},
+    "dotted": {"linestyle": (0, (1, 1.6))},
+    # markers only, about 22 along the diagonal of the axes (for curves of ours)
+    "circles": {"linestyle": "none", "marker": "o", "markerfacecolor": "none",
+                "markevery": 0.045},
 }
+#: The style of the curves the paper does not have (labelled "(ours)").
+OURS = "circles"
 
-#: Axis labels in the paper's notation (math text).
+#: Axis labels in the paper's notation (math text).  Quantities are named without the
+#: ``(1)`` superscript: the legend says which method a curve is.
 LABELS = {
     "R": r"$R = a^2\omega\rho/\eta$",
     "V": r"$V$",
+    "V1": r"$V$",
     "eps": r"$\varepsilon = f/a$",
     "xi": r"$\xi = b/a$",
     "delta": r"$\delta = d/a$",
     "sigma_a": r"$\sigma_a = \rho_a/\rho$",
     "sigma_b": r"$\sigma_b = \rho_b/\rho$",
-    "R_x": r"$R_x^{(1)}$",
-    "V_x": r"$V_x^{(1)}$",
+    "R_x": r"$R_x$",
+    "V_x": r"$V_x$",
     "xi_x": r"$\xi_x$",
-    "R_xx": r"$R_{xx}^{(1)}$",
-    "V_xx": r"$V_{xx}^{(1)}$",
+    "R_xx": r"$R_{xx}$",
+    "V_xx": r"$V_{xx}$",
     "R_2xx": r"$R_{2xx}$",
     "V_2xx_per_eps2": r"$V_{2xx}/\varepsilon^2$",
     "D_hat": r"$\hat{\mathcal{D}}$",
@@ -53,25 +75,62 @@ LABELS = {
     "R_a": r"$R_a = a^2\omega\rho_a/\eta$",
     "S_a": r"$S_a = \rho/\rho_a$",
     "omega": r"$\omega$",
-    "chi2": r"$\chi''(\omega)$",
+    "chi2": r"$\chi″$",  # U+2033 DOUBLE PRIME (mathtext spaces '' apart)
 }
 
 #: The paper's names, colours and line styles of the models (Figs. 3, 4, 6-12) ...
 MODEL_NAMES = {"oseen-dipole": "Oseen-Dipole", "oseen-star": "Oseen*", "oseen": "Oseen"}
 MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red"}
 MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash"}
-#: ... and of the V(R) curves of Fig. 5: (style, label).
+#: ... the methods in the paper's words ...
+METHOD_NAMES = {"first-harmonic": "first harmonics", "exact": "exact",
+                "harmonics": "harmonic balance", "small-amplitude": "small amplitude"}
+#: ... and the V(R) curves of Fig. 5: (style, label).
 CURVE_STYLES = {
     "exact": ("solid", "exact"),
-    "harmonics": ("dotted", "harmonics N"),
-    "first-harmonic": ("short-dash", r"$V^{(1)}$"),
-    "asymptotic": ("long-dash", "Eq. 6.1"),
-    "hubert": ("dot-dash", "Eq. 6.1, bare densities (Hubert et al.)"),
+    "harmonics": (OURS, "harmonic balance (ours)"),
+    "first-harmonic": ("short-dash", r"$V^{(1)}$, first harmonics"),
+    "asymptotic": ("long-dash", "Eq. (6.1)"),
+    "hubert": ("dot-dash", "Oseen-model analogue (Ref. 4)"),
 }
+
+#: The shipped style sheets, and the one used when none is chosen.
+STYLE_DIRECTORY = pathlib.Path(__file__).with_name("styles")
+DEFAULT_STYLE = "paper"
 
 
 def label_of(key: str) -> str:
     return LABELS.get(key, key)
+
+
+def style_names() -> list[str]:
+    """The shipped styles (``paper``, ``talk``)."""
+    return sorted(path.stem for path in STYLE_DIRECTORY.glob("*.mplstyle"))
+
+
+def style_path(style: Optional[str] = None) -> pathlib.Path:
+    """The style sheet of a shipped style's name, or ``style`` as a path to a readable file.
+
+    Raises ``ValueError`` for anything else (the case resolver turns it into a message
+    naming the styles there are).
+    """
+    style = style or DEFAULT_STYLE
+    if style in style_names():
+        return STYLE_DIRECTORY / f"{style}.mplstyle"
+    path = pathlib.Path(style)
+    if path.is_file() and os.access(path, os.R_OK):
+        return path
+    raise ValueError(f"{style!r} is neither a shipped style ({', '.join(style_names())}) nor "
+                     "a readable style file (.mplstyle)")
+
+
+@contextlib.contextmanager
+def styled(style: Optional[str] = None):
+    """Draw (and save) inside this context: matplotlib's defaults with ``style`` on top."""
+    import matplotlib.style
+
+    with matplotlib.style.context(["default", str(style_path(style))]):
+        yield
 
 
 @dataclasses.dataclass(frozen=True)
@@ -105,7 +164,14 @@ class Panel:
 
 @dataclasses.dataclass(frozen=True)
 class LineFigure:
-    """Curves of ``y`` against ``x``; written as ``NAME{suffix}.{format}``."""
+    """Curves of ``y`` against ``x``; written as ``NAME{suffix}.{format}``.
+
+    ``annotation`` (math text) states what is held fixed; it heads the legend, which goes
+    where ``legend`` says (a matplotlib ``loc``; ``"outside lower center"``: below the axes,
+    in two columns, for curves that leave no corner free).  ``ratio_to`` adds a lower panel
+    with every curve divided by that curve at equal ``x`` (``ratio_label`` says so in the
+    panel).  ``title`` is drawn only where the style shows titles.
+    """
 
     suffix: str
     x: str
@@ -117,11 +183,16 @@ class LineFigure:
     yscale: str = "linear"
     xlabel: Optional[str] = None
     ylabel: Optional[str] = None
+    annotation: str = ""
+    legend: str = "best"
+    ratio_to: Optional[Curve] = None
+    ratio_label: str = ""
 
 
 @dataclasses.dataclass(frozen=True)
 class SurfaceFigure:
-    """Filled contours of ``z`` over the ``(x, y)`` grid, one panel per selection."""
+    """``z`` over the ``(x, y)`` grid: labelled filled contours, one panel per selection
+    (``kind="contour"``), or the 3-D surface of each panel (``kind="surface3d"``)."""
 
     suffix: str
     x: str
@@ -131,6 +202,8 @@ class SurfaceFigure:
     title: str = ""
     xscale: str = "log"
     yscale: str = "log"
+    annotation: str = ""
+    kind: str = "contour"
 
 
 def _select(table: pd.DataFrame, where: dict) -> pd.DataFrame:
@@ -140,10 +213,22 @@ def _select(table: pd.DataFrame, where: dict) -> pd.DataFrame:
     return rows
 
 
+def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[pd.DataFrame]:
+    """The curve's ``(x, y)`` rows sorted by ``x`` (columns ``x`` and ``"y"``), or ``None``
+    if the table has none."""
+    rows = _select(table, curve.where).sort_values(x)
+    y = curve.y or y
+    if rows.empty or y not in rows:
+        return None
+    rows = rows.drop_duplicates(x) if curve.y else rows
+    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy()})
+
+
 def draw(spec, table: pd.DataFrame):
-    """The matplotlib ``Figure`` of ``spec`` drawn from ``table``."""
+    """The matplotlib ``Figure`` of ``spec`` drawn from ``table`` (in the current style:
+    call inside :func:`styled`)."""
     if isinstance(spec, SurfaceFigure):
-        return _surface(spec, table)
+        return _surface3d(spec, table) if spec.kind == "surface3d" else _contours(spec, table)
     return _lines(spec, table)
 
 
@@ -154,21 +239,113 @@ def close(figure) -> None:
     plt.close(figure)
 
 
+# --------------------------------------------------------------------------- helpers
+def _titles_shown() -> bool:
+    """Whether the current style shows titles (not with ``axes.titlecolor: none``)."""
+    import matplotlib
+    from matplotlib.colors import to_rgba
+
+    color = matplotlib.rcParams["axes.titlecolor"]
+    return color == "auto" or to_rgba(color)[3] > 0
+
+
+def _wide() -> bool:
+    """Panels side by side (a slide or a screen) rather than stacked (a paper column)."""
+    import matplotlib
+
+    return matplotlib.rcParams["figure.figsize"][0] >= 5.0
+
+
+def _small_font():
+    import matplotlib
+
+    return matplotlib.rcParams["legend.fontsize"]
+
+
+def log_ticks(low: float, high: float):
+    """Round ticks of a log axis over ``[low, high]`` and their labels, or ``None`` to keep
+    matplotlib's: 1, 2, 5 per decade on a short axis, decades on a long one; plain numbers
+    between 0.001 and 10^4 (``0.5, 1, 2``), powers of ten beyond."""
+    if not (0 < low < high) or not math.isfinite(high):
+        return None
+    decades = math.log10(high / low)
+    subs = (1.0, 2.0, 5.0) if decades < 2.5 else (1.0,)
+    values = [m * 10.0**e for e in range(math.floor(math.log10(low)) - 1,
+                                         math.ceil(math.log10(high)) + 1) for m in subs]
+    values = [v for v in values if low * (1 - 1e-9) <= v <= high * (1 + 1e-9)]
+    if len(values) < 2:
+        return None
+    plain = all(1e-3 <= v < 1e4 for v in values)
+
+    def label(value):
+        if plain:
+            return f"{value:g}"
+        exponent = math.floor(math.log10(value) + 1e-9)
+        mantissa = value / 10.0**exponent
+        head = "" if abs(mantissa - 1) < 1e-9 else f"{mantissa:g}\\times"
+        return f"${head}10^{{{exponent}}}$"
+
+    return values, [label(v) for v in values]
+
+
+def _round_log_axis(axis) -> None:
+    """Round ticks and plain labels on a log axis (no labelled minor ticks)."""
+    from matplotlib.ticker import NullFormatter
+
+    if axis.get_scale() != "log":
+        return
+    ticks = log_ticks(*sorted(axis.get_view_interval()))
+    if ticks is not None:
+        axis.set_ticks(*ticks)
+        axis.set_minor_formatter(NullFormatter())
+
+
+def _plot(axes, x, y, curve: Curve, **extra):
+    return axes.plot(x, y, color=curve.color, label=curve.label,
+                     **{**LINESTYLES[curve.style], **extra})
+
+
+def _header(figure, spec) -> None:
+    """Above the panels of a surface figure: the title (where the style shows titles) and
+    the annotation."""
+    title = spec.title if spec.title and _titles_shown() else ""
+    text = "\n".join(line for line in (title, spec.annotation) if line)
+    if text:
+        figure.suptitle(text, fontsize=None if title else _small_font())
+
+
+def _text_box(axes, text: str, x: float = 0.03, y: float = 0.96) -> None:
+    """A label in the upper left of ``axes`` on a white box (readable over contours)."""
+    axes.text(x, y, text, transform=axes.transAxes, ha="left", va="top",
+              fontsize=_small_font(), bbox={"facecolor": "white", "alpha": 0.8,
+                                            "edgecolor": "none", "pad": 1.5})
+
+
+# --------------------------------------------------------------------------- curves
 def _lines(spec: LineFigure, table: pd.DataFrame):
+    import matplotlib
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(figsize=(6.4, 4.4), layout="constrained")
+    width, height = matplotlib.rcParams["figure.figsize"]
+    height *= 1.2 if spec.legend.startswith("outside") else 1.0  # room for the legend
+    if spec.ratio_to is not None:
+        figure, (axes, lower) = plt.subplots(
+            2, 1, sharex=True, figsize=(width, 1.4 * height), layout="constrained",
+            gridspec_kw={"height_ratios": (3, 1.3)})
+    else:
+        figure, axes = plt.subplots(figsize=(width, height), layout="constrained")
+        lower = None
+    linewidth = matplotlib.rcParams["lines.linewidth"]
+    drawn = []
     for curve in spec.curves:
-        rows = _select(table, curve.where).sort_values(spec.x)
-        y = curve.y or spec.y
-        if rows.empty or y not in rows:
-            continue
-        rows = rows.drop_duplicates(spec.x) if curve.y else rows
-        axes.plot(rows[spec.x], rows[y], linestyle=LINESTYLES[curve.style], color=curve.color,
-                  linewidth=1.6, label=curve.label)
+        data = _curve_data(table, curve, spec.x, spec.y)
+        if data is not None:
+            _plot(axes, data[spec.x], data["y"], curve)
+            drawn.append((curve, data))
     for line in spec.hlines:
-        axes.axhline(line.value, linestyle=LINESTYLES[line.style], color="0.35" if line.label
-                     else "0.6", linewidth=1.2 if line.label else 0.8, label=line.label)
+        axes.axhline(line.value, color="0.35" if line.label else "0.6",
+                     linewidth=linewidth * (0.8 if line.label else 0.5), label=line.label,
+                     **LINESTYLES[line.style])
     if spec.hlines:  # keep reference lines off the frame
         low, high = axes.get_ylim()
         values = [line.value for line in spec.hlines]
@@ -176,36 +353,182 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
     axes.set_xscale(spec.xscale)
     axes.set_yscale(spec.yscale)
-    axes.set_xlabel(spec.xlabel or label_of(spec.x))
     axes.set_ylabel(spec.ylabel or label_of(spec.y))
-    axes.set_title(spec.title, fontsize=10)
-    axes.grid(True, which="both", alpha=0.25)
-    if axes.get_legend_handles_labels()[0]:
-        axes.legend(fontsize=8, frameon=False)
+    if lower is not None:
+        _ratios(lower, spec, table, drawn)
+    (lower if lower is not None else axes).set_xlabel(spec.xlabel or label_of(spec.x))
+    outside = spec.legend.startswith("outside")
+    if spec.title and _titles_shown():
+        axes.set_title(spec.title)
+    if axes.get_legend_handles_labels()[0] or spec.annotation:
+        if outside:
+            figure.legend(*axes.get_legend_handles_labels(), loc=spec.legend, ncols=2,
+                          title=spec.annotation or None)
+        else:
+            axes.legend(loc=spec.legend, title=spec.annotation or None, alignment="left")
+    for axis in figure.axes:
+        _round_log_axis(axis.xaxis)
+        _round_log_axis(axis.yaxis)
     return figure
 
 
-def _surface(spec: SurfaceFigure, table: pd.DataFrame):
-    import matplotlib.pyplot as plt
+def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
+    """The lower panel: each drawn curve over the reference curve, at equal ``x``."""
+    reference = _curve_data(table, spec.ratio_to, spec.x, spec.y)
+    if reference is None:
+        return
+    for curve, data in drawn:
+        joined = data.merge(reference, on=spec.x, suffixes=("", "_reference"))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = joined["y"] / joined["y_reference"]
+        keep = np.isfinite(ratio)
+        _plot(lower, joined[spec.x][keep], ratio[keep], curve)
+    lower.set_ylabel("ratio")
+    lower.margins(y=0.15)
+    if spec.ratio_label:  # a legend of no lines: placed where no curve is
+        lower.legend(handles=[], title=spec.ratio_label, loc="best")
 
-    panels = [(panel, _select(table, panel.where)) for panel in spec.panels]
-    panels = [(panel, rows) for panel, rows in panels if not rows.empty]
-    figure, axes = plt.subplots(1, len(panels), figsize=(5.2 * len(panels), 4.4),
-                                layout="constrained", squeeze=False)
-    low = min(rows[spec.z].min() for _, rows in panels)
-    high = max(rows[spec.z].max() for _, rows in panels)
-    levels = np.linspace(low, high, 21)
-    for axis, (panel, rows) in zip(axes[0], panels):
+
+# --------------------------------------------------------------------------- surfaces
+def _panel_grids(spec: SurfaceFigure, table: pd.DataFrame):
+    """``(panel, x, y, Z)`` for each panel with rows (``Z[i, j]`` at ``y[i]``, ``x[j]``)."""
+    grids = []
+    for panel in spec.panels:
+        rows = _select(table, panel.where)
+        if rows.empty:
+            continue
         grid = rows.pivot_table(index=spec.y, columns=spec.x, values=spec.z)
-        contour = axis.contourf(grid.columns, grid.index, grid.to_numpy(), levels=levels,
-                                cmap="viridis")
-        axis.contour(grid.columns, grid.index, grid.to_numpy(), levels=levels[::4],
-                     colors="white", linewidths=0.5)
+        grids.append((panel, grid.columns.to_numpy(), grid.index.to_numpy(), grid.to_numpy()))
+    return grids
+
+
+def _levels(low: float, high: float) -> np.ndarray:
+    """Round contour levels covering ``[low, high]`` (0.750, 0.755, ..., not 0.75001)."""
+    from matplotlib.ticker import MaxNLocator
+
+    levels = MaxNLocator(nbins=9, steps=[1, 2, 2.5, 5, 10]).tick_values(low, high)
+    inside = levels[(levels >= low) & (levels <= high)]
+    below, above = levels[levels < low], levels[levels > high]
+    return np.concatenate([below[-1:], inside, above[:1]])
+
+
+def _decimals(levels: np.ndarray) -> str:
+    """A format with as many decimals as the level spacing needs (0.750, 0.755, ...)."""
+    step = float(np.min(np.diff(levels))) if len(levels) > 1 else 1.0
+    digits = next((d for d in range(12) if abs(step * 10**d - round(step * 10**d)) < 1e-6),
+                  12)
+    return f"%.{digits}f"
+
+
+def _label_points(axis, lines, labelled) -> list:
+    """Where to label each contour line: the point nearest mid-height of the panel
+    (alternately a little above and below), well inside the frame."""
+    to_axes = axis.transData + axis.transAxes.inverted()
+    points = []
+    for level, path in zip(lines.levels, lines.get_paths()):
+        if not np.isclose(labelled, level).any() or len(path.vertices) == 0:
+            continue
+        height = 0.42 if len(points) % 2 else 0.58
+        inside = to_axes.transform(path.vertices)
+        best = np.argmin(np.abs(inside[:, 1] - height) + 10 * (
+            (inside[:, 0] < 0.05) | (inside[:, 0] > 0.95)))
+        points.append(tuple(path.vertices[best]))
+    return points
+
+
+def _contours(spec: SurfaceFigure, table: pd.DataFrame):
+    import matplotlib
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    grids = _panel_grids(spec, table)
+    count = max(len(grids), 1)
+    width, height = matplotlib.rcParams["figure.figsize"]
+    rows, columns = (1, count) if _wide() else (count, 1)
+    size = (width * (1 + 0.75 * (count - 1)), height) if _wide() else (
+        width, height * (0.2 + 0.8 * count))
+    figure, axes = plt.subplots(rows, columns, figsize=size, layout="constrained",
+                                squeeze=False, sharex=True, sharey=True)
+    panels = axes.ravel()
+    levels = _levels(min(np.nanmin(z) for *_, z in grids), max(np.nanmax(z) for *_, z in grids))
+    linewidth = matplotlib.rcParams["lines.linewidth"]
+    filled = None
+    for axis, (panel, x, y, z) in zip(panels, grids):
         axis.set_xscale(spec.xscale)
         axis.set_yscale(spec.yscale)
+        filled = axis.contourf(x, y, z, levels=levels, cmap="viridis")
+        lines = axis.contour(x, y, z, levels=levels, colors="black",
+                             linewidths=0.45 * linewidth)
+        labelled = levels[1::2]
+        labels = axis.clabel(lines, labelled, inline=True, fmt=_decimals(levels),
+                             fontsize=_small_font(), manual=_label_points(axis, lines, labelled))
+        for text in labels:
+            text.set_bbox({"facecolor": "white", "alpha": 0.7, "edgecolor": "none", "pad": 0.3})
+        _text_box(axis, panel.label)
+    for axis in axes[-1, :]:
         axis.set_xlabel(label_of(spec.x))
+    for axis in axes[:, 0]:
         axis.set_ylabel(label_of(spec.y))
-        axis.set_title(panel.label, fontsize=10)
-    figure.colorbar(contour, ax=axes[0].tolist(), label=label_of(spec.z))
-    figure.suptitle(spec.title, fontsize=10)
+    if filled is not None:
+        colorbar = figure.colorbar(filled, ax=panels.tolist(), label=label_of(spec.z),
+                                   ticks=levels)
+        colorbar.ax.yaxis.set_major_formatter(
+            matplotlib.ticker.FormatStrFormatter(_decimals(levels)))
+        colorbar.ax.minorticks_off()
+    _header(figure, spec)
+    for axis in panels:
+        _round_log_axis(axis.xaxis)
+        _round_log_axis(axis.yaxis)
+    return figure
+
+
+def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str) -> np.ndarray:
+    """Coordinates of a 3-D axis (log10 of the values on a log axis, since 3-D axes have no
+    log scale) with round ticks labelled by the values."""
+    if scale != "log":
+        return values
+    ticks = log_ticks(float(values.min()), float(values.max()))
+    if ticks is not None:
+        set_ticks(np.log10(ticks[0]))
+        set_labels(ticks[1])
+    return np.log10(values)
+
+
+def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
+    import matplotlib
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+    from matplotlib.font_manager import FontProperties
+
+    grids = _panel_grids(spec, table)
+    count = max(len(grids), 1)
+    width, height = matplotlib.rcParams["figure.figsize"]
+    wide = _wide()
+    side = 0.85 * width if wide else width  # a square panel: 3-D axes need the room
+    figure = plt.figure(figsize=(side * count, side) if wide else (side, side * count),
+                        layout="constrained")
+    linewidth = matplotlib.rcParams["lines.linewidth"]
+    for index, (panel, x, y, z) in enumerate(grids):
+        axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
+                                  projection="3d")
+        X = _surface_axis(axis.set_xticks, axis.set_xticklabels, x, spec.xscale)
+        Y = _surface_axis(axis.set_yticks, axis.set_yticklabels, y, spec.yscale)
+        X, Y = np.meshgrid(X, Y)
+        stride = max(1, round(max(z.shape) / 24))  # a mesh of about 24 lines a side
+        axis.plot_surface(X, Y, z, cmap="viridis", rcount=z.shape[0], ccount=z.shape[1],
+                          linewidth=0, antialiased=True)
+        axis.plot_wireframe(X, Y, z, rstride=stride, cstride=stride, color="black",
+                            linewidth=0.2 * linewidth, alpha=0.5)
+        axis.view_init(elev=28, azim=-135)
+        axis.set_box_aspect(None, zoom=0.8)  # room for the axis labels
+        axis.minorticks_off()
+        pad = 0.6 * FontProperties(size=matplotlib.rcParams["axes.labelsize"]).get_size()
+        axis.set_xlabel(label_of(spec.x), labelpad=pad)
+        axis.set_ylabel(label_of(spec.y), labelpad=pad)
+        axis.zaxis.set_rotate_label(False)  # an upright symbol
+        axis.set_zlabel(label_of(spec.z), rotation=0, labelpad=1.5 * pad)
+        axis.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
+        axis.text2D(0.02, 0.98, panel.label, transform=axis.transAxes, ha="left", va="top",
+                    fontsize=_small_font())
+    _header(figure, spec)
     return figure

@@ -15,7 +15,6 @@ from .params import MODELS
 from .solvers import METHODS
 
 
-
 class ValueSpec(click.ParamType):
     """A number, a list ``a,b,c`` or a range ``start:stop:num[:log]``."""
 
@@ -133,6 +132,11 @@ def solver_options(method=True):
     return choices
 
 
+STYLE = option("--style", metavar="NAME|PATH", group="Output", key=("figure", "style"),
+               help="figure style: paper (default; one journal column, no title), talk, or "
+               "a matplotlib .mplstyle file")
+
+
 def output_options(figure=True):
     """Where the files go and what stdout shows (``figure``: the command draws)."""
     files = [option("--out", "out_dir", type=click.Path(), group="Output",
@@ -147,7 +151,8 @@ def output_options(figure=True):
                          to_case=lambda text: _formats(text) if text else None),
                   option("--no-figure", is_flag=True, default=None, group="Output",
                          help="write no figure", key=("output", "figure"),
-                         to_case=lambda v: False if v else None)]
+                         to_case=lambda v: False if v else None),
+                  STYLE]
     return files + [
         option("--format", "fmt", type=click.Choice(["table", "csv", "json", "ndjson"]),
                default="table", show_default=True, group="Output",

@@ -93,7 +93,7 @@ class StagedOutput:
 
     def write_figure(self, name: str, figure) -> pathlib.Path:
         fmt = name.rsplit(".", 1)[-1]
-        return self.write(name, lambda p: figure.savefig(p, format=fmt, dpi=150))
+        return self.write(name, lambda p: figure.savefig(p, format=fmt))  # dpi: the style's
 
     @property
     def paths(self) -> list[pathlib.Path]:
@@ -237,8 +237,8 @@ def write_result(case, result) -> list[pathlib.Path]:
 
     ``case`` is a resolved :class:`~twosphere_cli.cases.Case` (its ``output`` says where and
     in which formats; its ``document`` is written as the case file), ``result`` a
-    :class:`~twosphere_cli.runs.RunResult`.  Figures are drawn from ``result.table``.
-    Returns the paths written.
+    :class:`~twosphere_cli.runs.RunResult`.  Figures are drawn from ``result.table`` and
+    saved in the case's style (``case.figure.style``).  Returns the paths written.
     """
     from . import figures
     from .cases import dump_case
@@ -247,12 +247,13 @@ def write_result(case, result) -> list[pathlib.Path]:
     with terminate_as_interrupt(), staged_output(output.dir) as out:
         out.write_csv(f"{output.name}.csv", result.table)
         for spec in result.figures if output.figure else ():
-            figure = figures.draw(spec, result.table)
-            try:
-                for fmt in output.figure_formats:
-                    out.write_figure(f"{output.name}{spec.suffix}.{fmt}", figure)
-            finally:  # pyplot keeps every figure open until closed
-                figures.close(figure)
+            with figures.styled(case.figure.style):
+                figure = figures.draw(spec, result.table)
+                try:
+                    for fmt in output.figure_formats:
+                        out.write_figure(f"{output.name}{spec.suffix}.{fmt}", figure)
+                finally:  # pyplot keeps every figure open until closed
+                    figures.close(figure)
         for suffix, text in result.files.items():
             out.write_text(f"{output.name}{suffix}", text)
         out.write_text(f"{output.name}.case.toml", dump_case(case.document))

@@ -75,7 +75,8 @@ class Reproduction:
 
 
 def reproduce(out_dir, *, only: Optional[str] = None,
-              log: Optional[Callable[[str], None]] = None) -> Reproduction:
+              log: Optional[Callable[[str], None]] = None,
+              style: Optional[str] = None) -> Reproduction:
     """Run the shipped cases into ``out_dir`` and write the published-values report.
 
     Parameters
@@ -85,14 +86,22 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         Comma-separated case names.
     log : callable, optional
         Called with one line per finished case.
+    style : str, optional
+        The figure style of every case that draws, instead of its ``figure.style``.
     """
     start = time.perf_counter()
+    paths = case_paths(only)
+    if style is not None:  # refused before anything is computed
+        cases.check_style(style)
     cache: dict = {}
-    for path in case_paths(only):
+    for path in paths:
         began = time.perf_counter()
         command = tomllib.loads(path.read_text(encoding="utf-8"))["command"]
-        case = cases.resolve(command, path, {"output": {"dir": str(out_dir)}},
-                             version=__version__)
+        flags = {"output": {"dir": str(out_dir)}}
+        case = cases.resolve(command, path, flags, version=__version__)
+        if style is not None and case.output.figure:
+            case = cases.resolve(command, path, {**flags, "figure": {"style": style}},
+                                 version=__version__)
         write_result(case, runs.run(case, cache=cache))
         if log:
             log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")
