@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 
 from .cases import LAWS, Case, CaseError
-from .figures import (CURVE_STYLES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES, Curve, HLine,
-                      LineFigure, Panel, SurfaceFigure)
+from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
+                      OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
 from .threads import single_blas_thread
 
 __all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
@@ -151,20 +151,70 @@ def _quantities(case: Case, defaults) -> list[tuple[str, str]]:
     return [(f"-{quantity}", quantity) for quantity in defaults]
 
 
-def _model_curve(model: str, method: str, several_methods: bool) -> Curve:
-    """The paper's style for a model's first-harmonic (or small-amplitude) curve; other
-    methods (ours, not in the paper) dotted."""
-    ours = method not in ("first-harmonic", "small-amplitude")
-    label = MODEL_NAMES.get(model, model)
-    if several_methods or ours:
-        label += f", {method}" + (" (ours)" if ours else "")
-    return Curve(where={"model": model, "method": method}, label=label,
-                 style="dotted" if ours else MODEL_STYLES.get(model, "solid"),
-                 color=MODEL_COLORS.get(model, "black"))
+#: The methods of the paper's model curves; the others' curves are ours.
+PAPER_METHODS = ("first-harmonic", "small-amplitude")
+
+
+def _model_curves(models, methods) -> list[Curve]:
+    """One curve per method and model: the paper's style for the first-harmonic (or
+    small-amplitude) curves, open circles for the others (ours, not in the paper).  The
+    legend names the method where there are several (else :func:`_annotation` does)."""
+    curves = []
+    for method in methods:
+        ours = method not in PAPER_METHODS
+        for model in models:
+            label = MODEL_NAMES.get(model, model)
+            if len(methods) > 1:
+                label += f", {METHOD_NAMES.get(method, method)}"
+            curves.append(Curve(where={"model": model, "method": method},
+                                label=label + (" (ours)" if ours else ""),
+                                style=OURS if ours else MODEL_STYLES.get(model, "solid"),
+                                color=MODEL_COLORS.get(model, "black")))
+    return curves
 
 
 def _title(case: Case, fallback: str) -> str:
+    """The case's title, else ``fallback`` (both math text: a style may show it)."""
     return case.title or fallback
+
+
+#: The groups in the paper's symbols (annotations).
+SYMBOLS = {"xi": r"\xi", "delta": r"\delta", "eps": r"\varepsilon", "R": "R",
+           "sigma_a": r"\sigma_a", "sigma_b": r"\sigma_b"}
+
+
+def _equalities(pairs) -> str:
+    """``[(symbol, value)]`` as one math text ``$\\xi = 0.5,\\ \\delta = 3.5$``."""
+    return "$" + r",\ ".join(f"{symbol} = {value:g}" for symbol, value in pairs) + "$" if (
+        pairs) else ""
+
+
+def _groups(case: Case, keys) -> list[tuple[str, float]]:
+    """The single-valued groups among ``keys`` (``sigma_a = sigma_b`` once if equal)."""
+    values = {k: float(case.values[k]) for k in keys
+              if case.values.get(k) is not None and np.ndim(case.values[k]) == 0}
+    if "sigma_b" in values and values.get("sigma_a") == values["sigma_b"]:
+        del values["sigma_b"]
+        return [(r"\sigma_a = \sigma_b" if k == "sigma_a" else SYMBOLS[k], v)
+                for k, v in values.items()]
+    return [(SYMBOLS[k], v) for k, v in values.items()]
+
+
+def _annotation(case: Case, *parts: str) -> str:
+    """What a figure holds fixed, for its legend: the non-empty ``parts`` on one line, the
+    case's ``figure.annotation`` on the next."""
+    first = ", ".join(part for part in parts if part)
+    return "\n".join(line for line in (first, case.figure.annotation or "") if line)
+
+
+def _method_note(methods) -> str:
+    """The method, when all curves share it (the legend then names only the models)."""
+    return METHOD_NAMES.get(methods[0], methods[0]) if len(methods) == 1 else ""
+
+
+def _model_note(case: Case) -> str:
+    """The model, for figures whose curves are not one per model."""
+    return MODEL_NAMES.get(case.models[0], case.models[0]) if len(case.models) == 1 else ""
 
 
 # ----------------------------------------------------------------------------- velocity
@@ -240,13 +290,20 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
         return RunResult(table, _v_of_R_figures(case, table))
     over = case.settings["over"]
     x = "sigma_a" if over == "sigma" else over
+    fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
+             if k != x and not (over == "sigma" and k == "sigma_b")]
+    annotation = _annotation(case, _method_note(case.methods),
+                             _equalities(_groups(case, fixed)))
     figures = []
     for suffix, quantity in _quantities(case, ["R_x", "V_x"]):
-        curves = [_model_curve(m, method, len(case.methods) > 1)
-                  for method in case.methods for m in case.models]
-        figures.append(LineFigure(suffix=suffix, x=x, y=quantity, curves=curves,
-                                  title=_title(case, f"{quantity} over {over}"),
-                                  **_scales(case)))
+        curves = _model_curves(case.models, case.methods)
+        # the V_x curves differ by a few per cent: a lower panel shows their ratios
+        reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
+        figures.append(LineFigure(
+            suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
+            title=_title(case, f"{label_of(quantity)} against {label_of(x)}"),
+            ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
+            **_scales(case)))
     return RunResult(table, figures)
 
 
@@ -265,10 +322,13 @@ def _v_of_R_figures(case: Case, table: pd.DataFrame) -> list:
             curves.append(Curve(where={"method": curve, "model": model},
                                 label=f"{label}, {model}" if len(case.models) > 1 else label,
                                 style=style, color=MODEL_COLORS.get(model, "black")))
-    title = _title(case, "V(R)") + (f"\n$\\xi={p.xi:g}$, $\\delta={p.delta:g}$, "
-                                    f"$\\varepsilon={p.eps:g}$, $\\sigma_a={p.sigma_a:g}$, "
-                                    f"$\\sigma_b={p.sigma_b:g}$")
-    return [LineFigure(suffix="", x="R", y="V", curves=curves, title=title,
+    pairs = [(SYMBOLS[k], float(p[k])) for k in ("xi", "delta", "eps")]
+    pairs += ([(r"\sigma_a = \sigma_b", float(p.sigma_a))] if p.sigma_a == p.sigma_b else
+              [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b")])
+    annotation = _annotation(case, _model_note(case), _equalities(pairs))
+    # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
+    return [LineFigure(suffix="", x="R", y="V", curves=curves, annotation=annotation,
+                       legend="outside lower center", title=_title(case, r"$V(R)$"),
                        **_scales(case, x="log"))]
 
 
@@ -285,9 +345,17 @@ def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
     from .studies.sweeps import optimum_table
 
     stroke = case.document["swimmer"].get("stroke", "d-2a")
-    return optimum_table(delta, **sigma, models=case.models, methods=case.methods,
-                         stroke=stroke, eps=case.values.get("eps"),
-                         harmonics=case.harmonics or 8)
+    # optimize.exact_delta: the searches of the exact and harmonics methods (~1000 solves a
+    # point) at their own delta values, the first harmonic at swimmer.delta
+    grids = [(delta, case.methods)]
+    if "exact_delta" in case.settings:
+        cheap = [m for m in case.methods if m == "first-harmonic"]
+        costly = [m for m in case.methods if m != "first-harmonic"]
+        grids = [(delta, cheap), (np.atleast_1d(case.settings["exact_delta"]), costly)]
+    return pd.concat([optimum_table(values, **sigma, models=case.models, methods=methods,
+                                    stroke=stroke, eps=case.values.get("eps"),
+                                    harmonics=case.harmonics or 8)
+                      for values, methods in grids if methods], ignore_index=True)
 
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -298,22 +366,29 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     small = case.mode == "small-amplitude"
     methods = ["small-amplitude"] if small else list(case.methods)
     defaults = ["xi_x", "V_2xx_per_eps2"] if small else ["xi_x", "R_xx", "V_xx"]
-    sigma_a, sigma_b = (float(case.values[k]) for k in ("sigma_a", "sigma_b"))
-    subtitle = f"\n$\\sigma_a = {sigma_a:g}$, $\\sigma_b = {sigma_b:g}$"
+    stroke = case.document["swimmer"].get("stroke")
+    eps = case.values.get("eps")
+    rule = "" if small else (f"$\\varepsilon = {float(eps):g}$" if eps is not None and np.ndim(eps)
+                             == 0 else {"d-2a": "$f = d - 2a$", "d-a-b": "$f = d - a - b$"}.get(
+                                 stroke, ""))
+    annotation = _annotation(case, _method_note(methods), rule,
+                             _equalities(_groups(case, ("sigma_a", "sigma_b"))))
     figures = []
     for suffix, quantity in _quantities(case, defaults):
-        curves = [_model_curve(model, method, len(methods) > 1)
-                  for method in methods for model in case.models]
+        curves = _model_curves(case.models, methods)
         hlines = []
         if small and quantity == "xi_x":
             hlines = [HLine(optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]
         if quantity == "V_2xx_per_eps2" and "V_asxx_per_eps2" in table:
+            # the caption compares with this function; the paper does not draw it
             curves.append(Curve(where={"model": case.models[0]}, y="V_asxx_per_eps2",
-                                label=r"$0.05647/\delta^2$ (below Eq. 6.6)",
+                                label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
                                 style="short-dash", color="0.35"))
-        figures.append(LineFigure(suffix=suffix, x="delta", y=quantity, curves=curves,
-                                  hlines=hlines, title=_title(case, f"{quantity}(delta)")
-                                  + subtitle, **_scales(case)))
+        figures.append(LineFigure(
+            suffix=suffix, x="delta", y=quantity, curves=curves, hlines=hlines,
+            annotation=annotation, title=_title(case, f"{label_of(quantity)} against "
+                                                      f"{label_of('delta')}"),
+            **_scales(case)))
     return RunResult(table, figures)
 
 
@@ -337,13 +412,18 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
     summary = velocity_expansion(**scalars, model=model)
     stdout = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
                             "v4": float(summary.v4)}])
-    curves = [Curve(where={}, label=r"$V^{(1)}$", style="solid"),
+    exact = Curve(where={}, label=r"$V^{(1)}$", style="solid")
+    curves = [exact,
               Curve(where={}, y="V1_expanded", style="long-dash",
-                    label="coefficients expanded to $\\varepsilon^4$ (Sec. V)"),
-              Curve(where={}, y="V_eps4", style="dotted", color="tab:blue",
-                    label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$")]
+                    label=r"coefficients expanded in $\varepsilon$ (Sec. V)"),
+              # the caption: indistinguishable from the dashed curve; the paper does not draw it
+              Curve(where={}, y="V_eps4", style=OURS, color="tab:blue",
+                    label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$, Eq. (5.1) (ours)")]
+    pairs = _groups(case, ("xi", "delta", "R", "sigma_a", "sigma_b"))
     figure = LineFigure(suffix="", x="eps", y="V1", curves=curves, ylabel=r"$V$",
-                        title=_title(case, "amplitude expansion"), **_scales(case))
+                        annotation=_annotation(case, _model_note(case), _equalities(pairs)),
+                        title=_title(case, "amplitude expansion (Sec. V)"), ratio_to=exact,
+                        ratio_label=r"ratio to $V^{(1)}$", **_scales(case))
     return RunResult(table, [figure], stdout=stdout)
 
 
@@ -377,20 +457,31 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
         return RunResult(table, files={".md": power_study.table1_markdown(table)})
     if not (case.settings["grid"] and table["R_a"].nunique() > 1 and table["S_a"].nunique() > 1):
         return RunResult(table)
-    panels = [Panel(where={"model": model, "method": method},
-                    label=method if len(case.models) == 1 else f"{model}, {method}")
-              for model in case.models for method in case.methods]
+    panels = []
+    for model in case.models:
+        for method in case.methods:
+            label = METHOD_NAMES.get(method, method) + (
+                "" if method in PAPER_METHODS else " (ours)")
+            if len(case.models) > 1:
+                label = f"{MODEL_NAMES.get(model, model)}, {label}"
+            panels.append(Panel(where={"model": model, "method": method}, label=label))
     quantity = case.figure.quantity or "D_hat"
-    names = {"D_hat": "dissipation D_hat", "V": "velocity V", "L": "efficiency L"}
-    figure = SurfaceFigure(suffix="", x="R_a", y="S_a", z=quantity, panels=panels,
-                           title=_title(case, f"{names[quantity]}(R_a, S_a)"),
-                           **_scales(case, x="log", y="log"))
-    return RunResult(table, [figure])
+    names = {"D_hat": "dissipation", "V": "velocity", "L": "efficiency"}
+    pairs = _groups(case, ("xi", "delta", "eps"))
+    options = dict(x="R_a", y="S_a", z=quantity, title=_title(
+        case, f"{names[quantity]} {label_of(quantity)}$(R_a, S_a)$"), annotation=_annotation(
+        case, _model_note(case), _equalities(pairs), r"$\rho_a = \rho_b$"),
+        **_scales(case, x="log", y="log"))
+    # labelled contour maps of every panel, and the paper's 3-D surface of the first
+    figures = [SurfaceFigure(suffix="", panels=panels, **options),
+               SurfaceFigure(suffix="-surface", panels=panels[:1], kind="surface3d", **options)]
+    return RunResult(table, figures)
 
 
 # ----------------------------------------------------------------------------- relaxation
 def relaxation_table(case: Case, evaluate=None) -> pd.DataFrame:
-    """Fig. 1: ``chi''(omega)`` of one and of two relaxation poles (Eqs. 4.11, 4.12)."""
+    """Fig. 1: ``chi''(omega)`` of one and of two relaxation poles (Eqs. 4.12, 4.13 as
+    printed; see docs/errata.md)."""
     from .studies.relaxation import relaxation_table as study
 
     settings = dict(case.settings)
@@ -399,12 +490,21 @@ def relaxation_table(case: Case, evaluate=None) -> pd.DataFrame:
 
 
 def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
-    curves = [Curve(where={}, label=r"$\chi''(\omega)$, Eq. 4.11", style="long-dash"),
-              Curve(where={}, y="chi_two_poles", label=r"$\chi''_2(\omega)$, Eq. 4.12",
+    # (″ is U+2033, DOUBLE PRIME: mathtext spaces two primes apart.)  The equation numbers
+    # are the printed ones (and the caption's): the LaTeX labels of Sec. IV
+    # repeat "4.9", so the \label names 4.11, 4.12 are printed (4.12), (4.13); see
+    # docs/errata.md.
+    curves = [Curve(where={}, label=r"$\chi″(\omega)$, Eq. (4.12)", style="long-dash"),
+              Curve(where={}, y="chi_two_poles", label=r"$\chi_2″(\omega)$, Eq. (4.13)",
                     style="solid")]
+    symbols = {"chi0": r"\chi_0", "gamma": r"\gamma", "chi02": r"\chi_{02}",
+               "gamma2": r"\gamma_2"}
+    pairs = [(symbol, float(case.settings[key])) for key, symbol in symbols.items()]
     figure = LineFigure(suffix="", x="omega", y="chi_single", curves=curves,
-                        hlines=[HLine(0.0, None, "solid")], ylabel=r"$\chi''$",
-                        title=_title(case, "relaxation"), **_scales(case, x="log"))
+                        hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
+                        annotation=_annotation(case, _equalities(pairs)),
+                        title=_title(case, "relaxation analogy (Sec. IV)"),
+                        **_scales(case, x="log"))
     return RunResult(table, [figure])
 
 
