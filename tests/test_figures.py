@@ -1,0 +1,351 @@
+"""Issue 15: figures ready for a paper or a talk.
+
+Styles are shipped matplotlib style sheets chosen with ``--style`` (or ``figure.style``),
+refused before anything is computed when unknown; every shipped figure draws in every
+shipped style from its committed CSV; the committed curves are densely sampled; titles and
+labels are math text; the lower ratio panel is computed from table columns.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pathlib
+import re
+import tomllib
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from tests.conftest import REPO
+from twosphere_cli import cases, figures, runs
+from twosphere_cli.cli import main
+
+matplotlib.use("Agg")
+
+OUTPUTS = REPO / "outputs"
+FIGURE_CASES = [f"fig{n:02d}" for n in range(1, 14)]
+
+#: One small run of every command (and mode) that draws.
+DRAWING = {
+    "sweep-R": ["sweep-R", "--xi", "0.5", "--delta", "3.5", "--eps", "2", "--R", "0.1:10:5:log",
+                "--method", "exact", "--method", "first-harmonic"],
+    "sweep-over": ["sweep", "--over", "eps", "--xi", "0.625", "--delta", "3.5", "--eps",
+                   "0.25:1.5:4", "--sigma-a", "8", "--sigma-b", "8", "--method", "exact",
+                   "--method", "first-harmonic"],
+    "optimize": ["optimize", "--delta", "3:4:3"],
+    "optimize-small": ["optimize", "--delta", "3:6:4", "--small-amplitude"],
+    "expand": ["expand", "--xi", "0.5", "--delta", "3.5", "--R", "2", "--eps", "0:1.5:7"],
+    "power": ["power", "--R-a", "0.1:10:3:log", "--S-a", "0.5:2:3"],
+    "relaxation": ["relaxation"],
+}
+
+
+@pytest.fixture
+def in_tmp(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def committed(name: str):
+    """The shipped case ``name`` resolved, and its committed table (outputs/NAME.csv)."""
+    path = REPO / "cases" / f"{name}.toml"
+    command = tomllib.loads(path.read_text())["command"]
+    return cases.resolve(command, path), pd.read_csv(OUTPUTS / f"{name}.csv")
+
+
+def specs_of(name: str):
+    """The figure specs of a shipped case, from its committed CSV (figures are data)."""
+    case, table = committed(name)
+    return case, table, runs.RECIPES[case.command].present(case, table).figures
+
+
+def without_math(text: str) -> str:
+    return re.sub(r"\$[^$]*\$", "", text or "")
+
+
+# ----------------------------------------------------------------------------- styles
+def test_shipped_styles_are_package_data():
+    assert {"paper", "talk"} <= set(figures.style_names())
+    assert figures.DEFAULT_STYLE == "paper"
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())
+    assert "styles/*.mplstyle" in project["tool"]["setuptools"]["package-data"]["twosphere_cli"]
+
+
+@pytest.mark.parametrize("style", ["paper", "talk"])
+def test_legend_handles_show_a_long_dash(style):
+    """At least two periods of the Oseen* long dash fit in a legend handle."""
+    params = matplotlib.rc_params_from_file(str(figures.style_path(style)),
+                                            use_default_template=False)
+    on, off = figures.LINESTYLES["long-dash"]["linestyle"][1]
+    period = (on + off) * params["lines.linewidth"]  # dashes scale with the line width
+    assert params["legend.handlelength"] * params["legend.fontsize"] >= 2 * period
+
+
+def test_paper_style_is_one_journal_column():
+    params = matplotlib.rc_params_from_file(str(figures.style_path("paper")),
+                                            use_default_template=False)
+    assert params["figure.figsize"][0] == pytest.approx(3.4)
+    assert params["font.family"] == ["serif"] and params["mathtext.fontset"] == "stix"
+    assert params["axes.titlecolor"] == "none"  # no title: the caption carries it
+
+
+@pytest.mark.parametrize("command", sorted(DRAWING))
+def test_style_paper_works_on_every_command_that_draws(in_tmp, command):
+    result = invoke(*DRAWING[command], "--style", "paper", "--out", "o", "-q")
+    assert result.exit_code == 0, result.output
+    pngs = list((in_tmp / "o").glob("*.png"))
+    assert pngs and all(p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in pngs)
+    written = tomllib.loads(next((in_tmp / "o").glob("*.case.toml")).read_text())
+    assert written["figure"]["style"] == "paper"
+
+
+@pytest.mark.parametrize("command", sorted(DRAWING))
+def test_unknown_style_exits_2_naming_the_styles(in_tmp, command, monkeypatch):
+    def never(*args, **kwargs):
+        raise AssertionError("computed before the style was checked")
+
+    monkeypatch.setattr(runs, "run", never)
+    result = invoke(*DRAWING[command], "--style", "no-such-style", "--out", "o")
+    assert result.exit_code == 2, result.output
+    assert "no-such-style" in result.output and "paper, talk" in result.output
+    assert not (in_tmp / "o").exists()
+
+
+def test_unknown_style_in_a_case_file_and_in_reproduce(in_tmp):
+    (in_tmp / "c.toml").write_text('command = "relaxation"\n[figure]\nstyle = "poster"\n')
+    result = invoke("relaxation", "c.toml", "--out", "o")
+    assert result.exit_code == 2 and "figure.style" in result.output and "talk" in result.output
+    result = invoke("reproduce", "--only", "fig01", "--style", "no-such-style", "--out", "o")
+    assert result.exit_code == 2 and "paper, talk" in result.output
+    assert not (in_tmp / "o").exists()
+
+
+def test_style_from_a_file(in_tmp):
+    (in_tmp / "mine.mplstyle").write_text("figure.figsize: 5, 3\nlines.linewidth: 3\n")
+    result = invoke("relaxation", "--style", "mine.mplstyle", "--out", "o", "-q")
+    assert result.exit_code == 0, result.output
+    assert (in_tmp / "o" / "relaxation.png").exists()
+    result = invoke("relaxation", "--style", str(in_tmp), "--out", "o2")  # a directory
+    assert result.exit_code == 2 and "readable style file" in result.output
+
+
+@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root reads anything")
+def test_unreadable_style_file_exits_2(in_tmp):
+    path = in_tmp / "locked.mplstyle"
+    path.write_text("lines.linewidth: 3\n")
+    path.chmod(0)
+    result = invoke("relaxation", "--style", str(path), "--out", "o")
+    assert result.exit_code == 2 and "readable" in result.output
+
+
+def test_style_does_not_change_the_table():
+    paper = cases.resolve("relaxation", None, {"figure": {"style": "paper"}})
+    talk = cases.resolve("relaxation", None, {"figure": {"style": "talk"}})
+    assert paper.study_key() == talk.study_key()
+
+
+def test_unpaired_dollar_in_a_title_exits_2(in_tmp):
+    (in_tmp / "c.toml").write_text('command = "relaxation"\ntitle = "costs $5"\n')
+    result = invoke("relaxation", "c.toml", "--out", "o")
+    assert result.exit_code == 2 and "unpaired '$'" in result.output
+
+
+# ----------------------------------------------------------------------------- shipped figures
+@pytest.mark.parametrize("name", FIGURE_CASES)
+def test_every_shipped_figure_draws_with_every_shipped_style(name, tmp_path):
+    case, table, specs = specs_of(name)
+    assert specs
+    for style in figures.style_names():
+        with figures.styled(style):
+            for spec in specs:
+                figure = figures.draw(spec, table)
+                try:
+                    figure.savefig(tmp_path / f"{name}{spec.suffix}-{style}.png")
+                    titles = [a.get_title() for a in figure.axes] + [figure.get_suptitle()]
+                    shown = any(spec.title in title for title in titles)
+                    assert shown == (style != "paper")  # paper: the caption carries it
+                finally:
+                    figures.close(figure)
+
+
+@pytest.mark.parametrize("name", FIGURE_CASES)
+def test_titles_and_labels_are_math_text(name):
+    """No plain-text underscores (R_x, D_hat, rho_a): symbols are written in math text."""
+    case, table, specs = specs_of(name)
+    for spec in specs:
+        texts = [spec.title, spec.annotation,
+                 getattr(spec, "xlabel", None) or figures.label_of(spec.x),
+                 getattr(spec, "ylabel", None) or figures.label_of(spec.y),
+                 figures.label_of(getattr(spec, "z", "")), getattr(spec, "ratio_label", "")]
+        texts += [c.label for c in getattr(spec, "curves", [])]
+        texts += [p.label for p in getattr(spec, "panels", [])]
+        for text in texts:
+            assert "_" not in without_math(text), (name, text)
+            assert (text or "").count("$") % 2 == 0, (name, text)
+
+
+@pytest.mark.parametrize("name", ["fig06", "fig07", "fig09", "fig10", "fig12"])
+def test_axis_names_the_quantity_and_legend_the_method(name):
+    """No (1) superscript on the axis beside exact curves; the legend says which is which."""
+    case, table, specs = specs_of(name)
+    (spec,) = specs
+    assert "(1)" not in figures.label_of(spec.y)
+    labels = [c.label for c in spec.curves]
+    assert any("first harmonics" in label for label in labels)
+    assert all(label.endswith("(ours)") for label in labels if "exact" in label)
+
+
+def test_curves_the_paper_does_not_have_are_ours():
+    for name in FIGURE_CASES:
+        case, table, specs = specs_of(name)
+        for spec in specs:
+            for curve in getattr(spec, "curves", []):
+                if curve.style == figures.OURS:
+                    assert curve.label.endswith("(ours)"), (name, curve.label)
+            for panel in getattr(spec, "panels", []):
+                if "exact" in panel.label:
+                    assert panel.label.endswith("(ours)")
+
+
+def test_line_styles_follow_the_captions():
+    styles = {}
+    for name in ("fig03", "fig05", "fig08"):
+        case, table, (spec, *_) = specs_of(name)
+        styles[name] = {c.label: c.style for c in spec.curves}
+    assert styles["fig03"] == {"Oseen-Dipole": "solid", "Oseen*": "long-dash"}
+    assert list(styles["fig05"].values()) == ["solid", "short-dash", "long-dash", "dot-dash"]
+    assert styles["fig08"]["Oseen-Dipole, first harmonics"] == "solid"
+    assert styles["fig08"]["Oseen*, first harmonics"] == "long-dash"
+    case, table, (spec,) = specs_of("fig03")
+    assert [line.style for line in spec.hlines] == ["short-dash"]
+
+
+def test_fig01_legend_numbers_the_equations_as_printed():
+    case, table, (spec,) = specs_of("fig01")
+    labels = [c.label for c in spec.curves]
+    assert "Eq. (4.12)" in labels[0] and "Eq. (4.13)" in labels[1]
+    assert [c.style for c in spec.curves] == ["long-dash", "solid"]  # dashed, solid
+
+
+def test_fixed_parameters_are_on_figs_6_and_7():
+    for name in ("fig06", "fig07"):
+        case, table, (spec,) = specs_of(name)
+        for text in (r"\xi = 0.625", r"\delta = 3.5", r"\sigma_a = \sigma_b = 8",
+                     "a = 8", "b = 5", "d = 28", r"\rho_a = \rho_b = 8"):
+            assert text in spec.annotation, (name, text)
+
+
+def test_fig11_has_the_exact_optimum_and_names_the_method():
+    case, table, (spec,) = specs_of("fig11")
+    assert set(table["method"]) == {"first-harmonic", "exact"}
+    labels = [c.label for c in spec.curves]
+    assert "Oseen-Dipole, first harmonics" in labels and "Oseen-Dipole, exact (ours)" in labels
+
+
+# ----------------------------------------------------------------------------- sampling
+@pytest.mark.parametrize("name", ["fig03", "fig08"])
+def test_curves_have_at_least_150_points(name):
+    table = pd.read_csv(OUTPUTS / f"{name}.csv")
+    counts = table.groupby(["model", "method"]).size()
+    assert len(counts) >= 2 and (counts >= 150).all(), counts
+
+
+def test_curves_other_than_exact_optima_have_at_least_200_points():
+    """About 1 us a point: the first-harmonic (and small-amplitude, Eq. 6.1) curves of
+    Figs. 1-12 are dense; only the exact optima of Figs. 8-12 are sampled more sparsely."""
+    for name in FIGURE_CASES[:12]:
+        table = pd.read_csv(OUTPUTS / f"{name}.csv")
+        if "method" not in table:
+            assert len(table) >= 200, name
+            continue
+        for (model, method), rows in table.groupby(["model", "method"]):
+            optimum = "xi_x" in table and method == "exact"
+            assert len(rows) >= (50 if optimum else 200), (name, model, method, len(rows))
+
+
+def test_dense_at_small_delta_where_the_curves_bend():
+    table = pd.read_csv(OUTPUTS / "fig08.csv")
+    delta = np.sort(table[(table["model"] == "oseen-star")
+                          & (table["method"] == "first-harmonic")]["delta"].to_numpy())
+    steps = np.diff(delta)
+    assert steps[0] < steps[-1] / 3
+
+
+def test_fig13_grid_and_surface():
+    table = pd.read_csv(OUTPUTS / "fig13.csv")
+    for method, rows in table.groupby("method"):
+        assert rows["R_a"].nunique() >= 40 and rows["S_a"].nunique() >= 20
+        assert len(rows) >= 800
+    assert (OUTPUTS / "fig13-surface.png").exists()
+    case, table, specs = specs_of("fig13")
+    assert [s.kind for s in specs] == ["contour", "surface3d"]
+    assert [p.label for p in specs[1].panels] == ["first harmonics"]  # the paper's D_hat^(1)
+
+
+# ----------------------------------------------------------------------------- drawing
+def test_ratio_panel_is_computed_from_table_columns():
+    """Fig. 7's lower panel: each curve's V_x over the Oseen-Dipole first-harmonic V_x at
+    the same eps, both columns of the CSV."""
+    case, table, (spec,) = specs_of("fig07")
+    assert spec.ratio_to.where == {"model": "oseen-dipole", "method": "first-harmonic"}
+    with figures.styled("paper"):
+        figure = figures.draw(spec, table)
+        try:
+            upper, lower = figure.axes
+            lines = lower.get_lines()
+            reference = table[(table["model"] == "oseen-dipole")
+                              & (table["method"] == "first-harmonic")].set_index("eps")["V_x"]
+            exact = table[(table["model"] == "oseen-star") & (table["method"] == "exact")]
+            expected = exact["V_x"].to_numpy() / reference.loc[exact["eps"]].to_numpy()
+            drawn = lines[3].get_ydata()
+            np.testing.assert_allclose(drawn, expected, rtol=1e-12)
+            np.testing.assert_allclose(lines[0].get_ydata(), 1.0)
+        finally:
+            figures.close(figure)
+
+
+def test_log_ticks_are_round():
+    assert figures.log_ticks(0.5, 2.0) == ([0.5, 1.0, 2.0], ["0.5", "1", "2"])
+    values, labels = figures.log_ticks(0.05, 100.0)
+    assert labels == ["0.1", "1", "10", "100"]
+    values, labels = figures.log_ticks(5e-6, 1e-2)
+    assert labels == ["$10^{-5}$", "$10^{-4}$", "$10^{-3}$", "$10^{-2}$"]
+
+
+def test_contour_levels_are_round():
+    case, table, specs = specs_of("fig13")
+    with figures.styled("paper"):
+        figure = figures.draw(specs[0], table)
+        try:
+            figure.canvas.draw()
+            colorbar = figure.axes[-1]
+            ticks = colorbar.get_yticks()
+            step = np.diff(ticks)
+            assert np.allclose(step, step[0])
+            assert all(math.isclose(t / step[0], round(t / step[0]), abs_tol=1e-6)
+                       for t in ticks)
+            assert [t.get_text() for t in colorbar.get_yticklabels()][0] == "0.750"
+        finally:
+            figures.close(figure)
+
+
+# ----------------------------------------------------------------------------- exact_delta
+def test_exact_delta_samples_the_exact_optimum_apart(in_tmp):
+    result = invoke("optimize", "--delta", "3:4:5", "--exact-delta", "3,4", "--method",
+                    "first-harmonic", "--method", "exact", "--out", "o", "-q")
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(in_tmp / "o" / "optimize-xi.csv")
+    assert sorted(table[table["method"] == "exact"]["delta"]) == [3.0, 4.0]
+    assert len(table[table["method"] == "first-harmonic"]) == 5
+    result = invoke("optimize", "--delta", "3:4:5", "--exact-delta", "3,4", "--out", "o")
+    assert result.exit_code == 2 and "--exact-delta applies only with" in result.output
+    result = invoke("optimize", "--delta", "3:4:5", "--small-amplitude", "--exact-delta", "3")
+    assert result.exit_code == 2 and "--exact-delta does not apply" in result.output
