@@ -57,6 +57,11 @@ BAD = [
     (dict(xi=0.5, delta=3.5, eps=1, R=np.nan), "R must be finite"),
     (dict(xi=0.5, delta=3.5, eps=1, R=np.inf), "R must be finite"),
     (dict(xi="half", delta=3.5, eps=1, R=1), "xi = 'half' is not a number"),
+    (dict(xi="0.5", delta=3.5, eps=1, R=1), "xi = '0.5' is not a number"),
+    (dict(xi=0.5, delta=3.5, eps=True, R=1), "eps = True is not a number"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=[1, "2"]), "R = .* is not a number"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=1j), "R = 1j is not a number"),
+    (dict(xi=0.5, delta=3.5, eps=1, R=1, method="exact", harmonics=3), "takes no option 'harmonics'"),
     (dict(xi=0.5, delta=3.5, eps=1, R=1, model="stokes"), "allowed: oseen, oseen-star, oseen-dipole"),
     (dict(xi=0.5, delta=3.5, eps=1, R=1, method="magic"), "allowed: first-harmonic, harmonics, exact"),
     (dict(xi=0.5, delta=3.5, eps=1, R=1, method="harmonics", harmonics=0), "harmonics"),
@@ -67,6 +72,37 @@ BAD = [
 def test_invalid_input_names_the_parameter(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ts.velocity(**kwargs)
+    with pytest.raises(ts.ParameterError):  # the CLI maps it to exit 2
+        ts.velocity(**kwargs)
+
+
+def test_models_and_methods_are_objects_too():
+    from twosphere_cli.physics.models import OSEEN_STAR
+
+    by_name = ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, model="oseen-star",
+                          method="harmonics", harmonics=12)
+    by_object = ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, model=OSEEN_STAR,
+                            method=ts.HarmonicBalance(harmonics=12))
+    assert by_name == by_object
+
+
+def test_untrusted_values_warn_and_say_why():
+    """A value below the rounding floor (R = 1e-16) or not converged (N = 2) warns; a
+    trusted one does not.  The solution carries status, converged and notes per point."""
+    import warnings
+
+    with pytest.warns(ts.TrustWarning, match="1 of 2 point"):
+        ts.velocity(xi=0.5, delta=3.5, eps=2, R=[1e-16, 3.117], model="oseen", method="exact")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, method="exact")
+    result = ts.solution(xi=0.5, delta=3.5, eps=2, R=[1e-16, 3.117], model="oseen",
+                         method="exact")
+    assert list(result.converged) == [False, True]
+    assert "rounding floor" in result.notes[0] and result.notes[1] == ""
+    assert result.status[0] & ts.Status.ROUNDING_FLOOR
+    with pytest.warns(ts.TrustWarning, match="not converged"):
+        ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, method="harmonics", harmonics=2)
 
 
 @pytest.mark.parametrize("name, value", [("a", 0), ("b", -1), ("d", 0), ("eta", 0), ("omega", 0),
@@ -85,9 +121,19 @@ def test_overlap_message_gives_numbers():
 
 def test_touching_is_allowed_and_finite():
     for method in ts.METHODS:
-        V = ts.velocity(xi=0.5, delta=3.5, eps=3.5 - 1 - 0.5, R=3.0, method=method)
-        assert np.isfinite(V) and V > 0
+        # at contact harmonic balance needs more than the default N = 8 to reach 1e-6
+        options = {"harmonics": 20} if method == "harmonics" else {}
+        result = ts.solution(xi=0.5, delta=3.5, eps=3.5 - 1 - 0.5, R=3.0, method=method,
+                             **options)
+        assert np.isfinite(result.V) and result.V > 0 and result.converged
 
 
 def test_version_is_exposed():
     assert ts.__version__ and ts.__version__ != "0+unknown"
+
+
+def test_the_examples_in_the_docstrings_run():
+    import doctest
+
+    failures, tried = doctest.testmod(ts, verbose=False)
+    assert tried and failures == 0

@@ -10,24 +10,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
-from twosphere_cli.solvers import solve
+from twosphere_cli.published import published_value, rounds_to_printed
+from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies import asymptotics as asy
 from twosphere_cli.studies.optimize import maximize
 
-HUBERT = dict(xi=0.625, delta=3.5, sigma_a=8.0, sigma_b=8.0)
+#: The Hubert et al. swimmer of Sec. VII (ids sec7-hubert-*).
+HUBERT = published_value("sec7-hubert-R-2x-od").parameters()
 
 
-def rounds_to(value, printed: str) -> bool:
-    """``value`` rounds to the printed decimal ``printed`` (same number of decimals)."""
-    decimals = len(printed.split(".")[1])
-    return round(float(value), decimals) == float(printed)
+def reproduces(value, key: str) -> bool:
+    """``value`` rounds to the published value ``key`` (all its printed digits)."""
+    return rounds_to_printed(value, published_value(key).printed)
 
 
 # --------------------------------------------------------------------------- Eqs. 6.1-6.6
 def test_xi_asx_is_quartic_root_and_maximizer():
     xi = asy.optimal_asymptotic_ratio()
-    assert rounds_to(xi, "0.549")
+    assert reproduces(xi, "sec6-xi-asx")
     assert abs(xi**4 - 3 * xi**3 + 2 * xi**2 - 4 * xi + 2) < 1e-12
     # The root maximizes V_asx (Eq. 6.6) for sigma_a = sigma_b, whatever the density.
     for sigma in (0.0, 1.0, 8.0):
@@ -39,16 +41,16 @@ def test_published_asymptotic_optimum():
     xi = asy.optimal_asymptotic_ratio()
     for sigma in (0.5, 1.0, 3.0):  # independent of the (equal) densities
         peak = asy.asymptotic_peak(xi=xi, delta=7.0, eps=0.1, sigma_a=sigma, sigma_b=sigma)
-        assert rounds_to(peak.V_asx * 7.0**2 / 0.1**2, "0.05647")
-        assert rounds_to(peak.R_asx * (sigma + 0.5), "5.981")
+        assert reproduces(peak.V_asx * 7.0**2 / 0.1**2, "sec6-V-asxx")
+        assert reproduces(peak.R_asx * (sigma + 0.5), "sec6-R-asxx-coeff")
     neutral = asy.asymptotic_peak(xi=xi, delta=7.0)  # sigma* = 3/2
-    assert rounds_to(neutral.R_asx, "3.987")
+    assert reproduces(neutral.R_asx, "sec6-R-asxx-neutral")
 
 
 def test_published_hubert_asymptotic_peak():
     peak = asy.asymptotic_peak(**HUBERT)
-    assert rounds_to(peak.R_asx, "0.691")
-    assert rounds_to(peak.V_asx, "0.00444")  # per eps^2
+    assert reproduces(peak.R_asx, "sec7-hubert-R-asx")
+    assert reproduces(peak.V_asx, "sec7-hubert-V-asx")  # per eps^2
 
 
 @pytest.mark.parametrize("variant", ["oseen-star", "hubert"])
@@ -93,7 +95,7 @@ def test_V_as_is_the_large_distance_limit(model, variant):
 
 # --------------------------------------------------------------------------- Eqs. 6.7-6.16
 @pytest.mark.parametrize("model", ["oseen-dipole", "oseen-star", "oseen"])
-@pytest.mark.parametrize("groups", [dict(HUBERT, R=0.5245),
+@pytest.mark.parametrize("groups", [dict(HUBERT, R=published_value("sec7-hubert-R-2x-od").value),
                                     dict(xi=0.5, delta=3.5, sigma_a=1.0, sigma_b=1.0, R=2.0),
                                     dict(xi=1.5, delta=3.0, sigma_a=0.2, sigma_b=3.0, R=7.0)])
 def test_V2_is_the_small_eps_limit_of_V1_and_exact(model, groups):
@@ -108,12 +110,11 @@ def test_V2_is_the_small_eps_limit_of_V1_and_exact(model, groups):
 
 def test_published_hubert_small_amplitude_peak():
     """Sec. VII: R_2x = 0.5245 / 0.5236, V_2x = 0.002194 / 0.002186 eps^2."""
-    expected = {"oseen-dipole": ("0.5245", "0.002194"), "oseen-star": ("0.5236", "0.002186")}
-    for model, (R_2x, V_2x) in expected.items():
+    for model, suffix in (("oseen-dipole", "od"), ("oseen-star", "os")):
         for route in ("general", "closed-form"):
             peak = asy.small_amplitude_peak(model=model, route=route, **HUBERT)
-            assert rounds_to(peak.R_2x, R_2x), (model, route)
-            assert rounds_to(peak.V_2x, V_2x), (model, route)
+            assert reproduces(peak.R_2x, f"sec7-hubert-R-2x-{suffix}"), (model, route)
+            assert reproduces(peak.V_2x, f"sec7-hubert-V-2x-{suffix}"), (model, route)
 
 
 @pytest.mark.parametrize("model", ["oseen-dipole", "oseen-star"])
@@ -143,14 +144,14 @@ def test_closed_forms_equal_general_route(model):
 
 
 def test_printed_forms_disagree():
-    """The misprints of SPEC 5.1 (Eq. 6.8) and 5.2 (Eq. 6.16) are real and visible."""
+    """The misprints of Eq. 6.8 and Eq. 6.16 (docs/errata.md eq-6.8, eq-6.16) are real."""
     for model in ("oseen-dipole", "oseen-star"):
         printed = asy.small_amplitude_peak(model=model, route="printed-general", **HUBERT)
         correct = asy.small_amplitude_peak(model=model, route="general", **HUBERT)
         assert abs(printed.V_2x / correct.V_2x - 1) > 0.5
     printed = asy.small_amplitude_peak(model="oseen-dipole", route="printed-closed-form",
                                        **HUBERT)
-    assert not rounds_to(printed.V_2x, "0.002194")  # 0.002149: 2 % low
+    assert not reproduces(printed.V_2x, "sec7-hubert-V-2x-od")  # 0.002149: 2 % low
     # Eq. 6.13 (Oseen*) is printed correctly: its "printed" route is the corrected one.
     star = [asy.small_amplitude_peak(model="oseen-star", route=r, **HUBERT).A2
             for r in ("printed-closed-form", "closed-form")]
@@ -178,20 +179,35 @@ def test_small_amplitude_optimum_approaches_asymptotics(model):
     """Figs. 3, 4: xi_x -> 0.549 and V_2xx delta^2/eps^2 -> 0.05647 at large delta."""
     delta = np.array([1e2, 1e3, 1e5])
     best = asy.optimize_small_amplitude(delta, model=model)
-    assert rounds_to(best.xi_x[-1], "0.549")
-    assert rounds_to(best.V_2xx[-1] * delta[-1] ** 2, "0.05647")
-    gap = np.abs(best.V_2xx * delta**2 / 0.056471665 - 1)
-    assert np.all(np.diff(gap) < 0)
+    assert reproduces(best.xi_x[-1], "sec6-xi-asx")
+    assert reproduces(best.V_2xx[-1] * delta[-1] ** 2, "sec6-V-asxx")
+    _, limit = asy.asymptotic_optimum()  # V_asxx delta^2/eps^2 of Eq. 6.6 at xi_asx
+    gap = np.abs(best.V_2xx * delta**2 / limit - 1)
+    assert np.all(np.diff(gap) < 0) and np.all(best.status == 0)
 
 
 def test_optimum_table():
     delta = np.array([3.0, 5.0, 10.0])
     table = asy.small_amplitude_optimum_table(delta)
     assert list(table.columns) == ["delta", "model", "xi_x", "R_2xx", "V_2xx_per_eps2",
-                                   "xi_asx", "V_asxx_per_eps2"]
+                                   "xi_asx", "V_asxx_per_eps2", "status", "note"]
     assert len(table) == 6 and set(table.model) == {"oseen-dipole", "oseen-star"}
-    assert np.all(np.round(table.V_asxx_per_eps2 * table.delta**2, 5) == 0.05647)
-    assert np.all(np.round(table.xi_asx, 3) == 0.549)
+    assert all(reproduces(v, "sec6-V-asxx") for v in table.V_asxx_per_eps2 * table.delta**2)
+    assert all(reproduces(v, "sec6-xi-asx") for v in table.xi_asx)
+    assert (table.status == 0).all() and (table.note == "").all()
     od = table[table.model == "oseen-dipole"]
     expected = asy.optimize_small_amplitude(delta, model="oseen-dipole")
     np.testing.assert_allclose(od.xi_x, expected.xi_x)
+
+
+def test_closed_forms_are_refused_for_a_model_that_is_not_the_papers():
+    for function in (asy.small_amplitude_peak, asy.small_amplitude_velocity):
+        with pytest.raises(ValueError, match="retarded-test"):
+            function(model=RETARDED, **({"eps": 0.1, "R": 1.0} if function is
+                                        asy.small_amplitude_velocity else {}), **HUBERT)
+
+
+def test_small_amplitude_optimum_at_huge_delta_is_noted():
+    """delta = 1e290 overflows the closed forms: NaN with a status, not a silent NaN."""
+    best = asy.optimize_small_amplitude(np.array([5.0, 1e290]))
+    assert best.status[0] == 0 and best.status[1] & Status.NON_FINITE_OUTPUT

@@ -21,7 +21,8 @@ def _columns(n=1000, seed=3):
 
 
 def _reference(columns, method, harmonics=8):
-    solution = solve(Swimmer.from_groups(**columns), "oseen-dipole", method, harmonics=harmonics)
+    options = {"harmonics": harmonics} if method == "harmonics" else {}
+    solution = solve(Swimmer.from_groups(**columns), "oseen-dipole", method, **options)
     return solution.V, solution.error_estimate
 
 
@@ -35,8 +36,10 @@ def indexed_chunk(*, i, scale=1.0):
 def test_chunked_equals_unchunked(method, chunk_size):
     columns = _columns(400 if method != "first-harmonic" else 2000)
     V, error = _reference(columns, method)
-    out = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=chunk_size,
-                          options=dict(model="oseen-dipole", method=method, harmonics=8))
+    options = dict(model="oseen-dipole", method=method)
+    if method == "harmonics":  # only the harmonics method takes the option
+        options["harmonics"] = 8
+    out = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=chunk_size, options=options)
     np.testing.assert_array_equal(out["V"], V)
     np.testing.assert_array_equal(out["error_estimate"], error)
 

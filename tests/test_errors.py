@@ -479,7 +479,8 @@ def _solve(method, **groups):
     from twosphere_cli.params import Swimmer
     from twosphere_cli.solvers import solve
 
-    return solve(Swimmer.from_groups(**groups), "oseen-dipole", method, harmonics=20)
+    options = {"harmonics": 20} if method == "harmonics" else {}  # only harmonics takes it
+    return solve(Swimmer.from_groups(**groups), "oseen-dipole", method, **options)
 
 
 EXTREME_GRID = [dict(xi=xi, delta=1 + xi + gap, eps=fraction * gap, R=R)

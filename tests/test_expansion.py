@@ -9,15 +9,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
-from twosphere_cli.physics import models
+from twosphere_cli.physics.models import OSEEN_DIPOLE
 from twosphere_cli.physics.moments import ROOTS, quadrature_moments
+from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import solve
 from twosphere_cli.studies import expansion
 
 # (a, b, d): a = 1 cases and the Hubert swimmer a = 8, b = 5, d = 28 (dimensional, a != 1).
 GEOMETRIES = [(1.0, 0.5, 3.5), (8.0, 5.0, 28.0), (1.0, 1.7, 4.1), (2.5, 0.75, 6.0)]
-FIG2 = dict(xi=0.5, delta=3.5, R=2.0, sigma_a=1.0, sigma_b=1.0)
+#: The Fig. 2 swimmer, the parameters of the published v2 (id sec5-v2-fig2).
+FIG2 = published_value("sec5-v2-fig2").parameters()
 MODELS = ("oseen-dipole", "oseen-star", "oseen")
 
 
@@ -32,7 +35,7 @@ def numerical_expansion(a, b, d):
     swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=1.0, rho=1.0, rho_a=0.0, rho_b=0.0,
                                  omega=1.0)
     q = quadrature_moments(swimmer, "oseen-dipole", samples=256)
-    m1, m2 = models.sphere_masses(swimmer, "oseen-dipole")
+    m1, m2 = OSEEN_DIPOLE.sphere_masses(swimmer)
     scaled = dict(  # Eq. 4.1 with eta = rho = omega = 1
         z0=(q.Z0 / a, False), z1s=(q.Z1s / a, True), m0i=((q.M0 - m1 - m2) / a**3, False),
         m1s=(q.M1s / a**3, True), j1c=(q.I1c / a**2, True),
@@ -101,9 +104,9 @@ def first_harmonic(eps, model, **groups):
 
 
 def test_published_v2_fig2():
-    """Sec. V: V^(1) = 0.00201 eps^2 + O(eps^4) (Fig. 2 case, Oseen-Dipole)."""
+    """Sec. V: V^(1) = 0.00201 eps^2 + O(eps^4) (Fig. 2 case, Oseen-Dipole; sec5-v2-fig2)."""
     v2 = expansion.velocity_expansion(model="oseen-dipole", **FIG2).v2
-    assert round(float(v2), 5) == 0.00201
+    assert rounds_to_printed(v2, published_value("sec5-v2-fig2").printed)
     # Independently: Richardson extrapolation of V^(1)/eps^2 (error O(eps^2)).
     eps = np.array([0.02, 0.01])
     ratio = first_harmonic(eps, "oseen-dipole", **FIG2) / eps**2
@@ -141,9 +144,11 @@ def test_expanded_coefficients_match_solver_scaling():
 def test_expansion_table():
     eps = np.array([0.0, 0.5, 1.0, 2.0])
     table = expansion.expansion_table(model="oseen-dipole", eps=eps, **FIG2)
-    assert list(table.columns) == ["eps", "V1", "V1_expanded", "V_eps2", "V_eps4", "V_exact"]
+    assert list(table.columns) == ["eps", "V1", "V1_expanded", "V_eps2", "V_eps4", "V_exact",
+                                   "status", "note"]
     assert len(table) == 4 and not table.isna().any().any()
-    assert np.all(table.iloc[0, 1:] == 0.0)
+    assert (table.status == 0).all() and (table.note == "").all()
+    assert np.all(table.iloc[0, 1:6] == 0.0)
     exact = solve(Swimmer.from_groups(eps=eps, **FIG2), "oseen-dipole", "exact").V
     np.testing.assert_allclose(table.V_exact, exact, rtol=1e-12)
     # Small eps: the expansion is close to V^(1); at touching (eps = 2) the exact V lies
@@ -151,3 +156,19 @@ def test_expansion_table():
     row = table.set_index("eps").loc[0.5]
     assert row.V1_expanded == pytest.approx(row.V1, rel=1e-3)
     assert table.V_exact.iloc[-1] < table.V1.iloc[-1]
+
+
+def test_expansion_is_refused_for_a_model_that_is_not_the_papers():
+    with pytest.raises(ValueError, match="retarded-test"):
+        expansion.velocity_expansion(model=RETARDED, **FIG2)
+    with pytest.raises(ValueError, match="retarded-test"):
+        expansion.expansion_table(model=RETARDED, eps=[0.5], **FIG2)
+
+
+def test_expansion_at_huge_R_does_not_overflow():
+    """R = 1e300: V^(1) and its expansion are ~1e-302 (the A/(C R) tail), finite."""
+    groups = {**FIG2, "R": 1e300}
+    table = expansion.expansion_table(model="oseen-dipole", eps=[0.5, 1.0], **groups)
+    scaling = solve(Swimmer.from_groups(eps=np.array([0.5, 1.0]), **groups), "oseen-dipole").scaling
+    np.testing.assert_allclose(table.V1, scaling.A / (scaling.C * 1e300), rtol=1e-12)
+    assert np.all(np.isfinite(table[["V1", "V1_expanded", "V_eps2", "V_eps4"]].to_numpy()))

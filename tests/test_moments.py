@@ -6,13 +6,15 @@ import numpy as np
 import pytest
 
 from tests.conftest import swimmer_spread
-from twosphere_cli.params import MODELS, Swimmer
+from tests.extension_model import RETARDED
+from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import moments
+from twosphere_cli.physics.models import MODELS
 
 FIELDS = ("Z0", "Z1s", "M0", "M1s", "I1c", "I1s")
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", list(MODELS))
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_closed_forms_match_quadrature(model, seed):
     swimmer = swimmer_spread(seed, n=60)
@@ -71,3 +73,20 @@ def test_scaled_moments_definitions(spread):
     R = spread.R
     np.testing.assert_allclose(moments.dipole_impetus_moment(spread),
                                R * eta * omega * a**2 * scaled.j1sm, rtol=1e-12)
+
+
+def test_closed_forms_are_the_paper_models_only(spread):
+    """A model that is not the paper's has no closed-form moments (it would need its own);
+    the single-moment functions refuse it by name."""
+    with pytest.raises(ValueError, match="retarded-test"):
+        moments.closed_form_moments(spread, RETARDED)
+    with pytest.raises(ValueError, match="retarded-test"):
+        moments.mean_mass(spread, RETARDED)
+    quadrature = moments.quadrature_moments(spread, RETARDED)
+    assert np.all(np.isfinite(quadrature.I0)) and np.any(quadrature.I0 != 0)
+
+
+def test_quadrature_mean_impetus_of_the_paper_models_is_exactly_zero(spread):
+    """The paper's models know their mean impetus (zero, Eq. 3.4), the quadrature takes it."""
+    for model in MODELS:
+        assert np.all(moments.quadrature_moments(spread, model).I0 == 0)

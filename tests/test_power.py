@@ -2,85 +2,69 @@
 
 from __future__ import annotations
 
-import re
-import tomllib
-from importlib import resources
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from twosphere_cli.params import Swimmer
-from twosphere_cli.physics import models
+from tests.extension_model import RETARDED
+from twosphere_cli import published
+from twosphere_cli.params import Swimmer, speed_from_velocity_function
+from twosphere_cli.physics.models import OSEEN_DIPOLE
 from twosphere_cli.solvers import solve
 from twosphere_cli.studies import power as pw
 
 from .conftest import groups, swimmer_spread
 
-PUBLISHED_TEXT = resources.files("twosphere_cli.data").joinpath("published-values.toml").read_text()
-TABLE1_ROWS = tomllib.loads(PUBLISHED_TEXT)["table1"]["rows"]
+#: Table I as printed (package data, parsed by tomllib with Decimal: no regex).
+TABLE1 = published.table1()
 
 #: Fig. 13 grid: log-spaced, covering Table I (R_a 0.05..100, S_a 0.5..2).
 FIG13_R_A = np.geomspace(0.05, 100, 12)
 FIG13_S_A = np.geomspace(0.5, 2, 5)
 
 
-def printed_rows():
-    """Table I rows as printed: ``(mantissa, exponent)`` of each ``V`` and ``L``.
-
-    The TOML keeps the paper's digits (``752e-6``, ``70e-5``); the tolerance of a value is
-    half a unit of its last printed digit, so the literal text, not the float, is needed.
-    """
-    block = PUBLISHED_TEXT[PUBLISHED_TEXT.index("[table1]"):]
-    block = block[block.index("rows"):]
-    rows = re.findall(r"\[([^\[\]]+)\]", block[:block.index("\n]")])
-    out = []
-    for row in rows:
-        fields = [field.strip() for field in row.split(",")]
-        printed = [re.fullmatch(r"(\d+)e-(\d+)", v).groups() for v in fields[2:]]
-        out.append([(int(m), -int(e)) for m, e in printed])
-    return out
-
-
 def table1_swimmer():
-    R_a, S_a = pw.TABLE1_POINTS.T
+    R_a, S_a = pw.table1_points().T
     R, sigma = R_a * S_a, 1 / S_a
-    return Swimmer.from_groups(xi=0.5, delta=3.5, eps=2.0, R=R, sigma_a=sigma, sigma_b=sigma)
+    return Swimmer.from_groups(**TABLE1.parameters(), R=R, sigma_a=sigma, sigma_b=sigma)
 
 
 @pytest.fixture(scope="module")
 def table():
-    return pw.table1(TABLE1_ROWS)
+    return pw.table1()
 
 
 @pytest.fixture(scope="module")
 def surface():
-    return pw.dissipation_surface(FIG13_R_A, FIG13_S_A)
+    return pw.dissipation_surface(FIG13_R_A, FIG13_S_A, **TABLE1.parameters())
 
 
 # --------------------------------------------------------------------------- Table I
-def test_printed_rows_parse_all_twelve():
-    rows = printed_rows()
-    assert len(rows) == 12
-    for (mantissa, exponent), value in zip((r[0] for r in rows), (r[2] for r in TABLE1_ROWS)):
-        assert mantissa * 10.0**exponent == pytest.approx(value)
+def test_table1_data_keeps_the_printed_digits():
+    assert len(TABLE1.rows) == 12 and TABLE1.columns == ("R_a", "S_a", "V1", "L1")
+    assert [str(v) for v in TABLE1.column("L1")[3:4]] == ["0.00070"]  # "70" under 10^5 L
+    assert TABLE1.parameters() == {"xi": 0.5, "delta": 3.5, "eps": 2.0}
 
 
 def test_table1_points_in_paper_order(table):
-    assert np.allclose(np.asarray(TABLE1_ROWS)[:, :2], table[["R_a", "S_a"]].to_numpy())
+    assert np.allclose(np.column_stack([TABLE1.floats("R_a"), TABLE1.floats("S_a")]),
+                       table[["R_a", "S_a"]].to_numpy())
 
 
 def test_table1_L1_reproduced_to_all_printed_digits(table):
-    for (_, (mantissa, exponent)), ours in zip(printed_rows(), table.L1):
-        assert round(ours / 10.0**exponent) == mantissa, (ours, mantissa, exponent)
+    for ours, printed in zip(table.L1, TABLE1.column("L1")):
+        assert published.rounds_to_printed(ours, printed), (ours, printed)
 
 
-def test_table1_V1_within_spec_deviation(table):
-    # SPEC 5.6: the printed V^(1) are all high, by up to ~0.8 %; our V^(1) is Eq. 3.5.
+def test_table1_V1_within_the_documented_deviation(table):
+    # docs/errata.md table1: the printed V^(1) are all high, by up to ~0.8 %; ours is Eq. 3.5.
     assert np.all(table.V1_deviation > 0)
     assert np.all(table.V1_deviation < 0.008)
     # ... and the printed L^(1) are consistent with *our* V^(1) (rounding only).
     assert np.all(np.abs(table.L1_deviation) < 0.008)
+    # every printed V^(1) that does not round from ours is noted, with its errata entry
+    for ours, printed, note in zip(table.V1, TABLE1.column("V1"), table.note):
+        assert published.rounds_to_printed(ours, printed) == ("table1" not in note)
 
 
 def test_truncated_zeta_does_not_reproduce_table1():
@@ -89,22 +73,36 @@ def test_truncated_zeta_does_not_reproduce_table1():
     solution = solve(table1_swimmer(), "oseen-dipole", "first-harmonic")
     tau = np.linspace(0, 2 * np.pi, 256, endpoint=False)
     swimmer = solution.swimmer.expand()
-    zeta = models.friction_matrix(models.distance(tau, swimmer), swimmer)
+    zeta = OSEEN_DIPOLE.friction_matrix(swimmer.d + swimmer.f * np.sin(tau), swimmer)
     c = np.fft.rfft(zeta, axis=-3) / tau.size
     truncated = c[..., :1, :, :].real + 2 * (c[..., 1:2, :, :] * np.exp(1j * tau)[:, None, None]).real
     U1, U2 = pw.sphere_velocities(solution, tau)
     D = (truncated[..., 0, 0] * U1**2 + 2 * truncated[..., 0, 1] * U1 * U2
          + truncated[..., 1, 1] * U2**2)
     L = solution.V / (D.mean(-1) / (8 * np.pi))
-    misses = [round(ours / 10.0**e) != m for (_, (m, e)), ours in zip(printed_rows(), L)]
+    misses = [not published.rounds_to_printed(ours, printed)
+              for ours, printed in zip(L, TABLE1.column("L1"))]
     assert all(misses)
 
 
 def test_table1_columns_and_exact_values(table):
-    assert list(table.columns[:8]) == ["R_a", "S_a", "V1", "L1", "D_hat1", "V_exact",
-                                       "L_exact", "D_hat_exact"]
-    assert np.allclose(table.L1, table.V1 / table.D_hat1, rtol=1e-14)
-    assert np.allclose(table.L_exact, table.V_exact / table.D_hat_exact, rtol=1e-14)
+    assert list(table.columns) == ["R_a", "S_a", "V1", "L1", "D_hat1", "V_exact", "L_exact",
+                                   "D_hat_exact", "V1_published", "L1_published",
+                                   "V1_deviation", "L1_deviation", "status", "note"]
+    # L by the dimensional Eq. 8.3, L = 8 pi eta omega a^2 mean(U_sw)/P, with the power
+    # P = mean(D) integrated by Simpson's rule from the time-resolved D(t) (Eq. 8.1):
+    # independent of D_hat's normalization (Eq. 8.4) and of mean_dissipation's quadrature.
+    from scipy.integrate import simpson
+
+    swimmer = table1_swimmer()
+    for column, method in (("L1", "first-harmonic"), ("L_exact", "exact")):
+        solution = solve(swimmer, "oseen-dipole", method)
+        t = np.linspace(0.0, 2 * np.pi, 4001)
+        D = np.stack([pw.dissipation_rate(_point(solution, i), t) for i in range(12)])
+        P = simpson(D, x=t, axis=-1) / (2 * np.pi)
+        speed = speed_from_velocity_function(solution.V, swimmer)
+        L = 8 * np.pi * swimmer.eta * swimmer.omega * swimmer.a**2 * speed / P
+        np.testing.assert_allclose(table[column], L, rtol=1e-9)
     # Sec. VIII: "V^(1) differs from the exact V by about ten percent" at this amplitude.
     assert np.all(np.abs(table.V1 / table.V_exact - 1) < 0.13)
     assert np.all(np.abs(table.D_hat1 / table.D_hat_exact - 1) < 0.01)
@@ -126,7 +124,8 @@ def test_quadrature_equals_fourier_route(method):
     # series with zeta's coefficients in closed form; dimensional swimmers, a != 1,
     # touching and tiny strokes included.
     for swimmer in (swimmer_spread(seed=3), table1_swimmer()):
-        solution = solve(swimmer, "oseen-dipole", method, harmonics=6)
+        solution = solve(swimmer, "oseen-dipole", method,
+                         **({"harmonics": 6} if method == "harmonics" else {}))
         quadrature = pw.mean_dissipation(solution, route="quadrature")
         fourier = pw.mean_dissipation(solution, route="fourier")
         assert np.allclose(quadrature, fourier, rtol=1e-10, atol=0)
@@ -277,21 +276,41 @@ def test_time_series():
 
 # --------------------------------------------------------------------------- tables, Fig. 13
 def test_power_table_long_format():
-    df = pw.power_table(R_a=[0.5, 5.0], S_a=[1.0, 2.0],
-                        methods=("first-harmonic", "harmonics", "exact"), harmonics=8)
+    R_a, S_a = pw.table1_points()[[5, 10]].T  # Table I's (0.5, 1) and (5, 2)
+    df = pw.power_table(R_a=R_a, S_a=S_a, methods=("first-harmonic", "harmonics", "exact"),
+                        harmonics=8, **TABLE1.parameters())
     assert list(df.columns) == ["R_a", "S_a", "R", "sigma_a", "sigma_b", "model", "method",
-                                "V", "D_hat", "L"]
+                                "V", "D_hat", "L", "status", "note"]
     assert len(df) == 6
     assert list(df.method) == ["first-harmonic"] * 2 + ["harmonics"] * 2 + ["exact"] * 2
     assert np.allclose(df.R, df.R_a * df.S_a)
     assert np.allclose(df.sigma_a, 1 / df.S_a) and np.allclose(df.sigma_b, df.sigma_a)
-    assert np.allclose(df.L, df.V / df.D_hat)
+    # the first-harmonic L at these two points is Table I's printed L^(1)
+    for ours, printed in zip(df.L[:2], np.array(TABLE1.column("L1"), dtype=object)[[5, 10]]):
+        assert published.rounds_to_printed(ours, printed)
     with pytest.raises(ValueError, match="method"):
-        pw.power_table(R_a=1, S_a=1, methods=("second-harmonic",))
+        pw.power_table(R_a=1, S_a=1, methods=("second-harmonic",), **TABLE1.parameters())
+
+
+def test_power_table_notes_what_is_undefined():
+    """No stroke: D_hat = 0 and L = 0/0, which the note says."""
+    df = pw.power_table(R_a=1.0, S_a=1.0, xi=0.5, delta=3.5, eps=0.0, methods=("exact",))
+    assert np.isnan(df.L[0]) and "L = V/D_hat is undefined" in df.note[0]
+
+
+def test_power_of_a_model_that_is_not_the_papers():
+    """The quadrature route uses the model's own friction matrix; the Fourier route (Oseen
+    closed forms) refuses it by name."""
+    swimmer = table1_swimmer()
+    solution = solve(swimmer, RETARDED, "exact")
+    D_hat = pw.mean_dissipation(solution)
+    assert np.all(D_hat > pw.mean_dissipation(solve(swimmer, "oseen-dipole", "exact")))
+    with pytest.raises(ValueError, match="retarded-test"):
+        pw.mean_dissipation(solution, route="fourier")
 
 
 def test_fig13_surface_grid(surface):
-    assert list(surface.columns) == ["R_a", "S_a", "method", "D_hat", "V", "L"]
+    assert list(surface.columns) == ["R_a", "S_a", "method", "D_hat", "V", "L", "status", "note"]
     assert len(surface) == 2 * FIG13_R_A.size * FIG13_S_A.size
     first = surface[surface.method == "first-harmonic"]
     assert np.allclose(np.sort(first.R_a.unique()), FIG13_R_A)
@@ -306,5 +325,16 @@ def test_fig13_D_hat_nearly_constant(surface):
     print("\n" + stats.to_string())
     assert np.all(stats.D_max / stats.D_min < 1.07)
     assert np.all(stats.V_max / stats.V_min > 10)
-    first = stats.loc["first-harmonic"]
-    assert 0.75 < first.D_min < first.D_max < 0.80
+    # ... and close to the dissipation of the inertia-free stroke, U_sw = I_f/Z (Stokes
+    # limit), computed here by quadrature from the friction matrix alone
+    params = TABLE1.parameters()
+    a, b, d, f = 1.0, params["xi"], params["delta"], params["eps"]
+    tau = np.linspace(0, 2 * np.pi, 4096, endpoint=False)
+    swimmer = Swimmer.from_groups(**params, R=1.0, sigma_a=0.0, sigma_b=0.0)
+    zeta = OSEEN_DIPOLE.friction_matrix(d + f * np.sin(tau), swimmer)
+    rate = f * np.cos(tau)
+    U_sw = (zeta[:, 0, 0] - zeta[:, 1, 1]) * rate / 2 / zeta.sum(axis=(-1, -2))  # I_f/Z
+    U1, U2 = U_sw - rate / 2, U_sw + rate / 2
+    stokes = np.mean(zeta[:, 0, 0] * U1**2 + 2 * zeta[:, 0, 1] * U1 * U2
+                     + zeta[:, 1, 1] * U2**2) / (8 * np.pi * a**3)
+    assert np.all(stats.D_min > stokes * (1 - 1e-3)) and np.all(stats.D_max < 1.07 * stokes)

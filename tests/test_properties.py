@@ -13,6 +13,10 @@ METHODS = st.sampled_from(["first-harmonic", "harmonics", "exact"])
 MODELS = st.sampled_from(list(ts.MODELS))
 
 
+def options(method):
+    return {"harmonics": 8} if method == "harmonics" else {}
+
+
 def exchanged(g):
     """The same swimmer with the spheres' labels exchanged (b becomes the unit length)."""
     xi = g["xi"]
@@ -23,10 +27,10 @@ def exchanged(g):
 @settings(max_examples=60, deadline=None)
 @given(groups(), MODELS, METHODS)
 def test_exchanging_spheres_reverses_swimming(g, model, method):
-    """SPEC section 2: V(b, a, rho_b, rho_a) b = -V(a, b, rho_a, rho_b) a."""
-    V = ts.velocity(**g, model=model, method=method, harmonics=8)
-    V_swapped = ts.velocity(**exchanged(g), model=model, method=method, harmonics=8)
-    scale = abs(ts.solution(**g, model=model, method=method).U1c) + abs(V)
+    """Exchanging the spheres reverses the swimming: V(b, a, rho_b, rho_a) b = -V(a, b, rho_a, rho_b) a."""
+    V = ts.solution(**g, model=model, method=method, **options(method)).V
+    V_swapped = ts.solution(**exchanged(g), model=model, method=method, **options(method)).V
+    scale = abs(ts.solution(**g, model=model, method=method, **options(method)).U1c) + abs(V)
     assert abs(V_swapped * g["xi"] + V) <= 1e-9 * scale + 1e-15
 
 
@@ -40,7 +44,7 @@ def test_velocity_vanishes_like_eps_squared(g, model, method):
     largest strokes are not yet in that regime, so the check uses the smallest strokes whose
     differences are still above the rounding floor."""
     eps = 0.04 / 2.0 ** np.arange(5) * (g["delta"] - 1 - g["xi"])
-    V = ts.velocity(**{**g, "eps": eps}, model=model, method=method, harmonics=8)
+    V = ts.solution(**{**g, "eps": eps}, model=model, method=method, **options(method)).V
     ratio = V / eps**2
     assert np.all(np.isfinite(ratio))
     differences = ratio[:-1] - ratio[1:]
@@ -52,7 +56,7 @@ def test_velocity_vanishes_like_eps_squared(g, model, method):
         # the smallest example hypothesis tries), V/eps^2 -> 0 and the differences shrink
         # faster than 4; require only that they shrink at least like eps^2.
         amplitude = abs(ts.solution(**{**g, "eps": eps[i + 2]}, model=model,
-                                    method=method).U1c) / eps[i + 2]
+                                    method=method, **options(method)).U1c) / eps[i + 2]
         degenerate = abs(ratio[i + 2]) < 1e-6 * amplitude
         assert 3.0 < coarse / fine and (degenerate or coarse / fine < 5.0), (coarse, fine)
 
@@ -63,7 +67,7 @@ def test_first_harmonic_scaling_form(g, model, R_values):
     """Eq. 4.5: with A, B, C computed at one R, A R/(B + C R^2) gives V^(1) at any R."""
     scaling = ts.solution(**g, model=model).scaling
     R = np.array(R_values)
-    direct = ts.velocity(**{**g, "R": R}, model=model)
+    direct = ts.solution(**{**g, "R": R}, model=model).V
     np.testing.assert_allclose(scaling.velocity(R), direct, rtol=1e-10, atol=1e-16)
     # and Eq. 4.8 in terms of R_x, V_x (a maximum exists when C > 0: massive spheres)
     if not scaling.C > 0:
@@ -74,7 +78,16 @@ def test_first_harmonic_scaling_form(g, model, R_values):
 
 @settings(max_examples=40, deadline=None)
 @given(groups(), MODELS, METHODS)
-def test_results_are_finite(g, model, method):
+def test_results_are_finite_and_trusted(g, model, method):
+    """Ordinary swimmers: finite, and no untrusted flag except where the exact mean is a
+    residue of the oscillation below its rounding floor, or harmonic balance of order 8 is
+    short of its 1e-6 (touching spheres), which the flags then say."""
     result = ts.solution(**g, model=model, method=method)
     assert np.isfinite(result.V)
     assert np.all(np.isfinite(result.coefficients))
+    allowed = ts.Status.ROUNDING_FLOOR | ts.Status.NOT_CONVERGED
+    assert result.status & ~int(allowed) & int(ts.UNTRUSTED) == 0
+    if result.status & ts.Status.NOT_CONVERGED:
+        assert method == "harmonics"
+    if result.status & ts.Status.ROUNDING_FLOOR:
+        assert abs(result.V) < 1e-14 * (abs(result.U1c) + abs(result.U1s))

@@ -15,7 +15,8 @@ from click.testing import CliRunner
 
 from tests.conftest import REPO
 from twosphere_cli.cli import main
-from twosphere_cli.report import published_values, rounds_to_printed
+from twosphere_cli.published import published_values, rounds_to_printed, table1
+from twosphere_cli.report import NOTES
 
 COMMITTED = REPO / "outputs"
 CASES = sorted(p.stem for p in (REPO / "cases").glob("*.toml"))
@@ -43,19 +44,22 @@ def test_reproduce_writes_every_figure_with_its_data(reproduced):
 
 
 def test_report_lists_every_published_value(reproduced):
-    report = pd.read_csv(reproduced / "reproduction.csv")
-    entries, table = published_values()
+    report = pd.read_csv(reproduced / "reproduction.csv", keep_default_na=False)
+    entries, rows = published_values(), table1().rows
     assert len(entries) == 34
-    assert len(report) == 34 + 2 * len(table["rows"]) == 58
+    assert len(report) == 34 + 2 * len(rows) == 58
     assert set(report["status"]) <= {"reproduced", "differs, see note"}
-    assert (report["status"] == "differs, see note").sum() == (report["note"].notna()
-                                                               & (report["status"] != "reproduced")).sum()
-    # Table I: the L^(1) column to all printed digits (SPEC 5.6)
+    differs = report["status"] == "differs, see note"
+    assert (report["note"][differs] != "").all()
+    # every note names entries of the errata, which the report lists
+    for note in set(report["note"]) - {""}:
+        assert all(key in NOTES for key in note.split(", ")), note
+    # Table I: the L^(1) column to all printed digits (docs/errata.md table1)
     L_rows = report[report["id"].str.startswith("table1-L")]
     assert len(L_rows) == 12 and (L_rows["status"] == "reproduced").all()
     text = (reproduced / "reproduction.md").read_text()
-    for key in ("SPEC 5.1", "SPEC 5.2", "SPEC 5.3", "SPEC 5.4", "SPEC 5.5", "SPEC 5.6", "SPEC 5.7"):
-        assert key in text
+    for key in NOTES:
+        assert f"**{key}**" in text
 
 
 def test_committed_outputs_are_current(reproduced):
@@ -78,6 +82,7 @@ def test_rounding_rule():
     assert rounds_to_printed(0.57011, "0.570")
     assert not rounds_to_printed(0.5619, "0.561")
     assert rounds_to_printed(752.05e-6, "752e-6")
+    assert rounds_to_printed(3.2704, "3.270") and not rounds_to_printed(3.2696, "3.271")
     assert not rounds_to_printed(566.88e-6, "569e-6")
     assert rounds_to_printed(69.58e-5, "70e-5")
 
@@ -87,8 +92,8 @@ def test_check_fails_on_an_unexplained_difference(tmp_path, monkeypatch):
     from twosphere_cli import report
 
     original = report._compute
-    monkeypatch.setattr(report, "_compute",
-                        lambda entry: original(entry) * (1.01 if entry["id"] == "sec7-case1-Rx1" else 1))
+    monkeypatch.setattr(report, "_compute", lambda entry, cache=None: original(entry, cache) * (
+        1.01 if entry.id == "sec7-case1-Rx1" else 1))
     result = CliRunner().invoke(main, ["reproduce", "--only", "fig01", "--out", str(tmp_path),
                                        "--check", "--quiet"])
     assert result.exit_code == 1

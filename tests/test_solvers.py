@@ -1,64 +1,147 @@
-"""Sec. III and SPEC section 3: the three methods against each other, time-stepping and the paper."""
+"""Sec. III: the three methods against each other, time-stepping and the paper.
+
+Independent references only: time-stepping of Eq. 2.5 (solvers/time_stepping.py), harmonic
+balance of high order, quadrature of the coefficient functions, the paper's printed values
+(by their ids in the package data), and scipy's optimizers.
+"""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
+from scipy.optimize import minimize_scalar
 
 import twosphere_cli as ts
 from tests.conftest import swimmer_spread
-from twosphere_cli.params import MODELS, Swimmer
-from twosphere_cli.physics.moments import closed_form_moments, sample_coefficients
-from twosphere_cli.solvers import METHODS, solve
-from twosphere_cli.solvers.first_harmonic import first_harmonic_coefficients
+from tests.extension_model import RETARDED
+from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE
+from twosphere_cli.physics.moments import (fourier_coefficients, phase_grid, quadrature_moments,
+                                           sample_coefficients)
+from twosphere_cli.published import published_value, rounds_to_printed
+from twosphere_cli.solvers import (METHODS, ExactPeriodic, FirstHarmonic, HarmonicBalance, Status,
+                                   resolve_method, solve)
+from twosphere_cli.solvers.harmonic_balance import harmonic_balance_coefficients
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity
 from twosphere_cli.studies.optimize import maximize_over_R
 
-CASE_1 = dict(xi=0.5, delta=3.5, eps=2.0, R=3.117, sigma_a=1.0, sigma_b=1.0)
+#: Sec. VII, first case at its printed R_x^(1) (ids sec7-case1-Vx1, sec7-case1-Rx1).
+CASE_1 = {**published_value("sec7-case1-Vx1").parameters(),
+          "R": published_value("sec7-case1-Rx1").value}
 
 
-def rounds_to(value, printed: str) -> bool:
-    """True when ``value`` rounds to the printed decimal ``printed`` (all its digits)."""
-    decimals = len(printed.split(".")[1]) if "." in printed else 0
-    return round(float(value), decimals) == float(printed)
-
-
-# ----------------------------------------------------------------------------- SPEC 3 checks
-def test_spec_reference_values():
-    """SPEC section 3: V^(1) = 0.0088452, harmonics(1) = 0.0089927, exact = 0.0085855."""
-    assert rounds_to(ts.velocity(**CASE_1), "0.0088452")
-    assert rounds_to(ts.velocity(**CASE_1, method="harmonics", harmonics=1), "0.0089927")
-    assert rounds_to(ts.velocity(**CASE_1, method="harmonics", harmonics=12), "0.0085855")
-    assert rounds_to(ts.velocity(**CASE_1, method="exact"), "0.0085855")
+def options_for(method, harmonics=8):
+    return {"harmonics": harmonics} if method == "harmonics" else {}
 
 
 # ----------------------------------------------------------------------------- Sec. VII
-SEC7 = [
-    # (groups, V_x^(1), R_x^(1), exact max V or None)
-    (dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0), "0.00885", "3.117", "0.00859"),
-    (dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=0.0), "0.0133", "3.371", "0.0131"),
-    # third case with the densities of SPEC 5.3
-    (dict(xi=1.0, delta=3.5, eps=1.5, sigma_a=1.0, sigma_b=0.0), "0.0141", "3.270", "0.0144"),
-    (dict(xi=0.5, delta=3.5, eps=1.5, sigma_a=1.0, sigma_b=1.0), "0.00513", "3.129", None),
-]
+SEC7 = ["sec7-case1", "sec7-case2", "sec7-case3", "sec7-f15"]
 
 
-@pytest.mark.parametrize("groups, V_x, R_x, V_exact", SEC7)
-def test_section_vii_cases(groups, V_x, R_x, V_exact):
+@pytest.mark.parametrize("case", SEC7)
+def test_section_vii_cases(case):
+    """V_x^(1), R_x^(1) and the exact maximum as printed (Sec. VII; the third case with the
+    densities of docs/errata.md ``sec7-case3``)."""
+    V_x, R_x = published_value(f"{case}-Vx1"), published_value(f"{case}-Rx1")
+    groups = V_x.parameters()
     first = maximize_over_R(**groups)
-    assert rounds_to(first.V_x, V_x), float(first.V_x)
-    assert rounds_to(first.R_x, R_x), float(first.R_x)
-    # V_x^(1) is the maximum of the R-curve: V^(1)(R_x) equals it
-    assert ts.velocity(**groups, R=float(first.R_x)) == pytest.approx(float(first.V_x), rel=1e-12)
-    if V_exact is not None:
-        exact = maximize_over_R(**groups, method="exact")
-        assert rounds_to(exact.V_x, V_exact), float(exact.V_x)
-        R = float(exact.R_x) * np.array([0.9, 1.1])
-        assert np.all(ts.velocity(**groups, R=R, method="exact") < float(exact.V_x))
+    assert rounds_to_printed(first.V_x, V_x.printed), float(first.V_x)
+    assert rounds_to_printed(first.R_x, R_x.printed), float(first.R_x)
+    # the closed form is the maximum of the R-curve: a bounded scalar search agrees
+    found = minimize_scalar(lambda r: -ts.velocity(**groups, R=np.exp(r)), bounds=(-3, 5),
+                            method="bounded", options={"xatol": 1e-9})
+    assert np.exp(found.x) == pytest.approx(float(first.R_x), rel=1e-5)
+    try:
+        exact_value = published_value(f"{case}-Vx-exact")
+    except KeyError:
+        return
+    exact = maximize_over_R(**groups, method="exact")
+    assert rounds_to_printed(exact.V_x, exact_value.printed), float(exact.V_x)
+    R = float(exact.R_x) * np.array([0.9, 1.1])
+    assert np.all(ts.velocity(**groups, R=R, method="exact") < float(exact.V_x))
+
+
+# ----------------------------------------------------------------------------- backward swimmers
+def _backward_swimmers():
+    """Random swimmers that swim backward (V < 0): xi > 1, and heavy small spheres."""
+    rng = np.random.default_rng(12)
+    points = []
+    for _ in range(2):  # the larger sphere b ahead
+        xi = rng.uniform(1.2, 3.0)
+        gap = rng.uniform(0.8, 2.5)
+        points.append(dict(xi=xi, delta=1 + xi + gap, eps=rng.uniform(0.3, 0.9) * gap,
+                           sigma_a=1.0, sigma_b=1.0))
+    for _ in range(2):  # a heavy small sphere b
+        xi = rng.uniform(0.4, 0.7)
+        gap = rng.uniform(0.8, 2.5)
+        points.append(dict(xi=xi, delta=1 + xi + gap, eps=rng.uniform(0.3, 0.9) * gap,
+                           sigma_a=rng.uniform(0.0, 0.5), sigma_b=rng.uniform(5.0, 9.0)))
+    return points
+
+
+@pytest.mark.parametrize("groups", _backward_swimmers())
+def test_backward_swimmers_peak_is_the_extremum_of_the_speed(groups):
+    """R_x, V_x of exact and harmonics against an independent reference: harmonic balance
+    of order 24 maximized in |V| by scipy's bounded Brent search, and time-stepping of
+    Eq. 2.5 at the peak."""
+    def reference_speed(log_R):
+        return -abs(ts.velocity(**groups, R=np.exp(log_R), method="harmonics", harmonics=24))
+
+    guess = np.log(float(maximize_over_R(**groups).R_x))
+    found = minimize_scalar(reference_speed, bounds=(guess - 3, guess + 3), method="bounded",
+                            options={"xatol": 1e-8})
+    R_ref = np.exp(found.x)
+    V_ref = ts.velocity(**groups, R=R_ref, method="harmonics", harmonics=24)
+    assert V_ref < 0
+    for method, options in (("exact", {}), ("harmonics", {"harmonics": 16})):
+        peak = maximize_over_R(**groups, method=method, **options)
+        assert peak.status == 0
+        assert float(peak.V_x) == pytest.approx(V_ref, rel=1e-6), method
+        assert float(peak.R_x) == pytest.approx(R_ref, rel=2e-3), method
+    swimmer = Swimmer.from_groups(R=float(peak.R_x), **groups)
+    stepped = time_stepping_velocity(swimmer, "oseen-dipole", rtol=1e-11)
+    assert stepped == pytest.approx(float(peak.V_x), rel=1e-6)
+
+
+def test_peak_at_the_edge_is_reported():
+    """A search confined to +-1 % around R_x^(1) = 3.117, which excludes the exact peak
+    (~3.2), ends on the edge and says so; with its shifts allowed it finds the peak."""
+    groups = dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0)
+    confined = maximize_over_R(**groups, method="exact", shifts=0, bracket=1.01, grid=5)
+    assert confined.status & Status.AT_EDGE
+    shifted = maximize_over_R(**groups, method="exact", bracket=1.01, grid=5)
+    free = maximize_over_R(**groups, method="exact")
+    assert shifted.status == 0 and free.status == 0
+    assert float(shifted.R_x) == pytest.approx(float(free.R_x), rel=1e-4)
+
+
+def test_search_extremum_on_known_functions():
+    from twosphere_cli.studies.optimize import search_extremum
+
+    lo, hi = np.zeros(3), np.ones(3)
+
+    def magnitude(x, index):  # interior peak at 0.3; increasing; identically zero
+        return np.stack([1 - (x - 0.3) ** 2, x, 0 * x])[index, np.arange(x.size)]
+
+    found = search_extremum(magnitude, lo, hi, grid=9, iterations=60)
+    assert found.x[0] == pytest.approx(0.3, abs=1e-8) and found.status[0] == 0
+    assert found.x[1] == pytest.approx(1.0) and found.status[1] & Status.AT_EDGE
+    assert np.isnan(found.x[2]) and found.status[2] & Status.NO_EXTREMUM
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_no_interior_extremum_when_V_vanishes(method):
+    """eps = 0 and equal spheres of equal density: V = 0 at every R (NO_EXTREMUM)."""
+    options = options_for(method)
+    for groups in (dict(xi=0.5, delta=3.5, eps=0.0), dict(xi=1.0, delta=3.5, eps=1.0)):
+        peak = maximize_over_R(**groups, method=method, **options)
+        assert peak.status & Status.NO_EXTREMUM and np.isnan(peak.R_x) and peak.V_x == 0
 
 
 # ----------------------------------------------------------------------------- cross-checks
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", list(MODELS))
 def test_exact_agrees_with_harmonics_16(model):
     rng = np.random.default_rng(5)
     n = 200
@@ -85,62 +168,80 @@ def test_exact_near_contact_agrees_with_high_order_harmonics():
     ("oseen-dipole", CASE_1),
     ("oseen", dict(xi=0.7, delta=3.0, eps=1.3, R=0.4, sigma_a=2.0, sigma_b=0.3)),
     ("oseen-star", dict(xi=2.5, delta=5.0, eps=0.8, R=12.0, sigma_a=0.5, sigma_b=1.5)),
+    (RETARDED, dict(xi=0.6, delta=3.2, eps=1.2, R=2.0, sigma_a=1.0, sigma_b=0.5)),
 ])
 @pytest.mark.parametrize("strategy", ["shooting", "transient"])
 def test_exact_agrees_with_time_stepping(model, groups, strategy):
-    """Independent treatment of Eq. 2.5: solve_ivp with tight tolerances."""
+    """Independent treatment of Eq. 2.5: solve_ivp with tight tolerances (also for a model
+    with frequency-dependent coefficients and a steady force)."""
     swimmer = Swimmer.from_groups(**groups)
     reference = time_stepping_velocity(swimmer, model, strategy=strategy, rtol=1e-11)
     assert float(solve(swimmer, model, "exact").V) == pytest.approx(reference, rel=1e-7)
 
 
-def test_first_harmonic_is_the_three_by_three_system(spread):
-    """Eq. 3.5 and our U_1c, U_1s equal a direct linear solve of Eq. 3.3 (corrected, SPEC 5.7)."""
-    m = closed_form_moments(spread, "oseen-dipole")
-    w = spread.omega
-    zeros = np.zeros_like(m.Z0)
-    matrix = np.stack([
-        np.stack([2 * m.Z0, zeros, m.Z1s], -1),
-        np.stack([w * m.M1s, m.Z0, w * m.M0], -1),
-        np.stack([m.Z1s, -w * m.M0, m.Z0], -1),
-    ], -2)
-    rhs = np.stack([zeros, m.I1c, m.I1s], -1)
-    direct = np.linalg.solve(matrix, rhs[..., None])[..., 0]
-    ours = np.stack(first_harmonic_coefficients(m, w), -1)
-    np.testing.assert_allclose(ours, direct, rtol=1e-10, atol=1e-14 * np.max(np.abs(direct)))
-    # and Eq. 3.5 as printed
-    printed = -m.Z1s * (m.Z0 * m.I1s + w * m.M0 * m.I1c) / (
-        2 * m.Z0**3 - m.Z0 * m.Z1s**2 + 2 * w**2 * m.M0**2 * m.Z0 - w**2 * m.M0 * m.M1s * m.Z1s)
-    np.testing.assert_allclose(ours[..., 0], printed, rtol=1e-12)
+def truncated_galerkin(swimmer, model):
+    """The first-harmonic approximation by another route: harmonic balance of order 1 with
+    Z, M and I themselves truncated to harmonics 0 and 1 (Sec. III), from quadrature."""
+    samples = 256
+    friction, mass, drive = sample_coefficients(swimmer, model, samples)
+    truncated = []
+    for values in (friction, mass, drive):
+        c = np.fft.rfft(values, axis=-1)
+        c[..., 2:] = 0
+        truncated.append(np.fft.irfft(c, n=samples, axis=-1))
+    u = harmonic_balance_coefficients(*truncated, swimmer.omega, 1)
+    unit = (swimmer.a * swimmer.omega)[..., None]
+    return u[..., 1:] / unit  # u_0, u_1
 
 
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS.values(), RETARDED], ids=lambda m: m.name)
+def test_first_harmonic_is_the_truncated_galerkin_solution(spread, model):
+    """V^(1) and its U_1c, U_1s (Eqs. 3.3-3.5, with the parenthesis of docs/errata.md
+    ``eq-3.3`` and, for the test model, a mean impetus I_0) equal the order-1 Galerkin
+    solution with truncated coefficient functions."""
+    first = solve(spread, model, "first-harmonic")
+    u = truncated_galerkin(spread, model)
+    scale = np.abs(u).sum(-1)
+    np.testing.assert_allclose(first.coefficients[..., 0].real / scale, u[..., 0].real / scale,
+                               atol=1e-12)
+    np.testing.assert_allclose(first.coefficients[..., 1] / scale, u[..., 1] / scale, atol=1e-12)
+
+
+@pytest.mark.parametrize("model", list(MODELS))
 def test_first_harmonic_closed_form_equals_quadrature_route(spread, model):
-    closed = solve(spread, model, "first-harmonic").V
-    numeric = solve(spread, model, "first-harmonic", moments="quadrature", samples=512).V
-    np.testing.assert_allclose(closed, numeric, rtol=1e-9, atol=1e-13)
+    closed = solve(spread, model, "first-harmonic")
+    numeric = solve(spread, model, "first-harmonic", moments="quadrature", samples=512)
+    assert closed.options["moments"] == "closed-form"
+    assert numeric.options["moments"] == "quadrature"
+    np.testing.assert_allclose(closed.V, numeric.V, rtol=1e-9, atol=1e-13)
 
 
-def test_eq_4_3_matches_dimensional_solution(spread):
-    """Eq. 4.3 in the paper's scaled moments gives the same V^(1) as the dimensional route."""
-    from twosphere_cli.physics.moments import scaled_moments
+def test_first_harmonic_of_a_model_without_closed_forms_uses_quadrature(spread):
+    result = solve(spread, RETARDED, "first-harmonic")
+    assert result.options["moments"] == "quadrature" and result.scaling is None
+    with pytest.raises(ValueError, match="retarded-test"):
+        solve(spread, RETARDED, "first-harmonic", moments="closed-form")
+    np.testing.assert_allclose(quadrature_moments(spread, RETARDED).I0, result.moments.I0)
 
-    g = spread.groups()
-    s = scaled_moments(g["xi"], g["delta"], g["eps"])
-    xi, eps, R, sa, sb = g["xi"], g["eps"], g["R"], g["sigma_a"], g["sigma_b"]
-    m0 = 2 * np.pi / 3 * ((1 + 2 * sa) + xi**3 * (1 + 2 * sb)) + s.m0i
-    V = s.z1s / 3 * (np.pi * eps * s.z0 * (1 - xi**3 + 2 * sa - 2 * xi**3 * sb)
-                     - 3 * s.z0 * s.j1sm - 3 * m0 * s.j1cf) * R / (
-        s.z0 * (2 * s.z0**2 - s.z1s**2) + m0 * (2 * m0 * s.z0 - s.m1s * s.z1s) * R**2)
-    np.testing.assert_allclose(solve(spread, "oseen-dipole").V, V, rtol=1e-11, atol=1e-15)
+
+def test_harmonics_1_is_not_the_first_harmonic():
+    """N = 1 keeps the second harmonics of Z and M (the full convolution): it differs from
+    V^(1) by more than a per cent here, and its error estimate (against N = 2) covers its
+    distance to the exact value."""
+    first = ts.solution(**CASE_1)
+    one = ts.solution(**CASE_1, method="harmonics", harmonics=1)
+    exact = ts.solution(**CASE_1, method="exact")
+    assert abs(float(one.V) / float(first.V) - 1) > 0.01
+    assert np.isfinite(one.error_estimate) and one.error_estimate >= abs(one.V - exact.V)
+    assert one.status & Status.NOT_CONVERGED
 
 
 @pytest.mark.parametrize("method", ["harmonics", "exact"])
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", [*MODELS.values(), RETARDED], ids=lambda m: m.name)
 def test_solution_satisfies_equation_of_motion(method, model):
     """Residual of Eq. 2.5 for the returned U(t), on a grid finer than the solver's."""
     swimmer = swimmer_spread(11, n=12, near_contact=False)
-    result = solve(swimmer, model, method, harmonics=24)
+    result = solve(swimmer, model, method, **options_for(method, 24))
     samples = 512
     friction, mass, drive = sample_coefficients(swimmer, model, samples)
     tau = 2 * np.pi * np.arange(samples) / samples
@@ -155,27 +256,30 @@ def test_solution_satisfies_equation_of_motion(method, model):
     assert np.max(np.max(np.abs(residual), axis=-1) / scale) < 1e-8
 
 
-def test_first_harmonic_coefficients_are_exposed():
-    result = ts.solution(**CASE_1)
-    U0, U1c, U1s = first_harmonic_coefficients(result.moments, result.swimmer.omega)
-    assert float(result.U0) == pytest.approx(float(U0))
-    assert float(result.U1c) == pytest.approx(float(U1c))
-    assert float(result.U1s) == pytest.approx(float(U1s))
-    # U_sw(t) of the result is U0 + U1c cos + U1s sin
-    t = np.linspace(0, 2 * np.pi, 7)
-    np.testing.assert_allclose(result.swim_velocity(t), U0 + U1c * np.cos(t) + U1s * np.sin(t))
+@pytest.mark.parametrize("method", ["first-harmonic", "harmonics", "exact"])
+def test_methods_agree_on_a_model_with_a_steady_force(method):
+    """The test model's mean impetus is not zero: every method carries it (I_0 in Eq. 3.3,
+    P_0 = J_0/g_0 in the exact solution, the k = 0 row of harmonic balance)."""
+    groups = dict(xi=0.6, delta=3.2, eps=np.array([0.0, 0.4, 1.2]), R=2.0, sigma_a=1.0,
+                  sigma_b=0.5)
+    swimmer = Swimmer.from_groups(**groups)
+    reference = solve(swimmer, RETARDED, "harmonics", harmonics=24).V
+    V = solve(swimmer, RETARDED, method, **options_for(method, 16)).V
+    rtol = 0.05 if method == "first-harmonic" else 1e-9  # V^(1) is an approximation
+    np.testing.assert_allclose(V, reference, rtol=rtol, atol=1e-15)
+    assert V[0] == 0.0  # no stroke, no force
 
 
 # ----------------------------------------------------------------------------- special cases
 @pytest.mark.parametrize("method", list(METHODS))
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", list(MODELS))
 def test_zero_amplitude_gives_exactly_zero(method, model):
     V = ts.velocity(xi=0.5, delta=3.5, eps=0.0, R=2.0, model=model, method=method)
     assert V == 0.0 and not np.signbit(V)
 
 
 @pytest.mark.parametrize("method", list(METHODS))
-@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("model", list(MODELS))
 def test_equal_spheres_do_not_swim(method, model):
     V = ts.velocity(xi=1.0, delta=3.0, eps=0.9, R=[0.3, 3.0], sigma_a=0.7, sigma_b=0.7,
                     model=model, method=method)
@@ -183,19 +287,62 @@ def test_equal_spheres_do_not_swim(method, model):
 
 
 def test_harmonics_converge_exponentially():
-    errors = [abs(ts.velocity(**CASE_1, method="harmonics", harmonics=N)
-                  - ts.velocity(**CASE_1, method="exact")) for N in (4, 8, 12, 16)]
+    exact = ts.velocity(**CASE_1, method="exact")
+    errors = [abs(float(ts.solution(**CASE_1, method="harmonics", harmonics=N).V) - exact)
+              for N in (4, 8, 12, 16)]
     assert all(later < earlier / 10 for earlier, later in zip(errors, errors[1:]))
 
 
 def test_error_estimates_bound_the_error():
+    truth = float(ts.velocity(**CASE_1, method="harmonics", harmonics=40))
     exact = ts.solution(**CASE_1, method="exact")
-    assert float(exact.error_estimate) < 1e-12
-    truth = float(exact.V)
-    for N in (4, 8, 12):
+    assert abs(float(exact.V) - truth) <= float(exact.error_estimate) < 1e-12
+    for N in (1, 2, 4, 8, 12):
         result = ts.solution(**CASE_1, method="harmonics", harmonics=N)
-        assert abs(float(result.V) - truth) <= float(result.error_estimate)
+        assert abs(float(result.V) - truth) <= float(result.error_estimate), N
     assert np.isnan(ts.solution(**CASE_1).error_estimate)
+
+
+def test_exact_error_estimate_bounds_the_error_on_random_swimmers():
+    """The adaptive exact solution against harmonic balance of order 40 on random swimmers
+    (touching excluded, where order 40 is not yet converged)."""
+    swimmer = swimmer_spread(21, n=60, near_contact=False)
+    exact = solve(swimmer, "oseen-dipole", "exact")
+    reference = solve(swimmer, "oseen-dipole", "harmonics", harmonics=40)
+    both = np.maximum(exact.error_estimate, reference.error_estimate)
+    assert np.all(np.abs(exact.V - reference.V) <= both)
+    assert np.all(exact.converged)
+
+
+def test_exact_chooses_its_resolution_from_rtol():
+    """Easy points stop at the first level, touching spheres need more; a tighter rtol
+    costs more samples; a point's result does not depend on the others solved with it."""
+    easy = dict(xi=0.5, delta=6.0, eps=0.5, R=1.0)
+    hard = dict(xi=0.5, delta=3.5, eps=2.0, R=1.0)
+    assert ts.solution(**easy, method="exact").coefficients.shape[-1] == 17  # 32 samples
+    assert ts.solution(**hard, method="exact").coefficients.shape[-1] > 17
+    loose = ts.solution(**hard, method="exact", rtol=1e-4).coefficients.shape[-1]
+    tight = ts.solution(**hard, method="exact", rtol=1e-13).coefficients.shape[-1]
+    assert loose < tight
+    both = ts.solution(xi=0.5, delta=[6.0, 3.5], eps=[0.5, 2.0], R=1.0, method="exact")
+    for i, alone in enumerate((easy, hard)):
+        assert both.V[i] == ts.solution(**alone, method="exact").V
+
+
+def test_exact_below_the_rounding_floor_says_so():
+    """At R = 1e-16 (bare masses) the mean is ~1e-19 of an oscillation of order 1: the exact
+    value is rounding noise, flagged, and its error estimate covers the true value (the
+    limit V ~ R, from R = 1e-4 and 1e-5 where V is resolved)."""
+    groups = dict(xi=0.5, delta=3.5, eps=2.0, model="oseen")
+    resolved = ts.velocity(**groups, R=np.array([1e-4, 1e-5]), method="exact")
+    slope = resolved / np.array([1e-4, 1e-5])
+    assert slope[1] == pytest.approx(slope[0], rel=1e-3)
+    truth = slope[1] * 1e-16
+    result = ts.solution(**groups, R=1e-16, method="exact")
+    assert result.status & Status.ROUNDING_FLOOR and not result.converged
+    assert abs(float(result.V) - truth) <= float(result.error_estimate)
+    with pytest.warns(ts.TrustWarning, match="rounding floor"):
+        ts.velocity(**groups, R=1e-16, method="exact")
 
 
 def test_oseen_star_maximum_is_independent_of_density():
@@ -210,6 +357,55 @@ def test_oseen_star_maximum_is_independent_of_density():
 def test_massless_oseen_swimmer_obeys_scallop_theorem():
     """No inertia (bare Oseen, massless spheres): U = I/Z and the mean vanishes."""
     for method in METHODS:
-        V = ts.velocity(xi=0.5, delta=3.5, eps=1.5, R=2.0, sigma_a=0.0, sigma_b=0.0,
-                        model="oseen", method=method)
-        assert abs(V) < 1e-15
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ts.TrustWarning)  # exact: rounding noise, flagged
+            result = ts.solution(xi=0.5, delta=3.5, eps=1.5, R=2.0, sigma_a=0.0, sigma_b=0.0,
+                                 model="oseen", method=method, **options_for(method))
+        assert abs(float(result.V)) < 1e-15 and result.status & Status.NO_INERTIA
+
+
+# ----------------------------------------------------------------------------- method objects
+def test_methods_are_registered_by_name():
+    assert list(METHODS) == ["first-harmonic", "harmonics", "exact"]
+    assert METHODS["exact"] is ExactPeriodic and METHODS["harmonics"] is HarmonicBalance
+    assert resolve_method("harmonics", harmonics=3) == HarmonicBalance(harmonics=3)
+    assert resolve_method(ExactPeriodic(rtol=1e-6), max_samples=64) == ExactPeriodic(
+        rtol=1e-6, max_samples=64)
+    assert FirstHarmonic().options() == {"moments": "auto", "samples": 256}
+
+
+@pytest.mark.parametrize("method, option, taken", [
+    ("exact", "harmonics", "rtol, max_samples"),
+    ("first-harmonic", "harmonics", "moments, samples"),
+    ("harmonics", "rtol_typo", "harmonics, rtol, estimate_error"),
+])
+def test_an_option_a_method_does_not_take_is_refused(method, option, taken):
+    with pytest.raises(ValueError, match=f"takes no option '{option}'; its options: {taken}"):
+        ts.velocity(**CASE_1, method=method, **{option: 3})
+
+
+@pytest.mark.parametrize("method, options, name", [
+    ("harmonics", {"harmonics": 0}, "harmonics"), ("harmonics", {"harmonics": 2.5}, "harmonics"),
+    ("harmonics", {"harmonics": True}, "harmonics"), ("exact", {"rtol": 0}, "rtol"),
+    ("exact", {"max_samples": 100}, "max_samples"), ("first-harmonic", {"moments": "x"}, "moments"),
+])
+def test_invalid_option_values_name_the_option(method, options, name):
+    with pytest.raises(ValueError, match=name):
+        ts.velocity(**CASE_1, method=method, **options)
+
+
+def test_a_method_object_carries_its_options():
+    swimmer = Swimmer.from_groups(**CASE_1)
+    by_object = solve(swimmer, OSEEN_DIPOLE, HarmonicBalance(harmonics=12))
+    by_name = solve(swimmer, "oseen-dipole", "harmonics", harmonics=12)
+    assert by_object.V == by_name.V and by_object.harmonics == 12
+    assert by_object.options == {"harmonics": 12, "rtol": 1e-6, "estimate_error": True}
+
+
+def test_fourier_coefficients_of_the_solution_match_its_samples():
+    """The exact solution's coefficients are those of U(t) on a finer, independent grid."""
+    result = ts.solution(**CASE_1, method="exact")
+    tau = phase_grid(512)
+    samples = result.swim_velocity(tau)  # a = omega = 1
+    c = fourier_coefficients(samples)[: result.coefficients.shape[-1]]
+    np.testing.assert_allclose(c, result.coefficients, atol=1e-13)

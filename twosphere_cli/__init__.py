@@ -12,19 +12,34 @@ Quick start::
     >>> round(ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, method="exact"), 7)
     0.0085855
 
+Models are registered in :data:`MODELS` (name -> :class:`Model`), methods in
+:data:`METHODS` (name -> class, options as in :func:`scipy.integrate.solve_ivp`): a model
+or a method is given by its name or as an object.  Every result carries a per-point
+:class:`Status`; :func:`velocity` warns (:class:`TrustWarning`) when a value is not to be
+trusted.
+
 Layers (each imports only those below it): ``params`` (groups, units, validity),
 ``physics`` (models and Fourier moments), ``solvers`` (the three methods), ``studies``
 (sweeps, optimization, expansions, power), then the case files, figures and the CLI.
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022).
 """
 
 from __future__ import annotations
 
+import warnings as _warnings
 from importlib import metadata as _metadata
 
 import numpy as _np
 
-from .params import MODELS, Swimmer, speed_from_velocity_function
-from .solvers import METHODS, ScalingForm, Solution, solve
+from .errors import ParameterError
+from .params import Swimmer, speed_from_velocity_function
+from .physics.models import MODELS, Model, OseenModel, get_model, register_model
+from .solvers import (METHODS, UNTRUSTED, ExactPeriodic, FirstHarmonic, HarmonicBalance,
+                      Method, ScalingForm, Solution, Status, solve, status_notes)
 
 try:
     __version__ = _metadata.version("twosphere")
@@ -34,9 +49,22 @@ except _metadata.PackageNotFoundError:  # running from a source tree that is not
 __all__ = [
     "MODELS",
     "METHODS",
+    "Model",
+    "OseenModel",
+    "get_model",
+    "register_model",
+    "Method",
+    "FirstHarmonic",
+    "HarmonicBalance",
+    "ExactPeriodic",
     "Swimmer",
     "Solution",
     "ScalingForm",
+    "Status",
+    "UNTRUSTED",
+    "status_notes",
+    "TrustWarning",
+    "ParameterError",
     "solve",
     "solution",
     "velocity",
@@ -46,16 +74,22 @@ __all__ = [
 ]
 
 
+class TrustWarning(UserWarning):
+    """Some points of a result are not to be trusted (see ``Solution.notes``)."""
+
+
 def solution(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-             method="first-harmonic", harmonics=8, **options) -> Solution:
+             method="first-harmonic", **options) -> Solution:
     """The whole solution for the dimensionless groups (vectorized by broadcasting).
 
     Parameters are those of :func:`velocity`.  The returned :class:`Solution` carries ``V``,
-    the Fourier coefficients of ``U_sw(t)``, an error estimate and, for ``first-harmonic``,
-    the scaling form (``A, B, C, R_x, V_x``, half width) and the moments.
+    the Fourier coefficients of ``U_sw(t)``, an error estimate, the per-point ``status``,
+    ``converged`` and ``notes`` and, for ``first-harmonic``, the scaling form (``A, B, C,
+    R_x, V_x``, half width) and the moments.
     """
-    swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b)
-    return solve(swimmer, model, method, harmonics=harmonics, **options)
+    swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a,
+                                  sigma_b=sigma_b)
+    return solve(swimmer, model, method, **options)
 
 
 def _plain(value):
@@ -63,8 +97,18 @@ def _plain(value):
     return float(value) if value.ndim == 0 else value
 
 
+def _warn_untrusted(result: Solution) -> None:
+    untrusted = ~result.converged
+    if _np.any(untrusted):
+        notes = result.notes[untrusted]
+        first = str(notes.flat[0])
+        _warnings.warn(f"{int(untrusted.sum())} of {untrusted.size} point(s) not to be "
+                       f"trusted ({first}); see solution(...).notes", TrustWarning,
+                       stacklevel=3)
+
+
 def velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-             method="first-harmonic", harmonics=8):
+             method="first-harmonic", **options):
     """Velocity function ``V = mean(U_sw)/(a omega)`` (Eq. 1.2).
 
     Parameters
@@ -76,40 +120,55 @@ def velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole
         Scale number ``a^2 omega rho / eta``.
     sigma_a, sigma_b : array_like
         ``rho_a/rho`` and ``rho_b/rho``.
-    model : {"oseen", "oseen-star", "oseen-dipole"}
-    method : {"first-harmonic", "harmonics", "exact"}
-    harmonics : int
-        Order ``N`` for ``method="harmonics"``.
+    model : str or Model
+        A name in :data:`MODELS` (``"oseen"``, ``"oseen-star"``, ``"oseen-dipole"``, ...) or
+        a :class:`Model`.
+    method : str or Method
+        ``"first-harmonic"``, ``"harmonics"``, ``"exact"`` or a method object.
+    **options
+        Options of the method, e.g. ``harmonics=12`` for ``"harmonics"`` or ``rtol=1e-12``
+        for ``"exact"``.
 
     Returns
     -------
     float or numpy.ndarray
         A float for scalar input, else an array of the broadcast shape.
 
+    Warns
+    -----
+    TrustWarning
+        When a point is not to be trusted (not converged, below the rounding floor, not
+        finite); :func:`solution` gives the status and notes of every point.
+
     Raises
     ------
     ValueError
-        For a parameter outside its range (naming it and the range), overlapping spheres, or
-        an unknown model or method.
+        For a parameter outside its range or not a number (naming it and the range),
+        overlapping spheres, an unknown model or method, or an option the method does not
+        take.
 
     Examples
     --------
     >>> velocity(xi=0.5, delta=3.5, eps=[0.5, 1, 2], R=3.117).round(6)
-    array([0.000528, 0.002055, 0.008845])
+    array([0.000559, 0.002259, 0.008845])
     """
-    return _plain(solution(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b,
-                           model=model, method=method, harmonics=harmonics).V)
+    result = solution(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b,
+                      model=model, method=method, **options)
+    _warn_untrusted(result)
+    return _plain(result.V)
 
 
 def mean_swimming_speed(*, a, b, d, f, eta, rho, rho_a, rho_b, omega, model="oseen-dipole",
-                        method="first-harmonic", harmonics=8):
+                        method="first-harmonic", **options):
     """Mean swimming speed ``V a omega`` in the units of the input (Eq. 1.2).
 
     All arguments are dimensional, in one consistent system of units (e.g. SI: m, Pa s,
     kg/m^3, rad/s).  Positive speed is along the axis from sphere 1 (radius ``a``) to
-    sphere 2.
+    sphere 2.  ``model``, ``method`` and ``options`` as in :func:`velocity` (and the same
+    :class:`TrustWarning`).
     """
     swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a, rho_b=rho_b,
                                  omega=omega)
-    result = solve(swimmer, model, method, harmonics=harmonics)
+    result = solve(swimmer, model, method, **options)
+    _warn_untrusted(result)
     return _plain(speed_from_velocity_function(result.V, swimmer))

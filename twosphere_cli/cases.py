@@ -75,7 +75,7 @@ import numpy as np
 import tomli_w
 
 from .errors import UserError
-from .params import MODELS
+from .physics.models import MODELS
 from .solvers import METHODS
 
 __all__ = [
@@ -128,7 +128,7 @@ SCHEMA: dict[str, Any] = {
     },
     "fluid": {key: NUMBER for key in ("R", "eta", "rho", "omega")},
     "solver": {
-        "model": Kind("names", MODELS),
+        "model": Kind("names", tuple(MODELS)),
         "method": Kind("names", tuple(METHODS)),
         "harmonics": Kind("int", minimum=1),
     },

@@ -316,19 +316,24 @@ def _run_dask(func, options, chunk, finished, count, scheduler, jobs) -> None:
 
 
 # --------------------------------------------------------------------------- velocity
-def velocity_chunk(*, model: str = "oseen-dipole", method: str = "first-harmonic",
-                   harmonics: int = 8, **parameters) -> dict[str, np.ndarray]:
-    """Velocity function ``V`` and its error estimate for one chunk of parameter points.
+def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=None,
+                   method_options=None, **parameters) -> dict[str, np.ndarray]:
+    """Velocity function ``V``, its error estimate and status for one chunk of points.
 
     A ready-made ``func`` for :func:`evaluate`.  ``parameters`` are either dimensionless
     groups (:data:`GROUP_NAMES`: ``xi, delta, eps, R`` and optionally ``sigma_a, sigma_b``,
-    default 1) or dimensional values (all of :data:`UNIT_NAMES`).
+    default 1) or dimensional values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
+    :class:`~twosphere_cli.physics.models.Model`; ``method`` a name or a method object;
+    ``method_options`` the method's options (e.g. ``{"rtol": 1e-12}``) and ``harmonics``
+    shorthand for ``method_options={"harmonics": N}`` (only the ``harmonics`` method takes
+    it: for another method it is a ``ValueError``, as every option a method does not take).
 
     Returns
     -------
     dict
-        ``V`` (Eq. 1.2) and ``error_estimate`` (NaN for ``first-harmonic``), one value per
-        point; for ``first-harmonic`` also the scaling form ``A, B, C, R_x, V_x,
+        ``V`` (Eq. 1.2), ``error_estimate`` (NaN for ``first-harmonic``) and ``status`` (the
+        :class:`~twosphere_cli.solvers.Status` flags, int64), one value per point; for
+        ``first-harmonic`` of a paper model also the scaling form ``A, B, C, R_x, V_x,
         half_width`` (Eqs. 4.5-4.7).
     """
     from .params import Swimmer
@@ -344,8 +349,12 @@ def velocity_chunk(*, model: str = "oseen-dipole", method: str = "first-harmonic
             f"parameters {sorted(names)} are neither the groups {', '.join(GROUP_NAMES)} "
             f"(sigma_a, sigma_b optional) nor the units {', '.join(UNIT_NAMES)}"
         )
-    solution = solve(swimmer, model, method, harmonics=harmonics)
-    out = {"V": solution.V + 0.0, "error_estimate": solution.error_estimate}  # + 0.0: no -0
+    options = dict(method_options or {})
+    if harmonics is not None:
+        options["harmonics"] = harmonics
+    solution = solve(swimmer, model, method, **options)
+    out = {"V": solution.V, "error_estimate": solution.error_estimate,
+           "status": solution.status}
     if solution.scaling is not None:
         s = solution.scaling
         out.update(A=s.A, B=s.B, C=s.C, R_x=s.R_x, V_x=s.V_x, half_width=s.half_width)

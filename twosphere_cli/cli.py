@@ -25,7 +25,7 @@ from .cases import CaseError
 from .chunks import DaskNotInstalled
 from .output import (OutputError, check_file_name, format_rows, staged_output,
                      terminate_as_interrupt)
-from .params import MODELS
+from .physics.models import MODELS
 from .solvers import METHODS
 
 # ----------------------------------------------------------------------------- errors
@@ -140,7 +140,7 @@ def shared_options(command: Callable) -> Callable:
           for flag, _, key, text in SWIMMER_FLAGS],
         click.option("--stroke", type=click.Choice(case_files.STROKES),
                      help="stroke rule instead of --eps: f = d-2a or f = d-a-b"),
-        click.option("--model", "models", multiple=True, type=click.Choice(MODELS),
+        click.option("--model", "models", multiple=True, type=click.Choice(list(MODELS)),
                      help="model (repeatable; default oseen-dipole)"),
         click.option("--method", "methods", multiple=True, type=click.Choice(list(METHODS)),
                      help="solution method (repeatable)"),
@@ -280,10 +280,10 @@ class Run:
         jobs, scheduler = self.options.get("jobs", 1), self.options.get("scheduler")
         show = not self.options.get("quiet") and sys.stderr.isatty()
 
-        def evaluate(*, model, method, harmonics, **points):
+        def evaluate(*, model, method, method_options=None, **points):
             size = int(np.size(next(iter(points.values()))))
-            options = {"model": model, "method": method, "harmonics": harmonics}
-            chunk_size = chunks.default_chunk_size(method, harmonics)
+            options = {"model": model, "method": method, "method_options": method_options or {}}
+            chunk_size = chunks.default_chunk_size(method, (method_options or {}).get("harmonics", 8))
             bar = (click.progressbar(length=size, label=f"{model} {method}", file=sys.stderr)
                    if show and size > chunk_size else contextlib.nullcontext())
             with bar:
@@ -433,7 +433,7 @@ def velocity_command(options):
     if speed is not None:
         kind, factor = speed
         table["mean_speed"] = table["V"] * (factor * table["R"] if kind == "per_R" else factor)
-    table = _drop_empty(table, keep=("note",))
+    table = _drop_empty(table, keep=("note", "V"))
     if options.get("out_dir"):
         run.write(table)
     else:
@@ -513,7 +513,7 @@ def _sweep_R(run: Run):
         V = asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
         tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
                                     "note": ""}))
-    table = _drop_empty(pd.concat(tables, ignore_index=True), keep=("note",))
+    table = _drop_empty(pd.concat(tables, ignore_index=True), keep=("note", "V"))
     figure = _v_of_R_figure(run, table, curves)
     run.write(table, [("", figure)])
 
@@ -617,7 +617,7 @@ def optimize_command(options):
             if np.ndim(value):
                 raise CaseError(f"optimize-xi --small-amplitude takes a single {key}")
         table = run.compute(lambda: small_amplitude_optimum_table(delta, **sigma, models=run.models)
-                            .assign(method="small-amplitude", note=""))
+                            .assign(method="small-amplitude"))
         default_quantities = ["xi_x", "V_2xx_per_eps2"]
         hlines = {"xi_x": [(optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]}
         methods = ["small-amplitude"]
@@ -689,7 +689,6 @@ def expand_command(options):
     model = run.models[0]
     scalars = {k: float(values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
     table = expansion_table(**scalars, model=model, eps=np.asarray(eps))
-    table["note"] = ""
     summary = velocity_expansion(**scalars, model=model)
     lines = [{"where": {}, "label": r"$V^{(1)}$", "style": "solid"}]
     figure = line_figure(table, x="eps", y="V1", curves=lines, **run.scales(),
@@ -722,6 +721,7 @@ def power_command(options):
       twosphere power --table1
       twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method first-harmonic --method exact
     """
+    from .published import table1 as published_table1
     from .studies import power as power_study
 
     extra: dict = {}
@@ -733,23 +733,20 @@ def power_command(options):
     if options.get("table1"):
         extra.setdefault("power", {})["table1"] = True
     defaults = {"solver": {"method": ["first-harmonic", "exact"]}}
-    if not options.get("case"):
-        defaults["swimmer"] = {"xi": 0.5, "delta": 3.5, "eps": 2.0}
+    if not options.get("case"):  # Fig. 13 and Table I share these parameters
+        defaults["swimmer"] = published_table1().parameters()
     run = Run("power", options, defaults, extra)
+    settings = run.case.get("power", {})
+    if settings.get("table1"):
+        table = power_study.table1()
+        run.write(table, [], {f"{run.output['name']}.md": power_study.table1_markdown(table)})
+        return
     values = run.groups(required=("xi", "delta", "eps"))
     for key in ("xi", "delta", "eps"):
         if np.ndim(values[key]):
             raise CaseError(f"power takes a single {key}")
     swimmer = {k: float(values[k]) for k in ("xi", "delta", "eps")}
     methods = run.solver["method"]
-    settings = run.case.get("power", {})
-    if settings.get("table1"):
-        from .report import published_values
-
-        table = power_study.table1(published_values()[1]["rows"])
-        table["note"] = ""
-        run.write(table, [], {f"{run.output['name']}.md": power_study.table1_markdown(table)})
-        return
     R_a = case_files.values_of(settings.get("R_a", {"start": 0.05, "stop": 100.0, "num": 25,
                                                      "spacing": "log"}))
     S_a = case_files.values_of(settings.get("S_a", {"start": 0.5, "stop": 2.0, "num": 13,
@@ -763,7 +760,6 @@ def power_command(options):
     table = power_study.power_table(R_a=np.atleast_1d(R_a), S_a=np.atleast_1d(S_a), **swimmer,
                                     model=run.models[0], methods=tuple(methods),
                                     harmonics=run.harmonics)
-    table["note"] = ""
     figures = []
     if grid and np.unique(R_a).size > 1 and np.unique(S_a).size > 1:
         from .figures import surface_figure

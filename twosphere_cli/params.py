@@ -6,7 +6,7 @@ sphere densities ``rho_a, rho_b`` and angular frequency ``omega``) as numpy arra
 to one shape, so that every function of the numeric core evaluates a whole parameter grid at
 once.
 
-A swimmer given by its dimensionless groups (Eq. 4.4 and SPEC section 2)
+A swimmer given by its dimensionless groups (Eq. 4.4)
 
     xi = b/a,  delta = d/a,  eps = f/a,  sigma_a = rho_a/rho,  sigma_b = rho_b/rho,
     R = a^2 omega rho / eta
@@ -19,40 +19,47 @@ depend on that choice.
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from typing import Any
 
 import numpy as np
 
+from .errors import ParameterError
+
 __all__ = [
     "Swimmer",
-    "MODELS",
-    "check_model",
+    "as_float_array",
     "speed_from_velocity_function",
     "table1_groups",
 ]
-
-#: The three models of SPEC section 1.
-MODELS = ("oseen", "oseen-star", "oseen-dipole")
 
 # Touching at closest approach (f = d - a - b) is allowed; a relative slack of a few ulps
 # lets ``eps = delta - 1 - xi`` computed in floating point count as touching.
 _CONTACT_SLACK = 1e-12
 
 
-def check_model(model: str) -> str:
-    """Return ``model`` if it names one of :data:`MODELS`, else raise ``ValueError``."""
-    if model not in MODELS:
-        raise ValueError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
-    return model
+def as_float_array(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array, refusing what is not a finite real number.
 
-
-def _as_float_array(name: str, value: Any) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number") from None
+    Strings (even ``"0.5"``), booleans, complex numbers and objects that are not real
+    numbers raise :class:`~twosphere_cli.errors.ParameterError` (a ``ValueError``) naming
+    the parameter; so do NaN and infinity.
+    """
+    raw = np.asarray(value)
+    kind = raw.dtype.kind
+    if kind == "O":
+        flat = raw.ravel()
+        if not all(isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+                   for v in flat):
+            raise ParameterError(f"{name} = {value!r} is not a number")
+    elif kind not in "iuf":
+        what = {"b": "a boolean", "U": "a string", "S": "a string", "c": "complex"}.get(
+            kind, f"of type {raw.dtype}")
+        raise ParameterError(f"{name} = {value!r} is not a number ({what})")
+    array = raw.astype(float)
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{name} must be finite (got {_first_bad(array, ~np.isfinite(array))})")
+        raise ParameterError(
+            f"{name} must be finite (got {_first_bad(array, ~np.isfinite(array))})")
     return array
 
 
@@ -61,9 +68,20 @@ def _first_bad(array: np.ndarray, bad: np.ndarray) -> str:
     return f"{values.flat[0]:g}" if values.size else "?"
 
 
+def _distinct(x: float, y: float) -> tuple[str, str]:
+    """``x`` and ``y`` printed with the fewest significant digits (at least 6) that tell
+    them apart, so that an overlap is never reported as ``f = 4 > d - a - b = 4``."""
+    for digits in range(6, 18):
+        left, right = f"{x:.{digits}g}", f"{y:.{digits}g}"
+        if left != right:
+            return left, right
+    return left, right
+
+
 def _require(name: str, array: np.ndarray, ok: np.ndarray, allowed: str) -> None:
     if not np.all(ok):
-        raise ValueError(f"{name} = {_first_bad(array, ~ok)} is not allowed; {name} must be {allowed}")
+        raise ParameterError(
+            f"{name} = {_first_bad(array, ~ok)} is not allowed; {name} must be {allowed}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -88,9 +106,9 @@ class Swimmer:
 
     Raises
     ------
-    ValueError
-        If any value is not finite or outside its allowed range; the message names the
-        parameter and the range.
+    ParameterError
+        (a ``ValueError``) if any value is not a finite real number or is outside its
+        allowed range; the message names the parameter and the range.
 
     Notes
     -----
@@ -111,12 +129,12 @@ class Swimmer:
 
     def __post_init__(self) -> None:
         names = [field.name for field in dataclasses.fields(self)]
-        arrays = [_as_float_array(name, getattr(self, name)) for name in names]
+        arrays = [as_float_array(name, getattr(self, name)) for name in names]
         try:
             arrays = np.broadcast_arrays(*arrays)
         except ValueError:
             shapes = ", ".join(f"{n}{np.shape(x)}" for n, x in zip(names, arrays))
-            raise ValueError(f"parameter shapes do not broadcast: {shapes}") from None
+            raise ParameterError(f"parameter shapes do not broadcast: {shapes}") from None
         for name, array in zip(names, arrays):
             object.__setattr__(self, name, array)
         for name in ("a", "b", "d", "eta", "omega"):
@@ -129,9 +147,11 @@ class Swimmer:
             i = np.flatnonzero(overlap.ravel())[0]
             f, g = self.f.ravel()[i], gap.ravel()[i]
             xi, delta, eps = (x.ravel()[i] / self.a.ravel()[i] for x in (self.b, self.d, self.f))
-            raise ValueError(
-                f"the spheres overlap: f = {f:g} > d - a - b = {g:g} "
-                f"(eps = {eps:g} > delta - 1 - xi = {delta - 1 - xi:g}); "
+            f_text, g_text = _distinct(f, g)
+            eps_text, limit_text = _distinct(eps, delta - 1 - xi)
+            raise ParameterError(
+                f"the spheres overlap: f = {f_text} > d - a - b = {g_text} "
+                f"(eps = {eps_text} > delta - 1 - xi = {limit_text}); "
                 "the stroke amplitude must satisfy f <= d - a - b"
             )
 
@@ -154,7 +174,7 @@ class Swimmer:
             Density ratios ``rho_a/rho`` and ``rho_b/rho``, ``>= 0``.
         """
         groups = {
-            name: _as_float_array(name, value)
+            name: as_float_array(name, value)
             for name, value in dict(
                 xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a, sigma_b=sigma_b
             ).items()
@@ -233,6 +253,11 @@ class Swimmer:
     def ravel(self) -> "Swimmer":
         return _unchecked(self, {name: getattr(self, name).ravel() for name in _FIELDS})
 
+    def flat(self) -> "Swimmer":
+        """The swimmer with 1-D fields, as views where possible (unlike :meth:`ravel`,
+        broadcast fields of a 1-D swimmer are not copied)."""
+        return _unchecked(self, {name: getattr(self, name).reshape(-1) for name in _FIELDS})
+
 
 _FIELDS = tuple(field.name for field in dataclasses.fields(Swimmer))
 
@@ -254,7 +279,7 @@ def table1_groups(R_a, S_a):
     """Convert Table I's ``(R_a, S_a)`` to ``(R, sigma)`` with ``rho_a = rho_b``.
 
     ``R_a = a^2 omega rho_a / eta`` and ``S_a = rho / rho_a`` (Sec. VIII), so ``R = R_a S_a``
-    and ``sigma_a = sigma_b = 1/S_a`` (SPEC section 2).
+    and ``sigma_a = sigma_b = 1/S_a``.
     """
     R_a = np.asarray(R_a, dtype=float)
     S_a = np.asarray(S_a, dtype=float)

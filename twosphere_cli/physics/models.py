@@ -1,40 +1,67 @@
-"""Friction, mass and impetus of the Oseen, Oseen* and Oseen-Dipole swimmers (Sec. II).
+"""The models of the two-sphere swimmer: one object each, registered by name (Sec. II).
 
-Every function is pure and vectorized: the swimmer's parameter arrays broadcast against the
-distance ``x`` or the time ``t`` (use :meth:`Swimmer.expand` to add a time axis).
+A model supplies the coefficients of the equation of motion (Eq. 2.5)
 
-The three models (SPEC section 1) share the Oseen friction matrix (Eq. 2.1) and the friction
-impetus (Eq. 2.13).  They differ in the masses:
+    d/dt (M U) + Z U = I
+
+as functions of the centre-to-centre distance ``x`` and of the swimmer (whose fields carry
+the viscosity, densities and frequency, so coefficients may depend on them, not only on
+``x``): the friction matrix ``zeta(x)`` and ``Z = u . zeta . u``, the mass matrix ``m(x)``
+and ``M = u . m . u``, the sphere masses, and the impetus ``I(t)``.  Every method (first
+harmonic, harmonic balance, exact) and every study works with any :class:`Model`.
+
+The paper's three models (:data:`MODELS`) are instances of :class:`OseenModel`: all share
+the Oseen friction matrix (Eq. 2.1) and the friction impetus (Eq. 2.13) and differ in the
+masses,
 
 ``oseen``
     bare sphere masses ``m1 = 4/3 pi a^3 rho_a``, ``m2 = 4/3 pi b^3 rho_b``, no interaction;
 ``oseen-star``
-    effective masses ``m1*``, ``m2*`` of Eq. 2.4 (bare plus single-sphere added mass);
+    effective masses ``m1*``, ``m2*`` of Eq. 2.4 (bare plus the single-sphere added mass
+    ``rho/2`` per unit volume);
 ``oseen-dipole``
     effective masses plus the dipolar interaction of Eqs. 2.2, 2.9 and 2.12.
+
+A new model is one new object: subclass :class:`Model`, implement
+:meth:`Model.friction_matrix`, :meth:`Model.mass_matrix` and :meth:`Model.sphere_masses`
+(everything else follows from them, see each method), and register it with
+:func:`register_model`.  Everything is vectorized: the swimmer's parameter arrays broadcast
+against ``x`` and the stroke phase (use :meth:`Swimmer.expand` for a trailing time axis).
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Secs. II and VI.
 """
 
 from __future__ import annotations
 
+import dataclasses
+from typing import Optional
+
 import numpy as np
 
-from ..params import Swimmer, check_model
+from ..errors import ParameterError
+from ..params import Swimmer
 
 __all__ = [
+    "Model",
+    "OseenModel",
+    "MODELS",
+    "OSEEN",
+    "OSEEN_STAR",
+    "OSEEN_DIPOLE",
+    "get_model",
+    "register_model",
     "distance",
     "distance_rate",
-    "friction_matrix",
-    "mass_matrix",
-    "sphere_masses",
-    "friction_coefficient",
-    "total_mass",
-    "mass_impetus_potential",
-    "mass_impetus",
-    "friction_impetus",
+    "oseen_friction_matrix",
     "friction_impetus_potential",
-    "impetus",
-    "impetus_of_phase",
 ]
+
+#: Step of the complex-step derivative of :meth:`Model.mass_difference_slope`, relative
+#: to ``x`` (far below rounding, so the derivative is exact to rounding).
+_COMPLEX_STEP = 1e-20
 
 
 # --------------------------------------------------------------------------- stroke
@@ -48,163 +75,29 @@ def distance_rate(t, swimmer: Swimmer):
     return swimmer.f * swimmer.omega * np.cos(swimmer.omega * t)
 
 
-# --------------------------------------------------------------------------- friction
-def friction_matrix(x, swimmer: Swimmer):
+def _symmetric(diag_1, diag_2, off):
+    """The symmetric 2x2 matrices ``[[diag_1, off], [off, diag_2]]`` on trailing axes."""
+    diag_1, diag_2, off = np.broadcast_arrays(diag_1, diag_2, off)
+    return np.stack([np.stack([diag_1, off], -1), np.stack([off, diag_2], -1)], -2)
+
+
+def oseen_friction_matrix(x, swimmer: Swimmer):
     """Oseen friction matrix ``zeta(x)`` (Eq. 2.1), shape ``broadcast + (2, 2)``.
 
-    Parameters
-    ----------
-    x : array_like
-        Centre-to-centre distance, broadcasting against the swimmer's arrays.
-    swimmer : Swimmer
-
-    Returns
-    -------
-    numpy.ndarray
-        ``12 pi eta x / (4x^2 - 9ab) [[2ax, -3ab], [-3ab, 2bx]]``.
-    """
-    a, b, eta = swimmer.a, swimmer.b, swimmer.eta
-    x = np.asarray(x, dtype=float)
-    prefactor = 12 * np.pi * eta * x / (4 * x**2 - 9 * a * b)
-    diag_a, diag_b, off = prefactor * 2 * a * x, prefactor * 2 * b * x, -prefactor * 3 * a * b
-    diag_a, diag_b, off = np.broadcast_arrays(diag_a, diag_b, off)
-    return np.stack([np.stack([diag_a, off], -1), np.stack([off, diag_b], -1)], -2)
-
-
-def friction_coefficient(x, swimmer: Swimmer):
-    """Total friction coefficient ``Z = u . zeta . u`` (Eqs. 2.6, 2.10).
-
-    ``Z(x) = 24 pi eta x ((a + b) x - 3ab) / (4x^2 - 9ab)``.
+    ``zeta = 12 pi eta x / (4x^2 - 9ab) [[2ax, -3ab], [-3ab, 2bx]]``.
     """
     a, b = swimmer.a, swimmer.b
-    x = np.asarray(x, dtype=float)
-    return 24 * np.pi * swimmer.eta * x * ((a + b) * x - 3 * a * b) / (4 * x**2 - 9 * a * b)
-
-
-# --------------------------------------------------------------------------- mass
-def sphere_masses(swimmer: Swimmer, model: str):
-    """The two sphere masses a model uses at infinite separation.
-
-    Returns ``(m1, m2)``: the bare masses ``4/3 pi a^3 rho_a`` for ``oseen``, the effective
-    masses ``m1* = 2pi/3 a^3 (2 rho_a + rho)`` of Eq. 2.4 for ``oseen-star`` and
-    ``oseen-dipole``.
-    """
-    check_model(model)
-    a3, b3 = swimmer.a**3, swimmer.b**3
-    if model == "oseen":
-        return 4 * np.pi / 3 * a3 * swimmer.rho_a, 4 * np.pi / 3 * b3 * swimmer.rho_b
-    rho = swimmer.rho
-    return (2 * np.pi / 3 * a3 * (2 * swimmer.rho_a + rho),
-            2 * np.pi / 3 * b3 * (2 * swimmer.rho_b + rho))
-
-
-def mass_matrix(x, swimmer: Swimmer, model: str = "oseen-dipole"):
-    """Mass matrix ``m(x)``, shape ``broadcast + (2, 2)``.
-
-    For ``oseen-dipole`` this is the dipole approximation of Eq. 2.2,
-
-        m = 2 pi / (3x^6 - 3a^3b^3) [[a^3 (x^6 (rho + 2 rho_a) + 2 a^3 b^3 (rho - rho_a)),
-                                     -3 a^3 b^3 x^3 rho], [..., b^3 (...)]],
-
-    which tends to ``diag(m1*, m2*)`` (Eq. 2.3) at large ``x``; for the other two models it is
-    ``diag(m1, m2)`` of :func:`sphere_masses` at every ``x``.
-    """
-    check_model(model)
-    x = np.asarray(x, dtype=float)
-    if model != "oseen-dipole":
-        m1, m2 = sphere_masses(swimmer, model)
-        m1, m2, zero = np.broadcast_arrays(m1 + 0 * x, m2 + 0 * x, 0 * x)
-        return np.stack([np.stack([m1, zero], -1), np.stack([zero, m2], -1)], -2)
-    a3, b3, rho = swimmer.a**3, swimmer.b**3, swimmer.rho
-    x3, x6 = x**3, x**6
-    prefactor = 2 * np.pi / (3 * x6 - 3 * a3 * b3)
-    m11 = prefactor * a3 * (x6 * (rho + 2 * swimmer.rho_a) + 2 * a3 * b3 * (rho - swimmer.rho_a))
-    m22 = prefactor * b3 * (x6 * (rho + 2 * swimmer.rho_b) + 2 * a3 * b3 * (rho - swimmer.rho_b))
-    m12 = -prefactor * 3 * a3 * b3 * x3 * rho
-    m11, m22, m12 = np.broadcast_arrays(m11, m22, m12)
-    return np.stack([np.stack([m11, m12], -1), np.stack([m12, m22], -1)], -2)
-
-
-def total_mass(x, swimmer: Swimmer, model: str = "oseen-dipole"):
-    """Total mass ``M = u . m . u`` (Eqs. 2.6, 2.9).
-
-    ``M(x) = m1* + m2* - 2 pi rho a^3 b^3 (2x^3 - a^3 - b^3) / (x^6 - a^3 b^3)`` for
-    ``oseen-dipole``; ``m1 + m2`` (constant) for the other two models.
-    """
-    m1, m2 = sphere_masses(swimmer, model)
-    x = np.asarray(x, dtype=float)
-    if model != "oseen-dipole":
-        return m1 + m2 + 0 * x
-    a3, b3 = swimmer.a**3, swimmer.b**3
-    return m1 + m2 - 2 * np.pi * swimmer.rho * a3 * b3 * (2 * x**3 - a3 - b3) / (x**6 - a3 * b3)
-
-
-# --------------------------------------------------------------------------- impetus
-def _mass_difference(x, swimmer: Swimmer, model: str):
-    """``m11(x) - m22(x)``: the bracket multiplying ``f omega cos / 2`` in Eq. 2.12."""
-    m1, m2 = sphere_masses(swimmer, model)
-    x = np.asarray(x, dtype=float)
-    if model != "oseen-dipole":
-        return m1 - m2 + 0 * x
-    a3, b3 = swimmer.a**3, swimmer.b**3
-    return m1 - m2 + 2 * np.pi * swimmer.rho * a3 * b3 * (a3 - b3) / (x**6 - a3 * b3)
-
-
-def mass_impetus_potential(t, swimmer: Swimmer, model: str = "oseen-dipole"):
-    """``G_m(t)`` with ``I_m = dG_m/dt`` (Eqs. 2.11, 2.12).
-
-    ``G_m = 1/2 f omega cos(omega t) [m1* - m2* - 2 pi rho a^3 b^3 (a^3 - b^3)/(a^3 b^3 - x^6)]``
-    for ``oseen-dipole``; without the interaction term (and with the model's masses) for the
-    other two.  It equals ``-u . m . d'`` of Eq. 2.7.
-    """
-    x = distance(t, swimmer)
-    return 0.5 * distance_rate(t, swimmer) * _mass_difference(x, swimmer, model)
-
-
-def mass_impetus(t, swimmer: Swimmer, model: str = "oseen-dipole"):
-    """Mass impetus ``I_m = dG_m/dt`` (Eq. 2.11), differentiated analytically."""
-    check_model(model)
-    phase = swimmer.omega * t
-    sin, cos = np.sin(phase), np.cos(phase)
-    return _mass_impetus_of_stroke(swimmer.d + swimmer.f * sin, sin, cos, swimmer, model)
-
-
-def _mass_impetus_of_stroke(x, sin, cos, swimmer: Swimmer, model: str):
-    """:func:`mass_impetus` at distance ``x`` and stroke phase ``sin, cos`` of ``omega t``."""
-    rate = swimmer.f * swimmer.omega * cos
-    acceleration = -swimmer.f * swimmer.omega**2 * sin
-    difference = _mass_difference(x, swimmer, model)
-    if model == "oseen-dipole":
-        a3, b3 = swimmer.a**3, swimmer.b**3
-        slope = -12 * np.pi * swimmer.rho * a3 * b3 * (a3 - b3) * x**5 / (x**6 - a3 * b3) ** 2
-    else:
-        slope = 0.0
-    return 0.5 * (acceleration * difference + rate**2 * slope)
-
-
-def friction_impetus(t, swimmer: Swimmer):
-    """Friction impetus ``I_f = -u . zeta . d'`` (Eq. 2.13).
-
-    ``I_f(t) = 12 pi eta omega (a - b) f cos(omega t) x^2 / (4x^2 - 9ab)``.
-    """
-    return _friction_impetus_of_stroke(distance(t, swimmer), np.cos(swimmer.omega * t), swimmer)
-
-
-def _friction_impetus_of_stroke(x, cos, swimmer: Swimmer):
-    """:func:`friction_impetus` at distance ``x`` and ``cos(omega t)``."""
-    a, b = swimmer.a, swimmer.b
-    return 12 * np.pi * swimmer.eta * (a - b) * (swimmer.f * swimmer.omega * cos) * x**2 / (
-        4 * x**2 - 9 * a * b
-    )
+    prefactor = 12 * np.pi * swimmer.eta * x / (4 * x * x - 9 * a * b)
+    return _symmetric(prefactor * 2 * a * x, prefactor * 2 * b * x, -prefactor * 3 * a * b)
 
 
 def friction_impetus_potential(t, swimmer: Swimmer):
-    """``G_f(t)`` with ``I_f = dG_f/dt`` (Eqs. 2.14, 2.15).
+    """``G_f(t)`` of the Oseen friction, with ``I_f = dG_f/dt`` (Eqs. 2.14, 2.15).
 
     ``G_f = 3 pi eta (a - b) [x + 3/4 sqrt(ab) log((3 sqrt(ab) + 2d)(3 sqrt(ab) - 2x) /
-    ((3 sqrt(ab) - 2d)(3 sqrt(ab) + 2x)))]``.  Both logarithm arguments' factors
-    ``3 sqrt(ab) - 2x`` and ``3 sqrt(ab) - 2d`` are negative for non-overlapping spheres, so
-    their ratio is taken first.
+    ((3 sqrt(ab) - 2d)(3 sqrt(ab) + 2x)))]``.  Both factors ``3 sqrt(ab) - 2x`` and
+    ``3 sqrt(ab) - 2d`` are negative for non-overlapping spheres, so their ratio is taken
+    first.
     """
     a, b, d = swimmer.a, swimmer.b, swimmer.d
     x = distance(t, swimmer)
@@ -213,19 +106,340 @@ def friction_impetus_potential(t, swimmer: Swimmer):
     return 3 * np.pi * swimmer.eta * (a - b) * (x + 0.75 * np.sqrt(a * b) * np.log(ratio))
 
 
-def impetus(t, swimmer: Swimmer, model: str = "oseen-dipole"):
-    """Impetus ``I(t) = dG_m/dt + I_f`` driving Eq. 2.5 (Eqs. 2.7, 2.10-2.13)."""
-    check_model(model)
-    phase = swimmer.omega * t
-    return impetus_of_phase(np.sin(phase), np.cos(phase), swimmer, model)
+# --------------------------------------------------------------------------- the interface
+@dataclasses.dataclass(frozen=True)
+class Model:
+    """What a model supplies to every method and study (Eqs. 2.1-2.13).
 
+    Subclasses implement :meth:`friction_matrix`, :meth:`mass_matrix` and
+    :meth:`sphere_masses`; the scalar coefficients :meth:`friction`, :meth:`mass` and
+    :meth:`impetus` follow from them by Eqs. 2.6, 2.7 and may be overridden by closed forms
+    (faster).  A model may add a force on the swimmer (:meth:`streaming_force`, e.g. a
+    steady-streaming force of non-zero mean) and closed-form first-harmonic moments
+    (:meth:`closed_form_moments`; without them the first-harmonic method takes the moments
+    by quadrature, exact to rounding for analytic periodic coefficients).
 
-def impetus_of_phase(sin, cos, swimmer: Swimmer, model: str = "oseen-dipole"):
-    """:func:`impetus` given ``sin(omega t)`` and ``cos(omega t)`` (no trigonometry here).
+    Coefficients may depend on any field of the swimmer (viscosity, densities, frequency:
+    e.g. an unsteady-Stokes friction ``6 pi eta a (1 + sqrt(R/2))``), not only on ``x``.
 
-    For sampling on a fixed phase grid, where the sines and cosines are computed once.
+    Parameters
+    ----------
+    name : str
+        The registry name (used in files, tables and on the command line).
+    description : str
+        One line for help texts.
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Sec. II.
     """
-    x = swimmer.d + swimmer.f * sin
-    return _mass_impetus_of_stroke(x, sin, cos, swimmer, model) + _friction_impetus_of_stroke(
-        x, cos, swimmer
-    )
+
+    name: str
+    description: str = ""
+
+    # ------------------------------------------------------------------ to implement
+    def friction_matrix(self, x, swimmer: Swimmer):
+        """Friction matrix ``zeta(x)`` of the two spheres, shape ``broadcast + (2, 2)``
+        (Eq. 2.1 in the paper's models); also used for the dissipation (Eq. 8.1)."""
+        raise NotImplementedError(f"model {self.name!r} does not define friction_matrix")
+
+    def mass_matrix(self, x, swimmer: Swimmer):
+        """Mass matrix ``m(x)``, shape ``broadcast + (2, 2)`` (Eq. 2.2 in the dipole model).
+
+        The default :meth:`mass_difference_slope` differentiates it by a complex step, so it
+        must be analytic in ``x`` and accept complex ``x`` (plain numpy arithmetic does), or
+        the subclass overrides :meth:`mass_difference_slope` or :meth:`impetus`.
+        """
+        raise NotImplementedError(f"model {self.name!r} does not define mass_matrix")
+
+    def sphere_masses(self, swimmer: Swimmer):
+        """``(m1, m2)``: the masses of the two spheres far apart (Eqs. 2.3, 2.4)."""
+        raise NotImplementedError(f"model {self.name!r} does not define sphere_masses")
+
+    # ------------------------------------------------------------------ derived
+    def friction(self, x, swimmer: Swimmer):
+        """Total friction coefficient ``Z = u . zeta . u`` (Eqs. 2.6, 2.10)."""
+        return np.sum(self.friction_matrix(x, swimmer), axis=(-2, -1))
+
+    def mass(self, x, swimmer: Swimmer):
+        """Total mass ``M = u . m . u`` (Eqs. 2.6, 2.9)."""
+        return np.sum(self.mass_matrix(x, swimmer), axis=(-2, -1))
+
+    def mass_difference(self, x, swimmer: Swimmer):
+        """``m_11(x) - m_22(x)``, the factor of ``f omega cos / 2`` in ``G_m`` (Eq. 2.12)."""
+        m = self.mass_matrix(x, swimmer)
+        return m[..., 0, 0] - m[..., 1, 1]
+
+    def mass_difference_slope(self, x, swimmer: Swimmer):
+        """``d(m_11 - m_22)/dx``, by a complex step (exact to rounding for analytic ``m``)."""
+        x = np.asarray(x, dtype=float)
+        step = _COMPLEX_STEP * np.maximum(np.abs(x), 1e-300)
+        return self.mass_difference(x + 1j * step, swimmer).imag / step
+
+    def friction_difference(self, x, swimmer: Swimmer):
+        """``zeta_11(x) - zeta_22(x)``, so that ``I_f = (dx/dt / 2)(zeta_11 - zeta_22)``."""
+        zeta = self.friction_matrix(x, swimmer)
+        return zeta[..., 0, 0] - zeta[..., 1, 1]
+
+    def streaming_force(self, phase, swimmer: Swimmer):
+        """An extra force on the swimmer, added to the impetus; zero in the paper's models.
+
+        Its mean over a period may be non-zero (e.g. a steady-streaming force); all three
+        methods take it into account.  ``phase`` is ``omega t``.
+        """
+        return 0.0
+
+    def mean_impetus(self, swimmer: Swimmer) -> Optional[np.ndarray]:
+        """The exact period mean of :meth:`impetus`, if the model knows it; else ``None``
+        (the solvers then take the mean of the samples).
+
+        In the paper's models it is zero: ``I = d(G_m + G_f)/dt`` (Eqs. 2.11, 2.14).
+        """
+        return None
+
+    def impetus(self, phase, swimmer: Swimmer):
+        """Impetus ``I(t)`` of Eq. 2.5 at stroke phase ``phase = omega t``.
+
+        ``I = -d/dt(u . m . d') - u . zeta . d' + F_s`` (Eq. 2.7) with
+        ``d' = (-dx/dt, dx/dt)/2`` (Eq. 2.8), i.e.
+        ``I = d/dt[(dx/dt / 2)(m_11 - m_22)] + (dx/dt / 2)(zeta_11 - zeta_22) + F_s``
+        with the streaming force ``F_s`` of :meth:`streaming_force`.
+        """
+        sin, cos = np.sin(phase), np.cos(phase)
+        x = swimmer.d + swimmer.f * sin
+        rate = swimmer.f * swimmer.omega * cos
+        acceleration = -swimmer.f * swimmer.omega**2 * sin
+        mass_part = 0.5 * (acceleration * self.mass_difference(x, swimmer)
+                           + rate * rate * self.mass_difference_slope(x, swimmer))
+        friction_part = 0.5 * rate * self.friction_difference(x, swimmer)
+        return mass_part + friction_part + self.streaming_force(phase, swimmer)
+
+    def coefficients(self, phase, swimmer: Swimmer):
+        """``Z``, ``M`` and ``I`` at stroke phases ``phase`` (broadcast against the swimmer).
+
+        The solvers sample these on a phase grid; override for a fused, faster evaluation.
+        """
+        x = swimmer.d + swimmer.f * np.sin(phase)
+        friction, mass, drive = (self.friction(x, swimmer), self.mass(x, swimmer),
+                                 self.impetus(phase, swimmer))
+        return np.broadcast_arrays(friction, mass, drive)
+
+    # ------------------------------------------------------------------ optional closed forms
+    @property
+    def paper_model(self) -> bool:
+        """True when the paper's closed forms hold for this model: the moments of
+        Secs. III-IV (``V^(1) = A R/(B + C R^2)``, Eq. 4.5), the expansion of Sec. V and
+        the small-amplitude theory of Sec. VI."""
+        return False
+
+    @property
+    def has_closed_form_moments(self) -> bool:
+        """Whether :meth:`closed_form_moments` gives the moments (else quadrature is used)."""
+        return False
+
+    def closed_form_moments(self, swimmer: Swimmer):
+        """First-harmonic moments in closed form, or ``None`` if the model has none (then
+        :func:`~twosphere_cli.physics.moments.quadrature_moments` is used)."""
+        return None
+
+
+# --------------------------------------------------------------------------- the paper's models
+@dataclasses.dataclass(frozen=True)
+class OseenModel(Model):
+    """The paper's models: Oseen friction (Eq. 2.1) with bare or effective masses, with or
+    without the dipolar interaction (Eqs. 2.2-2.4, 2.9, 2.12).
+
+    Parameters
+    ----------
+    name, description : str
+    added_mass : float
+        Single-sphere added-mass coefficient: ``m1 = 4/3 pi a^3 (rho_a + added_mass rho)``.
+        ``0.5`` gives the effective masses ``m1* = 2 pi/3 a^3 (2 rho_a + rho)`` of Eq. 2.4,
+        ``0`` the bare masses.
+    dipole : bool
+        Include the dipolar interaction of potential flow (Eq. 2.2); it implies
+        ``added_mass = 0.5`` (Eq. 2.3).
+
+    Notes
+    -----
+    :meth:`coefficients` evaluates ``Z``, ``M`` and ``I`` in one fused pass sharing the
+    powers of ``x``; it equals the generic :class:`Model` route from the matrices to
+    rounding (tested).
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.15.
+    """
+
+    added_mass: float = 0.5
+    dipole: bool = False
+
+    def __post_init__(self) -> None:
+        if self.dipole and self.added_mass != 0.5:
+            raise ParameterError("the dipole mass matrix (Eq. 2.2) contains the added mass "
+                                 "rho/2 of each sphere: dipole=True needs added_mass=0.5")
+
+    @property
+    def paper_model(self) -> bool:
+        return type(self) is OseenModel
+
+    # ------------------------------------------------------------------ matrices
+    def friction_matrix(self, x, swimmer: Swimmer):
+        """Oseen friction matrix ``zeta(x)`` (Eq. 2.1)."""
+        return oseen_friction_matrix(x, swimmer)
+
+    def sphere_masses(self, swimmer: Swimmer):
+        """``m1 = 4 pi/3 a^3 (rho_a + c rho)``, ``m2 = 4 pi/3 b^3 (rho_b + c rho)`` with
+        ``c = added_mass`` (Eq. 2.4 for ``c = 1/2``)."""
+        c = self.added_mass
+        unit = 4 * np.pi / 3
+        return (unit * swimmer.a**3 * (swimmer.rho_a + c * swimmer.rho),
+                unit * swimmer.b**3 * (swimmer.rho_b + c * swimmer.rho))
+
+    def mass_matrix(self, x, swimmer: Swimmer):
+        """Mass matrix ``m(x)``: Eq. 2.2 with the dipole, else ``diag(m1, m2)``.
+
+        ``m = 2 pi / (3x^6 - 3a^3b^3) [[a^3 (x^6 (rho + 2 rho_a) + 2 a^3 b^3 (rho - rho_a)),
+        -3 a^3 b^3 x^3 rho], [..., b^3 (...)]]`` tends to ``diag(m1*, m2*)`` (Eq. 2.3).
+        """
+        if not self.dipole:
+            m1, m2 = self.sphere_masses(swimmer)
+            zero = 0 * x
+            return _symmetric(m1 + zero, m2 + zero, zero)
+        a3, b3, rho = swimmer.a**3, swimmer.b**3, swimmer.rho
+        x3 = x * x * x
+        x6 = x3 * x3
+        prefactor = 2 * np.pi / (3 * x6 - 3 * a3 * b3)
+        m11 = prefactor * a3 * (x6 * (rho + 2 * swimmer.rho_a) + 2 * a3 * b3 * (rho - swimmer.rho_a))
+        m22 = prefactor * b3 * (x6 * (rho + 2 * swimmer.rho_b) + 2 * a3 * b3 * (rho - swimmer.rho_b))
+        return _symmetric(m11, m22, -prefactor * 3 * a3 * b3 * x3 * rho)
+
+    # ------------------------------------------------------------------ closed forms
+    def friction(self, x, swimmer: Swimmer):
+        """``Z(x) = 24 pi eta x ((a + b) x - 3ab) / (4x^2 - 9ab)`` (Eq. 2.10)."""
+        a, b = swimmer.a, swimmer.b
+        return 24 * np.pi * swimmer.eta * x * ((a + b) * x - 3 * a * b) / (4 * x * x - 9 * a * b)
+
+    def friction_difference(self, x, swimmer: Swimmer):
+        """``zeta_11 - zeta_22 = 24 pi eta (a - b) x^2 / (4x^2 - 9ab)`` (gives Eq. 2.13)."""
+        a, b = swimmer.a, swimmer.b
+        x2 = x * x
+        return 24 * np.pi * swimmer.eta * (a - b) * x2 / (4 * x2 - 9 * a * b)
+
+    def _dipole_terms(self, x, swimmer: Swimmer):
+        """``(M - m1 - m2, m_11 - m_22 - (m1 - m2), d(m_11 - m_22)/dx)`` of the dipole."""
+        a3, b3, rho = swimmer.a**3, swimmer.b**3, swimmer.rho
+        x3 = x * x * x
+        t = x3 * x3 - a3 * b3
+        scale = 2 * np.pi * rho * a3 * b3
+        interaction = -scale * (2 * x3 - a3 - b3) / t
+        difference = scale * (a3 - b3) / t
+        slope = -6 * scale * (a3 - b3) * (x3 * x * x) / (t * t)
+        return interaction, difference, slope
+
+    def mass(self, x, swimmer: Swimmer):
+        """``M = m1* + m2* - 2 pi rho a^3 b^3 (2x^3 - a^3 - b^3)/(x^6 - a^3 b^3)`` (Eq. 2.9)
+        with the dipole, else the constant ``m1 + m2``."""
+        m1, m2 = self.sphere_masses(swimmer)
+        if not self.dipole:
+            return m1 + m2 + 0 * x
+        return m1 + m2 + self._dipole_terms(x, swimmer)[0]
+
+    def mass_difference(self, x, swimmer: Swimmer):
+        m1, m2 = self.sphere_masses(swimmer)
+        if not self.dipole:
+            return m1 - m2 + 0 * x
+        return m1 - m2 + self._dipole_terms(x, swimmer)[1]
+
+    def mass_difference_slope(self, x, swimmer: Swimmer):
+        """``-12 pi rho a^3 b^3 (a^3 - b^3) x^5/(x^6 - a^3 b^3)^2`` with the dipole, else 0."""
+        if not self.dipole:
+            return 0 * x
+        return self._dipole_terms(x, swimmer)[2]
+
+    def mean_impetus(self, swimmer: Swimmer):
+        """Zero: ``I = d(G_m + G_f)/dt`` is a total derivative (Eqs. 2.11, 2.14)."""
+        return np.zeros(swimmer.shape)
+
+    def impetus(self, phase, swimmer: Swimmer):
+        """``I = dG_m/dt + I_f`` (Eqs. 2.10-2.13), ``G_m`` differentiated analytically:
+        ``G_m = 1/2 f omega cos(omega t) (m_11 - m_22)`` (Eq. 2.12) and
+        ``I_f = 12 pi eta omega (a - b) f cos(omega t) x^2/(4x^2 - 9ab)`` (Eq. 2.13)."""
+        return self.coefficients(phase, swimmer)[2]
+
+    def coefficients(self, phase, swimmer: Swimmer):
+        """``Z``, ``M``, ``I`` in one pass (Eqs. 2.9, 2.10, 2.11-2.13)."""
+        sin, cos = np.sin(phase), np.cos(phase)
+        a, b, f, omega = swimmer.a, swimmer.b, swimmer.f, swimmer.omega
+        x = swimmer.d + f * sin
+        x2 = x * x
+        ab = a * b
+        pi_eta = np.pi * swimmer.eta
+        denominator = 4 * x2 - 9 * ab
+        friction = 24 * pi_eta * x * ((a + b) * x - 3 * ab) / denominator
+        rate = f * omega * cos
+        drive = 12 * pi_eta * (a - b) * rate * x2 / denominator  # I_f, Eq. 2.13
+        m1, m2 = self.sphere_masses(swimmer)
+        acceleration = -f * omega * omega * sin
+        if self.dipole:
+            interaction, difference, slope = self._dipole_terms(x, swimmer)
+            mass = m1 + m2 + interaction
+            drive = drive + 0.5 * (acceleration * (m1 - m2 + difference) + rate * rate * slope)
+        else:
+            mass = m1 + m2 + 0 * x
+            drive = drive + 0.5 * acceleration * (m1 - m2)
+        return np.broadcast_arrays(friction, mass, drive)
+
+    @property
+    def has_closed_form_moments(self) -> bool:
+        return self.paper_model
+
+    def closed_form_moments(self, swimmer: Swimmer):
+        """The closed forms of Eqs. 3.6-3.19
+        (:func:`~twosphere_cli.physics.moments.oseen_closed_form_moments`); ``None`` for a
+        subclass, whose physics may differ."""
+        if not self.paper_model:
+            return None
+        from .moments import oseen_closed_form_moments
+
+        return oseen_closed_form_moments(swimmer, self)
+
+
+#: The paper's models.
+OSEEN = OseenModel("oseen", "bare sphere masses, no interaction (Sec. VII)",
+                   added_mass=0.0, dipole=False)
+OSEEN_STAR = OseenModel("oseen-star", "effective masses m* of Eq. 2.4, no interaction "
+                        "(Sec. VI)", added_mass=0.5, dipole=False)
+OSEEN_DIPOLE = OseenModel("oseen-dipole", "effective masses and the dipolar interaction "
+                          "(Eqs. 2.2, 2.9, 2.12)", added_mass=0.5, dipole=True)
+
+#: Registered models by name, in the order oseen, oseen-star, oseen-dipole (then any
+#: registered later).  ``list(MODELS)`` gives the names.
+MODELS: dict[str, Model] = {m.name: m for m in (OSEEN, OSEEN_STAR, OSEEN_DIPOLE)}
+
+
+def register_model(model: Model) -> Model:
+    """Add ``model`` to :data:`MODELS` under ``model.name`` (which must be new)."""
+    if not isinstance(model, Model):
+        raise TypeError(f"register_model needs a Model instance, got {type(model).__name__}")
+    if model.name in MODELS and MODELS[model.name] is not model:
+        raise ValueError(f"a model named {model.name!r} is already registered")
+    MODELS[model.name] = model
+    return model
+
+
+def get_model(model) -> Model:
+    """The :class:`Model` for a registered name, or ``model`` itself if it is one.
+
+    Raises
+    ------
+    ParameterError
+        (a ``ValueError``) for an unknown name or anything that is neither.
+    """
+    if isinstance(model, Model):
+        return model
+    if isinstance(model, str) and model in MODELS:
+        return MODELS[model]
+    raise ParameterError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")

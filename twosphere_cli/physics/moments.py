@@ -6,17 +6,25 @@ through their mean and first-harmonic moments,
     Z(t) = Z_0 + Z_1s sin(omega t) + ...,     M(t) = M_0 + M_1s sin(omega t) + ...,
     I(t) = I_1c cos(omega t) + I_1s sin(omega t) + ...
 
-(``Z_1c = M_1c = I_0 = 0``, Eq. 3.4).  They are computed two independent ways:
+(``Z_1c = M_1c = 0`` for every model whose ``Z`` and ``M`` are functions of
+``x(t) = d + f sin(omega t)``; ``I_0 = 0`` in the paper's models, Eq. 3.4, but a model may
+add a force of non-zero mean).  They are computed two independent ways:
 
 * the paper's closed forms, Eqs. 3.6-3.19 (partial fractions over the sixth roots of
-  unity ``w_j``, Eqs. 3.11-3.12), in :func:`closed_form_moments`;
-* quadrature over one period of the functions of :mod:`twosphere_cli.physics.models`
-  (the trapezoidal rule / FFT is exact to rounding for these analytic periodic functions),
-  in :func:`quadrature_moments`.
+  unity ``w_j``, Eqs. 3.11-3.12), in :func:`closed_form_moments`, for the paper's models;
+* quadrature over one period of the model's ``Z(t)``, ``M(t)`` and ``I(t)``
+  (:meth:`~twosphere_cli.physics.models.Model.coefficients`; the trapezoidal rule / FFT
+  is exact to rounding for these analytic periodic functions), in
+  :func:`quadrature_moments`, for every model.
 
 The closed forms are rewritten where the printed form cancels catastrophically at small
 amplitude ``f`` (the rewritings are algebraically identical; see each Notes section).  At
 ``f = 0`` every first-harmonic moment is zero, its limit.
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Secs. III and IV.
 """
 
 from __future__ import annotations
@@ -25,11 +33,13 @@ import dataclasses
 
 import numpy as np
 
-from ..params import Swimmer, check_model
-from . import models
+from ..errors import UserError
+from ..params import Swimmer
+from .models import Model, OseenModel, get_model
 
 __all__ = [
     "Moments",
+    "paper_model",
     "ScaledMoments",
     "mean_friction",
     "friction_sine_moment",
@@ -40,6 +50,7 @@ __all__ = [
     "mean_mass",
     "mass_sine_moment",
     "closed_form_moments",
+    "oseen_closed_form_moments",
     "quadrature_moments",
     "scaled_moments",
     "phase_grid",
@@ -55,8 +66,9 @@ ROOTS = np.exp(2j * np.pi * np.arange(1, 7) / 6)
 class Moments:
     """Mean and first-harmonic moments of ``Z``, ``M`` and ``I`` (dimensional).
 
-    ``I1c`` is the friction part ``I_1cf`` and ``I1s`` the mass part ``I_1sm`` (the other two
-    parts vanish, Sec. III).
+    In the paper's models ``I1c`` is the friction part ``I_1cf`` and ``I1s`` the mass part
+    ``I_1sm`` (the other two parts vanish, Sec. III), and the mean impetus ``I0`` is zero
+    (Eq. 3.4); another model may have ``I0 != 0`` (a force of non-zero mean).
     """
 
     Z0: np.ndarray
@@ -65,6 +77,7 @@ class Moments:
     M1s: np.ndarray
     I1c: np.ndarray
     I1s: np.ndarray
+    I0: np.ndarray = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,6 +98,17 @@ class ScaledMoments:
 
 
 # --------------------------------------------------------------------------- helpers
+def paper_model(model, what: str = "the closed forms of Secs. III-VI") -> OseenModel:
+    """The :class:`~twosphere_cli.physics.models.OseenModel` named by ``model``, or a
+    :class:`~twosphere_cli.errors.UserError` (a ``ValueError``) naming the model if it is
+    not one of the paper's models (``what`` says what needs it)."""
+    resolved = get_model(model)
+    if not resolved.paper_model:
+        raise UserError(f"model {resolved.name!r} is not one of the paper's models "
+                        f"(oseen, oseen-star, oseen-dipole): {what} do not apply to it")
+    return resolved
+
+
 def _excess_inverse_sqrt(u):
     """``1/sqrt(1 - u) - 1`` without cancellation at small ``u`` (real or complex)."""
     root = np.sqrt(1 - u)
@@ -218,15 +242,16 @@ def _dipole_impetus(swimmer: Swimmer, root_sum):
     return np.pi / 3 * swimmer.rho * swimmer.omega**2 * s * (swimmer.a**3 - swimmer.b**3) * root_sum
 
 
-def impetus_sine_moment(swimmer: Swimmer, model: str = "oseen-dipole"):
+def impetus_sine_moment(swimmer: Swimmer, model="oseen-dipole"):
     """Sine moment ``I_1s = I_1sm`` of the impetus (Eq. 3.13); ``I_1sf = 0``.
 
     ``I_1sm = -1/2 M_d omega^2 f + J_1sm`` with ``M_d = m1 - m2`` of the model's sphere masses;
-    ``J_1sm`` (dipole interaction, :func:`dipole_impetus_moment`) only for ``oseen-dipole``.
+    ``J_1sm`` (dipole interaction, :func:`dipole_impetus_moment`) only with the dipole.
     """
-    m1, m2 = models.sphere_masses(swimmer, model)
+    model = paper_model(model)
+    m1, m2 = model.sphere_masses(swimmer)
     base = -0.5 * (m1 - m2) * swimmer.omega**2 * swimmer.f
-    if model == "oseen-dipole":
+    if model.dipole:
         return base + dipole_impetus_moment(swimmer)
     return base
 
@@ -250,16 +275,17 @@ def _interaction_mass(swimmer: Swimmer, root_sum):
     return -np.pi / 3 * swimmer.rho * np.sqrt(swimmer.a * swimmer.b) * root_sum
 
 
-def mean_mass(swimmer: Swimmer, model: str = "oseen-dipole"):
-    """Mean total mass ``M_0`` (Eq. 3.16): ``m1 + m2``, plus ``M_0int`` for ``oseen-dipole``."""
-    m1, m2 = models.sphere_masses(swimmer, model)
-    if model == "oseen-dipole":
+def mean_mass(swimmer: Swimmer, model="oseen-dipole"):
+    """Mean total mass ``M_0`` (Eq. 3.16): ``m1 + m2``, plus ``M_0int`` with the dipole."""
+    model = paper_model(model)
+    m1, m2 = model.sphere_masses(swimmer)
+    if model.dipole:
         return m1 + m2 + interaction_mass(swimmer)
     return m1 + m2
 
 
-def mass_sine_moment(swimmer: Swimmer, model: str = "oseen-dipole"):
-    """Sine moment ``M_1s`` of the total mass (Eq. 3.19); zero unless ``oseen-dipole``.
+def mass_sine_moment(swimmer: Swimmer, model="oseen-dipole"):
+    """Sine moment ``M_1s`` of the total mass (Eq. 3.19); zero without the dipole.
 
     ``M_1s = 2 pi/(3f) rho alpha beta sum_j (alpha^3 + (-1)^j beta^3)^2 w_j (d + w_j alpha
     beta) / W_j``.
@@ -271,8 +297,7 @@ def mass_sine_moment(swimmer: Swimmer, model: str = "oseen-dipole"):
     ``sum_j (alpha^3 + (-1)^j beta^3)^2 w_j h_j`` with ``h_j = x_j/W_j - 1 =
     f Q_j / W_j`` (see :func:`_dipole_sums`).
     """
-    check_model(model)
-    if model != "oseen-dipole":
+    if not paper_model(model).dipole:
         return np.zeros(swimmer.shape)
     return _mass_sine(swimmer, _dipole_sums(swimmer)[2])
 
@@ -284,8 +309,32 @@ def _mass_sine(swimmer: Swimmer, root_sum):
 
 
 # --------------------------------------------------------------------------- collections
-def closed_form_moments(swimmer: Swimmer, model: str = "oseen-dipole") -> Moments:
-    """All first-harmonic moments from the paper's closed forms (Eqs. 3.6-3.19).
+def closed_form_moments(swimmer: Swimmer, model="oseen-dipole") -> Moments:
+    """All first-harmonic moments from the model's closed forms (Eqs. 3.6-3.19).
+
+    Parameters
+    ----------
+    swimmer : Swimmer
+    model : str or Model
+        A model with closed-form moments (:meth:`Model.closed_form_moments`; the paper's
+        three models have them).
+
+    Raises
+    ------
+    UserError
+        (a ``ValueError``) naming the model if it has no closed forms; use
+        :func:`quadrature_moments`.
+    """
+    resolved = get_model(model)
+    moments = resolved.closed_form_moments(swimmer)
+    if moments is None:
+        raise UserError(f"model {resolved.name!r} has no closed-form moments; use "
+                        "moments='quadrature' (exact to rounding)")
+    return moments
+
+
+def oseen_closed_form_moments(swimmer: Swimmer, model: OseenModel) -> Moments:
+    """The paper's closed forms (Eqs. 3.6-3.19) for an :class:`OseenModel`.
 
     The same formulas as the single-moment functions above (:func:`mean_friction`,
     :func:`friction_sine_moment`, ...), fused so that the square roots are shared and the
@@ -293,16 +342,22 @@ def closed_form_moments(swimmer: Swimmer, model: str = "oseen-dipole") -> Moment
     single-moment functions to rounding (tested).  Evaluated in cache-sized blocks of
     :data:`BLOCK` points.
     """
-    check_model(model)
     shape = swimmer.shape
-    size = int(np.prod(shape))
-    fields = [getattr(swimmer, name).reshape(-1) for name in _MOMENT_FIELDS]
+    flat = swimmer.flat()
+    size = flat.a.size
+
+    def block(part):
+        m1, m2 = model.sphere_masses(part)
+        fields = [np.broadcast_to(getattr(part, name), part.a.shape)
+                  for name in _MOMENT_FIELDS]
+        return _fused_moments(*fields, m1=m1, m2=m2, dipole=model.dipole)
+
     if size <= BLOCK:
-        return Moments(*(v.reshape(shape) for v in _fused_moments(*fields, model=model)))
+        return Moments(*(v.reshape(shape) for v in block(flat)))
     out = [np.empty(size) for _ in range(6)]
     for start in range(0, size, BLOCK):
         part = slice(start, start + BLOCK)
-        for target, value in zip(out, _fused_moments(*(v[part] for v in fields), model=model)):
+        for target, value in zip(out, block(flat[part])):
             target[part] = value
     return Moments(*(v.reshape(shape) for v in out))
 
@@ -310,15 +365,16 @@ def closed_form_moments(swimmer: Swimmer, model: str = "oseen-dipole") -> Moment
 #: Points per block of :func:`closed_form_moments`: the block's temporaries stay in cache.
 BLOCK = 4096
 
-_MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "rho_a", "rho_b", "omega")
+_MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "omega")
 
 # Real and imaginary parts of the complex sixth roots w_1 = e^{i pi/3}, w_2 = e^{2i pi/3}.
 _W1 = (0.5, np.sqrt(3) / 2)
 _W2 = (-0.5, np.sqrt(3) / 2)
 
 
-def _fused_moments(a, b, d, f, eta, rho, rho_a, rho_b, omega, *, model):
-    """``Z0, Z1s, M0, M1s, I1c, I1s`` of flat parameter arrays (see :func:`closed_form_moments`).
+def _fused_moments(a, b, d, f, eta, rho, omega, *, m1, m2, dipole):
+    """``Z0, Z1s, M0, M1s, I1c, I1s`` of flat parameter arrays with sphere masses ``m1, m2``
+    (see :func:`oseen_closed_form_moments`).
 
     Notes
     -----
@@ -355,13 +411,9 @@ def _fused_moments(a, b, d, f, eta, rho, rho_a, rho_b, omega, *, model):
     Z1s = 36 * pi_eta * s * f * (c_plus * e_plus - c_minus * e_minus)
     I1c = 3 * pi_eta * omega * f * (a - b) * (1 - 3 * s * (e_plus - e_minus))
     a3, b3 = a * a * a, b * b * b
-    if model == "oseen":
-        m1, m2 = 4 * np.pi / 3 * a3 * rho_a, 4 * np.pi / 3 * b3 * rho_b
-    else:
-        m1, m2 = 2 * np.pi / 3 * a3 * (2 * rho_a + rho), 2 * np.pi / 3 * b3 * (2 * rho_b + rho)
     M0 = m1 + m2
     I1s = -0.5 * (m1 - m2) * omega * omega * f
-    if model != "oseen-dipole":
+    if not dipole:
         return Z0, Z1s, M0, np.zeros_like(M0), I1c, I1s
     a15, b15 = a * np.sqrt(a), b * np.sqrt(b)
     c_odd = (a15 - b15) ** 2
@@ -419,31 +471,33 @@ def fourier_coefficients(values, axis: int = -1):
     return np.fft.rfft(values, axis=axis) / values.shape[axis]
 
 
-def sample_coefficients(swimmer: Swimmer, model: str, samples: int):
+def sample_coefficients(swimmer: Swimmer, model, samples: int):
     """``Z(t)``, ``M(t)`` and ``I(t)`` of Eq. 2.5 on :func:`phase_grid` (trailing axis).
 
     The phase grid's sines and cosines are computed once and shared by all parameter points
-    and by the three functions.
+    and by the three functions (:meth:`Model.coefficients`).
     """
-    check_model(model)
-    tau = phase_grid(samples)
-    sin, cos = np.sin(tau), np.cos(tau)
-    expanded = swimmer.expand()
-    x = expanded.d + expanded.f * sin
-    friction = models.friction_coefficient(x, expanded)
-    mass = models.total_mass(x, expanded, model)
-    drive = models.impetus_of_phase(sin, cos, expanded, model)
-    friction, mass, drive = np.broadcast_arrays(friction, mass, drive)
-    return friction, mass, drive
+    return get_model(model).coefficients(phase_grid(samples), swimmer.expand())
 
 
-def quadrature_moments(swimmer: Swimmer, model: str = "oseen-dipole", samples: int = 256) -> Moments:
-    """All first-harmonic moments by quadrature of Eqs. 2.9, 2.10 and 2.11-2.13 over a period.
+def mean_of_impetus(model: Model, swimmer: Swimmer, drive) -> np.ndarray:
+    """The period mean of the impetus: the model's exact value
+    (:meth:`Model.mean_impetus`) where it has one, else the mean of the samples ``drive``
+    (trailing axis; the trapezoidal rule, exact to rounding)."""
+    exact = model.mean_impetus(swimmer)
+    return np.mean(drive, axis=-1) if exact is None else np.broadcast_to(exact, swimmer.shape)
 
-    Independent of the closed forms: it samples ``Z(t)``, ``M(t)`` and ``I(t)`` directly.
-    ``samples`` points of the trapezoidal rule converge exponentially; 256 reach rounding
-    even for touching spheres.
+
+def quadrature_moments(swimmer: Swimmer, model="oseen-dipole", samples: int = 256) -> Moments:
+    """All first-harmonic moments by quadrature of ``Z(t)``, ``M(t)``, ``I(t)`` over a period.
+
+    Independent of the closed forms: it samples the model's coefficient functions
+    (:meth:`Model.coefficients`; Eqs. 2.9, 2.10 and 2.11-2.13 in the paper's models)
+    directly.  ``samples`` points of the trapezoidal rule converge exponentially; 256
+    reach rounding even for touching spheres.  Works for every model, including a mean
+    impetus ``I0 != 0``.
     """
+    model = get_model(model)
     friction, mass, drive = sample_coefficients(swimmer, model, samples)
     cz, cm, ci = (fourier_coefficients(v) for v in (friction, mass, drive))
     return Moments(
@@ -453,6 +507,7 @@ def quadrature_moments(swimmer: Swimmer, model: str = "oseen-dipole", samples: i
         M1s=-2 * cm[..., 1].imag,
         I1c=2 * ci[..., 1].real,
         I1s=-2 * ci[..., 1].imag,
+        I0=mean_of_impetus(model, swimmer, drive),
     )
 
 

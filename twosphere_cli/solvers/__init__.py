@@ -1,59 +1,42 @@
-"""Three ways to solve Eq. 2.5, behind one interface (SPEC section 3).
+"""Three ways to solve Eq. 2.5, behind one interface.
 
-``solve(swimmer, model, method)`` maps a method name to its implementation, the way
-``scipy.integrate.solve_ivp`` maps method strings to solvers; every method returns a
-:class:`Solution`.
+``solve(swimmer, model, method, **options)`` takes a method name or a method object, the way
+:func:`scipy.integrate.solve_ivp` takes a method string or an ``OdeSolver`` class; every
+method returns a :class:`Solution` with a per-point :class:`Status`.
+
+=================== =================== ==========================================
+name                class               options (defaults)
+=================== =================== ==========================================
+``first-harmonic``  :class:`FirstHarmonic`  ``moments="auto"``, ``samples=256``
+``harmonics``       :class:`HarmonicBalance` ``harmonics=8``, ``rtol=1e-6``,
+                                        ``estimate_error=True``
+``exact``           :class:`ExactPeriodic`  ``rtol=1e-10``, ``max_samples=512``
+=================== =================== ==========================================
 """
 
 from __future__ import annotations
 
-from ..params import Swimmer, check_model
-from .first_harmonic import solve_first_harmonic
-from .harmonic_balance import solve_harmonics
-from .periodic import solve_exact
-from .result import ScalingForm, Solution
+from .base import METHODS, Method, register_method, resolve_method, solve
+from .first_harmonic import FirstHarmonic
+from .harmonic_balance import HarmonicBalance
+from .periodic import ExactPeriodic
+from .result import (UNTRUSTED, ScalingForm, Solution, Status, combine_notes, rounding_floor,
+                     status_notes)
 
-__all__ = ["METHODS", "solve", "check_method", "Solution", "ScalingForm"]
-
-#: Method name -> implementation; all take ``(swimmer, model, **options)``.
-METHODS = {
-    "first-harmonic": solve_first_harmonic,
-    "harmonics": solve_harmonics,
-    "exact": solve_exact,
-}
-
-
-def check_method(method: str) -> str:
-    """Return ``method`` if it names one of :data:`METHODS`, else raise ``ValueError``."""
-    if method not in METHODS:
-        raise ValueError(f"method = {method!r} is not known; allowed: {', '.join(METHODS)}")
-    return method
-
-
-def solve(swimmer: Swimmer, model: str = "oseen-dipole", method: str = "first-harmonic", *,
-          harmonics: int = 8, **options) -> Solution:
-    """Solve Eq. 2.5 for every parameter point of ``swimmer``.
-
-    Parameters
-    ----------
-    swimmer : Swimmer
-        Parameter arrays (any broadcast shape).
-    model : {"oseen", "oseen-star", "oseen-dipole"}
-    method : {"first-harmonic", "harmonics", "exact"}
-        ``first-harmonic``: the paper's ``V^(1)`` (Eq. 3.5); ``harmonics``: harmonic balance
-        of order ``harmonics``; ``exact``: the periodic solution (integrating factor).
-    harmonics : int
-        Order ``N`` for ``method="harmonics"`` (ignored otherwise).
-    **options
-        Passed to the method (e.g. ``moments="quadrature"`` for ``first-harmonic``,
-        ``samples``/``modes`` for ``exact``).
-
-    Returns
-    -------
-    Solution
-    """
-    check_model(model)
-    solver = METHODS[check_method(method)]
-    if method == "harmonics":
-        options["harmonics"] = harmonics
-    return solver(swimmer, model, **options)
+__all__ = [
+    "METHODS",
+    "Method",
+    "FirstHarmonic",
+    "HarmonicBalance",
+    "ExactPeriodic",
+    "register_method",
+    "resolve_method",
+    "solve",
+    "Solution",
+    "ScalingForm",
+    "Status",
+    "UNTRUSTED",
+    "status_notes",
+    "combine_notes",
+    "rounding_floor",
+]

@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
+import dataclasses
+from typing import ClassVar
+
 import numpy as np
 
+from ..errors import ParameterError
 from ..params import Swimmer
+from ..physics.models import Model
 from ..physics.moments import BLOCK, Moments, closed_form_moments, quadrature_moments
-from .result import ScalingForm, Solution, flat_view, scaling_form
+from .base import Method, register_method
+from .result import ScalingForm, Solution, Status, scaling_form
 
-__all__ = ["solve_first_harmonic", "first_harmonic_coefficients"]
+__all__ = ["FirstHarmonic", "first_harmonic_coefficients", "MOMENT_ROUTES"]
 
-MOMENT_NAMES = ("Z0", "Z1s", "M0", "M1s", "I1c", "I1s")
+MOMENT_NAMES = ("Z0", "Z1s", "M0", "M1s", "I1c", "I1s", "I0")
+#: How :class:`FirstHarmonic` obtains the moments.
+MOMENT_ROUTES = ("auto", "closed-form", "quadrature")
 
 
 def first_harmonic_coefficients(moments, omega):
@@ -19,94 +27,157 @@ def first_harmonic_coefficients(moments, omega):
     Parameters
     ----------
     moments : Moments
-        ``Z_0, Z_1s, M_0, M_1s, I_1c, I_1s`` (with ``Z_1c = M_1c = I_0 = 0``, Eq. 3.4).
+        ``Z_0, Z_1s, M_0, M_1s, I_1c, I_1s`` and the mean impetus ``I_0``
+        (with ``Z_1c = M_1c = 0``, Eq. 3.4; ``I_0 = 0`` in the paper's models).
     omega : array_like
         Angular frequency.
 
     Returns
     -------
     U0, U1c, U1s : numpy.ndarray
-        In the units of the moments' ``I/Z``.  ``U0`` is Eq. 3.5.
+        In the units of the moments' ``I/Z``.  ``U0`` is Eq. 3.5 (plus the ``I_0`` term).
 
     Notes
     -----
-    Eq. 3.3 as printed lacks a parenthesis in its third line; it reads
-    ``(Z_1s - omega M_1c) U_0 - omega M_0 U_1c + Z_0 U_1s = I_1s`` (SPEC section 5.7).  The
-    system is solved by Cramer's rule, so ``Z_1s = 0`` (zero amplitude) needs no special
-    case.
+    The numerators and the determinant are evaluated divided by
+    ``max(|Z_0|, |omega M_0|)^2`` (homogeneity), so that ``R`` up to ~1e300 neither
+    overflows nor underflows.  Eq. 3.3 as printed lacks a parenthesis in its third line; it reads
+    ``(Z_1s - omega M_1c) U_0 - omega M_0 U_1c + Z_0 U_1s = I_1s`` (docs/errata.md, entry
+    ``eq-3.3``).  The system is solved by Cramer's rule, so ``Z_1s = 0`` (zero amplitude)
+    needs no special case.  The first row keeps ``2 I_0`` (a model with a force of non-zero
+    mean), which adds ``2 I_0 (Z_0^2 + omega^2 M_0^2)`` to the numerator of ``U_0``.
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Eqs. 3.3-3.5.
     """
     Z0, Z1s, M0, M1s, I1c, I1s = (
         moments.Z0, moments.Z1s, moments.M0, moments.M1s, moments.I1c, moments.I1s,
     )
+    I0 = moments.I0
     wM0, wM1s = omega * M0, omega * M1s
-    determinant = 2 * Z0**3 - Z0 * Z1s**2 + 2 * wM0**2 * Z0 - wM0 * wM1s * Z1s
-    U0 = -Z1s * (Z0 * I1s + wM0 * I1c) / determinant
-    U1c = (2 * Z0 * (Z0 * I1c - wM0 * I1s) + Z1s * (wM1s * I1s - Z1s * I1c)) / determinant
-    U1s = 2 * Z0 * (Z0 * I1s + wM0 * I1c) / determinant
+    # Numerators and determinant are quadratic and cubic in (Z, omega M): both are divided
+    # by s^2, s = max(|Z_0|, |omega M_0|), with the ratios z = Z/s, m = omega M/s and
+    # i = I/s formed first, so that nothing overflows or underflows for R up to ~1e300.
+    s = np.maximum(np.abs(Z0), np.abs(wM0))
+    s = np.where(s > 0, s, 1.0)
+    z, zs, m, ms, i1c, i1s = (v / s for v in (Z0, Z1s, wM0, wM1s, I1c, I1s))
+    determinant = Z0 * (2 * z * z - zs * zs + 2 * m * m) - m * ms * Z1s
+    U0 = (-Z1s * (z * i1s + m * i1c) + 2 * I0 * (z * z + m * m)) / determinant
+    U1c = (2 * Z0 * (z * i1c - m * i1s) + Z1s * (ms * i1s - zs * i1c)
+           + 2 * I0 * (zs * m - z * ms)) / determinant
+    U1s = (2 * Z0 * (z * i1s + m * i1c) - 2 * I0 * (z * zs + m * ms)) / determinant
     return U0, U1c, U1s
 
 
-def solve_first_harmonic(swimmer: Swimmer, model: str, *, moments: str = "closed-form",
-                         samples: int = 256) -> Solution:
-    """Mean swimming velocity in first-harmonic approximation (Eqs. 3.5, 4.3).
+@register_method
+@dataclasses.dataclass(frozen=True)
+class FirstHarmonic(Method):
+    """The paper's first-harmonic approximation ``V^(1)`` (Eqs. 3.3-3.5, 4.3).
 
-    ``U``, ``Z``, ``M`` and ``I`` are truncated to harmonics 0 and 1 (SPEC section 3.1).
+    ``U``, ``Z``, ``M`` and ``I`` are truncated to harmonics 0 and 1.
 
     Parameters
     ----------
-    swimmer : Swimmer
-    model : str
-    moments : {"closed-form", "quadrature"}
-        The paper's closed forms (Eqs. 3.6-3.19, fast) or quadrature over a period.
+    moments : {"auto", "closed-form", "quadrature"}
+        Where the moments come from: the model's closed forms (Eqs. 3.6-3.19 for the paper's
+        models; fast), quadrature over a period (any model; exact to rounding), or ``auto``:
+        closed forms where the model has them, else quadrature.
     samples : int
-        Quadrature points when ``moments="quadrature"``.
+        Quadrature points (``moments="quadrature"`` or a model without closed forms),
+        ``>= 8``.
 
-    Returns
-    -------
-    Solution
-        With ``scaling`` (``A, B, C``, ``R_x``, ``V_x``, half width; Eqs. 4.5-4.7) and the
-        moments.
+    Notes
+    -----
+    The solution carries the scaling form ``V^(1) = A R/(B + C R^2)`` (``A, B, C``, ``R_x``,
+    ``V_x``, half width; Eqs. 4.5-4.7) for the paper's models, whose moments scale as
+    Eq. 4.1; a model whose coefficients depend on the frequency otherwise has none.
+    Statuses: ``NO_INERTIA`` where ``omega M_0`` is below rounding of ``Z_0``, ``NO_MAXIMUM``
+    where ``C <= 0``.  The error estimate is NaN: ``V^(1)`` is an approximation, not a
+    discretization of Eq. 2.5.
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Secs. III and IV.
     """
-    if moments == "closed-form":
-        moment_function = closed_form_moments
-    elif moments == "quadrature":
-        def moment_function(part, model):
-            return quadrature_moments(part, model, samples)
-    else:
-        raise ValueError(f"moments = {moments!r} is not known; allowed: closed-form, quadrature")
-    shape = swimmer.shape
-    flat = flat_view(swimmer)
-    size = flat.a.size
-    # Blocks of cache size: no full-size temporaries (each would be a fresh allocation,
-    # page-faulted anew), outputs written in place.
-    names = ("V", "c1", "A", "B", "C") + MOMENT_NAMES
-    out = {name: np.empty(size, dtype=complex if name == "c1" else float) for name in names}
-    block = BLOCK if moments == "closed-form" else max(1, BLOCK * 16 // max(samples, 16))
-    for start in range(0, size, block):
-        part = flat[start:start + block]
-        values = moment_function(part, model)
-        U0, U1c, U1s = first_harmonic_coefficients(values, part.omega)
-        scaling = scaling_form(values, part)
-        unit = part.a * part.omega
-        where = slice(start, start + block)
-        out["V"][where] = U0 / unit
-        c1 = out["c1"][where]
-        c1.real = U1c / 2 / unit
-        c1.imag = -U1s / 2 / unit
-        for name in ("A", "B", "C"):
-            out[name][where] = getattr(scaling, name)
-        for name in MOMENT_NAMES:
-            out[name][where] = getattr(values, name)
-    full = {name: value.reshape(shape) for name, value in out.items()}
-    coefficients = np.stack([full["V"] + 0j, full["c1"]], axis=-1)
-    return Solution(
-        V=full["V"],
-        model=model,
-        method="first-harmonic",
-        harmonics=1,
-        coefficients=coefficients,
-        error_estimate=np.full(shape, np.nan),
-        swimmer=swimmer,
-        scaling=ScalingForm(A=full["A"], B=full["B"], C=full["C"]),
-        moments=Moments(**{name: full[name] for name in MOMENT_NAMES}),
-    )
+
+    name: ClassVar[str] = "first-harmonic"
+    moments: str = "auto"
+    samples: int = 256
+
+    def __post_init__(self) -> None:
+        if self.moments not in MOMENT_ROUTES:
+            raise ParameterError(f"moments = {self.moments!r} is not known; allowed: "
+                                 f"{', '.join(MOMENT_ROUTES)}")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, (int, np.integer)) \
+                or self.samples < 8:
+            raise ParameterError(f"samples = {self.samples!r} is not allowed; it must be an "
+                                 "integer >= 8")
+
+    def route(self, model: Model) -> str:
+        """``closed-form`` or ``quadrature``: what this method uses for ``model``."""
+        if self.moments == "auto":
+            return "closed-form" if model.has_closed_form_moments else "quadrature"
+        return self.moments
+
+    def solve(self, swimmer: Swimmer, model: Model) -> Solution:
+        route = self.route(model)
+        if route == "closed-form":
+            def moment_function(part):
+                return closed_form_moments(part, model)
+        else:
+            def moment_function(part):
+                return quadrature_moments(part, model, self.samples)
+        shape = swimmer.shape
+        flat = swimmer.flat()
+        size = flat.a.size
+        scaled = model.paper_model
+        # Blocks of cache size: no full-size temporaries (each would be a fresh allocation,
+        # page-faulted anew), outputs written in place.
+        names = ("V", "c1", "A", "B", "C") + MOMENT_NAMES
+        out = {name: np.empty(size, dtype=complex if name == "c1" else float) for name in names}
+        block = BLOCK if route == "closed-form" else max(1, BLOCK * 16 // max(self.samples, 16))
+        for start in range(0, size, block):
+            part = flat[start:start + block]
+            values = moment_function(part)
+            U0, U1c, U1s = first_harmonic_coefficients(values, part.omega)
+            unit = part.a * part.omega
+            where = slice(start, start + block)
+            out["V"][where] = U0 / unit
+            c1 = out["c1"][where]
+            c1.real = U1c / 2 / unit
+            c1.imag = -U1s / 2 / unit
+            if scaled:
+                scaling = scaling_form(values, part)
+                for name in ("A", "B", "C"):
+                    out[name][where] = getattr(scaling, name)
+            for name in MOMENT_NAMES:
+                out[name][where] = np.broadcast_to(getattr(values, name), part.a.shape)
+        full = {name: value.reshape(shape) for name, value in out.items()}
+        coefficients = np.stack([full["V"] + 0j, full["c1"]], axis=-1)
+        moments = Moments(**{name: full[name] for name in MOMENT_NAMES})
+        status = np.zeros(shape, dtype=np.int64)
+        massless = np.abs(swimmer.omega * moments.M0) <= np.finfo(float).eps * np.abs(moments.Z0)
+        status[massless] |= int(Status.NO_INERTIA)
+        scaling = ScalingForm(A=full["A"], B=full["B"], C=full["C"]) if scaled else None
+        if scaling is not None:  # A and C are NaN at R = 0 (no fluid inertia either)
+            no_maximum = (scaling.C <= 0) | (swimmer.R == 0)
+            status[no_maximum] |= int(Status.NO_MAXIMUM)
+            finite = np.isfinite(scaling.A) & np.isfinite(scaling.B) & np.isfinite(scaling.C)
+            status[~finite & ~no_maximum] |= int(Status.NON_FINITE_OUTPUT)
+        return Solution(
+            V=full["V"],
+            model=model,
+            method=self.name,
+            harmonics=1,
+            coefficients=coefficients,
+            error_estimate=np.full(shape, np.nan),
+            status=status,
+            swimmer=swimmer,
+            options={**self.options(), "moments": route},
+            scaling=scaling,
+            moments=moments,
+        )
+

@@ -3,10 +3,10 @@
 With ``P = M U`` and phase ``tau = omega t``, Eq. 2.5 reads ``P' + g P = F`` with
 ``g = Z/(omega M) > 0`` and ``F = I/omega``.  Its periodic solution is
 
-    P(tau) = exp(-phi(tau)) int_{-inf}^{tau} exp(phi(s)) F(s) ds,     phi' = g
+    P(tau) = exp(-phi(tau)) int_{-inf}^{tau} exp(phi(s)) F(s) ds,     phi' = g.
 
-(SPEC section 3.3).  Written with ``exp(phi)`` directly this overflows or loses all digits
-when ``g`` is large (small ``R``: ``phi`` varies by ``~1/R`` over a period).  The time change
+Written with ``exp(phi)`` directly this overflows or loses all digits when ``g`` is large
+(small ``R``: ``phi`` varies by ``~1/R`` over a period).  The time change
 
     theta(tau) = phi(tau) / g_0 = tau + phi~(tau) / g_0,    g_0 = mean(g),
 
@@ -18,37 +18,69 @@ turns the equation into one with the constant rate ``g_0``:
 
 an integral of an analytic periodic function, exact to rounding by the trapezoidal rule.
 No exponential of ``phi`` is ever formed, so the method is stable for every ``R``.
-``J_0 = mean(F) = 0`` exactly, because ``I = d(G_m + G_f)/dt`` (Eqs. 2.11, 2.14).
+``J_0 = mean(F)`` is the model's mean impetus (zero in the paper's models, where
+``I = d(G_m + G_f)/dt``, Eqs. 2.11, 2.14); ``P_0 = J_0 / g_0`` carries a force of non-zero
+mean.
+
+The resolution is chosen per point from ``rtol`` (:class:`ExactPeriodic`): ``n`` phase
+samples and ``K = n/2 - 1`` modes, ``n = 32, 64, 128, ...``, doubled until the truncation
+estimate ``|V(K) - V(K/2)|`` is below ``rtol |V|``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+from typing import ClassVar
+
 import numpy as np
 
+from ..errors import ParameterError
 from ..params import Swimmer
-from ..physics.moments import fourier_coefficients, sample_coefficients
-from .result import Solution
+from ..physics.models import Model
+from ..physics.moments import fourier_coefficients, phase_grid
+from .base import Method, register_method
+from .harmonic_balance import _check_rtol
+from .result import Solution, Status, rounding_floor
 
-__all__ = ["solve_exact", "periodic_velocity"]
+__all__ = ["ExactPeriodic", "periodic_velocity", "COARSEST_SAMPLES"]
+
+#: Phase samples of the first level; each further level doubles them.
+COARSEST_SAMPLES = 32
+#: Points per chunk: bounds the ``points x samples x modes`` work of one level.
+CHUNK = 256
+#: Parameter points per block of the powers ``e^{ik theta_j}`` (kept in cache).
+POWER_BLOCK = 16
+_POWER_STEP = 8
 
 
-def periodic_velocity(friction, mass, drive, omega, modes: int):
-    """Samples of the periodic ``U(tau)`` on the phase grid, and a truncation estimate.
+def modes_for(samples: int) -> int:
+    """``theta``-harmonics ``K = n/2 - 1`` kept at ``n`` samples (below the Nyquist mode)."""
+    return samples // 2 - 1
+
+
+def periodic_velocity(friction, mass, drive, omega, modes: int, mean_drive=None):
+    """Samples of the periodic ``U(tau)`` on the phase grid.
 
     Parameters
     ----------
     friction, mass, drive : numpy.ndarray
-        ``Z``, ``M``, ``I`` on the uniform phase grid (trailing axis, ``n`` samples).
+        ``Z``, ``M``, ``I`` on the uniform phase grid (trailing axis, ``n`` samples),
+        leading axis the points.
     omega : numpy.ndarray
+        One per point.
     modes : int
         Number ``K`` of ``theta``-harmonics kept in ``P``; ``K < n/2``.
+    mean_drive : numpy.ndarray, optional
+        The exact mean of ``I`` per point (else the samples' mean is used).
 
     Returns
     -------
     U : numpy.ndarray
         ``U = P/M`` on the grid.
-    U_coarse : numpy.ndarray
-        The same with ``K/2`` harmonics (for the error estimate).
+    V_half : numpy.ndarray
+        The mean of ``U`` with only ``K/2`` modes (for the truncation estimate).
+    massless : numpy.ndarray of bool
+        Points without inertia (``omega M <= eps Z`` everywhere), solved as ``U = I/Z``.
     """
     samples = friction.shape[-1]
     w = np.asarray(omega)[..., None]
@@ -64,23 +96,23 @@ def periodic_velocity(friction, mass, drive, omega, modes: int):
     # phi~ = antiderivative of g - g0 (zero mean); theta = tau + phi~/g0.
     phi_coefficients = np.where(k > 0, rate_coefficients / np.where(k > 0, 1j * k, 1), 0)
     phi_tilde = np.fft.irfft(phi_coefficients * samples, n=samples, axis=-1)
-    tau = 2 * np.pi * np.arange(samples) / samples
-    theta = tau + phi_tilde / g0
+    theta = phase_grid(samples) + phi_tilde / g0
     base = np.exp(1j * theta)
-    # P_k = J_k / (g0 + ik) with J_k = mean_j F_j e^{-ik theta_j}, k = 1..K; J_0 = 0 exactly
-    # (the impetus is a total derivative).
+    # P_k = J_k / (g0 + ik) with J_k = mean_j F_j e^{-ik theta_j}, k = 1..K; P_0 = J_0 / g0.
     weights = 1 / (samples * (g0 + 1j * np.arange(1, modes + 1)))
-    lead = base.shape[:-1]
-    base, weights = base.reshape(-1, samples), weights.reshape(-1, modes)
-    complex_force = force.reshape(-1, samples).astype(complex)
+    mean_force = (np.mean(force, axis=-1, keepdims=True) if mean_drive is None
+                  else np.asarray(mean_drive)[..., None] / w)
+    points = base.shape[0]
+    complex_force = force.astype(complex)
     P = np.empty(base.shape)
-    P_coarse = np.empty(base.shape)
+    P_half = np.empty(base.shape)
     half = modes // 2
     # Blocks of a few points keep the powers e^{ik theta_j} (block x K x n) in cache; the two
     # transforms are batched matrix products (BLAS).
-    work = np.empty((min(POWER_BLOCK, base.shape[0]), _padded(modes), samples), dtype=complex)
-    for start in range(0, base.shape[0], POWER_BLOCK):
-        part = slice(start, start + POWER_BLOCK)
+    block = max(POWER_BLOCK, POWER_BLOCK * 128 // samples)
+    work = np.empty((min(block, points), _padded(modes), samples), dtype=complex)
+    for start in range(0, points, block):
+        part = slice(start, start + block)
         z = base[part]
         powers = _powers(z, modes, work[: z.shape[0]])  # (points, K, n): e^{ik theta_j}
         # F is real, so conj(sum_j F_j e^{ik theta_j}) = sum_j F_j e^{-ik theta_j}.
@@ -88,19 +120,13 @@ def periodic_velocity(friction, mass, drive, omega, modes: int):
         Pk = (J * weights[part])[:, None, :]
         low = np.matmul(Pk[..., :half], powers[:, :half]).real[:, 0]
         high = np.matmul(Pk[..., half:], powers[:, half:]).real[:, 0]
-        P_coarse[part] = 2 * low
+        P_half[part] = 2 * low
         P[part] = 2 * (low + high)
-    P, P_coarse = P.reshape(lead + (samples,)), P_coarse.reshape(lead + (samples,))
+    steady = mean_force / g0
     static = force * w / np.where(massless, friction, 1.0)  # U = I/Z without inertia
-    U = np.where(massless, static, P / mass_safe)
-    U_coarse = np.where(massless, static, P_coarse / mass_safe)
-    return U, U_coarse
-
-
-#: Parameter points per block of :func:`periodic_velocity`'s powers (kept in cache).
-POWER_BLOCK = 16
-
-_POWER_STEP = 8
+    U = np.where(massless, static, (P + steady) / mass_safe)
+    V_half = np.where(massless[..., 0], static.mean(-1), ((P_half + steady) / mass_safe).mean(-1))
+    return U, V_half, massless[..., 0]
 
 
 def _padded(count: int) -> int:
@@ -126,51 +152,147 @@ def _powers(base, count: int, out):
     return out[:, :count, :]
 
 
-#: Parameter points per chunk: bounds the ``points x samples x modes`` work array.
-CHUNK = 256
-
-
-def solve_exact(swimmer: Swimmer, model: str, *, samples: int = 128, modes: int = 48) -> Solution:
-    """Mean swimming velocity of the exact periodic solution of Eq. 2.5.
+@register_method
+@dataclasses.dataclass(frozen=True)
+class ExactPeriodic(Method):
+    """The exact periodic solution of Eq. 2.5 (the paper's "exact" value), to ``rtol``.
 
     Parameters
     ----------
-    swimmer : Swimmer
-    model : str
-    samples : int
-        Phase-grid points ``n`` for ``Z, M, I``.
-    modes : int
-        ``theta``-harmonics ``K`` of ``P`` (``K < n/2``).
+    rtol : float
+        Relative accuracy asked of ``V``.  Each point starts with ``n = 32`` phase samples
+        and ``K = n/2 - 1`` modes; where the truncation estimate ``|V(K) - V(K/2)|`` exceeds
+        ``rtol |V|`` (and the rounding floor) ``n`` and ``K`` are doubled (or quadrupled
+        where doubling is predicted to fall short), up to ``max_samples``.  Easy points stop
+        early.
+    max_samples : int
+        Largest number of phase samples (a power of two from 64 to 4096); a point not
+        converged there is flagged ``NOT_CONVERGED``.
 
-    Returns
-    -------
-    Solution
-        ``coefficients`` are the ``tau``-harmonics of ``U`` from its samples;
-        ``error_estimate`` is ``|V(K) - V(K/2)|``, a bound on the truncation error.
+    Notes
+    -----
+    ``error_estimate`` is ``|V(K) - V(K/2)|`` at the finest level used (the contribution of
+    the upper half of the modes: for exponential convergence a bound on the error of
+    ``V(K/2)``, so conservative for ``V(K)``; aliasing at too few samples pollutes the high
+    modes more than the low ones, so it shows there too), never below the rounding floor
+    ``8 eps max|U|`` of a mean computed from an oscillation of that amplitude.  Against a
+    1024-sample reference on random swimmers the true error stayed below 1/500 of the
+    estimate (tests/test_solvers.py checks the bound).  ``|V|`` below the floor is flagged
+    ``ROUNDING_FLOOR`` (at ``R -> 0`` the mean is a tiny residue of the oscillation).
+    ``coefficients`` are the ``tau``-harmonics of ``U`` from its samples, zero-padded to the
+    finest level used.  The result of a point does not depend on the other points solved
+    with it.
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Sec. VII ("exact" curves, Ref. 2 there).
     """
-    if not 2 <= modes < samples // 2:
-        raise ValueError(f"modes = {modes} is not allowed; need 2 <= modes < samples/2 = {samples // 2}")
-    flat = swimmer.ravel()
-    U = np.empty(flat.shape + (samples,))
-    U_coarse = np.empty_like(U)
-    for start in range(0, flat.a.size, CHUNK):
-        part = flat[start:start + CHUNK]
-        friction, mass, drive = sample_coefficients(part, model, samples)
-        U[start:start + CHUNK], U_coarse[start:start + CHUNK] = periodic_velocity(
-            friction, mass, drive, part.omega, modes
+
+    name: ClassVar[str] = "exact"
+    rtol: float = 1e-10
+    max_samples: int = 512
+
+    def __post_init__(self) -> None:
+        _check_rtol(self.rtol)
+        n = self.max_samples
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < COARSEST_SAMPLES \
+                or n & (n - 1) or n > 4096:
+            raise ParameterError(f"max_samples = {n!r} is not allowed; it must be a power of "
+                                 f"two from {COARSEST_SAMPLES} to 4096")
+
+    def solve(self, swimmer: Swimmer, model: Model) -> Solution:
+        flat = swimmer.flat()
+        size = flat.a.size
+        results = [self._solve_chunk(flat[start:start + CHUNK], model)
+                   for start in range(0, size, CHUNK)]
+        width = max((r[0].shape[-1] for r in results), default=COARSEST_SAMPLES // 2 + 1)
+        coefficients = np.zeros((size, width), dtype=complex)
+        V, error, status = (np.empty(size), np.empty(size), np.empty(size, dtype=np.int64))
+        for start, (c, v, e, s) in zip(range(0, size, CHUNK), results):
+            where = slice(start, start + v.size)
+            coefficients[where, :c.shape[-1]] = c
+            V[where], error[where], status[where] = v, e, s
+        shape = swimmer.shape
+        unit = (swimmer.a * swimmer.omega).reshape(-1)
+        return Solution(
+            V=(V / unit).reshape(shape),
+            model=model,
+            method=self.name,
+            harmonics=None,
+            coefficients=(coefficients / unit[:, None]).reshape(shape + (width,)),
+            error_estimate=(error / unit).reshape(shape),
+            status=status.reshape(shape),
+            swimmer=swimmer,
+            options=self.options(),
         )
-    U = U.reshape(swimmer.shape + (samples,))
-    U_coarse = U_coarse.reshape(U.shape)
-    unit = swimmer.a * swimmer.omega
-    coefficients = fourier_coefficients(U) / unit[..., None]
-    V = np.mean(U, axis=-1) / unit
-    error = np.abs(np.mean(U_coarse, axis=-1) / unit - V)
-    return Solution(
-        V=V,
-        model=model,
-        method="exact",
-        harmonics=None,
-        coefficients=coefficients,
-        error_estimate=error,
-        swimmer=swimmer,
-    )
+
+    def _solve_chunk(self, part: Swimmer, model: Model):
+        """Coefficients, ``V``, error and status (dimensional) of up to :data:`CHUNK` points.
+
+        Points not converged at ``n`` samples go to ``2n``, or straight to ``4n`` where even
+        ``2n`` is predicted to fall short: under exponential convergence the estimate at
+        ``2n`` is about ``|U| (e_n/|U|)^2`` (twice the modes), ``e_n`` the one at ``n``.
+        """
+        count = part.a.size
+        exact_mean = model.mean_impetus(part)
+        mean_drive = None if exact_mean is None else np.broadcast_to(exact_mean, (count,))
+        V, change, floor = np.empty(count), np.empty(count), np.empty(count)
+        massless = np.zeros(count, dtype=bool)
+        level = np.full(count, COARSEST_SAMPLES)
+        spectra = []  # (samples, rows, U samples)
+        start = tuple(np.ascontiguousarray(c) for c in np.broadcast_arrays(
+            *model.coefficients(phase_grid(COARSEST_SAMPLES), part.expand())))
+        pending = [(COARSEST_SAMPLES, 1, np.arange(count), start)]
+        while pending:
+            later = []
+            for samples, factor, rows, grids in pending:
+                sub = part[rows]
+                if factor > 1:  # refine: the previous level's samples are every factor-th one
+                    fresh = np.arange(samples) % factor != 0
+                    new = model.coefficients(phase_grid(samples)[fresh], sub.expand())
+                    refined = []
+                    for old, extra in zip(grids, np.broadcast_arrays(*new)):
+                        grid = np.empty((rows.size, samples))
+                        grid[:, ::factor] = old
+                        grid[:, fresh] = extra
+                        refined.append(grid)
+                    grids = tuple(refined)
+                U, V_half, massless[rows] = periodic_velocity(
+                    *grids, sub.omega, modes_for(samples),
+                    None if mean_drive is None else mean_drive[rows])
+                V[rows] = U.mean(-1)
+                change[rows] = np.abs(V[rows] - V_half)
+                amplitude = np.max(np.abs(U), axis=-1)
+                floor[rows] = rounding_floor(amplitude)
+                level[rows] = samples
+                spectra.append((samples, rows, U))
+                open_ = ~_converged(V[rows], change[rows], floor[rows], self.rtol)
+                if samples >= self.max_samples or not open_.any():
+                    continue
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    predicted = amplitude * (change[rows] / amplitude) ** 2
+                short = predicted > np.maximum(self.rtol * np.abs(V[rows]), floor[rows])
+                for jump in (False, True):
+                    chosen = open_ & (short == jump)
+                    target = min(samples * (4 if jump else 2), self.max_samples)
+                    if chosen.any():
+                        later.append((target, target // samples, rows[chosen],
+                                      tuple(g[chosen] for g in grids)))
+            pending = later
+        finest = max(n for n, _, _ in spectra)
+        coefficients = np.zeros((count, finest // 2 + 1), dtype=complex)
+        for n, rows, values in spectra:
+            chosen = level[rows] == n
+            coefficients[rows[chosen], :n // 2 + 1] = fourier_coefficients(values[chosen])
+        error = np.maximum(change, floor)
+        status = np.zeros(count, dtype=np.int64)
+        status[~_converged(V, change, floor, self.rtol)] |= int(Status.NOT_CONVERGED)
+        status[np.abs(V) < floor] |= int(Status.ROUNDING_FLOOR)
+        status[massless] |= int(Status.NO_INERTIA)
+        return coefficients, V, error, status
+
+
+def _converged(V, change, floor, rtol):
+    """Two levels agree to ``rtol |V|`` or to rounding; a non-finite value cannot improve."""
+    return (change <= rtol * np.abs(V)) | (change <= floor) | ~np.isfinite(V)

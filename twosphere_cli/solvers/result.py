@@ -1,22 +1,127 @@
-"""The one result type every solution method returns."""
+"""The one result type every solution method returns, and the status of each point."""
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional
+import enum
+from typing import Any, Optional
 
 import numpy as np
 
-from ..params import _FIELDS, Swimmer, _unchecked
+from ..params import Swimmer
+from ..physics.models import Model
 from ..physics.moments import Moments
 
-__all__ = ["ScalingForm", "Solution", "scaling_form", "flat_view"]
+__all__ = [
+    "Status",
+    "UNTRUSTED",
+    "status_notes",
+    "combine_notes",
+    "ScalingForm",
+    "Solution",
+    "scaling_form",
+    "rounding_floor",
+    "ROUNDING_FACTOR",
+]
+
+#: Rounding floor of a mean computed from an oscillation of amplitude ``|U|``:
+#: ``ROUNDING_FACTOR * eps_machine * |U|`` (:func:`rounding_floor`).  Measured against
+#: high-resolution references, the rounding error of the exact mean stays below about
+#: ``eps_machine |U|``; the factor leaves a margin.
+ROUNDING_FACTOR = 8.0
 
 
-def flat_view(swimmer: Swimmer) -> Swimmer:
-    """``swimmer`` with 1-D fields, as views where possible (unlike :meth:`Swimmer.ravel`,
-    broadcast fields of a 1-D swimmer are not copied)."""
-    return _unchecked(swimmer, {name: getattr(swimmer, name).reshape(-1) for name in _FIELDS})
+class Status(enum.IntFlag):
+    """What the solver or optimizer that produced a value knows about it (one per point).
+
+    Flags combine (``Status.NOT_CONVERGED | Status.ROUNDING_FLOOR``); ``Status.OK`` is 0.
+    :data:`UNTRUSTED` flags mark values not to be trusted; the others are information.
+    :func:`status_notes` turns a status array into the text of a table's ``note``.
+    """
+
+    OK = 0
+    #: The error estimate exceeds the method's tolerance.
+    NOT_CONVERGED = 1
+    #: ``|V|`` is below the rounding floor of the oscillation (``~ eps |U|``): its sign and
+    #: digits are rounding noise.
+    ROUNDING_FLOOR = 2
+    #: No inertia: ``omega M`` is below rounding of ``Z``, solved as ``U = I/Z``.
+    NO_INERTIA = 4
+    #: A dimensionless group of the input is not finite (overflow in its ratios).
+    NON_FINITE_INPUT = 8
+    #: The result is not finite: double precision overflowed.
+    NON_FINITE_OUTPUT = 16
+    #: First harmonic: ``C <= 0`` in ``V^(1) = A R/(B + C R^2)``, no maximum over ``R``.
+    NO_MAXIMUM = 32
+    #: An optimizer's extremum lies on the edge of its search range.
+    AT_EDGE = 64
+    #: ``V`` vanishes identically over the search (``eps = 0``, symmetric swimmer, ...):
+    #: there is no interior extremum.
+    NO_EXTREMUM = 128
+
+
+#: The flags of values that are not to be trusted (``converged`` is False).
+UNTRUSTED = (Status.NOT_CONVERGED | Status.ROUNDING_FLOOR | Status.NON_FINITE_INPUT
+             | Status.NON_FINITE_OUTPUT | Status.AT_EDGE)
+
+_NOTES = {
+    Status.NOT_CONVERGED: "not converged: error estimate {error} above the method's tolerance",
+    Status.ROUNDING_FLOOR: "|V| below the rounding floor of the oscillation (~ 1e-16 |U|): "
+                           "sign and digits are rounding noise",
+    Status.NO_INERTIA: "no inertia (omega M below rounding of Z): quasi-static, U = I/Z",
+    Status.NON_FINITE_INPUT: "a dimensionless group of the input is not finite (overflow)",
+    Status.NON_FINITE_OUTPUT: "not finite: double precision overflowed for these parameters",
+    Status.NO_MAXIMUM: "no maximum over R (C <= 0: no inertia)",
+    Status.AT_EDGE: "extremum at the edge of the search range",
+    Status.NO_EXTREMUM: "no interior extremum: V = 0 identically",
+}
+
+
+def status_notes(status, error_estimate=None) -> np.ndarray:
+    """The human text of each point's status: the flags' notes joined by ``"; "``.
+
+    Parameters
+    ----------
+    status : array_like of int
+        :class:`Status` values.
+    error_estimate : array_like, optional
+        Quoted in the ``NOT_CONVERGED`` note.
+
+    Returns
+    -------
+    numpy.ndarray of str (object dtype)
+        ``""`` where the status is ``OK``.
+    """
+    status = np.asarray(status, dtype=np.int64)
+    flat = status.ravel()
+    errors = (np.broadcast_to(np.asarray(error_estimate, dtype=float), status.shape).ravel()
+              if error_estimate is not None else None)
+    out = np.full(flat.shape, "", dtype=object)
+    for value in np.unique(flat[flat != 0]):
+        rows = np.flatnonzero(flat == value)
+        texts = [text for flag, text in _NOTES.items() if flag & int(value)]
+        joined = "; ".join(texts)
+        if "{error}" not in joined:
+            out[rows] = joined
+            continue
+        for i in rows:
+            out[i] = joined.format(error=f"{errors[i]:.2g}" if errors is not None else "large")
+    return out.reshape(status.shape)
+
+
+def combine_notes(*columns) -> np.ndarray:
+    """Elementwise ``"; "``-join of note arrays, skipping empty strings."""
+    columns = np.broadcast_arrays(*(np.asarray(c, dtype=object) for c in columns))
+    out = np.full(columns[0].shape, "", dtype=object)
+    for index in np.ndindex(out.shape):
+        out[index] = "; ".join(str(c[index]) for c in columns if c[index])
+    return out
+
+
+def rounding_floor(amplitude) -> np.ndarray:
+    """``ROUNDING_FACTOR * eps_machine * amplitude``: the smallest mean that an oscillation
+    of this amplitude resolves."""
+    return ROUNDING_FACTOR * np.finfo(float).eps * np.asarray(amplitude, dtype=float)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -24,8 +129,15 @@ class ScalingForm:
     """The first-harmonic scaling form ``V^(1) = A R / (B + C R^2)`` (Eqs. 4.5-4.8).
 
     ``A, B, C`` do not depend on ``R``; ``R_x = sqrt(B/C)`` and ``V_x = A R_x / (2B)``
-    (Eq. 4.6) locate the maximum over ``R``, and ``half_width = 2 sqrt(3) R_x`` is the full
-    width of ``V^(1)(R)`` at half maximum (Eq. 4.7).
+    (Eq. 4.6) locate the extremum over ``R`` (a maximum of ``|V|``; ``V_x < 0`` for a
+    swimmer that swims backward), and ``half_width = 2 sqrt(3) R_x`` is the full width of
+    ``V^(1)(R)`` at half maximum (Eq. 4.7).  Where ``C <= 0`` (no inertia) there is no
+    maximum and ``R_x``, ``V_x``, ``half_width`` are NaN.
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Eqs. 4.5-4.8.
     """
 
     A: np.ndarray
@@ -35,7 +147,8 @@ class ScalingForm:
     @property
     def R_x(self) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.sqrt(self.B / self.C)
+            return np.where(self.C > 0, np.sqrt(self.B / np.where(self.C > 0, self.C, 1.0)),
+                            np.nan)
 
     @property
     def V_x(self) -> np.ndarray:
@@ -58,18 +171,21 @@ def scaling_form(moments: Moments, swimmer: Swimmer) -> ScalingForm:
     The denominator of Eq. 3.5 divided by ``(eta a)^3`` is ``B + C R^2`` with
     ``B = z0 (2 z0^2 - z1s^2)`` (friction only) and ``C R^2`` the mass part; the numerator
     divided by ``(eta a)^3 a omega`` is ``A R``.  ``A`` and ``C`` are undefined (NaN) where
-    ``R = 0`` (a fluid of zero density).
+    ``R = 0`` (a fluid of zero density).  Valid for models whose moments scale as Eq. 4.1
+    (``Z ~ eta a``, ``M ~ rho a^3``, no mean impetus): the paper's models.
     """
     Z0, Z1s, M0, M1s = moments.Z0, moments.Z1s, moments.M0, moments.M1s
     omega, a, eta = swimmer.omega, swimmer.a, swimmer.eta
     friction_unit = (eta * a) ** 3
     R = swimmer.R
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         R_safe = np.where(R > 0, R, np.nan)
+        # M and I_1s grow like R: divide them by R first (no overflow at R ~ 1e300)
+        m0, m1s = M0 / R_safe, M1s / R_safe
         B = Z0 * (2 * Z0**2 - Z1s**2) / friction_unit
-        C = omega**2 * M0 * (2 * M0 * Z0 - M1s * Z1s) / (friction_unit * R_safe**2)
-        A = -Z1s * (Z0 * moments.I1s + omega * M0 * moments.I1c) / (
-            friction_unit * a * omega * R_safe
+        C = omega**2 * m0 * (2 * m0 * Z0 - m1s * Z1s) / friction_unit
+        A = -Z1s * (Z0 * (moments.I1s / R_safe) + omega * m0 * moments.I1c) / (
+            friction_unit * a * omega
         )
     return ScalingForm(A=A, B=B, C=C)
 
@@ -82,8 +198,10 @@ class Solution:
     ----------
     V : numpy.ndarray
         Velocity function ``mean(U_sw) / (a omega)`` (Eq. 1.2).
-    model, method : str
-        The model (SPEC section 1) and the method (SPEC section 3) that produced it.
+    model : Model
+        The model that produced it (:data:`~twosphere_cli.physics.models.MODELS`).
+    method : str
+        The method's name (``first-harmonic``, ``harmonics``, ``exact``).
     harmonics : int or None
         The order ``N`` of the ``harmonics`` method (1 for ``first-harmonic``, ``None`` for
         ``exact``).
@@ -93,24 +211,41 @@ class Solution:
         ``U_sw(t) / (a omega) = u_0 + 2 Re sum_{k>=1} u_k exp(i k omega t)``.
     error_estimate : numpy.ndarray
         Estimated absolute error of ``V`` as a solution of Eq. 2.5 (the change on lowering
-        the resolution; NaN for ``first-harmonic``, which is an approximation, not a
-        discretization).
+        the resolution, never below the rounding floor; NaN for ``first-harmonic``, which
+        is an approximation, not a discretization).
+    status : numpy.ndarray of int
+        :class:`Status` flags per point, set by the method (see :attr:`notes`).
+    swimmer : Swimmer
+    options : dict
+        The method's options as used (e.g. ``{"harmonics": 8, "rtol": 1e-6}``).
     scaling : ScalingForm or None
-        ``A, B, C`` and ``R_x, V_x``, half width, for ``first-harmonic``.
+        ``A, B, C`` and ``R_x, V_x``, half width, for ``first-harmonic`` of a paper model.
     moments : Moments or None
         The first-harmonic moments used by ``first-harmonic``.
-    swimmer : Swimmer
     """
 
     V: np.ndarray
-    model: str
+    model: Model
     method: str
     harmonics: Optional[int]
     coefficients: np.ndarray
     error_estimate: np.ndarray
+    status: np.ndarray
     swimmer: Swimmer
+    options: dict = dataclasses.field(default_factory=dict)
     scaling: Optional[ScalingForm] = None
     moments: Optional[Moments] = None
+
+    @property
+    def converged(self) -> np.ndarray:
+        """True where no :data:`UNTRUSTED` flag is set: the value can be trusted to its
+        error estimate."""
+        return (np.asarray(self.status) & int(UNTRUSTED)) == 0
+
+    @property
+    def notes(self) -> np.ndarray:
+        """:func:`status_notes` of :attr:`status` (``""`` where fine)."""
+        return status_notes(self.status, self.error_estimate)
 
     @property
     def U0(self) -> np.ndarray:
@@ -143,3 +278,10 @@ class Solution:
         weights = np.where(k == 0, 1.0, 2.0)
         series = np.sum(weights * coefficients * phase, axis=-1).real
         return series * swimmer.a * swimmer.omega
+
+    def summary(self) -> dict[str, Any]:
+        """Counts of points by status, for messages."""
+        status = np.asarray(self.status).ravel()
+        return {"points": status.size, "untrusted": int(np.sum(~self.converged)),
+                "flags": {flag.name: int(np.sum(status & int(flag) != 0))
+                          for flag in Status if flag and np.any(status & int(flag))}}

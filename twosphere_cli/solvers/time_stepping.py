@@ -19,22 +19,21 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..params import Swimmer, check_model
-from ..physics import models
+from ..params import Swimmer
+from ..physics.models import Model, get_model
 
 __all__ = ["time_stepping_velocity"]
 
 
-def _right_hand_side(swimmer: Swimmer, model: str):
+def _right_hand_side(swimmer: Swimmer, model: Model):
     omega = float(swimmer.omega)
 
     def rhs(tau, state):
         # state = (P, C, P_h, C_h): forced and homogeneous P = M U and centre position C.
-        t = tau / omega
-        x = models.distance(t, swimmer)
-        friction = float(models.friction_coefficient(x, swimmer))
-        mass = float(models.total_mass(x, swimmer, model))
-        drive = float(models.impetus(t, swimmer, model))
+        x = swimmer.d + swimmer.f * np.sin(tau)
+        friction = float(model.friction(x, swimmer))
+        mass = float(model.mass(x, swimmer))
+        drive = float(model.impetus(tau, swimmer))
         rate = friction / (omega * mass)
         P, _, P_h, _ = state
         return [drive / omega - rate * P, P / (omega * mass), -rate * P_h, P_h / (omega * mass)]
@@ -42,7 +41,7 @@ def _right_hand_side(swimmer: Swimmer, model: str):
     return rhs
 
 
-def time_stepping_velocity(swimmer: Swimmer, model: str = "oseen-dipole", *,
+def time_stepping_velocity(swimmer: Swimmer, model="oseen-dipole", *,
                            strategy: str = "shooting", rtol: float = 1e-11,
                            max_periods: int = 2000) -> float:
     """Velocity function ``V`` of one scalar swimmer by time-stepping Eq. 2.5.
@@ -51,7 +50,9 @@ def time_stepping_velocity(swimmer: Swimmer, model: str = "oseen-dipole", *,
     ----------
     swimmer : Swimmer
         A single parameter point (all fields scalar) with non-zero masses.
-    model : str
+    model : str or Model
+        Any model: only its ``friction``, ``mass`` and ``impetus`` are used (the force of
+        non-zero mean of a model that has one included).
     strategy : {"shooting", "transient"}
     rtol : float
         Relative tolerance of the integrator (``atol`` is scaled from it).
@@ -63,10 +64,10 @@ def time_stepping_velocity(swimmer: Swimmer, model: str = "oseen-dipole", *,
     float
         ``mean(U) / (a omega)``.
     """
-    check_model(model)
+    model = get_model(model)
     if swimmer.a.size != 1:
         raise ValueError("time_stepping_velocity takes one parameter point")
-    if not np.all(models.total_mass(swimmer.d, swimmer, model) > 0):
+    if not np.all(model.mass(swimmer.d, swimmer) > 0):
         raise ValueError("time-stepping needs a non-zero mass")
     rhs = _right_hand_side(swimmer, model)
     scale = float(swimmer.a * swimmer.omega)

@@ -11,6 +11,16 @@ Two levels of approximation:
 Throughout, ``sigma* = sigma + 1/2`` (Eq. 6.2) and the velocity function is
 ``V = mean(U_sw)/(a omega)``.  ``A2`` and ``V_2x`` are reported *per* ``eps^2`` (the paper's
 Eqs. 6.8 and 6.10 carry the factor ``eps^2``).
+
+Models: these closed forms are the paper's, for its three models (the added mass and the
+dipole are read from the :class:`~twosphere_cli.physics.models.OseenModel`); another model
+is refused with a ``ValueError`` naming it.  Two misprints are corrected (docs/errata.md,
+entries ``eq-6.8`` and ``eq-6.16``).
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Sec. VI.
 """
 
 from __future__ import annotations
@@ -20,9 +30,12 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from ..params import check_model
+from ..errors import ParameterError
+from ..physics.models import OSEEN
+from ..physics.moments import paper_model
 from .expansion import expansion_coefficients, mass_coefficients
-from .optimize import maximize
+from ..solvers import Status, status_notes
+from .optimize import maximize, search_extremum
 
 __all__ = [
     "VARIANTS",
@@ -47,6 +60,7 @@ PI = np.pi
 
 #: Variants of Eq. 6.1: effective densities ``sigma* = sigma + 1/2`` (Oseen*, equally
 #: Oseen-Dipole) or bare densities (Hubert et al., equally the bare-mass ``oseen`` model).
+#: Any of the paper's models is accepted too (its added mass is used).
 VARIANTS = ("oseen-star", "oseen-dipole", "hubert", "oseen")
 
 #: Routes to ``A2`` (Eq. 6.8 or the closed forms 6.13-6.16), corrected or as printed.
@@ -56,12 +70,21 @@ ROUTES = ("general", "closed-form", "printed-general", "printed-closed-form")
 def effective_densities(sigma_a, sigma_b, variant="oseen-star"):
     """``(sigma_a*, sigma_b*)`` of Eq. 6.2, or the bare ``(sigma_a, sigma_b)`` for Hubert.
 
-    ``variant`` in :data:`VARIANTS`: ``"oseen-star"``/``"oseen-dipole"`` add the single-sphere
-    added mass ``1/2``; ``"hubert"``/``"oseen"`` do not.
+    ``variant`` in :data:`VARIANTS` (or a paper model): the model's single-sphere added mass
+    (``1/2`` for ``"oseen-star"``/``"oseen-dipole"``, Eq. 2.4) is added to the densities;
+    ``"hubert"`` (Hubert et al.) means the bare densities, those of the ``oseen`` model.
     """
-    if variant not in VARIANTS:
-        raise ValueError(f"variant = {variant!r} is not known; allowed: {', '.join(VARIANTS)}")
-    added = 0.0 if variant in ("hubert", "oseen") else 0.5
+    if isinstance(variant, str) and variant == "hubert":
+        model = OSEEN
+    else:
+        try:
+            model = paper_model(variant, "the small-amplitude laws of Sec. VI")
+        except ValueError:
+            if isinstance(variant, str):
+                raise ParameterError(f"variant = {variant!r} is not known; allowed: "
+                                     f"{', '.join(VARIANTS)}") from None
+            raise
+    added = model.added_mass
     return np.asarray(sigma_a, dtype=float) + added, np.asarray(sigma_b, dtype=float) + added
 
 
@@ -187,15 +210,15 @@ class SmallAmplitudePeak:
     m0_0: np.ndarray
 
 
-def _closed_form_A2(xi, delta, s_a, s_b, model, printed):
+def _closed_form_A2(xi, delta, s_a, s_b, dipole, printed):
     """``A2/eps^2`` from Eqs. 6.13-6.16 (``r_b`` corrected unless ``printed``)."""
     X = 576 * PI**3 * delta * xi**2 * (2 * delta - 3) * (2 * delta - 3 * xi) / (
         4 * delta**2 - 9 * xi) ** 3  # Eq. 6.14
-    if model != "oseen-dipole":  # Eq. 6.13
+    if not dipole:  # Eq. 6.13
         return X * ((2 * delta - 3) * s_a - (2 * delta - 3 * xi) * xi**2 * s_b)
     t3 = delta**6 - xi**3
     r_a = 2 * (2 * delta - 3) * t3
-    # SPEC 5.2: Eq. 6.16 prints (xi^2 - delta^2); (xi - delta^2) is right.
+    # docs/errata.md eq-6.16: Eq. 6.16 prints (xi^2 - delta^2); (xi - delta^2) is right.
     factor = (xi**2 - delta**2) if printed else (xi - delta**2)
     r_b = 2 * xi**2 * factor * (2 * delta - 3 * xi) * (delta**4 + delta**2 * xi + xi**2)
     r_0 = 3 * xi**2 * (1 - xi) * (2 * delta**4 - 3 * xi + 2 * delta * xi - 3 * xi**2
@@ -213,11 +236,12 @@ def small_amplitude_peak(*, xi, delta, sigma_a=1.0, sigma_b=1.0, model="oseen-di
         ``b/a``, ``d/a`` with ``delta > 1 + xi``.
     sigma_a, sigma_b : array_like
         ``rho_a/rho``, ``rho_b/rho``.
-    model : {"oseen-dipole", "oseen-star", "oseen"}
-        ``oseen`` (bare masses) is Oseen* with ``sigma*`` replaced by ``sigma``.
+    model : str or OseenModel
+        One of the paper's models; ``oseen`` (bare masses) is Oseen* with ``sigma*``
+        replaced by ``sigma``.
     route : str
-        ``"general"``: Eq. 6.8 with the Sec. V coefficients, corrected (SPEC 5.1);
-        ``"closed-form"``: Eqs. 6.11-6.16, corrected (SPEC 5.2);
+        ``"general"``: Eq. 6.8 with the Sec. V coefficients, corrected (errata ``eq-6.8``);
+        ``"closed-form"``: Eqs. 6.11-6.16, corrected (errata ``eq-6.16``);
         ``"printed-general"``, ``"printed-closed-form"``: the formulas exactly as printed.
 
     Returns
@@ -231,30 +255,31 @@ def small_amplitude_peak(*, xi, delta, sigma_a=1.0, sigma_b=1.0, model="oseen-di
 
     * Eq. 6.8 prints ``(sigma_a* - 2 xi^3 sigma_b*)``; the expansion of Eq. 4.3 gives
       ``(sigma_a* - xi^3 sigma_b*)``, which also reproduces Eq. 6.1 and the published
-      ``V_2x = 0.002194 eps^2`` (SPEC 5.1).
+      ``V_2x = 0.002194 eps^2`` (docs/errata.md, entry ``eq-6.8``).
     * Eq. 6.16 prints ``r_b = 2 xi^2 (xi^2 - delta^2)(...)``; ``(xi - delta^2)`` makes
-      Eq. 6.15 equal to the corrected Eq. 6.8 identically (SPEC 5.2).
+      Eq. 6.15 equal to the corrected Eq. 6.8 identically (docs/errata.md, entry
+      ``eq-6.16``).
 
     ``A2, B0, C0`` are normalized as Eqs. 6.8, 6.9 (``B0 = z0_0^3``), half of the
     :class:`~twosphere_cli.solvers.ScalingForm` coefficients at ``eps -> 0``.
     """
-    check_model(model)
+    model = paper_model(model, "the small-amplitude closed forms of Sec. VI")
     if route not in ROUTES:
-        raise ValueError(f"route = {route!r} is not known; allowed: {', '.join(ROUTES)}")
+        raise ParameterError(f"route = {route!r} is not known; allowed: {', '.join(ROUTES)}")
     xi, delta = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(delta, dtype=float))
     c = expansion_coefficients(xi, delta)
-    s_a, s_b = effective_densities(sigma_a, sigma_b, "oseen" if model == "oseen" else model)
+    s_a, s_b = effective_densities(sigma_a, sigma_b, model)
     mu_a, mu_b = mass_coefficients(xi, sigma_a, sigma_b, model)
-    dipole = model == "oseen-dipole"
+    dipole = model.dipole
     m0_0 = mu_a + mu_b + (c.m0i_0 if dipole else 0.0)  # Eq. 6.12
     z0_0 = c.z0_0  # Eq. 6.11 = Eq. 5.3 at a = 1
     if route in ("general", "printed-general"):
-        weight = 2.0 if route == "printed-general" else 1.0  # SPEC 5.1
+        weight = 2.0 if route == "printed-general" else 1.0  # errata eq-6.8
         j1sm_1 = c.j1sm_1 if dipole else 0.0
         A2 = c.z1s_1 / 6 * (2 * PI * z0_0 * (s_a - weight * xi**3 * s_b)
                             - 3 * z0_0 * j1sm_1 - 3 * m0_0 * c.j1c_1)  # Eq. 6.8
     else:
-        A2 = _closed_form_A2(xi, delta, s_a, s_b, model, route == "printed-closed-form")
+        A2 = _closed_form_A2(xi, delta, s_a, s_b, dipole, route == "printed-closed-form")
     B0 = z0_0**3  # Eq. 6.9
     C0 = m0_0**2 * z0_0
     return SmallAmplitudePeak(A2=A2, B0=B0, C0=C0, R_2x=z0_0 / m0_0,
@@ -277,13 +302,16 @@ def small_amplitude_velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0,
 class SmallAmplitudeOptimum:
     """Optimum over ``xi`` of ``V_2x`` at given ``delta`` (Figs. 3, 4).
 
-    ``xi_x`` maximizes ``V_2x`` on ``0 < xi < 1``; ``R_2xx = R_2x(xi_x)``;
-    ``V_2xx`` is per ``eps^2``.
+    ``xi_x`` maximizes ``|V_2x|`` on ``0 < xi < 1``; ``R_2xx = R_2x(xi_x)``;
+    ``V_2xx`` is per ``eps^2`` (signed); ``status`` the optimizer's
+    (:class:`~twosphere_cli.solvers.Status`: ``AT_EDGE``, ``NO_EXTREMUM``,
+    ``NON_FINITE_OUTPUT``).
     """
 
     xi_x: np.ndarray
     R_2xx: np.ndarray
     V_2xx: np.ndarray
+    status: np.ndarray
 
 
 def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
@@ -300,7 +328,8 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     delta : array_like
         ``d/a > 1``.
     sigma_a, sigma_b : array_like
-    model : {"oseen-dipole", "oseen-star", "oseen"}
+    model : str or OseenModel
+        One of the paper's models.
     grid, iterations : int
         Coarse scan points and golden-section steps.
 
@@ -310,7 +339,7 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     ``delta = 3.5`` (half of 0.05647, as the paper's own Hubert values ``V_2x = 0.002194``
     against ``V_asx = 0.00444`` show), 0.0459 at 10 and 0.0554 at 100.  The paper's remark
     that the Fig. 4 curves "nearly coincide" with ``0.05647/delta^2`` holds only at large
-    ``delta`` (or on a logarithmic scale).
+    ``delta`` (or on a logarithmic scale); docs/errata.md, entry ``fig4-approach``.
     """
     delta = np.asarray(delta, dtype=float)
     shape = np.broadcast(delta, np.asarray(sigma_a), np.asarray(sigma_b)).shape
@@ -318,13 +347,26 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     lo = np.full(shape, 1e-4)
     hi = np.minimum(1.0, (delta - 1) * (1 - 1e-9))
 
-    def peak(xi):
-        return small_amplitude_peak(xi=xi, delta=delta, sigma_a=sigma_a, sigma_b=sigma_b,
+    flat = {k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
+            for k, v in (("delta", delta), ("sigma_a", sigma_a), ("sigma_b", sigma_b))}
+
+    def peak(xi, index):
+        return small_amplitude_peak(xi=xi, **{k: v[index] for k, v in flat.items()},
                                     model=model)
 
-    xi_x, _ = maximize(lambda xi: peak(xi).V_2x, lo, hi, grid=grid, iterations=iterations)
-    best = peak(xi_x)
-    return SmallAmplitudeOptimum(xi_x=xi_x, R_2xx=best.R_2x, V_2xx=best.V_2x)
+    with np.errstate(all="ignore"):  # overflow (delta ~ 1e50 and beyond) goes to the status
+        found = search_extremum(lambda xi, index: np.abs(peak(xi, index).V_2x), lo.ravel(),
+                                hi.ravel(), grid=grid, iterations=iterations)
+        xi_x = found.x.ravel()
+        best = peak(np.where(np.isfinite(xi_x), xi_x, 0.5), np.arange(xi_x.size))
+    status = found.status.ravel().copy()
+    R_2xx = np.where(np.isfinite(xi_x), best.R_2x, np.nan)
+    V_2xx = np.where(np.isfinite(xi_x), best.V_2x, np.where(status & int(Status.NO_EXTREMUM),
+                                                             0.0, np.nan))
+    bad = ~(np.isfinite(R_2xx) & np.isfinite(V_2xx)) & ((status & int(Status.NO_EXTREMUM)) == 0)
+    status[bad] |= int(Status.NON_FINITE_OUTPUT)
+    return SmallAmplitudeOptimum(xi_x=xi_x.reshape(shape), R_2xx=R_2xx.reshape(shape),
+                                 V_2xx=V_2xx.reshape(shape), status=status.reshape(shape))
 
 
 def small_amplitude_optimum_table(delta, *, sigma_a=1.0, sigma_b=1.0,
@@ -334,17 +376,21 @@ def small_amplitude_optimum_table(delta, *, sigma_a=1.0, sigma_b=1.0,
     Columns ``delta, model, xi_x, R_2xx, V_2xx_per_eps2`` (:func:`optimize_small_amplitude`),
     and the asymptotic references ``xi_asx`` (the maximizer of Eq. 6.6; the quartic's root
     0.549 for ``sigma_a = sigma_b``) and ``V_asxx_per_eps2`` (``V_asx`` at ``xi_asx`` per
-    ``eps^2``, i.e. ``0.05647/delta^2`` for equal densities).  ``sigma_a, sigma_b`` are
-    scalars.
+    ``eps^2``, i.e. ``0.05647/delta^2`` for equal densities), ``status`` and ``note`` (the
+    optimizer's).  ``sigma_a, sigma_b`` are scalars.
     """
     delta = np.atleast_1d(np.asarray(delta, dtype=float))
     xi_asx, v_asxx = asymptotic_optimum(float(sigma_a), float(sigma_b))
     frames = []
     for model in models:
         best = optimize_small_amplitude(delta, sigma_a=sigma_a, sigma_b=sigma_b, model=model)
+        with np.errstate(all="ignore"):
+            reference = float(v_asxx) / delta**2
         frames.append(pd.DataFrame({
-            "delta": delta, "model": model, "xi_x": best.xi_x, "R_2xx": best.R_2xx,
-            "V_2xx_per_eps2": best.V_2xx, "xi_asx": float(xi_asx),
-            "V_asxx_per_eps2": float(v_asxx) / delta**2,
+            "delta": delta, "model": paper_model(model).name, "xi_x": best.xi_x,
+            "R_2xx": best.R_2xx, "V_2xx_per_eps2": best.V_2xx, "xi_asx": float(xi_asx),
+            "V_asxx_per_eps2": reference, "status": best.status,
         }))
-    return pd.concat(frames, ignore_index=True)
+    table = pd.concat(frames, ignore_index=True)
+    table["note"] = status_notes(table["status"].to_numpy())
+    return table

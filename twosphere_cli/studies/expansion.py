@@ -18,7 +18,13 @@ formulas in units ``a = 1``.  The printed dimensional forms (Eqs. 5.3-5.19, in `
 were all checked to be homogeneous of degree zero in the lengths and to agree with a numerical
 expansion of the quadrature moments at ``a = 1`` and at ``a = 8, b = 5, d = 28``; no misprint
 was found in the coefficients (only a sign in the root-sum form of ``mu_1``, Eq. 5.13, see
-:func:`expansion_coefficients`).
+:func:`expansion_coefficients` and docs/errata.md, entry ``eq-5.13``).
+
+Models: the coefficients are the paper's, for its three models
+(:class:`~twosphere_cli.physics.models.OseenModel`: bare or effective masses, with or
+without the dipole); another model is refused with a ``ValueError`` naming it (its
+``V(eps)`` can still be tabulated by the solvers, which :func:`expansion_table` does for
+the ``V1`` and ``V_exact`` columns of any model).
 
 ``A, B, C`` here follow the normalization of Eqs. 6.7-6.9 (``B0 = z0_0^3``,
 ``C0 = m0_0^2 z0_0``), which is one half of the ``A, B, C`` of
@@ -32,8 +38,10 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from ..params import Swimmer, check_model
-from ..solvers import solve
+from ..errors import ParameterError
+from ..params import Swimmer
+from ..physics.moments import paper_model
+from ..solvers import UNTRUSTED, Status, combine_notes, solve, status_notes
 
 __all__ = [
     "ExpansionCoefficients",
@@ -74,7 +82,7 @@ class ExpansionCoefficients:
 def _groups(xi, delta):
     xi, delta = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(delta, dtype=float))
     if np.any(xi <= 0) or np.any(delta <= 1 + xi):
-        raise ValueError("need xi > 0 and delta > 1 + xi (spheres apart at rest)")
+        raise ParameterError("need xi > 0 and delta > 1 + xi (spheres apart at rest)")
     return xi, delta
 
 
@@ -103,7 +111,12 @@ def expansion_coefficients(xi, delta) -> ExpansionCoefficients:
     ``mu_1 = sum_j [w_j (d - (-1)^j w_j^2 alpha beta)^2]^(-1)`` equals *minus* its printed
     closed form ``-36 d^5 alpha^5 beta^5/(d^6 - a^3 b^3)^2``.  The closed form is the right
     one (it reproduces the quadrature ``m1s_1``), so the sum lacks a minus sign; the sums of
-    ``mu_2, mu_3, mu_4`` agree with their closed forms.
+    ``mu_2, mu_3, mu_4`` agree with their closed forms (docs/errata.md, entry ``eq-5.13``).
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Eqs. 5.2-5.19.
     """
     b, d = _groups(xi, delta)
     ab = b  # a = 1
@@ -142,15 +155,17 @@ def expansion_coefficients(xi, delta) -> ExpansionCoefficients:
 def mass_coefficients(xi, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole"):
     """Scaled sphere masses ``(mu_a, mu_b) = (m1, m2) / (rho a^3)`` of a model (Eq. 2.4).
 
-    ``oseen``: bare ``4 pi/3 sigma_a``, ``4 pi/3 xi^3 sigma_b``; ``oseen-star`` and
-    ``oseen-dipole``: effective ``4 pi/3 sigma_a*``, ``4 pi/3 xi^3 sigma_b*`` with
-    ``sigma* = sigma + 1/2`` (Eq. 6.2).
+    The model's own :meth:`~twosphere_cli.physics.models.Model.sphere_masses` in units
+    ``a = rho = 1``: ``oseen`` gives the bare ``4 pi/3 sigma_a``, ``4 pi/3 xi^3 sigma_b``;
+    ``oseen-star`` and ``oseen-dipole`` the effective ``4 pi/3 sigma_a*``,
+    ``4 pi/3 xi^3 sigma_b*`` with ``sigma* = sigma + 1/2`` (Eq. 6.2).
     """
-    check_model(model)
-    xi = np.asarray(xi, dtype=float)
-    sigma_a, sigma_b = np.asarray(sigma_a, dtype=float), np.asarray(sigma_b, dtype=float)
-    added = 0.0 if model == "oseen" else 0.5
-    return 4 * PI / 3 * (sigma_a + added), 4 * PI / 3 * xi**3 * (sigma_b + added)
+    model = paper_model(model, "the Sec. V-VI expansions")
+    xi, sigma_a, sigma_b = np.broadcast_arrays(*(np.asarray(v, dtype=float)
+                                                 for v in (xi, sigma_a, sigma_b)))
+    unit = Swimmer.from_groups(xi=xi, delta=1 + 2 * xi, eps=0.0, R=1.0, sigma_a=sigma_a,
+                               sigma_b=sigma_b)
+    return model.sphere_masses(unit)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,9 +203,9 @@ def velocity_expansion(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0,
         Scale number ``a^2 omega rho / eta`` (kept exact).
     sigma_a, sigma_b : array_like
         ``rho_a/rho``, ``rho_b/rho``.
-    model : {"oseen-dipole", "oseen-star", "oseen"}
-        Oseen*: ``j1sm = m0i = m1s = 0`` (Sec. VI); oseen: also bare instead of effective
-        masses.
+    model : str or OseenModel
+        One of the paper's models: without the dipole ``j1sm = m0i = m1s = 0`` (Sec. VI);
+        the model's masses (bare or effective) enter ``mu_a, mu_b``.
 
     Returns
     -------
@@ -203,11 +218,18 @@ def velocity_expansion(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0,
     ``A = z1s [eps z0 (mu_a - mu_b)/2 - z0 j1sm - m0 j1c] / 2``,
     ``B = z0^3 - z0 z1s^2/2``, ``C = m0^2 z0 - m0 m1s z1s/2``, where
     ``mu_a - mu_b = 2 pi/3 (1 - xi^3 + 2 sigma_a - 2 xi^3 sigma_b)`` for the effective masses.
-    Then ``v2 = A2 R/D`` and ``v4 = A4 R/D - A2 R (B2 + C2 R^2)/D^2``, ``D = B0 + C0 R^2``.
+    Then ``v2 = A2 R/D`` and ``v4 = A4 R/D - A2 R (B2 + C2 R^2)/D^2``, ``D = B0 + C0 R^2``
+    (evaluated with numerator and denominator divided by ``R``, so that ``R ~ 1e300`` does
+    not overflow).
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Eqs. 4.3, 5.1.
     """
-    check_model(model)
+    model = paper_model(model, "the Sec. V expansion coefficients")
     c = expansion_coefficients(xi, delta)
-    dipole = model == "oseen-dipole"
+    dipole = model.dipole
     zero = np.zeros_like(c.z0_0)
     m0i_0, m0i_2 = (c.m0i_0, c.m0i_2) if dipole else (zero, zero)
     m1s_1 = c.m1s_1 if dipole else zero
@@ -226,9 +248,12 @@ def velocity_expansion(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0,
     B2 = 3 * c.z0_0**2 * c.z0_2 - c.z0_0 * c.z1s_1**2 / 2
     C0 = m0_0**2 * c.z0_0
     C2 = 2 * m0_0 * m0_2 * c.z0_0 + m0_0**2 * c.z0_2 - m0_0 * m1s_1 * c.z1s_1 / 2
-    D = B0 + C0 * R**2
-    v2 = A2 * R / D
-    v4 = A4 * R / D - A2 * R * (B2 + C2 * R**2) / D**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # divided by R: D/R = B0/R + C0 R does not overflow at R ~ 1e300 (R = 0: v = 0)
+        inverse = np.where(R > 0, 1 / np.where(R > 0, R, 1.0), np.inf)
+        D = B0 * inverse + C0 * R
+        v2 = np.where(R > 0, A2 / D, 0.0)
+        v4 = np.where(R > 0, A4 / D - v2 * (B2 * inverse + C2 * R) / D, 0.0)
     return VelocityExpansion(v2=v2, v4=v4, A2=A2, A4=A4, B0=B0, B2=B2, C0=C0, C2=C2,
                              m0_0=m0_0, m0_2=m0_2, R=R)
 
@@ -242,8 +267,11 @@ def expanded_velocity(eps, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0, model="ose
     e = velocity_expansion(xi=xi, delta=delta, R=R, sigma_a=sigma_a, sigma_b=sigma_b,
                            model=model)
     eps2 = np.asarray(eps, dtype=float) ** 2
-    return ((e.A2 + e.A4 * eps2) * eps2 * e.R
-            / (e.B0 + e.B2 * eps2 + (e.C0 + e.C2 * eps2) * e.R**2))
+    with np.errstate(divide="ignore", invalid="ignore"):  # divided by R, as in v2 and v4
+        inverse = np.where(e.R > 0, 1 / np.where(e.R > 0, e.R, 1.0), np.inf)
+        value = ((e.A2 + e.A4 * eps2) * eps2
+                 / ((e.B0 + e.B2 * eps2) * inverse + (e.C0 + e.C2 * eps2) * e.R))
+    return np.where(e.R > 0, value, 0.0)
 
 
 def expansion_table(*, xi, delta, R, sigma_a, sigma_b, model, eps) -> pd.DataFrame:
@@ -252,8 +280,9 @@ def expansion_table(*, xi, delta, R, sigma_a, sigma_b, model, eps) -> pd.DataFra
     Parameters
     ----------
     xi, delta, R, sigma_a, sigma_b : float
-        One swimmer (groups of SPEC section 2).
-    model : str
+        One swimmer (the groups of Eq. 4.4).
+    model : str or Model
+        One of the paper's models (the expansion's coefficients are theirs).
     eps : array_like
         Amplitudes, ``0 <= eps <= delta - 1 - xi``.
 
@@ -262,17 +291,28 @@ def expansion_table(*, xi, delta, R, sigma_a, sigma_b, model, eps) -> pd.DataFra
     pandas.DataFrame
         One row per ``eps``: ``eps``, ``V1`` (full first harmonic, Eq. 4.3), ``V1_expanded``
         (:func:`expanded_velocity`), ``V_eps2 = v2 eps^2``, ``V_eps4 = v2 eps^2 + v4 eps^4``
-        (Eq. 5.1) and ``V_exact`` (exact periodic solution of Eq. 2.5).
+        (Eq. 5.1), ``V_exact`` (exact periodic solution of Eq. 2.5), ``status`` (of the two
+        solutions; ``NON_FINITE_OUTPUT`` also where an expanded column overflowed) and
+        ``note``.
     """
     eps = np.atleast_1d(np.asarray(eps, dtype=float))
     groups = dict(xi=xi, delta=delta, R=R, sigma_a=sigma_a, sigma_b=sigma_b)
     swimmer = Swimmer.from_groups(eps=eps, **groups)
-    e = velocity_expansion(model=model, **groups)
-    return pd.DataFrame({
-        "eps": eps,
-        "V1": solve(swimmer, model, "first-harmonic").V,
-        "V1_expanded": expanded_velocity(eps, model=model, **groups),
-        "V_eps2": e.v2 * eps**2,
-        "V_eps4": e.v2 * eps**2 + e.v4 * eps**4,
-        "V_exact": solve(swimmer, model, "exact").V,
-    })
+    with np.errstate(all="ignore"):  # overflow is reported in the status
+        e = velocity_expansion(model=model, **groups)
+        columns = {
+            "eps": eps,
+            "V1_expanded": expanded_velocity(eps, model=model, **groups),
+            "V_eps2": e.v2 * eps**2,
+            "V_eps4": e.v2 * eps**2 + e.v4 * eps**4,
+        }
+    first, exact = solve(swimmer, model, "first-harmonic"), solve(swimmer, model, "exact")
+    table = pd.DataFrame({"eps": eps, "V1": first.V, **{k: v for k, v in columns.items()
+                                                        if k != "eps"}, "V_exact": exact.V})
+    status = (first.status | exact.status) & int(UNTRUSTED)
+    expanded = np.stack([np.asarray(columns[k], dtype=float) for k in
+                         ("V1_expanded", "V_eps2", "V_eps4")])
+    status[~np.all(np.isfinite(expanded), axis=0)] |= int(Status.NON_FINITE_OUTPUT)
+    table["status"] = status
+    table["note"] = combine_notes(status_notes(status, exact.error_estimate))
+    return table

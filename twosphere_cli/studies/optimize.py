@@ -1,22 +1,38 @@
 """Optimization of the scale number ``R`` and the radius ratio ``xi`` (Secs. IV and VII).
 
-All searches are vectorized: they run one golden-section search per parameter point, all
-points advancing together, so a whole curve ``xi_x(delta)`` costs a few dozen array
-evaluations rather than a Python loop over points.
+All searches are vectorized: they run one search per parameter point, all points advancing
+together, so a whole curve ``xi_x(delta)`` costs a few dozen array evaluations rather than a
+Python loop over points.
+
+The peak over ``R`` is the extremum of the speed ``|V|`` (as ``R_x = sqrt(B/C)`` is for
+``V^(1)``), so a swimmer that swims backward (``V < 0``: ``xi > 1``, heavy small spheres)
+has its peak found too, with ``V_x < 0``.  Every optimum carries a
+:class:`~twosphere_cli.solvers.Status`: ``AT_EDGE`` where the extremum lies on the edge of
+the search range, ``NO_EXTREMUM`` where ``V`` vanishes identically (``eps = 0``, equal
+spheres of equal density, no inertia), and the solver's flags at the optimum.
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Eqs. 4.6 and Sec. VII.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable
+from typing import Callable, Optional
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..params import Swimmer
-from ..solvers import check_method, solve
+from ..physics.models import get_model
+from ..solvers import Status, resolve_method, solve
 
 __all__ = [
     "maximize",
+    "Extremum",
+    "search_extremum",
     "RMaximum",
     "maximize_over_R",
     "stroke_amplitude",
@@ -24,12 +40,25 @@ __all__ = [
     "RadiusRatioOptimum",
     "optimize_radius_ratio",
     "STROKES",
+    "method_for",
 ]
 
 _INVERSE_GOLDEN = (np.sqrt(5.0) - 1) / 2
 
 #: Stroke rules of Sec. VII: ``f = d - 2a`` (Figs. 8-12) and ``f = d - a - b`` (contact).
 STROKES = ("d-2a", "d-a-b")
+
+#: ``log R`` is searched within these bounds at most (``R`` from 1e-12 to 1e12).
+LOG_R_BOUNDS = (np.log(1e-12), np.log(1e12))
+
+
+def method_for(method, harmonics: Optional[int] = None):
+    """A method object from a name or an object; ``harmonics`` configures the harmonics
+    method when it is given by name (and is ignored for the others, as the study tables'
+    ``harmonics`` parameter is)."""
+    if isinstance(method, str) and method == "harmonics" and harmonics is not None:
+        return resolve_method(method, harmonics=harmonics)
+    return resolve_method(method)
 
 
 def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 0,
@@ -63,6 +92,10 @@ def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 0,
         step = (hi - lo) / (grid - 1)
         centre = np.take_along_axis(abscissae, best[..., None], axis=-1)[..., 0]
         lo, hi = np.maximum(lo, centre - step), np.minimum(hi, centre + step)
+    return _golden(func, lo, hi, iterations)
+
+
+def _golden(func, lo, hi, iterations):
     a, b = lo.copy(), hi.copy()
     c = b - _INVERSE_GOLDEN * (b - a)
     d = a + _INVERSE_GOLDEN * (b - a)
@@ -79,45 +112,210 @@ def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 0,
 
 
 @dataclasses.dataclass(frozen=True)
+class Extremum:
+    """Result of :func:`search_extremum`: the abscissa of the largest ``|f|``, its value
+    ``|f|`` there, and a :class:`~twosphere_cli.solvers.Status` per point."""
+
+    x: np.ndarray
+    magnitude: np.ndarray
+    status: np.ndarray
+
+
+def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, hi, *,
+                    grid: int = 9, iterations: int = 40, shifts: int = 0,
+                    bounds: tuple[float, float] = (-np.inf, np.inf)) -> Extremum:
+    """Maximize a non-negative ``magnitude(x, index)`` (e.g. ``|V|``) over ``x``, per point.
+
+    A grid scan of ``grid`` abscissae over ``[lo, hi]`` finds the best one; where it is an
+    end of the range the range is shifted that way by its width less two steps (at most
+    ``shifts`` times, never beyond ``bounds``), then a golden-section search refines between
+    the best point's neighbours.
+
+    Parameters
+    ----------
+    magnitude : callable
+        ``magnitude(x, index) -> values`` for the flat point indices ``index`` (1-D) at
+        abscissae ``x`` (same length); NaN counts as no value.  Values at or below rounding
+        should be passed as 0 (then a point whose every value is 0 has no extremum).
+    lo, hi : array_like
+        Initial ranges (broadcast together).
+    grid, iterations, shifts : int
+    bounds : (float, float)
+        Limits of the shifted ranges.
+
+    Returns
+    -------
+    Extremum
+        ``x`` and ``magnitude`` (NaN and 0 where there is none), ``status``: ``AT_EDGE``
+        where the refined extremum is an end of the final range (within ``1e-6`` of a grid
+        step), ``NO_EXTREMUM`` where every value was 0, ``NON_FINITE_OUTPUT`` where none
+        was finite.
+    """
+    lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
+        np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
+    shape = np.broadcast(np.asarray(lo), np.asarray(hi)).shape
+    count = lo.size
+    status = np.zeros(count, dtype=np.int64)
+    fractions = np.linspace(0.0, 1.0, grid)
+    best = np.zeros(count, dtype=int)
+    values = np.zeros((count, grid))
+    pending = np.arange(count)
+    for attempt in range(shifts + 1):
+        abscissae = lo[pending, None] + (hi - lo)[pending, None] * fractions
+        values[pending] = np.stack(
+            [magnitude(abscissae[:, i], pending) for i in range(grid)], axis=-1)
+        scan = np.where(np.isfinite(values[pending]), values[pending], -np.inf)
+        best[pending] = np.argmax(scan, axis=-1)
+        at_end = (best[pending] == 0) | (best[pending] == grid - 1)
+        at_end &= np.max(scan, axis=-1) > 0
+        if attempt == shifts or not at_end.any():
+            break
+        moving = pending[at_end]
+        width = hi[moving] - lo[moving]
+        shift = np.where(best[moving] == 0, -1.0, 1.0) * width * (grid - 3) / (grid - 1)
+        new_lo = np.clip(lo[moving] + shift, bounds[0], bounds[1] - width)
+        moved = new_lo != lo[moving]
+        lo[moving], hi[moving] = new_lo, new_lo + width
+        pending = moving[moved]
+        if not pending.size:
+            break
+    finite = np.isfinite(values)
+    largest = np.max(np.where(finite, values, -np.inf), axis=-1)
+    none_finite = ~finite.any(axis=-1)
+    flat_zero = ~none_finite & (largest <= 0)
+    status[none_finite] |= int(Status.NON_FINITE_OUTPUT)
+    status[flat_zero] = int(Status.NO_EXTREMUM)
+    step = (hi - lo) / (grid - 1)
+    centre = lo + step * best
+    solvable = np.flatnonzero(~none_finite & ~flat_zero)
+    x = np.full(count, np.nan)
+    peak = np.where(flat_zero, 0.0, np.nan)
+    if solvable.size:
+        a = np.maximum(lo[solvable], centre[solvable] - step[solvable])
+        b = np.minimum(hi[solvable], centre[solvable] + step[solvable])
+
+        def refine(points):
+            values = magnitude(points, solvable)
+            return np.where(np.isfinite(values), values, -np.inf)
+
+        x[solvable], peak[solvable] = _golden(refine, a, b, iterations)
+        # On the edge: the refinement ran into an end of the final range (the golden
+        # section converges to an end when the extremum lies beyond it).
+        tolerance = 1e-6 * step[solvable]
+        edge = ((x[solvable] - lo[solvable] < tolerance) & (best[solvable] == 0)) | (
+            (hi[solvable] - x[solvable] < tolerance) & (best[solvable] == grid - 1))
+        status[solvable[edge]] |= int(Status.AT_EDGE)
+    return Extremum(x=x.reshape(shape), magnitude=peak.reshape(shape),
+                    status=status.reshape(shape))
+
+
+@dataclasses.dataclass(frozen=True)
 class RMaximum:
-    """Maximum of ``V`` over the scale number: ``R_x`` and ``V_x`` (Eq. 4.6)."""
+    """Extremum of ``V`` over the scale number: ``R_x`` and ``V_x = V(R_x)`` (Eq. 4.6).
+
+    ``V_x`` is signed (negative for a backward swimmer); ``status`` says whether the
+    extremum is interior, on the edge of the search range or absent (and the solver's flags
+    at ``R_x``).
+    """
 
     R_x: np.ndarray
     V_x: np.ndarray
+    status: np.ndarray
+
+
+def _closed_form_peak(scaling) -> RMaximum:
+    """``R_x = sqrt(B/C)``, ``V_x = A R_x/(2B)`` (Eq. 4.6), with their statuses."""
+    A = np.asarray(scaling.A)
+    status = np.zeros(A.shape, dtype=np.int64)
+    R_x, V_x = np.asarray(scaling.R_x, dtype=float), np.asarray(scaling.V_x, dtype=float)
+    vanishing = A == 0
+    no_maximum = (np.asarray(scaling.C) <= 0) & ~vanishing
+    status[no_maximum] |= int(Status.NO_MAXIMUM)
+    status[vanishing] |= int(Status.NO_EXTREMUM)
+    R_x = np.where(vanishing, np.nan, R_x)
+    V_x = np.where(vanishing, 0.0, V_x)
+    return RMaximum(R_x=R_x, V_x=V_x + 0.0, status=_flag_non_finite(status, R_x, V_x))
+
+
+def _flag_non_finite(status, *values):
+    """``NON_FINITE_OUTPUT`` where a value is not finite and no flag explains it already."""
+    status = np.array(status, dtype=np.int64, copy=True)
+    explained = int(Status.NO_EXTREMUM | Status.NO_MAXIMUM | Status.NON_FINITE_OUTPUT)
+    bad = np.logical_or.reduce([~np.isfinite(v) for v in values])
+    status[bad & ((status & explained) == 0)] |= int(Status.NON_FINITE_OUTPUT)
+    return status
 
 
 def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-                    method="first-harmonic", harmonics=8, iterations=60,
-                    bracket=20.0) -> RMaximum:
-    """``R_x`` and ``V_x = max_R V`` for each parameter point (Eq. 4.6, Sec. VII).
+                    method="first-harmonic", harmonics=None, iterations=40, bracket=20.0,
+                    grid=9, shifts=6) -> RMaximum:
+    """``R_x`` and ``V_x``, the extremum of the speed ``|V|`` over ``R`` (Eq. 4.6, Sec. VII).
 
-    For ``first-harmonic`` this is the closed form ``R_x = sqrt(B/C)``,
-    ``V_x = A R_x/(2B)``.  For ``harmonics`` and ``exact`` it is a golden-section search
-    in ``log R`` inside ``[R_x^(1)/bracket, bracket R_x^(1)]``.
+    For ``first-harmonic`` of a paper model this is the closed form ``R_x = sqrt(B/C)``,
+    ``V_x = A R_x/(2B)``.  Otherwise it is a search in ``log R``: a scan of ``grid`` points
+    over ``[R_0/bracket, bracket R_0]`` (``R_0 = R_x^(1)`` where the closed form exists,
+    else 1), shifted up to ``shifts`` times where the best point is at an end, then a
+    golden-section refinement (``iterations`` steps).
+
+    Parameters
+    ----------
+    xi, delta, eps, sigma_a, sigma_b : array_like
+        The swimmer (broadcast together).
+    model : str or Model
+    method : str or Method
+    harmonics : int, optional
+        Order of the ``harmonics`` method given by name.
+
+    Returns
+    -------
+    RMaximum
+        ``V_x`` signed; ``R_x`` NaN and ``V_x = 0`` where ``V`` vanishes identically
+        (``NO_EXTREMUM``); ``AT_EDGE`` where the extremum is at ``R = 1e-12`` or ``1e12``.
     """
-    check_method(method)
+    model = get_model(model)
+    solver = method_for(method, harmonics)
     base = dict(xi=xi, delta=delta, eps=eps, sigma_a=sigma_a, sigma_b=sigma_b)
-    first = solve(Swimmer.from_groups(R=1.0, **base), model, "first-harmonic").scaling
-    if method == "first-harmonic":
-        return RMaximum(R_x=first.R_x, V_x=first.V_x)
-    shape = np.shape(first.R_x)
+    unit = Swimmer.from_groups(R=1.0, **base)
+    first = solve(unit, model, "first-harmonic").scaling if model.paper_model else None
+    if solver.name == "first-harmonic" and first is not None:
+        return _closed_form_peak(first)
+    shape = unit.shape
+    flat = {k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
+            for k, v in base.items()}
+    if first is not None:
+        guess = np.log(np.where(np.isfinite(first.R_x), first.R_x, 1.0)).ravel()
+    else:
+        guess = np.zeros(unit.a.size)
+    width = np.log(bracket)
 
-    def exact_velocity(log_R):
-        swimmer = Swimmer.from_groups(R=np.exp(log_R), **base)
-        return solve(swimmer, model, method, harmonics=harmonics).V.reshape(shape)
+    def speed(log_R, index):
+        swimmer = Swimmer.from_groups(R=np.exp(log_R), **{k: v[index] for k, v in flat.items()})
+        result = solve(swimmer, model, solver)
+        return np.where(result.status & int(Status.ROUNDING_FLOOR), 0.0, np.abs(result.V))
 
-    guess = np.log(first.R_x)
-    log_R, V = maximize(exact_velocity, guess - np.log(bracket), guess + np.log(bracket),
-                        iterations=iterations)
-    return RMaximum(R_x=np.exp(log_R), V_x=V)
+    found = search_extremum(speed, guess - width, guess + width, grid=grid,
+                            iterations=iterations, shifts=shifts, bounds=LOG_R_BOUNDS)
+    R_x = np.exp(found.x.ravel())
+    status = found.status.ravel().copy()
+    V_x = np.where(status & int(Status.NO_EXTREMUM), 0.0, np.nan)
+    solvable = np.flatnonzero(np.isfinite(R_x))
+    if solvable.size:  # V at R_x, signed, with the solver's own status there
+        at_peak = solve(Swimmer.from_groups(R=R_x[solvable],
+                                            **{k: v[solvable] for k, v in flat.items()}),
+                        model, solver)
+        V_x[solvable] = at_peak.V
+        status[solvable] |= at_peak.status & ~int(Status.NO_INERTIA)
+    status = _flag_non_finite(status, R_x, V_x)
+    return RMaximum(R_x=R_x.reshape(shape), V_x=V_x.reshape(shape), status=status.reshape(shape))
 
 
 def stroke_amplitude(delta, xi, stroke="d-2a", eps=None):
     """Stroke amplitude ``eps`` for a stroke rule of Sec. VII.
 
-    ``"d-2a"``: ``eps = delta - 2`` (the paper's ``f = d - 2a``, Figs. 8-12; SPEC 5.4);
-    ``"d-a-b"``: ``eps = delta - 1 - xi`` (touching at closest approach).  A given ``eps``
-    overrides the rule.
+    ``"d-2a"``: ``eps = delta - 2`` (the paper's ``f = d - 2a``, Figs. 8-12; the caption of
+    Fig. 8 says otherwise, docs/errata.md entry ``fig8-stroke``); ``"d-a-b"``:
+    ``eps = delta - 1 - xi`` (touching at closest approach).  A given ``eps`` overrides the
+    rule.
     """
     if eps is not None:
         return np.broadcast_to(np.asarray(eps, dtype=float), np.broadcast(delta, xi).shape)
@@ -125,7 +323,7 @@ def stroke_amplitude(delta, xi, stroke="d-2a", eps=None):
         return np.asarray(delta, dtype=float) - 2.0 + 0 * np.asarray(xi)
     if stroke == "d-a-b":
         return np.asarray(delta, dtype=float) - 1.0 - np.asarray(xi)
-    raise ValueError(f"stroke = {stroke!r} is not known; allowed: {', '.join(STROKES)}")
+    raise ParameterError(f"stroke = {stroke!r} is not known; allowed: {', '.join(STROKES)}")
 
 
 def radius_ratio_bounds(delta, stroke="d-2a", eps=None, smallest=1e-3):
@@ -139,7 +337,7 @@ def radius_ratio_bounds(delta, stroke="d-2a", eps=None, smallest=1e-3):
         upper = delta - 1.0 - 1e-9 * delta
     stroke_amplitude(delta, upper, stroke, eps)  # validates the rule's name
     if np.any(upper <= smallest):
-        raise ValueError(f"no radius ratio avoids overlap: need delta - 1 - eps > {smallest}")
+        raise ParameterError(f"no radius ratio avoids overlap: need delta - 1 - eps > {smallest}")
     return np.full_like(upper, smallest), upper
 
 
@@ -147,20 +345,24 @@ def radius_ratio_bounds(delta, stroke="d-2a", eps=None, smallest=1e-3):
 class RadiusRatioOptimum:
     """Optimum over the radius ratio and scale number at given ``delta`` (Sec. VII).
 
-    ``xi_x`` maximizes ``V_x(xi)``; ``R_xx`` and ``V_xx`` are ``R_x`` and ``V_x`` there, and
-    ``eps`` the stroke amplitude used.
+    ``xi_x`` maximizes the speed ``|V_x(xi)|``; ``R_xx`` and ``V_xx`` (signed) are ``R_x``
+    and ``V_x`` there, ``eps`` the stroke amplitude used, and ``status`` the optimizer's
+    (``AT_EDGE`` where ``xi_x`` is an end of the allowed range, ``NO_EXTREMUM`` where ``V``
+    vanishes for every ``xi``) and the peak search's flags at ``xi_x``.
     """
 
     xi_x: np.ndarray
     R_xx: np.ndarray
     V_xx: np.ndarray
     eps: np.ndarray
+    status: np.ndarray
 
 
 def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-                          method="first-harmonic", stroke="d-2a", eps=None, harmonics=8,
-                          grid=24, iterations=50) -> RadiusRatioOptimum:
-    """The radius ratio ``xi_x(delta)`` maximizing ``V_x``, with ``R_xx``, ``V_xx`` (Sec. VII).
+                          method="first-harmonic", stroke="d-2a", eps=None, harmonics=None,
+                          grid=24, iterations=50, inner_grid=5, inner_iterations=None
+                          ) -> RadiusRatioOptimum:
+    """The radius ratio ``xi_x(delta)`` maximizing ``|V_x|``, with ``R_xx``, ``V_xx`` (Sec. VII).
 
     Parameters
     ----------
@@ -168,27 +370,71 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         ``d/a``.
     sigma_a, sigma_b : array_like
         Density ratios.
-    model, method : str
-        ``method="exact"`` optimizes the exact ``V`` (a search over ``R`` at each ``xi``).
+    model : str or Model
+    method : str or Method
+        ``"exact"`` optimizes the exact ``V`` (a search over ``R`` at each ``xi``).
     stroke : {"d-2a", "d-a-b"}
         Stroke rule when ``eps`` is not given (:func:`stroke_amplitude`).
     eps : array_like, optional
         Fixed amplitude.
+    harmonics : int, optional
+        Order of the ``harmonics`` method given by name.
     grid, iterations : int
-        Coarse scan points and golden-section steps over ``xi`` (and over ``log R`` for
-        the searches of ``harmonics`` and ``exact``, which start from ``R_x^(1)`` within a
-        factor 3: the exact optimum lies within a few per cent of it).
+        Scan points and golden-section steps over ``xi``.
+    inner_grid, inner_iterations : int
+        The same for the searches over ``log R`` of the numerical methods, which start from
+        ``R_x^(1)`` within a factor 3 (the exact optimum lies within a few per cent of it)
+        and shift where needed; ``inner_iterations`` defaults to ``iterations``.
+
+    Notes
+    -----
+    The paper's values at ``delta = 3.5`` follow the stroke ``f = d - 2a`` of its text, not
+    the caption of Fig. 8 (docs/errata.md, entry ``fig8-stroke``); its ``R_xx(3.5)`` differ
+    from the precise optimum by up to 0.8 % (entry ``rxx-3.5``) and its Oseen* ``xi_x(3.5)``
+    is the optimum 0.5619 truncated (entry ``xi-star-3.5``).
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Sec. VII and Figs. 8-12.
     """
     delta = np.asarray(delta, dtype=float)
     lo, hi = radius_ratio_bounds(delta, stroke, eps)
+    solver = method_for(method, harmonics)
+    inner = dict(iterations=iterations if inner_iterations is None else inner_iterations,
+                 bracket=3.0, grid=inner_grid)
+    flat_delta = np.broadcast_to(delta, np.broadcast(delta, lo).shape).ravel()
+    sigmas = {k: np.broadcast_to(np.asarray(v, dtype=float), flat_delta.shape).ravel()
+              for k, v in (("sigma_a", sigma_a), ("sigma_b", sigma_b))}
+    flat_eps = None if eps is None else np.broadcast_to(np.asarray(eps, dtype=float),
+                                                        flat_delta.shape).ravel()
 
-    def peak(xi):
-        amplitude = stroke_amplitude(delta, xi, stroke, eps)
-        return maximize_over_R(xi=xi, delta=delta, eps=amplitude, sigma_a=sigma_a,
-                               sigma_b=sigma_b, model=model, method=method,
-                               harmonics=harmonics, iterations=iterations, bracket=3.0)
+    def peak(xi, index):
+        amplitude = stroke_amplitude(flat_delta[index], xi, stroke,
+                                     None if flat_eps is None else flat_eps[index])
+        return maximize_over_R(xi=xi, delta=flat_delta[index], eps=amplitude,
+                               sigma_a=sigmas["sigma_a"][index],
+                               sigma_b=sigmas["sigma_b"][index], model=model, method=solver,
+                               **inner)
 
-    xi_x, _ = maximize(lambda xi: peak(xi).V_x, lo, hi, grid=grid, iterations=iterations)
-    best = peak(xi_x)
-    return RadiusRatioOptimum(xi_x=xi_x, R_xx=best.R_x, V_xx=best.V_x,
-                              eps=stroke_amplitude(delta, xi_x, stroke, eps))
+    def speed(xi, index):
+        found = peak(xi, index)
+        return np.where(found.status & int(Status.NO_EXTREMUM), 0.0, np.abs(found.V_x))
+
+    found = search_extremum(speed, lo.ravel(), hi.ravel(), grid=grid, iterations=iterations)
+    xi_x = found.x.ravel()
+    status = found.status.ravel().copy()
+    shape = np.shape(lo)
+    R_xx, V_xx = np.full(xi_x.shape, np.nan), np.where(status & int(Status.NO_EXTREMUM), 0.0,
+                                                        np.nan)
+    solvable = np.flatnonzero(np.isfinite(xi_x))
+    if solvable.size:
+        best = peak(xi_x[solvable], solvable)
+        R_xx[solvable], V_xx[solvable] = best.R_x, best.V_x
+        status[solvable] |= best.status
+    status = _flag_non_finite(status, xi_x, R_xx, V_xx)
+    amplitude = stroke_amplitude(flat_delta, np.where(np.isfinite(xi_x), xi_x, np.nan), stroke,
+                                 flat_eps)
+    return RadiusRatioOptimum(xi_x=xi_x.reshape(shape), R_xx=R_xx.reshape(shape),
+                              V_xx=V_xx.reshape(shape), eps=np.asarray(amplitude).reshape(shape),
+                              status=status.reshape(shape))

@@ -19,29 +19,41 @@ tabulate) come from the same code.  All are vectorized over the solution's param
 The mean ``D_hat`` is computed by two independent routes (``route=``):
 
 ``"quadrature"``
-    the trapezoidal rule over one period of ``D(t)`` sampled from
-    :func:`~twosphere_cli.physics.models.friction_matrix`;
+    the trapezoidal rule over one period of ``D(t)`` sampled from the model's
+    :meth:`~twosphere_cli.physics.models.Model.friction_matrix` (any model);
 ``"fourier"``
     the exact time average of the product of Fourier series: ``U_1,2`` from the solution's
-    coefficients and the coefficients of ``zeta(x(t))`` in closed form (partial fractions in
-    ``x`` and the geometric series of ``1/(A + f sin tau)``), no sampling at all.
+    coefficients and the coefficients of the Oseen ``zeta(x(t))`` in closed form (partial
+    fractions in ``x`` and the geometric series of ``1/(A + f sin tau)``), no sampling at
+    all; for the paper's models, whose friction is Eq. 2.1.
+
+Table I's points and printed values are read from the package data
+(:func:`twosphere_cli.published.table1`); :func:`table1` puts ours beside them.
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Sec. VIII, Table I and Fig. 13.
 """
 
 from __future__ import annotations
 
-from typing import Iterable, Optional, Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 import pandas as pd
 
+from .. import published
+from ..errors import ParameterError, UserError
 from ..params import Swimmer, table1_groups
 from ..physics import models
 from ..physics.moments import phase_grid
-from ..solvers import Solution, check_method, solve
+from ..solvers import Solution, Status, combine_notes, solve, status_notes
+from .optimize import method_for
 
 __all__ = [
-    "TABLE1_PARAMS",
-    "TABLE1_POINTS",
+    "table1_points",
+    "table1_parameters",
     "sphere_velocities",
     "dissipation_rate",
     "mean_dissipation",
@@ -55,15 +67,17 @@ __all__ = [
     "ROUTES",
 ]
 
-#: Fixed parameters of Table I and Fig. 13 (Oseen-Dipole model, ``rho_a = rho_b``).
-TABLE1_PARAMS = dict(xi=0.5, delta=3.5, eps=2.0, model="oseen-dipole")
+def table1_parameters() -> dict:
+    """Table I's fixed parameters ``xi, delta, eps`` and its ``model`` (package data)."""
+    data = published.table1()
+    return {**data.parameters(), "model": data.model}
 
-#: The 12 ``(R_a, S_a)`` points of Table I, in the paper's order (row by row).
-TABLE1_POINTS = np.array([
-    [0.1, 1], [1, 1], [10, 1], [100, 1],
-    [0.05, 1], [0.5, 1], [5, 1], [50, 1],
-    [0.05, 2], [0.5, 2], [5, 2], [50, 2],
-], dtype=float)
+
+def table1_points() -> np.ndarray:
+    """The 12 ``(R_a, S_a)`` points of Table I in the paper's order, shape ``(12, 2)``."""
+    data = published.table1()
+    return np.column_stack([data.floats("R_a"), data.floats("S_a")])
+
 
 ROUTES = ("quadrature", "fourier")
 
@@ -89,9 +103,9 @@ def _velocities_on_phase(swimmer: Swimmer, tau, U_sw):
     return U_sw - half_rate, U_sw + half_rate
 
 
-def _dissipation_on_phase(swimmer: Swimmer, tau, U_sw):
+def _dissipation_on_phase(model, swimmer: Swimmer, tau, U_sw):
     U1, U2 = _velocities_on_phase(swimmer, tau, U_sw)
-    zeta = models.friction_matrix(models.distance(tau / swimmer.omega, swimmer), swimmer)
+    zeta = model.friction_matrix(models.distance(tau / swimmer.omega, swimmer), swimmer)
     return _quadratic_form(zeta, U1, U2)
 
 
@@ -121,8 +135,9 @@ def sphere_velocities(solution: Solution, t):
 def dissipation_rate(solution: Solution, t):
     """Rate of dissipation ``D(t) = U . zeta . U`` (Eq. 8.1), dimensional.
 
-    ``U = (U_1, U_2)`` of :func:`sphere_velocities` and ``zeta(x(t))`` the full Oseen
-    friction matrix of Eq. 2.1 (never truncated to harmonics, whatever the method).
+    ``U = (U_1, U_2)`` of :func:`sphere_velocities` and ``zeta(x(t))`` the model's full
+    friction matrix (Eq. 2.1 in the paper's models; never truncated to harmonics, whatever
+    the method).
 
     Parameters
     ----------
@@ -137,7 +152,8 @@ def dissipation_rate(solution: Solution, t):
     """
     t = np.asarray(t, dtype=float)
     swimmer = solution.swimmer.expand(t.ndim)
-    return _dissipation_on_phase(swimmer, swimmer.omega * t, solution.swim_velocity(t))
+    return _dissipation_on_phase(solution.model, swimmer, swimmer.omega * t,
+                                 solution.swim_velocity(t))
 
 
 # --------------------------------------------------------------------------- Eqs. 8.2-8.4
@@ -154,8 +170,8 @@ def mean_dissipation(solution: Solution, *, route: str = "quadrature",
         ``quadrature``: trapezoidal rule for ``D(t)`` on ``samples`` uniform phases (exact
         to rounding for these analytic periodic functions once ``samples`` well exceeds
         twice the solution's harmonics ``K``).  ``fourier``: the time average of the
-        Fourier series, with ``zeta``'s coefficients in closed form; independent of the
-        sampling.
+        Fourier series, with the Oseen ``zeta``'s coefficients in closed form; independent
+        of the sampling (the paper's models only).
     samples : int, optional
         Quadrature points (default ``max(512, 4 K + 256)``); must exceed ``2 K``.
 
@@ -170,10 +186,14 @@ def mean_dissipation(solution: Solution, *, route: str = "quadrature",
     ``U_sw^(1)(t) = U_0 + U_1c cos + U_1s sin`` with the **full** ``zeta(x(t))``.  With
     that choice Table I's ``L^(1) = V^(1) / D_hat^(1)`` is reproduced to all printed
     digits at all 12 points; truncating ``zeta`` to harmonics 0 and 1 (as ``Z`` and ``M``
-    are truncated in Eq. 3.3) gives ``L^(1)`` about 11 % lower and matches none.
+    are truncated in Eq. 3.3) gives ``L^(1)`` 9 % to 11 % lower and matches none
+    (docs/errata.md, entry ``table1``).
     """
     if route not in ROUTES:
-        raise ValueError(f"route = {route!r} is not known; allowed: {', '.join(ROUTES)}")
+        raise ParameterError(f"route = {route!r} is not known; allowed: {', '.join(ROUTES)}")
+    if route == "fourier" and not solution.model.paper_model:
+        raise UserError(f"route 'fourier' needs the Oseen friction of the paper's models; "
+                        f"model {solution.model.name!r} may have another: use 'quadrature'")
     coefficients = solution.coefficients
     K = coefficients.shape[-1] - 1
     swimmer = solution.swimmer
@@ -182,14 +202,15 @@ def mean_dissipation(solution: Solution, *, route: str = "quadrature",
     else:
         n = max(512, 4 * K + 256) if samples is None else int(samples)
         if n <= 2 * K:
-            raise ValueError(f"samples = {n} is not allowed; need samples > 2 K = {2 * K}")
+            raise ParameterError(f"samples = {n} is not allowed; need samples > 2 K = {2 * K}")
         tau = phase_grid(n)
         # U_sw on the grid by an inverse FFT of its (zero-padded) one-sided series.
         padded = np.zeros(coefficients.shape[:-1] + (n // 2 + 1,), dtype=complex)
         padded[..., :K + 1] = coefficients
         U_sw = np.fft.irfft(padded * n, n=n, axis=-1)
         U_sw = U_sw * (swimmer.a * swimmer.omega)[..., None]
-        total = np.mean(_dissipation_on_phase(swimmer.expand(), tau, U_sw), axis=-1)
+        total = np.mean(_dissipation_on_phase(solution.model, swimmer.expand(), tau, U_sw),
+                        axis=-1)
     return total / _dissipation_unit(swimmer)
 
 
@@ -300,8 +321,8 @@ def time_series(solution: Solution, samples: int = 200) -> pd.DataFrame:
         with ``x`` of Eq. 1.1.
     """
     if np.size(solution.V) != 1:
-        raise ValueError(f"time_series needs one parameter point; the solution has shape "
-                         f"{np.shape(solution.V)}")
+        raise ParameterError(f"time_series needs one parameter point; the solution has shape "
+                             f"{np.shape(solution.V)}")
     swimmer = solution.swimmer.ravel()[0]
     coefficients = solution.coefficients.reshape(-1)
     omega, a = float(swimmer.omega), float(swimmer.a)
@@ -315,7 +336,7 @@ def time_series(solution: Solution, samples: int = 200) -> pd.DataFrame:
     x = models.distance(t, swimmer)
     U_sw = solution.swim_velocity(t).reshape(-1)
     U1, U2 = _velocities_on_phase(swimmer, tau, U_sw)
-    zeta = models.friction_matrix(x, swimmer)
+    zeta = solution.model.friction_matrix(x, swimmer)
     return pd.DataFrame(dict(
         t=t, omega_t=tau, x1=C - x / 2, x2=C + x / 2, U_sw=U_sw, U1=U1, U2=U2,
         D=_quadratic_form(zeta, U1, U2),
@@ -323,8 +344,8 @@ def time_series(solution: Solution, samples: int = 200) -> pd.DataFrame:
 
 
 # --------------------------------------------------------------------------- Table I, Fig. 13
-def power_table(*, R_a, S_a, xi=0.5, delta=3.5, eps=2.0, model: str = "oseen-dipole",
-                methods: Sequence[str] = ("first-harmonic", "exact"),
+def power_table(*, R_a, S_a, xi, delta, eps, model="oseen-dipole",
+                methods: Sequence = ("first-harmonic", "exact"),
                 harmonics: int = 8) -> pd.DataFrame:
     """``V``, ``D_hat`` and ``L`` at points ``(R_a, S_a)`` with ``rho_a = rho_b``, per method.
 
@@ -334,18 +355,21 @@ def power_table(*, R_a, S_a, xi=0.5, delta=3.5, eps=2.0, model: str = "oseen-dip
         ``R_a = a^2 omega rho_a / eta`` and ``S_a = rho / rho_a`` (Sec. VIII), broadcast
         together: each pair is one point (use :func:`dissipation_surface` for a grid).
     xi, delta, eps : float or array_like
-        ``b/a``, ``d/a``, ``f/a`` (broadcast with ``R_a``, ``S_a``).
-    model : str
-    methods : sequence of str
-        Any of ``first-harmonic``, ``harmonics`` (order ``harmonics``), ``exact``.
+        ``b/a``, ``d/a``, ``f/a`` (broadcast with ``R_a``, ``S_a``); Table I's are
+        :func:`table1_parameters`.
+    model : str or Model
+    methods : sequence of str or Method
+        Any of ``first-harmonic``, ``harmonics`` (order ``harmonics`` when given by name),
+        ``exact``, or method objects.
     harmonics : int
 
     Returns
     -------
     pandas.DataFrame
         Long format, one row per (point, method), points varying fastest within a
-        method: ``R_a, S_a, R, sigma_a, sigma_b, model, method, V, D_hat, L``, with
-        ``R = R_a S_a`` and ``sigma_a = sigma_b = 1/S_a``.
+        method: ``R_a, S_a, R, sigma_a, sigma_b, model, method, V, D_hat, L, status,
+        note``, with ``R = R_a S_a`` and ``sigma_a = sigma_b = 1/S_a``; ``L`` is NaN (and
+        noted) where ``D_hat = 0`` (no stroke).
     """
     R_a, S_a, xi, delta, eps = (np.ravel(v) for v in np.broadcast_arrays(
         *(np.asarray(v, dtype=float) for v in (R_a, S_a, xi, delta, eps))))
@@ -354,62 +378,73 @@ def power_table(*, R_a, S_a, xi=0.5, delta=3.5, eps=2.0, model: str = "oseen-dip
                                   sigma_b=sigma)
     frames = []
     for method in methods:
-        solution = solve(swimmer, model, check_method(method), harmonics=harmonics)
-        D_hat = mean_dissipation(solution)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        solution = solve(swimmer, model, method_for(method, harmonics))
+        with np.errstate(all="ignore"):
+            D_hat = mean_dissipation(solution)
             L = np.where(D_hat > 0, solution.V / np.where(D_hat > 0, D_hat, 1.0), np.nan)
+        status = np.array(solution.status, copy=True)
+        status[~np.isfinite(D_hat) & np.isfinite(solution.V)] |= int(Status.NON_FINITE_OUTPUT)
+        still = np.where(D_hat == 0, "no stroke (D_hat = 0): L = V/D_hat is undefined", "")
         frames.append(pd.DataFrame(dict(
-            R_a=R_a, S_a=S_a, R=R, sigma_a=sigma, sigma_b=sigma, model=model, method=method,
-            V=solution.V, D_hat=D_hat, L=L,
+            R_a=R_a, S_a=S_a, R=R, sigma_a=sigma, sigma_b=sigma, model=solution.model.name,
+            method=solution.method, V=solution.V, D_hat=D_hat, L=L, status=status,
+            note=combine_notes(status_notes(status, solution.error_estimate), still),
         )))
     return pd.concat(frames, ignore_index=True)
 
 
-def table1(published_rows: Optional[Iterable[Sequence[float]]] = None) -> pd.DataFrame:
-    """Table I: ``V^(1)``, ``L^(1)`` at its 12 points, with ``D_hat^(1)`` and the exact values.
+def table1() -> pd.DataFrame:
+    """Table I: ours beside the paper's ``V^(1)``, ``L^(1)`` at its 12 points, with notes.
 
-    Oseen-Dipole model, ``xi = 0.5, delta = 3.5, eps = 2, rho_a = rho_b`` (Sec. VIII).
-
-    Parameters
-    ----------
-    published_rows : iterable of ``[R_a, S_a, V, L]``, optional
-        The paper's values as in ``published-values.toml`` ``[table1].rows``, in the
-        paper's order.  Adds ``V1_published, L1_published`` and the relative deviations
-        ``V1_deviation = V1_published / V1 - 1`` (likewise ``L1_deviation``).
+    Oseen-Dipole model, ``xi = 0.5, delta = 3.5, eps = 2, rho_a = rho_b`` (Sec. VIII); the
+    points, parameters and printed values are the package data
+    (:func:`twosphere_cli.published.table1`).
 
     Returns
     -------
     pandas.DataFrame
         One row per point in the paper's order: ``R_a, S_a, V1, L1, D_hat1, V_exact,
-        L_exact, D_hat_exact`` (and the published columns).
+        L_exact, D_hat_exact``, the printed ``V1_published, L1_published``, the relative
+        deviations ``V1_deviation = V1_published / V1 - 1`` (likewise ``L1_deviation``),
+        ``status`` (of the two solutions) and ``note`` (the solvers' notes, and where a
+        printed value does not round from ours the errata entry that explains it).
 
     Notes
     -----
-    SPEC section 5.6: the ``L^(1)`` entries are reproduced to all printed digits; several
-    ``V^(1)`` entries lie up to ~0.8 % above ours (all published ``V^(1)`` are high, yet the
-    ``L^(1)`` beside them agree with our ``V^(1)``).  The printed column headings mix
-    ``10^6`` and ``10^5``; the values are consistent with ``V(0.1,1) = 569e-6``,
-    ``V(1,1) = 516e-5``, ``V(100,1) = 553e-6``, ``L(100,1) = 70e-5``.
+    The ``L^(1)`` entries are reproduced to all printed digits; several ``V^(1)`` entries
+    lie up to ~0.8 % above ours (all published ``V^(1)`` are high, yet the ``L^(1)`` beside
+    them agree with our ``V^(1)``).  The printed column headings mix ``10^6`` and ``10^5``;
+    the values are consistent with ``V(0.1,1) = 569e-6``, ``V(1,1) = 516e-5``,
+    ``V(100,1) = 553e-6``, ``L(100,1) = 70e-5`` (docs/errata.md, entry ``table1``).
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+       swimmer", arXiv:2206.05272 (2022), Table I.
     """
-    R_a, S_a = TABLE1_POINTS.T
-    long = power_table(R_a=R_a, S_a=S_a, methods=("first-harmonic", "exact"),
-                       **{k: v for k, v in TABLE1_PARAMS.items()})
+    data = published.table1()
+    R_a, S_a = np.asarray(data.floats("R_a")), np.asarray(data.floats("S_a"))
+    long = power_table(R_a=R_a, S_a=S_a, model=data.model,
+                       methods=("first-harmonic", "exact"), **data.parameters())
     first = long[long.method == "first-harmonic"].reset_index(drop=True)
     exact = long[long.method == "exact"].reset_index(drop=True)
     df = pd.DataFrame(dict(
         R_a=R_a, S_a=S_a, V1=first.V, L1=first.L, D_hat1=first.D_hat,
         V_exact=exact.V, L_exact=exact.L, D_hat_exact=exact.D_hat,
     ))
-    if published_rows is not None:
-        published = np.asarray(list(published_rows), dtype=float)
-        if published.shape != (len(TABLE1_POINTS), 4) or not np.allclose(
-                published[:, :2], TABLE1_POINTS):
-            raise ValueError("published_rows must be the 12 [R_a, S_a, V, L] rows of Table I "
-                             "in the paper's order")
-        df["V1_published"] = published[:, 2]
-        df["L1_published"] = published[:, 3]
-        df["V1_deviation"] = df.V1_published / df.V1 - 1
-        df["L1_deviation"] = df.L1_published / df.L1 - 1
+    df["V1_published"] = data.floats("V1")
+    df["L1_published"] = data.floats("L1")
+    df["V1_deviation"] = df.V1_published / df.V1 - 1
+    df["L1_deviation"] = df.L1_published / df.L1 - 1
+    df["status"] = first.status.to_numpy() | exact.status.to_numpy()
+    differs = [
+        ", ".join(name for name, ours, printed in (("V^(1)", v, pv), ("L^(1)", l, pl))
+                  if not published.rounds_to_printed(ours, printed))
+        for v, l, pv, pl in zip(df.V1, df.L1, data.column("V1"), data.column("L1"))]
+    errata = ", ".join(data.errata)
+    printed_notes = [f"printed {names} not reproduced: see docs/errata.md {errata}" if names
+                     else "" for names in differs]
+    df["note"] = combine_notes(first.note.to_numpy(), exact.note.to_numpy(), printed_notes)
     return df
 
 
@@ -417,13 +452,15 @@ def table1_markdown(df: pd.DataFrame, digits: int = 4) -> str:
     """A Markdown table of :func:`table1`'s DataFrame (no ``tabulate`` needed).
 
     Values are printed to ``digits`` significant digits, ``*_deviation`` columns as
-    percentages, ``R_a`` and ``S_a`` as given.
+    percentages, ``R_a`` and ``S_a`` as given, ``status`` as an integer.
     """
     def cell(column, value):
         if isinstance(value, str):
             return value
         if column in ("R_a", "S_a"):
             return f"{value:g}"
+        if column == "status":
+            return f"{int(value)}"
         if column.endswith("_deviation"):
             return f"{100 * value:+.2f} %"
         return f"{value:#.{digits}g}"
@@ -436,8 +473,8 @@ def table1_markdown(df: pd.DataFrame, digits: int = 4) -> str:
     return "\n".join(lines) + "\n"
 
 
-def dissipation_surface(R_a, S_a, *, xi=0.5, delta=3.5, eps=2.0, model: str = "oseen-dipole",
-                        methods: Sequence[str] = ("first-harmonic", "exact"),
+def dissipation_surface(R_a, S_a, *, xi, delta, eps, model="oseen-dipole",
+                        methods: Sequence = ("first-harmonic", "exact"),
                         harmonics: int = 8) -> pd.DataFrame:
     """Fig. 13: ``D_hat(R_a, S_a)`` on the outer-product grid, with ``V`` and ``L``.
 
@@ -446,16 +483,16 @@ def dissipation_surface(R_a, S_a, *, xi=0.5, delta=3.5, eps=2.0, model: str = "o
     R_a, S_a : array_like
         1-D grids (log-spaced is natural: ``R_a`` spans decades).
     xi, delta, eps, model, methods, harmonics
-        As in :func:`power_table`; the paper's Fig. 13 is ``first-harmonic`` with the
-        defaults.
+        As in :func:`power_table`; the paper's Fig. 13 is ``first-harmonic`` at Table I's
+        parameters (:func:`table1_parameters`).
 
     Returns
     -------
     pandas.DataFrame
-        Long format: ``R_a, S_a, method, D_hat, V, L``; within a method ``S_a`` varies
-        fastest.
+        Long format: ``R_a, S_a, method, D_hat, V, L, status, note``; within a method
+        ``S_a`` varies fastest.
     """
     grid_R_a, grid_S_a = np.meshgrid(np.ravel(R_a), np.ravel(S_a), indexing="ij")
     long = power_table(R_a=grid_R_a, S_a=grid_S_a, xi=xi, delta=delta, eps=eps, model=model,
                        methods=methods, harmonics=harmonics)
-    return long[["R_a", "S_a", "method", "D_hat", "V", "L"]]
+    return long[["R_a", "S_a", "method", "D_hat", "V", "L", "status", "note"]]

@@ -1,4 +1,14 @@
-"""The relaxation analogy of Sec. IV (Fig. 1): absorption of one and of two relaxation poles."""
+"""The relaxation analogy of Sec. IV (Fig. 1): absorption of one and of two relaxation poles.
+
+Equation numbers are the paper's LaTeX labels, 4.11 and 4.12, which its text uses; the
+caption of Fig. 1 calls the same equations 4.12 and 4.13, the numbers a compiled copy gets
+after the duplicated label 4.9 (docs/errata.md, entry ``eq-numbering``).
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Eqs. 4.9-4.12 and Fig. 1.
+"""
 
 from __future__ import annotations
 

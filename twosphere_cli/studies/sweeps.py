@@ -2,6 +2,9 @@
 
 A study returns a :class:`pandas.DataFrame` with one row per (point, model, method): both
 the CSV writer and the figure functions consume it; nothing here draws or writes files.
+Each table has a ``status`` column (the :class:`~twosphere_cli.solvers.Status` flags the
+solver or optimizer set) and a ``note`` column built only from those statuses, plus the
+cross-method comparison "V^(1) differs from exact by N %" in :func:`velocity_table`.
 """
 
 from __future__ import annotations
@@ -13,7 +16,9 @@ import numpy as np
 import pandas as pd
 
 from ..chunks import velocity_chunk
-from .optimize import maximize_over_R
+from ..physics.models import get_model
+from ..solvers import Status, combine_notes, status_notes
+from .optimize import maximize_over_R, method_for, optimize_radius_ratio
 
 __all__ = [
     "GROUPS",
@@ -21,13 +26,11 @@ __all__ = [
     "velocity_table",
     "peak_table",
     "optimum_table",
-    "CONVERGENCE_TOLERANCE",
     "APPROXIMATION_WARNING",
+    "model_label",
 ]
 
 GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
-#: Relative error estimate above which a converged-looking number gets a note.
-CONVERGENCE_TOLERANCE = 1e-6
 #: |V^(1) - V_exact| / |V_exact| above which both rows get a note (the approximation is off).
 APPROXIMATION_WARNING = 0.10
 
@@ -44,6 +47,17 @@ def combine(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: g.ravel() for k, g in zip(arrays, grids)}
 
 
+def model_label(model) -> str:
+    """The name of a model given by name or object (for the ``model`` column)."""
+    return get_model(model).name
+
+
+def _harmonics_column(method) -> int:
+    """The ``harmonics`` column: ``N`` for harmonic balance, 1 for the first harmonic, 0 for
+    exact."""
+    return {"harmonics": getattr(method, "harmonics", 0), "first-harmonic": 1}.get(method.name, 0)
+
+
 def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8,
                    evaluate: Optional[Evaluator] = None) -> pd.DataFrame:
     """``V`` at every point for every model and method (long format).
@@ -52,52 +66,56 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
     ----------
     points : dict
         Flat, equal-length arrays of the six groups (see :func:`combine`).
-    models, methods : sequence of str
+    models : sequence of str or Model
+    methods : sequence of str or Method
+        Names or method objects (their options apply).
     harmonics : int
-        Order for ``method="harmonics"``.
+        Order of the ``harmonics`` method where it is given by name.
     evaluate : callable, optional
-        ``evaluate(model=, method=, harmonics=, **points) -> dict of arrays`` (``V``,
-        ``error_estimate`` and, for first-harmonic, ``A, B, C, R_x, V_x, half_width``); the
-        CLI passes a chunked, optionally parallel evaluator.  Default: one direct call of
-        :func:`twosphere_cli.chunks.velocity_chunk`, the same unit of work.
+        ``evaluate(model=, method=, method_options=, **points) -> dict of arrays`` (``V``,
+        ``error_estimate``, ``status`` and, for first-harmonic, ``A, B, C, R_x, V_x,
+        half_width``); the CLI passes a chunked, optionally parallel evaluator.  Default:
+        one direct call of :func:`twosphere_cli.chunks.velocity_chunk`, the same unit of
+        work.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``xi, delta, eps, R, sigma_a, sigma_b, model, method, harmonics, V,
-        error_estimate``, the first-harmonic scaling columns, and ``note`` (why a value is
-        missing or should not be trusted; empty when fine).
+        Columns ``xi, delta, eps, R, sigma_a, sigma_b, model, method, harmonics, V``,
+        ``error_estimate`` (where a method other than first-harmonic is present), ``status``,
+        the first-harmonic scaling columns (where first-harmonic is present), and ``note``
+        (why a value is missing or should not be trusted; empty when fine).
     """
     evaluate = evaluate or velocity_chunk
     frames = []
     for model, method in itertools.product(models, methods):
-        values = evaluate(model=model, method=method, harmonics=harmonics, **points)
-        frame = pd.DataFrame({**points, "model": model, "method": method,
-                              "harmonics": harmonics if method == "harmonics" else
-                              (1 if method == "first-harmonic" else 0)})
+        solver = method_for(method, harmonics)
+        registered = get_model(model)
+        values = evaluate(model=registered.name if isinstance(model, str) else registered,
+                          method=solver.name, method_options=solver.options(), **points)
+        frame = pd.DataFrame({**points, "model": registered.name, "method": solver.name,
+                              "harmonics": _harmonics_column(solver)})
         for key, array in values.items():
+            if key == "error_estimate" and solver.name == "first-harmonic":
+                continue  # V^(1) is an approximation: no discretization error to estimate
             frame[key] = np.asarray(array)
         frames.append(frame)
     table = pd.concat(frames, ignore_index=True)
-    for column in ("A", "B", "C", "R_x", "V_x", "half_width"):
-        if column not in table:
-            table[column] = np.nan
-    table["note"] = _notes(table)
+    table["status"] = table["status"].astype(np.int64)
+    estimate = table["error_estimate"] if "error_estimate" in table else None
+    notes = status_notes(table["status"].to_numpy(),
+                         None if estimate is None else estimate.to_numpy(dtype=float))
+    table["note"] = combine_notes(notes, _approximation_notes(table))
     return table
 
 
-def _notes(table: pd.DataFrame) -> pd.Series:
-    notes = pd.Series([""] * len(table), index=table.index, dtype=object)
-    estimate = table["error_estimate"].to_numpy(dtype=float)
+def _approximation_notes(table: pd.DataFrame) -> np.ndarray:
+    """"V^(1) differs from exact by N %" on both rows where both were computed."""
+    notes = np.full(len(table), "", dtype=object)
     V = table["V"].to_numpy(dtype=float)
-    loose = np.isfinite(estimate) & (estimate > CONVERGENCE_TOLERANCE * np.maximum(np.abs(V), 1e-300))
-    loose &= estimate > 1e-15
-    for i in np.flatnonzero(loose):
-        notes.iat[i] = f"not converged: error estimate {estimate[i]:.2g}"
-    first = table["method"] == "first-harmonic"
-    notes[first & table["R_x"].isna()] = "no maximum over R (C <= 0: massless spheres)"
-    # V^(1) against exact where both were computed: the blocks of one model share the
-    # point order, so the two methods' rows align by position
+    status = table["status"].to_numpy()
+    # the blocks of one model share the point order, so the two methods' rows align by
+    # position
     for model in table["model"].unique():
         rows = {m: np.flatnonzero((table["model"] == model) & (table["method"] == m))
                 for m in ("first-harmonic", "exact")}
@@ -106,28 +124,37 @@ def _notes(table: pd.DataFrame) -> pd.Series:
         first_V, exact_V = V[rows["first-harmonic"]], V[rows["exact"]]
         with np.errstate(divide="ignore", invalid="ignore"):
             gap = np.abs(first_V - exact_V) / np.abs(exact_V)
-        # V at rounding level (zero stroke, the Stokes limit R -> 0) has no meaningful gap
-        gap[np.maximum(np.abs(first_V), np.abs(exact_V)) < 1e-14] = 0.0
+        # no meaningful gap where the exact V is rounding noise (the solver says so)
+        gap[(status[rows["exact"]] & int(Status.ROUNDING_FLOOR)) != 0] = 0.0
         for j in np.flatnonzero(gap > APPROXIMATION_WARNING):
-            text = f"V^(1) differs from exact by {100 * gap[j]:.0f} %"
             for i in (rows["first-harmonic"][j], rows["exact"][j]):
-                notes.iat[i] = f"{notes.iat[i]}; {text}" if notes.iat[i] else text
+                notes[i] = f"V^(1) differs from exact by {100 * gap[j]:.0f} %"
     return notes
 
 
-def peak_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8) -> pd.DataFrame:
-    """``R_x`` and ``V_x`` (maximum over ``R``) at every point (Figs. 6, 7; Sec. VII).
+def peak_table(points: dict[str, np.ndarray], *, models, methods,
+               harmonics: int = 8) -> pd.DataFrame:
+    """``R_x`` and ``V_x`` (the extremum of ``|V|`` over ``R``) at every point (Figs. 6, 7).
 
     ``points`` holds ``xi, delta, eps, sigma_a, sigma_b`` (no ``R``).  For
-    ``first-harmonic`` these are Eq. 4.6; otherwise a search over ``R``.
+    ``first-harmonic`` these are Eq. 4.6; otherwise a search over ``R``
+    (:func:`~twosphere_cli.studies.optimize.maximize_over_R`).  ``V_x`` is signed
+    (negative for a backward swimmer).  ``harmonics``: order of the harmonics method given
+    by name.  Columns: the points, ``model, method, R_x, V_x, status, note``.
     """
     frames = []
     for model, method in itertools.product(models, methods):
-        peak = maximize_over_R(**points, model=model, method=method, harmonics=harmonics)
-        frames.append(pd.DataFrame({**points, "model": model, "method": method,
-                                    "R_x": peak.R_x, "V_x": peak.V_x}))
-    table = pd.concat(frames, ignore_index=True)
-    table["note"] = np.where(table["R_x"].isna(), "no maximum over R", "")
+        solver = method_for(method, harmonics)
+        peak = maximize_over_R(**points, model=model, method=solver)
+        frames.append(pd.DataFrame({**points, "model": model_label(model),
+                                    "method": solver.name, "R_x": peak.R_x, "V_x": peak.V_x,
+                                    "status": peak.status}))
+    return _with_notes(pd.concat(frames, ignore_index=True))
+
+
+def _with_notes(table: pd.DataFrame) -> pd.DataFrame:
+    table["status"] = table["status"].astype(np.int64)
+    table["note"] = status_notes(table["status"].to_numpy())
     return table
 
 
@@ -135,23 +162,23 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
                   harmonics: int = 8) -> pd.DataFrame:
     """``xi_x, R_xx, V_xx`` over ``delta`` for each model and method (Figs. 8-12; Sec. VII).
 
-    ``method="exact"`` optimizes the exact ``V`` (coarser searches: 12 + 25 steps in ``xi``,
-    25 in ``R``, enough for curves; the first harmonic uses 24 + 50).
+    ``xi_x`` maximizes the speed ``|V_x(xi)|``.  ``method="exact"`` optimizes the exact
+    ``V`` (coarser searches: 12 + 25 steps in ``xi``, 5 + 25 in ``R``, enough for curves;
+    the first harmonic uses 24 + 50 in ``xi`` and the closed form in ``R``).  Columns
+    ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``.
     """
-    from .optimize import optimize_radius_ratio
-
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
     frames = []
     for model, method in itertools.product(models, methods):
-        search = dict(grid=24, iterations=50) if method == "first-harmonic" else dict(
+        solver = method_for(method, harmonics)
+        search = dict(grid=24, iterations=50) if solver.name == "first-harmonic" else dict(
             grid=12, iterations=25)
         best = optimize_radius_ratio(points["delta"], sigma_a=points["sigma_a"],
-                                     sigma_b=points["sigma_b"], model=model, method=method,
-                                     stroke=stroke, eps=eps, harmonics=harmonics, **search)
-        frames.append(pd.DataFrame({**points, "model": model, "method": method,
+                                     sigma_b=points["sigma_b"], model=model, method=solver,
+                                     stroke=stroke, eps=eps, **search)
+        frames.append(pd.DataFrame({**points, "model": model_label(model),
+                                    "method": solver.name,
                                     "stroke": stroke if eps is None else "fixed eps",
                                     "eps": best.eps, "xi_x": best.xi_x, "R_xx": best.R_xx,
-                                    "V_xx": best.V_xx}))
-    table = pd.concat(frames, ignore_index=True)
-    table["note"] = ""
-    return table
+                                    "V_xx": best.V_xx, "status": best.status}))
+    return _with_notes(pd.concat(frames, ignore_index=True))

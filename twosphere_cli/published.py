@@ -1,0 +1,163 @@
+"""The numbers the paper prints, read from ``twosphere_cli/data/published-values.toml``.
+
+This is the one place the paper's data is read (the numeric layers may import it; it
+imports nothing of the project).  ``tomllib.loads(text, parse_float=decimal.Decimal)``
+keeps every value as printed, so ``3.270`` keeps its last zero and ``569e-6`` its three
+digits: a value is reproduced when ours rounds to the printed digits
+(:func:`rounds_to_printed`).
+
+Schema of the TOML file (``schema = 2``)::
+
+    [[value]]                      # one number stated in the text
+    id = "sec7-case1-Vx1"          # stable id, cited by tests and the report
+    where = "Sec. VII, first case"
+    quantity = "V_x^(1)"
+    model = "oseen-dipole"         # optional: the model it is stated for
+    params = { xi = 0.5, ... }     # the parameters of the computation
+    compute = "peak.V_x"           # a computation registered in twosphere_cli.report
+    method = "exact"               # optional: the solution method of that computation
+    value = 0.00885                # as printed
+    errata = ["rxx-3.5"]           # optional: docs/errata.md entries that concern it
+
+    [table1]                       # Table I
+    where = "Table I"
+    model = "oseen-dipole"
+    params = { xi = 0.5, delta = 3.5, eps = 2.0 }
+    errata = ["table1"]
+    columns = ["R_a", "S_a", "V1", "L1"]
+    rows = [[0.1, 1, 569e-6, 752e-6], ...]   # the headings' scale factors folded in
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import decimal
+import functools
+import tomllib
+from importlib import resources
+from typing import Optional
+
+__all__ = [
+    "PublishedValue",
+    "PublishedTable",
+    "published_values",
+    "published_value",
+    "table1",
+    "rounds_to_printed",
+    "DATA_FILE",
+]
+
+#: The data file inside the package ``twosphere_cli.data``.
+DATA_FILE = "published-values.toml"
+
+
+def _number(value):
+    """A TOML number as a float (``Decimal`` and ``int`` alike)."""
+    return float(value)
+
+
+@dataclasses.dataclass(frozen=True)
+class PublishedValue:
+    """One number the paper states, as printed, and the computation that reproduces it."""
+
+    id: str
+    where: str
+    quantity: str
+    model: Optional[str]
+    params: dict
+    compute: str
+    method: Optional[str]
+    printed: decimal.Decimal
+    errata: tuple[str, ...] = ()
+
+    @property
+    def value(self) -> float:
+        return float(self.printed)
+
+    @property
+    def text(self) -> str:
+        """The printed digits (``"3.270"``, ``"0.000569"``)."""
+        return str(self.printed)
+
+    def parameters(self) -> dict[str, float]:
+        """``params`` as floats."""
+        return {key: _number(value) for key, value in self.params.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class PublishedTable:
+    """Table I: its fixed parameters and its rows ``(R_a, S_a, V1, L1)`` as printed."""
+
+    where: str
+    model: str
+    params: dict
+    columns: tuple[str, ...]
+    rows: tuple[tuple, ...]
+    errata: tuple[str, ...] = ()
+
+    def parameters(self) -> dict[str, float]:
+        """The fixed parameters (``xi, delta, eps``) as floats."""
+        return {key: _number(value) for key, value in self.params.items()}
+
+    def column(self, name: str) -> list:
+        """One column, as printed (``Decimal`` or ``int``)."""
+        index = self.columns.index(name)
+        return [row[index] for row in self.rows]
+
+    def floats(self, name: str) -> list[float]:
+        """One column as floats."""
+        return [_number(v) for v in self.column(name)]
+
+
+@functools.lru_cache(maxsize=1)
+def _document() -> dict:
+    text = resources.files("twosphere_cli.data").joinpath(DATA_FILE).read_text(encoding="utf-8")
+    document = tomllib.loads(text, parse_float=decimal.Decimal)
+    if document.get("schema") != 2:
+        raise RuntimeError(f"{DATA_FILE}: schema = {document.get('schema')!r}, expected 2")
+    return document
+
+
+def published_values() -> tuple[PublishedValue, ...]:
+    """Every ``[[value]]`` entry, in the file's order."""
+    return tuple(
+        PublishedValue(id=entry["id"], where=entry["where"], quantity=entry["quantity"],
+                       model=entry.get("model"), params=dict(entry.get("params", {})),
+                       compute=entry["compute"], method=entry.get("method"),
+                       printed=decimal.Decimal(entry["value"]),
+                       errata=tuple(entry.get("errata", ())))
+        for entry in _document()["value"]
+    )
+
+
+def published_value(key: str) -> PublishedValue:
+    """The entry with id ``key`` (``KeyError`` if there is none)."""
+    for entry in published_values():
+        if entry.id == key:
+            return entry
+    raise KeyError(f"no published value with id {key!r}")
+
+
+def table1() -> PublishedTable:
+    """Table I as printed."""
+    block = _document()["table1"]
+    return PublishedTable(where=block["where"], model=block["model"],
+                          params=dict(block["params"]), columns=tuple(block["columns"]),
+                          rows=tuple(tuple(row) for row in block["rows"]),
+                          errata=tuple(block.get("errata", ())))
+
+
+def rounds_to_printed(value: float, printed) -> bool:
+    """True when ``value`` rounded at the printed literal's last digit equals it.
+
+    ``printed`` is a ``Decimal`` (as read) or its text (``"0.570"``, ``"70e-5"``).
+    """
+    literal = decimal.Decimal(printed) if not isinstance(printed, decimal.Decimal) else printed
+    quantum = decimal.Decimal(1).scaleb(literal.as_tuple().exponent)
+    ours = decimal.Decimal(repr(float(value))).quantize(quantum, rounding=decimal.ROUND_HALF_EVEN)
+    return ours == literal
