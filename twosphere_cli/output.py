@@ -141,22 +141,39 @@ RESULT_COLUMNS = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2x
 
 
 def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
-    """No NaN is written silently: a NaN result must come with a ``note`` on its row.
+    """No non-finite number is written silently: it must come with a ``note`` on its row.
 
-    A result column that is NaN for every row of a method does not apply to it (e.g.
-    ``R_x`` of an exact solution) and is left empty in the CSV; any other NaN among
-    :data:`RESULT_COLUMNS` needs a note on its row.
+    Every numeric column is checked.  An infinity always needs a note.  A NaN needs one
+    too, unless its column does not apply to the row's method: the column is NaN for every
+    row of that method and finite for some row of another method (e.g. ``A, B, C`` of an
+    exact row beside first-harmonic rows, or ``error_estimate`` of a first-harmonic row
+    beside exact rows).  The results every method produces (:data:`RESULT_COLUMNS`) never
+    pass that way, except ``R_x, V_x`` where they belong to the first-harmonic scaling form
+    (a table with its ``A, B, C``).  A table without a ``method`` column is one group, so
+    there no NaN passes without a note (a one-row table included).
     """
-    notes = table["note"].astype(str) if "note" in table else pd.Series("", index=table.index)
-    groups = table.groupby("method").groups.values() if "method" in table else [table.index]
-    for column in RESULT_COLUMNS:
-        if column not in table:
+    notes = (table["note"].fillna("").astype(str) if "note" in table
+             else pd.Series("", index=table.index))
+    silent_rows = notes == ""
+    groups = (list(table.groupby("method", dropna=False).groups.values()) if "method" in table
+              else [table.index])
+    produced_by_all = set(RESULT_COLUMNS) - ({"R_x", "V_x"} if "A" in table else set())
+    for column in table.columns:
+        if column == "note" or not pd.api.types.is_numeric_dtype(table[column]) \
+                or pd.api.types.is_bool_dtype(table[column]):
             continue
+        values = table[column].astype(float)
+        infinite = np.isinf(values) & silent_rows
+        if infinite.any():
+            raise RuntimeError(f"{name}: {int(infinite.sum())} infinite value(s) of {column} "
+                               "without a note; refusing to write them")
+        missing = values.isna()
+        finite = np.isfinite(values)
         for rows in groups:
-            values = table.loc[rows, column]
-            if values.isna().all():
-                continue
-            silent = values.isna() & (notes.loc[rows] == "")
+            if (column not in produced_by_all and missing.loc[rows].all()
+                    and finite.drop(rows).any()):
+                continue  # the column does not apply to this method
+            silent = missing.loc[rows] & silent_rows.loc[rows]
             if silent.any():
                 raise RuntimeError(f"{name}: {int(silent.sum())} NaN value(s) of {column} "
                                    "without a note; refusing to write them")
