@@ -9,7 +9,14 @@ On one core (BLAS threads are set to 1 before numpy is imported) and in one run 
 parameter point:
 
 * ``first-harmonic`` on 10^6 points, ``harmonics`` (N = 8) and ``exact`` on 10^4 points,
-  each the best of three repeats of one vectorized ``solve`` call;
+  each the best of three repeats of one vectorized ``solve`` call; ``exact`` at its default
+  ``rtol = 1e-10`` and at ``rtol = 1e-8``;
+* the accuracy of ``exact`` against a reference that is not its own adaptive choice: the
+  same integrating-factor solution at 1024 phase samples and 511 modes on 2000 of the
+  points, as a relative error where the mean is resolved (``|V| >= 1e-6 |U|``, the
+  amplitude of the velocity oscillation) and as an absolute error in units of ``|U|``
+  elsewhere (there the mean is a residue of the oscillation and rounding bounds any method
+  to about ``1e-16 |U|``);
 * the baseline a user would otherwise write: ``solve_ivp`` time-stepping from rest until the
   transient has died (``time_stepping_velocity(..., strategy="transient")``) on 10 points,
   with ``rtol`` tightened per point (from 1e-9, by factors of 10) until its relative error
@@ -104,8 +111,8 @@ def memory_demo(points: int) -> dict:
     """A first-harmonic sweep of ``points`` points through chunks.evaluate (child process).
 
     The grid is 100 radius ratios times ``points/100`` scale numbers, given as open-grid
-    columns, so the inputs cost nothing; the outputs (V and its NaN error estimate, 16 bytes
-    a point) are the only full-size arrays.
+    columns, so the inputs cost nothing; the outputs (V, its NaN error estimate and the
+    status, 24 bytes a point) are the only full-size arrays.
     """
     rows = 100
     xi = np.linspace(0.2, 4.0, rows)[:, None]
@@ -154,6 +161,46 @@ def baseline(groups: dict[str, np.ndarray], V_exact: np.ndarray, U1c: np.ndarray
     return rows
 
 
+# --------------------------------------------------------------------------- accuracy
+def reference_velocity(swimmer: Swimmer, samples: int = 1024):
+    """The exact periodic solution at a fixed high resolution (``samples`` phase samples,
+    ``samples/2 - 1`` modes): ``V`` and the oscillation amplitude ``max |U|``, per point,
+    in units of ``a omega``."""
+    from twosphere_cli.physics.models import get_model
+    from twosphere_cli.physics.moments import phase_grid
+    from twosphere_cli.solvers.periodic import modes_for, periodic_velocity
+
+    model = get_model(MODEL)
+    V, amplitude = [], []
+    for start in range(0, swimmer.a.size, 64):
+        part = swimmer[start:start + 64]
+        Z, M, I = (np.ascontiguousarray(c) for c in np.broadcast_arrays(
+            *model.coefficients(phase_grid(samples), part.expand())))
+        U, _, _ = periodic_velocity(Z, M, I, part.omega, modes_for(samples),
+                                    model.mean_impetus(part))
+        unit = part.a * part.omega
+        V.append(U.mean(-1) / unit)
+        amplitude.append(np.max(np.abs(U), axis=-1) / unit)
+    return np.concatenate(V), np.concatenate(amplitude)
+
+
+def exact_accuracy(swimmer: Swimmer, solutions: dict, count: int) -> dict:
+    """Errors of ``solutions`` (name -> Solution) against :func:`reference_velocity` on the
+    first ``count`` points: resolved means relative, residues absolute in units of |U|."""
+    V_ref, amplitude = reference_velocity(swimmer[:count])
+    resolved = np.abs(V_ref) >= 1e-6 * amplitude
+    out = {"points": count, "resolved": int(resolved.sum())}
+    for name, solution in solutions.items():
+        error = np.abs(solution.V[:count] - V_ref)
+        relative = error[resolved] / np.abs(V_ref[resolved])
+        out[name] = dict(median=float(np.median(relative)), max=float(np.max(relative)),
+                         residue_max=float(np.max(error[~resolved] / amplitude[~resolved]))
+                         if (~resolved).any() else 0.0,
+                         bounded=bool(np.all(error <= np.maximum(
+                             solution.error_estimate[:count], 0))))
+    return out
+
+
 # --------------------------------------------------------------------------- main
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -178,8 +225,11 @@ def main() -> None:
 
     t_fh, _ = best_of(repeats, lambda: solve(fh_swimmer, MODEL, "first-harmonic"))
     t_ex, exact = best_of(repeats, lambda: solve(sp_swimmer, MODEL, "exact"))
+    t_ex8, exact8 = best_of(repeats, lambda: solve(sp_swimmer, MODEL, "exact", rtol=1e-8))
     t_hb, harm = best_of(repeats, lambda: solve(sp_swimmer, MODEL, "harmonics", harmonics=8))
     V_exact = exact.V
+    accuracy = exact_accuracy(sp_swimmer, {"exact": exact, "exact rtol=1e-8": exact8},
+                              min(2000, n_spectral))
     # accuracy of the approximations, on the exact run's points
     fh_on_sp = solve(sp_swimmer, MODEL, "first-harmonic").V
     base = baseline(sp_groups, V_exact, exact.U1c, n_base)
@@ -195,6 +245,7 @@ def main() -> None:
         ("first-harmonic", n_fh, t_fh, err(fh_on_sp)),
         ("harmonics N=8", n_spectral, t_hb, err(harm.V)),
         ("exact", n_spectral, t_ex, "(reference)"),
+        ("exact rtol=1e-8", n_spectral, t_ex8, err(exact8.V)),
         ("solve_ivp transient", len(base), t_base * len(base),
          f"{np.median([r['error'] for r in base]):.1e} / {max(r['error'] for r in base):.1e}"),
         ("first-harmonic sweep", demo["points"], demo["seconds"], "(chunks.evaluate)"),
@@ -220,7 +271,15 @@ def main() -> None:
     print()
     estimate = exact.error_estimate / np.abs(V_exact)
     print(f"exact: error estimate |V(K) - V(K/2)| / |V|, median {np.median(estimate):.1e}, "
-          f"max {np.max(estimate):.1e}")
+          f"max {np.max(estimate):.1e}; {int(np.sum(~exact.converged))} point(s) flagged, "
+          f"phase samples up to {2 * (exact.coefficients.shape[-1] - 1)}")
+    print(f"exact against a 1024-sample reference on {accuracy['points']} points "
+          f"({accuracy['resolved']} with |V| >= 1e-6 |U|):")
+    for name in ("exact", "exact rtol=1e-8"):
+        a = accuracy[name]
+        print(f"  {name:<16} relative error median {a['median']:.1e}, max {a['max']:.1e}; "
+              f"residues |dV|/|U| max {a['residue_max']:.1e}; error within its estimate "
+              f"everywhere: {'yes' if a['bounded'] else 'NO'}")
     print(f"peak memory: benchmark process {peak_main / GiB:.2f} GiB; "
           f"{demo['points']:.0e}-point first-harmonic sweep through chunks.evaluate "
           f"({demo['chunks']} chunks of {demo['chunk_size']}) {demo['peak_rss'] / GiB:.3f} GiB "
