@@ -295,8 +295,9 @@ class OseenModel(Model):
         ``c = added_mass`` (Eq. 2.4 for ``c = 1/2``)."""
         c = self.added_mass
         unit = 4 * np.pi / 3
-        return (unit * swimmer.a**3 * (swimmer.rho_a + c * swimmer.rho),
-                unit * swimmer.b**3 * (swimmer.rho_b + c * swimmer.rho))
+        a, b = swimmer.a, swimmer.b
+        return (unit * (a * a * a) * (swimmer.rho_a + c * swimmer.rho),
+                unit * (b * b * b) * (swimmer.rho_b + c * swimmer.rho))
 
     def mass_matrix(self, x, swimmer: Swimmer):
         """Mass matrix ``m(x)``: Eq. 2.2 with the dipole, else ``diag(m1, m2)``.

@@ -89,12 +89,14 @@ def _valid_groups(swimmer: Swimmer) -> np.ndarray:
 
 
 def finish(solution: Solution) -> Solution:
-    """The statuses every method shares: non-finite input groups and non-finite output;
-    ``-0.0`` becomes ``0.0``."""
+    """The statuses every method shares: non-finite output, and where it is, whether the
+    input's dimensional groups were already non-finite; ``-0.0`` becomes ``0.0``."""
     status = np.array(solution.status, dtype=np.int64, copy=True)
     V = np.asarray(solution.V, dtype=float) + 0.0
-    status[~np.isfinite(V)] |= int(Status.NON_FINITE_OUTPUT)
-    status[~_valid_groups(solution.swimmer)] |= int(Status.NON_FINITE_INPUT)
+    bad = ~np.isfinite(V)
+    if np.any(bad):  # an overflow: say whether the input's groups were finite already
+        status[bad] |= int(Status.NON_FINITE_OUTPUT)
+        status[bad & ~_valid_groups(solution.swimmer)] |= int(Status.NON_FINITE_INPUT)
     return dataclasses.replace(solution, V=V, status=status)
 
 

@@ -17,6 +17,9 @@ from .result import ScalingForm, Solution, Status, scaling_form
 __all__ = ["FirstHarmonic", "first_harmonic_coefficients", "MOMENT_ROUTES"]
 
 MOMENT_NAMES = ("Z0", "Z1s", "M0", "M1s", "I1c", "I1s", "I0")
+_EPS = np.finfo(float).eps
+_NO_INERTIA, _NO_MAXIMUM, _NON_FINITE = (int(Status.NO_INERTIA), int(Status.NO_MAXIMUM),
+                                         int(Status.NON_FINITE_OUTPUT))
 #: How :class:`FirstHarmonic` obtains the moments.
 MOMENT_ROUTES = ("auto", "closed-form", "quadrature")
 
@@ -61,8 +64,8 @@ def first_harmonic_coefficients(moments, omega):
     # by s^2, s = max(|Z_0|, |omega M_0|), with the ratios z = Z/s, m = omega M/s and
     # i = I/s formed first, so that nothing overflows or underflows for R up to ~1e300.
     s = np.maximum(np.abs(Z0), np.abs(wM0))
-    s = np.where(s > 0, s, 1.0)
-    z, zs, m, ms, i1c, i1s = (v / s for v in (Z0, Z1s, wM0, wM1s, I1c, I1s))
+    inverse = 1 / np.where(s > 0, s, 1.0)
+    z, zs, m, ms, i1c, i1s = (v * inverse for v in (Z0, Z1s, wM0, wM1s, I1c, I1s))
     determinant = Z0 * (2 * z * z - zs * zs + 2 * m * m) - m * ms * Z1s
     U0 = (-Z1s * (z * i1s + m * i1c) + 2 * I0 * (z * z + m * m)) / determinant
     U1c = (2 * Z0 * (z * i1c - m * i1s) + Z1s * (ms * i1s - zs * i1c)
@@ -138,6 +141,7 @@ class FirstHarmonic(Method):
         # page-faulted anew), outputs written in place.
         names = ("V", "c1", "A", "B", "C") + MOMENT_NAMES
         out = {name: np.empty(size, dtype=complex if name == "c1" else float) for name in names}
+        status = np.zeros(size, dtype=np.int64)
         block = BLOCK if route == "closed-form" else max(1, BLOCK * 16 // max(self.samples, 16))
         for start in range(0, size, block):
             part = flat[start:start + block]
@@ -149,24 +153,25 @@ class FirstHarmonic(Method):
             c1 = out["c1"][where]
             c1.real = U1c / 2 / unit
             c1.imag = -U1s / 2 / unit
+            code = status[where]
+            # no inertia: omega M_0 below rounding of Z_0 (quasi-static)
+            code[np.abs(part.omega * values.M0) <= _EPS * np.abs(values.Z0)] |= _NO_INERTIA
             if scaled:
                 scaling = scaling_form(values, part)
                 for name in ("A", "B", "C"):
                     out[name][where] = getattr(scaling, name)
+                # no maximum over R where C <= 0; A and C are NaN at R = 0 (no fluid inertia)
+                no_maximum = (scaling.C <= 0) | (part.rho == 0)
+                code[no_maximum] |= _NO_MAXIMUM
+                finite = np.isfinite(scaling.A) & np.isfinite(scaling.B) & np.isfinite(scaling.C)
+                code[~finite & ~no_maximum] |= _NON_FINITE
             for name in MOMENT_NAMES:
-                out[name][where] = np.broadcast_to(getattr(values, name), part.a.shape)
+                out[name][where] = getattr(values, name)  # I0 may be a scalar 0
         full = {name: value.reshape(shape) for name, value in out.items()}
         coefficients = np.stack([full["V"] + 0j, full["c1"]], axis=-1)
         moments = Moments(**{name: full[name] for name in MOMENT_NAMES})
-        status = np.zeros(shape, dtype=np.int64)
-        massless = np.abs(swimmer.omega * moments.M0) <= np.finfo(float).eps * np.abs(moments.Z0)
-        status[massless] |= int(Status.NO_INERTIA)
         scaling = ScalingForm(A=full["A"], B=full["B"], C=full["C"]) if scaled else None
-        if scaling is not None:  # A and C are NaN at R = 0 (no fluid inertia either)
-            no_maximum = (scaling.C <= 0) | (swimmer.R == 0)
-            status[no_maximum] |= int(Status.NO_MAXIMUM)
-            finite = np.isfinite(scaling.A) & np.isfinite(scaling.B) & np.isfinite(scaling.C)
-            status[~finite & ~no_maximum] |= int(Status.NON_FINITE_OUTPUT)
+        status = status.reshape(shape)
         return Solution(
             V=full["V"],
             model=model,

@@ -47,7 +47,8 @@ class Status(enum.IntFlag):
     ROUNDING_FLOOR = 2
     #: No inertia: ``omega M`` is below rounding of ``Z``, solved as ``U = I/Z``.
     NO_INERTIA = 4
-    #: A dimensionless group of the input is not finite (overflow in its ratios).
+    #: A dimensionless group of the input is not finite (its ratios overflowed), which is
+    #: why the result is not finite (set together with ``NON_FINITE_OUTPUT``).
     NON_FINITE_INPUT = 8
     #: The result is not finite: double precision overflowed.
     NON_FINITE_OUTPUT = 16
