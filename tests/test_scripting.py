@@ -205,4 +205,7 @@ def test_skip_invalid_keeps_the_row_and_says_why(tmp_path, monkeypatch):
     peaks = CliRunner().invoke(main, ["sweep", "--over", "xi", "--xi", "0.5,1,2", "--delta", 4,
                                       "--eps", "1.5", "--skip-invalid", "--format", "json",
                                       "--no-figure", "--out", "o"])
-    assert [row["R_x"] is None for row in json.loads(peaks.stdout)] == [False, False, True]
+    first, symmetric, overlapping = json.loads(peaks.stdout)
+    assert first["R_x"] > 0 and first["note"] == ""
+    assert "V = 0 identically" in symmetric["note"]  # xi = 1, equal densities: no peak
+    assert overlapping["R_x"] is None and "overlap" in overlapping["note"]

@@ -81,8 +81,9 @@ from typing import Any, Optional
 import numpy as np
 import tomli_w
 
+from . import published
 from .errors import UserError
-from .params import MODELS
+from .physics.models import MODELS
 from .solvers import METHODS
 
 __all__ = [
@@ -242,8 +243,12 @@ QUANTITIES_OF = {
     ("power", "grid"): ("D_hat", "V", "L"),
 }
 
-_TABLE1_FIXES = ("Table I fixes xi = 0.5, delta = 3.5, eps = 2, the Oseen-Dipole model, "
-                 "both methods and its 12 (R_a, S_a) points")
+def _table1_fixes() -> str:
+    """What Table I fixes (from the package's published values)."""
+    table = published.table1()
+    fixed = ", ".join(f"{key} = {value:g}" for key, value in table.parameters().items())
+    return (f"Table I fixes {fixed}, the {table.model} model, both methods and its "
+            f"{len(table.rows)} (R_a, S_a) points")
 
 #: Why a key does not apply, by (command, mode) and section or key; the fallback names the
 #: command and mode.
@@ -278,7 +283,7 @@ _REASONS = {
         ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = rho/rho_a (--S-a)",
         "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
         "units": "power takes the swimmer as groups (xi, delta, eps)"},
-    ("power", "table1"): {"*": _TABLE1_FIXES,
+    ("power", "table1"): {"*": "Table I",
                           ("output", "figure"): "Table I is a table (no figure)",
                           ("output", "figure_formats"): "Table I is a table (no figure)",
                           "figure": "Table I is a table (no figure)"},
@@ -657,8 +662,8 @@ def _defaults(command: str, mode: str, user: dict) -> dict:
                 "optimize": {"small_amplitude": True}}
     if command == "expand":
         return {"swimmer": groups, "solver": {"model": ["oseen-dipole"]}}
-    if command == "power" and mode == "grid":
-        return {"swimmer": {"xi": 0.5, "delta": 3.5, "eps": 2.0},
+    if command == "power" and mode == "grid":  # by default Table I's swimmer (Sec. VIII)
+        return {"swimmer": published.table1().parameters(),
                 "solver": {"model": ["oseen-dipole"], "method": ["first-harmonic", "exact"]},
                 "power": {"R_a": {"start": 0.05, "stop": 100.0, "num": 25, "spacing": "log"},
                           "S_a": {"start": 0.5, "stop": 2.0, "num": 13, "spacing": "log"},
@@ -701,6 +706,8 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
             section == "fluid" and key in FLUID_UNIT_KEYS)
         reason = (reasons.get((section, key)) or (reasons.get("units") if unit else None)
                   or reasons.get(section) or reasons.get("*"))
+        if reason == "Table I":
+            reason = _table1_fixes()
         if reason is None:
             used = sorted({s for s, _ in uses})
             reason = f"{command} uses only the sections {', '.join(used)}"

@@ -85,10 +85,10 @@ def evaluator(options):
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
     show = not options.get("quiet") and sys.stderr.isatty()
 
-    def evaluate(*, model, method, harmonics, **points):
+    def evaluate(*, model, method, method_options=None, **points):
         size = int(np.size(next(iter(points.values()))))
-        solver = {"model": model, "method": method, "harmonics": harmonics}
-        chunk_size = chunks.default_chunk_size(method, harmonics)
+        solver = {"model": model, "method": method, "method_options": method_options}
+        chunk_size = chunks.default_chunk_size(method, (method_options or {}).get("harmonics", 8))
         bar = (click.progressbar(length=size, label=f"{model} {method}", file=sys.stderr)
                if show and size > chunk_size else contextlib.nullcontext())
         with bar:

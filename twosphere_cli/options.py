@@ -11,7 +11,7 @@ from __future__ import annotations
 import click
 
 from . import cases
-from .params import MODELS
+from .physics.models import MODELS
 from .solvers import METHODS
 
 

@@ -22,7 +22,7 @@ from .threads import single_blas_thread
 
 __all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
 
-#: ``evaluate(model=, method=, harmonics=, **points) -> dict of arrays``: how a velocity
+#: ``evaluate(model=, method=, method_options=, **points) -> dict of arrays``: how a velocity
 #: table is evaluated (default: one call per model and method; the CLI passes a chunked,
 #: optionally parallel evaluator, see :func:`twosphere_cli.chunks.evaluate`).
 Evaluator = Callable[..., dict]
@@ -126,14 +126,14 @@ def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
     skipped = pd.concat(
         [pd.DataFrame({**{k: v[~valid] for k, v in points.items()},
                        **{c: row[c] for c in first.columns}, "_block": b,
-                       "_point": np.flatnonzero(~valid), "note": OVERLAP_NOTE})
+                       "_point": np.flatnonzero(~valid), "status": 0, "note": OVERLAP_NOTE})
          for b, (_, row) in enumerate(first.iterrows())], ignore_index=True)
     whole = pd.concat([table, skipped], ignore_index=True).sort_values(
         ["_block", "_point"], kind="stable")
     return whole.drop(columns=["_block", "_point"]).reset_index(drop=True)
 
 
-def _drop_empty(table: pd.DataFrame, keep=("note",)) -> pd.DataFrame:
+def _drop_empty(table: pd.DataFrame, keep=("note", "V")) -> pd.DataFrame:
     """Drop columns that apply to no row (e.g. A, B, C without first-harmonic)."""
     empty = [c for c in table.columns if c not in keep and table[c].isna().all()]
     return table.drop(columns=empty)
@@ -341,7 +341,7 @@ def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
         from .studies.asymptotics import small_amplitude_optimum_table
 
         return small_amplitude_optimum_table(delta, **sigma, models=case.models).assign(
-            method="small-amplitude", note="")
+            method="small-amplitude")
     from .studies.sweeps import optimum_table
 
     stroke = case.document["swimmer"].get("stroke", "d-2a")
@@ -398,10 +398,8 @@ def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
     from .studies.expansion import expansion_table
 
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    table = expansion_table(**scalars, model=case.models[0],
-                            eps=np.atleast_1d(case.values["eps"]))
-    table["note"] = ""
-    return table
+    return expansion_table(**scalars, model=case.models[0],
+                           eps=np.atleast_1d(case.values["eps"]))
 
 
 def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -433,11 +431,7 @@ def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     from .studies import power as power_study
 
     if case.mode == "table1":
-        from .report import published_values
-
-        table = power_study.table1(published_values()[1]["rows"])
-        table["note"] = ""
-        return table
+        return power_study.table1()
     swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "eps")}
     R_a, S_a = np.atleast_1d(case.settings["R_a"]), np.atleast_1d(case.settings["S_a"])
     if case.settings["grid"]:
@@ -445,9 +439,7 @@ def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     frames = [power_study.power_table(R_a=R_a, S_a=S_a, **swimmer, model=model,
                                       methods=case.methods, harmonics=case.harmonics or 8)
               for model in case.models]
-    table = pd.concat(frames, ignore_index=True)
-    table["note"] = ""
-    return table
+    return pd.concat(frames, ignore_index=True)
 
 
 def power_result(case: Case, table: pd.DataFrame) -> RunResult:
