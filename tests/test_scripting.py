@@ -209,3 +209,20 @@ def test_skip_invalid_keeps_the_row_and_says_why(tmp_path, monkeypatch):
     assert first["R_x"] > 0 and first["note"] == ""
     assert "V = 0 identically" in symmetric["note"]  # xi = 1, equal densities: no peak
     assert overlapping["R_x"] is None and "overlap" in overlapping["note"]
+
+
+def test_solution_has_a_short_repr_and_a_frame():
+    point = ts.solution(xi=0.5, delta=3.5, eps=2, R=3.117)
+    assert repr(point) == "Solution(oseen-dipole, first-harmonic, V=0.0088451727, 1/1 trusted)"
+    grid = ts.solution(xi=0.5, delta=3.5, eps=[1.0, 2.0], R=np.geomspace(0.1, 10, 3)[:, None],
+                       method="exact")
+    text = repr(grid)
+    assert text.startswith("Solution(oseen-dipole, exact, shape=(3, 2), V=") and "\n" not in text
+    frame = grid.to_frame()
+    assert len(frame) == 6 and list(frame["eps"]) == [1.0, 2.0] * 3
+    # the same numbers and columns as the CLI's velocity table for the same grid
+    table = ts.sweep(xi=0.5, delta=3.5, eps=[1.0, 2.0], R=list(np.geomspace(0.1, 10, 3)),
+                     method="exact")
+    table = table.sort_values(["R", "eps"]).reset_index(drop=True)
+    np.testing.assert_allclose(frame.sort_values(["R", "eps"])["V"], table["V"], rtol=1e-12)
+    assert set(frame.columns) <= set(table.columns) | {"harmonics"}

@@ -85,6 +85,7 @@ from . import published
 from .errors import UserError
 from .physics.models import MODELS
 from .solvers import METHODS
+from .solvers.harmonic_balance import MAX_ORDER
 
 __all__ = [
     "CaseError",
@@ -123,8 +124,8 @@ MAX_CASE_BYTES = 1 << 20
 #: Output names: the longest file made from one (``NAME-V_2xx_per_eps2.png``) must fit the
 #: file system's 255-byte limit.
 MAX_NAME_BYTES = 200
-#: Harmonic balance of order N solves a (2N+1)-square system per point.
-MAX_HARMONICS = 1000
+#: Harmonic balance of order N solves a (2N+1)-square system per point (the solver's limit).
+MAX_HARMONICS = MAX_ORDER
 
 #: The subcommands a case can be for, and their aliases.
 COMMANDS = ("velocity", "sweep-R", "optimize-xi", "expand", "power", "relaxation")

@@ -18,7 +18,6 @@ import pandas as pd
 from .cases import LAWS, Case, CaseError
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
-from .threads import single_blas_thread
 
 __all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
 
@@ -78,8 +77,7 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
     if key is not None and key in cache:
         table = cache[key].copy()
     else:
-        with single_blas_thread():
-            table = recipe.table(case, evaluate)
+        table = recipe.table(case, evaluate)
         if key is not None:
             cache[key] = table.copy()
     return recipe.present(case, table)

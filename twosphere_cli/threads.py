@@ -11,15 +11,26 @@ thread for the duration of a computation (``threadpoolctl``); parallelism comes 
 from __future__ import annotations
 
 import contextlib
+import sys
 
 __all__ = ["single_blas_thread"]
+
+_CONTROLLER = {}
+
+
+def _controller():
+    """A cached ``ThreadpoolController`` (inspecting the loaded libraries costs ~0.2 ms),
+    made anew when modules were imported since (a new BLAS may have been loaded)."""
+    from threadpoolctl import ThreadpoolController
+
+    loaded = len(sys.modules)
+    if _CONTROLLER.get("modules") != loaded:
+        _CONTROLLER.update(modules=loaded, controller=ThreadpoolController())
+    return _CONTROLLER["controller"]
 
 
 @contextlib.contextmanager
 def single_blas_thread():
-    """Limit BLAS to one thread inside the block (re-entrant; ~0.3 ms, for the libraries
-    loaded at that moment: numpy's and, once imported, scipy's)."""
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
+    """Limit BLAS to one thread inside the block (re-entrant; ~60 us)."""
+    with _controller().limit(limits=1, user_api="blas"):
         yield

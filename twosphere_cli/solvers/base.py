@@ -7,6 +7,7 @@ dataclass fields, and refuses an option it does not take.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from typing import Any, ClassVar
 
@@ -15,6 +16,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..params import Swimmer
 from ..physics.models import Model, get_model
+from ..threads import single_blas_thread
 from .result import Solution, Status
 
 __all__ = ["Method", "METHODS", "register_method", "resolve_method", "solve", "finish"]
@@ -29,6 +31,8 @@ class Method:
     """
 
     name: ClassVar[str] = ""
+    #: Whether the method's kernels are BLAS calls (many small ones: run on one thread).
+    blas: ClassVar[bool] = False
 
     @classmethod
     def option_names(cls) -> tuple[str, ...]:
@@ -134,6 +138,9 @@ def solve(swimmer: Swimmer, model="oseen-dipole", method="first-harmonic",
     model = get_model(model)
     if not isinstance(swimmer, Swimmer):
         raise TypeError(f"solve needs a Swimmer, got {type(swimmer).__name__}")
-    with np.errstate(all="ignore"):  # overflow is reported per point in the status
+    # overflow is reported per point in the status; many small BLAS calls run best on one
+    # thread (twosphere_cli/threads.py)
+    blas = single_blas_thread() if resolved.blas else contextlib.nullcontext()
+    with np.errstate(all="ignore"), blas:
         solution = resolved.solve(swimmer, model)
     return finish(solution)

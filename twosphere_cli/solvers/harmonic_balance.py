@@ -69,6 +69,10 @@ def harmonic_balance_coefficients(friction, mass, drive, omega, order: int, mean
     return np.linalg.solve(matrix * scale[..., None], (rhs * scale)[..., None])[..., 0]
 
 
+#: The highest order: the work grows like N^3 and the memory like N^2 per point.
+MAX_ORDER = 256
+
+
 @register_method
 @dataclasses.dataclass(frozen=True)
 class HarmonicBalance(Method):
@@ -100,6 +104,7 @@ class HarmonicBalance(Method):
     """
 
     name: ClassVar[str] = "harmonics"
+    blas: ClassVar[bool] = True  # batched linear solves
     harmonics: int = 8
     rtol: float = 1e-6
     estimate_error: bool = True
@@ -109,8 +114,8 @@ class HarmonicBalance(Method):
         if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
             raise ParameterError(f"harmonics = {order!r} is not allowed; it must be an "
                                  "integer >= 1")
-        if order > 256:
-            raise ParameterError(f"harmonics = {order} is not allowed; it must be <= 256 "
+        if order > MAX_ORDER:
+            raise ParameterError(f"harmonics = {order} is not allowed; it must be <= {MAX_ORDER} "
                                  "(the work grows like N^3 per point)")
         _check_rtol(self.rtol)
 

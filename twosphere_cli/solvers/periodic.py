@@ -190,6 +190,7 @@ class ExactPeriodic(Method):
     """
 
     name: ClassVar[str] = "exact"
+    blas: ClassVar[bool] = True  # batched matrix products
     rtol: float = 1e-10
     max_samples: int = 512
 

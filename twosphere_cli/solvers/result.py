@@ -195,6 +195,9 @@ def scaling_form(moments: Moments, swimmer: Swimmer) -> ScalingForm:
 class Solution:
     """Periodic solution of Eq. 2.5 for a parameter array, by one method.
 
+    ``repr`` is one line (model, method, V or its range, how many points are trusted);
+    :meth:`to_frame` gives one row per point.
+
     Attributes
     ----------
     V : numpy.ndarray
@@ -236,6 +239,38 @@ class Solution:
     options: dict = dataclasses.field(default_factory=dict)
     scaling: Optional[ScalingForm] = None
     moments: Optional[Moments] = None
+
+    def __repr__(self) -> str:
+        V = np.asarray(self.V)
+        trusted = int(np.count_nonzero(self.converged))
+        if V.size == 1:
+            value = f"V={float(V):.8g}"
+        else:
+            finite = V[np.isfinite(V)]
+            span = f"{finite.min():.4g}..{finite.max():.4g}" if finite.size else "no finite V"
+            value = f"shape={V.shape}, V={span}"
+        order = f"(N={self.harmonics})" if self.method == "harmonics" else ""
+        return (f"Solution({self.model.name}, {self.method}{order}, {value}, "
+                f"{trusted}/{V.size} trusted)")
+
+    def to_frame(self):
+        """One row per point: the groups, ``model``, ``method``, ``V``, ``error_estimate``,
+        ``status``, ``note`` and, with a scaling form, ``A, B, C, R_x, V_x, half_width`` (the
+        columns of ``twosphere velocity``)."""
+        import pandas as pd
+
+        groups = {name: np.broadcast_to(value, np.shape(self.V)).ravel()
+                  for name, value in self.swimmer.groups().items()}
+        frame = pd.DataFrame({**groups, "model": self.model.name, "method": self.method,
+                              "V": np.ravel(self.V),
+                              "error_estimate": np.ravel(self.error_estimate),
+                              "status": np.ravel(self.status).astype(np.int64)})
+        if self.scaling is not None:
+            for name in ("A", "B", "C", "R_x", "V_x", "half_width"):
+                frame[name] = np.broadcast_to(getattr(self.scaling, name),
+                                              np.shape(self.V)).ravel()
+        frame["note"] = np.ravel(self.notes)
+        return frame
 
     @property
     def converged(self) -> np.ndarray:
