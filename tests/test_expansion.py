@@ -1,7 +1,7 @@
 """Sec. V: amplitude expansion of the moments and of V^(1), against independent numerics.
 
 The reference for every coefficient is a polynomial fit in eps of the *quadrature* moments
-(sampling Z(t), M(t), I(t) of Eqs. 2.9-2.13 directly), never a re-typed formula.
+(sampling Z(t), M(t), I(t) of Eqs. 2.9-2.14 directly), never a re-typed formula.
 """
 
 from __future__ import annotations

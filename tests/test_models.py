@@ -63,7 +63,7 @@ def test_dipole_needs_the_added_mass():
         models.OseenModel("bad", added_mass=0.0, dipole=True)
 
 
-# ----------------------------------------------------------------------------- Eqs. 2.6-2.15
+# ----------------------------------------------------------------------------- Eqs. 2.6-2.16
 @pytest.mark.parametrize("matrix, scalar", [("friction_matrix", "friction"),
                                             ("mass_matrix", "mass")])
 @pytest.mark.parametrize("model", ALL_MODELS, ids=lambda m: m.name)
@@ -101,7 +101,7 @@ def test_impetus_from_matrices(spread, model):
 
 
 def test_friction_impetus_is_derivative_of_G_f(spread):
-    """Eq. 2.14: I_f = dG_f/dt with G_f of Eq. 2.15 (the massless Oseen impetus is I_f)."""
+    """Eq. 2.15: I_f = dG_f/dt with G_f of Eq. 2.16 (the massless Oseen impetus is I_f)."""
     t = phase_grid(SAMPLES) / spread.expand().omega
     sw = spread.expand()
     derivative = sw.omega * spectral_derivative(models.friction_impetus_potential(t, sw))
@@ -113,7 +113,7 @@ def test_friction_impetus_is_derivative_of_G_f(spread):
 
 @pytest.mark.parametrize("model", MODELS.values(), ids=lambda m: m.name)
 def test_impetus_has_zero_mean(spread, model):
-    """Eqs. 2.11, 2.14: I is a total derivative, so its mean vanishes (model.mean_impetus)."""
+    """Eqs. 2.12, 2.15: I is a total derivative, so its mean vanishes (model.mean_impetus)."""
     tau, sw = phase_and_swimmer(spread)
     drive = model.impetus(tau, sw)
     mean = fourier_coefficients(drive)[..., 0].real

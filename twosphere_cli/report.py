@@ -50,9 +50,10 @@ NOTES = {
                      "delta.",
     "fig5-styles": "Fig. 5: the caption draws V^(1) short-dashed and Eq. 6.1 long-dashed, the "
                    "text the other way round; our figure follows the caption.",
-    "eq-numbering": "The LaTeX labels 2.10 and 4.9 are used twice; automatic numbering would "
-                    "shift the equations after them by one, which is why Fig. 1's caption "
-                    "calls Eqs. 4.11 and 4.12 (labels, and the text) Eqs. 4.12 and 4.13.",
+    "eq-numbering": "The LaTeX labels 2.10 and 4.9 are used twice, so in the printed paper "
+                    "every equation after the second of each is one above its label (Fig. 1's "
+                    "Eqs. 4.12, 4.13 are labelled 4.11, 4.12); the caption and the text use the "
+                    "printed numbers, and so does twosphere.",
 }
 
 

@@ -481,9 +481,7 @@ def relaxation_table(case: Case, evaluate=None) -> pd.DataFrame:
 
 def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
     # (″ is U+2033, DOUBLE PRIME: mathtext spaces two primes apart.)  The equation numbers
-    # are the printed ones (and the caption's): the LaTeX labels of Sec. IV
-    # repeat "4.9", so the \label names 4.11, 4.12 are printed (4.12), (4.13); see
-    # docs/errata.md.
+    # are the printed ones, as everywhere (docs/errata.md, eq-numbering).
     curves = [Curve(where={}, label=r"$\chi″(\omega)$, Eq. (4.12)", style="long-dash"),
               Curve(where={}, y="chi_two_poles", label=r"$\chi_2″(\omega)$, Eq. (4.13)",
                     style="solid")]

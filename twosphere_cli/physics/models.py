@@ -11,7 +11,7 @@ and ``M = u . m . u``, the sphere masses, and the impetus ``I(t)``.  Every metho
 harmonic, harmonic balance, exact) and every study works with any :class:`Model`.
 
 The paper's three models (:data:`MODELS`) are instances of :class:`OseenModel`: all share
-the Oseen friction matrix (Eq. 2.1) and the friction impetus (Eq. 2.13) and differ in the
+the Oseen friction matrix (Eq. 2.1) and the friction impetus (Eq. 2.14) and differ in the
 masses,
 
 ``oseen``
@@ -20,7 +20,7 @@ masses,
     effective masses ``m1*``, ``m2*`` of Eq. 2.4 (bare plus the single-sphere added mass
     ``rho/2`` per unit volume);
 ``oseen-dipole``
-    effective masses plus the dipolar interaction of Eqs. 2.2, 2.9 and 2.12.
+    effective masses plus the dipolar interaction of Eqs. 2.2, 2.9 and 2.13.
 
 A new model is one new object: subclass :class:`Model`, implement
 :meth:`Model.friction_matrix`, :meth:`Model.mass_matrix` and :meth:`Model.sphere_masses`
@@ -92,7 +92,7 @@ def oseen_friction_matrix(x, swimmer: Swimmer):
 
 
 def friction_impetus_potential(t, swimmer: Swimmer):
-    """``G_f(t)`` of the Oseen friction, with ``I_f = dG_f/dt`` (Eqs. 2.14, 2.15).
+    """``G_f(t)`` of the Oseen friction, with ``I_f = dG_f/dt`` (Eqs. 2.15, 2.16).
 
     ``G_f = 3 pi eta (a - b) [x + 3/4 sqrt(ab) log((3 sqrt(ab) + 2d)(3 sqrt(ab) - 2x) /
     ((3 sqrt(ab) - 2d)(3 sqrt(ab) + 2x)))]``.  Both factors ``3 sqrt(ab) - 2x`` and
@@ -109,7 +109,7 @@ def friction_impetus_potential(t, swimmer: Swimmer):
 # --------------------------------------------------------------------------- the interface
 @dataclasses.dataclass(frozen=True)
 class Model:
-    """What a model supplies to every method and study (Eqs. 2.1-2.13).
+    """What a model supplies to every method and study (Eqs. 2.1-2.14).
 
     Subclasses implement :meth:`friction_matrix`, :meth:`mass_matrix` and
     :meth:`sphere_masses`; the scalar coefficients :meth:`friction`, :meth:`mass` and
@@ -167,7 +167,7 @@ class Model:
         return np.sum(self.mass_matrix(x, swimmer), axis=(-2, -1))
 
     def mass_difference(self, x, swimmer: Swimmer):
-        """``m_11(x) - m_22(x)``, the factor of ``f omega cos / 2`` in ``G_m`` (Eq. 2.12)."""
+        """``m_11(x) - m_22(x)``, the factor of ``f omega cos / 2`` in ``G_m`` (Eq. 2.13)."""
         m = self.mass_matrix(x, swimmer)
         return m[..., 0, 0] - m[..., 1, 1]
 
@@ -194,7 +194,7 @@ class Model:
         """The exact period mean of :meth:`impetus`, if the model knows it; else ``None``
         (the solvers then take the mean of the samples).
 
-        In the paper's models it is zero: ``I = d(G_m + G_f)/dt`` (Eqs. 2.11, 2.14).
+        In the paper's models it is zero: ``I = d(G_m + G_f)/dt`` (Eqs. 2.12, 2.15).
         """
         return None
 
@@ -248,7 +248,7 @@ class Model:
 @dataclasses.dataclass(frozen=True)
 class OseenModel(Model):
     """The paper's models: Oseen friction (Eq. 2.1) with bare or effective masses, with or
-    without the dipolar interaction (Eqs. 2.2-2.4, 2.9, 2.12).
+    without the dipolar interaction (Eqs. 2.2-2.4, 2.9, 2.13).
 
     Parameters
     ----------
@@ -270,7 +270,7 @@ class OseenModel(Model):
     References
     ----------
     .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
-       swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.15.
+       swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.16.
     """
 
     added_mass: float = 0.5
@@ -324,7 +324,7 @@ class OseenModel(Model):
         return 24 * np.pi * swimmer.eta * x * ((a + b) * x - 3 * a * b) / (4 * x * x - 9 * a * b)
 
     def friction_difference(self, x, swimmer: Swimmer):
-        """``zeta_11 - zeta_22 = 24 pi eta (a - b) x^2 / (4x^2 - 9ab)`` (gives Eq. 2.13)."""
+        """``zeta_11 - zeta_22 = 24 pi eta (a - b) x^2 / (4x^2 - 9ab)`` (gives Eq. 2.14)."""
         a, b = swimmer.a, swimmer.b
         x2 = x * x
         return 24 * np.pi * swimmer.eta * (a - b) * x2 / (4 * x2 - 9 * a * b)
@@ -361,17 +361,17 @@ class OseenModel(Model):
         return self._dipole_terms(x, swimmer)[2]
 
     def mean_impetus(self, swimmer: Swimmer):
-        """Zero: ``I = d(G_m + G_f)/dt`` is a total derivative (Eqs. 2.11, 2.14)."""
+        """Zero: ``I = d(G_m + G_f)/dt`` is a total derivative (Eqs. 2.12, 2.15)."""
         return np.zeros(swimmer.shape)
 
     def impetus(self, phase, swimmer: Swimmer):
-        """``I = dG_m/dt + I_f`` (Eqs. 2.10-2.13), ``G_m`` differentiated analytically:
-        ``G_m = 1/2 f omega cos(omega t) (m_11 - m_22)`` (Eq. 2.12) and
-        ``I_f = 12 pi eta omega (a - b) f cos(omega t) x^2/(4x^2 - 9ab)`` (Eq. 2.13)."""
+        """``I = dG_m/dt + I_f`` (Eqs. 2.11-2.14), ``G_m`` differentiated analytically:
+        ``G_m = 1/2 f omega cos(omega t) (m_11 - m_22)`` (Eq. 2.13) and
+        ``I_f = 12 pi eta omega (a - b) f cos(omega t) x^2/(4x^2 - 9ab)`` (Eq. 2.14)."""
         return self.coefficients(phase, swimmer)[2]
 
     def coefficients(self, phase, swimmer: Swimmer):
-        """``Z``, ``M``, ``I`` in one pass (Eqs. 2.9, 2.10, 2.11-2.13)."""
+        """``Z``, ``M``, ``I`` in one pass (Eqs. 2.9, 2.10, 2.11-2.14)."""
         sin, cos = np.sin(phase), np.cos(phase)
         a, b, f, omega = swimmer.a, swimmer.b, swimmer.f, swimmer.omega
         x = swimmer.d + f * sin
@@ -381,7 +381,7 @@ class OseenModel(Model):
         denominator = 4 * x2 - 9 * ab
         friction = 24 * pi_eta * x * ((a + b) * x - 3 * ab) / denominator
         rate = f * omega * cos
-        drive = 12 * pi_eta * (a - b) * rate * x2 / denominator  # I_f, Eq. 2.13
+        drive = 12 * pi_eta * (a - b) * rate * x2 / denominator  # I_f, Eq. 2.14
         m1, m2 = self.sphere_masses(swimmer)
         acceleration = -f * omega * omega * sin
         if self.dipole:
@@ -414,7 +414,7 @@ OSEEN = OseenModel("oseen", "bare sphere masses, no interaction (Sec. VII)",
 OSEEN_STAR = OseenModel("oseen-star", "effective masses m* of Eq. 2.4, no interaction "
                         "(Sec. VI)", added_mass=0.5, dipole=False)
 OSEEN_DIPOLE = OseenModel("oseen-dipole", "effective masses and the dipolar interaction "
-                          "(Eqs. 2.2, 2.9, 2.12)", added_mass=0.5, dipole=True)
+                          "(Eqs. 2.2, 2.9, 2.13)", added_mass=0.5, dipole=True)
 
 #: Registered models by name, in the order oseen, oseen-star, oseen-dipole (then any
 #: registered later).  ``list(MODELS)`` gives the names.

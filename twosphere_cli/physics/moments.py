@@ -492,7 +492,7 @@ def quadrature_moments(swimmer: Swimmer, model="oseen-dipole", samples: int = 25
     """All first-harmonic moments by quadrature of ``Z(t)``, ``M(t)``, ``I(t)`` over a period.
 
     Independent of the closed forms: it samples the model's coefficient functions
-    (:meth:`Model.coefficients`; Eqs. 2.9, 2.10 and 2.11-2.13 in the paper's models)
+    (:meth:`Model.coefficients`; Eqs. 2.9, 2.10 and 2.11-2.14 in the paper's models)
     directly.  ``samples`` points of the trapezoidal rule converge exponentially; 256
     reach rounding even for touching spheres.  Works for every model, including a mean
     impetus ``I0 != 0``.

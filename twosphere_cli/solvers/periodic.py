@@ -19,7 +19,7 @@ turns the equation into one with the constant rate ``g_0``:
 an integral of an analytic periodic function, exact to rounding by the trapezoidal rule.
 No exponential of ``phi`` is ever formed, so the method is stable for every ``R``.
 ``J_0 = mean(F)`` is the model's mean impetus (zero in the paper's models, where
-``I = d(G_m + G_f)/dt``, Eqs. 2.11, 2.14); ``P_0 = J_0 / g_0`` carries a force of non-zero
+``I = d(G_m + G_f)/dt``, Eqs. 2.12, 2.15); ``P_0 = J_0 / g_0`` carries a force of non-zero
 mean.
 
 The resolution is chosen per point from ``rtol`` (:class:`ExactPeriodic`): ``n`` phase

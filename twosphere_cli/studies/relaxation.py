@@ -1,13 +1,13 @@
 """The relaxation analogy of Sec. IV (Fig. 1): absorption of one and of two relaxation poles.
 
-Equation numbers are the paper's LaTeX labels, 4.11 and 4.12, which its text uses; the
-caption of Fig. 1 calls the same equations 4.12 and 4.13, the numbers a compiled copy gets
-after the duplicated label 4.9 (docs/errata.md, entry ``eq-numbering``).
+Equation numbers are those of the printed paper, which its caption of Fig. 1 and its text
+use; the LaTeX labels after the duplicated label 4.9 are one lower (docs/errata.md, entry
+``eq-numbering``).
 
 References
 ----------
 .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
-   swimmer", arXiv:2206.05272 (2022), Eqs. 4.9-4.12 and Fig. 1.
+   swimmer", arXiv:2206.05272 (2022), Eqs. 4.10-4.13 and Fig. 1.
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ __all__ = ["absorption", "two_pole_absorption", "relaxation_table"]
 
 
 def absorption(omega, chi0=1.0, gamma=1.0):
-    """``chi''(omega) = chi_0 gamma omega / (gamma^2 + omega^2)`` (Eq. 4.11).
+    """``chi''(omega) = chi_0 gamma omega / (gamma^2 + omega^2)`` (Eq. 4.12).
 
-    The imaginary part of ``chi(omega) = chi_0 gamma / (gamma - i omega)`` (Eq. 4.10); the
+    The imaginary part of ``chi(omega) = chi_0 gamma / (gamma - i omega)`` (Eq. 4.11); the
     same frequency dependence as ``V^(1)(R) = A R/(B + C R^2)`` (Eq. 4.5).
     """
     omega = np.asarray(omega, dtype=float)
@@ -29,8 +29,8 @@ def absorption(omega, chi0=1.0, gamma=1.0):
 
 
 def two_pole_absorption(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0):
-    """``chi''_2(omega)``: Eq. 4.11 plus a second pole ``chi_02 gamma_2/(gamma_2 - i omega)``
-    (Eq. 4.12).  With a negative residue it reverses sign at high frequency."""
+    """``chi''_2(omega)``: Eq. 4.12 plus a second pole ``chi_02 gamma_2/(gamma_2 - i omega)``
+    (Eq. 4.13).  With a negative residue it reverses sign at high frequency."""
     return absorption(omega, chi0, gamma) + absorption(omega, chi02, gamma2)
 
 
