@@ -332,7 +332,7 @@ def test_sigterm_while_writing_loses_nothing(workdir):
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=60)
     assert staged, "the run ended before it staged its outputs"
-    assert process.returncode == 130, stderr
+    assert process.returncode == 128 + signal.SIGTERM, stderr  # 143, as errors.py says
     assert "interrupted" in stderr and "Traceback" not in stderr
     assert snapshot(workdir / "out") == before
     assert _temporaries(workdir / "out") == []
@@ -347,7 +347,7 @@ def test_signal_while_computing_loses_nothing(workdir, signum):
     assert process.poll() is None, "the sweep ended too soon to be interrupted"
     process.send_signal(signum)
     _, stderr = process.communicate(timeout=60)
-    assert process.returncode in (130, -signum), stderr
+    assert process.returncode in (128 + signum, -signum), stderr
     assert "Traceback" not in stderr
     if signum == signal.SIGINT:
         assert process.returncode == 130 and "interrupted" in stderr

@@ -60,9 +60,10 @@ class TwosphereGroup(click.Group):
             return super().invoke(ctx)
         except (click.ClickException, click.exceptions.Exit, click.Abort):
             raise
-        except KeyboardInterrupt:
-            click.echo("twosphere: interrupted; earlier outputs are unchanged", err=True)
-            ctx.exit(130)
+        except KeyboardInterrupt as error:  # output.Interrupted: its signal and outcome
+            outcome = getattr(error, "outcome", "earlier outputs are unchanged")
+            click.echo(f"twosphere: interrupted; {outcome}", err=True)
+            ctx.exit(128 + int(getattr(error, "signum", 2)))
         except (CaseError, OutputError, ValueError, DaskNotInstalled) as error:
             raise UserError(str(error)) from None
         except Exception as error:  # a computation failed: one line, no traceback

@@ -1,22 +1,34 @@
 """Writing results: CSV/JSON/table text, and all-or-nothing file output.
 
 Every file of a run is first written to a hidden temporary file in the output directory;
-only when the whole run has succeeded are they moved into place (``os.replace``, atomic on
-one file system).  A failed or interrupted run (exception, Ctrl-C, SIGTERM) removes its
-temporary files and leaves earlier outputs exactly as they were.  Names may not leave the
-output directory.
+only when the whole run has succeeded are they moved into place together
+(:meth:`StagedOutput.commit`): every target is checked first, the replaced files are kept
+as hidden hard links until the last one is in place, and any failure puts the earlier files
+back, so a directory holds either all of a run's files or none of them.  Commits into one
+directory are serialized by a lock on the directory itself (no lock file), so two runs
+never mix their files.  Names may not leave the output directory.
+
+Signals: inside :func:`interruptible` (the context a command runs in) SIGINT, SIGTERM and
+SIGHUP raise :class:`Interrupted`, a ``KeyboardInterrupt`` that carries the signal
+(``signum``, exit code ``128 + signum``) and what became of the outputs (``outcome``).  A failed or interrupted run
+removes its temporary files and leaves earlier outputs exactly as they were; a signal that
+arrives during a commit is held until the commit is complete.
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
 import pathlib
+import secrets
 import signal
 import tempfile
+import threading
+import time
 from contextlib import contextmanager
-from typing import Callable, Iterator
+from typing import Callable, Iterator, Optional
 
 import numpy as np
 import pandas as pd
@@ -25,12 +37,14 @@ from .errors import UserError
 
 __all__ = [
     "OutputError",
+    "Interrupted",
     "StagedOutput",
     "staged_output",
     "check_output_dir",
     "check_file_name",
     "format_rows",
     "records",
+    "interruptible",
     "terminate_as_interrupt",
 ]
 
@@ -75,11 +89,12 @@ class StagedOutput:
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
         """Stage ``name``: ``writer(temporary_path)`` writes the content."""
         final = self.path(name)
-        handle, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
-                                             dir=self.directory)
-        os.close(handle)
-        temporary = pathlib.Path(temporary)
-        self._staged.append((temporary, final))
+        with _signals_held():  # a temporary file is never made without being recorded
+            handle, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
+                                                 dir=self.directory)
+            os.close(handle)
+            temporary = pathlib.Path(temporary)
+            self._staged.append((temporary, final))
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
         writer(temporary)
         return final
@@ -101,27 +116,170 @@ class StagedOutput:
         return [final for _, final in self._staged]
 
     def commit(self) -> list[pathlib.Path]:
-        """Move every staged file into place; returns the final paths."""
-        finals = []
-        for temporary, final in self._staged:
-            os.replace(temporary, final)
-            finals.append(final)
-        self._staged.clear()
+        """Move every staged file into place, all or none; returns the final paths.
+
+        Under the directory's lock (another run's commit into the same directory waits):
+        every target is checked first; then, with SIGINT/SIGTERM/SIGHUP held, each file
+        that is replaced is kept as a hidden hard link until the last new file is in place.
+        If anything fails, the files already replaced are put back and the staged files
+        removed, and :class:`OutputError` says so: the directory is as it was before.
+        """
+        staged = list(self._staged)
+        finals = [final for _, final in staged]
+        try:
+            with _directory_lock(self.directory), _signals_held():
+                for final in finals:
+                    _check_target(final)
+                _replace_all(staged)
+                self._staged.clear()
+                if _GUARD is not None:  # before a held signal is delivered
+                    _GUARD.written.extend(finals)
+        except BaseException:
+            self.discard()
+            raise
         return finals
 
     def discard(self) -> None:
-        for temporary, _ in self._staged:
-            try:
-                temporary.unlink()
-            except FileNotFoundError:
-                pass
-        self._staged.clear()
+        with _signals_held():  # a second Ctrl-C does not leave half the temporaries behind
+            for temporary, _ in self._staged:
+                try:
+                    temporary.unlink()
+                except FileNotFoundError:
+                    pass
+            self._staged.clear()
 
 
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def _check_target(final: pathlib.Path) -> None:
+    """An error now, before any file is replaced, if ``final`` cannot take a file."""
+    if final.is_dir() and not final.is_symlink():
+        raise OutputError(f"cannot write {str(final)!r}: a directory of that name is in the "
+                          "way; remove it or choose another --name (nothing was written, "
+                          "earlier outputs are unchanged)")
+
+
+def _replace_all(staged: list[tuple[pathlib.Path, pathlib.Path]]) -> None:
+    """``os.replace`` every ``(temporary, final)``; on any failure undo the ones done."""
+    done: list[tuple[pathlib.Path, Optional[pathlib.Path]]] = []  # (final, its backup)
+    current = None
+    try:
+        for temporary, current in staged:
+            done.append((current, _keep(current)))
+            os.replace(temporary, current)
+    except BaseException as error:
+        lost = _restore(done)
+        if not isinstance(error, OSError):
+            raise
+        reason = error.strerror or str(error)
+        if lost:
+            raise OutputError(
+                f"cannot write {str(current)!r}: {reason}; could not put back "
+                f"{', '.join(repr(str(f)) for f, _ in lost)} (the earlier versions are kept as "
+                f"{', '.join(repr(str(b)) for _, b in lost)})") from None
+        raise OutputError(f"cannot write {str(current)!r}: {reason} (nothing was written, "
+                          "earlier outputs are unchanged)") from None
+    for _, backup in done:
+        if backup is not None:
+            _unlink_quietly(backup)
+
+
+def _keep(final: pathlib.Path) -> Optional[pathlib.Path]:
+    """A hidden second name (hard link) for the file about to be replaced, or ``None`` if
+    there is none; the file itself moved there where the file system has no hard links."""
+    if not os.path.lexists(final):
+        return None
+    while True:
+        backup = final.with_name(f".{final.name}.{secrets.token_hex(4)}.old.tmp")
+        try:
+            os.link(final, backup, follow_symlinks=False)
+            return backup
+        except FileExistsError:
+            continue
+        except OSError as error:
+            if error.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EMLINK, errno.ENOSYS):
+                raise
+            os.replace(final, backup)  # final is absent until the new file is moved in
+            return backup
+
+
+def _restore(done) -> list[tuple[pathlib.Path, pathlib.Path]]:
+    """Put the earlier files back (last first); returns those that could not be."""
+    lost = []
+    for final, backup in reversed(done):
+        try:
+            if backup is None:
+                _unlink_quietly(final)  # it did not exist before this commit
+            elif _same_file(backup, final):  # not replaced yet (rename would do nothing)
+                backup.unlink()
+            else:
+                os.replace(backup, final)
+        except OSError:
+            if backup is not None:
+                lost.append((final, backup))
+    return lost
+
+
+def _same_file(one: pathlib.Path, other: pathlib.Path) -> bool:
+    try:
+        a, b = os.lstat(one), os.lstat(other)
+    except FileNotFoundError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
+def _unlink_quietly(path: pathlib.Path) -> None:
+    try:
+        path.unlink()
+    except FileNotFoundError:
+        pass
+
+
+#: How long a commit waits for another run's commit into the same directory.
+LOCK_TIMEOUT = 60.0
+
+
+@contextmanager
+def _directory_lock(directory: pathlib.Path, timeout: Optional[float] = None) -> Iterator[None]:
+    """An exclusive ``flock`` on the output directory itself, held for a commit.
+
+    No lock file is made: the directory's own descriptor is locked.  Where a file system
+    cannot lock a directory (NFS), a hidden ``.twosphere.lock`` file in it is locked
+    instead and left in place (empty, harmless).  Waits up to ``timeout`` seconds (default
+    :data:`LOCK_TIMEOUT`) for another run, then refuses with :class:`OutputError`.
+    """
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield
+        return
+    handle = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        timeout = LOCK_TIMEOUT if timeout is None else timeout
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                break
+            except BlockingIOError:
+                if time.monotonic() > deadline:
+                    raise OutputError(f"another run is writing into {str(directory)!r} and has "
+                                      f"held it for more than {timeout:g} s; try again "
+                                      "later") from None
+                time.sleep(0.02)
+            except OSError as error:
+                if error.errno not in (errno.EBADF, errno.ENOLCK, errno.EOPNOTSUPP,
+                                       errno.EINVAL):
+                    raise
+                os.close(handle)  # this file system cannot lock a directory
+                handle = os.open(directory / ".twosphere.lock", os.O_RDWR | os.O_CREAT, 0o666)
+        yield
+    finally:
+        os.close(handle)  # releases the lock
 
 
 @contextmanager
@@ -162,22 +320,128 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
                                    "without a note; refusing to write them")
 
 
-@contextmanager
-def terminate_as_interrupt() -> Iterator[None]:
-    """Turn SIGTERM into ``KeyboardInterrupt`` while a run is under way, so that staged
-    files are removed as on Ctrl-C."""
-    def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
+# --------------------------------------------------------------------------- signals
+#: The signals a run turns into :class:`Interrupted`: Ctrl-C, ``kill``, a closed terminal.
+SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                if hasattr(signal, name))
 
+
+class Interrupted(KeyboardInterrupt):
+    """A run stopped by a signal.
+
+    ``signum`` is the signal and ``exit_code`` is ``128 + signum`` (130 for SIGINT, 143 for
+    SIGTERM, 129 for SIGHUP); ``written`` lists the files this run had already committed
+    (none unless the signal came after its outputs were complete); ``outcome`` says what
+    that means for the outputs (a caller may set another), ``message`` is the whole line.
+    """
+
+    def __init__(self, signum: int, written=()) -> None:
+        self.signum = int(signum)
+        self.written = tuple(written)
+        self.outcome = (f"the outputs were written: {', '.join(str(p) for p in self.written)}"
+                        if self.written else "earlier outputs are unchanged")
+        super().__init__(self.message)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+    @property
+    def message(self) -> str:
+        try:
+            name = signal.Signals(self.signum).name
+        except ValueError:
+            name = f"signal {self.signum}"
+        return f"interrupted by {name}; {self.outcome}"
+
+
+class _Guard:
+    """The state of the active :func:`interruptible` context."""
+
+    def __init__(self) -> None:
+        self.written: list[pathlib.Path] = []
+
+
+_GUARD: Optional[_Guard] = None
+_HOLDING = False
+
+
+def _in_main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+def _is_default(handler) -> bool:
+    return handler in (signal.SIG_DFL, signal.default_int_handler)
+
+
+@contextmanager
+def interruptible() -> Iterator[Optional[_Guard]]:
+    """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`.
+
+    Wrap a whole run in it: staged files are then removed, local worker pools stopped
+    (:func:`twosphere_cli.chunks.evaluate`) and the command ends with ``exc.exit_code``
+    and ``exc.message``.  A signal whose handler is not the default (ignored under
+    ``nohup``, or set by the caller) is left alone.  Re-entrant (an inner context is a
+    no-op); outside the main thread it does nothing.
+    """
+    global _GUARD
+    if _GUARD is not None or not _in_main_thread():
+        yield _GUARD
+        return
+    guard = _Guard()
+
+    def handler(signum, frame):
+        raise Interrupted(signum, guard.written)
+
+    previous = {}
+    for signum in SIGNALS:
+        if _is_default(signal.getsignal(signum)):
+            previous[signum] = signal.signal(signum, handler)
+    _GUARD = guard
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not in the main thread
+        yield guard
+    finally:
+        _GUARD = None
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+
+
+#: The former name of :func:`interruptible`.
+terminate_as_interrupt = interruptible
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold SIGINT, SIGTERM and SIGHUP until the block has run, then deliver them.
+
+    Each arriving signal is only noted; at the end the previous handlers are back and the
+    noted signals are raised again, so they take effect exactly as they would have (an
+    :class:`Interrupted`, or the default action) once the block is complete.  Re-entrant;
+    outside the main thread it holds nothing.
+    """
+    global _HOLDING
+    if _HOLDING or not _in_main_thread():
         yield
         return
+    pending: list[int] = []
+
+    def note(signum, frame):
+        pending.append(signum)
+
+    previous = {}
+    for signum in SIGNALS:
+        old = signal.getsignal(signum)
+        if old not in (signal.SIG_IGN, None):
+            previous[signum] = signal.signal(signum, note)
+    _HOLDING = True
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        _HOLDING = False
+        for signum, old in previous.items():
+            signal.signal(signum, old)
+        for signum in dict.fromkeys(pending):
+            signal.raise_signal(signum)
 
 
 # --------------------------------------------------------------------------- stdout
