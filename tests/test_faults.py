@@ -19,23 +19,30 @@ from __future__ import annotations
 import errno
 import os
 import pathlib
+import re
 import signal
 import subprocess
 import sys
 import time
 import tomllib
 
+import numpy as np
 import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from twosphere_cli import output
+from twosphere_cli import chunks, output
 from twosphere_cli.cli import main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SWIMMER = ["--xi", "0.5", "--delta", "3.5", "--eps", "2"]
 linux_only = pytest.mark.skipif(not pathlib.Path("/proc/self/stat").exists(),
                                 reason="reads processes from /proc")
+
+
+def exact_sweep(points: int) -> list[str]:
+    return ["sweep-R", *SWIMMER, "--R", f"0.01:100:{points}:log", "--method", "exact",
+            "--out", "out", "--name", "run"]
 
 
 def snapshot(directory: pathlib.Path) -> dict[str, bytes]:
@@ -80,6 +87,33 @@ def start(cwd, args, *, env=None, code=None) -> subprocess.Popen:
                             text=True)
 
 
+def _stat(pid: int):
+    """``(state, ppid, start time)`` of a process, or ``None`` if it is gone."""
+    try:
+        text = pathlib.Path(f"/proc/{pid}/stat").read_text()
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+    fields = text.rsplit(")", 1)[1].split()
+    return fields[0], int(fields[1]), int(fields[19])
+
+
+def children(pid: int) -> dict[int, int]:
+    """Living (not zombie) children of ``pid``: pid -> start time."""
+    found = {}
+    for entry in pathlib.Path("/proc").iterdir():
+        if entry.name.isdigit():
+            stat = _stat(int(entry.name))
+            if stat and stat[1] == pid and stat[0] != "Z":
+                found[int(entry.name)] = stat[2]
+    return found
+
+
+def alive(pid: int, started: int) -> bool:
+    """The process that started at ``started`` still runs (a zombie is dead)."""
+    stat = _stat(pid)
+    return stat is not None and stat[2] == started and stat[0] != "Z"
+
+
 @pytest.fixture
 def earlier(tmp_path, monkeypatch):
     """``out/`` with the outputs of an earlier good run named ``run``."""
@@ -87,6 +121,87 @@ def earlier(tmp_path, monkeypatch):
     result = invoke("sweep-R", *SWIMMER, "--R", "0.5:2:3", "--out", "out", "--name", "run", "-q")
     assert result.exit_code == 0, result.output
     return tmp_path / "out"
+
+
+# ----------------------------------------------------------------------------- workers
+
+
+@linux_only
+@pytest.mark.slow
+def test_jobs_are_capped_at_the_usable_cores(tmp_path):
+    cores = len(os.sched_getaffinity(0))
+    process = start(tmp_path, [*exact_sweep(8192), "--jobs", "64"])  # 8 chunks
+    seen: set[int] = set()
+    while process.poll() is None:
+        seen.update(children(process.pid))
+        time.sleep(0.01)
+    stderr = finish(process, 60)
+    assert process.returncode == 0, stderr
+    note = re.search(r"--jobs 64: running (\d+) worker process\(es\) \((.*)\)", stderr)
+    assert note, stderr
+    workers = int(note.group(1))
+    assert workers == min(cores, 8)
+    assert ("usable core" if cores < 8 else "8 chunk") in note.group(2)
+    # with one core the chunks run in this process; otherwise exactly the planned workers
+    assert len(seen) == (workers if workers > 1 else 0) <= cores
+
+
+@linux_only
+@pytest.mark.slow
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_no_worker_outlives_its_parent(tmp_path, signum):
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one usable core: --jobs 2 runs in one process")
+    process = start(tmp_path, [*exact_sweep(61440), "--jobs", "2"])
+    deadline = time.monotonic() + 60
+    workers: dict[int, int] = {}
+    while len(workers) < 2 and time.monotonic() < deadline and process.poll() is None:
+        workers = children(process.pid)
+        time.sleep(0.01)
+    assert len(workers) == 2, "the workers did not start"
+    time.sleep(0.3)  # the workers are computing
+    process.send_signal(signum)
+    process.wait(timeout=30)  # not communicate(): orphans would hold its pipes open
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and any(alive(*w) for w in workers.items()):
+        time.sleep(0.05)
+    survivors = [pid for pid, started in workers.items() if alive(pid, started)]
+    for pid in survivors:  # leave no orphan behind, even when failing
+        os.kill(pid, signal.SIGKILL)
+    _, stderr = process.communicate(timeout=30)
+    assert survivors == [], f"workers {survivors} outlived their parent by 5 s"
+    if signum == signal.SIGTERM:
+        assert process.returncode == 143, stderr
+        assert "interrupted; earlier outputs are unchanged" in stderr
+        assert "Traceback" not in stderr
+    else:
+        assert process.returncode == -signal.SIGKILL
+    assert not (tmp_path / "out").exists()  # nothing was staged yet
+
+
+def test_plan_workers_caps_and_says_why(monkeypatch):
+    monkeypatch.setattr(chunks, "usable_cores", lambda: 4)
+    gib = 2**30
+    assert chunks.plan_workers(3, 10, 0, budget=64 * gib) == (3, None)
+    workers, note = chunks.plan_workers(64, 10, 0, budget=64 * gib)
+    assert workers == 4 and note == "--jobs 64: running 4 worker process(es) (4 usable core(s))"
+    workers, note = chunks.plan_workers(64, 3, 0, budget=64 * gib)
+    assert workers == 3 and "the work is 3 chunk(s)" in note
+    # two 1 GiB chunks (and the workers' own memory) fit in a 3 GiB budget, not three
+    workers, note = chunks.plan_workers(64, 10, gib, budget=3 * gib)
+    assert workers == 2 and "each needs about 1.34 GB of the 3.22 GB this run may use" in note
+
+
+def test_evaluate_notifies_and_gives_the_same_result(monkeypatch):
+    monkeypatch.setattr(chunks, "usable_cores", lambda: 1)
+    notes = []
+    columns = {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": np.logspace(-1, 1, 300)}
+    out = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=64, jobs=8,
+                          notify=notes.append)
+    assert notes == ["--jobs 8: running 1 worker process(es) (1 usable core(s))"]
+    np.testing.assert_array_equal(out["V"], chunks.velocity_chunk(**columns)["V"])
+    with pytest.warns(chunks.ResourceNote, match="--jobs 8: running 1"):
+        chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=64, jobs=8)
 
 
 # ----------------------------------------------------------------------------- signals
@@ -236,3 +351,60 @@ def test_a_commit_waits_for_the_lock_then_refuses(tmp_path, monkeypatch):
             staged.commit()
         assert 0.2 <= time.monotonic() - began < 5
     assert list(tmp_path.iterdir()) == []  # nothing written, no lock file
+
+
+# ----------------------------------------------------------------------------- memory
+
+
+def test_a_point_that_cannot_fit_is_refused_naming_the_flag(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = invoke("velocity", *SWIMMER, "--R", "1", "--method", "harmonics",
+                    "--harmonics", "100000")
+    assert result.exit_code == 2, result.output
+    line = error_line(result)
+    assert "--harmonics 100000" in line and "2.56 TB" in line
+    fits = int(re.search(r"use --harmonics (\d+) or less", line).group(1))
+    assert chunks.bytes_per_point("harmonics", {"harmonics": fits}) <= chunks.memory_budget()
+    with pytest.raises(chunks.MemoryLimitError, match="--harmonics 2000 needs about 1.03 GB"):
+        chunks.check_memory("harmonics", {"harmonics": 2000}, budget=2**29)
+    with pytest.raises(chunks.MemoryLimitError, match="chunks of 65,536 points.*smaller chunks"):
+        chunks.check_memory("first-harmonic", points=65536, budget=2**20)
+    assert chunks.check_memory("first-harmonic", points=1024, budget=2**20) == 2**18
+
+
+def test_chunks_are_bounded_by_memory_not_by_points():
+    for order in (1, 8, 50, 200, 361, 2000):
+        size = chunks.default_chunk_size("harmonics", order)
+        per_point = chunks.bytes_per_point("harmonics", {"harmonics": order})
+        assert size == 1 or size * per_point <= chunks.CHUNK_BYTES
+    assert chunks.default_chunk_size("harmonics", 8) == 2048  # as before: same chunks
+    assert chunks.default_chunk_size("harmonics", 2000) == 1  # was 64 points, 15 GiB
+    assert chunks.default_chunk_size("first-harmonic") == 65536
+    assert chunks.default_chunk_size("exact") == 1024
+
+
+MEASURE = """
+import resource, sys, numpy as np
+from twosphere_cli import chunks
+method, order, points = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+small = dict(xi=0.5, delta=3.5, eps=2.0, R=np.ones(1))
+chunks.velocity_chunk(**small, method=method, harmonics=2)  # imports and caches
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+chunks.velocity_chunk(xi=0.5, delta=3.5, eps=2.0, R=np.logspace(-2, 2, points), method=method,
+                      harmonics=order)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - before)
+"""
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="ru_maxrss in KiB (Linux)")
+@pytest.mark.parametrize("method,order", [("harmonics", 300), ("harmonics", 8),
+                                          ("exact", 8), ("first-harmonic", 8)])
+def test_bytes_per_point_bounds_the_measured_peak(method, order):
+    """The estimate is an upper bound of a chunk's peak memory: adapt
+    :func:`chunks.bytes_per_point` when a solver changes its arrays."""
+    points = chunks.default_chunk_size(method, order)
+    peak = int(subprocess.run([sys.executable, "-c", MEASURE, method, str(order), str(points)],
+                              capture_output=True, text=True, check=True,
+                              env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout)
+    estimate = points * chunks.bytes_per_point(method, {"harmonics": order})
+    assert peak <= estimate + 16 * 2**20, (peak, estimate)

@@ -18,27 +18,50 @@ gives bit-identical results: sequentially (``jobs=1``), in a
 (``scheduler=...``, the optional extra ``pip install 'twosphere[dask]'``).  Dask does all the
 scheduling there; this module only submits the chunks and gathers them in order.
 
+Resources are bounded: a chunk's size follows from the memory one point needs
+(:func:`bytes_per_point`, per method and options) so that a chunk works in about
+:data:`CHUNK_BYTES`; a point that alone needs more than the memory budget (half the memory
+available) is refused with :class:`MemoryLimitError`; local workers are capped at the usable
+cores, the number of chunks and the memory budget (:func:`plan_workers`, said through
+``notify``), die with their parent, and are stopped at once when the evaluation ends by an
+error or a signal.
+
 This is the numeric layer: no click, no printing.  A progress bar is driven through the
-``progress`` callback.
+``progress`` callback, notes for the user go through ``notify``.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 import math
+import multiprocessing
+import os
+import pathlib
+import signal
+import sys
+import threading
+import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Optional
 
 import numpy as np
 
-from .errors import UserError
+from .errors import ComputationError, UserError
 
 __all__ = [
     "evaluate",
     "velocity_chunk",
     "default_chunk_size",
     "chunk_bounds",
+    "bytes_per_point",
+    "available_memory",
+    "memory_budget",
+    "check_memory",
+    "usable_cores",
+    "plan_workers",
     "DaskNotInstalled",
+    "MemoryLimitError",
+    "ResourceNote",
     "GROUP_NAMES",
     "UNIT_NAMES",
 ]
@@ -53,24 +76,196 @@ class DaskNotInstalled(UserError, ImportError):
     """A Dask scheduler was asked for but the optional extra is not installed."""
 
 
-# --------------------------------------------------------------------------- chunk sizes
-def default_chunk_size(method: str = "first-harmonic", harmonics: int = 8) -> int:
-    """Points per chunk for a solution method, chosen so a chunk's working memory stays
-    at a few tens of MiB and a chunk takes some 10-100 ms on one core.
+class MemoryLimitError(UserError):
+    """One parameter point (or the chunk asked for) needs more memory than the budget; the
+    message names the option (flag) that sets it and the largest value that fits (exit 2)."""
 
-    ``first-harmonic`` is elementwise (a few hundred bytes a point): 65536 points.
-    ``exact`` keeps ``samples = 128`` values of ``U`` and 65 Fourier coefficients a point
-    (about 4 KiB): 1024 points.  ``harmonics`` solves a ``(2N+1)``-square complex system a
-    point: ``2**20 / (2N+1)**2`` points, at least 64 (512 for ``N = 8`` rounds to 2**9).
+
+# --------------------------------------------------------------------------- memory
+#: Working memory a chunk aims at.  A constant, not a share of the free memory, so that the
+#: chunks (and so the results) are the same on every machine.
+CHUNK_BYTES = 64 * 2**20
+#: Points per chunk at most, so that a chunk takes some 10-100 ms (progress, Ctrl-C).
+MAX_CHUNK_POINTS = {"first-harmonic": 65536, "exact": 1024, "harmonics": 65536}
+#: Share of the available memory one evaluation may use (all its workers together).
+MEMORY_FRACTION = 0.5
+#: What a worker process needs besides its chunk (interpreter, numpy, scipy, work arrays).
+WORKER_BYTES = 256 * 2**20
+#: The option that sets the memory of a point, per method, and how to name it to the user.
+MEMORY_OPTIONS = {"harmonics": ("harmonics", "--harmonics {}"), "exact": ("samples", "samples = {}")}
+#: Defaults of the options :func:`bytes_per_point` reads (as in the solvers).
+_DEFAULTS = {"harmonics": 8, "samples": 128}
+
+
+def bytes_per_point(method: str = "first-harmonic",
+                    options: Optional[Mapping[str, Any]] = None) -> int:
+    """Peak working memory of one parameter point of ``method`` with ``options``, in bytes.
+
+    Measured (peak RSS per point of :func:`velocity_chunk`, Python 3.11, numpy 2) and
+    rounded up; adapt it here when a solver's options or arrays change:
+
+    * ``first-harmonic``: elementwise, about 180 B a point: 256.
+    * ``exact``: ``samples`` values of ``Z, M, I, U`` and their transforms: ``64 samples``
+      (8 KiB at the default 128; measured 4.6 KiB).
+    * ``harmonics``: the ``(2N+1)``-square complex system, its gathered parts, the scaled
+      copy and LAPACK's copy (measured 3.1-3.5 times one matrix): ``64 (2N+1)^2`` plus
+      ``48 samples`` for the ``samples = max(128, 8N)`` coefficient samples.
+      ``N = 8``: 24 KiB; ``N = 2000``: 1.0 GB.
     """
+    options = {**_DEFAULTS, **(options or {})}
     if method == "first-harmonic":
-        return 65536
+        return 256
     if method == "exact":
-        return 1024
+        return 64 * int(options["samples"])
     if method == "harmonics":
-        size = 2**20 // (2 * int(harmonics) + 1) ** 2
-        return max(64, 2 ** int(math.log2(max(size, 1))))
+        order = int(options["harmonics"])
+        samples = 2 ** math.ceil(math.log2(max(128, 8 * order)))
+        return 64 * (2 * order + 1) ** 2 + 48 * samples
     raise ValueError(f"method = {method!r} is not known; allowed: first-harmonic, harmonics, exact")
+
+
+def default_chunk_size(method: str = "first-harmonic", harmonics: int = 8, **options) -> int:
+    """Points per chunk for a method: a power of two with a working memory of at most
+    :data:`CHUNK_BYTES` (one point if a point needs more), and at most
+    :data:`MAX_CHUNK_POINTS` so that a chunk takes some 10-100 ms on one core.
+
+    ``first-harmonic``: 65536 points.  ``exact``: 1024.  ``harmonics``: 2048 for
+    ``N = 8``, 64 for ``N = 50``, 4 for ``N = 200``, one point from ``N = 361``.
+    """
+    per_point = bytes_per_point(method, {"harmonics": harmonics, **options})
+    size = min(MAX_CHUNK_POINTS[method], max(1, CHUNK_BYTES // per_point))
+    return 2 ** int(math.log2(size))
+
+
+def available_memory() -> Optional[int]:
+    """Bytes of memory available to this process: the kernel's ``MemAvailable``, lowered
+    to the limit of the process's memory cgroup (v2 or v1) if that is smaller.  ``None``
+    where neither can be read."""
+    found = []
+    try:
+        with open("/proc/meminfo", encoding="ascii") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    found.append(int(line.split()[1]) * 1024)
+    except (OSError, ValueError, IndexError):
+        pass
+    found += _cgroup_limits()
+    if not found and hasattr(os, "sysconf"):
+        try:
+            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+        except (ValueError, OSError):
+            pass
+    return min(found) if found else None
+
+
+def _cgroup_limits() -> list[int]:
+    limits = []
+    try:
+        lines = pathlib.Path("/proc/self/cgroup").read_text().splitlines()
+    except OSError:
+        return limits
+    root = pathlib.Path("/sys/fs/cgroup")
+    for line in lines:
+        _, controllers, path = line.split(":", 2)
+        if controllers == "":  # v2
+            base, name = root, "memory.max"
+        elif "memory" in controllers.split(","):  # v1
+            base, name = root / "memory", "memory.limit_in_bytes"
+        else:
+            continue
+        # the cgroup as seen from here (a container sees its own at the root)
+        for directory in (base / path.lstrip("/"), base):
+            try:
+                value = (directory / name).read_text().strip()
+            except OSError:
+                continue
+            if value.isdigit() and int(value) < 2**60:  # "max" or 2^63: no limit
+                limits.append(int(value))
+            break
+    return limits
+
+
+def memory_budget() -> int:
+    """Bytes one evaluation may use: :data:`MEMORY_FRACTION` of :func:`available_memory`
+    (4 GiB where that is unknown)."""
+    available = available_memory()
+    return int(MEMORY_FRACTION * available) if available else 4 * 2**30
+
+
+def _size(count: float) -> str:
+    for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if count >= scale:
+            return f"{count / scale:.3g} {unit}"
+    return f"{count:.0f} B"
+
+
+def check_memory(method: str = "first-harmonic", options: Optional[Mapping[str, Any]] = None,
+                 *, points: int = 1, budget: Optional[int] = None) -> int:
+    """The bytes ``points`` points of ``method`` need (:func:`bytes_per_point`).
+
+    Raises :class:`MemoryLimitError` if they need more than ``budget`` (default
+    :func:`memory_budget`): for one point the message names the option of
+    :data:`MEMORY_OPTIONS` (``--harmonics``) and its largest value that fits.
+    """
+    options = dict(options or {})
+    share = ", half the available memory" if budget is None else ""
+    budget = memory_budget() if budget is None else int(budget)
+    per_point = bytes_per_point(method, options)
+    need = per_point * int(points)
+    if need <= budget:
+        return need
+    limit = f"more than this run may use ({_size(budget)}{share})"
+    if per_point <= budget:  # the chunk is too big, not a point
+        raise MemoryLimitError(f"chunks of {points:,} points of --method {method} need about "
+                               f"{_size(need)} of memory, {limit}; use smaller chunks")
+    what = f"--method {method}"
+    advice = "it cannot run here"
+    if method in MEMORY_OPTIONS:
+        key, label = MEMORY_OPTIONS[method]
+        value = int(options.get(key, _DEFAULTS[key]))
+        what += " with " + label.format(value)
+        fits = _largest_fitting(method, options, key, value, budget)
+        advice = f"use {label.format(fits)} or less" if fits else f"lower {label.format('')}"
+    raise MemoryLimitError(f"{what} needs about {_size(per_point)} of memory for one point, "
+                           f"{limit}; {advice}")
+
+
+def _largest_fitting(method, options, key, value, budget) -> int:
+    low, high = 0, value  # bytes_per_point grows with the option
+    while high - low > 1:
+        middle = (low + high) // 2
+        if bytes_per_point(method, {**options, key: middle}) <= budget:
+            low = middle
+        else:
+            high = middle
+    return low
+
+
+# --------------------------------------------------------------------------- workers
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity; ``os.cpu_count()`` elsewhere)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
+                 budget: Optional[int] = None) -> tuple[int, Optional[str]]:
+    """``(workers, note)``: ``jobs`` capped at the usable cores, the number of chunks and
+    the workers whose chunks fit in the memory budget together; ``note`` says why when
+    fewer than ``jobs`` run (else ``None``)."""
+    jobs, chunks = int(jobs), max(1, int(chunks))
+    budget = memory_budget() if budget is None else int(budget)
+    limits = [(usable_cores(), "{} usable core(s)"), (chunks, "the work is {} chunk(s)"),
+              (max(1, budget // (int(chunk_bytes) + WORKER_BYTES)),
+               f"each needs about {_size(chunk_bytes + WORKER_BYTES)} of the "
+               f"{_size(budget)} this run may use")]
+    workers = min([jobs] + [limit for limit, _ in limits])
+    if workers >= jobs:
+        return jobs, None
+    why = "; ".join(text.format(limit) for limit, text in limits if limit == workers)
+    return workers, f"--jobs {jobs}: running {workers} worker process(es) ({why})"
 
 
 def chunk_bounds(size: int, chunk_size: int) -> list[tuple[int, int]]:
@@ -117,6 +312,8 @@ def evaluate(
     jobs: int = 1,
     scheduler: Any = None,
     progress: Optional[Callable[[int], Any]] = None,
+    notify: Optional[Callable[[str], Any]] = None,
+    memory: Optional[int] = None,
 ) -> dict[str, np.ndarray]:
     """Evaluate ``func`` over parameter points in chunks and reassemble the results.
 
@@ -131,15 +328,18 @@ def evaluate(
         open-grid axes such as ``x[:, None]`` and ``y[None, :]``).  Points are taken in C
         order of ``S``; broadcast columns are never materialized beyond one chunk.
     options : mapping, optional
-        Fixed keyword arguments for every call (``model``, ``method``, ...).
+        Fixed keyword arguments for every call (``model``, ``method``, ...).  ``method``
+        (first-harmonic when absent) and its options also set the memory of a point
+        (:func:`bytes_per_point`).
     chunk_size : int, optional
-        Points per chunk; default :func:`default_chunk_size` of ``options["method"]``
-        (first-harmonic when absent).  Results do not depend on the way chunks are run,
-        only on this size (and for the elementwise ``first-harmonic`` not even on it).
+        Points per chunk; default :func:`default_chunk_size` of ``options["method"]``.
+        Results do not depend on the way chunks are run, only on this size (and for the
+        elementwise ``first-harmonic`` not even on it).
     jobs : int
-        ``1``: run the chunks one after the other in this process.  ``> 1``: that many
-        local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`).  With
-        ``scheduler="local"``: the number of Dask workers.
+        ``1``: run the chunks one after the other in this process.  ``> 1``: up to that many
+        local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`), capped by
+        :func:`plan_workers` at the usable cores, the chunks and the memory budget.  With
+        ``scheduler="local"``: the number of Dask workers, capped the same way.
     scheduler : None, "local", str, or distributed.Client
         ``None``: local evaluation as set by ``jobs``.  ``"local"``: a Dask
         ``LocalCluster`` started (and closed) for this call.  Any other string: the address
@@ -149,6 +349,12 @@ def evaluate(
         Called as ``progress(n)`` each time a chunk of ``n`` points has finished (so the
         calls sum to the point count; chunks may finish out of order with ``jobs > 1`` or
         Dask).  Suits ``click.progressbar(...).update`` and ``tqdm.update``.
+    notify : callable, optional
+        Called with a one-line note for the user when fewer workers run than ``jobs`` asks
+        for; default: a :class:`ResourceNote` warning.
+    memory : int, optional
+        Bytes this evaluation may use in all; default :func:`memory_budget` (half the
+        available memory).  Not applied to a remote scheduler.
 
     Returns
     -------
@@ -159,21 +365,34 @@ def evaluate(
     ------
     DaskNotInstalled
         If a Dask scheduler is requested without the ``dask`` extra.
+    MemoryLimitError
+        If one point (or one chunk of the given ``chunk_size``) needs more than ``memory``.
     ValueError
         On columns that do not broadcast or a bad ``chunk_size``/``jobs``; errors raised by
         ``func`` on a chunk propagate unchanged.
+    output.Interrupted
+        On SIGINT, SIGTERM or SIGHUP while local workers run (they are stopped first).
     """
     options = dict(options or {})
     arrays, shape = _prepare_columns(columns)
     size = math.prod(shape)
+    method = options.get("method", "first-harmonic")
     if chunk_size is None:
-        method = options.get("method", "first-harmonic")
-        chunk_size = default_chunk_size(method, options.get("harmonics", 8))
+        chunk_size = default_chunk_size(method, **{k: options[k] for k in options
+                                                   if k in _DEFAULTS})
     chunk_size = int(chunk_size)
     jobs = int(jobs)
     if jobs < 1:
         raise ValueError(f"jobs = {jobs} is not allowed; it must be >= 1")
     bounds = chunk_bounds(size, chunk_size)
+    local = scheduler is None or (isinstance(scheduler, str) and scheduler.strip() == "local")
+    if local and size:
+        # refused here if one point (naming the option) or one chunk cannot fit
+        chunk_bytes = check_memory(method, options, points=min(chunk_size, size), budget=memory)
+        if jobs > 1:
+            jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, memory)
+            if note:
+                (notify or _warn)(note)
     assembler = _Assembler(size, shape)
     if size == 0:
         # One empty call fixes the outputs' dtypes and trailing shapes.
@@ -199,6 +418,14 @@ def evaluate(
     else:
         _run_processes(func, options, chunk, finished, len(bounds), jobs)
     return assembler.result()
+
+
+class ResourceNote(UserWarning):
+    """Fewer workers run than asked for (the default ``notify`` of :func:`evaluate`)."""
+
+
+def _warn(note: str) -> None:
+    warnings.warn(note, ResourceNote, stacklevel=3)
 
 
 class _Assembler:
@@ -233,11 +460,22 @@ def _window(jobs: int) -> int:
     return 2 * jobs + 2
 
 
+# --------------------------------------------------------------------------- processes
 def _run_processes(func, options, chunk, finished, count, jobs) -> None:
-    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
+    """The chunks on ``jobs`` worker processes; any error or signal (SIGINT, SIGTERM,
+    SIGHUP: :class:`~twosphere_cli.output.Interrupted`) stops the workers at once."""
+    from .output import interruptible
+
+    context = multiprocessing.get_context()
+    # A forkserver's workers are its children, not ours: check the parent only otherwise.
+    parent = os.getpid() if context.get_start_method() != "forkserver" else None
+    with interruptible():
+        pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=jobs, mp_context=context, initializer=_worker_init,
+            initargs=(parent,))
         pending: dict[concurrent.futures.Future, int] = {}
-        next_index = 0
         try:
+            next_index = 0
             while next_index < count or pending:
                 while next_index < count and len(pending) < _window(jobs):
                     pending[pool.submit(_call, func, chunk(next_index), options)] = next_index
@@ -247,10 +485,73 @@ def _run_processes(func, options, chunk, finished, count, jobs) -> None:
                 )
                 for future in done:
                     finished(pending.pop(future), future.result())
+        except concurrent.futures.process.BrokenProcessPool:
+            _stop_pool(pool, pending)
+            raise ComputationError(
+                "a worker process ended abruptly (killed, e.g. by the out-of-memory killer); "
+                "try fewer --jobs") from None
         except BaseException:
-            for future in pending:
-                future.cancel()
+            _stop_pool(pool, pending)
             raise
+        pool.shutdown(wait=True)
+
+
+def _stop_pool(pool, pending) -> None:
+    """Cancel what has not started and end the workers now (not after their chunks)."""
+    for future in pending:
+        future.cancel()
+    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
+    if terminate is not None:
+        terminate()
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        if process.is_alive():
+            process.terminate()
+    for process in processes:
+        process.join(timeout=5)
+        if process.is_alive():
+            process.kill()
+            process.join(timeout=5)
+    pool.shutdown(wait=True)
+
+
+def _worker_init(parent: Optional[int]) -> None:
+    """In each worker: leave Ctrl-C to the parent (it stops the pool), take the default
+    action on SIGTERM/SIGHUP, and die with the parent (the kernel kills the worker when
+    the parent dies, by ``prctl(PR_SET_PDEATHSIG)`` on Linux, else a watch thread)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_DFL)
+    expected = parent if parent is not None else os.getppid()
+    if not _kill_with_parent():
+        threading.Thread(target=_watch_parent, args=(expected,), daemon=True,
+                         name="twosphere-parent-watch").start()
+    if os.getppid() != expected:  # the parent died before the death signal was set
+        os._exit(1)
+
+
+def _kill_with_parent() -> bool:
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        return libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch_parent(parent: int) -> None:
+    import time
+
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
 
 
 def _call(func, columns, options):

@@ -256,6 +256,9 @@ class Run:
         self.models = self.solver["model"]
         self.methods = self.solver["method"]
         self.harmonics = self.solver["harmonics"]
+        from .chunks import check_memory  # one point must fit in memory (names --harmonics)
+        for method in self.methods:
+            check_memory(method, {"harmonics": self.harmonics})
 
     # -- values
     def groups(self, required=("xi", "delta", "eps", "R")) -> dict[str, Any]:
@@ -280,6 +283,12 @@ class Run:
 
         jobs, scheduler = self.options.get("jobs", 1), self.options.get("scheduler")
         show = not self.options.get("quiet") and sys.stderr.isatty()
+        notes: set[str] = set()
+
+        def notify(note: str) -> None:  # e.g. --jobs capped at the cores; each note once
+            if note not in notes and not self.options.get("quiet"):
+                notes.add(note)
+                click.echo(f"twosphere: {note}", err=True)
 
         def evaluate(*, model, method, harmonics, **points):
             size = int(np.size(next(iter(points.values()))))
@@ -290,7 +299,7 @@ class Run:
             with bar:
                 return chunks.evaluate(chunks.velocity_chunk, points, options=options,
                                        chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
-                                       progress=getattr(bar, "update", None))
+                                       progress=getattr(bar, "update", None), notify=notify)
 
         return evaluate
 
