@@ -17,12 +17,14 @@ from this worktree.
 from __future__ import annotations
 
 import errno
+import http.server
 import os
 import pathlib
 import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 
@@ -351,6 +353,64 @@ def test_a_commit_waits_for_the_lock_then_refuses(tmp_path, monkeypatch):
             staged.commit()
         assert 0.2 <= time.monotonic() - began < 5
     assert list(tmp_path.iterdir()) == []  # nothing written, no lock file
+
+
+# ----------------------------------------------------------------------------- dask
+
+
+@pytest.mark.slow
+def test_a_scheduler_that_is_not_dask_fails_fast_with_one_line(tmp_path):
+    pytest.importorskip("distributed")
+
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Quiet)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    address = f"tcp://127.0.0.1:{server.server_address[1]}"
+    try:
+        began = time.monotonic()
+        process = start(tmp_path, ["velocity", *SWIMMER, "--R", "1", "--scheduler", address])
+        stderr = finish(process, 60)
+        elapsed = time.monotonic() - began
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert process.returncode == 1, stderr
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and address in lines[0] and "Traceback" not in stderr, stderr
+    assert elapsed < 30, f"took {elapsed:.1f} s"
+
+
+@pytest.mark.parametrize("address,needle", [
+    ("http://127.0.0.1:8786", "unknown scheme 'http://'"),
+    ("tcp://host:99999", "port '99999'"),
+    ("tcp://", "is not a Dask scheduler address"),
+])
+def test_a_malformed_scheduler_address_is_a_user_error(tmp_path, monkeypatch, address, needle):
+    pytest.importorskip("distributed")
+    monkeypatch.chdir(tmp_path)
+    result = invoke("velocity", *SWIMMER, "--R", "1", "--scheduler", address)
+    assert result.exit_code == 2, result.output
+    line = error_line(result)
+    assert "--scheduler" in line and needle in line
+
+
+def test_a_scheduler_that_is_down_is_said_at_once(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import socket
+
+    with socket.socket() as probe:  # a port nobody listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    monkeypatch.chdir(tmp_path)
+    began = time.monotonic()
+    result = invoke("velocity", *SWIMMER, "--R", "1", "--scheduler", f"127.0.0.1:{port}")
+    assert result.exit_code == 1, result.output
+    line = error_line(result)
+    assert f"tcp://127.0.0.1:{port}" in line and "refused" in line
+    assert time.monotonic() - began < 5
 
 
 # ----------------------------------------------------------------------------- memory

@@ -24,7 +24,8 @@ Resources are bounded: a chunk's size follows from the memory one point needs
 available) is refused with :class:`MemoryLimitError`; local workers are capped at the usable
 cores, the number of chunks and the memory budget (:func:`plan_workers`, said through
 ``notify``), die with their parent, and are stopped at once when the evaluation ends by an
-error or a signal.
+error or a signal.  A Dask address is checked and probed with a timeout first
+(:class:`SchedulerAddressError`, :class:`SchedulerUnavailable`).
 
 This is the numeric layer: no click, no printing.  A progress bar is driven through the
 ``progress`` callback, notes for the user go through ``notify``.
@@ -37,6 +38,7 @@ import math
 import multiprocessing
 import os
 import pathlib
+import re
 import signal
 import sys
 import threading
@@ -59,8 +61,12 @@ __all__ = [
     "check_memory",
     "usable_cores",
     "plan_workers",
+    "check_scheduler_address",
+    "probe_scheduler",
     "DaskNotInstalled",
     "MemoryLimitError",
+    "SchedulerAddressError",
+    "SchedulerUnavailable",
     "ResourceNote",
     "GROUP_NAMES",
     "UNIT_NAMES",
@@ -79,6 +85,15 @@ class DaskNotInstalled(UserError, ImportError):
 class MemoryLimitError(UserError):
     """One parameter point (or the chunk asked for) needs more memory than the budget; the
     message names the option (flag) that sets it and the largest value that fits (exit 2)."""
+
+
+class SchedulerAddressError(UserError):
+    """A Dask scheduler address that is malformed (exit 2)."""
+
+
+class SchedulerUnavailable(ComputationError):
+    """No Dask scheduler answers at a well-formed address: down, unreachable, or not Dask
+    (exit 1)."""
 
 
 # --------------------------------------------------------------------------- memory
@@ -343,8 +358,9 @@ def evaluate(
     scheduler : None, "local", str, or distributed.Client
         ``None``: local evaluation as set by ``jobs``.  ``"local"``: a Dask
         ``LocalCluster`` started (and closed) for this call.  Any other string: the address
-        of a running Dask scheduler (``"tcp://host:8786"``).  A ``distributed.Client`` (or
-        a cluster object) is used as it is and left open.  Needs the ``dask`` extra.
+        of a running Dask scheduler (``"tcp://host:8786"``), checked and probed first with
+        a timeout of :data:`CONNECT_TIMEOUT` seconds.  A ``distributed.Client`` (or a
+        cluster object) is used as it is and left open.  Needs the ``dask`` extra.
     progress : callable, optional
         Called as ``progress(n)`` each time a chunk of ``n`` points has finished (so the
         calls sum to the point count; chunks may finish out of order with ``jobs > 1`` or
@@ -367,6 +383,8 @@ def evaluate(
         If a Dask scheduler is requested without the ``dask`` extra.
     MemoryLimitError
         If one point (or one chunk of the given ``chunk_size``) needs more than ``memory``.
+    SchedulerAddressError, SchedulerUnavailable
+        A malformed scheduler address; no Dask scheduler answering at it.
     ValueError
         On columns that do not broadcast or a bad ``chunk_size``/``jobs``; errors raised by
         ``func`` on a chunk propagate unchanged.
@@ -559,6 +577,14 @@ def _call(func, columns, options):
 
 
 # --------------------------------------------------------------------------- dask
+#: Seconds to connect to a Dask scheduler and hear it answer as one.
+CONNECT_TIMEOUT = 10.0
+#: Address schemes of Dask's comms that take ``host:port``.
+_HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+_ALLOWED = ("tcp://HOST:PORT (port 8786 if left out), tls://, ws://, wss://, ucx://, or "
+            "'local'")
+
+
 def _import_distributed():
     try:
         import distributed
@@ -570,50 +596,145 @@ def _import_distributed():
     return distributed
 
 
-def _dask_client(scheduler, jobs):
+def check_scheduler_address(address: str) -> str:
+    """``address`` with its scheme (``tcp://`` if none): :class:`SchedulerAddressError`
+    unless it is ``SCHEME://HOST[:PORT]`` with a known scheme and a port in 1-65535."""
+    text = address.strip()
+    scheme, sep, location = text.partition("://")
+    if not sep:
+        scheme, location = "tcp", text
+    where = f"--scheduler {address!r}"
+    if scheme == "inproc":
+        return text
+    if scheme not in _HOST_PORT_SCHEMES:
+        raise SchedulerAddressError(f"{where}: unknown scheme {scheme + '://'!r}; allowed: "
+                                    f"{_ALLOWED}")
+    match = re.fullmatch(r"(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+)(?::([^/]*))?/?", location)
+    if not match:
+        raise SchedulerAddressError(f"{where} is not a Dask scheduler address; allowed: "
+                                    f"{_ALLOWED}")
+    port = match.group(2)
+    if port is not None and not (port.isdigit() and 1 <= int(port) <= 65535):
+        raise SchedulerAddressError(f"{where}: port {port!r} is not a number in 1-65535")
+    location = location.rstrip("/")
+    if port is None and scheme != "ucx":
+        location += ":8786"  # Dask's default port
+    return f"{scheme}://{location}"
+
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """:class:`SchedulerUnavailable` unless a Dask scheduler answers at ``address``.
+
+    First a plain TCP connection (a refused connection or an unknown host is reported at
+    once), then Dask's handshake and an ``identity`` request, each bounded by ``timeout``
+    seconds.  ``distributed.Client`` bounds only the connect: a server that accepts but does
+    not speak Dask (an HTTP server, a proxy) makes it wait for minutes, or misread a reply
+    as a frame length and try to allocate exabytes.  The probe runs in its own thread and
+    event loop, so it also works where the caller has a running loop (Jupyter).
+    """
+    import asyncio
+    import socket
+
+    scheme, _, location = address.partition("://")
+    if scheme in ("tcp", "tls", "ws", "wss"):
+        match = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location)
+        host, port = match.group(1), int(match.group(2) or 8786)
+        try:
+            socket.create_connection((host, port), timeout=timeout).close()
+        except socket.gaierror as error:
+            raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: host "
+                                       f"{host!r} not found ({error.strerror})") from None
+        except TimeoutError:
+            raise SchedulerUnavailable(f"no answer from {address} within {timeout:g} s (the "
+                                       "scheduler is down or unreachable)") from None
+        except OSError as error:
+            raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
+                                       f"{error.strerror or error}") from None
+
+    import distributed.comm
+
+    async def identify():
+        comm = await distributed.comm.connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    outcome: dict[str, Any] = {}
+
+    def run():
+        try:
+            outcome["reply"] = asyncio.run(asyncio.wait_for(identify(), timeout))
+        except BaseException as error:  # judged below, in the caller's thread
+            outcome["error"] = error
+
+    thread = threading.Thread(target=run, daemon=True, name="twosphere-dask-probe")
+    thread.start()
+    thread.join(timeout + 5)
+    error, reply = outcome.get("error"), outcome.get("reply")
+    if thread.is_alive() or isinstance(error, TimeoutError):  # ours or Dask's connect's
+        raise SchedulerUnavailable(f"no Dask scheduler answered at {address} within "
+                                   f"{timeout:g} s (down, unreachable, or not Dask)")
+    if isinstance(error, OSError):
+        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
+                                   f"{error.strerror or str(error).splitlines()[0]}")
+    if error is not None or not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        raise SchedulerUnavailable(f"{address} answers, but not as a Dask scheduler")
+
+
+def _dask_client(scheduler, jobs, timeout: float = CONNECT_TIMEOUT):
     """``(client, owned)``: a client for ``scheduler`` and whether this call must close it."""
     distributed = _import_distributed()
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
     if isinstance(scheduler, str):
-        if scheduler == "local":
+        if scheduler.strip() == "local":
             cluster = distributed.LocalCluster(
                 n_workers=jobs if jobs > 1 else None, threads_per_worker=1,
                 dashboard_address=None,
             )
             client = distributed.Client(cluster)
             return client, [client, cluster]
-        client = distributed.Client(scheduler)
+        address = check_scheduler_address(scheduler)
+        probe_scheduler(address, timeout)
+        try:
+            client = distributed.Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as error:  # it went away after the probe
+            raise SchedulerUnavailable(f"cannot use the Dask scheduler at {address}: "
+                                       f"{str(error).splitlines()[0]}") from None
         return client, [client]
     client = distributed.Client(scheduler)  # a cluster object
     return client, [client]
 
 
 def _run_dask(func, options, chunk, finished, count, scheduler, jobs) -> None:
+    from .output import interruptible
+
     distributed = _import_distributed()
-    client, owned = _dask_client(scheduler, jobs)
-    try:
-        window = _window(max(1, sum(client.nthreads().values()), jobs))
-        index = {}
-        submitted = 0
+    with interruptible():
+        client, owned = _dask_client(scheduler, jobs)
+        try:
+            window = _window(max(1, sum(client.nthreads().values()), jobs))
+            index = {}
 
-        def submit(i):
-            future = client.submit(_call, func, chunk(i), options, pure=False)
-            index[future.key] = i
-            return future
+            def submit(i):
+                future = client.submit(_call, func, chunk(i), options, pure=False)
+                index[future.key] = i
+                return future
 
-        first = [submit(i) for i in range(min(window, count))]
-        submitted = len(first)
-        completed = distributed.as_completed(first, with_results=True)
-        for future, result in completed:
-            finished(index.pop(future.key), result)
-            future.release()
-            if submitted < count:
-                completed.add(submit(submitted))
-                submitted += 1
-    finally:
-        for thing in owned:
-            thing.close()
+            first = [submit(i) for i in range(min(window, count))]
+            submitted = len(first)
+            completed = distributed.as_completed(first, with_results=True)
+            for future, result in completed:
+                finished(index.pop(future.key), result)
+                future.release()
+                if submitted < count:
+                    completed.add(submit(submitted))
+                    submitted += 1
+        finally:
+            for thing in owned:
+                thing.close()
 
 
 # --------------------------------------------------------------------------- velocity
