@@ -413,6 +413,19 @@ def test_a_scheduler_that_is_down_is_said_at_once(tmp_path, monkeypatch):
     assert time.monotonic() - began < 5
 
 
+def test_a_dask_scheduler_over_tcp_passes_the_probe():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp://", dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://")
+        out = chunks.evaluate(chunks.velocity_chunk, {"xi": 0.5, "delta": 3.5, "eps": 2.0,
+                                                      "R": np.logspace(-1, 1, 50)},
+                              chunk_size=16, scheduler=address)
+    np.testing.assert_array_equal(out["V"], chunks.velocity_chunk(
+        xi=0.5, delta=3.5, eps=2.0, R=np.logspace(-1, 1, 50))["V"])
+
+
 # ----------------------------------------------------------------------------- memory
 
 

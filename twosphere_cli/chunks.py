@@ -652,9 +652,12 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
                                        f"{error.strerror or error}") from None
 
     import distributed.comm
+    from distributed.security import Security
+
+    security = Security().get_connection_args("client")  # TLS settings from Dask's config
 
     async def identify():
-        comm = await distributed.comm.connect(address, timeout=timeout)
+        comm = await distributed.comm.connect(address, timeout=timeout, **security)
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
