@@ -181,7 +181,10 @@ def _cgroup_limits() -> list[int]:
         return limits
     root = pathlib.Path("/sys/fs/cgroup")
     for line in lines:
-        _, controllers, path = line.split(":", 2)
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        _, controllers, path = parts
         if controllers == "":  # v2
             base, name = root, "memory.max"
         elif "memory" in controllers.split(","):  # v1
