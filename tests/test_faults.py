@@ -458,7 +458,9 @@ def test_chunks_are_bounded_by_memory_not_by_points():
 
 MEASURE = """
 import resource, sys, numpy as np
+from threadpoolctl import threadpool_limits
 from twosphere_cli import chunks
+threadpool_limits(limits=1, user_api="blas")  # quick on a busy machine
 method, order, points = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 small = dict(xi=0.5, delta=3.5, eps=2.0, R=np.ones(1))
 chunks.velocity_chunk(**small, method=method, harmonics=2)  # imports and caches

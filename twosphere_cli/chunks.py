@@ -540,8 +540,12 @@ def _stop_pool(pool, pending) -> None:
 
 def _worker_init(parent: Optional[int]) -> None:
     """In each worker: leave Ctrl-C to the parent (it stops the pool), take the default
-    action on SIGTERM/SIGHUP, and die with the parent (the kernel kills the worker when
-    the parent dies, by ``prctl(PR_SET_PDEATHSIG)`` on Linux, else a watch thread)."""
+    action on SIGTERM/SIGHUP, die with the parent (the kernel kills the worker when the
+    parent dies, by ``prctl(PR_SET_PDEATHSIG)`` on Linux, else a watch thread), and use one
+    BLAS thread (the workers are one process per core already)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
