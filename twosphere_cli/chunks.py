@@ -107,7 +107,8 @@ MEMORY_FRACTION = 0.5
 #: What a worker process needs besides its chunk (interpreter, numpy, scipy, work arrays).
 WORKER_BYTES = 256 * 2**20
 #: The option that sets the memory of a point, per method, and how to name it to the user.
-MEMORY_OPTIONS = {"harmonics": ("harmonics", "--harmonics {}"), "exact": ("samples", "samples = {}")}
+MEMORY_OPTIONS = {"harmonics": ("harmonics", "--harmonics {}"),
+                  "exact": ("samples", "samples = {}")}
 #: Defaults of the options :func:`bytes_per_point` reads (as in the solvers).
 _DEFAULTS = {"harmonics": 8, "samples": 128}
 
