@@ -10,9 +10,9 @@ never mix their files.  Names may not leave the output directory.
 
 Signals: inside :func:`interruptible` (the context a command runs in) SIGINT, SIGTERM and
 SIGHUP raise :class:`Interrupted`, a ``KeyboardInterrupt`` that carries the signal
-(``signum``, exit code ``128 + signum``) and what became of the outputs (``outcome``).  A failed or interrupted run
-removes its temporary files and leaves earlier outputs exactly as they were; a signal that
-arrives during a commit is held until the commit is complete.
+(``signum``, exit code ``128 + signum``) and what became of the outputs (``outcome``).
+A failed or interrupted run removes its temporary files and leaves earlier outputs exactly
+as they were; a signal that arrives during a commit is held until the commit is complete.
 """
 
 from __future__ import annotations
