@@ -84,9 +84,10 @@ def start(cwd, args, *, env=None, code=None) -> subprocess.Popen:
     environment = {**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}
     environment.pop("TWOSPHERE_DEBUG", None)
     command = ["-c", code] if code else ["-m", "twosphere_cli"]
+    # stdout is not read: a full pipe (a long table) would block the run
     return subprocess.Popen([sys.executable, *command, *map(str, args)], cwd=cwd,
-                            env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            env=environment, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
 
 
 def _stat(pid: int):
