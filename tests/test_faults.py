@@ -432,13 +432,19 @@ def test_a_dask_scheduler_over_tcp_passes_the_probe():
 
 def test_a_point_that_cannot_fit_is_refused_naming_the_flag(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(chunks, "memory_budget", lambda: 100 * 10**6)  # a small machine
     result = invoke("velocity", *SWIMMER, "--R", "1", "--method", "harmonics",
-                    "--harmonics", "100000")
+                    "--harmonics", "1000")
     assert result.exit_code == 2, result.output
     line = error_line(result)
-    assert "--harmonics 100000" in line and "2.56 TB" in line
+    assert "--harmonics 1000 needs about 257 MB" in line and "(100 MB" in line
     fits = int(re.search(r"use --harmonics (\d+) or less", line).group(1))
-    assert chunks.bytes_per_point("harmonics", {"harmonics": fits}) <= chunks.memory_budget()
+    assert chunks.bytes_per_point("harmonics", {"harmonics": fits}) <= 100 * 10**6 < \
+        chunks.bytes_per_point("harmonics", {"harmonics": fits + 1})
+    assert not (tmp_path / "outputs").exists()
+    with pytest.raises(chunks.MemoryLimitError, match="--harmonics 100000 needs about 2.56 TB"):
+        chunks.evaluate(chunks.velocity_chunk, {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": 1.0},
+                        options={"method": "harmonics", "harmonics": 100000})
     with pytest.raises(chunks.MemoryLimitError, match="--harmonics 2000 needs about 1.03 GB"):
         chunks.check_memory("harmonics", {"harmonics": 2000}, budget=2**29)
     with pytest.raises(chunks.MemoryLimitError, match="chunks of 65,536 points.*smaller chunks"):
