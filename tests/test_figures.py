@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import os
-import pathlib
 import re
 import tomllib
 

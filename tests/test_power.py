@@ -328,7 +328,7 @@ def test_fig13_D_hat_nearly_constant(surface):
     # ... and close to the dissipation of the inertia-free stroke, U_sw = I_f/Z (Stokes
     # limit), computed here by quadrature from the friction matrix alone
     params = TABLE1.parameters()
-    a, b, d, f = 1.0, params["xi"], params["delta"], params["eps"]
+    a, d, f = 1.0, params["delta"], params["eps"]
     tau = np.linspace(0, 2 * np.pi, 4096, endpoint=False)
     swimmer = Swimmer.from_groups(**params, R=1.0, sigma_a=0.0, sigma_b=0.0)
     zeta = OSEEN_DIPOLE.friction_matrix(d + f * np.sin(tau), swimmer)

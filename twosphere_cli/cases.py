@@ -82,6 +82,7 @@ import numpy as np
 import tomli_w
 
 from . import published
+from .chunks import check_memory
 from .errors import UserError
 from .physics.models import MODELS
 from .solvers import METHODS
@@ -1013,6 +1014,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     elif "harmonics" in solver:
         raise CaseError(f"{name('solver', 'harmonics')} applies only with --method harmonics "
                         f"(methods: {', '.join(methods) or 'none'})")
+    for method in methods:  # one point must fit in memory (chunks are sized to fit)
+        check_memory(method, {"harmonics": solver["harmonics"]} if method == "harmonics" else {})
     _check_points(document, force)
     values = _groups_of(document, name) if ("swimmer", "xi") in USES[(command, mode)] or (
         "swimmer", "delta") in USES[(command, mode)] else {}

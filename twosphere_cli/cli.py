@@ -83,18 +83,25 @@ def evaluator(options):
     from . import chunks
 
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
-    show = not options.get("quiet") and sys.stderr.isatty()
+    quiet = options.get("quiet", False)
+    show = not quiet and sys.stderr.isatty()
+    said: set = set()
+
+    def notify(note: str) -> None:  # e.g. the --jobs cap, once a run
+        if not quiet and note not in said:
+            said.add(note)
+            click.echo(f"twosphere: {note}", err=True)
 
     def evaluate(*, model, method, method_options=None, **points):
         size = int(np.size(next(iter(points.values()))))
         solver = {"model": model, "method": method, "method_options": method_options}
-        chunk_size = chunks.default_chunk_size(method, (method_options or {}).get("harmonics", 8))
+        chunk_size = chunks.default_chunk_size(method, **(method_options or {}))
         bar = (click.progressbar(length=size, label=f"{model} {method}", file=sys.stderr)
                if show and size > chunk_size else contextlib.nullcontext())
         with bar:
             return chunks.evaluate(chunks.velocity_chunk, points, options=solver,
                                    chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
-                                   progress=getattr(bar, "update", None))
+                                   progress=getattr(bar, "update", None), notify=notify)
 
     return evaluate
 
@@ -129,7 +136,7 @@ def execute(command: str, ctx: click.Context, **options) -> None:
                            "sweep-R over R) are evaluated in chunks")
     quiet = options.get("quiet", False)
     batch_backend()
-    with output.terminate_as_interrupt(), warnings.catch_warnings(), np.errstate(all="ignore"):
+    with output.interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)  # the notes say what is wrong
         result = runs.run(case, evaluate=evaluator(options) if parallel else None)
         paths = output.write_result(case, result) if case.output.dir is not None else []
@@ -350,13 +357,13 @@ def reproduce_command(out_dir, only, style, check, quiet):
       twosphere reproduce --only fig05,table1 --out /tmp/check
       twosphere reproduce --check
     """
-    from .output import terminate_as_interrupt
+    from .output import interruptible
     from .reproduce import reproduce
 
     batch_backend()
     log = None if quiet else (lambda line: click.echo(line, err=True))
     try:
-        with terminate_as_interrupt(), warnings.catch_warnings(), np.errstate(all="ignore"):
+        with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
             outcome = reproduce(out_dir, only=only, log=log, style=style)
     except KeyboardInterrupt as error:

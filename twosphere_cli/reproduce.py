@@ -21,7 +21,7 @@ from typing import Callable, Optional
 
 from . import __version__, cases, runs
 from .cases import CaseError
-from .output import staged_output, terminate_as_interrupt, write_result
+from .output import interruptible, staged_output, write_result
 from .report import reproduction_markdown, reproduction_table, summary_line
 
 __all__ = ["case_directory", "case_paths", "reproduce", "Reproduction"]
@@ -106,7 +106,7 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         if log:
             log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")
     report = reproduction_table()
-    with terminate_as_interrupt(), staged_output(out_dir) as out:
+    with interruptible(), staged_output(out_dir) as out:
         out.write_csv("reproduction.csv", report)
         out.write_text("reproduction.md", reproduction_markdown(report))
     if log:
