@@ -84,6 +84,7 @@ import tomli_w
 from . import published
 from .chunks import check_memory
 from .errors import UserError
+from .params import distinct_digits, overlapping
 from .physics.models import MODELS
 from .solvers import METHODS
 from .solvers.harmonic_balance import MAX_ORDER
@@ -716,15 +717,6 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
         raise CaseError(f"{name(section, key)} does not apply {phrase}: {reason}")
 
 
-def _format_pair(x: float, y: float) -> tuple[str, str]:
-    """Two numbers with just enough digits to tell them apart (``4.0000001 > 4``)."""
-    for digits in (6, 9, 12, 17):
-        a, b = f"{x:.{digits}g}", f"{y:.{digits}g}"
-        if a != b:
-            return a, b
-    return repr(x), repr(y)
-
-
 def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
                   grid: bool = False) -> None:
     """Ranges and the no-overlap rule of the groups, worst combination of the lists
@@ -744,10 +736,12 @@ def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
     if overlap_allowed:
         return
     if eps is not None and values.get("xi") is not None and values.get("delta") is not None:
-        worst_eps, gap = float(np.max(eps)), float(np.min(values["delta"]) - 1
-                                                    - np.max(values["xi"]))
-        if worst_eps > gap + 1e-12 * float(np.min(values["delta"])):
-            e, g = _format_pair(worst_eps, gap)
+        # lists combine as an outer product: the worst combination is evaluated
+        worst_eps, delta, xi = (float(np.max(eps)), float(np.min(values["delta"])),
+                                float(np.max(values["xi"])))
+        gap = delta - 1 - xi
+        if overlapping(worst_eps, delta, 1.0, xi):
+            e, g = distinct_digits(worst_eps, gap)
             several = grid and any(np.ndim(values[k]) for k in ("xi", "delta", "eps"))
             raise CaseError(f"the spheres overlap: eps = {e} > delta - 1 - xi = {g} "
                             f"({name('swimmer', 'eps')}); the stroke amplitude must satisfy "
@@ -791,8 +785,8 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
         f = values_of(swimmer["f"])
         f_max, d_min, b_max = float(f.max()), float(d.min()), float(b.max())
         gap = d_min - float(a) - b_max
-        if f_max > gap + 1e-12 * d_min:
-            shown_f, shown_gap = _format_pair(f_max, gap)
+        if overlapping(f_max, d_min, float(a), b_max):
+            shown_f, shown_gap = distinct_digits(f_max, gap)
             raise CaseError(f"the spheres overlap: f = {shown_f} > d - a - b = {shown_gap} "
                             f"(a = {float(a):g}, b = {b_max:g}, d = {d_min:g}); the stroke "
                             "amplitude must satisfy f <= d - a - b")

@@ -29,6 +29,8 @@ from .errors import ParameterError
 __all__ = [
     "Swimmer",
     "as_float_array",
+    "overlapping",
+    "distinct_digits",
     "speed_from_velocity_function",
     "table1_groups",
 ]
@@ -68,7 +70,17 @@ def _first_bad(array: np.ndarray, bad: np.ndarray) -> str:
     return f"{values.flat[0]:g}" if values.size else "?"
 
 
-def _distinct(x: float, y: float) -> tuple[str, str]:
+def overlapping(f, d, a, b):
+    """Where the spheres overlap at closest approach, ``f > d - a - b`` (elementwise).
+
+    Touching (``f = d - a - b``) is allowed, to a relative slack of a few ulps of ``d``, so
+    that ``eps = delta - 1 - xi`` computed in floating point counts as touching.  In the
+    groups: ``overlapping(eps, delta, 1, xi)``.
+    """
+    return np.asarray(f) > np.asarray(d) - a - b + _CONTACT_SLACK * np.asarray(d)
+
+
+def distinct_digits(x: float, y: float) -> tuple[str, str]:
     """``x`` and ``y`` printed with the fewest significant digits (at least 6) that tell
     them apart, so that an overlap is never reported as ``f = 4 > d - a - b = 4``."""
     for digits in range(6, 18):
@@ -142,13 +154,13 @@ class Swimmer:
         for name in ("rho", "rho_a", "rho_b", "f"):
             _require(name, getattr(self, name), getattr(self, name) >= 0, ">= 0")
         gap = self.d - self.a - self.b
-        overlap = self.f > gap + _CONTACT_SLACK * self.d
+        overlap = overlapping(self.f, self.d, self.a, self.b)
         if np.any(overlap):
             i = np.flatnonzero(overlap.ravel())[0]
             f, g = self.f.ravel()[i], gap.ravel()[i]
             xi, delta, eps = (x.ravel()[i] / self.a.ravel()[i] for x in (self.b, self.d, self.f))
-            f_text, g_text = _distinct(f, g)
-            eps_text, limit_text = _distinct(eps, delta - 1 - xi)
+            f_text, g_text = distinct_digits(f, g)
+            eps_text, limit_text = distinct_digits(eps, delta - 1 - xi)
             raise ParameterError(
                 f"the spheres overlap: f = {f_text} > d - a - b = {g_text} "
                 f"(eps = {eps_text} > delta - 1 - xi = {limit_text}); "

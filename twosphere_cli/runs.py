@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .cases import LAWS, Case, CaseError
+from .params import overlapping
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
 
@@ -96,8 +97,6 @@ def _combine(values: dict, keys) -> dict[str, np.ndarray]:
     return combine({key: values[key] for key in keys})
 
 
-#: Touching at closest approach (eps = delta - 1 - xi) is allowed, to a few ulps.
-_CONTACT_SLACK = 1e-12
 OVERLAP_NOTE = "skipped: the spheres overlap (eps > delta - 1 - xi)"
 
 
@@ -108,8 +107,7 @@ def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
     ``compute`` returns blocks (per model, method, curve) of one row per point, in the
     points' order; the skipped rows are put back in their places in every block.
     """
-    valid = points["eps"] <= points["delta"] - 1 - points["xi"] + _CONTACT_SLACK * points[
-        "delta"]
+    valid = ~overlapping(points["eps"], points["delta"], 1.0, points["xi"])
     if not case.skip_invalid or valid.all():
         return compute(points)
     if not valid.any():
