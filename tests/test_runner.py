@@ -358,3 +358,22 @@ def test_interrupted_reproduce_exits_130_and_writes_no_report(in_tmp, monkeypatc
     assert written == ["fig01.case.toml", "fig01.csv", "fig01.png",
                        "fig03.case.toml", "fig03.csv", "fig03.png"]
     assert not (in_tmp / "o" / "reproduction.md").exists()
+
+
+def test_v_of_R_of_several_swimmers_is_drawn_one_colour_each(in_tmp):
+    result = invoke("sweep-R", *SWIMMER, "--eps", "1,2", "--R", "0.1:10:5:log",
+                    "--method", "exact", "--out", "o")
+    assert result.exit_code == 0, result.output
+    assert (in_tmp / "o" / "sweep-R.png").exists()
+    case = cases.resolve("sweep-R", None, {"swimmer": {"xi": 0.5, "delta": 3.5,
+                                                       "eps": [1.0, 2.0]},
+                                           "fluid": {"R": [0.1, 1.0]},
+                                           "solver": {"method": ["exact"]}})
+    spec, = runs.run(case).figures
+    assert [c.where["eps"] for c in spec.curves] == [1.0, 2.0]
+    assert len({c.color for c in spec.curves}) == 2 and "varepsilon = 2" in spec.curves[1].label
+    many = invoke("sweep-R", *SWIMMER, "--eps", "0.1:1.9:9", "--R", "0.1:10:3:log",
+                  "--out", "p")
+    assert many.exit_code == 0 and not (in_tmp / "p" / "sweep-R.png").exists()
+    assert "no figure: V(R) of 9 swimmers" in many.stderr
+    assert (in_tmp / "p" / "sweep-R.csv").exists()

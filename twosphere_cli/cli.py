@@ -143,6 +143,8 @@ def execute(command: str, ctx: click.Context, **options) -> None:
     click.echo(output.format_rows(result.stdout if result.stdout is not None else result.table,
                                   options.get("fmt", "table"), terminal=sys.stdout.isatty()))
     if not quiet:
+        for message in result.messages:
+            click.echo(f"twosphere: {message}", err=True)
         if paths:
             click.echo(f"wrote {', '.join(str(p) for p in paths)}", err=True)
         for note, count in output.note_counts(result.table).items():

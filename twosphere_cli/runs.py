@@ -34,13 +34,15 @@ class RunResult:
 
     ``table`` is written as ``NAME.csv``; each figure spec is drawn from it and written as
     ``NAME{suffix}.{format}``; ``files`` maps a file suffix (``".md"``) to its text;
-    ``stdout`` is what goes to standard output if not the table itself.
+    ``stdout`` is what goes to standard output if not the table itself; ``messages`` are
+    for the user (the CLI prints them on stderr), e.g. why a figure was not drawn.
     """
 
     table: pd.DataFrame
     figures: list = dataclasses.field(default_factory=list)
     files: dict = dataclasses.field(default_factory=dict)
     stdout: Optional[pd.DataFrame] = None
+    messages: list = dataclasses.field(default_factory=list)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -283,7 +285,7 @@ def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
 
 def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     if case.mode == "over-R":
-        return RunResult(table, _v_of_R_figures(case, table))
+        return _v_of_R_result(case, table)
     over = case.settings["over"]
     x = "sigma_a" if over == "sigma" else over
     fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
@@ -303,29 +305,49 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     return RunResult(table, figures)
 
 
-def _v_of_R_figures(case: Case, table: pd.DataFrame) -> list:
-    swimmers = table.drop_duplicates(["xi", "delta", "eps", "sigma_a", "sigma_b"])
-    if len(swimmers) != 1:
-        return []  # V(R) of several swimmers: the CSV only
-    p = swimmers.iloc[0]
+#: V(R) of at most this many swimmers is drawn (one colour each), the CSV has them all.
+MOST_SWIMMERS_DRAWN = 8
+GROUP_KEYS = ("xi", "delta", "eps", "sigma_a", "sigma_b")
+
+
+def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
+    """Fig. 5's V(R): the methods and laws of ``sweep.curves`` in the caption's line styles;
+    several swimmers (lists of groups) each in a colour of their own."""
+    swimmers = table.drop_duplicates(list(GROUP_KEYS))[list(GROUP_KEYS)]
+    if len(swimmers) > MOST_SWIMMERS_DRAWN:
+        return RunResult(table, messages=[
+            f"no figure: V(R) of {len(swimmers)} swimmers (at most {MOST_SWIMMERS_DRAWN} are "
+            "drawn); the CSV has them all"])
+    varying = [k for k in GROUP_KEYS if swimmers[k].nunique() > 1]
+    palette = ["black", "tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple",
+               "tab:brown", "tab:gray"]
     curves = []
-    for curve in _sweep_curves(case):
-        style, label = CURVE_STYLES[curve]
-        if curve in LAWS:
-            curves.append(Curve(where={"method": curve}, label=label, style=style))
-            continue
-        for model in case.models:
-            curves.append(Curve(where={"method": curve, "model": model},
-                                label=f"{label}, {model}" if len(case.models) > 1 else label,
-                                style=style, color=MODEL_COLORS.get(model, "black")))
-    pairs = [(SYMBOLS[k], float(p[k])) for k in ("xi", "delta", "eps")]
-    pairs += ([(r"\sigma_a = \sigma_b", float(p.sigma_a))] if p.sigma_a == p.sigma_b else
-              [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b")])
+    for index, (_, swimmer) in enumerate(swimmers.iterrows()):
+        where = {k: swimmer[k] for k in varying}
+        named = _equalities([(SYMBOLS[k], float(swimmer[k])) for k in varying])
+        for curve in _sweep_curves(case):
+            style, label = CURVE_STYLES[curve]
+            for model in ([None] if curve in LAWS else case.models):
+                text = ", ".join(part for part in (
+                    label, MODEL_NAMES.get(model, model) if model and len(case.models) > 1
+                    else "", named) if part)
+                color = (palette[index] if varying else
+                         "black" if model is None else MODEL_COLORS.get(model, "black"))
+                selection = {**where, "method": curve, **({"model": model} if model else {})}
+                curves.append(Curve(where=selection, label=text, style=style, color=color))
+    fixed = [k for k in GROUP_KEYS if k not in varying]
+    p = swimmers.iloc[0]
+    pairs = [(SYMBOLS[k], float(p[k])) for k in fixed if k not in ("sigma_a", "sigma_b")]
+    if "sigma_a" in fixed and "sigma_b" in fixed and p.sigma_a == p.sigma_b:
+        pairs.append((r"\sigma_a = \sigma_b", float(p.sigma_a)))
+    else:
+        pairs += [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b") if k in fixed]
     annotation = _annotation(case, _model_note(case), _equalities(pairs))
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
-    return [LineFigure(suffix="", x="R", y="V", curves=curves, annotation=annotation,
-                       legend="outside lower center", title=_title(case, r"$V(R)$"),
-                       **_scales(case, x="log"))]
+    return RunResult(table, [LineFigure(
+        suffix="", x="R", y="V", curves=curves, annotation=annotation,
+        legend="outside lower center", title=_title(case, r"$V(R)$"),
+        **_scales(case, x="log"))])
 
 
 # ----------------------------------------------------------------------------- optimize-xi
