@@ -375,5 +375,11 @@ def test_v_of_R_of_several_swimmers_is_drawn_one_colour_each(in_tmp):
     many = invoke("sweep-R", *SWIMMER, "--eps", "0.1:1.9:9", "--R", "0.1:10:3:log",
                   "--out", "p")
     assert many.exit_code == 0 and not (in_tmp / "p" / "sweep-R.png").exists()
-    assert "no figure: V(R) of 9 swimmers" in many.stderr
+    assert "no figure: V(R) of 9 swimmers (at most 8 are drawn)" in many.stderr
+    single = invoke("optimize", "--delta", 3.5, "--out", "q")
+    assert "no figure: one value of delta" in single.stderr
+    pairs = invoke("power", "--R-a", "0.1,1", "--S-a", "1,2", "--pairs", "--out", "q")
+    assert "no figure: pairs of (R_a, S_a)" in pairs.stderr
+    quiet = invoke("optimize", "--delta", 3.5, "--out", "q", "--no-figure")
+    assert "no figure" not in quiet.stderr
     assert (in_tmp / "p" / "sweep-R.csv").exists()

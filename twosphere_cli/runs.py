@@ -131,6 +131,11 @@ def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
     return whole.drop(columns=["_block", "_point"]).reset_index(drop=True)
 
 
+def _no_figure(case: Case, why: str) -> list[str]:
+    """Why no figure is drawn, for stderr (nothing if none was asked for)."""
+    return [f"no figure: {why}; the CSV has the table"] if case.output.figure else []
+
+
 def _drop_empty(table: pd.DataFrame, keep=("note", "V")) -> pd.DataFrame:
     """Drop columns that apply to no row (e.g. A, B, C without first-harmonic)."""
     empty = [c for c in table.columns if c not in keep and table[c].isna().all()]
@@ -315,9 +320,8 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
     several swimmers (lists of groups) each in a colour of their own."""
     swimmers = table.drop_duplicates(list(GROUP_KEYS))[list(GROUP_KEYS)]
     if len(swimmers) > MOST_SWIMMERS_DRAWN:
-        return RunResult(table, messages=[
-            f"no figure: V(R) of {len(swimmers)} swimmers (at most {MOST_SWIMMERS_DRAWN} are "
-            "drawn); the CSV has them all"])
+        return RunResult(table, messages=_no_figure(
+            case, f"V(R) of {len(swimmers)} swimmers (at most {MOST_SWIMMERS_DRAWN} are drawn)"))
     varying = [k for k in GROUP_KEYS if swimmers[k].nunique() > 1]
     palette = ["black", "tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple",
                "tab:brown", "tab:gray"]
@@ -380,7 +384,8 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     from .studies.asymptotics import optimal_asymptotic_ratio
 
     if table["delta"].nunique() < 2:
-        return RunResult(table)
+        return RunResult(table, messages=_no_figure(case, "one value of delta (a range of "
+                                                          "delta draws the optimum against it)"))
     small = case.mode == "small-amplitude"
     methods = ["small-amplitude"] if small else list(case.methods)
     defaults = ["xi_x", "V_2xx_per_eps2"] if small else ["xi_x", "R_xx", "V_xx"]
@@ -466,7 +471,9 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     if case.mode == "table1":
         return RunResult(table, files={".md": power_study.table1_markdown(table)})
     if not (case.settings["grid"] and table["R_a"].nunique() > 1 and table["S_a"].nunique() > 1):
-        return RunResult(table)
+        why = ("pairs of (R_a, S_a) (the surface needs --grid)" if not case.settings["grid"]
+               else "one value of R_a or S_a (the surface needs a range of each)")
+        return RunResult(table, messages=_no_figure(case, why))
     panels = []
     for model in case.models:
         for method in case.methods:
