@@ -1,0 +1,100 @@
+"""The O(eps^2) steady streaming of one oscillating sphere: the solver, the shipped table and
+its interpolation (twosphere_cli/physics/streaming.py)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from tests.conftest import REPO
+from twosphere_cli.physics import streaming
+from twosphere_cli.physics.streaming import (axial_field, shipped_table, single_sphere_streaming,
+                                             solve_single_sphere)
+
+
+def test_far_field_changes_sign_at_the_published_beta():
+    """The far streaming 2 F_inf/r^2 changes sign at beta = 16.317 (Li, Collis, Brumley,
+    Schneiders & Sader, J. Fluid Mech. 2023; Felderhof, arXiv 2307.05483)."""
+    root = brentq(streaming.far_field, 10.0, 25.0, xtol=1e-6)
+    assert root == pytest.approx(16.317, abs=5e-4)
+    assert streaming.far_field(1.0) < 0 < streaming.far_field(100.0)
+
+
+def test_thin_layer_limit_is_rileys():
+    """At large beta F_inf tends to Riley's thin-layer value 45/32 like beta^(-1/2): the
+    Richardson extrapolation from beta = 1e4 and 1e5 lands on it."""
+    low, high = streaming.far_field(1e4), streaming.far_field(1e5)
+    extrapolated = high + (high - low) / (np.sqrt(10.0) - 1)
+    assert extrapolated == pytest.approx(45 / 32, rel=1e-2)
+    assert low < high < 45 / 32
+
+
+def test_solution_is_well_conditioned_at_large_beta():
+    """F_p'(1) = 3 F_p(1) instead of a difference at the wall: a change of beta by an ulp
+    changes F_inf by far less than the grid error (it was 1 % at 1e5 with the difference)."""
+    beta = 1e5
+    assert streaming.far_field(beta * (1 + 4e-16)) == pytest.approx(streaming.far_field(beta),
+                                                                    rel=1e-8)
+    fine = solve_single_sphere(beta, samples=640_000).F_inf
+    assert streaming.far_field(beta) == pytest.approx(fine, rel=1e-4)
+
+
+def test_first_order_field_moves_with_the_sphere_and_tends_to_stokes():
+    phi, slope = axial_field(np.array([0.01, 1.0, 30.0, 1e4]), 1.0)
+    np.testing.assert_allclose(phi, 1.0, atol=1e-12)  # no slip on the sphere
+    r = np.array([1.5, 3.0, 10.0])
+    stokes, stokes_slope = axial_field(1e-12, r)  # below STOKES_LIMIT_BETA
+    np.testing.assert_allclose(stokes, 1.5 / r - 0.5 / r**3, rtol=1e-15)
+    near, near_slope = axial_field(1e-7, r)
+    np.testing.assert_allclose(near, stokes, rtol=2e-3)
+    # the slope is d phi/dr (central differences)
+    h = 1e-6
+    for beta in (0.3, 20.0):
+        plus, minus = axial_field(beta, r + h)[0], axial_field(beta, r - h)[0]
+        np.testing.assert_allclose(axial_field(beta, r)[1], (plus - minus) / (2 * h),
+                                   rtol=1e-7)
+
+
+@pytest.mark.parametrize("row", [0, 40, 72, 130])
+def test_shipped_table_is_the_solver_at_its_grid(row):
+    """The shipped table is reproducible from the committed solver (tools/streaming_table.py
+    regenerates all of it the same way)."""
+    table = shipped_table()
+    beta = 10 ** table.log_beta[row]
+    profile = solve_single_sphere(beta)
+    r = 10**table.log_r
+    np.testing.assert_allclose(table.velocity[row], profile.axial_velocity(r), rtol=1e-12,
+                               atol=1e-15)
+    np.testing.assert_allclose(table.laplacian[row], profile.axial_laplacian(r), rtol=1e-12,
+                               atol=1e-15)
+    assert table.far_field[row] == pytest.approx(profile.F_inf, rel=1e-12)
+
+
+def test_interpolation_between_grid_points_and_beyond():
+    """Bilinear in (log beta, log r): U to about 0.1 % where the model uses it (r = d/a_i >= 2),
+    more near the sphere and where U passes through zero (beta ~ 16)."""
+    beta, r = 3.3, np.array([2.1, 2.9, 7.3, 35.0])
+    U, L = single_sphere_streaming(beta, r)
+    profile = solve_single_sphere(beta)
+    np.testing.assert_allclose(U, profile.axial_velocity(r), rtol=3e-3)
+    np.testing.assert_allclose(L, profile.axial_laplacian(r), rtol=2e-2)  # Faxen part: small
+    # beyond the last radius: the stresslet far field, continuous at the edge
+    edge = 10 ** shipped_table().log_r[-1]
+    inside, outside = single_sphere_streaming(beta, [edge * (1 - 1e-9), edge * (1 + 1e-9)])[0]
+    assert outside == pytest.approx(inside, rel=1e-3)
+    # no fluid inertia, no streaming: linear in beta below the table
+    small = single_sphere_streaming(np.array([0.0, 5e-5, 1e-4]), 3.0)[0]
+    assert small[0] == 0 and small[1] == pytest.approx(small[2] / 2, rel=1e-12)
+
+
+def test_generated_source_is_the_derivation():
+    """_streaming_source.py is what tools/derive_streaming.py derives (needs sympy, the
+    'derive' extra)."""
+    pytest.importorskip("sympy")
+    completed = subprocess.run([sys.executable, str(REPO / "tools" / "derive_streaming.py"),
+                                "--check"], capture_output=True, text=True, timeout=300)
+    assert completed.returncode == 0, completed.stdout + completed.stderr
