@@ -9,6 +9,10 @@ import pytest
 from hypothesis import strategies as st
 
 from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.models import MODELS
+
+#: The paper's three models (the registry also holds the extension, which is not one).
+PAPER_MODELS = [name for name, model in MODELS.items() if model.paper_model]
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import twosphere_cli as ts
+from tests.conftest import PAPER_MODELS
 from tests.extension_model import RETARDED, SWITCHED_OFF
 from twosphere_cli.physics import models
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, OSEEN_STAR, Model, get_model
@@ -30,11 +31,13 @@ def phase_and_swimmer(swimmer):
 
 # ----------------------------------------------------------------------------- the table
 def test_registry_is_ordered_and_shared_with_the_api():
-    assert list(MODELS) == ["oseen", "oseen-star", "oseen-dipole"]
+    assert list(MODELS) == ["oseen", "oseen-star", "oseen-dipole", "oseen-dipole-streaming"]
+    assert PAPER_MODELS == ["oseen", "oseen-star", "oseen-dipole"]
     assert "oseen" in ts.MODELS and ts.MODELS is MODELS
     assert all(get_model(name) is model for name, model in MODELS.items())
     assert get_model(OSEEN_STAR) is OSEEN_STAR
-    with pytest.raises(ValueError, match="allowed: oseen, oseen-star, oseen-dipole"):
+    with pytest.raises(ValueError, match="allowed: oseen, oseen-star, oseen-dipole, "
+                                         "oseen-dipole-streaming"):
         get_model("stokes")
 
 
@@ -111,9 +114,10 @@ def test_friction_impetus_is_derivative_of_G_f(spread):
     np.testing.assert_allclose(derivative / scale, direct / scale, atol=1e-10)
 
 
-@pytest.mark.parametrize("model", MODELS.values(), ids=lambda m: m.name)
+@pytest.mark.parametrize("model", PAPER_MODELS)
 def test_impetus_has_zero_mean(spread, model):
     """Eqs. 2.11, 2.14: I is a total derivative, so its mean vanishes (model.mean_impetus)."""
+    model = get_model(model)
     tau, sw = phase_and_swimmer(spread)
     drive = model.impetus(tau, sw)
     mean = fourier_coefficients(drive)[..., 0].real
@@ -129,10 +133,11 @@ def test_test_model_has_a_steady_force(spread):
     assert np.any(np.abs(mean) > 0) and RETARDED.mean_impetus(spread) is None
 
 
-@pytest.mark.parametrize("model", MODELS.values(), ids=lambda m: m.name)
+@pytest.mark.parametrize("model", PAPER_MODELS)
 def test_fused_coefficients_equal_the_generic_route(spread, model):
     """OseenModel's fused Z, M, I equal the base Model's route from the matrices (sums of
     entries, complex-step slope of the mass difference): the defaults a new model gets."""
+    model = get_model(model)
     tau, sw = phase_and_swimmer(spread)
     fused = model.coefficients(tau, sw)
     generic = Model.coefficients(model, tau, sw)

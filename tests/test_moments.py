@@ -5,16 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.conftest import swimmer_spread
+from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import moments
-from twosphere_cli.physics.models import MODELS
 
 FIELDS = ("Z0", "Z1s", "M0", "M1s", "I1c", "I1s")
 
 
-@pytest.mark.parametrize("model", list(MODELS))
+@pytest.mark.parametrize("model", PAPER_MODELS)
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_closed_forms_match_quadrature(model, seed):
     swimmer = swimmer_spread(seed, n=60)
@@ -88,5 +87,5 @@ def test_closed_forms_are_the_paper_models_only(spread):
 
 def test_quadrature_mean_impetus_of_the_paper_models_is_exactly_zero(spread):
     """The paper's models know their mean impetus (zero, Eq. 3.4), the quadrature takes it."""
-    for model in MODELS:
+    for model in PAPER_MODELS:
         assert np.all(moments.quadrature_moments(spread, model).I0 == 0)

@@ -11,6 +11,7 @@ from tests.conftest import groups
 
 METHODS = st.sampled_from(["first-harmonic", "harmonics", "exact"])
 MODELS = st.sampled_from(list(ts.MODELS))
+PAPER_MODELS = st.sampled_from([name for name, m in ts.MODELS.items() if m.paper_model])
 
 
 def options(method):
@@ -62,7 +63,7 @@ def test_velocity_vanishes_like_eps_squared(g, model, method):
 
 
 @settings(max_examples=60, deadline=None)
-@given(groups(), MODELS, st.lists(st.floats(1e-3, 1e3), min_size=1, max_size=5))
+@given(groups(), PAPER_MODELS, st.lists(st.floats(1e-3, 1e3), min_size=1, max_size=5))
 def test_first_harmonic_scaling_form(g, model, R_values):
     """Eq. 4.5: with A, B, C computed at one R, A R/(B + C R^2) gives V^(1) at any R."""
     scaling = ts.solution(**g, model=model).scaling

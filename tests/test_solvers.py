@@ -14,7 +14,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import twosphere_cli as ts
-from tests.conftest import swimmer_spread
+from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE
@@ -25,7 +25,7 @@ from twosphere_cli.solvers import (METHODS, ExactPeriodic, FirstHarmonic, Harmon
                                    resolve_method, solve)
 from twosphere_cli.solvers.harmonic_balance import harmonic_balance_coefficients
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity
-from twosphere_cli.studies.optimize import maximize_over_R
+from twosphere_cli.studies.optimize import maximize_over_R, search_reversal
 
 #: Sec. VII, first case at its printed R_x^(1) (ids sec7-case1-Vx1, sec7-case1-Rx1).
 CASE_1 = {**published_value("sec7-case1-Vx1").parameters(),
@@ -131,6 +131,28 @@ def test_search_extremum_on_known_functions():
     assert np.isnan(found.x[2]) and found.status[2] & Status.NO_EXTREMUM
 
 
+def test_search_reversal_on_known_functions():
+    """Roots after a positive peak; none where the function stays positive; a root before
+    the peak does not count; a triple root is found too (bisection steps)."""
+    roots = np.array([1.0, 2.5, 5.9, np.nan])
+    calls = []
+
+    def value(x, index, power=1):
+        calls.append(x.size)
+        r = roots[index]
+        return np.where(np.isnan(r), np.exp(-x**2) + 0.1, x * np.exp(-x) * (r - x) ** power)
+
+    found = search_reversal(value, np.full(4, 0.2), 6.0, grid=21)
+    np.testing.assert_allclose(found.x[:3], roots[:3], rtol=1e-9)
+    assert found.status[3] == int(Status.NO_REVERSAL) and np.isnan(found.x[3])
+    assert len(calls) <= 21 + 25
+    triple = search_reversal(lambda x, i: value(x, i, power=3), np.full(3, 0.2), 6.0, grid=21)
+    np.testing.assert_allclose(triple.x, roots[:3], rtol=1e-6)
+    # rising through zero before the peak is no reversal
+    assert search_reversal(lambda x, i: x - 1.0, np.zeros(1), 3.0).status[0] == int(
+        Status.NO_REVERSAL)
+
+
 @pytest.mark.parametrize("method", list(METHODS))
 def test_no_interior_extremum_when_V_vanishes(method):
     """eps = 0 and equal spheres of equal density: V = 0 at every R (NO_EXTREMUM)."""
@@ -169,6 +191,7 @@ def test_exact_near_contact_agrees_with_high_order_harmonics():
     ("oseen", dict(xi=0.7, delta=3.0, eps=1.3, R=0.4, sigma_a=2.0, sigma_b=0.3)),
     ("oseen-star", dict(xi=2.5, delta=5.0, eps=0.8, R=12.0, sigma_a=0.5, sigma_b=1.5)),
     (RETARDED, dict(xi=0.6, delta=3.2, eps=1.2, R=2.0, sigma_a=1.0, sigma_b=0.5)),
+    ("oseen-dipole-streaming", dict(xi=0.5, delta=3.5, eps=1.5, R=3.0)),
 ])
 @pytest.mark.parametrize("strategy", ["shooting", "transient"])
 def test_exact_agrees_with_time_stepping(model, groups, strategy):
@@ -207,7 +230,7 @@ def test_first_harmonic_is_the_truncated_galerkin_solution(spread, model):
     np.testing.assert_allclose(first.coefficients[..., 1] / scale, u[..., 1] / scale, atol=1e-12)
 
 
-@pytest.mark.parametrize("model", list(MODELS))
+@pytest.mark.parametrize("model", PAPER_MODELS)
 def test_first_harmonic_closed_form_equals_quadrature_route(spread, model):
     closed = solve(spread, model, "first-harmonic")
     numeric = solve(spread, model, "first-harmonic", moments="quadrature", samples=512)

@@ -22,6 +22,11 @@ masses,
 ``oseen-dipole``
     effective masses plus the dipolar interaction of Eqs. 2.2, 2.9 and 2.12.
 
+:data:`MODELS` also holds ``oseen-dipole-streaming``, an extension that is not the paper's
+(:mod:`twosphere_cli.physics.extension`: the unsteady drag of each sphere and the steady
+streaming between them, which reverse the swimming direction at high frequency as
+Navier-Stokes computations do).
+
 A new model is one new object: subclass :class:`Model`, implement
 :meth:`Model.friction_matrix`, :meth:`Model.mass_matrix` and :meth:`Model.sphere_masses`
 (everything else follows from them, see each method), and register it with
@@ -416,8 +421,9 @@ OSEEN_STAR = OseenModel("oseen-star", "effective masses m* of Eq. 2.4, no intera
 OSEEN_DIPOLE = OseenModel("oseen-dipole", "effective masses and the dipolar interaction "
                           "(Eqs. 2.2, 2.9, 2.12)", added_mass=0.5, dipole=True)
 
-#: Registered models by name, in the order oseen, oseen-star, oseen-dipole (then any
-#: registered later).  ``list(MODELS)`` gives the names.
+#: Registered models by name, in the order oseen, oseen-star, oseen-dipole, then
+#: oseen-dipole-streaming (:mod:`.extension`) and any registered later.  ``list(MODELS)``
+#: gives the names.
 MODELS: dict[str, Model] = {m.name: m for m in (OSEEN, OSEEN_STAR, OSEEN_DIPOLE)}
 
 
@@ -444,3 +450,8 @@ def get_model(model) -> Model:
     if isinstance(model, str) and model in MODELS:
         return MODELS[model]
     raise ParameterError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
+
+
+# The extension model (not the paper's) registers itself after the paper's three: it builds
+# on the Oseen-Dipole model above.
+from . import extension as _extension  # noqa: E402,F401

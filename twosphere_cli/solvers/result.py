@@ -59,6 +59,9 @@ class Status(enum.IntFlag):
     #: ``V`` vanishes identically over the search (``eps = 0``, symmetric swimmer, ...):
     #: there is no interior extremum.
     NO_EXTREMUM = 128
+    #: A reversal search found no change of sign of ``V`` from + to - beyond its positive
+    #: peak in its range (e.g. the paper's models, which never reverse).
+    NO_REVERSAL = 256
 
 
 #: The flags of values that are not to be trusted (``converged`` is False).
@@ -75,6 +78,8 @@ _NOTES = {
     Status.NO_MAXIMUM: "no maximum over R (C <= 0: no inertia)",
     Status.AT_EDGE: "extremum at the edge of the search range",
     Status.NO_EXTREMUM: "no interior extremum: V = 0 identically",
+    Status.NO_REVERSAL: "no reversal: V does not change sign from + to - beyond its peak in "
+                        "the search range",
 }
 
 

@@ -35,6 +35,11 @@ __all__ = [
     "search_extremum",
     "RMaximum",
     "maximize_over_R",
+    "Reversal",
+    "search_reversal",
+    "RReversal",
+    "reversal_over_R",
+    "REVERSAL_R_RANGE",
     "stroke_amplitude",
     "radius_ratio_bounds",
     "RadiusRatioOptimum",
@@ -307,6 +312,162 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
         status[solvable] |= at_peak.status & ~int(Status.NO_INERTIA)
     status = _flag_non_finite(status, R_x, V_x)
     return RMaximum(R_x=R_x.reshape(shape), V_x=V_x.reshape(shape), status=status.reshape(shape))
+
+
+#: The range of ``R`` a reversal is searched in (:func:`reversal_over_R`).
+REVERSAL_R_RANGE = (0.1, 1e4)
+
+
+@dataclasses.dataclass(frozen=True)
+class Reversal:
+    """Result of :func:`search_reversal`: the root ``x``, the abscissa and value of the
+    positive peak before it, and a :class:`~twosphere_cli.solvers.Status` per point."""
+
+    x: np.ndarray
+    peak_x: np.ndarray
+    peak: np.ndarray
+    status: np.ndarray
+
+
+def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, hi, *,
+                    grid: int = 41, iterations: int = 40, xtol: float = 1e-10) -> Reversal:
+    """The first change of sign from + to - of ``value(x, index)`` beyond its positive peak.
+
+    A scan of ``grid`` abscissae over ``[lo, hi]`` finds the largest (positive) value and
+    the first negative one after it; the root between that one and its neighbour is refined
+    by the Illinois variant of regula falsi (vectorized: every point advances together, the
+    converged ones drop out), to ``|bracket| <= xtol`` or ``iterations`` steps.
+
+    Parameters
+    ----------
+    value : callable
+        ``value(x, index) -> values`` for the flat point indices ``index`` (1-D) at
+        abscissae ``x`` (same length); NaN counts as no value.
+    lo, hi : array_like
+        The ranges (broadcast together).
+    grid, iterations : int
+    xtol : float
+        Width of the final bracket (in ``x``).
+
+    Returns
+    -------
+    Reversal
+        ``x`` NaN with ``NO_REVERSAL`` where no value is positive or none after the peak
+        is negative (a reversal further out, or none); ``NON_FINITE_OUTPUT`` where no value
+        was finite.
+    """
+    lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
+        np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
+    shape = np.broadcast(np.asarray(lo), np.asarray(hi)).shape
+    count = lo.size
+    everyone = np.arange(count)
+    abscissae = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, grid)
+    values = np.stack([value(abscissae[:, i], everyone) for i in range(grid)], axis=-1)
+    finite = np.isfinite(values)
+    scan = np.where(finite, values, -np.inf)
+    top = np.argmax(scan, axis=-1)
+    after = (np.arange(grid) > top[:, None]) & finite & (values < 0)
+    found = after.any(axis=-1) & (np.take_along_axis(scan, top[:, None], -1)[:, 0] > 0)
+    status = np.zeros(count, dtype=np.int64)
+    status[~finite.any(axis=-1)] |= int(Status.NON_FINITE_OUTPUT)
+    status[~found & finite.any(axis=-1)] |= int(Status.NO_REVERSAL)
+    first = np.argmax(after, axis=-1)
+    rows = np.flatnonzero(found)
+    x = np.full(count, np.nan)
+    a, b = abscissae[rows, first[rows] - 1], abscissae[rows, first[rows]]
+    fa, fb = values[rows, first[rows] - 1], values[rows, first[rows]]
+    side = np.zeros(rows.size, dtype=int)  # which end was kept last (Illinois halving)
+    width = np.abs(b - a)
+    before = width.copy()  # the width two steps back
+    bisect = np.zeros(rows.size, dtype=bool)  # two steps did not halve the bracket
+    for _ in range(iterations):
+        k = np.flatnonzero(width > xtol)
+        if not k.size:
+            break
+        c = b[k] - fb[k] * (b[k] - a[k]) / (fb[k] - fa[k])
+        c = np.where(np.isfinite(c) & ~bisect[k], c, 0.5 * (a[k] + b[k]))
+        fc = value(c, rows[k])
+        fc = np.where(np.isfinite(fc), fc, 0.0)
+        positive = fc > 0  # the root lies in [c, b]: c replaces a, else b
+        for end, end_value, replaced, other_value, sign in ((a, fa, positive, fb, -1),
+                                                            (b, fb, ~positive, fa, 1)):
+            # the same end replaced twice running: halve the other end's value (Illinois)
+            twice = k[replaced & (side[k] == sign)]
+            other_value[twice] *= 0.5
+            end[k[replaced]] = c[replaced]
+            end_value[k[replaced]] = fc[replaced]
+        side[k] = np.where(positive, -1, 1)
+        exact = k[fc == 0]
+        a[exact] = b[exact]
+        new_width = np.abs(b[k] - a[k])
+        bisect[k] = ~bisect[k] & (new_width > 0.5 * before[k])
+        before[k], width[k] = width[k], new_width
+    x[rows] = np.where(fa - fb != 0, b - fb * (b - a) / (fb - fa), 0.5 * (a + b))
+    peak_x = np.take_along_axis(abscissae, top[:, None], -1)[:, 0]
+    peak = np.take_along_axis(values, top[:, None], -1)[:, 0]
+    return Reversal(x=x.reshape(shape), peak_x=peak_x.reshape(shape), peak=peak.reshape(shape),
+                    status=status.reshape(shape))
+
+
+@dataclasses.dataclass(frozen=True)
+class RReversal:
+    """Where ``V(R)`` reverses beyond its positive peak: ``R_rev`` (``V(R_rev) = 0``), and
+    the peak ``R_peak``, ``V_peak`` of the scan before it, with a status per point."""
+
+    R_rev: np.ndarray
+    R_peak: np.ndarray
+    V_peak: np.ndarray
+    status: np.ndarray
+
+
+def reversal_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
+                    method="first-harmonic", harmonics=None, R_range=REVERSAL_R_RANGE,
+                    grid=41, velocity=None) -> RReversal:
+    """``R_rev``: the first ``R`` beyond the positive peak of ``V(R)`` where ``V = 0`` and
+    turns negative (the swimmer reverses its direction), per point.
+
+    A scan of ``grid`` values of ``log R`` over ``R_range`` and a vectorized regula-falsi
+    refinement (:func:`search_reversal`).
+
+    Parameters
+    ----------
+    xi, delta, eps, sigma_a, sigma_b : array_like
+        The swimmer (broadcast together).
+    model : str or Model
+    method : str or Method
+    harmonics : int, optional
+        Order of the ``harmonics`` method given by name.
+    R_range : (float, float)
+    velocity : callable, optional
+        ``velocity(R, **groups) -> V`` instead of ``solve`` (e.g. a small-amplitude
+        ``v2``; ``eps`` is then ignored).
+
+    Returns
+    -------
+    RReversal
+        ``R_rev`` NaN and ``NO_REVERSAL`` where there is none in the range (the paper's
+        models never reverse).
+    """
+    model = get_model(model)
+    solver = method_for(method, harmonics)
+    base = dict(xi=xi, delta=delta, eps=eps, sigma_a=sigma_a, sigma_b=sigma_b)
+    shape = np.broadcast(*(np.asarray(v, dtype=float) for v in base.values())).shape
+    flat = {k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
+            for k, v in base.items()}
+
+    def value(log_R, index):
+        groups = {k: v[index] for k, v in flat.items()}
+        if velocity is not None:
+            groups.pop("eps")
+            return velocity(np.exp(log_R), **groups)
+        return solve(Swimmer.from_groups(R=np.exp(log_R), **groups), model, solver).V
+
+    size = int(np.prod(shape))
+    low, high = (np.full(size, np.log(v)) for v in R_range)
+    found = search_reversal(value, low, high, grid=grid)
+    return RReversal(R_rev=np.exp(found.x).reshape(shape),
+                     R_peak=np.exp(found.peak_x).reshape(shape),
+                     V_peak=found.peak.reshape(shape), status=found.status.reshape(shape))
 
 
 def stroke_amplitude(delta, xi, stroke="d-2a", eps=None):

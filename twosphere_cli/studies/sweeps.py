@@ -18,13 +18,14 @@ import pandas as pd
 from ..chunks import velocity_chunk
 from ..physics.models import get_model
 from ..solvers import Status, combine_notes, status_notes
-from .optimize import maximize_over_R, method_for, optimize_radius_ratio
+from .optimize import maximize_over_R, method_for, optimize_radius_ratio, reversal_over_R
 
 __all__ = [
     "GROUPS",
     "combine",
     "velocity_table",
     "peak_table",
+    "reversal_table",
     "optimum_table",
     "APPROXIMATION_WARNING",
     "model_label",
@@ -142,13 +143,38 @@ def peak_table(points: dict[str, np.ndarray], *, models, methods,
     (negative for a backward swimmer).  ``harmonics``: order of the harmonics method given
     by name.  Columns: the points, ``model, method, R_x, V_x, status, note``.
     """
+    def peak(model, solver):
+        found = maximize_over_R(**points, model=model, method=solver)
+        return {"R_x": found.R_x, "V_x": found.V_x, "status": found.status}
+
+    return _searched(points, models, methods, harmonics, peak)
+
+
+def reversal_table(points: dict[str, np.ndarray], *, models, methods,
+                   harmonics: int = 8) -> pd.DataFrame:
+    """``R_rev``, where ``V(R)`` reverses beyond its positive peak, at every point.
+
+    ``points`` holds ``xi, delta, eps, sigma_a, sigma_b`` (no ``R``); the search is
+    :func:`~twosphere_cli.studies.optimize.reversal_over_R` (``R`` from 0.1 to 1e4).
+    Columns: the points, ``model, method, R_rev, R_peak, V_peak`` (the positive peak of the
+    scan before the reversal), ``status, note`` (``NO_REVERSAL`` where there is none).
+    """
+    def reversal(model, solver):
+        found = reversal_over_R(**points, model=model, method=solver)
+        return {"R_rev": found.R_rev, "R_peak": found.R_peak, "V_peak": found.V_peak,
+                "status": found.status}
+
+    return _searched(points, models, methods, harmonics, reversal)
+
+
+def _searched(points, models, methods, harmonics, search) -> pd.DataFrame:
+    """One block of rows per model and method: the points and ``search(model, method)``
+    (a dict of columns with ``status``), and the notes of the statuses."""
     frames = []
     for model, method in itertools.product(models, methods):
         solver = method_for(method, harmonics)
-        peak = maximize_over_R(**points, model=model, method=solver)
         frames.append(pd.DataFrame({**points, "model": model_label(model),
-                                    "method": solver.name, "R_x": peak.R_x, "V_x": peak.V_x,
-                                    "status": peak.status}))
+                                    "method": solver.name, **search(model, solver)}))
     return _with_notes(pd.concat(frames, ignore_index=True))
 
 
@@ -168,17 +194,14 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
     ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``.
     """
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
-    frames = []
-    for model, method in itertools.product(models, methods):
-        solver = method_for(method, harmonics)
+
+    def optimum(model, solver):
         search = dict(grid=24, iterations=50) if solver.name == "first-harmonic" else dict(
             grid=12, iterations=25)
         best = optimize_radius_ratio(points["delta"], sigma_a=points["sigma_a"],
                                      sigma_b=points["sigma_b"], model=model, method=solver,
                                      stroke=stroke, eps=eps, **search)
-        frames.append(pd.DataFrame({**points, "model": model_label(model),
-                                    "method": solver.name,
-                                    "stroke": stroke if eps is None else "fixed eps",
-                                    "eps": best.eps, "xi_x": best.xi_x, "R_xx": best.R_xx,
-                                    "V_xx": best.V_xx, "status": best.status}))
-    return _with_notes(pd.concat(frames, ignore_index=True))
+        return {"stroke": stroke if eps is None else "fixed eps", "eps": best.eps,
+                "xi_x": best.xi_x, "R_xx": best.R_xx, "V_xx": best.V_xx, "status": best.status}
+
+    return _searched(points, models, methods, harmonics, optimum)

@@ -1,0 +1,211 @@
+"""The extension model oseen-dipole-streaming (twosphere_cli/physics/extension.py): its
+reduction to the Oseen-Dipole model, its terms against their definitions, and every method
+and study on it."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import twosphere_cli as ts
+from tests.conftest import swimmer_spread
+from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING, StreamingModel,
+                                             unsteady_stokeslet)
+from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, Model, get_model
+from twosphere_cli.physics.moments import phase_grid
+from twosphere_cli.solvers import Status, solve
+from twosphere_cli.studies.navier_stokes import small_amplitude_v2
+from twosphere_cli.studies.optimize import optimize_radius_ratio, reversal_over_R
+from twosphere_cli.studies.sweeps import reversal_table
+
+MODEL = OSEEN_DIPOLE_STREAMING
+#: Every addition switched off.
+OFF = dataclasses.replace(MODEL, name="extension-off", retarded=False, basset=False,
+                          streaming=0.0, stokes_mean_drag=False)
+TAU = phase_grid(128)
+
+
+def relative(got, want):
+    got, want = np.broadcast_arrays(np.asarray(got), np.asarray(want))
+    return float(np.max(np.abs(got - want)) / np.max(np.abs(want)))
+
+
+@pytest.fixture(scope="module")
+def spread():
+    return swimmer_spread(4, n=60)
+
+
+def test_registered_under_its_name():
+    assert get_model("oseen-dipole-streaming") is MODEL and MODELS["oseen-dipole-streaming"]
+    assert not MODEL.paper_model and not MODEL.has_closed_form_moments
+    assert "streaming" in MODEL.description
+
+
+# ----------------------------------------------------------------------------- reduction
+def test_everything_off_is_the_oseen_dipole_model_to_rounding(spread):
+    sw = spread.expand()
+    x = sw.d + sw.f * np.sin(TAU)
+    for name in ("friction_matrix", "mass_matrix"):
+        assert relative(getattr(OFF, name)(x, sw), getattr(OSEEN_DIPOLE, name)(x, sw)) < 1e-15
+    for got, want in zip(OFF.sphere_masses(spread), OSEEN_DIPOLE.sphere_masses(spread)):
+        assert relative(got, want) == 0
+    for got, want in zip(OFF.coefficients(TAU, sw), OSEEN_DIPOLE.coefficients(TAU, sw)):
+        assert relative(got, want) < 1e-15
+    assert np.all(OFF.mean_impetus(spread) == 0)
+    for method in ("first-harmonic", "harmonics", "exact"):
+        assert relative(solve(spread, OFF, method).V, solve(spread, "oseen-dipole", method).V
+                        ) < 1e-11, method
+
+
+def test_stokes_mean_drag_alone_changes_nothing(spread):
+    """Term 4 only re-weights the streaming and the retarded friction: alone it is zero."""
+    alone = dataclasses.replace(OFF, stokes_mean_drag=True)
+    scale = np.max(np.abs(MODEL.coefficients(TAU, spread.expand())[2]))
+    assert np.max(np.abs(alone.mean_impetus(spread))) < 1e-15 * scale
+
+
+def test_without_fluid_inertia_it_is_the_oseen_dipole_model():
+    """rho = 0: no Stokes layer, no streaming; every term vanishes exactly."""
+    massless_fluid = Swimmer.from_units(a=1.3, b=0.6, d=3.7, f=1.1, eta=0.8, rho=0.0,
+                                        rho_a=np.array([0.5, 2.0]), rho_b=1.5, omega=2.0)
+    for got, want in zip(MODEL.coefficients(TAU, massless_fluid.expand()),
+                         OSEEN_DIPOLE.coefficients(TAU, massless_fluid.expand())):
+        assert relative(got, want) < 1e-15
+    assert np.all(MODEL.mean_impetus(massless_fluid) == 0)
+
+
+# ----------------------------------------------------------------------------- the terms
+def test_unsteady_stokes_drag_and_basset_mass(spread):
+    """F = -6 pi eta a U (1 + a/delta_s) - [2 pi rho a^3/3 + 6 pi eta a^2/(omega delta_s)] dU/dt
+    (Landau & Lifshitz Sec. 24): the in-phase excess on the friction diagonal, the
+    out-of-phase part as a mass, delta_s = sqrt(2 eta/(rho omega))."""
+    delta_s = np.sqrt(2 * spread.eta / (spread.rho * spread.omega))
+    extra = MODEL.friction_matrix(spread.d, spread) - OSEEN_DIPOLE.friction_matrix(spread.d,
+                                                                                   spread)
+    for i, radius in enumerate((spread.a, spread.b)):
+        np.testing.assert_allclose(extra[..., i, i], 6 * np.pi * spread.eta * radius**2 / delta_s,
+                                   rtol=1e-13)
+        basset = (MODEL.sphere_masses(spread)[i] - OSEEN_DIPOLE.sphere_masses(spread)[i])
+        np.testing.assert_allclose(basset, 6 * np.pi * spread.eta * radius**2
+                                   / (spread.omega * delta_s), rtol=1e-13)
+        R_i = radius**2 * spread.omega * spread.rho / spread.eta  # 3 sqrt(2) pi rho a^3/sqrt(R)
+        np.testing.assert_allclose(basset, 3 * np.sqrt(2) * np.pi * spread.rho * radius**3
+                                   / np.sqrt(R_i), rtol=1e-13)
+    np.testing.assert_allclose(extra[..., 0, 1], 0, atol=0)
+
+
+def test_fused_coefficients_equal_the_generic_route(spread):
+    """Z, M, I in one pass equal the base Model's route from the matrices and I_0."""
+    sw = spread.expand()
+    for got, want in zip(MODEL.coefficients(TAU, sw), Model.coefficients(MODEL, TAU, sw)):
+        assert relative(got, want) < 1e-13
+
+
+def test_mean_impetus_is_the_mean_of_the_impetus_and_order_f2(spread):
+    drive = MODEL.coefficients(TAU, spread.expand())[2]
+    np.testing.assert_allclose(drive.mean(-1), MODEL.mean_impetus(spread), rtol=1e-9,
+                               atol=1e-12 * np.max(np.abs(drive)))
+    half = dataclasses.replace(spread, f=spread.f / 2)
+    np.testing.assert_allclose(MODEL.mean_impetus(half), MODEL.mean_impetus(spread) / 4,
+                               rtol=1e-12, atol=1e-300)
+
+
+def test_first_order_velocities_are_the_linear_motion():
+    """W_1, W_2 = w -+ 1/2 with w the first harmonic of the exact U per f omega, at small f."""
+    swimmer = Swimmer.from_groups(xi=np.array([0.5, 0.8]), delta=np.array([3.0, 4.0]),
+                                  eps=1e-4, R=np.array([2.0, 60.0]), sigma_b=2.0)
+    first, second = MODEL.first_order_velocities(swimmer)
+    np.testing.assert_allclose(second - first, 1.0, rtol=1e-15)
+    solution = solve(swimmer, MODEL, "harmonics", harmonics=6)
+    # U = 2 Re(c_1 e^{i omega t}) a omega and W_1 + 1/2 = w = U_1/(f omega)
+    w = 2 * solution.coefficients[..., 1] / swimmer.eps
+    np.testing.assert_allclose(first + 0.5, w, rtol=1e-4)
+
+
+def test_unsteady_stokeslet_series_meets_its_closed_form():
+    z = np.array([0.0099, 0.0101, 0.5, 3.0]) * (1 - 1j) / np.sqrt(2)
+    closed = 2 * (1 - (1 + z) * np.exp(-z)) / z**2  # at |z| ~ 0.01 still good to ~1e-12
+    np.testing.assert_allclose(unsteady_stokeslet(z), closed, rtol=1e-11)
+    assert unsteady_stokeslet(0.0) == 1.0
+    # O(lam) uniform background of an oscillating point force: 1 - 2 lam d/3
+    assert unsteady_stokeslet(1e-4) == pytest.approx(1 - 2e-4 / 3 + 1e-8 / 4, rel=1e-14)
+
+
+def test_swapping_the_spheres_reverses_the_streaming():
+    """v = (-u_b, +u_a): the pair mirrored (a <-> b) has the velocities mirrored and negated."""
+    swimmer = Swimmer.from_units(a=1.0, b=0.5, d=3.0, f=0.5, eta=1.0, rho=30.0, rho_a=30.0,
+                                 rho_b=30.0, omega=1.0)
+    mirrored = Swimmer.from_units(a=0.5, b=1.0, d=3.0, f=0.5, eta=1.0, rho=30.0, rho_a=30.0,
+                                  rho_b=30.0, omega=1.0)
+    v1, v2 = MODEL.streaming_velocities(swimmer)
+    w1, w2 = MODEL.streaming_velocities(mirrored)
+    np.testing.assert_allclose([w1, w2], [-v2, -v1], rtol=1e-12)
+
+
+# ----------------------------------------------------------------------------- methods
+@pytest.mark.parametrize("method, options", [("first-harmonic", {}),
+                                             ("harmonics", {"harmonics": 8}), ("exact", {})])
+def test_every_method_has_the_small_amplitude_limit(method, options):
+    """At eps = 1e-3 every method gives eps^2 v2 of the O(eps^2) formula (derived
+    independently from the linear motion and the mean of Eq. 2.5)."""
+    R = np.array([0.1, 1.0, 10.0, 80.0, 300.0])
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.0, eps=1e-3, R=R, sigma_a=1.0, sigma_b=2.0)
+    v2 = small_amplitude_v2(MODEL, xi=0.5, delta=3.0, R=R, sigma_a=1.0, sigma_b=2.0)
+    V = solve(swimmer, MODEL, method, **options).V
+    np.testing.assert_allclose(V / 1e-6, v2, rtol=1e-5)
+
+
+def test_harmonics_and_exact_agree_at_finite_amplitude():
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.5, eps=np.array([1.0, 2.0]),
+                                  R=np.array([[0.1], [3.0], [77.0], [300.0]]))
+    exact = solve(swimmer, MODEL, "exact")
+    assert exact.converged.all()
+    harmonics = solve(swimmer, MODEL, "harmonics", harmonics=24)
+    np.testing.assert_allclose(harmonics.V, exact.V, rtol=1e-8, atol=1e-14)
+
+
+def test_it_reverses_and_the_streaming_is_why():
+    """The reversal is the streaming's: without it (kappa_S = 0) the model does not reverse."""
+    groups = dict(xi=0.5, delta=np.array([3.0, 3.5]), eps=0.0)
+    def v2_of(model):
+        return lambda R, **g: small_amplitude_v2(model, R=R, **g)
+    found = reversal_over_R(**groups, model=MODEL, velocity=v2_of(MODEL))
+    assert np.all((found.R_rev > 60) & (found.R_rev < 100)) and np.all(found.status == 0)
+    quiet = dataclasses.replace(MODEL, streaming=0.0)
+    none = reversal_over_R(**groups, model=quiet, velocity=v2_of(quiet))
+    assert np.all(np.isnan(none.R_rev)) and np.all(none.status & Status.NO_REVERSAL)
+
+
+# ----------------------------------------------------------------------------- studies
+def test_every_study_works_on_it():
+    """Sweeps, the peak and the reversal over R, the optimization over xi and the power
+    study run on the extension; the paper's closed forms refuse it by name."""
+    name = "oseen-dipole-streaming"
+    table = ts.sweep(xi=0.5, delta=3.5, eps=2.0, R=[1.0, 80.0, 300.0], model=name,
+                     method=["first-harmonic", "exact"])
+    assert np.all(np.isfinite(table["V"])) and (table["V"].iloc[[2, 5]] < 0).all()
+    peaks = ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1.0], model=name, method="exact")
+    assert np.isfinite(peaks["V_x"]).all()  # the largest |V|: backward, at high R
+    reversals = reversal_table({"xi": 0.5, "delta": 3.5, "eps": np.array([0.5, 2.0]),
+                                "sigma_a": 1.0, "sigma_b": 1.0}, models=[name],
+                               methods=["exact"])
+    assert reversals["R_rev"].between(70, 90).all() and (reversals["note"] == "").all()
+    best = optimize_radius_ratio(np.array([3.5]), sigma_a=1.0, sigma_b=1.0, model=MODEL,
+                                 method="first-harmonic", grid=6, iterations=8)
+    assert np.all(np.isfinite(best.xi_x)) and np.all(np.isfinite(best.V_xx))
+    power = ts.power(R_a=[1.0, 10.0], S_a=[1.0], xi=0.5, delta=3.5, eps=2.0, model=name,
+                     method=["first-harmonic", "exact"])
+    assert np.all(power["D_hat"] > 0) and np.all(np.isfinite(power["L"]))
+    with pytest.raises(ValueError, match=name):
+        ts.expand(xi=0.5, delta=3.5, R=1.0, model=name)
+    with pytest.raises(ValueError, match=name):
+        ts.optimize(delta=3.5, small_amplitude=True, model=name)
+
+
+def test_is_a_frozen_model_with_options():
+    assert isinstance(MODEL, StreamingModel) and MODEL.streaming == 1.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        MODEL.streaming = 2.0  # type: ignore[misc]

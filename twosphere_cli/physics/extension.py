@@ -1,0 +1,340 @@
+r"""An extension of the Oseen-Dipole model that reverses: ``oseen-dipole-streaming``.
+
+The paper closes with its own open problem: the Oseen-Dipole model "fails to describe the
+interesting reversal of swimming direction at high frequency" that Navier-Stokes
+computations show (Dombrowski and Klotsa; Derr et al. 2022), and "can be adapted with more
+realistic hydrodynamic interactions".  This model keeps the paper's equation of motion
+(Eq. 2.5) and its Oseen friction and dipolar masses, and adds what a sphere oscillating at
+frequency ``omega`` in a viscous fluid has besides (:class:`StreamingModel`).  No constant
+is fitted: every term is derived, and the one overall amplitude that could be fitted to the
+shipped Navier-Stokes data, ``streaming``, comes out as 1.00-1.08 when it is
+(``benchmarks/navier_stokes_fit.py``; docs/navier-stokes.md).
+
+References
+----------
+.. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
+   swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.15 and Sec. IX.
+.. [2] G. G. Stokes, Trans. Camb. Phil. Soc. 9, 8 (1851); L. D. Landau and E. M. Lifshitz,
+   *Fluid Mechanics*, Sec. 24 (the unsteady drag of an oscillating sphere).
+.. [3] N. Riley, "Steady streaming", Annu. Rev. Fluid Mech. 33, 43 (2001); S. Li, J. F.
+   Collis, D. R. Brumley, L. Schneiders and J. E. Sader, J. Fluid Mech. (2023): the far
+   streaming of one sphere changes sign at ``beta = 16.317``.
+.. [4] B. U. Felderhof, "Swimming of a two-sphere swimmer with retarded friction and added
+   mass", Phys. Fluids 36, 051905 (2024), arXiv:2402.14091.
+.. [5] N. Derr, T. Dombrowski, C. H. Rycroft and D. Klotsa, "Reciprocal swimming at
+   intermediate Reynolds number", J. Fluid Mech. 952, A8 (2022).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..params import Swimmer
+from .models import OSEEN_DIPOLE, Model, _symmetric, oseen_friction_matrix, register_model
+from .streaming import axial_field, single_sphere_streaming
+
+__all__ = ["StreamingModel", "OSEEN_DIPOLE_STREAMING", "unsteady_stokeslet"]
+
+#: Below this ``|lam d|`` the unsteady Stokeslet is summed as a series (its closed form
+#: cancels ``|lam d|^2`` there).
+_SERIES_BELOW = 1e-2
+
+
+def unsteady_stokeslet(lam_d):
+    """``4 pi eta d G_par``: the longitudinal unsteady Stokeslet at distance ``d``, in units
+    of its steady value ``1/(4 pi eta d)``.
+
+    ``G_par(d) = [1 - (1 + z) e^{-z}] / (2 pi eta z^2 d)`` with ``z = lam d``,
+    ``lam = (1 - i)/delta_s``; ``-> 1 - 2z/3 + z^2/4 - ...`` as ``z -> 0`` (the steady
+    Oseen tensor and the ``O(lam)`` uniform background of an oscillating point force).
+    """
+    z = np.asarray(lam_d, dtype=complex)
+    small = np.abs(z) < _SERIES_BELOW
+    safe = np.where(small, 1.0, z)
+    closed = 2 * (1 - (1 + safe) * np.exp(-safe)) / safe**2
+    series = 1 + z * (-2 / 3 + z * (1 / 4 + z * (-1 / 15 + z * (1 / 72))))
+    return np.where(small, series, closed)
+
+
+@dataclasses.dataclass(frozen=True)
+class StreamingModel(Model):
+    r"""Oseen-Dipole plus the unsteady drag of each sphere and their steady streaming.
+
+    The equation of motion is the paper's Eq. 2.5, ``d/dt(M U) + Z U = I``, with
+    ``x(t) = d + f sin(omega t)``, sphere 1 of radius ``a`` behind sphere 2 of radius ``b``,
+    ``u = (1, 1)``, the Stokes-layer thickness ``delta_s = sqrt(2 eta/(rho omega))`` (so
+    ``a_i/delta_s = sqrt(R_i/2)``, ``R_i = a_i^2 omega rho/eta``) and four additions to the
+    Oseen-Dipole coefficients, each switched by one field:
+
+    1. ``retarded`` -- the in-phase part of the unsteady Stokes drag of each sphere at the
+       stroke frequency, ``-6 pi eta a_i (1 + a_i/delta_s) U_i`` (Stokes 1851; Landau &
+       Lifshitz Sec. 24), added on the diagonal of the Oseen friction matrix (Eq. 2.1):
+
+           zeta(x) = zeta_Oseen(x) + diag(6 pi eta a^2/delta_s, 6 pi eta b^2/delta_s),
+           Z = u . zeta . u.
+
+       (In the Oseen *mobility* instead, its inverse turns singular once
+       ``1/(zeta_a zeta_b) < (4 pi eta x)^-2``.)
+
+    2. ``basset`` -- the out-of-phase part of the same drag as a mass, the Basset mass
+       ``m_B,i = 6 pi eta a_i^2/(omega delta_s) = 3 sqrt(2) pi rho a_i^3/sqrt(R_i)``, on the
+       diagonal of the dipole mass matrix (Eq. 2.2) and in the sphere masses
+       ``m_i* + m_B,i`` (Eq. 2.4), so ``M = M_dipole + m_B,a + m_B,b`` (Eq. 2.9).
+
+    3. ``streaming`` (the amplitude ``kappa_S``; 1 is the derived value) -- the
+       steady-streaming force of each sphere's Stokes layer on the other sphere, a constant
+       impetus of order ``f^2``.  The O(eps^2) mean flow of one oscillating sphere
+       (:mod:`~twosphere_cli.physics.streaming`, exact at any ``beta_i = R_i``) carries the
+       other sphere, held in it by the Oseen friction with a Faxen correction:
+
+           F_s = kappa_S f^2 omega u . zeta_St(d) . v,     v = (-u_b, +u_a),
+
+       ``u_i`` the mean axial velocity directed away from sphere ``i`` at the other sphere
+       ``j`` (per ``f^2 omega``), from the first-order sphere velocities of this model
+       (``W_1 = w - 1/2``, ``W_2 = w + 1/2`` per ``f omega``,
+       ``w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)] / (2 (Z + i omega M))`` at
+       ``x = d``, written in the ``e^{-i omega t}`` convention of the streaming):
+
+           u_i = |W_rel,i|^2/a_i [U(beta_i, d/a_i) + (a_j/a_i)^2/6 L(beta_i, d/a_i)]
+                 - Im(z_i conj(c))/(2 a_i) - Im(c_St) z_St,i/(2 a_i)
+                 + Im(z_i conj(c_3))/(2 a_i) + Im(c_3,St) z_St,i/(2 a_i),
+
+       with ``U, L`` the single-sphere streaming on the axis and its Laplacian
+       (:func:`~twosphere_cli.physics.streaming.single_sphere_streaming`), ``z_i`` the
+       slope of the single-sphere first-order axial field at ``d/a_i``
+       (:func:`~twosphere_cli.physics.streaming.axial_field`) and ``z_St`` its Stokes
+       value ``-3/(2r^2) + 3/(2r^4)``.  Sphere ``i`` oscillates relative to the
+       first-order flow of the other, the unsteady Stokeslet of the other's friction force
+       ``F_j = (zeta_St(d) . W)_j``: ``U_inf,i = F_j G_par(d)``, ``W_rel,i = W_i -
+       U_inf,i``, ``c = U_inf,i conj(W_rel,i)`` (the frame change ``-<X_inf . grad u_1>``;
+       with it the ``O(lam)`` uniform backgrounds of the force-free pair cancel, as the
+       scallop theorem asks, and no spurious ``sqrt(R)`` swimming is left at small ``R``),
+       and ``c_3 = W_j conj(W_rel,i)`` (the Faxen drag acts at the other sphere's
+       instantaneous position, ``<X_j . grad u_1>``).  The ``St`` quantities repeat them
+       with the steady Oseen ambient ``G_par -> 1/(4 pi eta d)`` and ``z -> z_St``: that
+       quasi-static part is the Oseen-Dipole mechanics' own interaction and is removed, so
+       that without fluid inertia the model is the Oseen-Dipole model exactly.
+
+    4. ``stokes_mean_drag`` -- the steady mean motion is resisted by the Stokes drag
+       ``Z_St(d)`` (Eq. 2.10), while the oscillation feels the retarded ``Z(d)``: with the
+       O(f^2) mechanical mean force ``F_m = -<Z_1 U_1> = f^2 Z'(d) omega Im(w)/2`` the mean
+       impetus is
+
+           I_0 = (Z(d)/Z_St(d)) (F_s + F_m) - F_m,
+
+       so that ``mean(U) = (F_s + F_m)/Z_St(d)`` to order ``f^2``.  Without it,
+       ``I_0 = F_s`` with the retarded ``zeta(d)`` in ``F_s``.
+
+    The impetus is ``I = d/dt[(x'/2)(m_11 - m_22)] + (x'/2)(zeta_11 - zeta_22) + I_0``
+    (Eqs. 2.11-2.13 with these matrices, plus the constant ``I_0``), so every method and
+    study of the package applies; the first-harmonic method takes its moments by
+    quadrature (there are no closed forms), and the exact and harmonic-balance methods
+    carry the non-zero mean of ``I``.  The dissipation of Sec. VIII is ``U . zeta . U``
+    with this ``zeta``; the streaming flow's own dissipation is not in it.
+
+    Parameters
+    ----------
+    name, description : str
+    retarded, basset : bool
+        Terms 1 and 2.
+    streaming : float
+        ``kappa_S``, the amplitude of term 3 (1: derived; 0: off).
+    stokes_mean_drag : bool
+        Term 4.
+
+    Notes
+    -----
+    Everything off (``retarded=False, basset=False, streaming=0, stokes_mean_drag=False``)
+    is the Oseen-Dipole model to rounding (tested).  Validity, measured against
+    small-amplitude Navier-Stokes (docs/navier-stokes.md): ``v2`` within about 20 % rms for
+    ``0.1 <= R <= 20`` and the reversal within a few per cent at ``xi = 0.5``; not validated
+    below ``R ~ 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
+    parts of the streaming do not cancel completely), nor at finite amplitude (the streaming
+    is the O(f^2) one at the mean distance, with first-order amplitudes).  The streaming
+    table spans ``beta = 10^-4 .. 10^5`` (beyond: its edge values, the thin-layer limit
+    above, linear in ``beta`` below).
+
+    References
+    ----------
+    .. [1] B. U. Felderhof, arXiv:2206.05272 (2022), Eqs. 2.1-2.15.
+    .. [2] L. D. Landau and E. M. Lifshitz, *Fluid Mechanics*, Sec. 24.
+    .. [3] S. Li et al., J. Fluid Mech. (2023); N. Riley, Annu. Rev. Fluid Mech. 33 (2001).
+    .. [4] B. U. Felderhof, Phys. Fluids 36, 051905 (2024).
+    .. [5] N. Derr, T. Dombrowski, C. H. Rycroft and D. Klotsa, J. Fluid Mech. 952, A8 (2022).
+    """
+
+    retarded: bool = True
+    basset: bool = True
+    streaming: float = 1.0
+    stokes_mean_drag: bool = True
+
+    # ------------------------------------------------------------------ the additions
+    @staticmethod
+    def layer_ratios(swimmer: Swimmer):
+        """``(a/delta_s, b/delta_s) = (sqrt(R_a/2), sqrt(R_b/2))``, ``delta_s = sqrt(2 eta/
+        (rho omega))`` the Stokes-layer thickness (zero without fluid density)."""
+        root = np.sqrt(swimmer.rho * swimmer.omega / (2 * swimmer.eta))
+        return swimmer.a * root, swimmer.b * root
+
+    def excess_friction(self, swimmer: Swimmer):
+        """``6 pi eta a_i^2/delta_s`` of each sphere (term 1), or zeros."""
+        ratio_a, ratio_b = self.layer_ratios(swimmer)
+        on = 6 * np.pi * swimmer.eta * float(self.retarded)
+        return on * swimmer.a * ratio_a, on * swimmer.b * ratio_b
+
+    def basset_masses(self, swimmer: Swimmer):
+        """``m_B,i = 6 pi eta a_i^2/(omega delta_s)`` of each sphere (term 2), or zeros."""
+        ratio_a, ratio_b = self.layer_ratios(swimmer)
+        on = 6 * np.pi * swimmer.eta * float(self.basset) / swimmer.omega
+        return on * swimmer.a * ratio_a, on * swimmer.b * ratio_b
+
+    # ------------------------------------------------------------------ the matrices
+    def friction_matrix(self, x, swimmer: Swimmer):
+        """``zeta_Oseen(x) + diag(6 pi eta a^2/delta_s, 6 pi eta b^2/delta_s)`` (term 1)."""
+        extra_a, extra_b = self.excess_friction(swimmer)
+        zero = 0 * x
+        return oseen_friction_matrix(x, swimmer) + _symmetric(extra_a + zero, extra_b + zero,
+                                                              zero)
+
+    def mass_matrix(self, x, swimmer: Swimmer):
+        """The dipole mass matrix (Eq. 2.2) plus ``diag(m_B,a, m_B,b)`` (term 2)."""
+        extra_a, extra_b = self.basset_masses(swimmer)
+        zero = 0 * x
+        return OSEEN_DIPOLE.mass_matrix(x, swimmer) + _symmetric(extra_a + zero,
+                                                                 extra_b + zero, zero)
+
+    def sphere_masses(self, swimmer: Swimmer):
+        """``m_i* + m_B,i`` (Eq. 2.4 plus the Basset mass)."""
+        m1, m2 = OSEEN_DIPOLE.sphere_masses(swimmer)
+        extra_a, extra_b = self.basset_masses(swimmer)
+        return m1 + extra_a, m2 + extra_b
+
+    # ------------------------------------------------------------------ scalar closed forms
+    def friction(self, x, swimmer: Swimmer):
+        """``Z = Z_Oseen(x) + 6 pi eta (a^2 + b^2)/delta_s`` (Eq. 2.10 plus term 1)."""
+        extra_a, extra_b = self.excess_friction(swimmer)
+        return OSEEN_DIPOLE.friction(x, swimmer) + extra_a + extra_b
+
+    def friction_difference(self, x, swimmer: Swimmer):
+        extra_a, extra_b = self.excess_friction(swimmer)
+        return OSEEN_DIPOLE.friction_difference(x, swimmer) + extra_a - extra_b
+
+    def mass(self, x, swimmer: Swimmer):
+        """``M = M_dipole(x) + m_B,a + m_B,b`` (Eq. 2.9 plus term 2)."""
+        extra_a, extra_b = self.basset_masses(swimmer)
+        return OSEEN_DIPOLE.mass(x, swimmer) + extra_a + extra_b
+
+    def mass_difference(self, x, swimmer: Swimmer):
+        extra_a, extra_b = self.basset_masses(swimmer)
+        return OSEEN_DIPOLE.mass_difference(x, swimmer) + extra_a - extra_b
+
+    def mass_difference_slope(self, x, swimmer: Swimmer):
+        """The dipole's (the Basset masses do not depend on ``x``)."""
+        return OSEEN_DIPOLE.mass_difference_slope(x, swimmer)
+
+    # ------------------------------------------------------------------ first order
+    def first_order_velocities(self, swimmer: Swimmer):
+        """``(W_1, W_2)``: the sphere velocities of the linear (``f -> 0``) motion per
+        ``f omega``, as complex amplitudes of ``e^{+i omega t}`` (``x' = f omega cos``).
+
+        ``(Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2`` at
+        ``x = d`` (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.13),
+        ``W_1 = w - 1/2``, ``W_2 = w + 1/2``.
+        """
+        d, omega = swimmer.d, swimmer.omega
+        w = 0.5 * (self.friction_difference(d, swimmer)
+                   + 1j * omega * self.mass_difference(d, swimmer)) / (
+            self.friction(d, swimmer) + 1j * omega * self.mass(d, swimmer))
+        return w - 0.5, w + 0.5
+
+    def streaming_velocities(self, swimmer: Swimmer):
+        """``(v_1, v_2) = (-u_b, +u_a)``: the steady-streaming velocity at each sphere due
+        to the other, per ``f^2 omega`` (term 3 of the class docstring, without
+        ``kappa_S``)."""
+        a, b, d, eta = swimmer.a, swimmer.b, swimmer.d, swimmer.eta
+        first, second = self.first_order_velocities(swimmer)
+        W1, W2 = np.conj(first), np.conj(second)  # to e^{-i omega t}, as the streaming
+        beta_scale = swimmer.omega * swimmer.rho / eta
+        ratio_a, _ = self.layer_ratios(swimmer)
+        lam_d = (1 - 1j) * ratio_a * d / a  # lam d, lam = (1 - i)/delta_s
+        zeta = oseen_friction_matrix(d, swimmer)  # the Oseen-Dipole interaction (steady)
+        F1 = zeta[..., 0, 0] * W1 + zeta[..., 0, 1] * W2
+        F2 = zeta[..., 1, 0] * W1 + zeta[..., 1, 1] * W2
+        steady = 1 / (4 * np.pi * eta * d)
+        retarded = steady * unsteady_stokeslet(lam_d)
+        velocity = []
+        # (the sphere carried; its own W; the other's W and force; their radii)
+        for W_i, W_j, F_j, a_i, a_j in ((W2, W1, F1, b, a), (W1, W2, F2, a, b)):
+            r = d / a_i
+            U, L = single_sphere_streaming(beta_scale * a_i**2, r)
+            _, z = axial_field(beta_scale * a_i**2, r)
+            z_st = -1.5 / r**2 + 1.5 / r**4
+            ambient, ambient_st = F_j * retarded, F_j * steady
+            relative = W_i - ambient
+            frame = ambient * np.conj(relative)  # -<X_inf . grad u_1>
+            frame_st = ambient_st * np.conj(W_i - ambient_st)
+            shift = W_j * np.conj(relative)  # <X_j . grad u_1> at the moving sphere
+            shift_st = W_j * np.conj(W_i - ambient_st)
+            u = (np.abs(relative) ** 2 * (U + (a_j / a_i) ** 2 / 6 * L)
+                 - 0.5 * np.imag(z * np.conj(frame)) - 0.5 * np.imag(frame_st) * z_st
+                 + 0.5 * np.imag(z * np.conj(shift)) + 0.5 * np.imag(shift_st) * z_st)
+            velocity.append(u / a_i)
+        u_b, u_a = velocity
+        return -u_b, u_a
+
+    def friction_slope(self, x, swimmer: Swimmer):
+        """``dZ/dx`` (the Oseen part; term 1 does not depend on ``x``), by a complex step."""
+        step = 1e-20 * np.abs(x)
+        return OSEEN_DIPOLE.friction(x + 1j * step, swimmer).imag / step
+
+    def _stokes(self) -> "StreamingModel":
+        return dataclasses.replace(self, retarded=False, basset=False)
+
+    def mean_impetus(self, swimmer: Swimmer):
+        """The constant impetus ``I_0`` (terms 3 and 4): ``F_s``, or with the Stokes mean
+        drag ``(Z/Z_St)(F_s + F_m) - F_m``.  Zero at ``f = 0`` and without fluid inertia."""
+        f2, omega, d = swimmer.f**2, swimmer.omega, swimmer.d
+        if self.streaming != 0.0:
+            v1, v2 = self.streaming_velocities(swimmer)
+            zeta = (self._stokes() if self.stokes_mean_drag else self).friction_matrix(
+                d, swimmer)
+            pair = ((zeta[..., 0, 0] + zeta[..., 1, 0]) * v1
+                    + (zeta[..., 0, 1] + zeta[..., 1, 1]) * v2)
+            streaming = self.streaming * omega * pair
+        else:
+            streaming = 0.0 * d
+        if not self.stokes_mean_drag:
+            return f2 * streaming
+        w = self.first_order_velocities(swimmer)[0] + 0.5
+        mechanical = 0.5 * self.friction_slope(d, swimmer) * omega * w.imag
+        ratio = self.friction(d, swimmer) / OSEEN_DIPOLE.friction(d, swimmer)
+        return f2 * (ratio * (streaming + mechanical) - mechanical)
+
+    def streaming_force(self, phase, swimmer: Swimmer):
+        """``I_0``, constant over the stroke (broadcast against ``phase``)."""
+        return self.mean_impetus(swimmer) + 0 * np.asarray(phase, dtype=float)
+
+    def coefficients(self, phase, swimmer: Swimmer):
+        """``Z``, ``M``, ``I``: the Oseen-Dipole's fused pass plus the additions (equal to
+        the generic route from the matrices to rounding; tested)."""
+        friction, mass, drive = OSEEN_DIPOLE.coefficients(phase, swimmer)
+        extra_a, extra_b = self.excess_friction(swimmer)
+        basset_a, basset_b = self.basset_masses(swimmer)
+        sin, cos = np.sin(phase), np.cos(phase)
+        rate = swimmer.f * swimmer.omega * cos
+        acceleration = -swimmer.f * swimmer.omega**2 * sin
+        drive = (drive + 0.5 * rate * (extra_a - extra_b)
+                 + 0.5 * acceleration * (basset_a - basset_b) + self.mean_impetus(swimmer))
+        return np.broadcast_arrays(friction + extra_a + extra_b, mass + basset_a + basset_b,
+                                   drive)
+
+
+#: The extension model with every term on and nothing fitted.
+OSEEN_DIPOLE_STREAMING = StreamingModel(
+    "oseen-dipole-streaming",
+    "Oseen-Dipole plus the unsteady-Stokes friction and Basset mass of each sphere and the "
+    "steady-streaming force between them (not the paper's; docs/navier-stokes.md)")
+
+register_model(OSEEN_DIPOLE_STREAMING)

@@ -1,0 +1,286 @@
+"""The models beside small-amplitude Navier-Stokes: ``v2 = V/eps^2`` against the shipped data.
+
+The package data ``navier-stokes-small-amplitude.toml`` holds ``v2(R)`` of the full
+Navier-Stokes equations for ``xi = 0.5``, neutrally buoyant spheres, at ``delta = 3`` (16
+values of ``R``, 0.1-500) and ``delta = 3.5`` (8 values), computed with the public code of
+Derr, Dombrowski, Rycroft and Klotsa (J. Fluid Mech. 952, A8, 2022; docs/navier-stokes.md
+states the provenance and accuracy).  This module compares every model's small-amplitude
+``v2`` with it (:func:`comparison_table`) and measures the errors and the reversal of the
+swimming direction (:func:`summary_table`).  These are measurements of ours, not numbers
+of the paper.
+
+``v2`` of a model is the exact ``O(eps^2)`` limit of its Eq. 2.5 (:func:`small_amplitude_v2`),
+computed through the :class:`~twosphere_cli.physics.models.Model` interface for any model;
+for the paper's models it equals Eq. 6.7 (tested).
+
+References
+----------
+.. [1] N. Derr, T. Dombrowski, C. H. Rycroft and D. Klotsa, "Reciprocal swimming at
+   intermediate Reynolds number", J. Fluid Mech. 952, A8 (2022), arXiv:2202.03669.
+.. [2] B. U. Felderhof, arXiv:2206.05272 (2022), Eqs. 2.5 and 6.7.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pandas as pd
+
+from ..data import navier_stokes_document
+from ..params import Swimmer
+from ..physics.models import get_model
+from ..physics.moments import mean_of_impetus, phase_grid
+from ..solvers import Status, combine_notes, status_notes
+from .optimize import REVERSAL_R_RANGE, reversal_over_R
+
+__all__ = [
+    "NavierStokesSeries",
+    "navier_stokes_series",
+    "small_amplitude_v2",
+    "data_reversal",
+    "model_reversal",
+    "comparison_table",
+    "summary_table",
+    "summary_markdown",
+    "LOW_R",
+    "UNDER_RESOLVED_R",
+    "EXTENSION_VALID_FROM_R",
+    "NAVIER_STOKES",
+]
+
+#: The range of ``R`` of the headline error (``R <= 20``: below the reversal, where the
+#: Navier-Stokes values are resolved).
+LOW_R = 20.0
+#: From here on the shipped Navier-Stokes values are under-resolved (the data file's note).
+UNDER_RESOLVED_R = 150.0
+#: Below this ``R`` the extension model is not validated (docs/navier-stokes.md).
+EXTENSION_VALID_FROM_R = 0.1
+#: The ``model`` column of the Navier-Stokes rows.
+NAVIER_STOKES = "navier-stokes"
+
+
+@dataclasses.dataclass(frozen=True)
+class NavierStokesSeries:
+    """One series of the Navier-Stokes data: a swimmer and ``v2`` at its values of ``R``
+    (``mesh``: the code's mesh parameter ``m`` of each value)."""
+
+    label: str
+    xi: float
+    delta: float
+    sigma_a: float
+    sigma_b: float
+    R: np.ndarray
+    v2: np.ndarray
+    mesh: np.ndarray
+
+    def groups(self) -> dict[str, float]:
+        return {"xi": self.xi, "delta": self.delta, "sigma_a": self.sigma_a,
+                "sigma_b": self.sigma_b}
+
+
+def navier_stokes_series() -> tuple[NavierStokesSeries, ...]:
+    """The shipped series, in the file's order."""
+    return tuple(
+        NavierStokesSeries(label=s["label"], xi=float(s["xi"]), delta=float(s["delta"]),
+                           sigma_a=float(s["sigma_a"]), sigma_b=float(s["sigma_b"]),
+                           R=np.array(s["R"], dtype=float), v2=np.array(s["v2"], dtype=float),
+                           mesh=np.array(s["mesh"], dtype=int))
+        for s in navier_stokes_document()["series"])
+
+
+def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
+    """``v2 = lim_{eps -> 0} V/eps^2`` of any model: the exact ``O(eps^2)`` mean velocity.
+
+    At first order in ``f`` the velocity is ``U_1 = Re(f omega w e^{i omega t})`` with
+
+        (Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2     at x = d
+
+    (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.13); the mean of Eq. 2.5 at
+    order ``f^2`` is ``Z(d) mean(U) = I_0 - <Z_1 U_1>`` with ``Z_1 = Z'(d) f sin(omega t)``,
+    ``-<Z_1 U_1> = f^2 omega Z'(d) Im(w)/2``, and ``I_0`` the mean impetus (zero in the
+    paper's models, :meth:`~twosphere_cli.physics.models.Model.mean_impetus`; it must be
+    ``O(f^2)``).  So ``v2 = a [I_0/f^2 + omega Z'(d) Im(w)/2] / (Z(d) omega)``.
+
+    Parameters
+    ----------
+    model : str or Model
+    xi, delta, R, sigma_a, sigma_b : array_like
+        The groups (broadcast together); ``eps`` plays no part.
+
+    Notes
+    -----
+    ``Z'(d)`` is a complex-step derivative of :meth:`Model.friction` (analytic in ``x``).
+    The mean impetus is evaluated at ``eps = (delta - 1 - xi)/2`` and divided by ``f^2``.
+    """
+    model = get_model(model)
+    arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float)
+                                   for v in (xi, delta, R, sigma_a, sigma_b)))
+    xi, delta, R, sigma_a, sigma_b = arrays
+    swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=0.5 * (delta - 1 - xi), R=R,
+                                  sigma_a=sigma_a, sigma_b=sigma_b)
+    d, omega = swimmer.d, swimmer.omega
+    Z = model.friction(d, swimmer)
+    w = 0.5 * (model.friction_difference(d, swimmer) + 1j * omega
+               * model.mass_difference(d, swimmer)) / (Z + 1j * omega * model.mass(d, swimmer))
+    step = 1e-20 * d
+    slope = model.friction(d + 1j * step, swimmer).imag / step
+    drive = model.impetus(phase_grid(64), swimmer.expand()) if model.mean_impetus(
+        swimmer) is None else None
+    steady = mean_of_impetus(model, swimmer, drive) / swimmer.f**2
+    return swimmer.a * (steady + 0.5 * omega * slope * w.imag) / (Z * omega)
+
+
+def data_reversal(series: NavierStokesSeries) -> float:
+    """The first ``R`` where the Navier-Stokes ``v2`` changes sign from + to -, linear in
+    ``log R`` between the two points around it (NaN if it does not)."""
+    sign = np.sign(series.v2)
+    where = np.flatnonzero((sign[:-1] > 0) & (sign[1:] < 0))
+    if not where.size:
+        return float("nan")
+    i = where[0]
+    x0, x1 = np.log(series.R[i]), np.log(series.R[i + 1])
+    y0, y1 = series.v2[i], series.v2[i + 1]
+    return float(np.exp(x0 - y0 * (x1 - x0) / (y1 - y0)))
+
+
+def model_reversal(model, series: NavierStokesSeries):
+    """``R_rev`` of the model's small-amplitude ``v2(R)`` for the series' swimmer, with its
+    status (:func:`~twosphere_cli.studies.optimize.reversal_over_R`)."""
+    found = reversal_over_R(**series.groups(), eps=0.0, model=model,
+                            velocity=lambda R, **groups: small_amplitude_v2(model, R=R,
+                                                                            **groups))
+    return float(found.R_rev), int(found.status)
+
+
+def _data_notes(series: NavierStokesSeries) -> np.ndarray:
+    """Where the data file says the values are not resolved (``R >= 150``)."""
+    notes = np.full(series.R.size, "", dtype=object)
+    notes[series.R >= UNDER_RESOLVED_R] = (
+        f"Navier-Stokes under-resolved at R >= {UNDER_RESOLVED_R:g} (the data file: the mesh "
+        "m = 64 values up to 20 % off, the R = 500, m = 128 value about 5 %)")
+    return notes
+
+
+def _model_notes(model_name: str, R: np.ndarray) -> np.ndarray:
+    notes = np.full(np.shape(R), "", dtype=object)
+    if model_name == "oseen-dipole-streaming":
+        notes[np.asarray(R) < EXTENSION_VALID_FROM_R] = (
+            f"extension not validated below R = {EXTENSION_VALID_FROM_R:g} (1.3-1.7 times too "
+            "high at R = 0.003-0.03 against further Navier-Stokes runs)")
+    return notes
+
+
+def comparison_table(models, curve_R=None) -> pd.DataFrame:
+    """Every series: the Navier-Stokes points, each model's ``v2`` there, the reversals and
+    dense model curves.
+
+    Parameters
+    ----------
+    models : sequence of str or Model
+    curve_R : array_like, optional
+        ``R`` of the dense model curves (the data's ``R`` are added to them); none if
+        omitted.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per series, model, ``method`` and ``R``, where ``method`` says what the
+        row holds: ``"data"`` -- ``v2`` at the Navier-Stokes ``R`` (``model =
+        "navier-stokes"`` for the data itself; every model's small-amplitude ``v2``
+        beside it); ``"reversal"`` -- the reversal ``R`` (``v2 = 0``; for the data
+        interpolated by :func:`data_reversal`, for a model :func:`model_reversal`; NaN with
+        a note where there is none); ``"curve"`` -- the dense curves.  Columns ``series,
+        xi, delta, sigma_a, sigma_b, model, method, R, v2, v2_ns, ratio`` (``v2/v2_ns``),
+        ``rel_error`` (``ratio - 1``), ``mesh`` (the data's mesh parameter) and ``note``.
+    """
+    frames = []
+    for series in navier_stokes_series():
+        fixed = {"series": series.label, **series.groups()}
+        notes = _data_notes(series)
+        frames += [pd.DataFrame({**fixed, "method": "data", "model": NAVIER_STOKES,
+                                 "R": series.R, "v2": series.v2, "v2_ns": series.v2,
+                                 "mesh": series.mesh, "note": notes}),
+                   _reversal_row(fixed, NAVIER_STOKES, data_reversal(series), 0)]
+        for model in models:
+            name = get_model(model).name
+            frames += [pd.DataFrame({**fixed, "method": "data", "model": name, "R": series.R,
+                                     "v2": small_amplitude_v2(model, R=series.R,
+                                                              **series.groups()),
+                                     "v2_ns": series.v2, "mesh": series.mesh,
+                                     "note": _joined(notes, _model_notes(name, series.R))}),
+                       _reversal_row(fixed, name, *model_reversal(model, series))]
+            if curve_R is not None:
+                dense = np.union1d(np.asarray(curve_R, dtype=float).ravel(), series.R)
+                frames.append(pd.DataFrame({
+                    **fixed, "method": "curve", "model": name, "R": dense,
+                    "v2": small_amplitude_v2(model, R=dense, **series.groups()),
+                    "note": _model_notes(name, dense)}))
+    table = pd.concat(frames, ignore_index=True)
+    table["ratio"] = table["v2"] / table["v2_ns"]
+    table["rel_error"] = table["ratio"] - 1
+    table["mesh"] = table["mesh"].astype("Int64")
+    columns = ["series", "xi", "delta", "sigma_a", "sigma_b", "model", "method", "R", "v2",
+               "v2_ns", "ratio", "rel_error", "mesh", "note"]
+    return table[columns]
+
+
+def _reversal_row(fixed: dict, name: str, R_rev: float, status: int) -> pd.DataFrame:
+    found = np.isfinite(R_rev)
+    low, high = REVERSAL_R_RANGE
+    note = "" if found else (status_notes(np.array([status | int(Status.NO_REVERSAL)]))[0]
+                             + f" ({low:g} <= R <= {high:.0e})".replace("e+0", "e"))
+    return pd.DataFrame({**fixed, "method": ["reversal"], "model": [name], "R": [R_rev],
+                         "v2": [0.0 if found else np.nan], "note": [note]})
+
+
+def _joined(*columns) -> np.ndarray:
+    return combine_notes(*columns)
+
+
+def _rms(values) -> float:
+    values = np.asarray(values, dtype=float)
+    return float(np.sqrt(np.mean(values**2))) if values.size else float("nan")
+
+
+def summary_table(table: pd.DataFrame) -> pd.DataFrame:
+    """Per series and model, from a :func:`comparison_table`: the rms relative error of
+    ``v2`` for ``R <= 20`` and for all ``R``, and the reversal ``R`` against the data's.
+
+    Columns ``series, xi, delta, model, rms_low_R`` (``R <= LOW_R``), ``points_low_R``,
+    ``rms_all``, ``points_all``, ``R_rev`` (the model's, NaN if it does not reverse),
+    ``R_rev_ns`` (interpolated from the data), ``R_rev_error`` (``R_rev/R_rev_ns - 1``),
+    ``note``.
+    """
+    rows = []
+    for label, block in table.groupby("series", sort=False):
+        data = block[(block["method"] == "data") & (block["model"] != NAVIER_STOKES)]
+        reversals = block[block["method"] == "reversal"].set_index("model")
+        reversal_ns = float(reversals.loc[NAVIER_STOKES, "R"])
+        for name, rows_of_model in data.groupby("model", sort=False):
+            low = rows_of_model["R"] <= LOW_R
+            reversal = float(reversals.loc[name, "R"])
+            rows.append({"series": label, "xi": rows_of_model["xi"].iloc[0],
+                         "delta": rows_of_model["delta"].iloc[0], "model": name,
+                         "rms_low_R": _rms(rows_of_model["rel_error"][low]),
+                         "points_low_R": int(low.sum()),
+                         "rms_all": _rms(rows_of_model["rel_error"]),
+                         "points_all": len(rows_of_model), "R_rev": reversal,
+                         "R_rev_ns": reversal_ns, "R_rev_error": reversal / reversal_ns - 1,
+                         "note": reversals.loc[name, "note"]})
+    return pd.DataFrame(rows)
+
+
+def summary_markdown(summary: pd.DataFrame) -> str:
+    """The summary as a Markdown table (the report's Navier-Stokes section)."""
+    lines = ["| series | model | rms rel. error, R <= 20 | rms rel. error, all R | "
+             "reversal R, model | reversal R, Navier-Stokes | reversal error |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    for row in summary.itertuples():
+        reverses = np.isfinite(row.R_rev)
+        lines.append(
+            f"| {row.series} | {row.model} | {row.rms_low_R:.3f} ({row.points_low_R} points) | "
+            f"{row.rms_all:.3f} ({row.points_all}) | "
+            f"{f'{row.R_rev:.1f}' if reverses else 'none'} | {row.R_rev_ns:.1f} | "
+            f"{f'{100 * row.R_rev_error:+.1f} %' if reverses else '-'} |")
+    return "\n".join(lines) + "\n"
