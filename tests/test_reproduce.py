@@ -30,16 +30,23 @@ def reproduced(tmp_path_factory):
     return out
 
 
+#: The cases beside the paper's (issue 16: the Navier-Stokes anchor and the extension model).
+EXTENSION_CASES = ["extension-fig05", "extension-reversal", "navier-stokes"]
+
+
 def test_every_figure_and_table1_has_a_case():
-    assert CASES == [f"fig{n:02d}" for n in range(1, 14)] + ["table1"]
+    paper = [f"fig{n:02d}" for n in range(1, 14)] + ["table1"]
+    assert CASES == sorted(paper + EXTENSION_CASES)
 
 
 def test_reproduce_writes_every_figure_with_its_data(reproduced):
     for name in CASES:
         assert (reproduced / f"{name}.csv").stat().st_size > 0
         assert (reproduced / f"{name}.case.toml").exists()
-        if name != "table1":
-            assert (reproduced / f"{name}.png").stat().st_size > 10_000
+        if name != "table1":  # navier-stokes draws one figure per series
+            figures = [reproduced / f"{name}.png"] if name != "navier-stokes" else [
+                reproduced / f"{name}-delta{delta}.png" for delta in ("3", "3.5")]
+            assert all(figure.stat().st_size > 10_000 for figure in figures), name
     assert (reproduced / "table1.md").read_text().count("\n|") >= 13
 
 

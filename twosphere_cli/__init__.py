@@ -2,7 +2,10 @@
 
 The physics is B. U. Felderhof, *Optimizing the mean swimming velocity of a model two-sphere
 swimmer* (arXiv 2206.05272): the Oseen, Oseen* and Oseen-Dipole models, solved in the
-first-harmonic approximation, by harmonic balance of any order, and exactly.
+first-harmonic approximation, by harmonic balance of any order, and exactly.  Beside them,
+not the paper's: an extension model, ``oseen-dipole-streaming``, with the unsteady drag of
+each sphere and the steady streaming between them, which reverses the swimming direction
+at high frequency as small-amplitude Navier-Stokes computations do (docs/navier-stokes.md).
 
 Quick start::
 
@@ -19,7 +22,8 @@ or a method is given by its name or as an object.  Every result carries a per-po
 trusted.
 
 Layers (each imports only those below it): ``params`` (groups, units, validity),
-``physics`` (models and Fourier moments), ``solvers`` (the three methods), ``studies``
+``data`` (package data and their loaders), ``physics`` (models, Fourier moments, the
+single-sphere streaming), ``solvers`` (the three methods), ``studies``
 (sweeps, optimization, expansions, power), then the case files, figures and the CLI.
 
 References
@@ -74,13 +78,14 @@ __all__ = [
     "optimize",
     "expand",
     "power",
+    "navier_stokes",
     "run_case",
     "__version__",
 ]
 
 #: The DataFrame studies of :mod:`twosphere_cli.api`, imported on first use (they need
 #: pandas and the case resolver; ``import twosphere_cli`` stays light).
-_STUDIES = ("sweep", "optimize", "expand", "power", "run_case")
+_STUDIES = ("sweep", "optimize", "expand", "power", "navier_stokes", "run_case")
 
 
 def __getattr__(name):

@@ -15,6 +15,9 @@ refusals) and returns the table that the command writes as CSV::
     ts.optimize(delta=[3.5, 4])                            # xi_x, R_xx, V_xx
     ts.expand(xi=0.5, delta=3.5, R=2, eps=np.linspace(0, 1.5, 7))
     ts.power(R_a=[0.1, 1, 10], S_a=[1, 2])
+    ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[0.5, 1, 2], find="reversal",
+             model="oseen-dipole-streaming", method="exact")   # R_rev per eps
+    ts.navier_stokes(model=["oseen-dipole", "oseen-dipole-streaming"])   # v2 beside the data
 
 A pandas Series (or Index) passed for one group keeps its index: the rows of the result are
 labelled by it (repeated for each model and method).  Bad input raises
@@ -32,7 +35,7 @@ import pandas as pd
 from . import cases, runs
 from .errors import UserError
 
-__all__ = ["sweep", "optimize", "expand", "power", "run_case"]
+__all__ = ["sweep", "optimize", "expand", "power", "navier_stokes", "run_case"]
 
 #: Argument -> (section, key) of the case document.
 _KEYS = {
@@ -41,7 +44,7 @@ _KEYS = {
     **{key: ("fluid", key) for key in ("R",) + cases.FLUID_UNIT_KEYS},
     "model": ("solver", "model"), "method": ("solver", "method"),
     "harmonics": ("solver", "harmonics"),
-    "over": ("sweep", "over"), "curves": ("sweep", "curves"),
+    "over": ("sweep", "over"), "curves": ("sweep", "curves"), "find": ("sweep", "find"),
     "small_amplitude": ("optimize", "small_amplitude"),
     "R_a": ("power", "R_a"), "S_a": ("power", "S_a"), "grid": ("power", "grid"),
     "table1": ("power", "table1"),
@@ -57,7 +60,7 @@ def _case_value(name: str, value: Any):
             raise TypeError(f"{name} = {value!r}: a number or an array is expected")
         return bool(value)
     if isinstance(value, str):
-        if name in ("model", "method", "curves", "over", "stroke"):
+        if name in ("model", "method", "curves", "over", "stroke", "find"):
             return value
         raise TypeError(f"{name} = {value!r}: a number or an array is expected, not a string")
     if name in ("model", "method", "curves"):
@@ -119,7 +122,8 @@ def sweep(*, over: Optional[str] = None, curves=None, **values) -> pd.DataFrame:
         ``None`` (default): ``V`` at every point of the grid, as ``twosphere velocity``.
         ``"R"`` with ``curves``: ``V(R)`` with the small-amplitude laws as ``twosphere
         sweep-R``.  A group (``"eps"``, ``"xi"``, ``"delta"``, ``"sigma_a"``, ``"sigma_b"``,
-        ``"sigma"``): the peak ``R_x, V_x`` at each of its values (Figs. 6, 7).
+        ``"sigma"``): the peak ``R_x, V_x`` at each of its values (Figs. 6, 7), or with
+        ``find="reversal"`` the reversal ``R_rev`` where ``V(R)`` turns negative.
     curves : sequence of str, optional
         With ``over="R"``: methods and ``"asymptotic"``, ``"hubert"`` (Eq. 6.1).
     **values
@@ -164,6 +168,22 @@ def power(**values) -> pd.DataFrame:
     ``harmonics``, ``table1``.
     """
     return _table("power", values)
+
+
+def navier_stokes(model=None, R=None) -> pd.DataFrame:
+    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, as
+    ``twosphere navier-stokes``: per series the data, each model's ``v2`` there, the
+    reversals and (at ``R``, default 0.05 to 1000) dense curves.
+
+    ``model``: a name or a list (default: the paper's three and oseen-dipole-streaming).
+    """
+    document: dict = {}
+    if model is not None:
+        document["solver"] = {"model": _case_value("model", [model] if isinstance(
+            model, str) else model)}
+    if R is not None:
+        document["navier_stokes"] = {"R": _case_value("R", R)}
+    return runs.run(cases.resolve("navier-stokes", None, document)).table
 
 
 def run_case(path, **values) -> pd.DataFrame:

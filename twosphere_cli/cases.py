@@ -31,6 +31,7 @@ Schema (every section and key optional; which keys a command uses is in :data:`U
     [sweep]                          # sweep-R
     over = "R"                       # or eps, xi, delta, sigma_a, sigma_b, sigma: R_x, V_x
     curves = ["exact", "first-harmonic", "asymptotic", "hubert"]   # V(R) curves (over R)
+    find = "peak"                    # with over != R: the peak R_x, V_x, or "reversal": R_rev
 
     [optimize]                       # optimize-xi: over xi and R at each swimmer.delta,
     small_amplitude = false          # with swimmer.stroke (default "d-2a") or swimmer.eps
@@ -50,10 +51,13 @@ Schema (every section and key optional; which keys a command uses is in :data:`U
     chi02 = -1.0
     gamma2 = 10.0
 
+    [navier_stokes]                  # navier-stokes: the models beside the shipped data
+    R = { start = 0.05, stop = 1000, num = 121, spacing = "log" }   # the model curves
+
     [figure]
     quantity = "R_x"                 # which quantity a one-figure case draws
     xscale = "log"
-    yscale = "linear"
+    yscale = "linear"                # linear | log | symlog (signed, log-like)
     style = "paper"                  # paper (default) | talk | a path to a .mplstyle file
     annotation = '$a = 8$, $b = 5$'   # a line of (math) text under the fixed parameters
 
@@ -127,7 +131,8 @@ MAX_NAME_BYTES = 200
 MAX_HARMONICS = 1000
 
 #: The subcommands a case can be for, and their aliases.
-COMMANDS = ("velocity", "sweep-R", "optimize-xi", "expand", "power", "relaxation")
+COMMANDS = ("velocity", "sweep-R", "optimize-xi", "expand", "power", "relaxation",
+            "navier-stokes")
 ALIASES = {"sweep": "sweep-R", "optimize": "optimize-xi"}
 
 
@@ -152,7 +157,9 @@ GROUP_KEYS = ("xi", "delta", "eps", "sigma_a", "sigma_b")
 UNIT_KEYS = ("a", "b", "d", "f", "rho_a", "rho_b")
 FLUID_UNIT_KEYS = ("eta", "rho", "omega")
 QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2",
-              "R_2xx")
+              "R_2xx", "R_rev")
+#: What ``sweep --over`` finds at each value: the peak over R (R_x, V_x) or the reversal.
+FINDS = ("peak", "reversal")
 
 SCHEMA: dict[str, Any] = {
     "command": Kind("choice", COMMANDS + tuple(ALIASES)),
@@ -168,13 +175,15 @@ SCHEMA: dict[str, Any] = {
         "method": Kind("names", tuple(METHODS)),
         "harmonics": Kind("int", minimum=1, maximum=MAX_HARMONICS),
     },
-    "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES)},
+    "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES),
+              "find": Kind("choice", FINDS)},
     "optimize": {"small_amplitude": Kind("bool"), "exact_delta": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
     "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
+    "navier_stokes": {"R": NUMBER},
     "figure": {"quantity": Kind("choice", QUANTITIES),
                "xscale": Kind("choice", ("linear", "log")),
-               "yscale": Kind("choice", ("linear", "log")),
+               "yscale": Kind("choice", ("linear", "log", "symlog")),
                "style": Kind("text"), "annotation": Kind("text")},
     "output": {"dir": Kind("text"), "name": Kind("text"), "figure": Kind("bool"),
                "figure_formats": Kind("names", FIGURE_FORMATS)},
@@ -188,7 +197,8 @@ FLAG_NAMES = {
     **{("fluid", key): "--" + key for key in ("R",) + FLUID_UNIT_KEYS},
     ("solver", "model"): "--model", ("solver", "method"): "--method",
     ("solver", "harmonics"): "--harmonics",
-    ("sweep", "over"): "--over", ("sweep", "curves"): "--curve",
+    ("sweep", "over"): "--over", ("sweep", "curves"): "--curve", ("sweep", "find"): "--find",
+    ("navier_stokes", "R"): "--R",
     ("optimize", "small_amplitude"): "--small-amplitude",
     ("optimize", "exact_delta"): "--exact-delta", ("figure", "style"): "--style",
     ("power", "R_a"): "--R-a", ("power", "S_a"): "--S-a", ("power", "grid"): "--grid/--pairs",
@@ -214,7 +224,8 @@ USES: dict[tuple[str, str], set[tuple[str, str]]] = {
     ("velocity", "grid"): _SWIMMER_ALL | _SOLVER | _FILES,
     ("sweep-R", "over-R"): _SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
     ("sweep-R", "over-group"): (_keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER
-                                | _DRAWN | _keys("sweep", "over") | _keys("figure", "quantity")),
+                                | _DRAWN | _keys("sweep", "over", "find")
+                                | _keys("figure", "quantity")),
     ("optimize-xi", "large-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps",
                                                "stroke") | _SOLVER | _DRAWN
                                          | _keys("optimize", "small_amplitude",
@@ -233,11 +244,13 @@ USES: dict[tuple[str, str], set[tuple[str, str]]] = {
     ("power", "table1"): _FILES | _keys("power", "table1"),
     ("relaxation", "relaxation"): (_keys("relaxation", "omega", "chi0", "gamma", "chi02",
                                          "gamma2") | _DRAWN),
+    ("navier-stokes", "comparison"): (_keys("solver", "model") | _DRAWN
+                                      | _keys("navier_stokes", "R")),
 }
 
 #: Figure quantities each mode can draw (``figure.quantity``), the first the default order.
 QUANTITIES_OF = {
-    ("sweep-R", "over-group"): ("R_x", "V_x"),
+    ("sweep-R", "over-group"): ("R_x", "V_x", "R_rev"),
     ("optimize-xi", "large-amplitude"): ("xi_x", "R_xx", "V_xx"),
     ("optimize-xi", "small-amplitude"): ("xi_x", "V_2xx_per_eps2", "R_2xx"),
     ("power", "grid"): ("D_hat", "V", "L"),
@@ -260,7 +273,9 @@ _REASONS = {
                                 "units": "sweep --over takes the swimmer as groups "
                                          "(xi, delta, eps, sigma_a, sigma_b)",
                                 ("sweep", "curves"): "curves are V(R) curves (sweep over R)"},
-    ("sweep-R", "over-R"): {("figure", "quantity"): "sweep over R draws V(R)"},
+    ("sweep-R", "over-R"): {("figure", "quantity"): "sweep over R draws V(R)",
+                           ("sweep", "find"): "find is what a sweep --over another group "
+                                              "finds over R at each value (peak or reversal)"},
     ("optimize-xi", "large-amplitude"): {
         ("swimmer", "xi"): "optimize-xi chooses xi itself",
         "fluid": "optimize-xi chooses R itself",
@@ -283,6 +298,13 @@ _REASONS = {
         ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = rho/rho_a (--S-a)",
         "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
         "units": "power takes the swimmer as groups (xi, delta, eps)"},
+    ("navier-stokes", "comparison"): {
+        "swimmer": "the swimmers are those of the shipped Navier-Stokes data",
+        "fluid": "the R values are those of the shipped Navier-Stokes data; --R sets the "
+                 "model curves",
+        ("solver", "method"): "the comparison is of the small-amplitude v2 = V/eps^2 (the "
+                              "exact O(eps^2) limit of each model)",
+        ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = V/eps^2"},
     ("power", "table1"): {"*": "Table I",
                           ("output", "figure"): "Table I is a table (no figure)",
                           ("output", "figure_formats"): "Table I is a table (no figure)",
@@ -638,6 +660,8 @@ def _mode(command: str, document: dict) -> str:
         return "table1" if document.get("power", {}).get("table1", False) else "grid"
     if command == "relaxation":
         return "relaxation"
+    if command == "navier-stokes":
+        return "comparison"
     raise CaseError(f"unknown command {command!r}; known: {', '.join(COMMANDS)}")
 
 
@@ -670,6 +694,11 @@ def _defaults(command: str, mode: str, user: dict) -> dict:
                           "grid": True}}
     if command == "power":
         return {"power": {"table1": True}}
+    if command == "navier-stokes":
+        return {"solver": {"model": ["oseen", "oseen-star", "oseen-dipole",
+                                     "oseen-dipole-streaming"]},
+                "navier_stokes": {"R": {"start": 0.05, "stop": 1000.0, "num": 121,
+                                        "spacing": "log"}}}
     return {"relaxation": {"omega": {"start": 0.01, "stop": 1000.0, "num": 241,
                                      "spacing": "log"},
                            "chi0": 1.0, "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}}
@@ -930,7 +959,7 @@ def _unbalanced_math(text: str) -> bool:
 
 def _settings(command: str, document: dict) -> dict:
     section = {"sweep-R": "sweep", "optimize-xi": "optimize", "power": "power",
-               "relaxation": "relaxation"}.get(command)
+               "relaxation": "relaxation", "navier-stokes": "navier_stokes"}.get(command)
     settings = dict(document.get(section, {})) if section else {}
     for key, value in settings.items():
         if SCHEMA[section].get(key) is NUMBER:
@@ -1046,6 +1075,9 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
     quantity = document.get("figure", {}).get("quantity")
     if quantity is not None and (command, mode) in QUANTITIES_OF:
         allowed = QUANTITIES_OF[(command, mode)]
+        if (command, mode) == ("sweep-R", "over-group"):  # what the sweep finds
+            reversal = document.get("sweep", {}).get("find") == "reversal"
+            allowed = ("R_rev",) if reversal else ("R_x", "V_x")
         if quantity not in allowed:
             raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
                             f"allowed: {', '.join(allowed)}")
@@ -1157,6 +1189,12 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         for key, value in settings.items():
             if key != "omega" and np.ndim(value):
                 raise CaseError(f"relaxation.{key} must be a single number")
+    elif command == "navier-stokes":
+        R = settings["R"]
+        if np.any(R <= 0):
+            raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
+                            f"{name('navier_stokes', 'R')} must be > 0 (a log axis)")
+        _check_total({"R": R}, ("R",), per_point, force)
 
 
 def _check_total(values: dict, keys, per_point: int, force: bool) -> None:

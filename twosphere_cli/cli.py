@@ -199,6 +199,9 @@ def velocity_command():
     option("--curve", "curves", multiple=True, type=click.Choice(cases.CURVES), group="Sweep",
            key=("sweep", "curves"), to_case=names,
            help="V(R) curves to draw (repeatable; default: the --method values)"),
+    option("--find", type=click.Choice(cases.FINDS), group="Sweep", key=("sweep", "find"),
+           help="with --over: the peak R_x, V_x over R (default) or the reversal R_rev, "
+           "where V(R) turns negative beyond its peak"),
 ], solver_options(), output_options(), PARALLEL_OPTIONS, FORCE)
 def sweep_command():
     """V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
@@ -212,6 +215,8 @@ def sweep_command():
           --method exact --method first-harmonic --curve asymptotic --curve hubert
       twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
           --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
+      twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
+          --model oseen-dipole-streaming --method exact
     """
 
 
@@ -287,13 +292,33 @@ def relaxation_command():
     """
 
 
+@command("navier-stokes", CASE, [
+    value_option("--R", "navier_stokes", "R", "R of the model curves (default "
+                 "0.05:1000:121:log)", "Navier-Stokes"),
+], solver_options(method=False), output_options())
+def navier_stokes_command():
+    """The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
+
+    Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
+    Mech. 952, A8, 2022).  The CSV has each model's v2 at the data's R, the reversal R and
+    curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
+    three and oseen-dipole-streaming (an extension, not the paper's).
+
+    \b
+    Examples:
+      twosphere navier-stokes --out results
+      twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
+    """
+
+
 @main.group("cases", invoke_without_command=True)
 @click.pass_context
 def cases_group(ctx):
-    """The case files shipped with twosphere: one per figure (1-13) and Table I.
+    """The case files shipped with twosphere: the paper's figures 1-13, Table I, and more.
 
-    Without a subcommand: one line per case (name, command, title).  A shipped case runs by
-    its name from any directory.
+    Also navier-stokes (the models against Navier-Stokes) and the extension model at large
+    amplitude (extension-fig05, extension-reversal).  Without a subcommand: one line per
+    case (name, command, title).  A shipped case runs by its name from any directory.
 
     \b
     Examples:
@@ -340,8 +365,9 @@ def cases_show(name):
 def reproduce_command(out_dir, only, style, check, quiet):
     """Every figure (1-13), Table I and the published-values report, from the case files.
 
-    Writes figNN.png + figNN.csv, table1.csv + table1.md, reproduction.md + .csv (every
-    number the paper states against ours) into --out.  An interrupt stops the run: the
+    Writes figNN.png + figNN.csv, table1.csv + table1.md, the Navier-Stokes comparison and
+    the extension model's cases, reproduction.md + .csv (every number the paper states
+    against ours; the measured Navier-Stokes errors in a section of their own) into --out.  An interrupt stops the run: the
     cases already written stay, no report is written.
 
     \b

@@ -35,7 +35,7 @@ import pandas as pd
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
            "draw", "close", "styled", "style_names", "style_path", "DEFAULT_STYLE",
            "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES", "METHOD_NAMES",
-           "CURVE_STYLES", "OURS"]
+           "CURVE_STYLES", "OURS", "symlog_threshold"]
 
 #: Line styles by name: keyword arguments of ``Axes.plot`` (dash lengths in units of the
 #: line width, so they scale with the style's ``lines.linewidth``).
@@ -48,6 +48,8 @@ LINESTYLES = {
     # markers only, about 22 along the diagonal of the axes (for curves of ours)
     "circles": {"linestyle": "none", "marker": "o", "markerfacecolor": "none",
                 "markevery": 0.045},
+    # filled squares at every point (data: the Navier-Stokes values)
+    "points": {"linestyle": "none", "marker": "s"},
 }
 #: The style of the curves the paper does not have (labelled "(ours)").
 OURS = "circles"
@@ -76,12 +78,21 @@ LABELS = {
     "S_a": r"$S_a = \rho/\rho_a$",
     "omega": r"$\omega$",
     "chi2": r"$\chi″$",  # U+2033 DOUBLE PRIME (mathtext spaces '' apart)
+    "v2": r"$v_2 = V/\varepsilon^2$",
+    "R_rev": r"$R_{\mathrm{rev}}$",
+    "R_peak": r"$R_{\mathrm{peak}}$",
+    "V_peak": r"$V_{\mathrm{peak}}$",
 }
 
-#: The paper's names, colours and line styles of the models (Figs. 3, 4, 6-12) ...
-MODEL_NAMES = {"oseen-dipole": "Oseen-Dipole", "oseen-star": "Oseen*", "oseen": "Oseen"}
-MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red"}
-MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash"}
+#: The paper's names, colours and line styles of the models (Figs. 3, 4, 6-12), then the
+#: extension model (not the paper's) and the Navier-Stokes data beside them ...
+MODEL_NAMES = {"oseen-dipole": "Oseen-Dipole", "oseen-star": "Oseen*", "oseen": "Oseen",
+               "oseen-dipole-streaming": "Oseen-Dipole + streaming",
+               "navier-stokes": "Navier-Stokes (Derr et al.)"}
+MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red",
+                "oseen-dipole-streaming": "tab:green", "navier-stokes": "tab:orange"}
+MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash",
+                "oseen-dipole-streaming": "solid", "navier-stokes": "points"}
 #: ... the methods in the paper's words ...
 METHOD_NAMES = {"first-harmonic": "first harmonics", "exact": "exact",
                 "harmonics": "harmonic balance", "small-amplitude": "small amplitude"}
@@ -288,6 +299,14 @@ def log_ticks(low: float, high: float):
     return values, [label(v) for v in values]
 
 
+def symlog_threshold(columns) -> float:
+    """The linear range of a symlog axis: the power of ten at or below 1 % of the largest
+    ``|y|`` drawn (1 where nothing finite and non-zero is drawn)."""
+    largest = max((float(np.nanmax(np.abs(np.asarray(c, dtype=float)))) for c in columns
+                   if np.isfinite(np.asarray(c, dtype=float)).any()), default=0.0)
+    return 10.0 ** math.floor(math.log10(0.01 * largest)) if largest > 0 else 1.0
+
+
 def _round_log_axis(axis) -> None:
     """Round ticks and plain labels on a log axis (no labelled minor ticks)."""
     from matplotlib.ticker import NullFormatter
@@ -352,7 +371,10 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
     axes.set_xscale(spec.xscale)
-    axes.set_yscale(spec.yscale)
+    if spec.yscale == "symlog":  # signed: linear within 1 % of the largest |y|, log beyond
+        axes.set_yscale("symlog", linthresh=symlog_threshold([d["y"] for _, d in drawn]))
+    else:
+        axes.set_yscale(spec.yscale)
     axes.set_ylabel(spec.ylabel or label_of(spec.y))
     if lower is not None:
         _ratios(lower, spec, table, drawn)

@@ -1,5 +1,10 @@
 """Every number the paper states, against ours: the published-values report.
 
+The report also has a section of measured numbers that are *not* the paper's: the rms
+errors of each model's small-amplitude ``v2`` against the shipped Navier-Stokes data and
+the reversal ``R`` per series (:func:`navier_stokes_summary`).  They are kept apart from
+the published values and do not enter the summary line.
+
 Each entry of the package data (:mod:`twosphere_cli.published`) names the computation that
 reproduces it (``compute = "peak.V_x"``: the registered computation ``peak`` of
 :data:`COMPUTATIONS` and its result ``V_x``).  A value printed with ``k`` digits is
@@ -18,7 +23,10 @@ import pandas as pd
 from .published import PublishedValue, published_values, rounds_to_printed
 
 __all__ = ["NOTES", "COMPUTATIONS", "reproduction_table", "reproduction_markdown",
-           "summary_line", "rounds_to_printed"]
+           "summary_line", "rounds_to_printed", "MEASURED_MODELS", "navier_stokes_summary"]
+
+#: The models measured against the Navier-Stokes data: the paper's three and the extension.
+MEASURED_MODELS = ("oseen", "oseen-star", "oseen-dipole", "oseen-dipole-streaming")
 
 #: One line for each entry of docs/errata.md, by its id (the document has the evidence and
 #: what the code uses; a test checks that both list the same ids).
@@ -176,8 +184,18 @@ def reproduction_table() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def reproduction_markdown(report: pd.DataFrame) -> str:
-    """The report as Markdown: summary line, the table, and the errata it cites."""
+def navier_stokes_summary(models=MEASURED_MODELS) -> pd.DataFrame:
+    """Measured, not published: per Navier-Stokes series and model, the rms relative error
+    of ``v2`` (``R <= 20`` and all ``R``) and the reversal ``R``
+    (:func:`twosphere_cli.studies.navier_stokes.summary_table`)."""
+    from .studies.navier_stokes import comparison_table, summary_table
+
+    return summary_table(comparison_table(models))
+
+
+def reproduction_markdown(report: pd.DataFrame, measured: pd.DataFrame | None = None) -> str:
+    """The report as Markdown: summary line, the table, the errata it cites, and (given
+    ``measured``, a :func:`navier_stokes_summary`) the Navier-Stokes section."""
     lines = ["# Published values against ours", "", summary_line(report), "",
              "A value is *reproduced* when ours rounds to the printed digits. Notes name "
              "entries of the errata (docs/errata.md in the repository).", "",
@@ -189,6 +207,20 @@ def reproduction_markdown(report: pd.DataFrame) -> str:
     lines += ["", "## Errata", ""]
     for key, text in NOTES.items():
         lines.append(f"- **{key}**: {text}")
+    if measured is not None:
+        from .studies.navier_stokes import summary_markdown
+
+        lines += ["", "## Measured, not published: the models against small-amplitude "
+                  "Navier-Stokes", "",
+                  "Not numbers of the paper (they are not in the count above): the "
+                  "small-amplitude v2 = V/eps^2 of each model against the shipped "
+                  "Navier-Stokes data (Derr et al.'s public code; docs/navier-stokes.md). "
+                  "rms relative error over the data points (R <= 20: below the reversal, "
+                  "where the data are resolved); reversal R where v2 turns negative (the "
+                  "data's interpolated linearly in log R; the data file states 87 +- 3 and "
+                  "80). oseen-dipole-streaming is our extension, not the paper's; its one "
+                  "amplitude is derived, not fitted (benchmarks/navier_stokes_fit.py).", "",
+                  summary_markdown(measured).rstrip("\n")]
     return "\n".join(lines) + "\n"
 
 

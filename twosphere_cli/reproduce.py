@@ -1,5 +1,8 @@
 """``twosphere reproduce``: run every shipped case, then report every published number.
 
+The report (``reproduction.md``) ends with the measured, unpublished comparison of the
+models with the shipped Navier-Stokes data (:func:`twosphere_cli.report.navier_stokes_summary`).
+
 The case files (``cases/*.toml`` in the repository, ``twosphere_cli.paper_cases`` once
 installed) each name their subcommand; each is resolved, run and written exactly as
 ``twosphere COMMAND CASE --out DIR`` would (:func:`twosphere_cli.cases.resolve`,
@@ -22,7 +25,8 @@ from typing import Callable, Optional
 from . import __version__, cases, runs
 from .cases import CaseError
 from .output import staged_output, terminate_as_interrupt, write_result
-from .report import reproduction_markdown, reproduction_table, summary_line
+from .report import (navier_stokes_summary, reproduction_markdown, reproduction_table,
+                     summary_line)
 
 __all__ = ["case_directory", "case_paths", "reproduce", "Reproduction"]
 
@@ -106,9 +110,10 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         if log:
             log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")
     report = reproduction_table()
+    measured = navier_stokes_summary()
     with terminate_as_interrupt(), staged_output(out_dir) as out:
         out.write_csv("reproduction.csv", report)
-        out.write_text("reproduction.md", reproduction_markdown(report))
+        out.write_text("reproduction.md", reproduction_markdown(report, measured))
     if log:
         log(f"reproduce: done in {time.perf_counter() - start:.1f} s, outputs in {out_dir}")
     return Reproduction(report)

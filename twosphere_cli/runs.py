@@ -189,6 +189,15 @@ def _equalities(pairs) -> str:
         pairs) else ""
 
 
+def _swimmer_pairs(values, keys) -> list[tuple[str, float]]:
+    """``(symbol, value)`` of ``keys`` and the densities of one swimmer (``values``: a row),
+    ``sigma_a = sigma_b`` once if equal."""
+    pairs = [(SYMBOLS[k], float(values[k])) for k in keys]
+    if values["sigma_a"] == values["sigma_b"]:
+        return pairs + [(r"\sigma_a = \sigma_b", float(values["sigma_a"]))]
+    return pairs + [(SYMBOLS[k], float(values[k])) for k in ("sigma_a", "sigma_b")]
+
+
 def _groups(case: Case, keys) -> list[tuple[str, float]]:
     """The single-valued groups among ``keys`` (``sigma_a = sigma_b`` once if equal)."""
     values = {k: float(case.values[k]) for k in keys
@@ -261,15 +270,16 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
         table = _skipping_invalid(case, points, lambda points: _v_of_R_table(
             case, points, evaluate))
         return _drop_empty(_mean_speed(case, table))
-    from .studies.sweeps import peak_table
+    from .studies.sweeps import peak_table, reversal_table
 
+    search = reversal_table if case.settings.get("find") == "reversal" else peak_table
     over = case.settings["over"]
     if over == "sigma":  # one density for both spheres: sigma_b follows sigma_a
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a"))
         points["sigma_b"] = points["sigma_a"]
     else:
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b"))
-    return _skipping_invalid(case, points, lambda points: peak_table(
+    return _skipping_invalid(case, points, lambda points: search(
         points, models=case.models, methods=case.methods, harmonics=case.harmonics or 8))
 
 
@@ -295,7 +305,8 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     annotation = _annotation(case, _method_note(case.methods),
                              _equalities(_groups(case, fixed)))
     figures = []
-    for suffix, quantity in _quantities(case, ["R_x", "V_x"]):
+    found = ["R_rev"] if case.settings.get("find") == "reversal" else ["R_x", "V_x"]
+    for suffix, quantity in _quantities(case, found):
         curves = _model_curves(case.models, case.methods)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
@@ -303,7 +314,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
             suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
             title=_title(case, f"{label_of(quantity)} against {label_of(x)}"),
             ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
-            **_scales(case)))
+            legend="lower right" if quantity == "R_rev" else "best", **_scales(case)))
     return RunResult(table, figures)
 
 
@@ -320,12 +331,11 @@ def _v_of_R_figures(case: Case, table: pd.DataFrame) -> list:
             continue
         for model in case.models:
             curves.append(Curve(where={"method": curve, "model": model},
-                                label=f"{label}, {model}" if len(case.models) > 1 else label,
+                                label=(f"{label}, {MODEL_NAMES.get(model, model)}"
+                                       if len(case.models) > 1 else label),
                                 style=style, color=MODEL_COLORS.get(model, "black")))
-    pairs = [(SYMBOLS[k], float(p[k])) for k in ("xi", "delta", "eps")]
-    pairs += ([(r"\sigma_a = \sigma_b", float(p.sigma_a))] if p.sigma_a == p.sigma_b else
-              [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b")])
-    annotation = _annotation(case, _model_note(case), _equalities(pairs))
+    annotation = _annotation(case, _model_note(case),
+                             _equalities(_swimmer_pairs(p, ("xi", "delta", "eps"))))
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
     return [LineFigure(suffix="", x="R", y="V", curves=curves, annotation=annotation,
                        legend="outside lower center", title=_title(case, r"$V(R)$"),
@@ -500,6 +510,46 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
     return RunResult(table, [figure])
 
 
+# ----------------------------------------------------------------------------- navier-stokes
+def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
+    reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`)."""
+    from .studies.navier_stokes import comparison_table
+
+    return comparison_table(case.models, case.settings["R"])
+
+
+def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
+    """One figure per series (``v2(R)`` on a signed axis, the ratios to Navier-Stokes below),
+    the summary (errors and reversals) on stdout and as ``NAME.md``."""
+    from .studies.navier_stokes import NAVIER_STOKES, summary_markdown, summary_table
+
+    summary = summary_table(table)
+    series = table.drop_duplicates("series")
+    varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]
+    figures = []
+    for row in series.itertuples():
+        data = Curve(where={"series": row.series, "model": NAVIER_STOKES, "method": "data"},
+                     label=MODEL_NAMES[NAVIER_STOKES], style=MODEL_STYLES[NAVIER_STOKES],
+                     color=MODEL_COLORS[NAVIER_STOKES])
+        curves = [data] + [
+            Curve(where={"series": row.series, "model": model, "method": "curve"},
+                  label=MODEL_NAMES.get(model, model), style=MODEL_STYLES.get(model, "solid"),
+                  color=MODEL_COLORS.get(model, "black")) for model in case.models]
+        pairs = _swimmer_pairs(row._asdict(), ("xi", "delta"))
+        suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
+        figures.append(LineFigure(
+            suffix=suffix, x="R", y="v2", curves=curves, hlines=[HLine(0.0, None, "solid")],
+            annotation=_annotation(case, "small amplitude", _equalities(pairs)),
+            legend="outside lower center", ratio_to=data,
+            ratio_label="ratio to Navier-Stokes",
+            title=_title(case, r"$v_2(R)$ against Navier-Stokes"),
+            **_scales(case, x="log", y="symlog")))
+    text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
+            + summary_markdown(summary))
+    return RunResult(table, figures, files={".md": text}, stdout=summary)
+
+
 # ----------------------------------------------------------------------------- registry
 RECIPES: dict[str, Recipe] = {
     "velocity": Recipe(velocity_table, velocity_result, lambda case: True),
@@ -508,4 +558,5 @@ RECIPES: dict[str, Recipe] = {
     "expand": Recipe(expand_table, expand_result),
     "power": Recipe(power_table, power_result),
     "relaxation": Recipe(relaxation_table, relaxation_result),
+    "navier-stokes": Recipe(navier_stokes_table, navier_stokes_result),
 }
