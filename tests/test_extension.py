@@ -38,10 +38,16 @@ def spread():
     return swimmer_spread(4, n=60)
 
 
-def test_registered_under_its_name():
+def test_registered_under_its_name_without_closed_forms(spread):
+    """Not a paper model: the first harmonic takes its moments by quadrature (no closed
+    forms exist), and asking for closed forms is refused."""
     assert get_model("oseen-dipole-streaming") is MODEL and MODELS["oseen-dipole-streaming"]
     assert not MODEL.paper_model and not MODEL.has_closed_form_moments
     assert "streaming" in MODEL.description
+    first = solve(spread, MODEL, "first-harmonic")
+    assert first.options["moments"] == "quadrature" and first.scaling is None
+    with pytest.raises(ValueError):
+        solve(spread, MODEL, "first-harmonic", moments="closed-form")
 
 
 # ----------------------------------------------------------------------------- reduction

@@ -212,23 +212,24 @@ class StreamingModel(Model):
         return m1 + extra_a, m2 + extra_b
 
     # ------------------------------------------------------------------ scalar closed forms
+    def _added(self, name: str, x, swimmer: Swimmer, extras, sign: float):
+        """The Oseen-Dipole's ``name(x)`` plus ``extra_a + sign extra_b`` of ``extras``."""
+        extra_a, extra_b = extras(swimmer)
+        return getattr(OSEEN_DIPOLE, name)(x, swimmer) + extra_a + sign * extra_b
+
     def friction(self, x, swimmer: Swimmer):
         """``Z = Z_Oseen(x) + 6 pi eta (a^2 + b^2)/delta_s`` (Eq. 2.10 plus term 1)."""
-        extra_a, extra_b = self.excess_friction(swimmer)
-        return OSEEN_DIPOLE.friction(x, swimmer) + extra_a + extra_b
+        return self._added("friction", x, swimmer, self.excess_friction, 1.0)
 
     def friction_difference(self, x, swimmer: Swimmer):
-        extra_a, extra_b = self.excess_friction(swimmer)
-        return OSEEN_DIPOLE.friction_difference(x, swimmer) + extra_a - extra_b
+        return self._added("friction_difference", x, swimmer, self.excess_friction, -1.0)
 
     def mass(self, x, swimmer: Swimmer):
         """``M = M_dipole(x) + m_B,a + m_B,b`` (Eq. 2.9 plus term 2)."""
-        extra_a, extra_b = self.basset_masses(swimmer)
-        return OSEEN_DIPOLE.mass(x, swimmer) + extra_a + extra_b
+        return self._added("mass", x, swimmer, self.basset_masses, 1.0)
 
     def mass_difference(self, x, swimmer: Swimmer):
-        extra_a, extra_b = self.basset_masses(swimmer)
-        return OSEEN_DIPOLE.mass_difference(x, swimmer) + extra_a - extra_b
+        return self._added("mass_difference", x, swimmer, self.basset_masses, -1.0)
 
     def mass_difference_slope(self, x, swimmer: Swimmer):
         """The dipole's (the Basset masses do not depend on ``x``)."""

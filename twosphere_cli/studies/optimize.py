@@ -431,12 +431,8 @@ def reversal_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
 
     Parameters
     ----------
-    xi, delta, eps, sigma_a, sigma_b : array_like
-        The swimmer (broadcast together).
-    model : str or Model
-    method : str or Method
-    harmonics : int, optional
-        Order of the ``harmonics`` method given by name.
+    xi, delta, eps, sigma_a, sigma_b, model, method, harmonics
+        As :func:`maximize_over_R`.
     R_range : (float, float)
     velocity : callable, optional
         ``velocity(R, **groups) -> V`` instead of ``solve`` (e.g. a small-amplitude
