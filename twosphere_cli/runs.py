@@ -155,17 +155,19 @@ def _quantities(case: Case, defaults) -> list[tuple[str, str]]:
 PAPER_METHODS = ("first-harmonic", "small-amplitude")
 
 
-def _model_curves(models, methods) -> list[Curve]:
+def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
     """One curve per method and model: the paper's style for the first-harmonic (or
     small-amplitude) curves, open circles for the others (ours, not in the paper).  The
-    legend names the method where there are several (else :func:`_annotation` does)."""
+    legend names the method where there are several (else :func:`_annotation` does), and
+    the model unless ``name_model`` is False (one model, named by the annotation)."""
     curves = []
     for method in methods:
         ours = method not in PAPER_METHODS
         for model in models:
-            label = MODEL_NAMES.get(model, model)
-            if len(methods) > 1:
-                label += f", {METHOD_NAMES.get(method, method)}"
+            names = [MODEL_NAMES.get(model, model)] if name_model else []
+            if len(methods) > 1 or not name_model:
+                names.append(METHOD_NAMES.get(method, method))
+            label = ", ".join(names)
             curves.append(Curve(where={"model": model, "method": method},
                                 label=label + (" (ours)" if ours else ""),
                                 style=OURS if ours else MODEL_STYLES.get(model, "solid"),
@@ -302,19 +304,20 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     x = "sigma_a" if over == "sigma" else over
     fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
              if k != x and not (over == "sigma" and k == "sigma_b")]
-    annotation = _annotation(case, _method_note(case.methods),
-                             _equalities(_groups(case, fixed)))
+    reversal = case.settings.get("find") == "reversal"
+    one_model = reversal and len(case.models) == 1  # its name in the annotation
+    annotation = _annotation(case, _model_note(case) if one_model else "",
+                             _method_note(case.methods), _equalities(_groups(case, fixed)))
     figures = []
-    found = ["R_rev"] if case.settings.get("find") == "reversal" else ["R_x", "V_x"]
-    for suffix, quantity in _quantities(case, found):
-        curves = _model_curves(case.models, case.methods)
+    for suffix, quantity in _quantities(case, ["R_rev"] if reversal else ["R_x", "V_x"]):
+        curves = _model_curves(case.models, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
         figures.append(LineFigure(
             suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
             title=_title(case, f"{label_of(quantity)} against {label_of(x)}"),
             ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
-            legend="lower right" if quantity == "R_rev" else "best", **_scales(case)))
+            legend="upper left" if quantity == "R_rev" else "best", **_scales(case)))
     return RunResult(table, figures)
 
 
