@@ -295,7 +295,8 @@ def relaxation_command():
 @command("navier-stokes", CASE, [
     value_option("--R", "navier_stokes", "R", "R of the model curves (default "
                  "0.05:1000:121:log)", "Navier-Stokes"),
-], solver_options(method=False), output_options())
+], solver_options(method=False, default_model="the paper's three and the extension"),
+    output_options())
 def navier_stokes_command():
     """The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
 

@@ -118,9 +118,9 @@ UNIT_OPTIONS = (
     + [value_option("--" + k, "fluid", k, text, IN_UNITS) for k, text in FLUID.items()])
 
 
-def solver_options(method=True):
+def solver_options(method=True, default_model="oseen-dipole"):
     choices = [option("--model", "models", multiple=True, type=click.Choice(list(MODELS)),
-                      help="model (repeatable; default oseen-dipole)", group="Solver",
+                      help=f"model (repeatable; default {default_model})", group="Solver",
                       key=("solver", "model"), to_case=names)]
     if method:
         choices += [option("--method", "methods", multiple=True, type=click.Choice(list(METHODS)),
