@@ -21,9 +21,10 @@ import numpy as np
 
 from . import __version__, cases
 from .errors import UserError
-from .options import (CASE, FLUID_R, FORCE, PARALLEL_OPTIONS, SKIP_INVALID, UNIT_OPTIONS,
-                      Command, apply, flags_of, names, option, output_options, solver_options,
-                      swimmer_options, value_option)
+from .options import (CASE, FLUID_R, FORCE, NAVIER_STOKES_OPTIONS, OPTIMIZE_OPTIONS,
+                      PARALLEL_OPTIONS, POWER_OPTIONS, SKIP_INVALID, SWEEP_OPTIONS, UNIT_OPTIONS,
+                      Command, apply, flags_of, option, output_options, solver_options,
+                      swimmer_options)
 
 # ----------------------------------------------------------------------------- errors
 
@@ -186,8 +187,8 @@ def main() -> None:
     """
 
 
-@command("velocity", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS, solver_options(),
-         output_options(figure=False), PARALLEL_OPTIONS, FORCE)
+@command("velocity", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS,
+         solver_options(), output_options(figure=False), PARALLEL_OPTIONS, FORCE)
 def velocity_command():
     """V at one point or a grid of points, for each model and method.
 
@@ -201,14 +202,8 @@ def velocity_command():
     """
 
 
-@command("sweep-R", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS, [
-    option("--over", type=click.Choice(cases.SWEEP_VARIABLES), group="Sweep",
-           key=("sweep", "over"), help="sweep this group instead of R: R_x, V_x at each value "
-           "(Figs. 6-7)"),
-    option("--curve", "curves", multiple=True, type=click.Choice(cases.CURVES), group="Sweep",
-           key=("sweep", "curves"), to_case=names,
-           help="V(R) curves to draw (repeatable; default: the --method values)"),
-], solver_options(), output_options(), PARALLEL_OPTIONS, FORCE)
+@command("sweep-R", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS, SWEEP_OPTIONS,
+         solver_options(), output_options(), PARALLEL_OPTIONS, FORCE)
 def sweep_command():
     """V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
 
@@ -221,19 +216,13 @@ def sweep_command():
           --method exact --method first-harmonic --curve asymptotic --curve hubert
       twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
           --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
+      twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
+          --model oseen-dipole-streaming --method exact
     """
 
 
-@command("optimize-xi", CASE, swimmer_options("delta", "eps", "sigma_a", "sigma_b"), [
-    option("--stroke", type=click.Choice(cases.STROKES), group="Swimmer (groups)",
-           key=("swimmer", "stroke"), help="stroke rule instead of --eps: f = d-2a (default) "
-           "or f = d-a-b"),
-    option("--small-amplitude", is_flag=True, default=None, group="Solver",
-           key=("optimize", "small_amplitude"), to_case=lambda v: True if v else None,
-           help="optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) instead"),
-    value_option("--exact-delta", "optimize", "exact_delta", "delta values of the exact and "
-                 "harmonics optima, if not --delta (they cost ~1000 solves a point)", "Solver"),
-], solver_options(), output_options(), FORCE)
+@command("optimize-xi", CASE, swimmer_options("delta", "eps", "sigma_a", "sigma_b"),
+         OPTIMIZE_OPTIONS, solver_options(), output_options(), FORCE)
 def optimize_command():
     """The radius ratio xi_x and scale number R_xx that maximize V at given delta.
 
@@ -263,15 +252,8 @@ def expand_command():
     """
 
 
-@command("power", CASE, swimmer_options("xi", "delta", "eps"), [
-    value_option("--R-a", "power", "R_a", "R_a = a^2 omega rho_a/eta", "Power"),
-    value_option("--S-a", "power", "S_a", "S_a = rho/rho_a", "Power"),
-    option("--grid/--pairs", default=None, group="Power", key=("power", "grid"),
-           help="outer product of R_a and S_a (default) or pairs in order"),
-    option("--table1", is_flag=True, default=None, group="Power", key=("power", "table1"),
-           to_case=lambda v: True if v else None,
-           help="the 12 points of Table I, with the paper's values beside ours"),
-], solver_options(), output_options(), FORCE)
+@command("power", CASE, swimmer_options("xi", "delta", "eps"), POWER_OPTIONS, solver_options(),
+         output_options(), FORCE)
 def power_command():
     """Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
 
@@ -296,13 +278,32 @@ def relaxation_command():
     """
 
 
+@command("navier-stokes", CASE, NAVIER_STOKES_OPTIONS,
+         solver_options(method=False, default_model="the paper's three and the extension"),
+         output_options())
+def navier_stokes_command():
+    """The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
+
+    Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
+    Mech. 952, A8, 2022).  The CSV has each model's v2 at the data's R, the reversal R and
+    curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
+    three and oseen-dipole-streaming (an extension, not the paper's).
+
+    \b
+    Examples:
+      twosphere navier-stokes --out results
+      twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
+    """
+
+
 @main.group("cases", invoke_without_command=True)
 @click.pass_context
 def cases_group(ctx):
-    """The case files shipped with twosphere: one per figure (1-13) and Table I.
+    """The case files shipped with twosphere: the paper's figures 1-13, Table I, and more.
 
-    Without a subcommand: one line per case (name, command, title).  A shipped case runs by
-    its name from any directory.
+    Also navier-stokes (the models against Navier-Stokes) and the extension model at large
+    amplitude (extension-fig05, extension-reversal).  Without a subcommand: one line per
+    case (name, command, title).  A shipped case runs by its name from any directory.
 
     \b
     Examples:
@@ -349,9 +350,10 @@ def cases_show(name):
 def reproduce_command(out_dir, only, style, check, quiet):
     """Every figure (1-13), Table I and the published-values report, from the case files.
 
-    Writes figNN.png + figNN.csv, table1.csv + table1.md, reproduction.md + .csv (every
-    number the paper states against ours) into --out.  An interrupt stops the run: the
-    cases already written stay, no report is written.
+    Writes figNN.png + figNN.csv, table1.csv + table1.md, the Navier-Stokes comparison and
+    the extension model's cases, reproduction.md + .csv (every number the paper states
+    against ours; the measured Navier-Stokes errors in a section of their own) into --out.
+    An interrupt stops the run: the cases already written stay, no report is written.
 
     \b
     Examples:

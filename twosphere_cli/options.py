@@ -118,9 +118,9 @@ UNIT_OPTIONS = (
     + [value_option("--" + k, "fluid", k, text, IN_UNITS) for k, text in FLUID.items()])
 
 
-def solver_options(method=True):
+def solver_options(method=True, default_model="oseen-dipole"):
     choices = [option("--model", "models", multiple=True, type=click.Choice(list(MODELS)),
-                      help="model (repeatable; default oseen-dipole)", group="Solver",
+                      help=f"model (repeatable; default {default_model})", group="Solver",
                       key=("solver", "model"), to_case=names)]
     if method:
         choices += [option("--method", "methods", multiple=True, type=click.Choice(list(METHODS)),
@@ -171,6 +171,43 @@ PARALLEL_OPTIONS = [
 FORCE = [option("--force", is_flag=True, group="Other",
                 help=f"allow more than {cases.MAX_POINTS:,} points")]
 CASE = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
+
+
+# The options of single commands.
+SWEEP_OPTIONS = [
+    option("--over", type=click.Choice(cases.SWEEP_VARIABLES), group="Sweep",
+           key=("sweep", "over"), help="sweep this group instead of R: R_x, V_x at each value "
+           "(Figs. 6-7)"),
+    option("--curve", "curves", multiple=True, type=click.Choice(cases.CURVES), group="Sweep",
+           key=("sweep", "curves"), to_case=names,
+           help="V(R) curves to draw (repeatable; default: the --method values)"),
+    option("--find", type=click.Choice(cases.FINDS), group="Sweep", key=("sweep", "find"),
+           help="with --over: the peak R_x, V_x over R (default) or the reversal R_rev, "
+           "where V(R) turns negative beyond its peak"),
+]
+OPTIMIZE_OPTIONS = [
+    option("--stroke", type=click.Choice(cases.STROKES), group="Swimmer (groups)",
+           key=("swimmer", "stroke"), help="stroke rule instead of --eps: f = d-2a (default) "
+           "or f = d-a-b"),
+    option("--small-amplitude", is_flag=True, default=None, group="Solver",
+           key=("optimize", "small_amplitude"), to_case=lambda v: True if v else None,
+           help="optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) instead"),
+    value_option("--exact-delta", "optimize", "exact_delta", "delta values of the exact and "
+                 "harmonics optima, if not --delta (they cost ~1000 solves a point)", "Solver"),
+]
+POWER_OPTIONS = [
+    value_option("--R-a", "power", "R_a", "R_a = a^2 omega rho_a/eta", "Power"),
+    value_option("--S-a", "power", "S_a", "S_a = rho/rho_a", "Power"),
+    option("--grid/--pairs", default=None, group="Power", key=("power", "grid"),
+           help="outer product of R_a and S_a (default) or pairs in order"),
+    option("--table1", is_flag=True, default=None, group="Power", key=("power", "table1"),
+           to_case=lambda v: True if v else None,
+           help="the 12 points of Table I, with the paper's values beside ours"),
+]
+NAVIER_STOKES_OPTIONS = [
+    value_option("--R", "navier_stokes", "R", "R of the model curves (default "
+                 "0.05:1000:121:log)", "Navier-Stokes"),
+]
 
 
 def apply(*groups):

@@ -158,17 +158,19 @@ def _quantities(case: Case, defaults) -> list[tuple[str, str]]:
 PAPER_METHODS = ("first-harmonic", "small-amplitude")
 
 
-def _model_curves(models, methods) -> list[Curve]:
+def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
     """One curve per method and model: the paper's style for the first-harmonic (or
     small-amplitude) curves, open circles for the others (ours, not in the paper).  The
-    legend names the method where there are several (else :func:`_annotation` does)."""
+    legend names the method where there are several (else :func:`_annotation` does), and
+    the model unless ``name_model`` is False (one model, named by the annotation)."""
     curves = []
     for method in methods:
         ours = method not in PAPER_METHODS
         for model in models:
-            label = MODEL_NAMES.get(model, model)
-            if len(methods) > 1:
-                label += f", {METHOD_NAMES.get(method, method)}"
+            names = [MODEL_NAMES.get(model, model)] if name_model else []
+            if len(methods) > 1 or not name_model:
+                names.append(METHOD_NAMES.get(method, method))
+            label = ", ".join(names)
             curves.append(Curve(where={"model": model, "method": method},
                                 label=label + (" (ours)" if ours else ""),
                                 style=OURS if ours else MODEL_STYLES.get(model, "solid"),
@@ -190,6 +192,15 @@ def _equalities(pairs) -> str:
     """``[(symbol, value)]`` as one math text ``$\\xi = 0.5,\\ \\delta = 3.5$``."""
     return "$" + r",\ ".join(f"{symbol} = {value:g}" for symbol, value in pairs) + "$" if (
         pairs) else ""
+
+
+def _swimmer_pairs(values, keys) -> list[tuple[str, float]]:
+    """``(symbol, value)`` of ``keys`` and the densities of one swimmer (``values``: a row),
+    ``sigma_a = sigma_b`` once if equal."""
+    pairs = [(SYMBOLS[k], float(values[k])) for k in keys]
+    if values["sigma_a"] == values["sigma_b"]:
+        return pairs + [(r"\sigma_a = \sigma_b", float(values["sigma_a"]))]
+    return pairs + [(SYMBOLS[k], float(values[k])) for k in ("sigma_a", "sigma_b")]
 
 
 def _groups(case: Case, keys) -> list[tuple[str, float]]:
@@ -264,15 +275,16 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
         table = _skipping_invalid(case, points, lambda points: _v_of_R_table(
             case, points, evaluate))
         return _drop_empty(_mean_speed(case, table))
-    from .studies.sweeps import peak_table
+    from .studies.sweeps import peak_table, reversal_table
 
+    search = reversal_table if case.settings.get("find") == "reversal" else peak_table
     over = case.settings["over"]
     if over == "sigma":  # one density for both spheres: sigma_b follows sigma_a
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a"))
         points["sigma_b"] = points["sigma_a"]
     else:
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b"))
-    return _skipping_invalid(case, points, lambda points: peak_table(
+    return _skipping_invalid(case, points, lambda points: search(
         points, models=case.models, methods=case.methods, harmonics=case.harmonics or 8))
 
 
@@ -295,18 +307,20 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     x = "sigma_a" if over == "sigma" else over
     fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
              if k != x and not (over == "sigma" and k == "sigma_b")]
-    annotation = _annotation(case, _method_note(case.methods),
-                             _equalities(_groups(case, fixed)))
+    reversal = case.settings.get("find") == "reversal"
+    one_model = reversal and len(case.models) == 1  # its name in the annotation
+    annotation = _annotation(case, _model_note(case) if one_model else "",
+                             _method_note(case.methods), _equalities(_groups(case, fixed)))
     figures = []
-    for suffix, quantity in _quantities(case, ["R_x", "V_x"]):
-        curves = _model_curves(case.models, case.methods)
+    for suffix, quantity in _quantities(case, ["R_rev"] if reversal else ["R_x", "V_x"]):
+        curves = _model_curves(case.models, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
         figures.append(LineFigure(
             suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
             title=_title(case, f"{label_of(quantity)} against {label_of(x)}"),
             ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
-            **_scales(case)))
+            legend="upper left" if quantity == "R_rev" else "best", **_scales(case)))
     return RunResult(table, figures)
 
 
@@ -339,13 +353,12 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
                          "black" if model is None else MODEL_COLORS.get(model, "black"))
                 selection = {**where, "method": curve, **({"model": model} if model else {})}
                 curves.append(Curve(where=selection, label=text, style=style, color=color))
-    fixed = [k for k in GROUP_KEYS if k not in varying]
     p = swimmers.iloc[0]
-    pairs = [(SYMBOLS[k], float(p[k])) for k in fixed if k not in ("sigma_a", "sigma_b")]
-    if "sigma_a" in fixed and "sigma_b" in fixed and p.sigma_a == p.sigma_b:
-        pairs.append((r"\sigma_a = \sigma_b", float(p.sigma_a)))
+    pairs = [(SYMBOLS[k], float(p[k])) for k in ("xi", "delta", "eps") if k not in varying]
+    if not {"sigma_a", "sigma_b"} & set(varying):
+        pairs = _swimmer_pairs(p, [k for k in ("xi", "delta", "eps") if k not in varying])
     else:
-        pairs += [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b") if k in fixed]
+        pairs += [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b") if k not in varying]
     annotation = _annotation(case, _model_note(case), _equalities(pairs))
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
     return RunResult(table, [LineFigure(
@@ -523,6 +536,46 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
     return RunResult(table, [figure])
 
 
+# ----------------------------------------------------------------------------- navier-stokes
+def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
+    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
+    reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`)."""
+    from .studies.navier_stokes import comparison_table
+
+    return comparison_table(case.models, case.settings["R"])
+
+
+def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
+    """One figure per series (``v2(R)`` on a signed axis, the ratios to Navier-Stokes below),
+    the summary (errors and reversals) on stdout and as ``NAME.md``."""
+    from .studies.navier_stokes import NAVIER_STOKES, summary_markdown, summary_table
+
+    summary = summary_table(table)
+    series = table.drop_duplicates("series")
+    varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]
+    figures = []
+    for row in series.itertuples():
+        data = Curve(where={"series": row.series, "model": NAVIER_STOKES, "method": "data"},
+                     label=MODEL_NAMES[NAVIER_STOKES], style=MODEL_STYLES[NAVIER_STOKES],
+                     color=MODEL_COLORS[NAVIER_STOKES])
+        curves = [data] + [
+            Curve(where={"series": row.series, "model": model, "method": "curve"},
+                  label=MODEL_NAMES.get(model, model), style=MODEL_STYLES.get(model, "solid"),
+                  color=MODEL_COLORS.get(model, "black")) for model in case.models]
+        pairs = _swimmer_pairs(row._asdict(), ("xi", "delta"))
+        suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
+        figures.append(LineFigure(
+            suffix=suffix, x="R", y="v2", curves=curves, hlines=[HLine(0.0, None, "solid")],
+            annotation=_annotation(case, "small amplitude", _equalities(pairs)),
+            legend="outside lower center", ratio_to=data,
+            ratio_label="ratio to Navier-Stokes",
+            title=_title(case, r"$v_2(R)$ against Navier-Stokes"),
+            **_scales(case, x="log", y="symlog")))
+    text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
+            + summary_markdown(summary))
+    return RunResult(table, figures, files={".md": text}, stdout=summary)
+
+
 # ----------------------------------------------------------------------------- registry
 RECIPES: dict[str, Recipe] = {
     "velocity": Recipe(velocity_table, velocity_result, lambda case: True),
@@ -531,4 +584,5 @@ RECIPES: dict[str, Recipe] = {
     "expand": Recipe(expand_table, expand_result),
     "power": Recipe(power_table, power_result),
     "relaxation": Recipe(relaxation_table, relaxation_result),
+    "navier-stokes": Recipe(navier_stokes_table, navier_stokes_result),
 }
