@@ -182,3 +182,9 @@ def test_api_navier_stokes_table():
 def test_symlog_threshold():
     assert symlog_threshold([np.array([3e-3, -1.5e-2]), np.array([np.nan])]) == 1e-4
     assert symlog_threshold([np.array([0.0])]) == 1.0 and symlog_threshold([]) == 1.0
+    # a curve that stays positive down to 3e-5 keeps out of the linear range (no kink) ...
+    curve = np.geomspace(3e-5, 1e-2, 100)
+    assert symlog_threshold([curve]) == 1e-5 < curve.min()
+    # ... and one crossing zero passes through it only near the crossing
+    crossing = np.concatenate([curve, [1e-9], -curve])
+    assert symlog_threshold([crossing]) == 1e-5

@@ -300,11 +300,18 @@ def log_ticks(low: float, high: float):
 
 
 def symlog_threshold(columns) -> float:
-    """The linear range of a symlog axis: the power of ten at or below 1 % of the largest
-    ``|y|`` drawn (1 where nothing finite and non-zero is drawn)."""
-    largest = max((float(np.nanmax(np.abs(np.asarray(c, dtype=float)))) for c in columns
-                   if np.isfinite(np.asarray(c, dtype=float)).any()), default=0.0)
-    return 10.0 ** math.floor(math.log10(0.01 * largest)) if largest > 0 else 1.0
+    """The linear range of a symlog axis: a power of ten at or below 1 % of the largest
+    ``|y|`` drawn, and below all but the smallest 2 % of the non-zero ``|y|``, so that the
+    curves bend only where they pass through zero (the change from the linear to the log
+    range would show as a kink in a curve that stays on one side).  1 where nothing finite
+    and non-zero is drawn."""
+    values = np.abs(np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in columns]
+                                   or [np.zeros(0)]))
+    values = values[np.isfinite(values) & (values > 0)]
+    if not values.size:
+        return 1.0
+    threshold = min(0.01 * values.max(), np.quantile(values, 0.02))
+    return 10.0 ** math.floor(math.log10(threshold))
 
 
 def _round_log_axis(axis) -> None:
