@@ -168,11 +168,11 @@ BAD_INPUTS = [
     ("empty-flag", None, [*GOOD[:-2], "--R", ""], ["--R"]),
     # too many points without --force (never made: this must not exhaust the memory)
     ("1e9-points", None, [*GOOD[:-2], "--R", "0.01:100:1000000000:log"],
-     ["1,000,000,000", "fluid.R", "--force"]),
+     ["1,000,000,000", "--R", "--force"]),
     ("1e9-points-file", BASE.replace("R = 1.0", "R = {start = 1, stop = 2, num = 1000000000}"),
      [], ["fluid.R", "--force"]),
     ("outer-product-too-big", None, [*GOOD[:4], "--eps", "0.1:1:10000", "--R", "0.1:1:10000"],
-     ["100,000,000", "swimmer.eps", "fluid.R"]),
+     ["100,000,000", "--eps", "--R"]),
     # unknown model or method names, with the valid ones
     ("unknown-model-flag", None, [*GOOD, "--model", "stokes"], ["'stokes'", "oseen-dipole"]),
     ("unknown-method-flag", None, [*GOOD, "--method", "euler"], ["'euler'", "exact"]),

@@ -619,30 +619,48 @@ def dump_case(case: dict) -> str:
 
 
 # --------------------------------------------------------------------------- resolution
-#: (section, keys, their alternatives): a value given on a higher level (file over
-#: defaults, flag over file) replaces the lower level's alternatives to it, e.g. ``--eps``
-#: replaces a file's ``stroke`` and ``--eta --rho --omega`` replace a default ``R`` range.
+#: ((section, keys), (section, their alternatives)): a value given on a higher level (file
+#: over defaults, flag over file) replaces the lower level's alternatives to it, e.g.
+#: ``--eps`` replaces a file's ``stroke``, ``--eta --rho --omega`` replace a default ``R``
+#: range, and ``--delta`` replaces a file's ``optimize.exact_delta`` (which would otherwise
+#: keep its own delta values for the exact optimum).
 ALTERNATIVES = [
-    ("swimmer", ("eps",), ("f", "stroke")),
-    ("swimmer", ("f",), ("eps", "stroke")),
-    ("swimmer", ("stroke",), ("eps", "f")),
-    ("swimmer", GROUP_KEYS, UNIT_KEYS),
-    ("swimmer", UNIT_KEYS, GROUP_KEYS),
-    ("fluid", ("R",), FLUID_UNIT_KEYS),
-    ("fluid", FLUID_UNIT_KEYS, ("R",)),
+    (("swimmer", ("eps",)), ("swimmer", ("f", "stroke"))),
+    (("swimmer", ("f",)), ("swimmer", ("eps", "stroke"))),
+    (("swimmer", ("stroke",)), ("swimmer", ("eps", "f"))),
+    (("swimmer", GROUP_KEYS), ("swimmer", UNIT_KEYS)),
+    (("swimmer", UNIT_KEYS), ("swimmer", GROUP_KEYS)),
+    (("fluid", ("R",)), ("fluid", FLUID_UNIT_KEYS)),
+    (("fluid", FLUID_UNIT_KEYS), ("fluid", ("R",))),
+    (("swimmer", ("delta",)), ("optimize", ("exact_delta",))),
 ]
 
 
 def _without_alternatives(lower: dict, higher: dict) -> dict:
     """``lower`` without the keys that ``higher`` replaces by giving an alternative."""
     lower = copy.deepcopy(lower)
-    for section, keys, alternatives in ALTERNATIVES:
+    for (section, keys), (other, alternatives) in ALTERNATIVES:
         given = higher.get(section, {})
         if isinstance(given, dict) and any(k in given for k in keys):
+            replaced = lower.get(other)
             for key in alternatives:
-                if key not in given and isinstance(lower.get(section), dict):
-                    lower[section].pop(key, None)
+                if key not in higher.get(other, {}) and isinstance(replaced, dict):
+                    replaced.pop(key, None)
     return lower
+
+
+def _check_units_replaced(lower: dict, higher: dict, name: "_Names") -> None:
+    """A swimmer in units replaced by groups leaves its fluid units without their length
+    (``R = a^2 omega rho / eta`` needs ``a``): refuse, unless ``R`` is given too."""
+    swimmer, fluid = lower.get("swimmer", {}), lower.get("fluid", {})
+    given = [k for k in GROUP_KEYS if k in higher.get("swimmer", {})]
+    if (given and any(k in swimmer for k in UNIT_KEYS) and "R" not in higher.get("fluid", {})
+            and any(k in fluid for k in FLUID_UNIT_KEYS)):
+        units = ", ".join(f"swimmer.{k}" for k in UNIT_KEYS if k in swimmer)
+        raise CaseError(f"{name('swimmer', given[0])} gives the swimmer as groups, but the case "
+                        f"file gives it in units ({units}, with the fluid in units): override "
+                        "it in units (--a, --b, --d, --f, --rho-a, --rho-b) or give the groups "
+                        "and --R")
 
 
 def canonical_command(name: str) -> str:
@@ -898,26 +916,36 @@ def _size(spec_or_array) -> int:
     return 1 if spec_or_array is None else int(np.size(spec_or_array))
 
 
-def _check_points(document: dict, force: bool, extra: int = 1) -> None:
-    """Refuse more than :data:`MAX_POINTS` points before any array is made."""
-    total, keys = extra, []
+def _check_points(document: dict, force: bool, name: "_Names") -> None:
+    """Refuse more than :data:`MAX_POINTS` evaluations before any array is made: the outer
+    product of every value list, times the models and methods (and the laws of a V(R)
+    sweep); ``optimize.exact_delta`` stands in for ``swimmer.delta`` of the costly methods,
+    and the S_a of ``--pairs`` go along with R_a."""
+    sizes = {}
     for section, kinds in SCHEMA.items():
-        if not isinstance(kinds, dict):
-            continue
-        for key, value in document.get(section, {}).items():
-            if kinds.get(key) is NUMBER:
-                size = _spec_size(value)
-                if section == "power" and key == "S_a" and document["power"].get("grid") is False:
-                    size = 1  # pairs: S_a goes along with R_a
-                if (section, key) == ("optimize", "exact_delta"):
-                    size = 1  # instead of swimmer.delta, for some methods
-                total *= size
-                if size > 1:
-                    keys.append(f"{section}.{key} ({size:,})")
+        if isinstance(kinds, dict):
+            for key, value in document.get(section, {}).items():
+                if kinds.get(key) is NUMBER:
+                    sizes[(section, key)] = _spec_size(value)
+    if document.get("power", {}).get("grid") is False:
+        sizes.pop(("power", "S_a"), None)
+    exact_delta = sizes.pop(("optimize", "exact_delta"), None)
+    solver = document.get("solver", {})
+    models = len(solver.get("model", [None]))
+    methods = solver.get("method", [None])
+    laws = sum(c in LAWS for c in document.get("sweep", {}).get("curves", ()))
+    grid = math.prod(sizes.values())
+    total = grid * (models * len(methods) + laws)
+    if exact_delta is not None:  # the exact and harmonics optima at their own delta values
+        costly = sum(m != "first-harmonic" for m in methods)
+        total += grid // sizes.get(("swimmer", "delta"), 1) * exact_delta * models * costly
+        total -= grid * models * costly
+        sizes[("optimize", "exact_delta")] = exact_delta
     if total > MAX_POINTS and not force:
-        where = f" from {', '.join(keys)}" if keys else ""
-        raise CaseError(f"{total:,} points{where} is more than {MAX_POINTS:,}; narrow the ranges "
-                        "or pass --force")
+        lists = [f"{name(*key)} ({size:,})" for key, size in sizes.items() if size > 1]
+        where = f" from {', '.join(lists)}" if lists else ""
+        raise CaseError(f"{total:,} evaluations{where} are more than {MAX_POINTS:,}; narrow "
+                        "the ranges or pass --force")
 
 
 def _check_name(output: dict, name: _Names) -> None:
@@ -999,6 +1027,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                         f"'twosphere {command}'")
     from_flags = parse_case(flags or {}, "flags")
     name = _Names(source if path is not None else None, _keys_of(from_flags))
+    _check_units_replaced(from_file, from_flags, name)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
     mode = _mode(command, user)
     given = _keys_of(user)
@@ -1039,11 +1068,11 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                         f"(methods: {', '.join(methods) or 'none'})")
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
         check_memory(method, {"harmonics": solver["harmonics"]} if method == "harmonics" else {})
-    _check_points(document, force)
+    _check_points(document, force, name)
     values = _groups_of(document, name) if ("swimmer", "xi") in USES[(command, mode)] or (
         "swimmer", "delta") in USES[(command, mode)] else {}
     settings = _settings(command, document)
-    _check_mode(command, mode, document, values, settings, name, force, given)
+    _check_mode(command, mode, document, values, settings, name, given)
     figure = document.get("figure", {})
     return Case(
         command=command,
@@ -1066,7 +1095,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     )
 
 
-def _check_mode(command, mode, document, values, settings, name, force, given) -> None:
+def _check_mode(command, mode, document, values, settings, name, given) -> None:
     """The checks that depend on the command and its mode (values already range-checked)."""
     models, methods = document.get("solver", {}).get("model", []), document.get(
         "solver", {}).get("method", [])
@@ -1079,12 +1108,10 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         if quantity not in allowed:
             raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
                             f"allowed: {', '.join(allowed)}")
-    per_point = len(models or [1]) * len(methods or [1])
     skip = document.get("swimmer", {}).get("skip_invalid", False)
     if command == "velocity":
         _require(values, ("xi", "delta", "eps", "R"))
         _check_groups(values, name, skip, grid=True)
-        _check_total(values, ("xi", "delta", "eps", "R", "sigma_a", "sigma_b"), per_point, force)
     elif command == "sweep-R" and mode == "over-R":
         _require(values, ("xi", "delta", "eps", "R"))
         _check_groups(values, name, skip, grid=True)
@@ -1097,9 +1124,6 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
             if missing:
                 raise CaseError(f"{name('sweep', 'curves')} = {', '.join(missing)} needs "
                                 f"{name('solver', 'method')} to include {', '.join(missing)}")
-        laws = sum(c in LAWS for c in (curves or ()))
-        _check_total(values, ("xi", "delta", "eps", "R", "sigma_a", "sigma_b"),
-                     per_point + laws, force)
     elif command == "sweep-R":
         over = document["sweep"]["over"]
         _require(values, ("xi", "delta", "eps"))
@@ -1111,8 +1135,6 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         if np.ndim(values[key]) == 0:
             raise CaseError(f"sweep --over {over} needs a range or list of {key} "
                             f"({name('swimmer', key)})")
-        keys = ("xi", "delta", "eps", "sigma_a") + (() if over == "sigma" else ("sigma_b",))
-        _check_total(values, keys, per_point, force)
     elif command == "optimize-xi":
         _require(values, ("delta",))
         _check_groups({k: v for k, v in values.items() if k in ("delta", "sigma_a", "sigma_b",
@@ -1146,7 +1168,6 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         elif delta_low <= 1:
             raise CaseError(f"delta = {delta_low:g} is not allowed: {name('swimmer', 'delta')} "
                             "must be > 1")
-        _check_total(values, ("delta", "eps"), per_point, force)
     elif command == "expand":
         _require(values, ("xi", "delta", "R"))
         _single(values, ("xi", "delta", "R", "sigma_a", "sigma_b"), name,
@@ -1179,10 +1200,6 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         if not settings["grid"] and np.size(R_a) != np.size(S_a):
             raise CaseError(f"--pairs needs as many R_a as S_a values (got {np.size(R_a)} and "
                             f"{np.size(S_a)})")
-        grid = np.size(R_a) * (np.size(S_a) if settings["grid"] else 1)
-        if grid * per_point > MAX_POINTS and not force:
-            raise CaseError(f"{grid * per_point:,} points is more than {MAX_POINTS:,}; narrow "
-                            "the ranges or pass --force")
     elif command == "relaxation":
         for key, value in settings.items():
             if key != "omega" and np.ndim(value):
@@ -1192,12 +1209,3 @@ def _check_mode(command, mode, document, values, settings, name, force, given) -
         if np.any(R <= 0):
             raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
                             f"{name('navier_stokes', 'R')} must be > 0 (a log axis)")
-        _check_total({"R": R}, ("R",), per_point, force)
-
-
-def _check_total(values: dict, keys, per_point: int, force: bool) -> None:
-    total = math.prod(_size(values.get(k)) for k in keys) * per_point
-    if total > MAX_POINTS and not force:
-        lists = [f"{k} ({_size(values.get(k)):,})" for k in keys if _size(values.get(k)) > 1]
-        raise CaseError(f"{total:,} points from {', '.join(lists) or 'the case'} is more than "
-                        f"{MAX_POINTS:,}; narrow the ranges or pass --force")
