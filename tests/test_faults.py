@@ -494,3 +494,45 @@ def test_bytes_per_point_bounds_the_measured_peak(method, order):
                               env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout)
     estimate = points * chunks.bytes_per_point(method, {"harmonics": order})
     assert peak <= estimate + 16 * 2**20, (peak, estimate)
+
+
+def test_chunks_follow_method_options_as_the_cli_passes_them(monkeypatch):
+    """The CLI nests the method's options (evaluate(..., options={"method_options": ...}));
+    the chunk size and the memory check must read them there too, not the defaults."""
+    seen = []
+    original = chunks.check_memory
+
+    def spy(method, options=None, **kwargs):
+        seen.append((method, dict(options or {}), kwargs.get("points")))
+        return original(method, options, **kwargs)
+
+    monkeypatch.setattr(chunks, "check_memory", spy)
+    points = {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": np.logspace(-1, 1, 6)}
+    nested = chunks.evaluate(chunks.velocity_chunk, points,
+                             options={"method": "harmonics",
+                                      "method_options": {"harmonics": 200}})
+    assert seen[-1] == ("harmonics", {"harmonics": 200}, chunks.default_chunk_size(
+        "harmonics", 200)) and chunks.default_chunk_size("harmonics", 200) == 4
+    flat = chunks.evaluate(chunks.velocity_chunk, points,
+                           options={"method": "harmonics", "harmonics": 200})
+    assert seen[-1] == seen[-2]
+    np.testing.assert_array_equal(nested["V"], flat["V"])
+
+
+def test_a_file_system_that_cannot_lock_is_one_error_not_a_loop(tmp_path, monkeypatch):
+    import errno
+    import fcntl
+
+    from twosphere_cli import output
+
+    calls = []
+
+    def no_locks(handle, operation):
+        calls.append(operation)
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    with pytest.raises(output.OutputError, match="cannot lock the output directory"):
+        with output._directory_lock(tmp_path):
+            pass
+    assert len(calls) == 2  # the directory, then the lock file, once

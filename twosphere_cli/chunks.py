@@ -400,9 +400,12 @@ def evaluate(
     arrays, shape = _prepare_columns(columns)
     size = math.prod(shape)
     method = options.get("method", "first-harmonic")
+    # the memory of a point follows the method's options, given flat or as method_options
+    # (as velocity_chunk takes them)
+    sizing = {k: v for k, v in {**options, **(options.get("method_options") or {})}.items()
+              if k in _DEFAULTS and v is not None}
     if chunk_size is None:
-        chunk_size = default_chunk_size(method, **{k: options[k] for k in options
-                                                   if k in _DEFAULTS})
+        chunk_size = default_chunk_size(method, **sizing)
     chunk_size = int(chunk_size)
     jobs = int(jobs)
     if jobs < 1:
@@ -411,7 +414,7 @@ def evaluate(
     local = scheduler is None or (isinstance(scheduler, str) and scheduler.strip() == "local")
     if local and size:
         # refused here if one point (naming the option) or one chunk cannot fit
-        chunk_bytes = check_memory(method, options, points=min(chunk_size, size), budget=memory)
+        chunk_bytes = check_memory(method, sizing, points=min(chunk_size, size), budget=memory)
         if jobs > 1:
             jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, memory)
             if note:

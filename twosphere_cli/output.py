@@ -260,6 +260,7 @@ def _directory_lock(directory: pathlib.Path, timeout: Optional[float] = None) ->
     try:
         timeout = LOCK_TIMEOUT if timeout is None else timeout
         deadline = time.monotonic() + timeout
+        lock_file = False
         while True:
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -272,9 +273,11 @@ def _directory_lock(directory: pathlib.Path, timeout: Optional[float] = None) ->
                 time.sleep(0.02)
             except OSError as error:
                 if error.errno not in (errno.EBADF, errno.ENOLCK, errno.EOPNOTSUPP,
-                                       errno.EINVAL):
-                    raise
-                os.close(handle)  # this file system cannot lock a directory
+                                       errno.EINVAL) or lock_file:
+                    raise OutputError(f"cannot lock the output directory {str(directory)!r} "
+                                      f"against another run: {error.strerror}") from None
+                os.close(handle)  # this file system cannot lock a directory: a file, once
+                lock_file = True
                 handle = os.open(directory / ".twosphere.lock", os.O_RDWR | os.O_CREAT, 0o666)
         yield
     finally:
