@@ -779,6 +779,14 @@ def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
             raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be > 0")
         if key not in positive and low < 0:
             raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be >= 0")
+    R = values.get("R")
+    for key in ("sigma_a", "sigma_b"):  # the solvers work with rho_a = R sigma_a
+        if R is not None and values.get(key) is not None:
+            with np.errstate(all="ignore"):
+                product = float(np.max(R)) * float(np.max(values[key]))
+            if not np.isfinite(product):
+                raise CaseError(f"R {key} overflows double precision ({name('fluid', 'R')}, "
+                                f"{name('swimmer', key)}); give smaller values")
     eps = values.get("eps")
     if overlap_allowed:
         return
@@ -794,6 +802,12 @@ def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
                             f"({name('swimmer', 'eps')}); the stroke amplitude must satisfy "
                             "eps <= delta - 1 - xi"
                             + ("; --skip-invalid skips such points of a grid" if several else ""))
+
+
+#: The units each group is made of (for messages).
+_UNITS_OF_GROUP = {"xi": ("b", "a"), "delta": ("d", "a"), "eps": ("f", "a"),
+                   "R": ("a", "omega", "rho", "eta"), "sigma_a": ("rho_a", "rho"),
+                   "sigma_b": ("rho_b", "rho")}
 
 
 def _groups_from_units(document: dict, name: _Names) -> dict:
@@ -842,8 +856,16 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
                         + ", ".join("swimmer." + k for k in densities_missing)
                         + " (--rho-a, --rho-b; 0 for massless spheres)")
     rho_a, rho_b = values_of(swimmer["rho_a"]), values_of(swimmer["rho_b"])
-    out = dict(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta, sigma_a=rho_a / rho,
-               sigma_b=rho_b / rho, eps=values_of(swimmer["f"]) / a if "f" in swimmer else None)
+    with np.errstate(all="ignore"):  # an overflow is reported below, naming the flags
+        out = dict(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta, sigma_a=rho_a / rho,
+                   sigma_b=rho_b / rho,
+                   eps=values_of(swimmer["f"]) / a if "f" in swimmer else None)
+    for group, keys in _UNITS_OF_GROUP.items():
+        if out[group] is not None and not np.all(np.isfinite(out[group])):
+            flags = ", ".join(name("fluid" if k in FLUID_UNIT_KEYS else "swimmer", k)
+                              for k in keys)
+            raise CaseError(f"{group} overflows double precision ({flags}): the units are too "
+                            "far apart; rescale them")
     # mean speed = V a omega; with omega swept, a omega = R eta / (a rho) follows R
     speed = (("per_R", float(eta / (a * rho))) if omega.ndim else ("constant", float(a * omega)))
     return {**out, "speed": speed}
@@ -976,9 +998,22 @@ def check_style(style: str, label: str = "--style") -> None:
         raise CaseError(f"{label}: {error}") from None
 
 
-def _unbalanced_math(text: str) -> bool:
-    """Whether ``text`` has an odd number of unescaped ``$`` (matplotlib would fail)."""
-    return (text.count("$") - text.count(r"\$")) % 2 == 1
+def _math_error(text: str):
+    """Why matplotlib's math text cannot typeset ``text`` (``None`` if it can): an unpaired
+    ``$`` or a bad expression between two.  Checked before anything is computed, and in
+    every style (the paper style hides titles, the talk style draws them)."""
+    if "$" not in text:
+        return None
+    if (text.count("$") - text.count(r"\$")) % 2 == 1:
+        return "has an unpaired '$' (math text is written between two $)"
+    from matplotlib.mathtext import MathTextParser
+
+    try:
+        MathTextParser("path").parse(text)
+    except ValueError as error:
+        where = " ".join(line.strip() for line in str(error).splitlines() if line.strip())
+        return f"is not valid math text ({where})"
+    return None
 
 
 def _settings(command: str, document: dict) -> dict:
@@ -1036,10 +1071,11 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     document["command"] = command
     stem = pathlib.Path(path).stem if path is not None else command
     output = document.setdefault("output", {})
-    output.setdefault("name", stem)
     draws = ("output", "figure") in USES[(command, mode)]
     if command != "velocity":
         output.setdefault("dir", "outputs")
+    if output.get("dir") is not None:  # velocity without --out writes nothing: no name
+        output.setdefault("name", stem)
     if draws:
         from .figures import DEFAULT_STYLE
 
@@ -1047,13 +1083,17 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         output.setdefault("figure_formats", ["png"])
         document.setdefault("figure", {}).setdefault("style", DEFAULT_STYLE)
         check_style(document["figure"]["style"], name("figure", "style"))
-    _check_name(output, name)
+    if command == "velocity" and output.get("dir") is None and ("output", "name") in given:
+        raise CaseError(f"{name('output', 'name')} needs --out: velocity prints only, unless "
+                        "--out (output.dir) says where to write")
+    if "name" in output:
+        _check_name(output, name)
     for section, key in ((None, "title"), ("figure", "annotation")):
         text = document.get(section, {}).get(key) if section else document.get(key)
-        if text is not None and _unbalanced_math(text):
+        problem = _math_error(text) if text is not None else None
+        if problem:
             where = name(section, key) if section else f"{source}: {key}"
-            raise CaseError(f"{where} = {text!r} has an unpaired '$' (math text is written "
-                            "between two $)")
+            raise CaseError(f"{where} = {text!r} {problem}")
     document["twosphere_version"] = version or document.get("twosphere_version", "")
     solver = document.get("solver", {})
     if ("sweep", "curves") in given and ("solver", "method") not in given:
@@ -1085,7 +1125,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         methods=methods,
         harmonics=solver.get("harmonics"),
         settings=settings,
-        output=Output(dir=output.get("dir"), name=output["name"],
+        output=Output(dir=output.get("dir"), name=output.get("name", stem),
                       figure=output.get("figure", False),
                       figure_formats=tuple(output.get("figure_formats", ()))),
         figure=FigureOptions(quantity=figure.get("quantity"), xscale=figure.get("xscale"),

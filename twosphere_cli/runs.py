@@ -17,6 +17,7 @@ import pandas as pd
 
 from .cases import LAWS, Case, CaseError
 from .params import overlapping
+from .solvers import Status, status_notes
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
 
@@ -99,7 +100,6 @@ def _combine(values: dict, keys) -> dict[str, np.ndarray]:
     return combine({key: values[key] for key in keys})
 
 
-OVERLAP_NOTE = "skipped: the spheres overlap (eps > delta - 1 - xi)"
 
 
 def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
@@ -124,7 +124,8 @@ def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
     skipped = pd.concat(
         [pd.DataFrame({**{k: v[~valid] for k, v in points.items()},
                        **{c: row[c] for c in first.columns}, "_block": b,
-                       "_point": np.flatnonzero(~valid), "status": 0, "note": OVERLAP_NOTE})
+                       "_point": np.flatnonzero(~valid), "status": int(Status.SKIPPED),
+                       "note": status_notes(int(Status.SKIPPED)).item()})
          for b, (_, row) in enumerate(first.iterrows())], ignore_index=True)
     whole = pd.concat([table, skipped], ignore_index=True).sort_values(
         ["_block", "_point"], kind="stable")

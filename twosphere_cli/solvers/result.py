@@ -62,11 +62,13 @@ class Status(enum.IntFlag):
     #: A reversal search found no change of sign of ``V`` from + to - beyond its positive
     #: peak in its range (e.g. the paper's models, which never reverse).
     NO_REVERSAL = 256
+    #: Not computed: the point was skipped (``--skip-invalid``: its spheres overlap).
+    SKIPPED = 512
 
 
 #: The flags of values that are not to be trusted (``converged`` is False).
 UNTRUSTED = (Status.NOT_CONVERGED | Status.ROUNDING_FLOOR | Status.NON_FINITE_INPUT
-             | Status.NON_FINITE_OUTPUT | Status.AT_EDGE)
+             | Status.NON_FINITE_OUTPUT | Status.AT_EDGE | Status.SKIPPED)
 
 _NOTES = {
     Status.NOT_CONVERGED: "not converged: error estimate {error} above the method's tolerance",
@@ -80,6 +82,7 @@ _NOTES = {
     Status.NO_EXTREMUM: "no interior extremum: V = 0 identically",
     Status.NO_REVERSAL: "no reversal: V does not change sign from + to - beyond its peak in "
                         "the search range",
+    Status.SKIPPED: "skipped: the spheres overlap (eps > delta - 1 - xi)",
 }
 
 
