@@ -175,7 +175,7 @@ def test_no_worker_outlives_its_parent(tmp_path, signum):
     assert survivors == [], f"workers {survivors} outlived their parent by 5 s"
     if signum == signal.SIGTERM:
         assert process.returncode == 143, stderr
-        assert "interrupted; earlier outputs are unchanged" in stderr
+        assert "interrupted by SIGTERM; earlier outputs are unchanged" in stderr
         assert "Traceback" not in stderr
     else:
         assert process.returncode == -signal.SIGKILL
@@ -225,7 +225,7 @@ def test_sighup_while_writing_loses_nothing(earlier):
     stderr = finish(process, 60)
     assert staged, "the run ended before it staged its outputs"
     assert process.returncode == 129, stderr
-    assert "interrupted; earlier outputs are unchanged" in stderr
+    assert "interrupted by SIGHUP; earlier outputs are unchanged" in stderr
     assert "Traceback" not in stderr
     assert snapshot(earlier) == before
     assert hidden(earlier) == []
@@ -248,7 +248,7 @@ def test_signal_during_the_commit_waits_for_it(earlier, monkeypatch):
                     "--name", "run")
     monkeypatch.setattr(os, "replace", real)
     assert sent and result.exit_code == 143, result.output
-    assert "interrupted; the outputs were written: out/run.csv" in result.output
+    assert "interrupted by SIGTERM; the outputs were written: out/run.csv" in result.output
     case = tomllib.loads((earlier / "run.case.toml").read_text())
     table = pd.read_csv(earlier / "run.csv")
     assert case["swimmer"]["eps"] == 1.5 and set(table["eps"]) == {1.5}  # all new

@@ -33,7 +33,6 @@ import numpy as np
 import pandas as pd
 
 from . import cases, runs
-from .errors import UserError
 
 __all__ = ["sweep", "optimize", "expand", "power", "navier_stokes", "run_case"]
 
@@ -46,6 +45,7 @@ _KEYS = {
     "harmonics": ("solver", "harmonics"),
     "over": ("sweep", "over"), "curves": ("sweep", "curves"), "find": ("sweep", "find"),
     "small_amplitude": ("optimize", "small_amplitude"),
+    "exact_delta": ("optimize", "exact_delta"),
     "R_a": ("power", "R_a"), "S_a": ("power", "S_a"), "grid": ("power", "grid"),
     "table1": ("power", "table1"),
 }
@@ -146,7 +146,8 @@ def optimize(**values) -> pd.DataFrame:
     ``small_amplitude=True``: Sec. VI, Figs. 3, 4), as ``twosphere optimize-xi``.
 
     Arguments: ``delta``, ``sigma_a``, ``sigma_b``, ``eps`` or ``stroke``, ``model``,
-    ``method``, ``harmonics``, ``small_amplitude``.
+    ``method``, ``harmonics``, ``small_amplitude``, ``exact_delta`` (the exact and harmonics
+    optima at other delta values).
     """
     return _table("optimize-xi", values)
 
@@ -189,14 +190,8 @@ def navier_stokes(model=None, R=None) -> pd.DataFrame:
 def run_case(path, **values) -> pd.DataFrame:
     """The table of a case file (a path, or a shipped case's name such as ``"fig05"``),
     with ``values`` overriding the file's."""
-    import tomllib
+    from .reproduce import find_case
 
-    from .reproduce import shipped_cases
-
-    path = shipped_cases().get(str(path), path)
-    with open(path, "rb") as handle:
-        command = tomllib.load(handle).get("command")
-    if command is None:
-        raise UserError(f"{path}: the case file names no command (command = \"...\")")
-    case = cases.resolve(command, path, _document(values))
+    path = find_case(path)
+    case = cases.resolve(cases.command_of(path), path, _document(values))
     return _indexed(runs.run(case).table, values)

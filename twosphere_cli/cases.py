@@ -106,6 +106,7 @@ __all__ = [
     "SWEEP_VARIABLES",
     "FLAG_NAMES",
     "resolve",
+    "command_of",
     "check_style",
     "load_case",
     "parse_case",
@@ -196,18 +197,18 @@ SCHEMA: dict[str, Any] = {
 #: The flag that sets each case key (for messages that name what the user typed).
 FLAG_NAMES = {
     **{("swimmer", key): "--" + key.replace("_", "-") for key in GROUP_KEYS + UNIT_KEYS},
-    ("swimmer", "stroke"): "--stroke", ("swimmer", "skip_invalid"): "--skip-invalid",
+    ("swimmer", "stroke"): "--stroke", ("swimmer", "skip_invalid"): "--skip-invalid/--no-skip-invalid",
     **{("fluid", key): "--" + key for key in ("R",) + FLUID_UNIT_KEYS},
     ("solver", "model"): "--model", ("solver", "method"): "--method",
     ("solver", "harmonics"): "--harmonics",
     ("sweep", "over"): "--over", ("sweep", "curves"): "--curve", ("sweep", "find"): "--find",
     ("navier_stokes", "R"): "--R",
-    ("optimize", "small_amplitude"): "--small-amplitude",
+    ("optimize", "small_amplitude"): "--small-amplitude/--no-small-amplitude",
     ("optimize", "exact_delta"): "--exact-delta", ("figure", "style"): "--style",
     ("power", "R_a"): "--R-a", ("power", "S_a"): "--S-a", ("power", "grid"): "--grid/--pairs",
-    ("power", "table1"): "--table1",
+    ("power", "table1"): "--table1/--no-table1",
     ("output", "dir"): "--out", ("output", "name"): "--name",
-    ("output", "figure"): "--no-figure", ("output", "figure_formats"): "--fig-format",
+    ("output", "figure"): "--figure/--no-figure", ("output", "figure_formats"): "--fig-format",
 }
 
 
@@ -251,13 +252,18 @@ USES: dict[tuple[str, str], set[tuple[str, str]]] = {
                                       | _keys("navier_stokes", "R")),
 }
 
-#: Figure quantities each mode can draw (``figure.quantity``), the first the default order.
-QUANTITIES_OF = {
-    ("sweep-R", "over-group"): ("R_x", "V_x", "R_rev"),
-    ("optimize-xi", "large-amplitude"): ("xi_x", "R_xx", "V_xx"),
-    ("optimize-xi", "small-amplitude"): ("xi_x", "V_2xx_per_eps2", "R_2xx"),
-    ("power", "grid"): ("D_hat", "V", "L"),
-}
+def figure_quantities(command: str, mode: str, find: Optional[str] = None):
+    """``(drawn, also)``: the quantities a mode draws by default (one figure each) and the
+    others ``figure.quantity`` may choose instead; ``((), ())`` where it draws one figure
+    of its own."""
+    if (command, mode) == ("sweep-R", "over-group"):  # what the sweep finds
+        return (("R_rev",), ()) if find == "reversal" else (("R_x", "V_x"), ())
+    return {
+        ("optimize-xi", "large-amplitude"): (("xi_x", "R_xx", "V_xx"), ()),
+        ("optimize-xi", "small-amplitude"): (("xi_x", "V_2xx_per_eps2"), ("R_2xx",)),
+        ("power", "grid"): (("D_hat",), ("V", "L")),
+    }.get((command, mode), ((), ()))
+
 
 def _table1_fixes() -> str:
     """What Table I fixes (from the package's published values)."""
@@ -402,14 +408,14 @@ class Case:
         return dump_case({k: v for k, v in self.document.items()
                           if k not in ("output", "figure", "title")})
 
-    def with_output(self, **changes) -> "Case":
-        """The same case writing elsewhere (``dir``, ``name``, ...)."""
-        output = dataclasses.replace(self.output, **changes)
+    def restyled(self, style: str) -> "Case":
+        """The same case drawn in another figure style (a shipped style's name or a style
+        file; checked): ``twosphere reproduce --style``."""
+        check_style(style)
         document = copy.deepcopy(self.document)
-        document.setdefault("output", {}).update(
-            {k: list(v) if isinstance(v, tuple) else v for k, v in changes.items()
-             if v is not None})
-        return dataclasses.replace(self, output=output, document=document)
+        document.setdefault("figure", {})["style"] = style
+        return dataclasses.replace(self, document=document,
+                                   figure=dataclasses.replace(self.figure, style=style))
 
 
 # --------------------------------------------------------------------------- values
@@ -562,6 +568,15 @@ def parse_case(document: dict, source: str = "case") -> dict:
         else:
             case[key] = _check(key, kind, value)
     return case
+
+
+def command_of(path) -> str:
+    """The command a case file names (``command = "sweep-R"``), canonical."""
+    document = load_case(path)
+    if "command" not in document:
+        raise CaseError(f"{path}: the case file names no command (command = \"...\"); run it "
+                        f"with the subcommand it is for, e.g. 'twosphere sweep-R {path}'")
+    return canonical_command(document["command"])
 
 
 def load_case(path) -> dict:
@@ -728,12 +743,17 @@ def _defaults(command: str, mode: str, user: dict) -> dict:
 class _Names:
     """How to name a key in a message: the flag the user typed, or the file's key."""
 
-    def __init__(self, path: Optional[str], from_flags: set[tuple[str, str]]):
-        self.path, self.from_flags = path, from_flags
+    def __init__(self, path: Optional[str], flags: dict):
+        self.path, self.flags = path, flags
+        self.from_flags = _keys_of(flags)
 
     def __call__(self, section: str, key: str) -> str:
         if (section, key) in self.from_flags:
-            return FLAG_NAMES.get((section, key), f"{section}.{key}")
+            flag = FLAG_NAMES.get((section, key), f"{section}.{key}")
+            if "/" in flag:  # a --x/--no-x pair: the one given
+                positive, negative = flag.split("/")
+                return positive if self.flags[section][key] else negative
+            return flag
         where = f"{self.path}: " if self.path else ""
         return f"{where}{section}.{key}"
 
@@ -1061,7 +1081,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         raise CaseError(f"{path}: command = {from_file['command']!r} but this is "
                         f"'twosphere {command}'")
     from_flags = parse_case(flags or {}, "flags")
-    name = _Names(source if path is not None else None, _keys_of(from_flags))
+    name = _Names(source if path is not None else None, from_flags)
     _check_units_replaced(from_file, from_flags, name)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
     mode = _mode(command, user)
@@ -1140,11 +1160,9 @@ def _check_mode(command, mode, document, values, settings, name, given) -> None:
     models, methods = document.get("solver", {}).get("model", []), document.get(
         "solver", {}).get("method", [])
     quantity = document.get("figure", {}).get("quantity")
-    if quantity is not None and (command, mode) in QUANTITIES_OF:
-        allowed = QUANTITIES_OF[(command, mode)]
-        if (command, mode) == ("sweep-R", "over-group"):  # what the sweep finds
-            reversal = document.get("sweep", {}).get("find") == "reversal"
-            allowed = ("R_rev",) if reversal else ("R_x", "V_x")
+    drawn, also = figure_quantities(command, mode, document.get("sweep", {}).get("find"))
+    if quantity is not None and drawn:
+        allowed = drawn + also
         if quantity not in allowed:
             raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
                             f"allowed: {', '.join(allowed)}")

@@ -41,10 +41,6 @@ class Failed(click.ClickException):
     exit_code = 1
 
 
-def _interrupt_code(error: KeyboardInterrupt) -> int:
-    return 128 + int(getattr(error, "signum", signal.SIGINT))
-
-
 class Group(click.Group):
     """Aliases (``sweep``, ``optimize``) and the mapping of exceptions to exit codes."""
 
@@ -60,9 +56,14 @@ class Group(click.Group):
             return super().invoke(ctx)
         except (click.ClickException, click.exceptions.Exit, click.Abort):
             raise
-        except KeyboardInterrupt as error:
-            click.echo(f"twosphere: interrupted; {getattr(error, 'outcome', OUTCOME)}", err=True)
-            ctx.exit(_interrupt_code(error))
+        except KeyboardInterrupt as error:  # Ctrl-C, or output.Interrupted for a signal
+            message = getattr(error, "message", None) or (
+                f"interrupted; {getattr(error, 'outcome', OUTCOME)}")
+            click.echo(f"twosphere: {message}", err=True)
+            ctx.exit(getattr(error, "exit_code", 128 + signal.SIGINT))
+        except BrokenPipeError:  # stdout closed early (| head): nothing more to say
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            ctx.exit(128 + signal.SIGPIPE)
         except UserError as error:
             raise BadInput(str(error)) from None
         except Exception as error:  # a computation failed: one line, no traceback
@@ -114,20 +115,13 @@ def batch_backend() -> None:
     matplotlib.use("Agg")
 
 
-def case_path(argument):
-    """A case file argument: a path, or the name of a shipped case (``fig05``)."""
-    from .reproduce import shipped_cases
-
-    if argument is None or os.path.exists(argument):
-        return argument
-    return shipped_cases().get(argument, argument)
-
-
 def execute(command: str, ctx: click.Context, **options) -> None:
     """Resolve, run, write and report one command."""
     from . import output, runs
 
-    case = cases.resolve(command, case_path(options.get("case")), flags_of(ctx),
+    from .reproduce import find_case
+
+    case = cases.resolve(command, find_case(options.get("case")), flags_of(ctx),
                          force=options.get("force", False), version=__version__)
     parallel = runs.uses_parallel_evaluation(case)
     for flag, given in (("--jobs", options.get("jobs", 1) > 1),
@@ -296,7 +290,8 @@ def navier_stokes_command():
     """
 
 
-@main.group("cases", invoke_without_command=True)
+@main.group("cases", invoke_without_command=True,
+            short_help="The shipped case files: list them, or show one")
 @click.pass_context
 def cases_group(ctx):
     """The case files shipped with twosphere: the paper's figures 1-13, Table I, and more.
@@ -314,9 +309,11 @@ def cases_group(ctx):
     from .reproduce import shipped_cases
 
     if ctx.invoked_subcommand is None:
-        for name, path in shipped_cases().items():
+        found = shipped_cases()
+        width = max(map(len, found))
+        for name, path in found.items():
             case = cases.load_case(path)
-            click.echo(f"{name:<8}  {case.get('command', ''):<12}  {case.get('title', '')}")
+            click.echo(f"{name:<{width}}  {case.get('command', ''):<13}  {case.get('title', '')}")
 
 
 @cases_group.command("show")

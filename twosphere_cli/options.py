@@ -79,6 +79,9 @@ def names(values):
 
 def _formats(text):
     formats = [f.strip() for f in text.split(",") if f.strip()]
+    if not formats:
+        raise click.BadParameter(f"{text!r} names no format; give one or more of "
+                                 f"{', '.join(cases.FIGURE_FORMATS)}", param_hint="'--fig-format'")
     for fmt in formats:
         if fmt not in cases.FIGURE_FORMATS:
             raise click.BadParameter(f"{fmt!r} is not one of {', '.join(cases.FIGURE_FORMATS)}",
@@ -103,8 +106,8 @@ def swimmer_options(*keys):
             for k in (keys or GROUPS)]
 
 
-SKIP_INVALID = [option("--skip-invalid", is_flag=True, default=None, group="Swimmer (groups)",
-                       key=("swimmer", "skip_invalid"), to_case=lambda v: True if v else None,
+SKIP_INVALID = [option("--skip-invalid/--no-skip-invalid", default=None,
+                       group="Swimmer (groups)", key=("swimmer", "skip_invalid"),
                        help="keep going past points whose spheres overlap (their row stays, "
                        "V empty, note says why)")]
 
@@ -148,10 +151,9 @@ def output_options(figure=True):
     if figure:
         files += [option("--fig-format", "fig_formats", group="Output",
                          help="figure formats, e.g. png,pdf,svg", key=("output", "figure_formats"),
-                         to_case=lambda text: _formats(text) if text else None),
-                  option("--no-figure", is_flag=True, default=None, group="Output",
-                         help="write no figure", key=("output", "figure"),
-                         to_case=lambda v: False if v else None),
+                         to_case=_formats),
+                  option("--figure/--no-figure", default=None, group="Output",
+                         help="write the figures (default) or not", key=("output", "figure")),
                   STYLE]
     return files + [
         option("--format", "fmt", type=click.Choice(["table", "csv", "json", "ndjson"]),
@@ -189,8 +191,8 @@ OPTIMIZE_OPTIONS = [
     option("--stroke", type=click.Choice(cases.STROKES), group="Swimmer (groups)",
            key=("swimmer", "stroke"), help="stroke rule instead of --eps: f = d-2a (default) "
            "or f = d-a-b"),
-    option("--small-amplitude", is_flag=True, default=None, group="Solver",
-           key=("optimize", "small_amplitude"), to_case=lambda v: True if v else None,
+    option("--small-amplitude/--no-small-amplitude", default=None, group="Solver",
+           key=("optimize", "small_amplitude"),
            help="optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) instead"),
     value_option("--exact-delta", "optimize", "exact_delta", "delta values of the exact and "
                  "harmonics optima, if not --delta (they cost ~1000 solves a point)", "Solver"),
@@ -200,8 +202,7 @@ POWER_OPTIONS = [
     value_option("--S-a", "power", "S_a", "S_a = rho/rho_a", "Power"),
     option("--grid/--pairs", default=None, group="Power", key=("power", "grid"),
            help="outer product of R_a and S_a (default) or pairs in order"),
-    option("--table1", is_flag=True, default=None, group="Power", key=("power", "table1"),
-           to_case=lambda v: True if v else None,
+    option("--table1/--no-table1", default=None, group="Power", key=("power", "table1"),
            help="the 12 points of Table I, with the paper's values beside ours"),
 ]
 NAVIER_STOKES_OPTIONS = [

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import pathlib
 import time
-import tomllib
 from importlib import resources
 from typing import Callable, Optional
 
@@ -28,7 +27,8 @@ from .output import interruptible, staged_output, write_result
 from .report import (navier_stokes_summary, reproduction_markdown, reproduction_table,
                      summary_line)
 
-__all__ = ["case_directory", "case_paths", "reproduce", "Reproduction"]
+__all__ = ["case_directory", "shipped_cases", "find_case", "case_paths", "reproduce",
+           "Reproduction"]
 
 
 def case_directory():
@@ -47,6 +47,14 @@ def shipped_cases() -> dict[str, pathlib.Path]:
     directory = case_directory()
     return {entry.name[:-5]: pathlib.Path(str(entry)) for entry in sorted(
         directory.iterdir(), key=lambda e: e.name) if entry.name.endswith(".toml")}
+
+
+def find_case(argument):
+    """A case argument as a path: an existing file, else a shipped case of that name (``fig05``),
+    else the argument as given (its reading then says what is wrong)."""
+    if argument is None or pathlib.Path(argument).exists():
+        return argument
+    return shipped_cases().get(str(argument), argument)
 
 
 def case_paths(only: Optional[str] = None) -> list[pathlib.Path]:
@@ -100,12 +108,11 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     cache: dict = {}
     for path in paths:
         began = time.perf_counter()
-        command = tomllib.loads(path.read_text(encoding="utf-8"))["command"]
-        flags = {"output": {"dir": str(out_dir)}}
-        case = cases.resolve(command, path, flags, version=__version__)
+        command = cases.command_of(path)
+        case = cases.resolve(command, path, {"output": {"dir": str(out_dir)}},
+                             version=__version__)
         if style is not None and case.output.figure:
-            case = cases.resolve(command, path, {**flags, "figure": {"style": style}},
-                                 version=__version__)
+            case = case.restyled(style)
         write_result(case, runs.run(case, cache=cache))
         if log:
             log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")

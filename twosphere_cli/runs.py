@@ -15,7 +15,8 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from .cases import LAWS, Case, CaseError
+from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
+from .chunks import GROUP_NAMES
 from .params import overlapping
 from .solvers import Status, status_notes
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
@@ -147,12 +148,13 @@ def _scales(case: Case, x="linear", y="linear") -> dict:
     return {"xscale": case.figure.xscale or x, "yscale": case.figure.yscale or y}
 
 
-def _quantities(case: Case, defaults) -> list[tuple[str, str]]:
+def _quantities(case: Case) -> list[tuple[str, str]]:
     """``(file suffix, quantity)``: the case's ``figure.quantity`` alone (no suffix), or one
-    figure per default quantity."""
+    figure per quantity the mode draws by default (:func:`cases.figure_quantities`)."""
     if case.figure.quantity:
         return [("", case.figure.quantity)]
-    return [(f"-{quantity}", quantity) for quantity in defaults]
+    drawn, _ = figure_quantities(case.command, case.mode, case.settings.get("find"))
+    return [(f"-{quantity}", quantity) for quantity in drawn]
 
 
 #: The methods of the paper's model curves; the others' curves are ours.
@@ -233,14 +235,15 @@ def _model_note(case: Case) -> str:
 
 
 # ----------------------------------------------------------------------------- velocity
-VELOCITY_GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
+#: The groups of a velocity table, in its column order (as chunks.velocity_chunk takes them).
+VELOCITY_GROUPS = GROUP_NAMES
 
 
 def _velocity_table(case: Case, points: dict, methods, evaluate) -> pd.DataFrame:
     from .studies.sweeps import velocity_table
 
     return velocity_table(points, models=case.models, methods=methods,
-                          harmonics=case.harmonics or 8, evaluate=evaluate)
+                          harmonics=case.harmonics, evaluate=evaluate)
 
 
 def _mean_speed(case: Case, table: pd.DataFrame) -> pd.DataFrame:
@@ -286,7 +289,7 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
     else:
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b"))
     return _skipping_invalid(case, points, lambda points: search(
-        points, models=case.models, methods=case.methods, harmonics=case.harmonics or 8))
+        points, models=case.models, methods=case.methods, harmonics=case.harmonics))
 
 
 def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
@@ -313,7 +316,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     annotation = _annotation(case, _model_note(case) if one_model else "",
                              _method_note(case.methods), _equalities(_groups(case, fixed)))
     figures = []
-    for suffix, quantity in _quantities(case, ["R_rev"] if reversal else ["R_x", "V_x"]):
+    for suffix, quantity in _quantities(case):
         curves = _model_curves(case.models, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
@@ -327,7 +330,6 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
 
 #: V(R) of at most this many swimmers is drawn (one colour each), the CSV has them all.
 MOST_SWIMMERS_DRAWN = 8
-GROUP_KEYS = ("xi", "delta", "eps", "sigma_a", "sigma_b")
 
 
 def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -390,7 +392,7 @@ def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
         grids = [(delta, cheap), (np.atleast_1d(case.settings["exact_delta"]), costly)]
     return pd.concat([optimum_table(values, **sigma, models=case.models, methods=methods,
                                     stroke=stroke, eps=case.values.get("eps"),
-                                    harmonics=case.harmonics or 8)
+                                    harmonics=case.harmonics)
                       for values, methods in grids if methods], ignore_index=True)
 
 
@@ -402,7 +404,6 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
                                                           "delta draws the optimum against it)"))
     small = case.mode == "small-amplitude"
     methods = ["small-amplitude"] if small else list(case.methods)
-    defaults = ["xi_x", "V_2xx_per_eps2"] if small else ["xi_x", "R_xx", "V_xx"]
     stroke = case.document["swimmer"].get("stroke")
     eps = case.values.get("eps")
     rule = "" if small else (f"$\\varepsilon = {float(eps):g}$" if eps is not None and np.ndim(eps)
@@ -411,7 +412,7 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     annotation = _annotation(case, _method_note(methods), rule,
                              _equalities(_groups(case, ("sigma_a", "sigma_b"))))
     figures = []
-    for suffix, quantity in _quantities(case, defaults):
+    for suffix, quantity in _quantities(case):
         curves = _model_curves(case.models, methods)
         hlines = []
         if small and quantity == "xi_x":
@@ -434,17 +435,20 @@ def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. V: ``V^(1)(eps)``, its expansion and the exact ``V``; ``v2, v4`` on stdout."""
     from .studies.expansion import expansion_table
 
-    scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    return expansion_table(**scalars, model=case.models[0],
-                           eps=np.atleast_1d(case.values["eps"]))
-
-
-def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
     from .studies.expansion import velocity_expansion
 
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
+    table = expansion_table(**scalars, model=case.models[0],
+                            eps=np.atleast_1d(case.values["eps"]))
+    # the coefficients of V^(1) = v2 eps^2 + v4 eps^4 + ... (Eq. 5.1), the stdout summary
+    summary = velocity_expansion(**scalars, model=case.models[0])
+    return table.assign(v2=float(summary.v2), v4=float(summary.v4))
+
+
+def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
+    scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
     model = case.models[0]
-    summary = velocity_expansion(**scalars, model=model)
+    summary = table.iloc[0]
     stdout = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
                             "v4": float(summary.v4)}])
     exact = Curve(where={}, label=r"$V^{(1)}$", style="solid")
@@ -474,7 +478,7 @@ def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     if case.settings["grid"]:
         R_a, S_a = (g.ravel() for g in np.meshgrid(R_a, S_a))
     frames = [power_study.power_table(R_a=R_a, S_a=S_a, **swimmer, model=model,
-                                      methods=case.methods, harmonics=case.harmonics or 8)
+                                      methods=case.methods, harmonics=case.harmonics)
               for model in case.models]
     return pd.concat(frames, ignore_index=True)
 
@@ -496,7 +500,7 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
             if len(case.models) > 1:
                 label = f"{MODEL_NAMES.get(model, model)}, {label}"
             panels.append(Panel(where={"model": model, "method": method}, label=label))
-    quantity = case.figure.quantity or "D_hat"
+    (_, quantity), = _quantities(case)
     names = {"D_hat": "dissipation", "V": "velocity", "L": "efficiency"}
     pairs = _groups(case, ("xi", "delta", "eps"))
     options = dict(x="R_a", y="S_a", z=quantity, title=_title(
