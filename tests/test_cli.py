@@ -224,7 +224,8 @@ def test_power_pairs(in_tmp):
 
 
 def test_jobs_give_the_same_csv(in_tmp):
-    args = ["sweep-R", "--xi", 0.5, "--delta", 3.5, "--eps", 2, "--R", "0.1:10:40:log",
+    # 3000 exact points are three chunks of 1024: the parallel path really runs
+    args = ["sweep-R", "--xi", 0.5, "--delta", 3.5, "--eps", 2, "--R", "0.1:10:3000:log",
             "--method", "exact", "--no-figure", "-q"]
     run(*args, "--out", "one")
     run(*args, "--out", "two", "--jobs", 2)

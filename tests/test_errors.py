@@ -451,13 +451,19 @@ def _flags():
         lambda parts: [x for pair in parts[0] for x in pair] + [x for e in parts[1] for x in e])
 
 
-@settings(max_examples=60, deadline=None, derandomize=True,
+@settings(max_examples=80, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(command=st.sampled_from(["velocity", "sweep-R", "sweep", "optimize", "power"]),
        document=st.one_of(_document(), st.none()), flags=_flags())
 def test_random_documents_and_flags_never_crash(command, document, flags):
-    if command not in ("sweep-R", "sweep") and "--over" in flags:
-        flags = flags[:flags.index("--over")] + flags[flags.index("--over") + 2:]
+    # only the flags this command takes, so that most examples reach the resolver (a flag
+    # a command does not have is click's own usage error)
+    taken = {opt for param in main.get_command(None, command).params for opt in param.opts
+             + getattr(param, "secondary_opts", [])}
+    pairs = [flags[i:i + 2] if i + 1 < len(flags) and not flags[i + 1].startswith("--")
+             else flags[i:i + 1] for i in range(len(flags)) if flags[i].startswith("--")]
+    flags = [x for pair in pairs if pair[0] in taken for x in pair]
+    figure = ["--no-figure"] if "--no-figure" in taken else []
     with tempfile.TemporaryDirectory() as directory:
         args = [command]
         if document is not None:
@@ -465,11 +471,14 @@ def test_random_documents_and_flags_never_crash(command, document, flags):
             path.write_text(tomli_w.dumps(document))
             args.append(str(path))
         out = pathlib.Path(directory) / "out"
-        result = CliRunner().invoke(main, [*args, *flags, "--no-figure", "--out", str(out)])
+        result = CliRunner().invoke(main, [*args, *flags, *figure, "--out", str(out)])
         assert result.exit_code in (0, 1, 2), result.output
         assert result.exception is None or isinstance(result.exception, SystemExit), (
             result.exception, result.output)
         assert "Traceback" not in result.output
+        # exit 1 is a computation that failed, never an internal error of the resolver
+        for internal in ("KeyError", "TypeError", "AttributeError", "IndexError", "NameError"):
+            assert internal not in result.output, result.output
         if result.exit_code == 0:
             csv = next(out.glob("*.csv"), None) if out.exists() else None
             if csv is not None:  # no silent NaN, no temporaries

@@ -128,9 +128,6 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 MAX_POINTS = 20_000_000
 #: A case file is a few hundred bytes; anything beyond this is not one.
 MAX_CASE_BYTES = 1 << 20
-#: Output names: the longest file made from one (``NAME-V_2xx_per_eps2.png``) must fit the
-#: file system's 255-byte limit.
-MAX_NAME_BYTES = 200
 #: Harmonic balance of order N solves a (2N+1)-square system per point (the solver's limit).
 MAX_HARMONICS = MAX_ORDER
 
@@ -376,8 +373,8 @@ class Case:
     harmonics : int or None
         The order of the ``harmonics`` method (``None`` when it is not used).
     settings : dict
-        The command's own section (``sweep``, ``optimize``, ``power``, ``relaxation``) with
-        value specs turned into arrays.
+        The command's own section (``sweep``, ``optimize``, ``power``, ``relaxation``,
+        ``navier_stokes``) with value specs turned into arrays.
     output : Output
     figure : FigureOptions
     title : str or None
@@ -991,17 +988,14 @@ def _check_points(document: dict, force: bool, name: "_Names") -> None:
 
 
 def _check_name(output: dict, name: _Names) -> None:
-    text = output["name"]
-    label = name("output", "name")
-    if "\x00" in text or any(ord(c) < 32 for c in text):
-        raise CaseError(f"{label} contains a control character (NUL, newline, ...); give a "
-                        "plain file name")
-    if not text or "/" in text or text in (".", ".."):
-        raise CaseError(f"output.name = {text!r} ({label}) must be a plain file name; give the "
-                        "directory with --out")
-    if len(text.encode("utf-8", "surrogateescape")) > MAX_NAME_BYTES:
-        raise CaseError(f"{label} is {len(text)} characters long; an output name may have at "
-                        f"most {MAX_NAME_BYTES} bytes")
+    """``output.name`` and ``output.dir`` before anything is made (the file-name rule is
+    :func:`twosphere_cli.output.check_file_name`, which the writer applies too)."""
+    from .output import OutputError, check_file_name
+
+    try:
+        check_file_name(output["name"])
+    except OutputError as error:
+        raise CaseError(f"{name('output', 'name')}: {error}") from None
     directory = output.get("dir")
     if directory is not None and "\x00" in directory:
         raise CaseError(f"{name('output', 'dir')} contains a NUL character")

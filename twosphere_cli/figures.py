@@ -378,7 +378,7 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
     axes.set_xscale(spec.xscale)
-    if spec.yscale == "symlog":  # signed: linear within 1 % of the largest |y|, log beyond
+    if spec.yscale == "symlog":  # signed: linear near zero only (symlog_threshold), log beyond
         axes.set_yscale("symlog", linthresh=symlog_threshold([d["y"] for _, d in drawn]))
     else:
         axes.set_yscale(spec.yscale)

@@ -67,10 +67,24 @@ def check_output_dir(path) -> pathlib.Path:
     return directory
 
 
+#: Output names: the longest file made from one (``NAME-V_2xx_per_eps2.png``) must fit the
+#: file system's 255-byte limit.
+MAX_NAME_BYTES = 200
+
+
 def check_file_name(name: str) -> str:
-    """``name`` if it is a plain file name (it cannot leave the output directory)."""
+    """``name`` if it is a plain file name: no directory part (it cannot leave the output
+    directory), no control character, at most :data:`MAX_NAME_BYTES` bytes."""
+    if any(ord(c) < 32 for c in name):
+        raise OutputError(f"output name {name!r} contains a control character (NUL, newline, "
+                          "...); give a plain file name")
     if not name or os.sep in name or (os.altsep and os.altsep in name) or name in (".", ".."):
-        raise OutputError(f"output name {name!r} must be a plain file name")
+        raise OutputError(f"output name {name!r} must be a plain file name; give the directory "
+                          "with --out")
+    size = len(name.encode("utf-8", "surrogateescape"))
+    if size > MAX_NAME_BYTES:
+        raise OutputError(f"output name of {size} bytes is too long; it may have at most "
+                          f"{MAX_NAME_BYTES} bytes")
     return name
 
 

@@ -43,7 +43,8 @@ def case_directory():
 
 
 def shipped_cases() -> dict[str, pathlib.Path]:
-    """Every shipped case file by name (``fig01`` ... ``fig13``, ``table1``)."""
+    """Every shipped case file by name: ``fig01`` ... ``fig13``, ``table1``, and the
+    Navier-Stokes and extension cases (``navier-stokes``, ``extension-fig05``, ...)."""
     directory = case_directory()
     return {entry.name[:-5]: pathlib.Path(str(entry)) for entry in sorted(
         directory.iterdir(), key=lambda e: e.name) if entry.name.endswith(".toml")}
