@@ -13,7 +13,7 @@ import pytest
 
 from twosphere_cli import chunks
 from twosphere_cli.output import _refuse_silent_nan
-from twosphere_cli.solvers import Status
+from twosphere_cli.solvers import Status, combine_notes
 from twosphere_cli.studies import asymptotics, expansion, power, sweeps
 
 FIG5 = dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0)
@@ -158,3 +158,19 @@ def test_guard_lets_method_specific_columns_be_empty():
                           "note": ["", ""]})  # a peak table: every method has an R_x
     with pytest.raises(RuntimeError, match="NaN value"):
         _refuse_silent_nan("t", peaks)
+
+
+def test_combine_notes_joins_the_non_empty_notes_of_each_row():
+    """The vectorized join against the plain rule, row by row, on broadcast columns."""
+    rng = np.random.default_rng(3)
+    words = np.array(["", "", "", "a", "b; c"], dtype=object)
+    first = words[rng.integers(0, words.size, (50, 4))]
+    second = words[rng.integers(0, words.size, (50, 4))]
+    third = words[rng.integers(0, words.size, 4)]  # broadcast along the rows
+    got = combine_notes(first, second, third)
+    assert got.shape == (50, 4)
+    for i, j in np.ndindex(got.shape):
+        parts = [c for c in (first[i, j], second[i, j], third[j]) if c]
+        assert got[i, j] == "; ".join(parts)
+    assert combine_notes("only", np.array(["", "x"], dtype=object)).tolist() == ["only",
+                                                                                "only; x"]

@@ -119,12 +119,25 @@ def status_notes(status, error_estimate=None) -> np.ndarray:
 
 
 def combine_notes(*columns) -> np.ndarray:
-    """Elementwise ``"; "``-join of note arrays, skipping empty strings."""
-    columns = np.broadcast_arrays(*(np.asarray(c, dtype=object) for c in columns))
-    out = np.full(columns[0].shape, "", dtype=object)
-    for index in np.ndindex(out.shape):
-        out[index] = "; ".join(str(c[index]) for c in columns if c[index])
-    return out
+    """Elementwise ``"; "``-join of note arrays, skipping empty strings.
+
+    Vectorized: only the rows where some column has a note are visited (a large sweep is
+    mostly empty notes), and where a single column has one it is taken as it is.
+    """
+    columns = [np.asarray(c, dtype=object) for c in columns]
+    if not columns:
+        return np.array("", dtype=object)
+    shape = np.broadcast_shapes(*(c.shape for c in columns))
+    flat = [np.broadcast_to(c, shape).ravel() for c in columns]
+    present = [(c != "") & np.not_equal(c, None) for c in flat]
+    count = np.sum(present, axis=0)
+    out = np.full(int(np.prod(shape)), "", dtype=object)
+    for column, has in zip(flat, present):
+        alone = has & (count == 1)
+        out[alone] = column[alone]
+    for i in np.flatnonzero(count > 1):
+        out[i] = "; ".join(str(c[i]) for c, has in zip(flat, present) if has[i])
+    return out.reshape(shape)
 
 
 def rounding_floor(amplitude) -> np.ndarray:
