@@ -13,7 +13,7 @@ shipped Navier-Stokes data, ``streaming``, comes out as 1.00-1.08 when it is
 References
 ----------
 .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
-   swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.15 and Sec. IX.
+   swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.16 and Sec. IX.
 .. [2] G. G. Stokes, Trans. Camb. Phil. Soc. 9, 8 (1851); L. D. Landau and E. M. Lifshitz,
    *Fluid Mechanics*, Sec. 24 (the unsteady drag of an oscillating sphere).
 .. [3] N. Riley, "Steady streaming", Annu. Rev. Fluid Mech. 33, 43 (2001); S. Li, J. F.
@@ -128,7 +128,7 @@ class StreamingModel(Model):
        ``I_0 = F_s`` with the retarded ``zeta(d)`` in ``F_s``.
 
     The impetus is ``I = d/dt[(x'/2)(m_11 - m_22)] + (x'/2)(zeta_11 - zeta_22) + I_0``
-    (Eqs. 2.11-2.13 with these matrices, plus the constant ``I_0``), so every method and
+    (Eqs. 2.11-2.14 with these matrices, plus the constant ``I_0``), so every method and
     study of the package applies; the first-harmonic method takes its moments by
     quadrature (there are no closed forms), and the exact and harmonic-balance methods
     carry the non-zero mean of ``I``.  The dissipation of Sec. VIII is ``U . zeta . U``
@@ -158,7 +158,7 @@ class StreamingModel(Model):
 
     References
     ----------
-    .. [1] B. U. Felderhof, arXiv:2206.05272 (2022), Eqs. 2.1-2.15.
+    .. [1] B. U. Felderhof, arXiv:2206.05272 (2022), Eqs. 2.1-2.16.
     .. [2] L. D. Landau and E. M. Lifshitz, *Fluid Mechanics*, Sec. 24.
     .. [3] S. Li et al., J. Fluid Mech. (2023); N. Riley, Annu. Rev. Fluid Mech. 33 (2001).
     .. [4] B. U. Felderhof, Phys. Fluids 36, 051905 (2024).
@@ -241,7 +241,7 @@ class StreamingModel(Model):
         ``f omega``, as complex amplitudes of ``e^{+i omega t}`` (``x' = f omega cos``).
 
         ``(Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2`` at
-        ``x = d`` (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.13),
+        ``x = d`` (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.14),
         ``W_1 = w - 1/2``, ``W_2 = w + 1/2``.
         """
         d, omega = swimmer.d, swimmer.omega

@@ -96,7 +96,7 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
 
         (Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2     at x = d
 
-    (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.13); the mean of Eq. 2.5 at
+    (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.14); the mean of Eq. 2.5 at
     order ``f^2`` is ``Z(d) mean(U) = I_0 - <Z_1 U_1>`` with ``Z_1 = Z'(d) f sin(omega t)``,
     ``-<Z_1 U_1> = f^2 omega Z'(d) Im(w)/2``, and ``I_0`` the mean impetus (zero in the
     paper's models, :meth:`~twosphere_cli.physics.models.Model.mean_impetus`; it must be
