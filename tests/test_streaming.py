@@ -59,7 +59,7 @@ def test_first_order_field_moves_with_the_sphere_and_tends_to_stokes():
                                    rtol=1e-7)
 
 
-@pytest.mark.parametrize("row", [0, 40, 72, 130])
+@pytest.mark.parametrize("row", [0, 20, 88, 120, 178])
 def test_shipped_table_is_the_solver_at_its_grid(row):
     """The shipped table is reproducible from the committed solver (tools/streaming_table.py
     regenerates all of it the same way)."""
@@ -75,20 +75,61 @@ def test_shipped_table_is_the_solver_at_its_grid(row):
 
 
 def test_interpolation_between_grid_points_and_beyond():
-    """Bilinear in (log beta, log r): U to about 0.1 % where the model uses it (r = d/a_i >= 2),
-    more near the sphere and where U passes through zero (beta ~ 16)."""
+    """Bicubic in (log beta, log r): between the nodes U to 1e-5 and the Faxen Laplacian to
+    2e-4 of the solver (measured 1e-6 and 3e-5 at these points; the bilinear interpolation
+    it replaced was off by up to 3.5e-3 and 2e-2)."""
     beta, r = 3.3, np.array([2.1, 2.9, 7.3, 35.0])
     U, L = single_sphere_streaming(beta, r)
     profile = solve_single_sphere(beta)
-    np.testing.assert_allclose(U, profile.axial_velocity(r), rtol=3e-3)
-    np.testing.assert_allclose(L, profile.axial_laplacian(r), rtol=2e-2)  # Faxen part: small
+    np.testing.assert_allclose(U, profile.axial_velocity(r), rtol=1e-5)
+    np.testing.assert_allclose(L, profile.axial_laplacian(r), rtol=2e-4)
     # beyond the last radius: the stresslet far field, continuous at the edge
     edge = 10 ** shipped_table().log_r[-1]
     inside, outside = single_sphere_streaming(beta, [edge * (1 - 1e-9), edge * (1 + 1e-9)])[0]
     assert outside == pytest.approx(inside, rel=1e-3)
-    # no fluid inertia, no streaming: linear in beta below the table
-    small = single_sphere_streaming(np.array([0.0, 5e-5, 1e-4]), 3.0)[0]
-    assert small[0] == 0 and small[1] == pytest.approx(small[2] / 2, rel=1e-12)
+
+
+def test_interpolation_has_no_kink_at_the_nodes():
+    """The slope of U in log beta is continuous at a node and is the solver's (the bilinear
+    interpolation had a kink at every node, and the peak search over R settled on one)."""
+    node, r = shipped_table().log_beta[136], np.array([2.0, 3.0, 6.0])  # beta = 10^0.5
+
+    def U(exponent):
+        return single_sphere_streaming(10**exponent, r)[0]
+
+    h = 1e-5
+    left, right = (U(node) - U(node - h)) / h, (U(node + h) - U(node)) / h
+    np.testing.assert_allclose(left, right, rtol=1e-3)
+    H = 0.01  # the solver's slope by a central difference (error ~ H^2)
+    solver = (solve_single_sphere(10 ** (node + H)).axial_velocity(r)
+              - solve_single_sphere(10 ** (node - H)).axial_velocity(r)) / (2 * H)
+    np.testing.assert_allclose(right, solver, rtol=2e-3)
+
+
+@pytest.mark.parametrize("beta", [2.2e-5, 3.7e-7])
+def test_table_follows_the_solver_at_small_beta(beta):
+    """Below 1e-4, where the table used to end and a rule linear in beta took over (the
+    solver's U goes like sqrt(beta) there, so that rule was 68 % low a decade below)."""
+    r = np.array([1.5, 2.0, 3.0, 6.0, 20.0])
+    U, L = single_sphere_streaming(beta, r)
+    profile = solve_single_sphere(beta)
+    np.testing.assert_allclose(U, profile.axial_velocity(r), rtol=5e-5)
+    np.testing.assert_allclose(L, profile.axial_laplacian(r), rtol=5e-5)
+
+
+def test_streaming_vanishes_like_sqrt_beta_below_the_table():
+    """The rule below the table's lowest beta, tried on a table that stops at 1e-6: carried
+    to 1e-7 it meets the solver there to 2e-3 for r <= 6 (measured 2e-4 - 1.6e-3) and 7e-3
+    at r = 20; no fluid inertia, no streaming."""
+    r = np.array([1.5, 2.0, 3.0, 6.0, 20.0])
+    partial = streaming.tabulate(log_beta=np.linspace(-6.0, -5.0, 5))
+    U, L = single_sphere_streaming(1e-7, r, table=partial)
+    profile = solve_single_sphere(1e-7)
+    tolerance = np.array([2e-3, 2e-3, 2e-3, 2e-3, 8e-3])
+    assert np.all(np.abs(U / profile.axial_velocity(r) - 1) < tolerance)
+    assert np.all(np.abs(L / profile.axial_laplacian(r) - 1) < tolerance)
+    zero = single_sphere_streaming(0.0, r)
+    assert np.all(zero[0] == 0) and np.all(zero[1] == 0)
 
 
 def test_generated_source_is_the_derivation():

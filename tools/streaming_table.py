@@ -3,10 +3,10 @@
     python tools/streaming_table.py           # writes twosphere_cli/data/single-sphere-streaming.npz
     python tools/streaming_table.py --check   # exit 1 if the shipped table differs (> 1e-12)
 
-The table holds, over ``log10 beta`` (-4 .. 5, 145 values) and ``log10 r`` (1.05 .. 400
+The table holds, over ``log10 beta`` (-7 .. 5, 193 values) and ``log10 r`` (1.05 .. 400
 radii, 120 values), the mean axial streaming velocity ``u`` of one oscillating sphere and
 its Faxen Laplacian, and the far-field coefficient ``F_inf(beta)``
-(:func:`twosphere_cli.physics.streaming.tabulate`; about 20 s).  numpy only: the symbolic
+(:func:`twosphere_cli.physics.streaming.tabulate`; about 7 s).  numpy only: the symbolic
 derivation it rests on is ``tools/derive_streaming.py``.
 """
 

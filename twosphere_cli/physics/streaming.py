@@ -27,8 +27,9 @@ Collis, Brumley, Schneiders & Sader, J. Fluid Mech. 2023; Riley's thin-layer lim
 :func:`solve_single_sphere` solves the mean problem on a stretched radial grid by the double
 Green's function of ``L3`` with exact tails (grid-converged to about 1e-6).
 :func:`single_sphere_streaming` interpolates the shipped table of ``u`` and of its Faxen
-Laplacian (``tools/streaming_table.py`` regenerates it from this module), which is what the
-extension model (:mod:`twosphere_cli.physics.extension`) uses at run time.
+Laplacian by bicubic splines (``tools/streaming_table.py`` regenerates it from this
+module), which is what the extension model (:mod:`twosphere_cli.physics.extension`) uses
+at run time.
 
 References
 ----------
@@ -69,8 +70,14 @@ __all__ = [
 #: Below this ``beta`` the first-order field is taken as the Stokes field: the closed form
 #: in ``lam`` cancels ``1/lam^2`` terms, which costs ``eps/beta`` of relative accuracy.
 STOKES_LIMIT_BETA = 1e-8
-#: The grid of the shipped table: ``log10 beta`` from -4 to 5, ``log10 r`` from 1.05 to 400.
-TABLE_LOG_BETA = np.linspace(-4.0, 5.0, 145)
+#: The grid of the shipped table: ``log10 beta`` from -7 to 5, 16 values a decade; ``r``
+#: from 1.05 to 400 radii, 120 values equally spaced in ``log r``.  It stops at ``10^-7``:
+#: the streaming is the ``O(sqrt(beta))`` departure of the first-order field from Stokes
+#: flow, while the closed form of that field loses ``eps/beta`` of its digits, so the
+#: solver's ``U`` carries rounding noise that grows like ``beta^-3/2`` (relative second
+#: differences over ``log10 beta`` steps of 0.01, measured: 2e-6 at ``10^-6``, 1e-4 at
+#: ``10^-7``, 3e-3 at ``10^-8``).
+TABLE_LOG_BETA = np.linspace(-7.0, 5.0, 193)
 TABLE_LOG_R = np.linspace(np.log10(1.05), np.log10(400.0), 120)
 
 
@@ -235,10 +242,22 @@ class StreamingTable:
         """The fields by name (the ``.npz`` layout)."""
         return {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
 
+    @functools.cached_property
+    def splines(self):
+        """Interpolating bicubic splines of ``u`` and ``(lap u)_r`` in ``(log10 beta,
+        log10 r)`` and a cubic spline of ``F_inf`` in ``log10 beta`` (built once)."""
+        from scipy.interpolate import CubicSpline, RectBivariateSpline
+
+        def bicubic(values):
+            return RectBivariateSpline(self.log_beta, self.log_r, values, kx=3, ky=3, s=0)
+
+        return (bicubic(self.velocity), bicubic(self.laplacian),
+                CubicSpline(self.log_beta, self.far_field))
+
 
 def tabulate(log_beta=TABLE_LOG_BETA, log_r=TABLE_LOG_R) -> StreamingTable:
     """Solve at every ``beta`` of the grid and sample the axis (``tools/streaming_table.py``;
-    about 20 s for the shipped grid)."""
+    about 7 s for the shipped grid)."""
     log_beta, log_r = np.asarray(log_beta, dtype=float), np.asarray(log_r, dtype=float)
     r = 10**log_r
     velocity = np.empty((log_beta.size, log_r.size))
@@ -259,18 +278,6 @@ def shipped_table() -> StreamingTable:
     return StreamingTable(**streaming_table_arrays())
 
 
-def _bilinear(x, y, grid_x, grid_y, values):
-    """Bilinear interpolation on a rectilinear grid, clamped to its edges."""
-    x = np.clip(x, grid_x[0], grid_x[-1])
-    y = np.clip(y, grid_y[0], grid_y[-1])
-    i = np.clip(np.searchsorted(grid_x, x) - 1, 0, grid_x.size - 2)
-    j = np.clip(np.searchsorted(grid_y, y) - 1, 0, grid_y.size - 2)
-    s = (x - grid_x[i]) / (grid_x[i + 1] - grid_x[i])
-    t = (y - grid_y[j]) / (grid_y[j + 1] - grid_y[j])
-    return ((1 - s) * ((1 - t) * values[i, j] + t * values[i, j + 1])
-            + s * ((1 - t) * values[i + 1, j] + t * values[i + 1, j + 1]))
-
-
 def single_sphere_streaming(beta, r, table: StreamingTable | None = None):
     """The mean axial velocity ``U`` away from one sphere at ``r`` radii, and ``(lap u)_r``.
 
@@ -286,24 +293,44 @@ def single_sphere_streaming(beta, r, table: StreamingTable | None = None):
     Returns
     -------
     U, L : numpy.ndarray
-        In units ``|W|^2/(omega a)`` and ``|W|^2/(omega a^3)``.  Bilinear in
-        ``(log beta, log r)`` inside the table; beyond its last radius (400) the far field
-        ``U = 2 F_inf/r^2``, ``L = -12 F_inf/r^4``; beyond ``beta = 10^5`` the thin-layer
-        values at ``10^5``; below ``beta = 10^-4`` scaled linearly to zero (no fluid inertia,
-        no streaming: ``U ~ beta`` there).
+        In units ``|W|^2/(omega a)`` and ``|W|^2/(omega a^3)``.
+
+    Notes
+    -----
+    Inside the table (``beta = 10^-7 .. 10^5``, ``r = 1.05 .. 400``) an interpolating
+    bicubic spline in ``(log beta, log r)``, smooth in ``beta`` (the bilinear interpolation
+    it replaced was kinked at every node of ``beta``, where an optimizer over ``R`` then
+    settled); against the solver between the nodes ``U`` is good to about 1e-5, the Faxen
+    Laplacian to 1e-4 (1e-3 to 3e-2 at ``r < 1.5`` inside a thin Stokes layer).
+
+    Beyond the table:
+
+    - ``r > 400``: the stresslet far field ``U = 2 F_inf/r^2``, ``L = -12 F_inf/r^4``
+      (``F_inf`` a cubic spline in ``log beta``).  Exact once the Stokes layer
+      ``sqrt(2/beta)`` has decayed; where it reaches beyond 400 radii (``beta`` below about
+      ``10^-3``) it is not: at ``r = 400`` it is 16 % below the solver at ``beta = 10^-4``
+      and a factor 3 at ``10^-6``.
+    - ``beta > 10^5``: the values at ``10^5`` (the thin-layer limit).
+    - ``beta < 10^-7`` (:data:`TABLE_LOG_BETA`): the values at ``10^-7`` scaled by
+      ``sqrt(beta/10^-7)``.  At fixed ``r`` the streaming vanishes like ``sqrt(beta)``
+      (the solver's ``U`` falls by 3.10, 3.14, 3.16, 3.16 per decade at ``r = 3`` from
+      ``10^-3`` to ``10^-7``, ``sqrt(10) = 3.162``): the rule continued from ``10^-6``
+      meets the solver at ``10^-7`` to 2e-4 - 2e-3 for ``r = 1.5 .. 6`` (7e-3 at
+      ``r = 20``; tested), where a rule linear in ``beta`` was 68 % low.  ``beta = 0``
+      gives zero.
     """
     table = table or shipped_table()
     beta, r = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(r, dtype=float))
-    with np.errstate(divide="ignore"):
-        log_beta = np.log10(np.maximum(beta, 1e-300))
-    log_r = np.log10(r)
-    U = _bilinear(log_beta, log_r, table.log_beta, table.log_r, table.velocity)
-    L = _bilinear(log_beta, log_r, table.log_beta, table.log_r, table.laplacian)
+    velocity, laplacian, far_field = table.splines
+    lowest = 10 ** table.log_beta[0]
+    log_beta = np.minimum(np.log10(np.maximum(beta, lowest)), table.log_beta[-1])
+    log_r = np.clip(np.log10(r), table.log_r[0], table.log_r[-1])
+    U = velocity.ev(log_beta, log_r)
+    L = laplacian.ev(log_beta, log_r)
     far = r > 10 ** table.log_r[-1]
     if np.any(far):
-        F_inf = np.interp(log_beta, table.log_beta, table.far_field)
+        F_inf = far_field(log_beta)
         U = np.where(far, 2 * F_inf / r**2, U)
         L = np.where(far, -12 * F_inf / r**4, L)
-    lowest = 10 ** table.log_beta[0]
-    scale = np.where(beta < lowest, beta / lowest, 1.0)
+    scale = np.sqrt(np.clip(beta / lowest, 0.0, 1.0))
     return U * scale, L * scale
