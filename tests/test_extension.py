@@ -12,10 +12,12 @@ import pytest
 import twosphere_cli as ts
 from tests.conftest import swimmer_spread
 from twosphere_cli.params import Swimmer
+from twosphere_cli.physics import extension
 from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING, StreamingModel,
                                              unsteady_stokeslet)
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, Model, get_model
 from twosphere_cli.physics.moments import phase_grid
+from twosphere_cli.physics.streaming import solve_single_sphere
 from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies.navier_stokes import small_amplitude_v2
 from twosphere_cli.studies.optimize import optimize_radius_ratio, reversal_over_R
@@ -149,6 +151,42 @@ def test_swapping_the_spheres_reverses_the_streaming():
     v1, v2 = MODEL.streaming_velocities(swimmer)
     w1, w2 = MODEL.streaming_velocities(mirrored)
     np.testing.assert_allclose([w1, w2], [-v2, -v1], rtol=1e-12)
+
+
+def _solver_streaming(beta, r, table=None):
+    """single_sphere_streaming from the solver itself, point by point (no table)."""
+    beta, r = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(r, dtype=float))
+    U, L = np.zeros(beta.shape), np.zeros(beta.shape)
+    for index in np.ndindex(beta.shape):
+        if beta[index] > 0:
+            profile = solve_single_sphere(float(beta[index]))
+            U[index] = profile.axial_velocity(r[index])
+            L[index] = profile.axial_laplacian(r[index])
+    return U, L
+
+
+def test_small_R_keeps_its_sign_and_is_flagged(monkeypatch):
+    """Below R = 0.1 the model is not validated: the solvers flag it OUTSIDE_MODEL_RANGE
+    (untrusted; the note names the range).  Its v2 there is the model's with the solver's
+    own streaming (the table once ended at beta = 1e-4 and was linear in beta below, which
+    turned v2 negative at R = 1e-4, -263 times the Oseen-Dipole's)."""
+    R = np.array([1e-6, 1e-4, 1e-3, 0.05])
+    groups = dict(xi=0.5, delta=3.0, R=R)
+    v2 = small_amplitude_v2(MODEL, **groups)
+    with monkeypatch.context() as patch:
+        patch.setattr(extension, "single_sphere_streaming", _solver_streaming)
+        reference = small_amplitude_v2(MODEL, **groups)
+    np.testing.assert_allclose(v2, reference, rtol=1e-3)
+    assert np.all(v2 > 0)
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.0, eps=0.5, R=np.array([0.05, 0.1, 1.0, 0.0]))
+    for method in ("first-harmonic", "harmonics", "exact"):
+        result = solve(swimmer, MODEL, method)
+        outside = (result.status & Status.OUTSIDE_MODEL_RANGE) != 0
+        assert outside.tolist() == [True, False, False, False], method
+        assert not result.converged[0] and "R >= 0.1" in result.notes[0]
+    assert not np.any(solve(swimmer, OFF, "exact").status & Status.OUTSIDE_MODEL_RANGE)
+    with pytest.warns(ts.TrustWarning, match="oseen-dipole-streaming is validated for"):
+        ts.velocity(xi=0.5, delta=3.0, eps=0.5, R=0.05, model=MODEL.name)
 
 
 # ----------------------------------------------------------------------------- methods

@@ -172,10 +172,11 @@ def test_exact_agrees_with_harmonics_16(model):
     groups = dict(xi=xi, delta=1 + xi + gap, eps=rng.uniform(0.0, 0.9, n) * gap,
                   R=10 ** rng.uniform(-1.5, 1.5, n), sigma_a=rng.uniform(0.2, 3, n),
                   sigma_b=rng.uniform(0.2, 3, n))
-    exact = ts.velocity(**groups, model=model, method="exact")
-    harmonic = ts.velocity(**groups, model=model, method="harmonics", harmonics=16)
+    solution = ts.solution(**groups, model=model, method="exact")
+    exact = solution.V
+    harmonic = ts.solution(**groups, model=model, method="harmonics", harmonics=16).V
     # relative to |V|, floored at the size of the velocity oscillation (V can cross zero)
-    amplitude = np.abs(ts.solution(**groups, model=model, method="exact").U1c) + np.abs(exact)
+    amplitude = np.abs(solution.U1c) + np.abs(exact)
     assert np.max(np.abs(exact - harmonic) / np.maximum(np.abs(exact), 1e-3 * amplitude)) < 1e-9
 
 

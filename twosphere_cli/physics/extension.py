@@ -35,7 +35,13 @@ from ..params import Swimmer
 from .models import OSEEN_DIPOLE, Model, _symmetric, oseen_friction_matrix, register_model
 from .streaming import axial_field, single_sphere_streaming
 
-__all__ = ["StreamingModel", "OSEEN_DIPOLE_STREAMING", "unsteady_stokeslet"]
+__all__ = ["StreamingModel", "OSEEN_DIPOLE_STREAMING", "unsteady_stokeslet",
+           "EXTENSION_VALID_FROM_R"]
+
+#: Below this ``R`` (and above zero) the extension is not validated: measured against
+#: small-amplitude Navier-Stokes it is 1.3-1.7 times too high at ``R = 0.003-0.03``
+#: (docs/navier-stokes.md); :meth:`StreamingModel.valid` flags those points.
+EXTENSION_VALID_FROM_R = 0.1
 
 #: Below this ``|lam d|`` the unsteady Stokeslet is summed as a series (its closed form
 #: cancels ``|lam d|^2`` there).
@@ -110,7 +116,9 @@ class StreamingModel(Model):
        ``F_j = (zeta_St(d) . W)_j``: ``U_inf,i = F_j G_par(d)``, ``W_rel,i = W_i -
        U_inf,i``, ``c = U_inf,i conj(W_rel,i)`` (the frame change ``-<X_inf . grad u_1>``;
        with it the ``O(lam)`` uniform backgrounds of the force-free pair cancel, as the
-       scallop theorem asks, and no spurious ``sqrt(R)`` swimming is left at small ``R``),
+       scallop theorem asks; not completely: a residue of order ``sqrt(R)`` is left at
+       small ``R``, ``v2 ~ R^0.52`` from ``R = 10^-7`` to ``10^-6`` at ``xi = 0.5,
+       delta = 3``, where the Oseen-Dipole model and Navier-Stokes have ``v2 ~ R``),
        and ``c_3 = W_j conj(W_rel,i)`` (the Faxen drag acts at the other sphere's
        instantaneous position, ``<X_j . grad u_1>``).  The ``St`` quantities repeat them
        with the steady Oseen ambient ``G_par -> 1/(4 pi eta d)`` and ``z -> z_St``: that
@@ -150,11 +158,17 @@ class StreamingModel(Model):
     is the Oseen-Dipole model to rounding (tested).  Validity, measured against
     small-amplitude Navier-Stokes (docs/navier-stokes.md): ``v2`` within about 20 % rms for
     ``0.1 <= R <= 20`` and the reversal within a few per cent at ``xi = 0.5``; not validated
-    below ``R ~ 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
-    parts of the streaming do not cancel completely), nor at finite amplitude (the streaming
-    is the O(f^2) one at the mean distance, with first-order amplitudes).  The streaming
-    table spans ``beta = 10^-4 .. 10^5`` (beyond: its edge values, the thin-layer limit
-    above, linear in ``beta`` below).
+    below ``R = 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
+    parts of the streaming do not cancel completely; :meth:`valid` flags ``0 < R < 0.1``
+    ``OUTSIDE_MODEL_RANGE``), nor at finite amplitude (the streaming is the O(f^2) one at
+    the mean distance, with first-order amplitudes).  The streaming table spans
+    ``beta = 10^-7 .. 10^5`` (beyond: the thin-layer values at ``10^5`` above,
+    ``sqrt(beta)`` scaling below, as the solver shows).  Below ``R ~ 10^-7`` the model's
+    ``v2`` is not even the model's to a few per cent: the cancelling terms need the
+    ``O(sqrt beta)`` part of the first-order slope, which
+    :func:`~twosphere_cli.physics.streaming.axial_field` drops below ``beta = 10^-8``
+    (the Stokes field there): ``v2`` at ``R = 10^-9`` is 14 times what the ``sqrt(R)``
+    trend from ``10^-8`` gives.
 
     References
     ----------
@@ -169,6 +183,25 @@ class StreamingModel(Model):
     basset: bool = True
     streaming: float = 1.0
     stokes_mean_drag: bool = True
+
+    # ------------------------------------------------------------------ validity
+    @property
+    def _any_term(self) -> bool:
+        return bool(self.retarded or self.basset or self.streaming != 0.0
+                    or self.stokes_mean_drag)
+
+    def valid(self, swimmer: Swimmer) -> np.ndarray:
+        """False where ``0 < R < EXTENSION_VALID_FROM_R`` (0.1): the range the model was
+        validated in against Navier-Stokes starts there (class Notes).  ``R = 0`` is valid:
+        without fluid inertia every term vanishes and the model is the Oseen-Dipole model
+        exactly; so is the model with every term off."""
+        R = np.broadcast_to(swimmer.R, swimmer.shape)
+        return ~((R > 0) & (R < EXTENSION_VALID_FROM_R)) | (not self._any_term)
+
+    @property
+    def validity(self) -> str:
+        return (f"R >= {EXTENSION_VALID_FROM_R:g} (or R = 0), against small-amplitude "
+                "Navier-Stokes (docs/navier-stokes.md, limitation 1)")
 
     # ------------------------------------------------------------------ the additions
     @staticmethod

@@ -122,7 +122,8 @@ class Model:
     (faster).  A model may add a force on the swimmer (:meth:`streaming_force`, e.g. a
     steady-streaming force of non-zero mean) and closed-form first-harmonic moments
     (:meth:`closed_form_moments`; without them the first-harmonic method takes the moments
-    by quadrature, exact to rounding for analytic periodic coefficients).
+    by quadrature, exact to rounding for analytic periodic coefficients) and the range it
+    is validated for (:meth:`valid`; the solvers flag the points outside).
 
     Coefficients may depend on any field of the swimmer (viscosity, densities, frequency:
     e.g. an unsteady-Stokes friction ``6 pi eta a (1 + sqrt(R/2))``), not only on ``x``.
@@ -186,6 +187,28 @@ class Model:
         """``zeta_11(x) - zeta_22(x)``, so that ``I_f = (dx/dt / 2)(zeta_11 - zeta_22)``."""
         zeta = self.friction_matrix(x, swimmer)
         return zeta[..., 0, 0] - zeta[..., 1, 1]
+
+    def valid(self, swimmer: Swimmer) -> np.ndarray:
+        """True where the swimmer lies in the range the model is validated for; the solvers
+        flag every other point ``OUTSIDE_MODEL_RANGE`` (an untrusted status) with the note
+        :attr:`validity`.  The paper's models: everywhere (they are the paper's physics,
+        whatever its accuracy).
+
+        Parameters
+        ----------
+        swimmer : Swimmer
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            Of the swimmer's shape.
+        """
+        return np.ones(swimmer.shape, dtype=bool)
+
+    @property
+    def validity(self) -> str:
+        """The range of :meth:`valid` in words (the note of ``OUTSIDE_MODEL_RANGE``)."""
+        return "everywhere"
 
     def streaming_force(self, phase, swimmer: Swimmer):
         """An extra force on the swimmer, added to the impetus; zero in the paper's models.

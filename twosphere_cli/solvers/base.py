@@ -94,8 +94,12 @@ def _valid_groups(swimmer: Swimmer) -> np.ndarray:
 
 def finish(solution: Solution) -> Solution:
     """The statuses every method shares: non-finite output, and where it is, whether the
-    input's dimensional groups were already non-finite; ``-0.0`` becomes ``0.0``."""
+    input's dimensional groups were already non-finite; ``OUTSIDE_MODEL_RANGE`` where the
+    model is not validated (:meth:`~twosphere_cli.physics.models.Model.valid`); ``-0.0``
+    becomes ``0.0``."""
     status = np.array(solution.status, dtype=np.int64, copy=True)
+    outside = ~np.broadcast_to(solution.model.valid(solution.swimmer), status.shape)
+    status[outside] |= int(Status.OUTSIDE_MODEL_RANGE)
     V = np.asarray(solution.V, dtype=float) + 0.0
     bad = ~np.isfinite(V)
     if np.any(bad):  # an overflow: say whether the input's groups were finite already

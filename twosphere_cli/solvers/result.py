@@ -9,7 +9,7 @@ from typing import Any, Optional
 import numpy as np
 
 from ..params import Swimmer
-from ..physics.models import Model
+from ..physics.models import Model, get_model
 from ..physics.moments import Moments
 
 __all__ = [
@@ -64,11 +64,17 @@ class Status(enum.IntFlag):
     NO_REVERSAL = 256
     #: Not computed: the point was skipped (``--skip-invalid``: its spheres overlap).
     SKIPPED = 512
+    #: The point lies outside the range the model is validated for
+    #: (:meth:`~twosphere_cli.physics.models.Model.valid`; e.g. the extension model
+    #: ``oseen-dipole-streaming`` below ``R = 0.1``): the value is the model's, but the model
+    #: is not known to describe the swimmer there.
+    OUTSIDE_MODEL_RANGE = 1024
 
 
 #: The flags of values that are not to be trusted (``converged`` is False).
 UNTRUSTED = (Status.NOT_CONVERGED | Status.ROUNDING_FLOOR | Status.NON_FINITE_INPUT
-             | Status.NON_FINITE_OUTPUT | Status.AT_EDGE | Status.SKIPPED)
+             | Status.NON_FINITE_OUTPUT | Status.AT_EDGE | Status.SKIPPED
+             | Status.OUTSIDE_MODEL_RANGE)
 
 _NOTES = {
     Status.NOT_CONVERGED: "not converged: error estimate {error} above the method's tolerance",
@@ -83,10 +89,11 @@ _NOTES = {
     Status.NO_REVERSAL: "no reversal: V does not change sign from + to - beyond its peak in "
                         "the search range",
     Status.SKIPPED: "skipped: the spheres overlap (eps > delta - 1 - xi)",
+    Status.OUTSIDE_MODEL_RANGE: "outside the range {model} is validated for: {validity}",
 }
 
 
-def status_notes(status, error_estimate=None) -> np.ndarray:
+def status_notes(status, error_estimate=None, model=None) -> np.ndarray:
     """The human text of each point's status: the flags' notes joined by ``"; "``.
 
     Parameters
@@ -95,6 +102,9 @@ def status_notes(status, error_estimate=None) -> np.ndarray:
         :class:`Status` values.
     error_estimate : array_like, optional
         Quoted in the ``NOT_CONVERGED`` note.
+    model : str, Model or array_like of them, optional
+        The model of each point (broadcast against ``status``), named with its validated
+        range in the ``OUTSIDE_MODEL_RANGE`` note.
 
     Returns
     -------
@@ -105,17 +115,34 @@ def status_notes(status, error_estimate=None) -> np.ndarray:
     flat = status.ravel()
     errors = (np.broadcast_to(np.asarray(error_estimate, dtype=float), status.shape).ravel()
               if error_estimate is not None else None)
+    models = np.full(flat.shape, None, dtype=object)
+    if isinstance(model, (str, Model)):
+        models[:] = [model]
+    elif model is not None:
+        models[:] = np.broadcast_to(np.asarray(model, dtype=object), status.shape).ravel()
     out = np.full(flat.shape, "", dtype=object)
     for value in np.unique(flat[flat != 0]):
         rows = np.flatnonzero(flat == value)
-        texts = [text for flag, text in _NOTES.items() if flag & int(value)]
-        joined = "; ".join(texts)
-        if "{error}" not in joined:
+        joined = "; ".join(text for flag, text in _NOTES.items() if flag & int(value))
+        if "{model}" in joined:
+            for name in dict.fromkeys(models[rows]):  # one text per model among these rows
+                out[rows[models[rows] == name]] = _with_model(joined, name)
+        else:
             out[rows] = joined
-            continue
-        for i in rows:
-            out[i] = joined.format(error=f"{errors[i]:.2g}" if errors is not None else "large")
+        if "{error}" in joined:
+            for i in rows:
+                out[i] = out[i].replace("{error}", f"{errors[i]:.2g}" if errors is not None
+                                        else "large")
     return out.reshape(status.shape)
+
+
+def _with_model(text: str, model) -> str:
+    """``text`` with ``{model}`` and ``{validity}`` filled in from ``model`` (a name or a
+    :class:`Model`; ``None``: the generic words); ``{error}`` is left for the caller."""
+    if model is None:
+        return text.replace("{model}", "the model").replace(": {validity}", "")
+    found = get_model(model) if isinstance(model, str) else model
+    return text.replace("{model}", found.name).replace("{validity}", found.validity)
 
 
 def combine_notes(*columns) -> np.ndarray:
@@ -302,7 +329,7 @@ class Solution:
     @property
     def notes(self) -> np.ndarray:
         """:func:`status_notes` of :attr:`status` (``""`` where fine)."""
-        return status_notes(self.status, self.error_estimate)
+        return status_notes(self.status, self.error_estimate, self.model)
 
     @property
     def U0(self) -> np.ndarray:

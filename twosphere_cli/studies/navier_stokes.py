@@ -29,6 +29,7 @@ import pandas as pd
 
 from ..data import navier_stokes_document
 from ..params import Swimmer
+from ..physics.extension import EXTENSION_VALID_FROM_R
 from ..physics.models import get_model
 from ..physics.moments import mean_of_impetus, phase_grid
 from ..solvers import Status, combine_notes, status_notes
@@ -54,8 +55,6 @@ __all__ = [
 LOW_R = 20.0
 #: From here on the shipped Navier-Stokes values are under-resolved (the data file's note).
 UNDER_RESOLVED_R = 150.0
-#: Below this ``R`` the extension model is not validated (docs/navier-stokes.md).
-EXTENSION_VALID_FROM_R = 0.1
 #: The ``model`` column of the Navier-Stokes rows.
 NAVIER_STOKES = "navier-stokes"
 

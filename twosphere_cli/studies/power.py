@@ -388,7 +388,8 @@ def power_table(*, R_a, S_a, xi, delta, eps, model="oseen-dipole",
         frames.append(pd.DataFrame(dict(
             R_a=R_a, S_a=S_a, R=R, sigma_a=sigma, sigma_b=sigma, model=solution.model.name,
             method=solution.method, V=solution.V, D_hat=D_hat, L=L, status=status,
-            note=combine_notes(status_notes(status, solution.error_estimate), still),
+            note=combine_notes(status_notes(status, solution.error_estimate, solution.model),
+                               still),
         )))
     return pd.concat(frames, ignore_index=True)
 

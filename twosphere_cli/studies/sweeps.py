@@ -105,7 +105,8 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
     table["status"] = table["status"].astype(np.int64)
     estimate = table["error_estimate"] if "error_estimate" in table else None
     notes = status_notes(table["status"].to_numpy(),
-                         None if estimate is None else estimate.to_numpy(dtype=float))
+                         None if estimate is None else estimate.to_numpy(dtype=float),
+                         table["model"].to_numpy())
     table["note"] = combine_notes(notes, _approximation_notes(table))
     return table
 
@@ -180,7 +181,7 @@ def _searched(points, models, methods, harmonics, search) -> pd.DataFrame:
 
 def _with_notes(table: pd.DataFrame) -> pd.DataFrame:
     table["status"] = table["status"].astype(np.int64)
-    table["note"] = status_notes(table["status"].to_numpy())
+    table["note"] = status_notes(table["status"].to_numpy(), model=table["model"].to_numpy())
     return table
 
 
