@@ -106,10 +106,32 @@ def test_unsteady_stokes_drag_and_basset_mass(spread):
 
 
 def test_fused_coefficients_equal_the_generic_route(spread):
-    """Z, M, I in one pass equal the base Model's route from the matrices and I_0."""
+    """Z, M, I in one pass equal the base Model's route from the matrices and I_0, with the
+    mean impetus computed inside or handed in."""
     sw = spread.expand()
-    for got, want in zip(MODEL.coefficients(TAU, sw), Model.coefficients(MODEL, TAU, sw)):
-        assert relative(got, want) < 1e-13
+    given = MODEL.coefficients(TAU, sw, mean_impetus=MODEL.mean_impetus(spread)[:, None])
+    for got, handed, want in zip(MODEL.coefficients(TAU, sw), given,
+                                 Model.coefficients(MODEL, TAU, sw)):
+        assert relative(got, want) < 1e-13 and np.array_equal(got, handed)
+
+
+@pytest.mark.parametrize("method", ["first-harmonic", "harmonics", "exact"])
+def test_each_solve_computes_the_mean_impetus_once(method, monkeypatch):
+    """The streaming impetus is the costly part of the model: one evaluation per solve of
+    one chunk (it was computed again inside every coefficients call, at every refinement
+    level of exact)."""
+    calls = []
+    original = StreamingModel.mean_impetus
+
+    def counted(self, swimmer):
+        calls.append(swimmer.shape)
+        return original(self, swimmer)
+
+    monkeypatch.setattr(StreamingModel, "mean_impetus", counted)
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.5, eps=np.array([0.5, 2.0]),
+                                  R=np.array([[0.3], [30.0]]))
+    solve(swimmer, MODEL, method)
+    assert len(calls) == 1, calls
 
 
 def test_mean_impetus_is_the_mean_of_the_impetus_and_order_f2(spread):

@@ -350,9 +350,11 @@ class StreamingModel(Model):
         """``I_0``, constant over the stroke (broadcast against ``phase``)."""
         return self.mean_impetus(swimmer) + 0 * np.asarray(phase, dtype=float)
 
-    def coefficients(self, phase, swimmer: Swimmer):
+    def coefficients(self, phase, swimmer: Swimmer, mean_impetus=None):
         """``Z``, ``M``, ``I``: the Oseen-Dipole's fused pass plus the additions (equal to
-        the generic route from the matrices to rounding; tested)."""
+        the generic route from the matrices to rounding; tested).  ``mean_impetus``: the
+        constant ``I_0`` of these swimmers if the caller has it (:meth:`mean_impetus`, the
+        costly part: the solvers compute it once per solve), else it is computed here."""
         friction, mass, drive = OSEEN_DIPOLE.coefficients(phase, swimmer)
         extra_a, extra_b = self.excess_friction(swimmer)
         basset_a, basset_b = self.basset_masses(swimmer)
@@ -360,7 +362,8 @@ class StreamingModel(Model):
         rate = swimmer.f * swimmer.omega * cos
         acceleration = -swimmer.f * swimmer.omega**2 * sin
         drive = (drive + 0.5 * rate * (extra_a - extra_b)
-                 + 0.5 * acceleration * (basset_a - basset_b) + self.mean_impetus(swimmer))
+                 + 0.5 * acceleration * (basset_a - basset_b)
+                 + (self.mean_impetus(swimmer) if mean_impetus is None else mean_impetus))
         return np.broadcast_arrays(friction + extra_a + extra_b, mass + basset_a + basset_b,
                                    drive)
 

@@ -243,10 +243,23 @@ class Model:
         friction_part = 0.5 * rate * self.friction_difference(x, swimmer)
         return mass_part + friction_part + self.streaming_force(phase, swimmer)
 
-    def coefficients(self, phase, swimmer: Swimmer):
+    def coefficients(self, phase, swimmer: Swimmer, mean_impetus=None):
         """``Z``, ``M`` and ``I`` at stroke phases ``phase`` (broadcast against the swimmer).
 
         The solvers sample these on a phase grid; override for a fused, faster evaluation.
+
+        Parameters
+        ----------
+        phase : array_like
+            ``omega t``.
+        swimmer : Swimmer
+        mean_impetus : array_like, optional
+            :meth:`mean_impetus` of these swimmers (broadcast against ``phase``), when the
+            caller has it already: a model whose impetus contains that constant uses it
+            instead of computing it again.  The solvers pass it only for a model whose
+            :meth:`mean_impetus` is not ``None``, so an override of this method must take
+            it when it overrides :meth:`mean_impetus` too.  Unused here (the generic route
+            takes the constant from :meth:`streaming_force`).
         """
         x = swimmer.d + swimmer.f * np.sin(phase)
         friction, mass, drive = (self.friction(x, swimmer), self.mass(x, swimmer),
@@ -398,8 +411,9 @@ class OseenModel(Model):
         ``I_f = 12 pi eta omega (a - b) f cos(omega t) x^2/(4x^2 - 9ab)`` (Eq. 2.14)."""
         return self.coefficients(phase, swimmer)[2]
 
-    def coefficients(self, phase, swimmer: Swimmer):
-        """``Z``, ``M``, ``I`` in one pass (Eqs. 2.9, 2.10, 2.11-2.14)."""
+    def coefficients(self, phase, swimmer: Swimmer, mean_impetus=None):
+        """``Z``, ``M``, ``I`` in one pass (Eqs. 2.9, 2.10, 2.11-2.14); the mean impetus is
+        zero and ``mean_impetus`` is not used."""
         sin, cos = np.sin(phase), np.cos(phase)
         a, b, f, omega = swimmer.a, swimmer.b, swimmer.f, swimmer.omega
         x = swimmer.d + f * sin

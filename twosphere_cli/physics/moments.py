@@ -471,20 +471,25 @@ def fourier_coefficients(values, axis: int = -1):
     return np.fft.rfft(values, axis=axis) / values.shape[axis]
 
 
-def sample_coefficients(swimmer: Swimmer, model, samples: int):
+def sample_coefficients(swimmer: Swimmer, model, samples: int, mean_impetus=None):
     """``Z(t)``, ``M(t)`` and ``I(t)`` of Eq. 2.5 on :func:`phase_grid` (trailing axis).
 
     The phase grid's sines and cosines are computed once and shared by all parameter points
-    and by the three functions (:meth:`Model.coefficients`).
+    and by the three functions (:meth:`Model.coefficients`).  ``mean_impetus``: the model's
+    :meth:`Model.mean_impetus` of ``swimmer`` if the caller has it (not computed again).
     """
-    return get_model(model).coefficients(phase_grid(samples), swimmer.expand())
+    options = {} if mean_impetus is None else {
+        "mean_impetus": np.asarray(mean_impetus)[..., None]}
+    return get_model(model).coefficients(phase_grid(samples), swimmer.expand(), **options)
 
 
-def mean_of_impetus(model: Model, swimmer: Swimmer, drive) -> np.ndarray:
+def mean_of_impetus(model: Model, swimmer: Swimmer, drive, exact=None) -> np.ndarray:
     """The period mean of the impetus: the model's exact value
-    (:meth:`Model.mean_impetus`) where it has one, else the mean of the samples ``drive``
-    (trailing axis; the trapezoidal rule, exact to rounding)."""
-    exact = model.mean_impetus(swimmer)
+    (:meth:`Model.mean_impetus`, or ``exact`` if the caller has it) where it has one, else
+    the mean of the samples ``drive`` (trailing axis; the trapezoidal rule, exact to
+    rounding)."""
+    if exact is None:
+        exact = model.mean_impetus(swimmer)
     return np.mean(drive, axis=-1) if exact is None else np.broadcast_to(exact, swimmer.shape)
 
 
@@ -498,7 +503,8 @@ def quadrature_moments(swimmer: Swimmer, model="oseen-dipole", samples: int = 25
     impetus ``I0 != 0``.
     """
     model = get_model(model)
-    friction, mass, drive = sample_coefficients(swimmer, model, samples)
+    exact_mean = model.mean_impetus(swimmer)
+    friction, mass, drive = sample_coefficients(swimmer, model, samples, exact_mean)
     cz, cm, ci = (fourier_coefficients(v) for v in (friction, mass, drive))
     return Moments(
         Z0=cz[..., 0].real,
@@ -507,7 +513,7 @@ def quadrature_moments(swimmer: Swimmer, model="oseen-dipole", samples: int = 25
         M1s=-2 * cm[..., 1].imag,
         I1c=2 * ci[..., 1].real,
         I1s=-2 * ci[..., 1].imag,
-        I0=mean_of_impetus(model, swimmer, drive),
+        I0=mean_of_impetus(model, swimmer, drive, exact_mean),
     )
 
 

@@ -123,8 +123,8 @@ class HarmonicBalance(Method):
         order = int(self.harmonics)
         other = order - 1 if order > 1 else 2  # the order of the error estimate
         samples = _quadrature_samples(max(order, other))
-        friction, mass, drive = sample_coefficients(swimmer, model, samples)
         exact_mean = model.mean_impetus(swimmer)
+        friction, mass, drive = sample_coefficients(swimmer, model, samples, exact_mean)
         mean_drive = None if exact_mean is None else np.broadcast_to(exact_mean, swimmer.shape)
         unit = swimmer.a * swimmer.omega
         u = harmonic_balance_coefficients(friction, mass, drive, swimmer.omega, order, mean_drive)

@@ -242,8 +242,10 @@ class ExactPeriodic(Method):
         massless = np.zeros(count, dtype=bool)
         level = np.full(count, COARSEST_SAMPLES)
         spectra = []  # (samples, rows, U samples)
+        # the mean impetus once per chunk (the extension's streaming is its costly part)
+        given = {} if mean_drive is None else {"mean_impetus": mean_drive[:, None]}
         start = tuple(np.ascontiguousarray(c) for c in np.broadcast_arrays(
-            *model.coefficients(phase_grid(COARSEST_SAMPLES), part.expand())))
+            *model.coefficients(phase_grid(COARSEST_SAMPLES), part.expand(), **given)))
         pending = [(COARSEST_SAMPLES, 1, np.arange(count), start)]
         while pending:
             later = []
@@ -251,7 +253,9 @@ class ExactPeriodic(Method):
                 sub = part[rows]
                 if factor > 1:  # refine: the previous level's samples are every factor-th one
                     fresh = np.arange(samples) % factor != 0
-                    new = model.coefficients(phase_grid(samples)[fresh], sub.expand())
+                    given = {} if mean_drive is None else {
+                        "mean_impetus": mean_drive[rows, None]}
+                    new = model.coefficients(phase_grid(samples)[fresh], sub.expand(), **given)
                     refined = []
                     for old, extra in zip(grids, np.broadcast_arrays(*new)):
                         grid = np.empty((rows.size, samples))

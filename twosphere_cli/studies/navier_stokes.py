@@ -124,9 +124,9 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
                * model.mass_difference(d, swimmer)) / (Z + 1j * omega * model.mass(d, swimmer))
     step = 1e-20 * d
     slope = model.friction(d + 1j * step, swimmer).imag / step
-    drive = model.impetus(phase_grid(64), swimmer.expand()) if model.mean_impetus(
-        swimmer) is None else None
-    steady = mean_of_impetus(model, swimmer, drive) / swimmer.f**2
+    exact_mean = model.mean_impetus(swimmer)
+    drive = model.impetus(phase_grid(64), swimmer.expand()) if exact_mean is None else None
+    steady = mean_of_impetus(model, swimmer, drive, exact_mean) / swimmer.f**2
     return swimmer.a * (steady + 0.5 * omega * slope * w.imag) / (Z * omega)
 
 
