@@ -269,26 +269,22 @@ class StreamingModel(Model):
         return OSEEN_DIPOLE.mass_difference_slope(x, swimmer)
 
     # ------------------------------------------------------------------ first order
-    def first_order_velocities(self, swimmer: Swimmer):
-        """``(W_1, W_2)``: the sphere velocities of the linear (``f -> 0``) motion per
-        ``f omega``, as complex amplitudes of ``e^{+i omega t}`` (``x' = f omega cos``).
-
-        ``(Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2`` at
-        ``x = d`` (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.14),
-        ``W_1 = w - 1/2``, ``W_2 = w + 1/2``.
+    def first_order_velocities(self, swimmer: Swimmer, response=None):
+        """``(W_1, W_2) = (w - 1/2, w + 1/2)``: the sphere velocities of the linear
+        (``f -> 0``) motion per ``f omega``, as complex amplitudes of ``e^{+i omega t}``
+        (``x' = f omega cos``), with ``w`` the swimming velocity of
+        :meth:`~twosphere_cli.physics.models.Model.first_order_response` (or ``response``)
+        for these matrices.
         """
-        d, omega = swimmer.d, swimmer.omega
-        w = 0.5 * (self.friction_difference(d, swimmer)
-                   + 1j * omega * self.mass_difference(d, swimmer)) / (
-            self.friction(d, swimmer) + 1j * omega * self.mass(d, swimmer))
+        w = self.first_order_response(swimmer) if response is None else response
         return w - 0.5, w + 0.5
 
-    def streaming_velocities(self, swimmer: Swimmer):
+    def streaming_velocities(self, swimmer: Swimmer, response=None):
         """``(v_1, v_2) = (-u_b, +u_a)``: the steady-streaming velocity at each sphere due
         to the other, per ``f^2 omega`` (term 3 of the class docstring, without
-        ``kappa_S``)."""
+        ``kappa_S``); ``response``: :meth:`first_order_response` if the caller has it."""
         a, b, d, eta = swimmer.a, swimmer.b, swimmer.d, swimmer.eta
-        first, second = self.first_order_velocities(swimmer)
+        first, second = self.first_order_velocities(swimmer, response)
         W1, W2 = np.conj(first), np.conj(second)  # to e^{-i omega t}, as the streaming
         beta_scale = swimmer.omega * swimmer.rho / eta
         ratio_a, _ = self.layer_ratios(swimmer)
@@ -318,11 +314,6 @@ class StreamingModel(Model):
         u_b, u_a = velocity
         return -u_b, u_a
 
-    def friction_slope(self, x, swimmer: Swimmer):
-        """``dZ/dx`` (the Oseen part; term 1 does not depend on ``x``), by a complex step."""
-        step = 1e-20 * np.abs(x)
-        return OSEEN_DIPOLE.friction(x + 1j * step, swimmer).imag / step
-
     def _stokes(self) -> "StreamingModel":
         return dataclasses.replace(self, retarded=False, basset=False)
 
@@ -330,8 +321,9 @@ class StreamingModel(Model):
         """The constant impetus ``I_0`` (terms 3 and 4): ``F_s``, or with the Stokes mean
         drag ``(Z/Z_St)(F_s + F_m) - F_m``.  Zero at ``f = 0`` and without fluid inertia."""
         f2, omega, d = swimmer.f**2, swimmer.omega, swimmer.d
+        w = self.first_order_response(swimmer)
         if self.streaming != 0.0:
-            v1, v2 = self.streaming_velocities(swimmer)
+            v1, v2 = self.streaming_velocities(swimmer, w)
             zeta = (self._stokes() if self.stokes_mean_drag else self).friction_matrix(
                 d, swimmer)
             pair = ((zeta[..., 0, 0] + zeta[..., 1, 0]) * v1
@@ -341,10 +333,9 @@ class StreamingModel(Model):
             streaming = 0.0 * d
         if not self.stokes_mean_drag:
             return f2 * streaming
-        w = self.first_order_velocities(swimmer)[0] + 0.5
-        mechanical = 0.5 * self.friction_slope(d, swimmer) * omega * w.imag
+        mechanical = self.mechanical_mean_force(swimmer, w)  # F_m
         ratio = self.friction(d, swimmer) / OSEEN_DIPOLE.friction(d, swimmer)
-        return f2 * (ratio * (streaming + mechanical) - mechanical)
+        return ratio * (f2 * streaming + mechanical) - mechanical
 
     def streaming_force(self, phase, swimmer: Swimmer):
         """``I_0``, constant over the stroke (broadcast against ``phase``)."""

@@ -28,9 +28,9 @@ streaming between them, which reverse the swimming direction at high frequency a
 Navier-Stokes computations do).
 
 A new model is one new object: subclass :class:`Model`, implement
-:meth:`Model.friction_matrix`, :meth:`Model.mass_matrix` and :meth:`Model.sphere_masses`
-(everything else follows from them, see each method), and register it with
-:func:`register_model`.  Everything is vectorized: the swimmer's parameter arrays broadcast
+:meth:`Model.friction_matrix` and :meth:`Model.mass_matrix` (everything the methods and
+studies use follows from them, see each method; :meth:`Model.sphere_masses` is optional,
+see there), and register it with :func:`register_model`.  Everything is vectorized: the swimmer's parameter arrays broadcast
 against ``x`` and the stroke phase (use :meth:`Swimmer.expand` for a trailing time axis).
 
 References
@@ -62,11 +62,24 @@ __all__ = [
     "distance_rate",
     "oseen_friction_matrix",
     "friction_impetus_potential",
+    "complex_step_derivative",
 ]
 
 #: Step of the complex-step derivative of :meth:`Model.mass_difference_slope`, relative
 #: to ``x`` (far below rounding, so the derivative is exact to rounding).
 _COMPLEX_STEP = 1e-20
+
+
+def complex_step_derivative(function, x):
+    """``d function/dx`` at real ``x`` by a complex step, ``Im function(x + ih)/h``.
+
+    ``h = 1e-20 |x|`` (floored at ``1e-320`` at ``x = 0``): far below rounding, and with no
+    difference of nearby values, so the derivative is exact to rounding for a ``function``
+    analytic in ``x`` that accepts complex ``x`` (plain numpy arithmetic does).
+    """
+    x = np.asarray(x, dtype=float)
+    step = _COMPLEX_STEP * np.maximum(np.abs(x), 1e-300)
+    return function(x + 1j * step).imag / step
 
 
 # --------------------------------------------------------------------------- stroke
@@ -116,8 +129,8 @@ def friction_impetus_potential(t, swimmer: Swimmer):
 class Model:
     """What a model supplies to every method and study (Eqs. 2.1-2.14).
 
-    Subclasses implement :meth:`friction_matrix`, :meth:`mass_matrix` and
-    :meth:`sphere_masses`; the scalar coefficients :meth:`friction`, :meth:`mass` and
+    Subclasses implement :meth:`friction_matrix` and :meth:`mass_matrix` (and may
+    implement :meth:`sphere_masses`); the scalar coefficients :meth:`friction`, :meth:`mass` and
     :meth:`impetus` follow from them by Eqs. 2.6, 2.7 and may be overridden by closed forms
     (faster).  A model may add a force on the swimmer (:meth:`streaming_force`, e.g. a
     steady-streaming force of non-zero mean) and closed-form first-harmonic moments
@@ -160,7 +173,14 @@ class Model:
         raise NotImplementedError(f"model {self.name!r} does not define mass_matrix")
 
     def sphere_masses(self, swimmer: Swimmer):
-        """``(m1, m2)``: the masses of the two spheres far apart (Eqs. 2.3, 2.4)."""
+        """``(m1, m2)``: the masses of the two spheres far apart (Eqs. 2.3, 2.4).
+
+        Optional: only the paper's closed forms use it (the first-harmonic moments of
+        Sec. III, the expansion of Sec. V), and those belong to the paper's models; every
+        method and study of any other model works from the matrices alone.  A model may
+        define it as a description of its masses (``oseen-dipole-streaming``: ``m_i*`` plus
+        the Basset mass), which tests can compare.
+        """
         raise NotImplementedError(f"model {self.name!r} does not define sphere_masses")
 
     # ------------------------------------------------------------------ derived
@@ -179,9 +199,38 @@ class Model:
 
     def mass_difference_slope(self, x, swimmer: Swimmer):
         """``d(m_11 - m_22)/dx``, by a complex step (exact to rounding for analytic ``m``)."""
-        x = np.asarray(x, dtype=float)
-        step = _COMPLEX_STEP * np.maximum(np.abs(x), 1e-300)
-        return self.mass_difference(x + 1j * step, swimmer).imag / step
+        return complex_step_derivative(lambda z: self.mass_difference(z, swimmer), x)
+
+    def friction_slope(self, x, swimmer: Swimmer):
+        """``dZ/dx``, by a complex step of :meth:`friction` (analytic in ``x``)."""
+        return complex_step_derivative(lambda z: self.friction(z, swimmer), x)
+
+    # ------------------------------------------------------------------ first order in f
+    def first_order_response(self, swimmer: Swimmer):
+        """``w``: the linear (``f -> 0``) swimming velocity per ``f omega``, as the complex
+        amplitude of ``e^{+i omega t}`` (``x' = f omega cos(omega t)``):
+        ``U_1(t) = Re(f omega w e^{i omega t})`` with
+
+            (Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2   at x = d,
+
+        the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.14.  The sphere
+        velocities are ``w -+ 1/2`` (per ``f omega``).
+        """
+        d, omega = swimmer.d, swimmer.omega
+        return 0.5 * (self.friction_difference(d, swimmer)
+                      + 1j * omega * self.mass_difference(d, swimmer)) / (
+            self.friction(d, swimmer) + 1j * omega * self.mass(d, swimmer))
+
+    def mechanical_mean_force(self, swimmer: Swimmer, response=None):
+        """``F_m = -<Z_1 U_1> = f^2 omega Z'(d) Im(w)/2``: the O(f^2) mean drag of the
+        oscillation, ``Z_1 = Z'(d) f sin(omega t)`` against ``U_1``
+        (:meth:`first_order_response`, or ``response`` if the caller has it).  With the
+        mean impetus ``I_0`` the mean of Eq. 2.5 at order ``f^2`` is
+        ``Z(d) mean(U) = I_0 + F_m``.
+        """
+        w = self.first_order_response(swimmer) if response is None else response
+        return 0.5 * swimmer.f**2 * swimmer.omega * self.friction_slope(swimmer.d, swimmer) \
+            * np.imag(w)
 
     def friction_difference(self, x, swimmer: Swimmer):
         """``zeta_11(x) - zeta_22(x)``, so that ``I_f = (dx/dt / 2)(zeta_11 - zeta_22)``."""

@@ -109,8 +109,11 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
 
     Notes
     -----
-    ``Z'(d)`` is a complex-step derivative of :meth:`Model.friction` (analytic in ``x``).
-    The mean impetus is evaluated at ``eps = (delta - 1 - xi)/2`` and divided by ``f^2``.
+    ``w`` and ``F_m = -<Z_1 U_1>`` are the model's
+    (:meth:`~twosphere_cli.physics.models.Model.first_order_response`,
+    :meth:`~twosphere_cli.physics.models.Model.mechanical_mean_force`; ``Z'(d)`` by a
+    complex step).  The mean impetus and ``F_m`` are evaluated at
+    ``eps = (delta - 1 - xi)/2`` and divided by ``f^2``.
     """
     model = get_model(model)
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float)
@@ -118,16 +121,12 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
     xi, delta, R, sigma_a, sigma_b = arrays
     swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=0.5 * (delta - 1 - xi), R=R,
                                   sigma_a=sigma_a, sigma_b=sigma_b)
-    d, omega = swimmer.d, swimmer.omega
-    Z = model.friction(d, swimmer)
-    w = 0.5 * (model.friction_difference(d, swimmer) + 1j * omega
-               * model.mass_difference(d, swimmer)) / (Z + 1j * omega * model.mass(d, swimmer))
-    step = 1e-20 * d
-    slope = model.friction(d + 1j * step, swimmer).imag / step
     exact_mean = model.mean_impetus(swimmer)
     drive = model.impetus(phase_grid(64), swimmer.expand()) if exact_mean is None else None
-    steady = mean_of_impetus(model, swimmer, drive, exact_mean) / swimmer.f**2
-    return swimmer.a * (steady + 0.5 * omega * slope * w.imag) / (Z * omega)
+    mean_force = (mean_of_impetus(model, swimmer, drive, exact_mean)
+                  + model.mechanical_mean_force(swimmer))
+    return swimmer.a * mean_force / (swimmer.f**2 * model.friction(swimmer.d, swimmer)
+                                     * swimmer.omega)
 
 
 def data_reversal(series: NavierStokesSeries) -> float:
@@ -207,7 +206,7 @@ def comparison_table(models, curve_R=None) -> pd.DataFrame:
                                      "v2": small_amplitude_v2(model, R=series.R,
                                                               **series.groups()),
                                      "v2_ns": series.v2, "mesh": series.mesh,
-                                     "note": _joined(notes, _model_notes(name, series.R))}),
+                                     "note": combine_notes(notes, _model_notes(name, series.R))}),
                        _reversal_row(fixed, name, *model_reversal(model, series))]
             if curve_R is not None:
                 dense = np.union1d(np.asarray(curve_R, dtype=float).ravel(), series.R)
@@ -231,10 +230,6 @@ def _reversal_row(fixed: dict, name: str, R_rev: float, status: int) -> pd.DataF
                              + f" ({low:g} <= R <= {high:.0e})".replace("e+0", "e"))
     return pd.DataFrame({**fixed, "method": ["reversal"], "model": [name], "R": [R_rev],
                          "v2": [0.0 if found else np.nan], "note": [note]})
-
-
-def _joined(*columns) -> np.ndarray:
-    return combine_notes(*columns)
 
 
 def _rms(values) -> float:

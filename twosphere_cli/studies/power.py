@@ -296,9 +296,13 @@ def efficiency(solution: Solution, **options):
     At ``f = 0`` both ``V`` and ``D_hat`` vanish and ``L`` is returned as NaN (0/0); the
     limit ``f -> 0`` is finite because both are of order ``f^2``.
     """
-    D_hat = mean_dissipation(solution, **options)
+    return _efficiency(solution.V, mean_dissipation(solution, **options))
+
+
+def _efficiency(V, D_hat):
+    """``L = V / D_hat``, NaN where ``D_hat = 0`` (no stroke: 0/0)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(D_hat > 0, solution.V / np.where(D_hat > 0, D_hat, 1.0), np.nan)
+        return np.where(D_hat > 0, V / np.where(D_hat > 0, D_hat, 1.0), np.nan)
 
 
 # --------------------------------------------------------------------------- time series
@@ -381,7 +385,7 @@ def power_table(*, R_a, S_a, xi, delta, eps, model="oseen-dipole",
         solution = solve(swimmer, model, method_for(method, harmonics))
         with np.errstate(all="ignore"):
             D_hat = mean_dissipation(solution)
-            L = np.where(D_hat > 0, solution.V / np.where(D_hat > 0, D_hat, 1.0), np.nan)
+        L = _efficiency(solution.V, D_hat)
         status = np.array(solution.status, copy=True)
         status[~np.isfinite(D_hat) & np.isfinite(solution.V)] |= int(Status.NON_FINITE_OUTPUT)
         still = np.where(D_hat == 0, "no stroke (D_hat = 0): L = V/D_hat is undefined", "")
