@@ -20,7 +20,8 @@ from twosphere_cli.physics.moments import phase_grid
 from twosphere_cli.physics.streaming import solve_single_sphere
 from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies.navier_stokes import small_amplitude_v2
-from twosphere_cli.studies.optimize import optimize_radius_ratio, reversal_over_R
+from twosphere_cli.studies.optimize import (maximize_over_R, optimize_radius_ratio,
+                                            reversal_over_R)
 from twosphere_cli.studies.sweeps import reversal_table
 
 MODEL = OSEEN_DIPOLE_STREAMING
@@ -245,6 +246,20 @@ def test_it_reverses_and_the_streaming_is_why():
     assert np.all(np.isnan(none.R_rev)) and np.all(none.status & Status.NO_REVERSAL)
 
 
+def test_reversal_carries_the_solvers_status_at_R_rev():
+    """The solve at R_rev is the one R_rev rests on: an exact solution held to 32 phase
+    samples at touching (eps = 2) is not converged there, and harmonic balance of order 2
+    not at either amplitude; V = 0 at R_rev by construction sets no flag of its own."""
+    groups = dict(xi=0.5, delta=3.5, eps=np.array([0.5, 2.0]), model=MODEL)
+    coarse = reversal_over_R(**groups, method=ts.ExactPeriodic(max_samples=32))
+    assert coarse.status.tolist() == [0, int(Status.NOT_CONVERGED)]
+    low = reversal_over_R(**groups, method=ts.HarmonicBalance(harmonics=2))
+    assert np.all(low.status == int(Status.NOT_CONVERGED))
+    fine = reversal_over_R(**groups, method="exact")
+    assert np.all(fine.status == 0)
+    np.testing.assert_allclose(coarse.R_rev, fine.R_rev, rtol=1e-5)
+
+
 # ----------------------------------------------------------------------------- studies
 def test_every_study_works_on_it():
     """Sweeps, the peak and the reversal over R, the optimization over xi and the power
@@ -253,8 +268,23 @@ def test_every_study_works_on_it():
     table = ts.sweep(xi=0.5, delta=3.5, eps=2.0, R=[1.0, 80.0, 300.0], model=name,
                      method=["first-harmonic", "exact"])
     assert np.all(np.isfinite(table["V"])) and (table["V"].iloc[[2, 5]] < 0).all()
-    peaks = ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1.0], model=name, method="exact")
-    assert np.isfinite(peaks["V_x"]).all()  # the largest |V|: backward, at high R
+    peaks = ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1.0, 2.0], model=name,
+                     method="exact")
+    # the forward peak before the reversal (the backward |V| grows to the end of any range:
+    # 0.079 at R = 1e3 for eps = 2, against the peak's 0.0116), interior and trusted; a
+    # dense scan of V(R) has the same maximum
+    assert (peaks["V_x"] > 0).all() and (peaks["status"] == 0).all()
+    assert peaks["R_x"].between(10.0, 14.0).all()
+    R = np.geomspace(3.0, 40.0, 300)
+    scan = ts.velocity(xi=0.5, delta=3.5, eps=np.array([[1.0], [2.0]]), R=R, model=name,
+                       method="exact")
+    np.testing.assert_allclose(peaks["V_x"], scan.max(axis=-1), rtol=1e-5)
+    assert np.all(-ts.velocity(xi=0.5, delta=3.5, eps=2.0, R=1e3, model=name, method="exact")
+                  > peaks["V_x"].iloc[1])
+    wide = maximize_over_R(xi=0.5, delta=3.5, eps=2.0, model=name, method="exact",
+                           bracket=1e4)  # the scan reaches far into the backward branch
+    assert float(wide.V_x) == pytest.approx(peaks["V_x"].iloc[1], rel=1e-6)
+    assert wide.status == 0
     reversals = reversal_table({"xi": 0.5, "delta": 3.5, "eps": np.array([0.5, 2.0]),
                                 "sigma_a": 1.0, "sigma_b": 1.0}, models=[name],
                                methods=["exact"])

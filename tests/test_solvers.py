@@ -131,6 +131,24 @@ def test_search_extremum_on_known_functions():
     assert np.isnan(found.x[2]) and found.status[2] & Status.NO_EXTREMUM
 
 
+@pytest.mark.parametrize("iterations", [8, 25, 60])
+def test_search_extremum_flags_the_edge_at_any_number_of_iterations(iterations):
+    """After n golden-section steps the bracket is 2 step 0.618^n wide (6e-6 step at n = 25),
+    so a tolerance of 1e-6 step on the distance from the end missed every edge at n <= 25;
+    a peak near, not at, the end is interior."""
+    from twosphere_cli.studies.optimize import search_extremum
+
+    def magnitude(x, index):  # rising to the right end; falling from the left end; a peak
+        return np.stack([x, 2 - x, 1 - (x - 0.01) ** 2])[index, np.arange(x.size)]
+
+    found = search_extremum(magnitude, np.zeros(3), np.ones(3), grid=9, iterations=iterations)
+    assert found.status[0] & Status.AT_EDGE and found.status[1] & Status.AT_EDGE
+    assert found.x[0] == pytest.approx(1.0, abs=0.2 * 0.62**iterations)
+    assert found.x[1] == pytest.approx(0.0, abs=0.2 * 0.62**iterations)
+    assert found.status[2] == 0
+    assert found.x[2] == pytest.approx(0.01, abs=max(0.2 * 0.62**iterations, 1e-8))
+
+
 def test_search_reversal_on_known_functions():
     """Roots after a positive peak; none where the function stays positive; a root before
     the peak does not count; a triple root is found too (bisection steps)."""
@@ -151,6 +169,24 @@ def test_search_reversal_on_known_functions():
     # rising through zero before the peak is no reversal
     assert search_reversal(lambda x, i: x - 1.0, np.zeros(1), 3.0).status[0] == int(
         Status.NO_REVERSAL)
+
+
+def test_search_reversal_across_a_hole_of_nan():
+    """cos(x) with NaN on a hole: on the scan point before the first negative value (the
+    bracket then starts at the last finite value, and the root is found), and around the
+    root (no finite value inside the bracket: NaN and NON_FINITE_OUTPUT, where a
+    non-finite value used to be taken for a root and a NaN scan point gave x = NaN with
+    status 0)."""
+    holes = np.array([[1.45, 1.56], [1.54, 1.599], [0.0, 0.0]])
+
+    def value(x, index):
+        start, stop = holes[index].T
+        return np.where((x > start) & (x < stop), np.nan, np.cos(x))
+
+    found = search_reversal(value, np.zeros(3), 3.0, grid=31)  # scan step 0.1
+    np.testing.assert_allclose(found.x[[0, 2]], np.pi / 2, rtol=1e-9)
+    assert found.status[0] == 0 and found.status[2] == 0
+    assert np.isnan(found.x[1]) and found.status[1] == int(Status.NON_FINITE_OUTPUT)
 
 
 @pytest.mark.parametrize("method", list(METHODS))

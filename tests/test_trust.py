@@ -51,6 +51,9 @@ CASES = [
     ("optimum, delta 1e290", lambda: sweeps.optimum_table(
         [3.5, 1e290], sigma_a=1.0, sigma_b=1.0, models=["oseen-dipole"],
         methods=["first-harmonic"]), Status.NON_FINITE_OUTPUT),
+    ("optimum at xi = 1, exact", lambda: sweeps.optimum_table(
+        3.5, sigma_a=3.0, sigma_b=0.0, models=["oseen-dipole"], methods=["exact"]),
+     Status.AT_EDGE),
     ("optimum, no stroke", lambda: sweeps.optimum_table(
         3.5, sigma_a=1.0, sigma_b=1.0, models=["oseen-dipole"], methods=["first-harmonic"],
         eps=0.0), Status.NO_EXTREMUM),

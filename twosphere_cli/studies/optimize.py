@@ -90,17 +90,34 @@ def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 0,
     """
     lo, hi = np.broadcast_arrays(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
     if grid:
-        fractions = np.linspace(0.0, 1.0, grid)
-        abscissae = lo[..., None] + (hi - lo)[..., None] * fractions
+        abscissae = _scan_grid(lo, hi, grid)
         values = np.stack([func(abscissae[..., i]) for i in range(grid)], axis=-1)
-        best = np.nanargmax(np.where(np.isnan(values), -np.inf, values), axis=-1)
-        step = (hi - lo) / (grid - 1)
-        centre = np.take_along_axis(abscissae, best[..., None], axis=-1)[..., 0]
-        lo, hi = np.maximum(lo, centre - step), np.minimum(hi, centre + step)
-    return _golden(func, lo, hi, iterations)
+        lo, hi = _neighbours(lo, hi, _best(values), grid)
+    x, value, _ = _golden(func, lo, hi, iterations)
+    return x, value
+
+
+def _scan_grid(lo, hi, grid: int):
+    """``grid`` equally spaced abscissae over each ``[lo, hi]`` (trailing axis)."""
+    return lo[..., None] + (hi - lo)[..., None] * np.linspace(0.0, 1.0, grid)
+
+
+def _best(values):
+    """Index of the largest value on the trailing axis; a non-finite value counts as none."""
+    return np.argmax(np.where(np.isfinite(values), values, -np.inf), axis=-1)
+
+
+def _neighbours(lo, hi, best, grid: int):
+    """The bracket between the neighbours of scan point ``best`` (within ``[lo, hi]``)."""
+    step = (hi - lo) / (grid - 1)
+    centre = lo + step * best
+    return np.maximum(lo, centre - step), np.minimum(hi, centre + step)
 
 
 def _golden(func, lo, hi, iterations):
+    """Golden-section maximization of ``func`` on each ``[lo, hi]``: the maximizer, the
+    maximum and the final bracket ``(a, b)``.  A bracket end that never moved (``a == lo``
+    or ``b == hi`` exactly) means that every step found the maximum toward that end."""
     a, b = lo.copy(), hi.copy()
     c = b - _INVERSE_GOLDEN * (b - a)
     d = a + _INVERSE_GOLDEN * (b - a)
@@ -113,7 +130,7 @@ def _golden(func, lo, hi, iterations):
         c, d, fc, fd = (np.where(left, x, d), np.where(left, c, x),
                         np.where(left, fx, fd), np.where(left, fc, fx))
     x = np.where(fc > fd, c, d)
-    return x, np.maximum(fc, fd)
+    return x, np.maximum(fc, fd), (a, b)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -152,27 +169,26 @@ def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], l
     -------
     Extremum
         ``x`` and ``magnitude`` (NaN and 0 where there is none), ``status``: ``AT_EDGE``
-        where the refined extremum is an end of the final range (within ``1e-6`` of a grid
-        step), ``NO_EXTREMUM`` where every value was 0, ``NON_FINITE_OUTPUT`` where none
-        was finite.
+        where the refined extremum is an end of the final range (the scan's best point is
+        that end and the golden-section bracket never left it), ``NO_EXTREMUM`` where every
+        value was 0, ``NON_FINITE_OUTPUT`` where none was finite.
     """
     lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
         np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
     shape = np.broadcast(np.asarray(lo), np.asarray(hi)).shape
     count = lo.size
     status = np.zeros(count, dtype=np.int64)
-    fractions = np.linspace(0.0, 1.0, grid)
     best = np.zeros(count, dtype=int)
     values = np.zeros((count, grid))
     pending = np.arange(count)
     for attempt in range(shifts + 1):
-        abscissae = lo[pending, None] + (hi - lo)[pending, None] * fractions
+        abscissae = _scan_grid(lo[pending], hi[pending], grid)
         values[pending] = np.stack(
             [magnitude(abscissae[:, i], pending) for i in range(grid)], axis=-1)
-        scan = np.where(np.isfinite(values[pending]), values[pending], -np.inf)
-        best[pending] = np.argmax(scan, axis=-1)
+        best[pending] = _best(values[pending])
         at_end = (best[pending] == 0) | (best[pending] == grid - 1)
-        at_end &= np.max(scan, axis=-1) > 0
+        at_end &= np.max(np.where(np.isfinite(values[pending]), values[pending], -np.inf),
+                         axis=-1) > 0
         if attempt == shifts or not at_end.any():
             break
         moving = pending[at_end]
@@ -190,25 +206,24 @@ def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], l
     flat_zero = ~none_finite & (largest <= 0)
     status[none_finite] |= int(Status.NON_FINITE_OUTPUT)
     status[flat_zero] = int(Status.NO_EXTREMUM)
-    step = (hi - lo) / (grid - 1)
-    centre = lo + step * best
     solvable = np.flatnonzero(~none_finite & ~flat_zero)
     x = np.full(count, np.nan)
     peak = np.where(flat_zero, 0.0, np.nan)
     if solvable.size:
-        a = np.maximum(lo[solvable], centre[solvable] - step[solvable])
-        b = np.minimum(hi[solvable], centre[solvable] + step[solvable])
+        a, b = _neighbours(lo[solvable], hi[solvable], best[solvable], grid)
 
         def refine(points):
             values = magnitude(points, solvable)
             return np.where(np.isfinite(values), values, -np.inf)
 
-        x[solvable], peak[solvable] = _golden(refine, a, b, iterations)
+        x[solvable], peak[solvable], (left, right) = _golden(refine, a, b, iterations)
         # On the edge: the refinement ran into an end of the final range (the golden
-        # section converges to an end when the extremum lies beyond it).
-        tolerance = 1e-6 * step[solvable]
-        edge = ((x[solvable] - lo[solvable] < tolerance) & (best[solvable] == 0)) | (
-            (hi[solvable] - x[solvable] < tolerance) & (best[solvable] == grid - 1))
+        # section converges to an end when the extremum lies beyond it, and then that end
+        # of its bracket never moves).  Any number of iterations: after n the bracket is
+        # still 2 step 0.618^n wide (6e-6 step at n = 25), so a distance from the end
+        # cannot tell.
+        edge = ((left == lo[solvable]) & (best[solvable] == 0)) | (
+            (right == hi[solvable]) & (best[solvable] == grid - 1))
         status[solvable[edge]] |= int(Status.AT_EDGE)
     return Extremum(x=x.reshape(shape), magnitude=peak.reshape(shape),
                     status=status.reshape(shape))
@@ -245,7 +260,8 @@ def _closed_form_peak(scaling) -> RMaximum:
 def _flag_non_finite(status, *values):
     """``NON_FINITE_OUTPUT`` where a value is not finite and no flag explains it already."""
     status = np.array(status, dtype=np.int64, copy=True)
-    explained = int(Status.NO_EXTREMUM | Status.NO_MAXIMUM | Status.NON_FINITE_OUTPUT)
+    explained = int(Status.NO_EXTREMUM | Status.NO_MAXIMUM | Status.NO_REVERSAL
+                    | Status.NON_FINITE_OUTPUT)
     bad = np.logical_or.reduce([~np.isfinite(v) for v in values])
     status[bad & ((status & explained) == 0)] |= int(Status.NON_FINITE_OUTPUT)
     return status
@@ -261,6 +277,14 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     over ``[R_0/bracket, bracket R_0]`` (``R_0 = R_x^(1)`` where the closed form exists,
     else 1), shifted up to ``shifts`` times where the best point is at an end, then a
     golden-section refinement (``iterations`` steps).
+
+    The extremum is taken over the branch of ``V(R)`` that has the sign of ``V`` at
+    ``R_0/bracket``, the low end of the first scan: for the paper's models, whose ``V``
+    never changes sign over ``R``, the extremum of ``|V|`` over all ``R``; for a model
+    that reverses (``oseen-dipole-streaming``) its peak before the reversal, the ``R_x``
+    a user means.  Beyond the reversal the backward ``|V|`` of that model grows to the end
+    of any range (to the thin-layer limit of its streaming table) and has no peak;
+    :func:`reversal_over_R` gives where the branch ends.
 
     Parameters
     ----------
@@ -292,11 +316,20 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     else:
         guess = np.zeros(unit.a.size)
     width = np.log(bracket)
+    # The branch searched: the sign of V at the low end of the scan, for a model that may
+    # reverse (0: any sign; the paper's models never reverse, and V at a rounding floor
+    # has no sign)
+    branch = np.zeros(unit.a.size)
+    if first is None:
+        low = solve(Swimmer.from_groups(R=np.exp(guess - width), **flat), model, solver)
+        branch = np.where(low.status & int(Status.ROUNDING_FLOOR), 0.0, np.sign(low.V))
 
     def speed(log_R, index):
         swimmer = Swimmer.from_groups(R=np.exp(log_R), **{k: v[index] for k, v in flat.items()})
         result = solve(swimmer, model, solver)
-        return np.where(result.status & int(Status.ROUNDING_FLOOR), 0.0, np.abs(result.V))
+        on_branch = (branch[index] == 0) | (np.sign(result.V) == branch[index])
+        return np.where((result.status & int(Status.ROUNDING_FLOOR)) | ~on_branch, 0.0,
+                        np.abs(result.V))
 
     found = search_extremum(speed, guess - width, guess + width, grid=grid,
                             iterations=iterations, shifts=shifts, bounds=LOG_R_BOUNDS)
@@ -334,9 +367,13 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
     """The first change of sign from + to - of ``value(x, index)`` beyond its positive peak.
 
     A scan of ``grid`` abscissae over ``[lo, hi]`` finds the largest (positive) value and
-    the first negative one after it; the root between that one and its neighbour is refined
-    by the Illinois variant of regula falsi (vectorized: every point advances together, the
-    converged ones drop out), to ``|bracket| <= xtol`` or ``iterations`` steps.
+    the first negative one after it; the root between that one and the last finite value
+    before it is refined by the Illinois variant of regula falsi (vectorized: every point
+    advances together, the converged ones drop out), to ``|bracket| <= xtol`` or
+    ``iterations`` steps.  A step that does not halve the bracket in two, or whose secant
+    point gives no finite value, is followed by a bisection step; a point whose bisection
+    midpoint gives no finite value either is given up (``x`` NaN, ``NON_FINITE_OUTPUT``),
+    never taken for a root.
 
     Parameters
     ----------
@@ -354,40 +391,49 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
     Reversal
         ``x`` NaN with ``NO_REVERSAL`` where no value is positive or none after the peak
         is negative (a reversal further out, or none); ``NON_FINITE_OUTPUT`` where no value
-        was finite.
+        was finite, or where the refinement met only non-finite values inside its bracket.
     """
     lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
         np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
     shape = np.broadcast(np.asarray(lo), np.asarray(hi)).shape
     count = lo.size
     everyone = np.arange(count)
-    abscissae = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, grid)
+    abscissae = _scan_grid(lo, hi, grid)
     values = np.stack([value(abscissae[:, i], everyone) for i in range(grid)], axis=-1)
     finite = np.isfinite(values)
-    scan = np.where(finite, values, -np.inf)
-    top = np.argmax(scan, axis=-1)
-    after = (np.arange(grid) > top[:, None]) & finite & (values < 0)
-    found = after.any(axis=-1) & (np.take_along_axis(scan, top[:, None], -1)[:, 0] > 0)
+    top = _best(values)
+    index = np.arange(grid)
+    after = (index > top[:, None]) & finite & (values < 0)
+    peak_value = np.where(finite, values, -np.inf)[everyone, top]
+    found = after.any(axis=-1) & (peak_value > 0)
     status = np.zeros(count, dtype=np.int64)
     status[~finite.any(axis=-1)] |= int(Status.NON_FINITE_OUTPUT)
     status[~found & finite.any(axis=-1)] |= int(Status.NO_REVERSAL)
     first = np.argmax(after, axis=-1)
+    # the left end: the last finite value before the first negative (the peak at worst)
+    before_first = finite & (index >= top[:, None]) & (index < first[:, None])
+    last = grid - 1 - np.argmax(before_first[:, ::-1], axis=-1)
     rows = np.flatnonzero(found)
     x = np.full(count, np.nan)
-    a, b = abscissae[rows, first[rows] - 1], abscissae[rows, first[rows]]
-    fa, fb = values[rows, first[rows] - 1], values[rows, first[rows]]
+    a, b = abscissae[rows, last[rows]], abscissae[rows, first[rows]]
+    fa, fb = values[rows, last[rows]], values[rows, first[rows]]
     side = np.zeros(rows.size, dtype=int)  # which end was kept last (Illinois halving)
     width = np.abs(b - a)
     before = width.copy()  # the width two steps back
-    bisect = np.zeros(rows.size, dtype=bool)  # two steps did not halve the bracket
+    bisect = np.zeros(rows.size, dtype=bool)  # the next step bisects
+    failed = np.zeros(rows.size, dtype=bool)  # no finite value found inside the bracket
     for _ in range(iterations):
-        k = np.flatnonzero(width > xtol)
+        k = np.flatnonzero((width > xtol) & ~failed)
         if not k.size:
             break
-        c = b[k] - fb[k] * (b[k] - a[k]) / (fb[k] - fa[k])
-        c = np.where(np.isfinite(c) & ~bisect[k], c, 0.5 * (a[k] + b[k]))
+        secant = b[k] - fb[k] * (b[k] - a[k]) / (fb[k] - fa[k])
+        midpoint = bisect[k] | ~np.isfinite(secant)
+        c = np.where(midpoint, 0.5 * (a[k] + b[k]), secant)
         fc = value(c, rows[k])
-        fc = np.where(np.isfinite(fc), fc, 0.0)
+        hole = ~np.isfinite(fc)
+        failed[k[hole & midpoint]] = True  # the midpoint too: give the point up
+        bisect[k[hole & ~midpoint]] = True  # a secant point in a hole: bisect next
+        k, c, fc = k[~hole], c[~hole], fc[~hole]
         positive = fc > 0  # the root lies in [c, b]: c replaces a, else b
         for end, end_value, replaced, other_value, sign in ((a, fa, positive, fb, -1),
                                                             (b, fb, ~positive, fa, 1)):
@@ -402,11 +448,13 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
         new_width = np.abs(b[k] - a[k])
         bisect[k] = ~bisect[k] & (new_width > 0.5 * before[k])
         before[k], width[k] = width[k], new_width
-    x[rows] = np.where(fa - fb != 0, b - fb * (b - a) / (fb - fa), 0.5 * (a + b))
-    peak_x = np.take_along_axis(abscissae, top[:, None], -1)[:, 0]
-    peak = np.take_along_axis(values, top[:, None], -1)[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x[rows] = np.where(fa - fb != 0, b - fb * (b - a) / (fb - fa), 0.5 * (a + b))
+    x[rows[failed]] = np.nan
+    peak_x = abscissae[everyone, top]
+    peak = values[everyone, top]
     return Reversal(x=x.reshape(shape), peak_x=peak_x.reshape(shape), peak=peak.reshape(shape),
-                    status=status.reshape(shape))
+                    status=_flag_non_finite(status, x).reshape(shape))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -442,7 +490,10 @@ def reversal_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     -------
     RReversal
         ``R_rev`` NaN and ``NO_REVERSAL`` where there is none in the range (the paper's
-        models never reverse).
+        models never reverse).  ``status`` also carries the solver's flags at ``R_rev``
+        (not given ``velocity``), except ``NO_INERTIA`` and those that ``V = 0`` sets there
+        by construction: ``ROUNDING_FLOOR``, and ``NOT_CONVERGED``, which is set instead
+        where the error estimate exceeds ``rtol |V_peak|``.
     """
     model = get_model(model)
     solver = method_for(method, harmonics)
@@ -461,9 +512,23 @@ def reversal_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     size = int(np.prod(shape))
     low, high = (np.full(size, np.log(v)) for v in R_range)
     found = search_reversal(value, low, high, grid=grid)
-    return RReversal(R_rev=np.exp(found.x).reshape(shape),
-                     R_peak=np.exp(found.peak_x).reshape(shape),
-                     V_peak=found.peak.reshape(shape), status=found.status.reshape(shape))
+    R_rev, status = np.exp(found.x), found.status.copy()
+    solvable = np.flatnonzero(np.isfinite(R_rev))
+    if velocity is None and solvable.size:  # the solver's own status at R_rev
+        at_root = solve(Swimmer.from_groups(R=R_rev[solvable],
+                                            **{k: v[solvable] for k, v in flat.items()}),
+                        model, solver)
+        # V = 0 there by construction: below any rounding floor and than rtol |V|; the
+        # error is judged against the scale of V instead, its positive peak (the error of
+        # log R_rev is about error / |dV/dlog R|, of the order of error / V_peak)
+        status[solvable] |= at_root.status & ~int(Status.NO_INERTIA | Status.ROUNDING_FLOOR
+                                                  | Status.NOT_CONVERGED)
+        rtol = getattr(solver, "rtol", None)
+        if rtol is not None:
+            loose = at_root.error_estimate > rtol * np.abs(found.peak[solvable])
+            status[solvable[loose]] |= int(Status.NOT_CONVERGED)
+    return RReversal(R_rev=R_rev.reshape(shape), R_peak=np.exp(found.peak_x).reshape(shape),
+                     V_peak=found.peak.reshape(shape), status=status.reshape(shape))
 
 
 def stroke_amplitude(delta, xi, stroke="d-2a", eps=None):
