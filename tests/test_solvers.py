@@ -24,6 +24,7 @@ from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import (METHODS, ExactPeriodic, FirstHarmonic, HarmonicBalance, Status,
                                    resolve_method, solve)
 from twosphere_cli.solvers.harmonic_balance import harmonic_balance_coefficients
+from twosphere_cli.solvers.periodic import modes_for, periodic_velocity
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity
 from twosphere_cli.studies.optimize import maximize_over_R, search_reversal
 
@@ -364,14 +365,54 @@ def test_error_estimates_bound_the_error():
 
 
 def test_exact_error_estimate_bounds_the_error_on_random_swimmers():
-    """The adaptive exact solution against harmonic balance of order 40 on random swimmers
-    (touching excluded, where order 40 is not yet converged)."""
+    """exact's own estimate bounds its error on random swimmers (touching excluded, where
+    order 40 is not yet converged) against two references: a fixed 1024-sample solution
+    (16 times the finest level exact chose here) and harmonic balance of order 40.
+    Measured: the error is at most 0.06 of the estimate (median 0.01), which is mostly the
+    rounding floor; the references' own errors are of that size too."""
     swimmer = swimmer_spread(21, n=60, near_contact=False)
     exact = solve(swimmer, "oseen-dipole", "exact")
-    reference = solve(swimmer, "oseen-dipole", "harmonics", harmonics=40)
-    both = np.maximum(exact.error_estimate, reference.error_estimate)
-    assert np.all(np.abs(exact.V - reference.V) <= both)
     assert np.all(exact.converged)
+    samples = 1024
+    friction, mass, drive = (np.ascontiguousarray(c) for c in np.broadcast_arrays(
+        *OSEEN_DIPOLE.coefficients(phase_grid(samples), swimmer.expand())))
+    U, _, _ = periodic_velocity(friction, mass, drive, swimmer.omega, modes_for(samples),
+                                OSEEN_DIPOLE.mean_impetus(swimmer))
+    fixed = U.mean(-1) / (swimmer.a * swimmer.omega)
+    galerkin = solve(swimmer, "oseen-dipole", "harmonics", harmonics=40).V
+    for reference in (fixed, galerkin):
+        assert np.all(np.abs(exact.V - reference) <= exact.error_estimate)
+
+
+def test_exact_flags_not_converged_at_max_samples():
+    """Fig. 5's touching swimmer held to 32 phase samples cannot reach rtol = 1e-13: flagged
+    NOT_CONVERGED (untrusted, its estimate in the note), and the estimate still bounds the
+    error against 4096 samples."""
+    groups = dict(xi=0.5, delta=3.5, eps=2.0, R=3.117)
+    coarse = ts.solution(**groups, method=ExactPeriodic(rtol=1e-13, max_samples=32))
+    assert int(coarse.status) == int(Status.NOT_CONVERGED) and not coarse.converged
+    assert "not converged" in str(coarse.notes) and coarse.coefficients.shape[-1] == 17
+    fine = ts.solution(**groups, method=ExactPeriodic(rtol=1e-13, max_samples=4096))
+    assert fine.status == 0
+    assert abs(float(coarse.V - fine.V)) <= float(coarse.error_estimate)
+
+
+def test_not_converged_means_the_same_in_exact_and_harmonics():
+    """NOT_CONVERGED in both: the error estimate exceeds rtol |V| and the rounding floor of
+    the mean, 8 eps max|U|.  At rtol = 1e-15 an easy point is resolved to that floor by
+    both: neither flags it, and both report the floor as the estimate, above rtol |V|
+    (harmonic balance used to flag it: it compared its floored estimate with rtol |V|
+    alone).  Its larger floor at stiff rows is its own rounding loss and stays flagged."""
+    groups = dict(xi=0.5, delta=6.0, eps=0.5, R=1.0)
+    exact = ts.solution(**groups, method="exact", rtol=1e-15)
+    harmonics = ts.solution(**groups, method="harmonics", harmonics=24, rtol=1e-15)
+    for result in (exact, harmonics):
+        assert result.status == 0
+        assert 1e-15 * abs(float(result.V)) < float(result.error_estimate) < 1e-15
+    assert abs(float(exact.V - harmonics.V)) <= max(exact.error_estimate,
+                                                    harmonics.error_estimate)
+    stiff = ts.solution(xi=20.0, delta=22.5, eps=0.5, R=1e4, method="harmonics")
+    assert stiff.status & Status.NOT_CONVERGED
 
 
 def test_exact_chooses_its_resolution_from_rtol():

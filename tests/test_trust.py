@@ -43,7 +43,8 @@ CASES = [
     ("R = 1e300", lambda: velocity(R=1e300), Status.ROUNDING_FLOOR),
     ("harmonics N = 1", lambda: velocity(R=3.117, methods=("harmonics",)), Status.OK),
     ("xi = 20, R = 1e4", lambda: velocity(xi=20.0, delta=22.5, eps=0.5, R=1e4,
-                                          methods=("harmonics", "exact")), Status.OK),
+                                          methods=("harmonics", "exact")),
+     Status.NOT_CONVERGED),  # harmonic balance: its rounding loss at stiff rows
     ("peak, eps = 0", lambda: peak(eps=0.0), Status.NO_EXTREMUM),
     ("peak, symmetric swimmer", lambda: peak(xi=1.0, eps=1.0), Status.NO_EXTREMUM),
     ("peak, backward swimmers", lambda: peak(xi=[1.2, 2.0], delta=5.0, eps=1.0), Status.OK),

@@ -12,7 +12,7 @@ from ..params import Swimmer
 from ..physics.models import Model
 from ..physics.moments import sample_coefficients
 from .base import Method, register_method
-from .result import Solution, Status
+from .result import Solution, Status, rounding_floor
 
 __all__ = ["HarmonicBalance", "harmonic_balance_coefficients"]
 
@@ -88,14 +88,21 @@ class HarmonicBalance(Method):
     harmonics : int
         Order ``N >= 1``.
     rtol : float
-        Relative error estimate above which a point is flagged ``NOT_CONVERGED``.
+        Tolerance: a point is flagged ``NOT_CONVERGED`` where its error estimate exceeds
+        ``rtol |V|`` and the rounding floor of the mean of its oscillation,
+        ``8 eps max|U|`` (the definition every method shares; an estimate at that floor
+        is the accuracy double precision allows).
     estimate_error : bool
         Estimate the truncation error as ``|V_N - V_{N-1}|`` (the error of ``V_{N-1}``, an
         upper bound for ``V_N`` under exponential convergence; for ``N = 1``:
         ``2 |V_2 - V_1|``, a bound while ``V_N`` converges by a factor ``q < 1/2`` per
-        order, as it does by far: ``q ~ 0.01`` at Sec. VII's first case), floored at the
-        rounding error of the mean, which grows like ``sqrt(N omega M_0 / Z_0)`` (large
-        ``R`` and ``xi``); ``|V|`` below that floor is flagged ``ROUNDING_FLOOR``.
+        order, as it does by far: ``q ~ 0.01`` at Sec. VII's first case), floored at this
+        method's rounding error of the mean, ``4 eps sum|u_k| sqrt(s)`` with
+        ``s = 1 + N omega M_0/Z_0`` (large ``R`` and ``xi``: the stiff mass rows of the
+        linear solve; ``|V|`` below it is flagged ``ROUNDING_FLOOR``).  Where ``s`` is
+        large that floor exceeds ``8 eps max|U|``: a real rounding loss of the method,
+        flagged ``NOT_CONVERGED`` where it exceeds ``rtol |V|`` (e.g. ``xi = 20,
+        R = 10^4``: 3e-6 off exact at ``N = 8``, 4e-4 at ``R = 10^6``).
 
     References
     ----------
@@ -149,7 +156,14 @@ class HarmonicBalance(Method):
             floor = 4 * np.finfo(float).eps * amplitude * np.sqrt(stiffness)
             error = np.maximum(error, floor)
             status[np.abs(V) < floor] |= int(Status.ROUNDING_FLOOR)
-            status[error > self.rtol * np.abs(V)] |= int(Status.NOT_CONVERGED)
+            # NOT_CONVERGED as in every method: the estimate exceeds rtol |V| and the
+            # rounding floor of the mean of this oscillation (8 eps max|U|, what double
+            # precision allows any method); this method's own rounding loss at stiff rows
+            # (the sqrt(stiffness) above) counts, being the method's
+            oscillation = np.max(np.abs(np.fft.irfft(coefficients * samples, n=samples,
+                                                     axis=-1)), axis=-1)
+            limit = np.maximum(self.rtol * np.abs(V), rounding_floor(oscillation))
+            status[error > limit] |= int(Status.NOT_CONVERGED)
         else:
             error = np.full(swimmer.shape, np.nan)
         # f = 0 gives a zero right-hand side and so exactly zero coefficients.

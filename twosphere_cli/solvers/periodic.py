@@ -166,8 +166,9 @@ class ExactPeriodic(Method):
         where doubling is predicted to fall short), up to ``max_samples``.  Easy points stop
         early.
     max_samples : int
-        Largest number of phase samples (a power of two from 64 to 4096); a point not
-        converged there is flagged ``NOT_CONVERGED``.
+        Largest number of phase samples (a power of two from 32 to 4096); a point whose
+        estimate still exceeds ``rtol |V|`` and the rounding floor there is flagged
+        ``NOT_CONVERGED``.
 
     Notes
     -----
@@ -175,10 +176,16 @@ class ExactPeriodic(Method):
     the upper half of the modes: for exponential convergence a bound on the error of
     ``V(K/2)``, so conservative for ``V(K)``; aliasing at too few samples pollutes the high
     modes more than the low ones, so it shows there too), never below the rounding floor
-    ``8 eps max|U|`` of a mean computed from an oscillation of that amplitude.  Against a
-    1024-sample reference on random swimmers the true error stayed below 1/500 of the
-    estimate (tests/test_solvers.py checks the bound).  ``|V|`` below the floor is flagged
-    ``ROUNDING_FLOOR`` (at ``R -> 0`` the mean is a tiny residue of the oscillation).
+    ``8 eps max|U|`` of a mean computed from an oscillation of that amplitude (where most
+    estimates end: the truncation error falls below it).  Against a fixed 1024-sample
+    solution on 400 random swimmers (touching included) the difference stayed below the
+    estimate, at a median 1/80 and at most 0.06 of it (tests/test_solvers.py checks that
+    the estimate alone bounds the error, against that reference and harmonic balance of
+    order 40).  ``|V|`` below the floor is flagged ``ROUNDING_FLOOR`` (at ``R -> 0`` the
+    mean is a tiny residue of the oscillation).  ``NOT_CONVERGED`` is set, as by every
+    method, where the estimate exceeds ``rtol |V|`` and the rounding floor, i.e. where
+    ``max_samples`` was reached first; an estimate at the floor is the accuracy double
+    precision allows and is not flagged.
     ``coefficients`` are the ``tau``-harmonics of ``U`` from its samples, zero-padded to the
     finest level used.  The result of a point does not depend on the other points solved
     with it.

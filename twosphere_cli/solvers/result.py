@@ -40,7 +40,13 @@ class Status(enum.IntFlag):
     """
 
     OK = 0
-    #: The error estimate exceeds the method's tolerance.
+    #: The error estimate exceeds the method's tolerance: ``error_estimate > rtol |V|`` and
+    #: above the rounding floor of the mean of the oscillation, ``8 eps max|U|``
+    #: (:func:`rounding_floor`), the same definition in ``exact`` and ``harmonics``.  An
+    #: estimate at that floor is the accuracy double precision allows any method: it is
+    #: reported in ``error_estimate`` but not flagged (``ROUNDING_FLOOR`` says when ``|V|``
+    #: itself is below it).  The estimate is the method's own: that of ``harmonics``
+    #: includes its larger rounding loss at stiff rows, which is flagged.
     NOT_CONVERGED = 1
     #: ``|V|`` is below the rounding floor of the oscillation (``~ eps |U|``): its sign and
     #: digits are rounding noise.
