@@ -22,8 +22,9 @@ FIG5 = dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0)
 def velocity(**groups):
     methods = groups.pop("methods", ("first-harmonic", "exact"))
     model = groups.pop("model", "oseen-dipole")
+    harmonics = groups.pop("harmonics", 8)
     points = sweeps.combine({**FIG5, **groups})
-    return sweeps.velocity_table(points, models=[model], methods=methods)
+    return sweeps.velocity_table(points, models=[model], methods=methods, harmonics=harmonics)
 
 
 def peak(**groups):
@@ -41,7 +42,8 @@ CASES = [
      Status.ROUNDING_FLOOR),
     ("R = 0", lambda: velocity(R=0.0), Status.NO_MAXIMUM),
     ("R = 1e300", lambda: velocity(R=1e300), Status.ROUNDING_FLOOR),
-    ("harmonics N = 1", lambda: velocity(R=3.117, methods=("harmonics",)), Status.OK),
+    ("harmonics N = 1", lambda: velocity(R=3.117, methods=("harmonics",), harmonics=1),
+     Status.NOT_CONVERGED),  # its estimate 2|V_2 - V_1| is 9 % of V at touching
     ("xi = 20, R = 1e4", lambda: velocity(xi=20.0, delta=22.5, eps=0.5, R=1e4,
                                           methods=("harmonics", "exact")),
      Status.NOT_CONVERGED),  # harmonic balance: its rounding loss at stiff rows
@@ -112,8 +114,10 @@ def test_the_issue_examples():
     assert "V" in overflow and "not finite" in overflow.note[0]
     tiny = velocity(R=1e-16, model="oseen", methods=("exact",))
     assert "rounding floor" in tiny.note[0] and tiny.error_estimate[0] > abs(tiny.V[0])
-    one = velocity(R=3.117, methods=("harmonics",))
-    assert np.isfinite(one.error_estimate[0])
+    one = velocity(R=3.117, methods=("harmonics",), harmonics=1)
+    assert one.harmonics[0] == 1 and np.isfinite(one.error_estimate[0])
+    assert one.error_estimate[0] > 1e-6 * abs(one.V[0])  # N = 1 is far from converged
+    assert one.status[0] & Status.NOT_CONVERGED
     backward = peak(xi=[1.2, 2.0], delta=5.0, eps=1.0)
     first = backward[backward.method == "first-harmonic"]
     exact = backward[backward.method == "exact"]
