@@ -51,8 +51,11 @@ def numerical_expansion(a, b, d):
 
 @pytest.mark.parametrize("a, b, d", GEOMETRIES)
 def test_coefficients_match_quadrature_expansion(a, b, d):
-    """Every Sec. V coefficient (Eqs. 5.3-5.19) to 1e-6, also at a = 8 (misprinted powers
-    of a would show there)."""
+    """Every Sec. V coefficient (Eqs. 5.3-5.19) to 1e-6, also for dimensional swimmers
+    (a = 8, 2.5): the quadrature moments of those, scaled by Eq. 4.1, have the same
+    expansion.  (This checks the scaling, not the powers of a in the printed formulas: the
+    closed forms take xi and delta only, typed at a = 1; by dimension counting every
+    printed term is homogeneous of degree 0 in the lengths.)"""
     numeric = numerical_expansion(a, b, d)
     closed = expansion.expansion_coefficients(b / a, d / a)
     for name, value in numeric.items():

@@ -88,22 +88,24 @@ def test_without_fluid_inertia_it_is_the_oseen_dipole_model():
 
 # ----------------------------------------------------------------------------- the terms
 def test_unsteady_stokes_drag_and_basset_mass(spread):
-    """F = -6 pi eta a U (1 + a/delta_s) - [2 pi rho a^3/3 + 6 pi eta a^2/(omega delta_s)] dU/dt
-    (Landau & Lifshitz Sec. 24): the in-phase excess on the friction diagonal, the
-    out-of-phase part as a mass, delta_s = sqrt(2 eta/(rho omega))."""
-    delta_s = np.sqrt(2 * spread.eta / (spread.rho * spread.omega))
-    extra = MODEL.friction_matrix(spread.d, spread) - OSEEN_DIPOLE.friction_matrix(spread.d,
-                                                                                   spread)
+    """The in-phase and out-of-phase parts of the complex unsteady Stokes drag (Landau &
+    Lifshitz Sec. 24), F = -6 pi eta a (1 + alpha + alpha^2/9) U for U ~ e^{-i omega t},
+    alpha = a sqrt(-i omega/nu): its real part is the friction, -Im/omega the mass.  The
+    model's sphere friction far from the other sphere (the Oseen matrix tends to
+    6 pi eta a_i) and its sphere mass (bare mass plus added and Basset masses) are those."""
+    nu = spread.eta / spread.rho
+    far = 1e9 * spread.d  # the other sphere far away: the Oseen interaction gone
+    zeta = MODEL.friction_matrix(far, spread)
+    bare = (4 * np.pi / 3 * spread.a**3 * spread.rho_a, 4 * np.pi / 3 * spread.b**3 * spread.rho_b)
     for i, radius in enumerate((spread.a, spread.b)):
-        np.testing.assert_allclose(extra[..., i, i], 6 * np.pi * spread.eta * radius**2 / delta_s,
-                                   rtol=1e-13)
-        basset = (MODEL.sphere_masses(spread)[i] - OSEEN_DIPOLE.sphere_masses(spread)[i])
-        np.testing.assert_allclose(basset, 6 * np.pi * spread.eta * radius**2
-                                   / (spread.omega * delta_s), rtol=1e-13)
-        R_i = radius**2 * spread.omega * spread.rho / spread.eta  # 3 sqrt(2) pi rho a^3/sqrt(R)
-        np.testing.assert_allclose(basset, 3 * np.sqrt(2) * np.pi * spread.rho * radius**3
-                                   / np.sqrt(R_i), rtol=1e-13)
-    np.testing.assert_allclose(extra[..., 0, 1], 0, atol=0)
+        alpha = radius * np.sqrt(-1j * spread.omega / nu)
+        drag = 6 * np.pi * spread.eta * radius * (1 + alpha + alpha**2 / 9)
+        np.testing.assert_allclose(zeta[..., i, i], drag.real, rtol=1e-12)
+        np.testing.assert_allclose(MODEL.sphere_masses(spread)[i] - bare[i],
+                                   -drag.imag / spread.omega, rtol=1e-12)
+        np.testing.assert_allclose(MODEL.mass_matrix(far, spread)[..., i, i],
+                                   bare[i] - drag.imag / spread.omega, rtol=1e-12)
+    np.testing.assert_allclose(zeta[..., 0, 1], 0, atol=1e-8 * np.max(zeta[..., 0, 0]))
 
 
 def test_fused_coefficients_equal_the_generic_route(spread):
@@ -135,13 +137,24 @@ def test_each_solve_computes_the_mean_impetus_once(method, monkeypatch):
     assert len(calls) == 1, calls
 
 
-def test_mean_impetus_is_the_mean_of_the_impetus_and_order_f2(spread):
-    drive = MODEL.coefficients(TAU, spread.expand())[2]
-    np.testing.assert_allclose(drive.mean(-1), MODEL.mean_impetus(spread), rtol=1e-9,
-                               atol=1e-12 * np.max(np.abs(drive)))
-    half = dataclasses.replace(spread, f=spread.f / 2)
-    np.testing.assert_allclose(MODEL.mean_impetus(half), MODEL.mean_impetus(spread) / 4,
-                               rtol=1e-12, atol=1e-300)
+@pytest.mark.parametrize("method", ["harmonics", "exact"])
+def test_mean_drag_balances_the_mean_impetus(spread, method):
+    """The period mean of Eq. 2.5: d/dt(M U) averages to zero, so mean(Z U) = I_0 for the
+    periodic solution (Z U from the solution's U(t) and the model's Z(x(t)), not from the
+    impetus); with a mean impetus of zero it would be zero, as in the paper's models."""
+    solution = solve(spread, MODEL, method, **({"harmonics": 24} if method == "harmonics"
+                                               else {}))
+    samples = 512
+    tau = phase_grid(samples)
+    sw = spread.expand()
+    # U(tau) = a omega [u_0 + 2 Re sum_k u_k e^{ik tau}] (the coefficients' definition)
+    U = np.fft.irfft(solution.coefficients * samples, n=samples, axis=-1) * (
+        spread.a * spread.omega)[:, None]
+    drag = np.mean(MODEL.friction(sw.d + sw.f * np.sin(tau), sw) * U, axis=-1)
+    scale = np.max(np.abs(MODEL.friction(sw.d, sw)[..., 0][:, None] * U), axis=-1)
+    I_0 = MODEL.mean_impetus(spread)
+    assert np.max(np.abs(I_0) / scale) > 1e-4  # a mean impetus that matters
+    assert np.all(np.abs(drag - I_0) <= 1e-12 * scale)  # measured: 1e-16
 
 
 def test_first_order_velocities_are_the_linear_motion():

@@ -3,6 +3,8 @@ reversal search, and the navier-stokes command, cases and report section."""
 
 from __future__ import annotations
 
+import tomllib
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -82,9 +84,18 @@ def test_comparison_table(table):
     data = table[table["method"] == "data"]
     assert set(data["model"]) == {NAVIER_STOKES, "oseen-dipole", EXTENSION}
     assert len(data) == 3 * (16 + 8)
-    np.testing.assert_allclose(data["ratio"], data["v2"] / data["v2_ns"], rtol=1e-15)
-    ns = data[data["model"] == NAVIER_STOKES]
-    assert (ns["ratio"] == 1).all()
+    # each model value beside the data point at its own R: the Oseen-Dipole ratio is
+    # Eq. 6.7 (the paper's closed form, not the table's route) over the file's value
+    with open(PACKAGE_DATA, "rb") as handle:
+        shipped = tomllib.load(handle)["series"]
+    for series in shipped:
+        rows = data[(data["model"] == "oseen-dipole") & (data["delta"] == series["delta"])]
+        R = np.array(series["R"], dtype=float)
+        np.testing.assert_array_equal(rows["R"], R)
+        closed = small_amplitude_velocity(R=R, eps=1.0, xi=series["xi"], delta=series["delta"],
+                                          sigma_a=series["sigma_a"], sigma_b=series["sigma_b"],
+                                          model="oseen-dipole")
+        np.testing.assert_allclose(rows["ratio"], closed / np.array(series["v2"]), rtol=1e-10)
     resolved = data["R"] < 150
     assert (data["note"][resolved & (data["model"] != EXTENSION)] == "").all()
     assert data["note"][~resolved].str.contains("under-resolved").all()

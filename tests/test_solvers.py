@@ -18,8 +18,7 @@ from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE
-from twosphere_cli.physics.moments import (fourier_coefficients, phase_grid, quadrature_moments,
-                                           sample_coefficients)
+from twosphere_cli.physics.moments import phase_grid, quadrature_moments, sample_coefficients
 from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import (METHODS, ExactPeriodic, FirstHarmonic, HarmonicBalance, Status,
                                    resolve_method, solve)
@@ -503,10 +502,22 @@ def test_a_method_object_carries_its_options():
     assert by_object.options == {"harmonics": 12, "rtol": 1e-6, "estimate_error": True}
 
 
-def test_fourier_coefficients_of_the_solution_match_its_samples():
-    """The exact solution's coefficients are those of U(t) on a finer, independent grid."""
+def test_fourier_coefficients_of_the_solution_solve_eq_2_5():
+    """The exact solution's coefficients, as the U(t) they define, satisfy Eq. 2.5 on a grid
+    finer than the one they came from: d/dt(M U) + Z U - I is at rounding (5.7e-14 of
+    max|I| measured; a phase error of 1e-3 rad per harmonic gives 1e-3), with Z, M, I from
+    the model and d/dt(M U) spectral; and they are harmonic balance's (order 24: an
+    independent method, converged to ~2e-11 at touching)."""
     result = ts.solution(**CASE_1, method="exact")
-    tau = phase_grid(512)
-    samples = result.swim_velocity(tau)  # a = omega = 1
-    c = fourier_coefficients(samples)[: result.coefficients.shape[-1]]
-    np.testing.assert_allclose(c, result.coefficients, atol=1e-13)
+    swimmer = result.swimmer
+    samples = 512
+    tau = phase_grid(samples)
+    # U(tau) = a omega [u_0 + 2 Re sum_k u_k e^{ik tau}] (the coefficients' definition)
+    U = np.fft.irfft(result.coefficients * samples, n=samples) * float(swimmer.a * swimmer.omega)
+    Z, M, I = np.broadcast_arrays(*OSEEN_DIPOLE.coefficients(tau, swimmer.expand()))
+    k = np.arange(samples // 2 + 1)
+    rate = float(swimmer.omega) * np.fft.irfft(1j * k * np.fft.rfft(M * U), n=samples)
+    assert np.max(np.abs(rate + Z * U - I)) < 1e-12 * np.max(np.abs(I))
+    galerkin = ts.solution(**CASE_1, method="harmonics", harmonics=24).coefficients
+    np.testing.assert_allclose(result.coefficients[:galerkin.size], galerkin,
+                               atol=1e-10 * np.max(np.abs(galerkin)))

@@ -15,10 +15,15 @@ Units and normalization
 -----------------------
 Every coefficient is a function of ``(xi, delta)`` only: the functions here are the paper's
 formulas in units ``a = 1``.  The printed dimensional forms (Eqs. 5.3-5.19, in ``a, b, d``)
-were all checked to be homogeneous of degree zero in the lengths and to agree with a numerical
-expansion of the quadrature moments at ``a = 1`` and at ``a = 8, b = 5, d = 28``; no misprint
-was found in the coefficients (only a sign in the root-sum form of ``mu_1``, Eq. 5.13, see
-:func:`expansion_coefficients` and docs/errata.md, entry ``eq-5.13``).
+are homogeneous of degree zero in the lengths by dimension counting (the moments of
+Eq. 4.1 are dimensionless), so they are the ``a = 1`` forms in ``xi = b/a``,
+``delta = d/a``.  A misprinted power of ``a`` would break that count, which is where it
+would show; the numerical check cannot show one, the code being typed at ``a = 1``.  The
+coefficients agree with a numerical expansion of the quadrature moments
+(tests/test_expansion.py; for dimensional swimmers such as ``a = 8, b = 5, d = 28`` that
+checks the scaling of Eq. 4.1); no misprint was found in them (only a sign in the
+root-sum form of ``mu_1``, Eq. 5.13, see :func:`expansion_coefficients` and
+docs/errata.md, entry ``eq-5.13``).
 
 Models: the coefficients are the paper's, for its three models
 (:class:`~twosphere_cli.physics.models.OseenModel`: bare or effective masses, with or
