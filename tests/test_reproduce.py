@@ -97,17 +97,40 @@ def test_rounding_rule():
     assert rounds_to_printed(69.58e-5, "70e-5")
 
 
-def test_check_fails_on_an_unexplained_difference(tmp_path, monkeypatch):
-    """--check is a gate: a published value that differs without a note exits 1."""
+@pytest.mark.parametrize("entry, factor", [
+    ("sec7-case1-Rx1", 1.01),  # no errata entry
+    ("sec7-opt-od-rho1-R", 1.10),  # errata rxx-3.5 documents up to 0.8 %: 10 % is beyond
+])
+def test_check_fails_on_an_unexplained_difference(tmp_path, monkeypatch, entry, factor):
+    """--check is a gate: a published value that differs without a note, or by more than
+    the deviation its note documents, exits 1."""
     from twosphere_cli import report
 
     original = report._compute
-    monkeypatch.setattr(report, "_compute", lambda entry, cache=None: original(entry, cache) * (
-        1.01 if entry.id == "sec7-case1-Rx1" else 1))
+    monkeypatch.setattr(report, "_compute", lambda value, cache=None: original(value, cache) * (
+        factor if value.id == entry else 1))
     result = CliRunner().invoke(main, ["reproduce", "--only", "fig01", "--out", str(tmp_path),
                                        "--check", "--quiet"])
     assert result.exit_code == 1
     assert "differ without a documented note" in result.output
+    row = pd.read_csv(tmp_path / "reproduction.csv").set_index("id").loc[entry]
+    assert row["status"] == "differs"
+    if entry == "sec7-opt-od-rho1-R":
+        assert "beyond the 1 % documented" in row["note"]
+
+
+def test_a_documented_difference_within_its_bound_passes(monkeypatch):
+    """R_xx(3.5) moved within the 0.8 % that errata rxx-3.5 documents (ours -0.27 %; scaled
+    to -0.07 %, still not the printed digits) stays 'differs, see note'."""
+    from twosphere_cli import report
+
+    original = report._compute
+    monkeypatch.setattr(report, "_compute", lambda value, cache=None: original(value, cache) * (
+        1.002 if value.id == "sec7-opt-od-rho1-R" else 1))
+    row = report.reproduction_table().set_index("id").loc["sec7-opt-od-rho1-R"]
+    assert row["status"] == "differs, see note" and abs(row["deviation"]) < 0.01
+    assert row["note"] == "fig8-stroke, rxx-3.5"
+    assert set(report.DOCUMENTED_DEVIATION) <= set(NOTES)
 
 
 def test_only_rejects_unknown_case(tmp_path):

@@ -10,7 +10,10 @@ reproduces it (``compute = "peak.V_x"``: the registered computation ``peak`` of
 :data:`COMPUTATIONS` and its result ``V_x``).  A value printed with ``k`` digits is
 *reproduced* when ours rounds to the same digits; otherwise it *differs*, and where the
 paper is known to be inconsistent (an entry of docs/errata.md named by the value's
-``errata``) it *differs, see note*.
+``errata``) and the difference lies within the deviation that entry documents
+(:data:`DOCUMENTED_DEVIATION`) it *differs, see note*.  A documented value that drifts
+beyond that (a 10 % error in ``R_xx(3.5)``, say) *differs*, so ``twosphere reproduce
+--check`` fails on it.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import pandas as pd
 
 from .published import PublishedValue, published_values, rounds_to_printed
 
-__all__ = ["NOTES", "COMPUTATIONS", "reproduction_table", "reproduction_markdown",
+__all__ = ["NOTES", "DOCUMENTED_DEVIATION", "COMPUTATIONS", "reproduction_table", "reproduction_markdown",
            "summary_line", "rounds_to_printed", "MEASURED_MODELS", "navier_stokes_summary"]
 
 #: The models measured against the Navier-Stokes data: the paper's three and the extension.
@@ -63,6 +66,17 @@ NOTES = {
                     "Eqs. 4.12, 4.13 are labelled 4.11, 4.12); the caption and the text use the "
                     "printed numbers, and so does twosphere.",
 }
+
+
+#: The largest relative deviation each entry of docs/errata.md documents, for the entries
+#: that document one: a value carrying the entry that differs by more is reported
+#: ``differs`` (fails ``--check``), not ``differs, see note``.  Sources (docs/errata.md):
+#: ``rxx-3.5`` "up to 0.8 % off" (ours -0.27 %, -0.44 %, +0.78 %, -0.02 %); ``table1``
+#: "V^(1) entries high by up to 0.8 %" (0.04 % to 0.76 %); ``xi-star-3.5`` 0.56189 printed
+#: truncated as 0.561 (0.16 %; truncation to three digits is at most 0.001/0.561 = 0.18 %).
+#: Entries not listed document no numeric deviation (a formula, a parameter, a caption):
+#: a value that differs with only those is ``differs``.
+DOCUMENTED_DEVIATION = {"rxx-3.5": 0.01, "table1": 0.01, "xi-star-3.5": 0.002}
 
 
 # ----------------------------------------------------------------------------- computations
@@ -144,10 +158,21 @@ def _compute(value: PublishedValue, cache: dict | None = None) -> float:
     return float(np.asarray(found))
 
 
-def _status(reproduced: bool, note: str) -> str:
+def _status(reproduced: bool, errata, deviation: float) -> tuple[str, str]:
+    """``(status, note)`` of a value: ``reproduced``; ``differs, see note`` where an entry
+    of docs/errata.md it carries documents a deviation at least this large
+    (:data:`DOCUMENTED_DEVIATION`); else ``differs``, with a note saying by how much it
+    exceeds the documented deviation where it carries an entry."""
+    note = ", ".join(errata)
     if reproduced:
-        return "reproduced"
-    return "differs, see note" if note else "differs"
+        return "reproduced", note
+    bound = max((DOCUMENTED_DEVIATION.get(key, 0.0) for key in errata), default=0.0)
+    if note and abs(deviation) <= bound:
+        return "differs, see note", note
+    if not note:
+        return "differs", ""
+    return "differs", (f"{note}: differs by {100 * deviation:+.2f} %, beyond the "
+                       f"{100 * bound:g} % documented")
 
 
 def reproduction_table() -> pd.DataFrame:
@@ -159,29 +184,27 @@ def reproduction_table() -> pd.DataFrame:
     cache: dict = {}
     for value in published_values():
         ours = _compute(value, cache)
-        note = ", ".join(value.errata)
-        reproduced = rounds_to_printed(ours, value.printed)
+        deviation = ours / value.value - 1
+        status, note = _status(rounds_to_printed(ours, value.printed), value.errata, deviation)
         rows.append(dict(id=value.id, where=value.where, quantity=value.quantity,
                          model=value.model or "", published=value.text, ours=ours,
-                         deviation=ours / value.value - 1, status=_status(reproduced, note),
-                         note=note))
+                         deviation=deviation, status=status, note=note))
     from . import published
     from .studies.power import table1 as table1_study
 
     data = published.table1()
     ours_table = table1_study()
-    table_note = ", ".join(data.errata)
     for R_a, S_a, V_text, L_text, (_, row) in zip(
             data.column("R_a"), data.column("S_a"), data.column("V1"), data.column("L1"),
             ours_table.iterrows()):
         for quantity, printed, ours in (("V^(1)", V_text, row["V1"]), ("L^(1)", L_text, row["L1"])):
             reproduced = rounds_to_printed(ours, printed)
-            note = table_note if not reproduced else ""
+            deviation = float(ours) / float(printed) - 1
+            status, note = _status(reproduced, () if reproduced else data.errata, deviation)
             rows.append(dict(id=f"table1-{quantity[0]}-{R_a}-{S_a}", where=data.where,
                              quantity=f"{quantity} at R_a = {R_a}, S_a = {S_a}",
                              model=data.model, published=str(printed), ours=float(ours),
-                             deviation=float(ours) / float(printed) - 1,
-                             status=_status(reproduced, note), note=note))
+                             deviation=deviation, status=status, note=note))
     return pd.DataFrame(rows)
 
 
