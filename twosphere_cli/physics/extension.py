@@ -161,7 +161,10 @@ class StreamingModel(Model):
     below ``R = 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
     parts of the streaming do not cancel completely; :meth:`valid` flags ``0 < R < 0.1``
     ``OUTSIDE_MODEL_RANGE``), nor at finite amplitude (the streaming is the O(f^2) one at
-    the mean distance, with first-order amplitudes).  The streaming table spans
+    the mean distance, with first-order amplitudes; and terms 1 and 2, the drag at
+    ``omega``, act on every harmonic of ``U`` and on its mean, which term 4 corrects only at
+    O(f^2): the "exact" values of this model inherit that, docs/navier-stokes.md,
+    limitation 6).  The streaming table spans
     ``beta = 10^-7 .. 10^5`` (beyond: the thin-layer values at ``10^5`` above,
     ``sqrt(beta)`` scaling below, as the solver shows).  Below ``R ~ 10^-7`` the model's
     ``v2`` is not even the model's to a few per cent: the cancelling terms need the
