@@ -318,8 +318,9 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
                              grid=40, iterations=60) -> SmallAmplitudeOptimum:
     """``xi_x(delta)`` and ``V_2xx(delta)``, the small-amplitude optimum (Sec. VI, Figs. 3, 4).
 
-    Vectorized golden-section search (:func:`~twosphere_cli.studies.optimize.maximize`) of
-    ``V_2x`` (Eq. 6.10, corrected Eq. 6.8) over ``xi`` in ``(0, min(1, delta - 1))``, the
+    Vectorized scan and golden-section search
+    (:func:`~twosphere_cli.studies.optimize.search_extremum`) of ``|V_2x|`` (Eq. 6.10,
+    corrected Eq. 6.8) over ``xi`` in ``(0, min(1, delta - 1))``, the
     interval of the paper.  At large ``delta``, ``xi_x -> 0.549`` and
     ``V_2xx delta^2 -> 0.05647`` (Eq. 6.6).
 
