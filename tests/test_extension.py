@@ -12,13 +12,16 @@ import pytest
 import twosphere_cli as ts
 from tests.conftest import swimmer_spread
 from twosphere_cli.params import Swimmer
+from twosphere_cli.physics import extension
 from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING, StreamingModel,
                                              unsteady_stokeslet)
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, Model, get_model
 from twosphere_cli.physics.moments import phase_grid
+from twosphere_cli.physics.streaming import solve_single_sphere
 from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies.navier_stokes import small_amplitude_v2
-from twosphere_cli.studies.optimize import optimize_radius_ratio, reversal_over_R
+from twosphere_cli.studies.optimize import (maximize_over_R, optimize_radius_ratio,
+                                            reversal_over_R)
 from twosphere_cli.studies.sweeps import reversal_table
 
 MODEL = OSEEN_DIPOLE_STREAMING
@@ -85,38 +88,73 @@ def test_without_fluid_inertia_it_is_the_oseen_dipole_model():
 
 # ----------------------------------------------------------------------------- the terms
 def test_unsteady_stokes_drag_and_basset_mass(spread):
-    """F = -6 pi eta a U (1 + a/delta_s) - [2 pi rho a^3/3 + 6 pi eta a^2/(omega delta_s)] dU/dt
-    (Landau & Lifshitz Sec. 24): the in-phase excess on the friction diagonal, the
-    out-of-phase part as a mass, delta_s = sqrt(2 eta/(rho omega))."""
-    delta_s = np.sqrt(2 * spread.eta / (spread.rho * spread.omega))
-    extra = MODEL.friction_matrix(spread.d, spread) - OSEEN_DIPOLE.friction_matrix(spread.d,
-                                                                                   spread)
+    """The in-phase and out-of-phase parts of the complex unsteady Stokes drag (Landau &
+    Lifshitz Sec. 24), F = -6 pi eta a (1 + alpha + alpha^2/9) U for U ~ e^{-i omega t},
+    alpha = a sqrt(-i omega/nu): its real part is the friction, -Im/omega the mass.  The
+    model's sphere friction far from the other sphere (the Oseen matrix tends to
+    6 pi eta a_i) and its sphere mass (bare mass plus added and Basset masses) are those."""
+    nu = spread.eta / spread.rho
+    far = 1e9 * spread.d  # the other sphere far away: the Oseen interaction gone
+    zeta = MODEL.friction_matrix(far, spread)
+    bare = (4 * np.pi / 3 * spread.a**3 * spread.rho_a, 4 * np.pi / 3 * spread.b**3 * spread.rho_b)
     for i, radius in enumerate((spread.a, spread.b)):
-        np.testing.assert_allclose(extra[..., i, i], 6 * np.pi * spread.eta * radius**2 / delta_s,
-                                   rtol=1e-13)
-        basset = (MODEL.sphere_masses(spread)[i] - OSEEN_DIPOLE.sphere_masses(spread)[i])
-        np.testing.assert_allclose(basset, 6 * np.pi * spread.eta * radius**2
-                                   / (spread.omega * delta_s), rtol=1e-13)
-        R_i = radius**2 * spread.omega * spread.rho / spread.eta  # 3 sqrt(2) pi rho a^3/sqrt(R)
-        np.testing.assert_allclose(basset, 3 * np.sqrt(2) * np.pi * spread.rho * radius**3
-                                   / np.sqrt(R_i), rtol=1e-13)
-    np.testing.assert_allclose(extra[..., 0, 1], 0, atol=0)
+        alpha = radius * np.sqrt(-1j * spread.omega / nu)
+        drag = 6 * np.pi * spread.eta * radius * (1 + alpha + alpha**2 / 9)
+        np.testing.assert_allclose(zeta[..., i, i], drag.real, rtol=1e-12)
+        np.testing.assert_allclose(MODEL.sphere_masses(spread)[i] - bare[i],
+                                   -drag.imag / spread.omega, rtol=1e-12)
+        np.testing.assert_allclose(MODEL.mass_matrix(far, spread)[..., i, i],
+                                   bare[i] - drag.imag / spread.omega, rtol=1e-12)
+    np.testing.assert_allclose(zeta[..., 0, 1], 0, atol=1e-8 * np.max(zeta[..., 0, 0]))
 
 
 def test_fused_coefficients_equal_the_generic_route(spread):
-    """Z, M, I in one pass equal the base Model's route from the matrices and I_0."""
+    """Z, M, I in one pass equal the base Model's route from the matrices and I_0, with the
+    mean impetus computed inside or handed in."""
     sw = spread.expand()
-    for got, want in zip(MODEL.coefficients(TAU, sw), Model.coefficients(MODEL, TAU, sw)):
-        assert relative(got, want) < 1e-13
+    given = MODEL.coefficients(TAU, sw, mean_impetus=MODEL.mean_impetus(spread)[:, None])
+    for got, handed, want in zip(MODEL.coefficients(TAU, sw), given,
+                                 Model.coefficients(MODEL, TAU, sw)):
+        assert relative(got, want) < 1e-13 and np.array_equal(got, handed)
 
 
-def test_mean_impetus_is_the_mean_of_the_impetus_and_order_f2(spread):
-    drive = MODEL.coefficients(TAU, spread.expand())[2]
-    np.testing.assert_allclose(drive.mean(-1), MODEL.mean_impetus(spread), rtol=1e-9,
-                               atol=1e-12 * np.max(np.abs(drive)))
-    half = dataclasses.replace(spread, f=spread.f / 2)
-    np.testing.assert_allclose(MODEL.mean_impetus(half), MODEL.mean_impetus(spread) / 4,
-                               rtol=1e-12, atol=1e-300)
+@pytest.mark.parametrize("method", ["first-harmonic", "harmonics", "exact"])
+def test_each_solve_computes_the_mean_impetus_once(method, monkeypatch):
+    """The streaming impetus is the costly part of the model: one evaluation per solve of
+    one chunk (it was computed again inside every coefficients call, at every refinement
+    level of exact)."""
+    calls = []
+    original = StreamingModel.mean_impetus
+
+    def counted(self, swimmer):
+        calls.append(swimmer.shape)
+        return original(self, swimmer)
+
+    monkeypatch.setattr(StreamingModel, "mean_impetus", counted)
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.5, eps=np.array([0.5, 2.0]),
+                                  R=np.array([[0.3], [30.0]]))
+    solve(swimmer, MODEL, method)
+    assert len(calls) == 1, calls
+
+
+@pytest.mark.parametrize("method", ["harmonics", "exact"])
+def test_mean_drag_balances_the_mean_impetus(spread, method):
+    """The period mean of Eq. 2.5: d/dt(M U) averages to zero, so mean(Z U) = I_0 for the
+    periodic solution (Z U from the solution's U(t) and the model's Z(x(t)), not from the
+    impetus); with a mean impetus of zero it would be zero, as in the paper's models."""
+    solution = solve(spread, MODEL, method, **({"harmonics": 24} if method == "harmonics"
+                                               else {}))
+    samples = 512
+    tau = phase_grid(samples)
+    sw = spread.expand()
+    # U(tau) = a omega [u_0 + 2 Re sum_k u_k e^{ik tau}] (the coefficients' definition)
+    U = np.fft.irfft(solution.coefficients * samples, n=samples, axis=-1) * (
+        spread.a * spread.omega)[:, None]
+    drag = np.mean(MODEL.friction(sw.d + sw.f * np.sin(tau), sw) * U, axis=-1)
+    scale = np.max(np.abs(MODEL.friction(sw.d, sw)[..., 0][:, None] * U), axis=-1)
+    I_0 = MODEL.mean_impetus(spread)
+    assert np.max(np.abs(I_0) / scale) > 1e-4  # a mean impetus that matters
+    assert np.all(np.abs(drag - I_0) <= 1e-12 * scale)  # measured: 1e-16
 
 
 def test_first_order_velocities_are_the_linear_motion():
@@ -149,6 +187,42 @@ def test_swapping_the_spheres_reverses_the_streaming():
     v1, v2 = MODEL.streaming_velocities(swimmer)
     w1, w2 = MODEL.streaming_velocities(mirrored)
     np.testing.assert_allclose([w1, w2], [-v2, -v1], rtol=1e-12)
+
+
+def _solver_streaming(beta, r, table=None):
+    """single_sphere_streaming from the solver itself, point by point (no table)."""
+    beta, r = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(r, dtype=float))
+    U, L = np.zeros(beta.shape), np.zeros(beta.shape)
+    for index in np.ndindex(beta.shape):
+        if beta[index] > 0:
+            profile = solve_single_sphere(float(beta[index]))
+            U[index] = profile.axial_velocity(r[index])
+            L[index] = profile.axial_laplacian(r[index])
+    return U, L
+
+
+def test_small_R_keeps_its_sign_and_is_flagged(monkeypatch):
+    """Below R = 0.1 the model is not validated: the solvers flag it OUTSIDE_MODEL_RANGE
+    (untrusted; the note names the range).  Its v2 there is the model's with the solver's
+    own streaming (the table once ended at beta = 1e-4 and was linear in beta below, which
+    turned v2 negative at R = 1e-4, -263 times the Oseen-Dipole's)."""
+    R = np.array([1e-6, 1e-4, 1e-3, 0.05])
+    groups = dict(xi=0.5, delta=3.0, R=R)
+    v2 = small_amplitude_v2(MODEL, **groups)
+    with monkeypatch.context() as patch:
+        patch.setattr(extension, "single_sphere_streaming", _solver_streaming)
+        reference = small_amplitude_v2(MODEL, **groups)
+    np.testing.assert_allclose(v2, reference, rtol=1e-3)
+    assert np.all(v2 > 0)
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.0, eps=0.5, R=np.array([0.05, 0.1, 1.0, 0.0]))
+    for method in ("first-harmonic", "harmonics", "exact"):
+        result = solve(swimmer, MODEL, method)
+        outside = (result.status & Status.OUTSIDE_MODEL_RANGE) != 0
+        assert outside.tolist() == [True, False, False, False], method
+        assert not result.converged[0] and "R >= 0.1" in result.notes[0]
+    assert not np.any(solve(swimmer, OFF, "exact").status & Status.OUTSIDE_MODEL_RANGE)
+    with pytest.warns(ts.TrustWarning, match="oseen-dipole-streaming is validated for"):
+        ts.velocity(xi=0.5, delta=3.0, eps=0.5, R=0.05, model=MODEL.name)
 
 
 # ----------------------------------------------------------------------------- methods
@@ -185,6 +259,20 @@ def test_it_reverses_and_the_streaming_is_why():
     assert np.all(np.isnan(none.R_rev)) and np.all(none.status & Status.NO_REVERSAL)
 
 
+def test_reversal_carries_the_solvers_status_at_R_rev():
+    """The solve at R_rev is the one R_rev rests on: an exact solution held to 32 phase
+    samples at touching (eps = 2) is not converged there, and harmonic balance of order 2
+    not at either amplitude; V = 0 at R_rev by construction sets no flag of its own."""
+    groups = dict(xi=0.5, delta=3.5, eps=np.array([0.5, 2.0]), model=MODEL)
+    coarse = reversal_over_R(**groups, method=ts.ExactPeriodic(max_samples=32))
+    assert coarse.status.tolist() == [0, int(Status.NOT_CONVERGED)]
+    low = reversal_over_R(**groups, method=ts.HarmonicBalance(harmonics=2))
+    assert np.all(low.status == int(Status.NOT_CONVERGED))
+    fine = reversal_over_R(**groups, method="exact")
+    assert np.all(fine.status == 0)
+    np.testing.assert_allclose(coarse.R_rev, fine.R_rev, rtol=1e-5)
+
+
 # ----------------------------------------------------------------------------- studies
 def test_every_study_works_on_it():
     """Sweeps, the peak and the reversal over R, the optimization over xi and the power
@@ -193,8 +281,23 @@ def test_every_study_works_on_it():
     table = ts.sweep(xi=0.5, delta=3.5, eps=2.0, R=[1.0, 80.0, 300.0], model=name,
                      method=["first-harmonic", "exact"])
     assert np.all(np.isfinite(table["V"])) and (table["V"].iloc[[2, 5]] < 0).all()
-    peaks = ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1.0], model=name, method="exact")
-    assert np.isfinite(peaks["V_x"]).all()  # the largest |V|: backward, at high R
+    peaks = ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1.0, 2.0], model=name,
+                     method="exact")
+    # the forward peak before the reversal (the backward |V| grows to the end of any range:
+    # 0.079 at R = 1e3 for eps = 2, against the peak's 0.0116), interior and trusted; a
+    # dense scan of V(R) has the same maximum
+    assert (peaks["V_x"] > 0).all() and (peaks["status"] == 0).all()
+    assert peaks["R_x"].between(10.0, 14.0).all()
+    R = np.geomspace(3.0, 40.0, 300)
+    scan = ts.velocity(xi=0.5, delta=3.5, eps=np.array([[1.0], [2.0]]), R=R, model=name,
+                       method="exact")
+    np.testing.assert_allclose(peaks["V_x"], scan.max(axis=-1), rtol=1e-5)
+    assert np.all(-ts.velocity(xi=0.5, delta=3.5, eps=2.0, R=1e3, model=name, method="exact")
+                  > peaks["V_x"].iloc[1])
+    wide = maximize_over_R(xi=0.5, delta=3.5, eps=2.0, model=name, method="exact",
+                           bracket=1e4)  # the scan reaches far into the backward branch
+    assert float(wide.V_x) == pytest.approx(peaks["V_x"].iloc[1], rel=1e-6)
+    assert wide.status == 0
     reversals = reversal_table({"xi": 0.5, "delta": 3.5, "eps": np.array([0.5, 2.0]),
                                 "sigma_a": 1.0, "sigma_b": 1.0}, models=[name],
                                methods=["exact"])

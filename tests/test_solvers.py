@@ -18,12 +18,12 @@ from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE
-from twosphere_cli.physics.moments import (fourier_coefficients, phase_grid, quadrature_moments,
-                                           sample_coefficients)
+from twosphere_cli.physics.moments import phase_grid, quadrature_moments, sample_coefficients
 from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import (METHODS, ExactPeriodic, FirstHarmonic, HarmonicBalance, Status,
                                    resolve_method, solve)
 from twosphere_cli.solvers.harmonic_balance import harmonic_balance_coefficients
+from twosphere_cli.solvers.periodic import modes_for, periodic_velocity
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity
 from twosphere_cli.studies.optimize import maximize_over_R, search_reversal
 
@@ -131,6 +131,24 @@ def test_search_extremum_on_known_functions():
     assert np.isnan(found.x[2]) and found.status[2] & Status.NO_EXTREMUM
 
 
+@pytest.mark.parametrize("iterations", [8, 25, 60])
+def test_search_extremum_flags_the_edge_at_any_number_of_iterations(iterations):
+    """After n golden-section steps the bracket is 2 step 0.618^n wide (6e-6 step at n = 25),
+    so a tolerance of 1e-6 step on the distance from the end missed every edge at n <= 25;
+    a peak near, not at, the end is interior."""
+    from twosphere_cli.studies.optimize import search_extremum
+
+    def magnitude(x, index):  # rising to the right end; falling from the left end; a peak
+        return np.stack([x, 2 - x, 1 - (x - 0.01) ** 2])[index, np.arange(x.size)]
+
+    found = search_extremum(magnitude, np.zeros(3), np.ones(3), grid=9, iterations=iterations)
+    assert found.status[0] & Status.AT_EDGE and found.status[1] & Status.AT_EDGE
+    assert found.x[0] == pytest.approx(1.0, abs=0.2 * 0.62**iterations)
+    assert found.x[1] == pytest.approx(0.0, abs=0.2 * 0.62**iterations)
+    assert found.status[2] == 0
+    assert found.x[2] == pytest.approx(0.01, abs=max(0.2 * 0.62**iterations, 1e-8))
+
+
 def test_search_reversal_on_known_functions():
     """Roots after a positive peak; none where the function stays positive; a root before
     the peak does not count; a triple root is found too (bisection steps)."""
@@ -153,6 +171,24 @@ def test_search_reversal_on_known_functions():
         Status.NO_REVERSAL)
 
 
+def test_search_reversal_across_a_hole_of_nan():
+    """cos(x) with NaN on a hole: on the scan point before the first negative value (the
+    bracket then starts at the last finite value, and the root is found), and around the
+    root (no finite value inside the bracket: NaN and NON_FINITE_OUTPUT, where a
+    non-finite value used to be taken for a root and a NaN scan point gave x = NaN with
+    status 0)."""
+    holes = np.array([[1.45, 1.56], [1.54, 1.599], [0.0, 0.0]])
+
+    def value(x, index):
+        start, stop = holes[index].T
+        return np.where((x > start) & (x < stop), np.nan, np.cos(x))
+
+    found = search_reversal(value, np.zeros(3), 3.0, grid=31)  # scan step 0.1
+    np.testing.assert_allclose(found.x[[0, 2]], np.pi / 2, rtol=1e-9)
+    assert found.status[0] == 0 and found.status[2] == 0
+    assert np.isnan(found.x[1]) and found.status[1] == int(Status.NON_FINITE_OUTPUT)
+
+
 @pytest.mark.parametrize("method", list(METHODS))
 def test_no_interior_extremum_when_V_vanishes(method):
     """eps = 0 and equal spheres of equal density: V = 0 at every R (NO_EXTREMUM)."""
@@ -172,10 +208,11 @@ def test_exact_agrees_with_harmonics_16(model):
     groups = dict(xi=xi, delta=1 + xi + gap, eps=rng.uniform(0.0, 0.9, n) * gap,
                   R=10 ** rng.uniform(-1.5, 1.5, n), sigma_a=rng.uniform(0.2, 3, n),
                   sigma_b=rng.uniform(0.2, 3, n))
-    exact = ts.velocity(**groups, model=model, method="exact")
-    harmonic = ts.velocity(**groups, model=model, method="harmonics", harmonics=16)
+    solution = ts.solution(**groups, model=model, method="exact")
+    exact = solution.V
+    harmonic = ts.solution(**groups, model=model, method="harmonics", harmonics=16).V
     # relative to |V|, floored at the size of the velocity oscillation (V can cross zero)
-    amplitude = np.abs(ts.solution(**groups, model=model, method="exact").U1c) + np.abs(exact)
+    amplitude = np.abs(solution.U1c) + np.abs(exact)
     assert np.max(np.abs(exact - harmonic) / np.maximum(np.abs(exact), 1e-3 * amplitude)) < 1e-9
 
 
@@ -327,14 +364,54 @@ def test_error_estimates_bound_the_error():
 
 
 def test_exact_error_estimate_bounds_the_error_on_random_swimmers():
-    """The adaptive exact solution against harmonic balance of order 40 on random swimmers
-    (touching excluded, where order 40 is not yet converged)."""
+    """exact's own estimate bounds its error on random swimmers (touching excluded, where
+    order 40 is not yet converged) against two references: a fixed 1024-sample solution
+    (16 times the finest level exact chose here) and harmonic balance of order 40.
+    Measured: the error is at most 0.06 of the estimate (median 0.01), which is mostly the
+    rounding floor; the references' own errors are of that size too."""
     swimmer = swimmer_spread(21, n=60, near_contact=False)
     exact = solve(swimmer, "oseen-dipole", "exact")
-    reference = solve(swimmer, "oseen-dipole", "harmonics", harmonics=40)
-    both = np.maximum(exact.error_estimate, reference.error_estimate)
-    assert np.all(np.abs(exact.V - reference.V) <= both)
     assert np.all(exact.converged)
+    samples = 1024
+    friction, mass, drive = (np.ascontiguousarray(c) for c in np.broadcast_arrays(
+        *OSEEN_DIPOLE.coefficients(phase_grid(samples), swimmer.expand())))
+    U, _, _ = periodic_velocity(friction, mass, drive, swimmer.omega, modes_for(samples),
+                                OSEEN_DIPOLE.mean_impetus(swimmer))
+    fixed = U.mean(-1) / (swimmer.a * swimmer.omega)
+    galerkin = solve(swimmer, "oseen-dipole", "harmonics", harmonics=40).V
+    for reference in (fixed, galerkin):
+        assert np.all(np.abs(exact.V - reference) <= exact.error_estimate)
+
+
+def test_exact_flags_not_converged_at_max_samples():
+    """Fig. 5's touching swimmer held to 32 phase samples cannot reach rtol = 1e-13: flagged
+    NOT_CONVERGED (untrusted, its estimate in the note), and the estimate still bounds the
+    error against 4096 samples."""
+    groups = dict(xi=0.5, delta=3.5, eps=2.0, R=3.117)
+    coarse = ts.solution(**groups, method=ExactPeriodic(rtol=1e-13, max_samples=32))
+    assert int(coarse.status) == int(Status.NOT_CONVERGED) and not coarse.converged
+    assert "not converged" in str(coarse.notes) and coarse.coefficients.shape[-1] == 17
+    fine = ts.solution(**groups, method=ExactPeriodic(rtol=1e-13, max_samples=4096))
+    assert fine.status == 0
+    assert abs(float(coarse.V - fine.V)) <= float(coarse.error_estimate)
+
+
+def test_not_converged_means_the_same_in_exact_and_harmonics():
+    """NOT_CONVERGED in both: the error estimate exceeds rtol |V| and the rounding floor of
+    the mean, 8 eps max|U|.  At rtol = 1e-15 an easy point is resolved to that floor by
+    both: neither flags it, and both report the floor as the estimate, above rtol |V|
+    (harmonic balance used to flag it: it compared its floored estimate with rtol |V|
+    alone).  Its larger floor at stiff rows is its own rounding loss and stays flagged."""
+    groups = dict(xi=0.5, delta=6.0, eps=0.5, R=1.0)
+    exact = ts.solution(**groups, method="exact", rtol=1e-15)
+    harmonics = ts.solution(**groups, method="harmonics", harmonics=24, rtol=1e-15)
+    for result in (exact, harmonics):
+        assert result.status == 0
+        assert 1e-15 * abs(float(result.V)) < float(result.error_estimate) < 1e-15
+    assert abs(float(exact.V - harmonics.V)) <= max(exact.error_estimate,
+                                                    harmonics.error_estimate)
+    stiff = ts.solution(xi=20.0, delta=22.5, eps=0.5, R=1e4, method="harmonics")
+    assert stiff.status & Status.NOT_CONVERGED
 
 
 def test_exact_chooses_its_resolution_from_rtol():
@@ -425,10 +502,22 @@ def test_a_method_object_carries_its_options():
     assert by_object.options == {"harmonics": 12, "rtol": 1e-6, "estimate_error": True}
 
 
-def test_fourier_coefficients_of_the_solution_match_its_samples():
-    """The exact solution's coefficients are those of U(t) on a finer, independent grid."""
+def test_fourier_coefficients_of_the_solution_solve_eq_2_5():
+    """The exact solution's coefficients, as the U(t) they define, satisfy Eq. 2.5 on a grid
+    finer than the one they came from: d/dt(M U) + Z U - I is at rounding (5.7e-14 of
+    max|I| measured; a phase error of 1e-3 rad per harmonic gives 1e-3), with Z, M, I from
+    the model and d/dt(M U) spectral; and they are harmonic balance's (order 24: an
+    independent method, converged to ~2e-11 at touching)."""
     result = ts.solution(**CASE_1, method="exact")
-    tau = phase_grid(512)
-    samples = result.swim_velocity(tau)  # a = omega = 1
-    c = fourier_coefficients(samples)[: result.coefficients.shape[-1]]
-    np.testing.assert_allclose(c, result.coefficients, atol=1e-13)
+    swimmer = result.swimmer
+    samples = 512
+    tau = phase_grid(samples)
+    # U(tau) = a omega [u_0 + 2 Re sum_k u_k e^{ik tau}] (the coefficients' definition)
+    U = np.fft.irfft(result.coefficients * samples, n=samples) * float(swimmer.a * swimmer.omega)
+    Z, M, I = np.broadcast_arrays(*OSEEN_DIPOLE.coefficients(tau, swimmer.expand()))
+    k = np.arange(samples // 2 + 1)
+    rate = float(swimmer.omega) * np.fft.irfft(1j * k * np.fft.rfft(M * U), n=samples)
+    assert np.max(np.abs(rate + Z * U - I)) < 1e-12 * np.max(np.abs(I))
+    galerkin = ts.solution(**CASE_1, method="harmonics", harmonics=24).coefficients
+    np.testing.assert_allclose(result.coefficients[:galerkin.size], galerkin,
+                               atol=1e-10 * np.max(np.abs(galerkin)))

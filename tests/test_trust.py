@@ -13,7 +13,7 @@ import pytest
 
 from twosphere_cli import chunks
 from twosphere_cli.output import _refuse_silent_nan
-from twosphere_cli.solvers import Status
+from twosphere_cli.solvers import Status, combine_notes
 from twosphere_cli.studies import asymptotics, expansion, power, sweeps
 
 FIG5 = dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0)
@@ -22,8 +22,9 @@ FIG5 = dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0)
 def velocity(**groups):
     methods = groups.pop("methods", ("first-harmonic", "exact"))
     model = groups.pop("model", "oseen-dipole")
+    harmonics = groups.pop("harmonics", 8)
     points = sweeps.combine({**FIG5, **groups})
-    return sweeps.velocity_table(points, models=[model], methods=methods)
+    return sweeps.velocity_table(points, models=[model], methods=methods, harmonics=harmonics)
 
 
 def peak(**groups):
@@ -41,9 +42,11 @@ CASES = [
      Status.ROUNDING_FLOOR),
     ("R = 0", lambda: velocity(R=0.0), Status.NO_MAXIMUM),
     ("R = 1e300", lambda: velocity(R=1e300), Status.ROUNDING_FLOOR),
-    ("harmonics N = 1", lambda: velocity(R=3.117, methods=("harmonics",)), Status.OK),
+    ("harmonics N = 1", lambda: velocity(R=3.117, methods=("harmonics",), harmonics=1),
+     Status.NOT_CONVERGED),  # its estimate 2|V_2 - V_1| is 9 % of V at touching
     ("xi = 20, R = 1e4", lambda: velocity(xi=20.0, delta=22.5, eps=0.5, R=1e4,
-                                          methods=("harmonics", "exact")), Status.OK),
+                                          methods=("harmonics", "exact")),
+     Status.NOT_CONVERGED),  # harmonic balance: its rounding loss at stiff rows
     ("peak, eps = 0", lambda: peak(eps=0.0), Status.NO_EXTREMUM),
     ("peak, symmetric swimmer", lambda: peak(xi=1.0, eps=1.0), Status.NO_EXTREMUM),
     ("peak, backward swimmers", lambda: peak(xi=[1.2, 2.0], delta=5.0, eps=1.0), Status.OK),
@@ -51,6 +54,9 @@ CASES = [
     ("optimum, delta 1e290", lambda: sweeps.optimum_table(
         [3.5, 1e290], sigma_a=1.0, sigma_b=1.0, models=["oseen-dipole"],
         methods=["first-harmonic"]), Status.NON_FINITE_OUTPUT),
+    ("optimum at xi = 1, exact", lambda: sweeps.optimum_table(
+        3.5, sigma_a=3.0, sigma_b=0.0, models=["oseen-dipole"], methods=["exact"]),
+     Status.AT_EDGE),
     ("optimum, no stroke", lambda: sweeps.optimum_table(
         3.5, sigma_a=1.0, sigma_b=1.0, models=["oseen-dipole"], methods=["first-harmonic"],
         eps=0.0), Status.NO_EXTREMUM),
@@ -108,8 +114,10 @@ def test_the_issue_examples():
     assert "V" in overflow and "not finite" in overflow.note[0]
     tiny = velocity(R=1e-16, model="oseen", methods=("exact",))
     assert "rounding floor" in tiny.note[0] and tiny.error_estimate[0] > abs(tiny.V[0])
-    one = velocity(R=3.117, methods=("harmonics",))
-    assert np.isfinite(one.error_estimate[0])
+    one = velocity(R=3.117, methods=("harmonics",), harmonics=1)
+    assert one.harmonics[0] == 1 and np.isfinite(one.error_estimate[0])
+    assert one.error_estimate[0] > 1e-6 * abs(one.V[0])  # N = 1 is far from converged
+    assert one.status[0] & Status.NOT_CONVERGED
     backward = peak(xi=[1.2, 2.0], delta=5.0, eps=1.0)
     first = backward[backward.method == "first-harmonic"]
     exact = backward[backward.method == "exact"]
@@ -158,3 +166,19 @@ def test_guard_lets_method_specific_columns_be_empty():
                           "note": ["", ""]})  # a peak table: every method has an R_x
     with pytest.raises(RuntimeError, match="NaN value"):
         _refuse_silent_nan("t", peaks)
+
+
+def test_combine_notes_joins_the_non_empty_notes_of_each_row():
+    """The vectorized join against the plain rule, row by row, on broadcast columns."""
+    rng = np.random.default_rng(3)
+    words = np.array(["", "", "", "a", "b; c"], dtype=object)
+    first = words[rng.integers(0, words.size, (50, 4))]
+    second = words[rng.integers(0, words.size, (50, 4))]
+    third = words[rng.integers(0, words.size, 4)]  # broadcast along the rows
+    got = combine_notes(first, second, third)
+    assert got.shape == (50, 4)
+    for i, j in np.ndindex(got.shape):
+        parts = [c for c in (first[i, j], second[i, j], third[j]) if c]
+        assert got[i, j] == "; ".join(parts)
+    assert combine_notes("only", np.array(["", "x"], dtype=object)).tolist() == ["only",
+                                                                                "only; x"]

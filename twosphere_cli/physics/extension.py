@@ -13,7 +13,7 @@ shipped Navier-Stokes data, ``streaming``, comes out as 1.00-1.08 when it is
 References
 ----------
 .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
-   swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.15 and Sec. IX.
+   swimmer", arXiv:2206.05272 (2022), Eqs. 2.1-2.16 and Sec. IX.
 .. [2] G. G. Stokes, Trans. Camb. Phil. Soc. 9, 8 (1851); L. D. Landau and E. M. Lifshitz,
    *Fluid Mechanics*, Sec. 24 (the unsteady drag of an oscillating sphere).
 .. [3] N. Riley, "Steady streaming", Annu. Rev. Fluid Mech. 33, 43 (2001); S. Li, J. F.
@@ -35,7 +35,13 @@ from ..params import Swimmer
 from .models import OSEEN_DIPOLE, Model, _symmetric, oseen_friction_matrix, register_model
 from .streaming import axial_field, single_sphere_streaming
 
-__all__ = ["StreamingModel", "OSEEN_DIPOLE_STREAMING", "unsteady_stokeslet"]
+__all__ = ["StreamingModel", "OSEEN_DIPOLE_STREAMING", "unsteady_stokeslet",
+           "EXTENSION_VALID_FROM_R"]
+
+#: Below this ``R`` (and above zero) the extension is not validated: measured against
+#: small-amplitude Navier-Stokes it is 1.3-1.7 times too high at ``R = 0.003-0.03``
+#: (docs/navier-stokes.md); :meth:`StreamingModel.valid` flags those points.
+EXTENSION_VALID_FROM_R = 0.1
 
 #: Below this ``|lam d|`` the unsteady Stokeslet is summed as a series (its closed form
 #: cancels ``|lam d|^2`` there).
@@ -110,7 +116,9 @@ class StreamingModel(Model):
        ``F_j = (zeta_St(d) . W)_j``: ``U_inf,i = F_j G_par(d)``, ``W_rel,i = W_i -
        U_inf,i``, ``c = U_inf,i conj(W_rel,i)`` (the frame change ``-<X_inf . grad u_1>``;
        with it the ``O(lam)`` uniform backgrounds of the force-free pair cancel, as the
-       scallop theorem asks, and no spurious ``sqrt(R)`` swimming is left at small ``R``),
+       scallop theorem asks; not completely: a residue of order ``sqrt(R)`` is left at
+       small ``R``, ``v2 ~ R^0.52`` from ``R = 10^-7`` to ``10^-6`` at ``xi = 0.5,
+       delta = 3``, where the Oseen-Dipole model and Navier-Stokes have ``v2 ~ R``),
        and ``c_3 = W_j conj(W_rel,i)`` (the Faxen drag acts at the other sphere's
        instantaneous position, ``<X_j . grad u_1>``).  The ``St`` quantities repeat them
        with the steady Oseen ambient ``G_par -> 1/(4 pi eta d)`` and ``z -> z_St``: that
@@ -128,7 +136,7 @@ class StreamingModel(Model):
        ``I_0 = F_s`` with the retarded ``zeta(d)`` in ``F_s``.
 
     The impetus is ``I = d/dt[(x'/2)(m_11 - m_22)] + (x'/2)(zeta_11 - zeta_22) + I_0``
-    (Eqs. 2.11-2.13 with these matrices, plus the constant ``I_0``), so every method and
+    (Eqs. 2.11-2.14 with these matrices, plus the constant ``I_0``), so every method and
     study of the package applies; the first-harmonic method takes its moments by
     quadrature (there are no closed forms), and the exact and harmonic-balance methods
     carry the non-zero mean of ``I``.  The dissipation of Sec. VIII is ``U . zeta . U``
@@ -150,15 +158,24 @@ class StreamingModel(Model):
     is the Oseen-Dipole model to rounding (tested).  Validity, measured against
     small-amplitude Navier-Stokes (docs/navier-stokes.md): ``v2`` within about 20 % rms for
     ``0.1 <= R <= 20`` and the reversal within a few per cent at ``xi = 0.5``; not validated
-    below ``R ~ 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
-    parts of the streaming do not cancel completely), nor at finite amplitude (the streaming
-    is the O(f^2) one at the mean distance, with first-order amplitudes).  The streaming
-    table spans ``beta = 10^-4 .. 10^5`` (beyond: its edge values, the thin-layer limit
-    above, linear in ``beta`` below).
+    below ``R = 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
+    parts of the streaming do not cancel completely; :meth:`valid` flags ``0 < R < 0.1``
+    ``OUTSIDE_MODEL_RANGE``), nor at finite amplitude (the streaming is the O(f^2) one at
+    the mean distance, with first-order amplitudes; and terms 1 and 2, the drag at
+    ``omega``, act on every harmonic of ``U`` and on its mean, which term 4 corrects only at
+    O(f^2): the "exact" values of this model inherit that, docs/navier-stokes.md,
+    limitation 6).  The streaming table spans
+    ``beta = 10^-7 .. 10^5`` (beyond: the thin-layer values at ``10^5`` above,
+    ``sqrt(beta)`` scaling below, as the solver shows).  Below ``R ~ 10^-7`` the model's
+    ``v2`` is not even the model's to a few per cent: the cancelling terms need the
+    ``O(sqrt beta)`` part of the first-order slope, which
+    :func:`~twosphere_cli.physics.streaming.axial_field` drops below ``beta = 10^-8``
+    (the Stokes field there): ``v2`` at ``R = 10^-9`` is 14 times what the ``sqrt(R)``
+    trend from ``10^-8`` gives.
 
     References
     ----------
-    .. [1] B. U. Felderhof, arXiv:2206.05272 (2022), Eqs. 2.1-2.15.
+    .. [1] B. U. Felderhof, arXiv:2206.05272 (2022), Eqs. 2.1-2.16.
     .. [2] L. D. Landau and E. M. Lifshitz, *Fluid Mechanics*, Sec. 24.
     .. [3] S. Li et al., J. Fluid Mech. (2023); N. Riley, Annu. Rev. Fluid Mech. 33 (2001).
     .. [4] B. U. Felderhof, Phys. Fluids 36, 051905 (2024).
@@ -169,6 +186,25 @@ class StreamingModel(Model):
     basset: bool = True
     streaming: float = 1.0
     stokes_mean_drag: bool = True
+
+    # ------------------------------------------------------------------ validity
+    @property
+    def _any_term(self) -> bool:
+        return bool(self.retarded or self.basset or self.streaming != 0.0
+                    or self.stokes_mean_drag)
+
+    def valid(self, swimmer: Swimmer) -> np.ndarray:
+        """False where ``0 < R < EXTENSION_VALID_FROM_R`` (0.1): the range the model was
+        validated in against Navier-Stokes starts there (class Notes).  ``R = 0`` is valid:
+        without fluid inertia every term vanishes and the model is the Oseen-Dipole model
+        exactly; so is the model with every term off."""
+        R = np.broadcast_to(swimmer.R, swimmer.shape)
+        return ~((R > 0) & (R < EXTENSION_VALID_FROM_R)) | (not self._any_term)
+
+    @property
+    def validity(self) -> str:
+        return (f"R >= {EXTENSION_VALID_FROM_R:g} (or R = 0), against small-amplitude "
+                "Navier-Stokes (docs/navier-stokes.md, limitation 1)")
 
     # ------------------------------------------------------------------ the additions
     @staticmethod
@@ -236,26 +272,22 @@ class StreamingModel(Model):
         return OSEEN_DIPOLE.mass_difference_slope(x, swimmer)
 
     # ------------------------------------------------------------------ first order
-    def first_order_velocities(self, swimmer: Swimmer):
-        """``(W_1, W_2)``: the sphere velocities of the linear (``f -> 0``) motion per
-        ``f omega``, as complex amplitudes of ``e^{+i omega t}`` (``x' = f omega cos``).
-
-        ``(Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2`` at
-        ``x = d`` (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.13),
-        ``W_1 = w - 1/2``, ``W_2 = w + 1/2``.
+    def first_order_velocities(self, swimmer: Swimmer, response=None):
+        """``(W_1, W_2) = (w - 1/2, w + 1/2)``: the sphere velocities of the linear
+        (``f -> 0``) motion per ``f omega``, as complex amplitudes of ``e^{+i omega t}``
+        (``x' = f omega cos``), with ``w`` the swimming velocity of
+        :meth:`~twosphere_cli.physics.models.Model.first_order_response` (or ``response``)
+        for these matrices.
         """
-        d, omega = swimmer.d, swimmer.omega
-        w = 0.5 * (self.friction_difference(d, swimmer)
-                   + 1j * omega * self.mass_difference(d, swimmer)) / (
-            self.friction(d, swimmer) + 1j * omega * self.mass(d, swimmer))
+        w = self.first_order_response(swimmer) if response is None else response
         return w - 0.5, w + 0.5
 
-    def streaming_velocities(self, swimmer: Swimmer):
+    def streaming_velocities(self, swimmer: Swimmer, response=None):
         """``(v_1, v_2) = (-u_b, +u_a)``: the steady-streaming velocity at each sphere due
         to the other, per ``f^2 omega`` (term 3 of the class docstring, without
-        ``kappa_S``)."""
+        ``kappa_S``); ``response``: :meth:`first_order_response` if the caller has it."""
         a, b, d, eta = swimmer.a, swimmer.b, swimmer.d, swimmer.eta
-        first, second = self.first_order_velocities(swimmer)
+        first, second = self.first_order_velocities(swimmer, response)
         W1, W2 = np.conj(first), np.conj(second)  # to e^{-i omega t}, as the streaming
         beta_scale = swimmer.omega * swimmer.rho / eta
         ratio_a, _ = self.layer_ratios(swimmer)
@@ -285,11 +317,6 @@ class StreamingModel(Model):
         u_b, u_a = velocity
         return -u_b, u_a
 
-    def friction_slope(self, x, swimmer: Swimmer):
-        """``dZ/dx`` (the Oseen part; term 1 does not depend on ``x``), by a complex step."""
-        step = 1e-20 * np.abs(x)
-        return OSEEN_DIPOLE.friction(x + 1j * step, swimmer).imag / step
-
     def _stokes(self) -> "StreamingModel":
         return dataclasses.replace(self, retarded=False, basset=False)
 
@@ -297,8 +324,9 @@ class StreamingModel(Model):
         """The constant impetus ``I_0`` (terms 3 and 4): ``F_s``, or with the Stokes mean
         drag ``(Z/Z_St)(F_s + F_m) - F_m``.  Zero at ``f = 0`` and without fluid inertia."""
         f2, omega, d = swimmer.f**2, swimmer.omega, swimmer.d
+        w = self.first_order_response(swimmer)
         if self.streaming != 0.0:
-            v1, v2 = self.streaming_velocities(swimmer)
+            v1, v2 = self.streaming_velocities(swimmer, w)
             zeta = (self._stokes() if self.stokes_mean_drag else self).friction_matrix(
                 d, swimmer)
             pair = ((zeta[..., 0, 0] + zeta[..., 1, 0]) * v1
@@ -308,18 +336,19 @@ class StreamingModel(Model):
             streaming = 0.0 * d
         if not self.stokes_mean_drag:
             return f2 * streaming
-        w = self.first_order_velocities(swimmer)[0] + 0.5
-        mechanical = 0.5 * self.friction_slope(d, swimmer) * omega * w.imag
+        mechanical = self.mechanical_mean_force(swimmer, w)  # F_m
         ratio = self.friction(d, swimmer) / OSEEN_DIPOLE.friction(d, swimmer)
-        return f2 * (ratio * (streaming + mechanical) - mechanical)
+        return ratio * (f2 * streaming + mechanical) - mechanical
 
     def streaming_force(self, phase, swimmer: Swimmer):
         """``I_0``, constant over the stroke (broadcast against ``phase``)."""
         return self.mean_impetus(swimmer) + 0 * np.asarray(phase, dtype=float)
 
-    def coefficients(self, phase, swimmer: Swimmer):
+    def coefficients(self, phase, swimmer: Swimmer, mean_impetus=None):
         """``Z``, ``M``, ``I``: the Oseen-Dipole's fused pass plus the additions (equal to
-        the generic route from the matrices to rounding; tested)."""
+        the generic route from the matrices to rounding; tested).  ``mean_impetus``: the
+        constant ``I_0`` of these swimmers if the caller has it (:meth:`mean_impetus`, the
+        costly part: the solvers compute it once per solve), else it is computed here."""
         friction, mass, drive = OSEEN_DIPOLE.coefficients(phase, swimmer)
         extra_a, extra_b = self.excess_friction(swimmer)
         basset_a, basset_b = self.basset_masses(swimmer)
@@ -327,7 +356,8 @@ class StreamingModel(Model):
         rate = swimmer.f * swimmer.omega * cos
         acceleration = -swimmer.f * swimmer.omega**2 * sin
         drive = (drive + 0.5 * rate * (extra_a - extra_b)
-                 + 0.5 * acceleration * (basset_a - basset_b) + self.mean_impetus(swimmer))
+                 + 0.5 * acceleration * (basset_a - basset_b)
+                 + (self.mean_impetus(swimmer) if mean_impetus is None else mean_impetus))
         return np.broadcast_arrays(friction + extra_a + extra_b, mass + basset_a + basset_b,
                                    drive)
 

@@ -29,6 +29,7 @@ import pandas as pd
 
 from ..data import navier_stokes_document
 from ..params import Swimmer
+from ..physics.extension import EXTENSION_VALID_FROM_R
 from ..physics.models import get_model
 from ..physics.moments import mean_of_impetus, phase_grid
 from ..solvers import Status, combine_notes, status_notes
@@ -54,8 +55,6 @@ __all__ = [
 LOW_R = 20.0
 #: From here on the shipped Navier-Stokes values are under-resolved (the data file's note).
 UNDER_RESOLVED_R = 150.0
-#: Below this ``R`` the extension model is not validated (docs/navier-stokes.md).
-EXTENSION_VALID_FROM_R = 0.1
 #: The ``model`` column of the Navier-Stokes rows.
 NAVIER_STOKES = "navier-stokes"
 
@@ -96,7 +95,7 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
 
         (Z + i omega M) w = [(zeta_11 - zeta_22) + i omega (m_11 - m_22)]/2     at x = d
 
-    (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.13); the mean of Eq. 2.5 at
+    (the linear part of Eq. 2.5 with the impetus of Eqs. 2.11-2.14); the mean of Eq. 2.5 at
     order ``f^2`` is ``Z(d) mean(U) = I_0 - <Z_1 U_1>`` with ``Z_1 = Z'(d) f sin(omega t)``,
     ``-<Z_1 U_1> = f^2 omega Z'(d) Im(w)/2``, and ``I_0`` the mean impetus (zero in the
     paper's models, :meth:`~twosphere_cli.physics.models.Model.mean_impetus`; it must be
@@ -110,8 +109,11 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
 
     Notes
     -----
-    ``Z'(d)`` is a complex-step derivative of :meth:`Model.friction` (analytic in ``x``).
-    The mean impetus is evaluated at ``eps = (delta - 1 - xi)/2`` and divided by ``f^2``.
+    ``w`` and ``F_m = -<Z_1 U_1>`` are the model's
+    (:meth:`~twosphere_cli.physics.models.Model.first_order_response`,
+    :meth:`~twosphere_cli.physics.models.Model.mechanical_mean_force`; ``Z'(d)`` by a
+    complex step).  The mean impetus and ``F_m`` are evaluated at
+    ``eps = (delta - 1 - xi)/2`` and divided by ``f^2``.
     """
     model = get_model(model)
     arrays = np.broadcast_arrays(*(np.asarray(v, dtype=float)
@@ -119,16 +121,12 @@ def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
     xi, delta, R, sigma_a, sigma_b = arrays
     swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=0.5 * (delta - 1 - xi), R=R,
                                   sigma_a=sigma_a, sigma_b=sigma_b)
-    d, omega = swimmer.d, swimmer.omega
-    Z = model.friction(d, swimmer)
-    w = 0.5 * (model.friction_difference(d, swimmer) + 1j * omega
-               * model.mass_difference(d, swimmer)) / (Z + 1j * omega * model.mass(d, swimmer))
-    step = 1e-20 * d
-    slope = model.friction(d + 1j * step, swimmer).imag / step
-    drive = model.impetus(phase_grid(64), swimmer.expand()) if model.mean_impetus(
-        swimmer) is None else None
-    steady = mean_of_impetus(model, swimmer, drive) / swimmer.f**2
-    return swimmer.a * (steady + 0.5 * omega * slope * w.imag) / (Z * omega)
+    exact_mean = model.mean_impetus(swimmer)
+    drive = model.impetus(phase_grid(64), swimmer.expand()) if exact_mean is None else None
+    mean_force = (mean_of_impetus(model, swimmer, drive, exact_mean)
+                  + model.mechanical_mean_force(swimmer))
+    return swimmer.a * mean_force / (swimmer.f**2 * model.friction(swimmer.d, swimmer)
+                                     * swimmer.omega)
 
 
 def data_reversal(series: NavierStokesSeries) -> float:
@@ -208,7 +206,7 @@ def comparison_table(models, curve_R=None) -> pd.DataFrame:
                                      "v2": small_amplitude_v2(model, R=series.R,
                                                               **series.groups()),
                                      "v2_ns": series.v2, "mesh": series.mesh,
-                                     "note": _joined(notes, _model_notes(name, series.R))}),
+                                     "note": combine_notes(notes, _model_notes(name, series.R))}),
                        _reversal_row(fixed, name, *model_reversal(model, series))]
             if curve_R is not None:
                 dense = np.union1d(np.asarray(curve_R, dtype=float).ravel(), series.R)
@@ -232,10 +230,6 @@ def _reversal_row(fixed: dict, name: str, R_rev: float, status: int) -> pd.DataF
                              + f" ({low:g} <= R <= {high:.0e})".replace("e+0", "e"))
     return pd.DataFrame({**fixed, "method": ["reversal"], "model": [name], "R": [R_rev],
                          "v2": [0.0 if found else np.nan], "note": [note]})
-
-
-def _joined(*columns) -> np.ndarray:
-    return combine_notes(*columns)
 
 
 def _rms(values) -> float:
