@@ -348,3 +348,44 @@ def test_exact_delta_samples_the_exact_optimum_apart(in_tmp):
     assert result.exit_code == 2 and "--exact-delta applies only with" in result.output
     result = invoke("optimize", "--delta", "3:4:5", "--small-amplitude", "--exact-delta", "3")
     assert result.exit_code == 2 and "--exact-delta does not apply" in result.output
+
+
+def test_untrusted_points_are_drawn_faint_with_one_legend_entry():
+    """A point whose status has an UNTRUSTED flag is not on the curve's own line but on a
+    faint dotted one, and the legend says once what faint means; informational flags
+    (NO_REVERSAL) and OK points draw as usual."""
+    from twosphere_cli.solvers import Status
+
+    R = np.geomspace(0.01, 10, 7)
+    low = np.arange(7) < 3  # the first three points flagged
+    flagged = np.where(low, int(Status.OUTSIDE_MODEL_RANGE), 0)
+    table = pd.DataFrame({"R": np.r_[R, R], "V": np.r_[R, 2 * R],
+                          "model": ["a"] * 7 + ["b"] * 7,
+                          "status": np.r_[flagged, np.full(7, int(Status.NO_REVERSAL))]})
+    spec = figures.LineFigure(suffix="", x="R", y="V", xscale="log", curves=[
+        figures.Curve({"model": "a"}, "a"), figures.Curve({"model": "b"}, "b", color="red")])
+    with figures.styled("paper"):
+        figure = figures.draw(spec, table)
+        try:
+            axes, = figure.axes
+            main_a, faint_a, main_b = axes.get_lines()[:3]
+            assert np.isnan(main_a.get_ydata()[low]).all()
+            np.testing.assert_array_equal(main_a.get_ydata()[~low], R[~low])
+            # the faint line covers the flagged points and joins the first trusted one
+            faint = faint_a.get_ydata()
+            np.testing.assert_array_equal(faint[:3], R[:3])
+            assert np.isnan(faint[4:]).all() and faint[3] == R[3]
+            assert faint_a.get_alpha() < 1 and faint_a.get_color() == main_a.get_color()
+            np.testing.assert_array_equal(main_b.get_ydata(), 2 * R)
+            labels = [text.get_text() for text in axes.get_legend().get_texts()]
+            assert labels.count(figures.UNTRUSTED_LABEL) == 1
+        finally:
+            figures.close(figure)
+    table["status"] = 0
+    with figures.styled("paper"):
+        figure = figures.draw(spec, table)
+        try:
+            labels = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
+            assert figures.UNTRUSTED_LABEL not in labels and len(figure.axes[0].get_lines()) == 2
+        finally:
+            figures.close(figure)

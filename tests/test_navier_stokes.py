@@ -17,7 +17,7 @@ from twosphere_cli.cli import main
 from twosphere_cli.data import NAVIER_STOKES_FILE
 from twosphere_cli.figures import symlog_threshold
 from twosphere_cli.params import Swimmer
-from twosphere_cli.solvers import solve
+from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies.asymptotics import small_amplitude_velocity
 from twosphere_cli.studies.navier_stokes import (NAVIER_STOKES, comparison_table, data_reversal,
                                                  navier_stokes_series, small_amplitude_v2,
@@ -103,9 +103,17 @@ def test_comparison_table(table):
     low = curve["R"] < 0.1
     assert low.any() and curve["note"][low].str.contains("not validated").all()
     assert (curve["note"][~low] == "").all()
+    # the status says it too (the figure draws untrusted points faint), from the model's
+    # own range: OUTSIDE_MODEL_RANGE below R = 0.1 for the extension, never for the paper's
+    assert (curve["status"][low] == int(Status.OUTSIDE_MODEL_RANGE)).all()
+    assert (curve["status"][~low] == 0).all()
+    paper = table[table["model"] == "oseen-dipole"]
+    assert (paper["status"][paper["method"] != "reversal"] == 0).all()
     reversal = table[table["method"] == "reversal"].set_index(["delta", "model"])
     assert np.isnan(reversal.loc[(3.0, "oseen-dipole"), "R"])
     assert "no reversal" in reversal.loc[(3.0, "oseen-dipole"), "note"]
+    assert reversal.loc[(3.0, "oseen-dipole"), "status"] & int(Status.NO_REVERSAL)
+    assert reversal.loc[(3.5, EXTENSION), "status"] == 0
     assert reversal.loc[(3.5, EXTENSION), "v2"] == 0
 
 

@@ -17,7 +17,9 @@ works too.  Draw and save inside :func:`styled`; a style that sets ``axes.titlec
 Importing this module neither imports pyplot nor selects a backend (the command line selects
 Agg); drawing imports pyplot on first use.  Line styles follow the paper's captions (solid,
 long dashes, short dashes, dot-dash); curves the paper does not have (e.g. our exact values
-next to ``V^(1)``) are drawn as open circles and labelled "(ours)".
+next to ``V^(1)``) are drawn as open circles and labelled "(ours)".  Points whose ``status``
+has a flag of :data:`~twosphere_cli.solvers.UNTRUSTED` (not converged, outside the model's
+range, ...) are drawn faint and dotted, with one legend entry saying so.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import pandas as pd
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
            "draw", "close", "styled", "style_names", "style_path", "DEFAULT_STYLE",
            "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES", "METHOD_NAMES",
-           "CURVE_STYLES", "OURS", "symlog_threshold"]
+           "CURVE_STYLES", "OURS", "symlog_threshold", "UNTRUSTED_LABEL"]
 
 #: Line styles by name: keyword arguments of ``Axes.plot`` (dash lengths in units of the
 #: line width, so they scale with the style's ``lines.linewidth``).
@@ -225,14 +227,22 @@ def _select(table: pd.DataFrame, where: dict) -> pd.DataFrame:
 
 
 def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[pd.DataFrame]:
-    """The curve's ``(x, y)`` rows sorted by ``x`` (columns ``x`` and ``"y"``), or ``None``
+    """The curve's ``(x, y)`` rows sorted by ``x`` (columns ``x``, ``"y"`` and ``"trusted"``:
+    no :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the row's ``status``), or ``None``
     if the table has none."""
+    from .solvers import UNTRUSTED
+
     rows = _select(table, curve.where).sort_values(x)
     y = curve.y or y
     if rows.empty or y not in rows:
         return None
     rows = rows.drop_duplicates(x) if curve.y else rows
-    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy()})
+    if "status" in rows:
+        status = pd.to_numeric(rows["status"], errors="coerce").fillna(0).astype(np.int64)
+        trusted = (status.to_numpy() & int(UNTRUSTED)) == 0
+    else:
+        trusted = np.ones(len(rows), dtype=bool)
+    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(), "trusted": trusted})
 
 
 def draw(spec, table: pd.DataFrame):
@@ -331,6 +341,30 @@ def _plot(axes, x, y, curve: Curve, **extra):
                      **{**LINESTYLES[curve.style], **extra})
 
 
+#: How points that a solver or optimizer flags as not to be trusted are drawn: faint, lines
+#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why).
+UNTRUSTED_LABEL = "not trusted (note in the CSV)"
+_UNTRUSTED_STYLE = {"alpha": 0.45}
+
+
+def _plot_curve(axes, x, y, trusted, curve: Curve) -> bool:
+    """Draw a curve, its untrusted points apart (:data:`UNTRUSTED_LABEL`); True if it has
+    any."""
+    x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
+    if trusted.all():
+        _plot(axes, x, y, curve)
+        return False
+    _plot(axes, x, np.where(trusted, y, np.nan), curve)
+    # the untrusted stretches, joined to their trusted neighbours so the line is unbroken
+    near = ~trusted | np.r_[~trusted[1:], False] | np.r_[False, ~trusted[:-1]]
+    lines = LINESTYLES[curve.style]
+    faint = ({"linestyle": "none", "marker": "x"} if lines.get("linestyle") == "none"
+             else {"linestyle": LINESTYLES["dotted"]["linestyle"]})
+    axes.plot(x, np.where(near if "marker" not in faint else ~trusted, y, np.nan),
+              color=curve.color, label=None, **{**_UNTRUSTED_STYLE, **faint})
+    return True
+
+
 def _header(figure, spec) -> None:
     """Above the panels of a surface figure: the title (where the style shows titles) and
     the annotation."""
@@ -363,11 +397,15 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         lower = None
     linewidth = matplotlib.rcParams["lines.linewidth"]
     drawn = []
+    untrusted = False
     for curve in spec.curves:
         data = _curve_data(table, curve, spec.x, spec.y)
         if data is not None:
-            _plot(axes, data[spec.x], data["y"], curve)
+            untrusted |= _plot_curve(axes, data[spec.x], data["y"], data["trusted"], curve)
             drawn.append((curve, data))
+    if untrusted:  # one legend entry for every faint stretch
+        axes.plot([], [], color="0.3", label=UNTRUSTED_LABEL,
+                  **{**_UNTRUSTED_STYLE, "linestyle": LINESTYLES["dotted"]["linestyle"]})
     for line in spec.hlines:
         axes.axhline(line.value, color="0.35" if line.label else "0.6",
                      linewidth=linewidth * (0.8 if line.label else 0.5), label=line.label,
@@ -410,8 +448,9 @@ def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
         joined = data.merge(reference, on=spec.x, suffixes=("", "_reference"))
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = joined["y"] / joined["y_reference"]
-        keep = np.isfinite(ratio)
-        _plot(lower, joined[spec.x][keep], ratio[keep], curve)
+        keep = np.isfinite(ratio).to_numpy()
+        trusted = (joined["trusted"] & joined["trusted_reference"]).to_numpy()
+        _plot_curve(lower, joined[spec.x][keep], ratio[keep], trusted[keep], curve)
     lower.set_ylabel("ratio")
     lower.margins(y=0.15)
     if spec.ratio_label:  # a legend of no lines: placed where no curve is

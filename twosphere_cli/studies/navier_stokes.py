@@ -160,13 +160,21 @@ def _data_notes(series: NavierStokesSeries) -> np.ndarray:
     return notes
 
 
-def _model_notes(model_name: str, R: np.ndarray) -> np.ndarray:
-    notes = np.full(np.shape(R), "", dtype=object)
-    if model_name == "oseen-dipole-streaming":
-        notes[np.asarray(R) < EXTENSION_VALID_FROM_R] = (
-            f"extension not validated below R = {EXTENSION_VALID_FROM_R:g} (1.3-1.7 times too "
-            "high at R = 0.003-0.03 against further Navier-Stokes runs)")
-    return notes
+def _model_flags(model, R: np.ndarray, groups: dict):
+    """``(status, notes)`` of a model's ``v2`` at ``R``: ``OUTSIDE_MODEL_RANGE`` where the
+    model is not validated (:meth:`~twosphere_cli.physics.models.Model.valid`)."""
+    model = get_model(model)
+    R = np.asarray(R, dtype=float)
+    swimmer = Swimmer.from_groups(**{**groups, "R": R, "eps": 0.0})
+    outside = ~np.broadcast_to(model.valid(swimmer), R.shape)
+    status = np.where(outside, int(Status.OUTSIDE_MODEL_RANGE), 0).astype(np.int64)
+    notes = np.full(R.shape, "", dtype=object)
+    notes[outside] = (f"{model.name} not validated below R = {EXTENSION_VALID_FROM_R:g} "
+                      "(1.3-1.7 times too high at R = 0.003-0.03 against further "
+                      "Navier-Stokes runs)"
+                      if model.name == "oseen-dipole-streaming" else
+                      status_notes(int(Status.OUTSIDE_MODEL_RANGE), model=model).item())
+    return status, notes
 
 
 def comparison_table(models, curve_R=None) -> pd.DataFrame:
@@ -190,7 +198,9 @@ def comparison_table(models, curve_R=None) -> pd.DataFrame:
         interpolated by :func:`data_reversal`, for a model :func:`model_reversal`; NaN with
         a note where there is none); ``"curve"`` -- the dense curves.  Columns ``series,
         xi, delta, sigma_a, sigma_b, model, method, R, v2, v2_ns, ratio`` (``v2/v2_ns``),
-        ``rel_error`` (``ratio - 1``), ``mesh`` (the data's mesh parameter) and ``note``.
+        ``rel_error`` (``ratio - 1``), ``mesh`` (the data's mesh parameter), ``status``
+        (:class:`~twosphere_cli.solvers.Status`: ``OUTSIDE_MODEL_RANGE`` where the model is
+        not validated, ``NO_REVERSAL``) and ``note``.
     """
     frames = []
     for series in navier_stokes_series():
@@ -198,28 +208,32 @@ def comparison_table(models, curve_R=None) -> pd.DataFrame:
         notes = _data_notes(series)
         frames += [pd.DataFrame({**fixed, "method": "data", "model": NAVIER_STOKES,
                                  "R": series.R, "v2": series.v2, "v2_ns": series.v2,
-                                 "mesh": series.mesh, "note": notes}),
+                                 "mesh": series.mesh, "status": 0, "note": notes}),
                    _reversal_row(fixed, NAVIER_STOKES, data_reversal(series), 0)]
         for model in models:
             name = get_model(model).name
+            status, model_notes = _model_flags(model, series.R, series.groups())
             frames += [pd.DataFrame({**fixed, "method": "data", "model": name, "R": series.R,
                                      "v2": small_amplitude_v2(model, R=series.R,
                                                               **series.groups()),
                                      "v2_ns": series.v2, "mesh": series.mesh,
-                                     "note": combine_notes(notes, _model_notes(name, series.R))}),
+                                     "status": status,
+                                     "note": combine_notes(notes, model_notes)}),
                        _reversal_row(fixed, name, *model_reversal(model, series))]
             if curve_R is not None:
                 dense = np.union1d(np.asarray(curve_R, dtype=float).ravel(), series.R)
+                status, model_notes = _model_flags(model, dense, series.groups())
                 frames.append(pd.DataFrame({
                     **fixed, "method": "curve", "model": name, "R": dense,
                     "v2": small_amplitude_v2(model, R=dense, **series.groups()),
-                    "note": _model_notes(name, dense)}))
+                    "status": status, "note": model_notes}))
     table = pd.concat(frames, ignore_index=True)
     table["ratio"] = table["v2"] / table["v2_ns"]
     table["rel_error"] = table["ratio"] - 1
     table["mesh"] = table["mesh"].astype("Int64")
+    table["status"] = table["status"].astype(np.int64)
     columns = ["series", "xi", "delta", "sigma_a", "sigma_b", "model", "method", "R", "v2",
-               "v2_ns", "ratio", "rel_error", "mesh", "note"]
+               "v2_ns", "ratio", "rel_error", "mesh", "status", "note"]
     return table[columns]
 
 
@@ -229,7 +243,9 @@ def _reversal_row(fixed: dict, name: str, R_rev: float, status: int) -> pd.DataF
     note = "" if found else (status_notes(np.array([status | int(Status.NO_REVERSAL)]))[0]
                              + f" ({low:g} <= R <= {high:.0e})".replace("e+0", "e"))
     return pd.DataFrame({**fixed, "method": ["reversal"], "model": [name], "R": [R_rev],
-                         "v2": [0.0 if found else np.nan], "note": [note]})
+                         "v2": [0.0 if found else np.nan],
+                         "status": [status | (0 if found else int(Status.NO_REVERSAL))],
+                         "note": [note]})
 
 
 def _rms(values) -> float:
