@@ -21,6 +21,7 @@ from click.testing import CliRunner
 import twosphere_cli as ts
 from twosphere_cli.cli import main
 from twosphere_cli.output import format_rows
+from twosphere_cli.solvers import Status
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POINT = ["--xi", "0.5", "--delta", "3.5", "--eps", "2"]
@@ -211,6 +212,23 @@ def test_skip_invalid_keeps_the_row_and_says_why(tmp_path, monkeypatch):
     assert first["R_x"] > 0 and first["note"] == ""
     assert "V = 0 identically" in symmetric["note"]  # xi = 1, equal densities: no peak
     assert overlapping["R_x"] is None and "overlap" in overlapping["note"]
+
+
+def test_skip_invalid_with_the_small_amplitude_laws(tmp_path, monkeypatch):
+    """The shipped fig05 case draws Eq. 6.1 and the Hubert law beside the methods: their
+    rows are skipped alike, and keep a status (0 where computed) like every other row."""
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(main, ["sweep-R", "fig05", "--R", "0.1:10:3", "--delta",
+                                       "1.2,3.5", "--skip-invalid", "--no-figure",
+                                       "--format", "json", "--out", "o"])
+    assert result.exit_code == 0, result.output
+    rows = json.loads(result.stdout)
+    assert len(rows) == 4 * 2 * 3  # exact, first-harmonic, asymptotic, hubert x delta x R
+    for row in rows:
+        assert (row["status"] == int(Status.SKIPPED)) == (row["delta"] == 1.2)
+        assert (row["V"] is None) == (row["delta"] == 1.2)
+    laws = [row for row in rows if row["model"] == "asymptotic" and row["delta"] == 3.5]
+    assert len(laws) == 6 and all(row["status"] == 0 and row["V"] > 0 for row in laws)
 
 
 def test_solution_has_a_short_repr_and_a_frame():

@@ -299,8 +299,10 @@ def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
     tables = [_velocity_table(case, points, case.methods, evaluate)]
     for law in (c for c in _sweep_curves(case) if c in LAWS):
         V = asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
+        # a closed form has no error estimate, but a status like every row (an overflow noted)
+        status = np.where(np.isfinite(V), 0, int(Status.NON_FINITE_OUTPUT))
         tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
-                                    "note": ""}))
+                                    "status": status, "note": status_notes(status)}))
     return pd.concat(tables, ignore_index=True)
 
 
