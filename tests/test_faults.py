@@ -289,6 +289,54 @@ def test_an_output_blocked_by_a_directory_changes_nothing(earlier):
     assert hidden(earlier) == []
 
 
+@pytest.mark.parametrize("code", [errno.ENOSPC, errno.EACCES])
+def test_a_file_that_cannot_be_written_is_a_user_error(earlier, monkeypatch, code):
+    """Disk full, or a directory that refuses a new file though access() allowed it (root
+    on a read-only mount, /sys): exit 2 naming the file, earlier outputs unchanged, no
+    temporary file left."""
+    before = snapshot(earlier)
+
+    def full(self, path, *args, **kwargs):
+        raise OSError(code, os.strerror(code), str(path))
+
+    monkeypatch.setattr(pd.DataFrame, "to_csv", full)
+    result = invoke("sweep-R", *SWIMMER[:4], "--eps", "1.5", "--R", "0.5:2:3", "--out", "out",
+                    "--name", "run")
+    assert result.exit_code == 2, result.output
+    line = error_line(result)
+    assert "out/run.csv" in line and os.strerror(code) in line and "unchanged" in line
+    assert snapshot(earlier) == before
+    assert hidden(earlier) == []
+
+
+def test_a_run_removes_the_files_its_name_had_from_an_earlier_run(tmp_path, monkeypatch):
+    """A figure drawn by the earlier run of a name and not by this one goes (its CSV would
+    lie beside it); files of other names, and files no run wrote, stay."""
+    monkeypatch.chdir(tmp_path)
+    grid = ["power", "--R-a", "0.1,1", "--S-a", "1,2", "--out", "p", "-q"]
+    assert invoke(*grid).exit_code == 0
+    assert invoke(*grid, "--name", "other").exit_code == 0
+    (tmp_path / "p" / "power-notes.txt").write_text("mine")
+    assert {"power.png", "power-surface.png"} <= set(os.listdir(tmp_path / "p"))
+    one = invoke("power", "--R-a", "1", "--S-a", "1", "--out", "p")
+    assert one.exit_code == 0 and "no figure" in one.stderr
+    assert sorted(os.listdir(tmp_path / "p")) == [
+        "other-surface.png", "other.case.toml", "other.csv", "other.png", "power-notes.txt",
+        "power.case.toml", "power.csv"]
+    assert len(pd.read_csv(tmp_path / "p" / "power.csv")) == 2  # both methods at one point
+    # --no-figure likewise; a run that fails removes nothing
+    assert invoke(*grid).exit_code == 0
+    monkeypatch.setattr(pd.DataFrame, "to_csv", lambda *a, **k: (_ for _ in ()).throw(
+        OSError(errno.ENOSPC, "No space left on device")))
+    assert invoke(*grid[:-1], "--no-figure").exit_code == 2
+    assert "power.png" in os.listdir(tmp_path / "p")
+    monkeypatch.undo()
+    monkeypatch.chdir(tmp_path)
+    assert invoke(*grid, "--no-figure").exit_code == 0
+    assert "power.png" not in os.listdir(tmp_path / "p")
+    assert hidden(tmp_path / "p") == []
+
+
 def test_a_commit_that_fails_half_way_puts_the_earlier_files_back(earlier, monkeypatch):
     before = snapshot(earlier)
     real = os.replace

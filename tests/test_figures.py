@@ -136,6 +136,50 @@ def test_style_from_a_file(in_tmp):
     assert result.exit_code == 2 and "readable style file" in result.output
 
 
+def test_a_style_file_is_found_from_the_written_case_and_from_its_case_file(in_tmp):
+    """A relative --style is recorded as an absolute path (the written case runs from any
+    directory); a relative figure.style in a case file is relative to that file."""
+    (in_tmp / "mine.mplstyle").write_text("lines.linewidth: 3\n")
+    assert invoke("relaxation", "--style", "mine.mplstyle", "--out", "o", "-q").exit_code == 0
+    written = tomllib.loads((in_tmp / "o" / "relaxation.case.toml").read_text())
+    assert written["figure"]["style"] == str(in_tmp / "mine.mplstyle")
+    (in_tmp / "elsewhere").mkdir()
+    os.chdir(in_tmp / "elsewhere")
+    assert invoke("relaxation", "../o/relaxation.case.toml", "--out", "o2", "-q").exit_code == 0
+    (in_tmp / "cases").mkdir()
+    (in_tmp / "cases" / "mine.mplstyle").write_text("lines.linewidth: 2\n")
+    (in_tmp / "cases" / "c.toml").write_text('[figure]\nstyle = "mine.mplstyle"\n')
+    assert invoke("relaxation", "../cases/c.toml", "--out", "o3", "-q").exit_code == 0
+    written = tomllib.loads((in_tmp / "elsewhere" / "o3" / "c.case.toml").read_text())
+    assert written["figure"]["style"] == str(in_tmp / "cases" / "mine.mplstyle")
+
+
+@pytest.mark.parametrize("content,needle", [
+    ("lines.linewidth: banana\n", "Bad value at line 1"),
+    ("no.such.key: 3\n", "Bad key no.such.key at line 1"),
+    ("lines.linewidth 3\n", "Missing colon at line 1"),
+])
+def test_a_style_file_matplotlib_would_complain_about_exits_2(in_tmp, content, needle):
+    """matplotlib only logs a bad line and draws on in a style nobody asked for."""
+    (in_tmp / "bad.mplstyle").write_text(content)
+    result = invoke("relaxation", "--style", "bad.mplstyle", "--out", "o")
+    assert result.exit_code == 2, result.output
+    errors = [line for line in result.output.splitlines() if line.strip()]
+    assert len(errors) == 1 and needle in errors[0] and "bad.mplstyle" in errors[0], errors
+    assert not (in_tmp / "o").exists()
+
+
+def test_no_figure_case_runs_again_as_written(in_tmp):
+    """A run without figures records no figure keys, so its case file runs as it is."""
+    assert invoke("relaxation", "--no-figure", "--out", "o", "-q").exit_code == 0
+    written = tomllib.loads((in_tmp / "o" / "relaxation.case.toml").read_text())
+    assert "figure" not in written and "figure_formats" not in written["output"]
+    assert invoke("relaxation", "o/relaxation.case.toml", "--out", "o2", "-q").exit_code == 0
+    (in_tmp / "c.toml").write_text('[output]\nfigure = false\n[figure]\nstyle = "talk"\n')
+    result = invoke("relaxation", "c.toml", "--out", "o3")
+    assert result.exit_code == 2 and "output.figure = false" in result.output
+
+
 @pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root reads anything")
 def test_unreadable_style_file_exits_2(in_tmp):
     path = in_tmp / "locked.mplstyle"

@@ -138,6 +138,19 @@ def test_only_rejects_unknown_case(tmp_path):
     assert result.exit_code == 2 and "fig99" in result.output
 
 
+@pytest.mark.parametrize("only", ["", " ", "fig01,,table1", "fig01,"])
+def test_only_with_an_empty_name_is_refused_not_everything(tmp_path, only):
+    result = CliRunner().invoke(main, ["reproduce", "--only", only, "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2 and "empty case name" in result.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_only_runs_each_case_once():
+    from twosphere_cli.reproduce import case_paths
+
+    assert [p.stem for p in case_paths("fig01,table1,fig01")] == ["fig01", "table1"]
+
+
 def test_installed_package_reproduces_from_any_directory(tmp_path):
     """The case files ship inside the package: the console script run elsewhere finds them."""
     beside = pathlib.Path(sys.executable).with_name("twosphere")

@@ -160,6 +160,13 @@ REFUSED_FLAGS = [
                              "pdf"], ["--fig-format"]),
     ("sweep-one-R", ["sweep-R", *SWIMMER, "--eps", 1, "--R", 1], ["--R", "range or list"]),
     ("optimize-d-2a-delta", ["optimize", "--delta", 1.8], ["delta = 1.8", "d-2a", "> 2"]),
+    ("no-figure-style", ["sweep-R", *SWIMMER, "--eps", 1, "--R", "1,2", "--no-figure",
+                         "--style", "talk"], ["--style does not apply with --no-figure"]),
+    ("no-figure-fig-format", ["power", "--R-a", "1,2", "--S-a", "1,2", "--no-figure",
+                              "--fig-format", "pdf"], ["--fig-format", "--no-figure"]),
+    ("exact-delta-alone", ["optimize", "--delta", 3.5, "--method", "exact", "--exact-delta",
+                           4], ["--exact-delta", "beside --method first-harmonic", "--delta"]),
+    ("empty-list-item", ["velocity", *SWIMMER, "--eps", 1, "--R", "1,,2"], ["--R", "1,,2"]),
 ]
 
 

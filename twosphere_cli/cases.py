@@ -497,7 +497,7 @@ def parse_flag_value(flag: str, text: str):
                 spec["spacing"] = parts[3]
             return _range(flag, spec)
         if "," in text:
-            return _value(flag, [float(part) for part in text.split(",") if part.strip()])
+            return _value(flag, [float(part) for part in text.split(",")])  # '1,,2': an error
         return _value(flag, float(text))
     except ValueError as error:
         if isinstance(error, CaseError):
@@ -1001,6 +1001,21 @@ def _check_name(output: dict, name: _Names) -> None:
         raise CaseError(f"{name('output', 'dir')} contains a NUL character")
 
 
+def _style_located(style: str, case_path=None) -> str:
+    """A style file as an absolute path, so that the written case finds it from anywhere:
+    relative to the case file that names it, or to the working directory for ``--style``.
+    A shipped style's name, or a path that is no file, is returned as it is (and
+    :func:`check_style` says what is wrong)."""
+    from .figures import style_names
+
+    if style in style_names():
+        return style
+    located = pathlib.Path(style).expanduser()
+    if not located.is_absolute() and case_path is not None:
+        located = pathlib.Path(case_path).parent / located
+    return str(located.resolve()) if located.is_file() else style
+
+
 def check_style(style: str, label: str = "--style") -> None:
     """A shipped style's name or a readable style file (checked before anything is
     computed); ``label`` names the flag or key in the message."""
@@ -1094,9 +1109,20 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         from .figures import DEFAULT_STYLE
 
         output.setdefault("figure", True)
-        output.setdefault("figure_formats", ["png"])
-        document.setdefault("figure", {}).setdefault("style", DEFAULT_STYLE)
-        check_style(document["figure"]["style"], name("figure", "style"))
+        if output["figure"]:
+            output.setdefault("figure_formats", ["png"])
+            document.setdefault("figure", {}).setdefault("style", DEFAULT_STYLE)
+            document["figure"]["style"] = _style_located(
+                document["figure"]["style"],
+                None if ("figure", "style") in name.from_flags else path)
+            check_style(document["figure"]["style"], name("figure", "style"))
+        else:  # what only a figure uses is refused, as a command's unused keys are
+            without = ("--no-figure" if ("output", "figure") in name.from_flags
+                       else "output.figure = false")
+            for section, key in sorted(given):
+                if section == "figure" or (section, key) == ("output", "figure_formats"):
+                    raise CaseError(f"{name(section, key)} does not apply with {without}: "
+                                    "no figure is drawn")
     if command == "velocity" and output.get("dir") is None and ("output", "name") in given:
         raise CaseError(f"{name('output', 'name')} needs --out: velocity prints only, unless "
                         "--out (output.dir) says where to write")
@@ -1200,6 +1226,11 @@ def _check_mode(command, mode, document, values, settings, name, given) -> None:
                 raise CaseError(f"{name('optimize', 'exact_delta')} applies only with --method "
                                 "exact or harmonics (it samples their optimum apart from the "
                                 "first harmonic's)")
+            if "first-harmonic" not in methods:  # then --delta would be used by no method
+                raise CaseError(f"{name('optimize', 'exact_delta')} applies only beside "
+                                "--method first-harmonic (it samples the costly optima apart "
+                                "from the first harmonic's); without it give those delta "
+                                f"values as {name('swimmer', 'delta')}")
             delta_low = min(delta_low, float(np.min(settings["exact_delta"])))
         eps = values.get("eps")
         stroke = document.get("swimmer", {}).get("stroke")

@@ -19,7 +19,7 @@ Agg); drawing imports pyplot on first use.  Line styles follow the paper's capti
 long dashes, short dashes, dot-dash); curves the paper does not have (e.g. our exact values
 next to ``V^(1)``) are drawn as open circles and labelled "(ours)".  Points whose ``status``
 has a flag of :data:`~twosphere_cli.solvers.UNTRUSTED` (not converged, outside the model's
-range, ...) are drawn faint and dotted, with one legend entry saying so.
+range, ...) are drawn faint: lines dotted, markers crossed, with one legend entry saying so.
 """
 
 from __future__ import annotations
@@ -132,9 +132,49 @@ def style_path(style: Optional[str] = None) -> pathlib.Path:
         return STYLE_DIRECTORY / f"{style}.mplstyle"
     path = pathlib.Path(style)
     if path.is_file() and os.access(path, os.R_OK):
+        problem = style_file_problem(path)
+        if problem:
+            raise ValueError(f"style file {style!r}: {problem}")
         return path
     raise ValueError(f"{style!r} is neither a shipped style ({', '.join(style_names())}) nor "
                      "a readable style file (.mplstyle)")
+
+
+def style_file_problem(path) -> Optional[str]:
+    """The first thing matplotlib would complain about in a style file (a bad key or value,
+    a line without a colon), in one line; ``None`` if it reads cleanly.  matplotlib itself
+    only logs such lines and goes on, which would draw in a style the user did not ask for."""
+    import logging
+    import warnings
+
+    import matplotlib
+
+    said: list[str] = []
+
+    class Collect(logging.Handler):
+        def emit(self, record):
+            said.append(record.getMessage())
+
+    logger = logging.getLogger("matplotlib")
+    handler = Collect(level=logging.WARNING)
+    logger.addHandler(handler)
+    propagate, logger.propagate = logger.propagate, False  # not on stderr
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                matplotlib.rc_params_from_file(str(path), use_default_template=False)
+            except (OSError, UnicodeDecodeError, ValueError) as error:
+                said.append(str(error))
+        said += [str(warning.message) for warning in caught]
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate = propagate
+    if not said:
+        return None
+    first = said[0].strip().splitlines()[0].replace(f"in file {str(path)!r}, ", "at ").replace(
+        f" in file {path},", " at")
+    return first.rstrip(":") + (f" (and {len(said) - 1} more)" if len(said) > 1 else "")
 
 
 @contextlib.contextmanager
@@ -347,22 +387,26 @@ UNTRUSTED_LABEL = "not trusted (note in the CSV)"
 _UNTRUSTED_STYLE = {"alpha": 0.45}
 
 
-def _plot_curve(axes, x, y, trusted, curve: Curve) -> bool:
-    """Draw a curve, its untrusted points apart (:data:`UNTRUSTED_LABEL`); True if it has
-    any."""
+def _plot_curve(axes, x, y, trusted, curve: Curve) -> str:
+    """Draw a curve, its untrusted points apart (:data:`UNTRUSTED_LABEL`); returns how
+    they were drawn (``"line"``, ``"markers"``; ``""`` if there are none)."""
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
     if trusted.all():
         _plot(axes, x, y, curve)
-        return False
+        return ""
+    markers = LINESTYLES[curve.style].get("linestyle") == "none"
+    if markers:  # no line to break: the trusted points alone (markevery needs a point)
+        _plot(axes, x[trusted], y[trusted], curve,
+              **({} if trusted.any() else {"markevery": None}))
+        axes.plot(x[~trusted], y[~trusted], color=curve.color, label=None,
+                  **{**_UNTRUSTED_STYLE, "linestyle": "none", "marker": "x"})
+        return "markers"
     _plot(axes, x, np.where(trusted, y, np.nan), curve)
     # the untrusted stretches, joined to their trusted neighbours so the line is unbroken
     near = ~trusted | np.r_[~trusted[1:], False] | np.r_[False, ~trusted[:-1]]
-    lines = LINESTYLES[curve.style]
-    faint = ({"linestyle": "none", "marker": "x"} if lines.get("linestyle") == "none"
-             else {"linestyle": LINESTYLES["dotted"]["linestyle"]})
-    axes.plot(x, np.where(near if "marker" not in faint else ~trusted, y, np.nan),
-              color=curve.color, label=None, **{**_UNTRUSTED_STYLE, **faint})
-    return True
+    axes.plot(x, np.where(near, y, np.nan), color=curve.color, label=None,
+              **{**_UNTRUSTED_STYLE, "linestyle": LINESTYLES["dotted"]["linestyle"]})
+    return "line"
 
 
 def _header(figure, spec) -> None:
@@ -397,15 +441,17 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         lower = None
     linewidth = matplotlib.rcParams["lines.linewidth"]
     drawn = []
-    untrusted = False
+    untrusted = set()
     for curve in spec.curves:
         data = _curve_data(table, curve, spec.x, spec.y)
         if data is not None:
-            untrusted |= _plot_curve(axes, data[spec.x], data["y"], data["trusted"], curve)
+            untrusted.add(_plot_curve(axes, data[spec.x], data["y"], data["trusted"], curve))
             drawn.append((curve, data))
-    if untrusted:  # one legend entry for every faint stretch
-        axes.plot([], [], color="0.3", label=UNTRUSTED_LABEL,
-                  **{**_UNTRUSTED_STYLE, "linestyle": LINESTYLES["dotted"]["linestyle"]})
+    untrusted.discard("")
+    if untrusted:  # one legend entry for every faint stretch (and crossed marker)
+        axes.plot([], [], color="0.3", label=UNTRUSTED_LABEL, **_UNTRUSTED_STYLE,
+                  linestyle=LINESTYLES["dotted"]["linestyle"] if "line" in untrusted else "none",
+                  marker="x" if "markers" in untrusted else "none")
     for line in spec.hlines:
         axes.axhline(line.value, color="0.35" if line.label else "0.6",
                      linewidth=linewidth * (0.8 if line.label else 0.5), label=line.label,

@@ -97,7 +97,8 @@ GROUPS = {  # flag, key, help
 }
 UNITS = {"a": "radius a", "b": "radius b", "d": "mean distance d", "f": "stroke amplitude f",
          "rho_a": "density of sphere a", "rho_b": "density of sphere b"}
-FLUID = {"eta": "fluid viscosity", "rho": "fluid density", "omega": "angular frequency"}
+FLUID = {"eta": "fluid viscosity (with the swimmer as groups: a = 1, R = omega rho/eta)",
+         "rho": "fluid density", "omega": "angular frequency"}
 
 
 def swimmer_options(*keys):

@@ -94,6 +94,14 @@ class StagedOutput:
     def __init__(self, directory) -> None:
         self.directory = check_output_dir(directory)
         self._staged: list[tuple[pathlib.Path, pathlib.Path]] = []
+        self._removed: list[pathlib.Path] = []
+
+    def remove(self, name: str) -> None:
+        """Stage the removal of ``name`` (an earlier run's file this run does not write),
+        done in the commit with the replacements: all or none."""
+        path = self.path(name)
+        if path not in self._removed:
+            self._removed.append(path)
 
     def path(self, name: str) -> pathlib.Path:
         """The final path of ``name``, which must stay inside the output directory."""
@@ -102,14 +110,20 @@ class StagedOutput:
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
         """Stage ``name``: ``writer(temporary_path)`` writes the content."""
         final = self.path(name)
-        with _signals_held():  # a temporary file is never made without being recorded
-            handle, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
-                                                 dir=self.directory)
-            os.close(handle)
-            temporary = pathlib.Path(temporary)
-            self._staged.append((temporary, final))
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary files
-        writer(temporary)
+        try:
+            with _signals_held():  # a temporary file is never made without being recorded
+                handle, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
+                                                     dir=self.directory)
+                os.close(handle)
+                temporary = pathlib.Path(temporary)
+                self._staged.append((temporary, final))
+            os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary
+            writer(temporary)
+        except OutputError:
+            raise
+        except OSError as error:  # permission, disk full, ...: the user's to fix, not ours
+            raise OutputError(f"cannot write {str(final)!r}: {error.strerror or error} "
+                              "(nothing was written, earlier outputs are unchanged)") from None
         return final
 
     def write_text(self, name: str, text: str) -> pathlib.Path:
@@ -143,8 +157,11 @@ class StagedOutput:
             with _directory_lock(self.directory), _signals_held():
                 for final in finals:
                     _check_target(final)
-                _replace_all(staged)
+                removed = [path for path in self._removed
+                           if path not in finals and path.is_file() and not path.is_symlink()]
+                _replace_all(staged + [(None, path) for path in removed])
                 self._staged.clear()
+                self._removed.clear()
                 if _GUARD is not None:  # before a held signal is delivered
                     _GUARD.written.extend(finals)
         except BaseException:
@@ -176,14 +193,18 @@ def _check_target(final: pathlib.Path) -> None:
                           "earlier outputs are unchanged)")
 
 
-def _replace_all(staged: list[tuple[pathlib.Path, pathlib.Path]]) -> None:
-    """``os.replace`` every ``(temporary, final)``; on any failure undo the ones done."""
+def _replace_all(staged: list[tuple[Optional[pathlib.Path], pathlib.Path]]) -> None:
+    """``os.replace`` every ``(temporary, final)`` (``temporary = None``: remove ``final``);
+    on any failure undo the ones done."""
     done: list[tuple[pathlib.Path, Optional[pathlib.Path]]] = []  # (final, its backup)
     current = None
     try:
         for temporary, current in staged:
             done.append((current, _keep(current)))
-            os.replace(temporary, current)
+            if temporary is None:
+                _unlink_quietly(current)  # its backup restores it if a later step fails
+            else:
+                os.replace(temporary, current)
     except BaseException as error:
         lost = _restore(done)
         if not isinstance(error, OSError):
@@ -538,6 +559,7 @@ def write_result(case, result) -> list[pathlib.Path]:
 
     output = case.output
     with interruptible(), staged_output(output.dir) as out:
+        earlier = _files_of_earlier_run(out.path(f"{output.name}.case.toml"))
         out.write_csv(f"{output.name}.csv", result.table)
         for spec in result.figures if output.figure else ():
             with figures.styled(case.figure.style):
@@ -549,6 +571,50 @@ def write_result(case, result) -> list[pathlib.Path]:
                     figures.close(figure)
         for suffix, text in result.files.items():
             out.write_text(f"{output.name}{suffix}", text)
-        out.write_text(f"{output.name}.case.toml", dump_case(case.document))
+        case_file = f"{output.name}.case.toml"
+        files = [path.name for path in out.paths] + [case_file]
+        out.write_text(case_file, _manifest(files) + dump_case(case.document))
+        for name in earlier:  # e.g. a figure the earlier run drew and this one does not
+            if name not in files:
+                out.remove(name)
         paths = out.paths
     return paths
+
+
+#: The first line of a written case file lists the files of its run (a TOML comment, so
+#: the case file runs as it is), so that the next run of the same name can remove the ones
+#: it does not write: a directory's files under one name always come from one run.
+MANIFEST_PREFIX = "# files of this run: "
+
+
+def _manifest(files) -> str:
+    import json
+
+    return MANIFEST_PREFIX + json.dumps(list(files)) + "\n"
+
+
+def _files_of_earlier_run(case_file: pathlib.Path) -> list[str]:
+    """The file names listed in an earlier run's case file (none if it has no list)."""
+    import json
+
+    try:
+        with open(case_file, encoding="utf-8") as handle:
+            first = handle.readline(64 * 1024)
+    except (OSError, UnicodeDecodeError):
+        return []
+    if not first.startswith(MANIFEST_PREFIX):
+        return []
+    try:
+        names = json.loads(first[len(MANIFEST_PREFIX):])
+    except ValueError:
+        return []
+    directory_name = case_file.parent
+    keep = []
+    for name in names if isinstance(names, list) else ():
+        try:  # only plain names: never a path out of the directory
+            if isinstance(name, str) and check_file_name(name) and \
+                    (directory_name / name).parent == directory_name:
+                keep.append(name)
+        except OutputError:
+            continue
+    return keep

@@ -61,9 +61,12 @@ def find_case(argument):
 def case_paths(only: Optional[str] = None) -> list[pathlib.Path]:
     """Case files by name, optionally a comma-separated subset (``"fig05,table1"``)."""
     found = shipped_cases()
-    if not only:
+    if only is None:
         return list(found.values())
-    wanted = [name.strip() for name in only.split(",") if name.strip()]
+    wanted = list(dict.fromkeys(name.strip() for name in only.split(",")))  # each case once
+    if "" in wanted:
+        raise CaseError(f"--only {only!r}: an empty case name; give comma-separated names, "
+                        f"e.g. fig05,table1 (known: {', '.join(found)})")
     unknown = [name for name in wanted if name not in found]
     if unknown:
         raise CaseError(f"--only: unknown case(s) {', '.join(unknown)}; "
