@@ -313,10 +313,26 @@ LONG_SWEEP = ["sweep-R", "--xi", "0.5", "--delta", "3.5", "--eps", "2",
               "--R", "0.01:100:30000:log", "--method", "exact", "--out", "out", "--name", "run"]
 
 
-def _start(workdir, args):
+#: Run the CLI with every staged file's write followed by a pause, so that a signal sent
+#: once a temporary file exists arrives during the writing on a loaded machine too.
+SLOW_WRITES = """
+import sys, time
+from twosphere_cli import output
+original = output.StagedOutput.write
+def write(self, name, writer):
+    return original(self, name, lambda path: (writer(path), time.sleep(0.5)))
+output.StagedOutput.write = write
+from twosphere_cli.cli import main
+sys.argv[0] = "twosphere"
+main()
+"""
+
+
+def _start(workdir, args, slow_writes=False):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     env.pop("TWOSPHERE_DEBUG", None)
-    return subprocess.Popen([sys.executable, "-m", "twosphere_cli", *args], cwd=workdir,
+    launch = ["-c", SLOW_WRITES] if slow_writes else ["-m", "twosphere_cli"]
+    return subprocess.Popen([sys.executable, *launch, *args], cwd=workdir,
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -338,7 +354,7 @@ def _wait_for_staging(process, directory, timeout=60.0):
 @pytest.mark.slow
 def test_sigterm_while_writing_loses_nothing(workdir):
     before = snapshot(workdir / "out")
-    process = _start(workdir, LONG_SWEEP)
+    process = _start(workdir, LONG_SWEEP, slow_writes=True)
     staged = _wait_for_staging(process, workdir / "out")
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=60)

@@ -337,6 +337,37 @@ def test_a_run_removes_the_files_its_name_had_from_an_earlier_run(tmp_path, monk
     assert hidden(tmp_path / "p") == []
 
 
+def test_an_earlier_runs_list_never_takes_another_runs_file(tmp_path, monkeypatch):
+    """A copied case file lists another name's files, and a name's figure may since have
+    been written by a run of another name (``x-surface``): neither is removed."""
+    monkeypatch.chdir(tmp_path)
+    assert invoke("relaxation", "--out", "c", "--name", "fig01", "-q").exit_code == 0
+    (tmp_path / "c" / "mine.case.toml").write_bytes(
+        (tmp_path / "c" / "fig01.case.toml").read_bytes())
+    assert invoke("relaxation", "c/mine.case.toml", "--name", "mine", "--no-figure",
+                  "--out", "c", "-q").exit_code == 0
+    assert {"fig01.png", "fig01.csv", "fig01.case.toml"} <= set(os.listdir(tmp_path / "c"))
+    assert invoke("power", "--R-a", "0.1,1", "--S-a", "1,2", "--out", "p", "--name", "x",
+                  "-q").exit_code == 0
+    assert invoke("relaxation", "--out", "p", "--name", "x-surface", "-q").exit_code == 0
+    assert invoke("power", "--R-a", "1", "--S-a", "1", "--out", "p", "--name", "x",
+                  "-q").exit_code == 0
+    assert sorted(os.listdir(tmp_path / "p")) == [
+        "x-surface.case.toml", "x-surface.csv", "x-surface.png", "x.case.toml", "x.csv"]
+
+
+def test_the_same_run_writes_the_same_case_file(tmp_path, monkeypatch):
+    """The file list holds contents (SHA-256), not inodes or times: committed outputs stay
+    byte-identical when regenerated."""
+    monkeypatch.chdir(tmp_path)
+    for out in ("a", "b"):
+        assert invoke("power", "--R-a", "0.1,1", "--S-a", "1,2", "--out", out, "--name", "x",
+                      "-q").exit_code == 0
+    first = (tmp_path / "a" / "x.case.toml").read_text()
+    assert first.startswith(output.MANIFEST_PREFIX) and '"x.png": "' in first
+    assert first.replace('"a"', '"b"') == (tmp_path / "b" / "x.case.toml").read_text()
+
+
 def test_a_commit_that_fails_half_way_puts_the_earlier_files_back(earlier, monkeypatch):
     before = snapshot(earlier)
     real = os.replace

@@ -167,6 +167,17 @@ def test_a_style_file_matplotlib_would_complain_about_exits_2(in_tmp, content, n
     errors = [line for line in result.output.splitlines() if line.strip()]
     assert len(errors) == 1 and needle in errors[0] and "bad.mplstyle" in errors[0], errors
     assert not (in_tmp / "o").exists()
+    # heard even where a script quieted matplotlib's logger, which is left as it was
+    import logging
+
+    logger = logging.getLogger("matplotlib")
+    level = logger.level
+    try:
+        logger.setLevel(logging.ERROR)
+        assert figures.style_file_problem(in_tmp / "bad.mplstyle")
+        assert logger.level == logging.ERROR
+    finally:
+        logger.setLevel(level)
 
 
 def test_no_figure_case_runs_again_as_written(in_tmp):
@@ -178,6 +189,25 @@ def test_no_figure_case_runs_again_as_written(in_tmp):
     (in_tmp / "c.toml").write_text('[output]\nfigure = false\n[figure]\nstyle = "talk"\n')
     result = invoke("relaxation", "c.toml", "--out", "o3")
     assert result.exit_code == 2 and "output.figure = false" in result.output
+    # --no-figure over a case file that draws (fig12 sets figure.quantity): its figure
+    # settings go, and the written case runs again
+    assert invoke("optimize-xi", "fig12", "--no-figure", "--delta", "3,4", "--out", "o4",
+                  "-q").exit_code == 0
+    written = tomllib.loads((in_tmp / "o4" / "fig12.case.toml").read_text())
+    assert "figure" not in written and written["output"]["figure"] is False
+    assert sorted(os.listdir(in_tmp / "o4")) == ["fig12.case.toml", "fig12.csv"]
+    assert invoke("optimize-xi", "o4/fig12.case.toml", "--out", "o5", "-q").exit_code == 0
+
+
+def test_reproduce_style_file_is_recorded_so_the_case_runs_from_anywhere(in_tmp):
+    (in_tmp / "mine.mplstyle").write_text("lines.linewidth: 3\n")
+    result = invoke("reproduce", "--only", "fig01", "--style", "mine.mplstyle", "--out", "rep")
+    assert result.exit_code == 0, result.output
+    written = tomllib.loads((in_tmp / "rep" / "fig01.case.toml").read_text())
+    assert written["figure"]["style"] == str(in_tmp / "mine.mplstyle")
+    (in_tmp / "elsewhere").mkdir()
+    os.chdir(in_tmp / "elsewhere")
+    assert invoke("relaxation", "../rep/fig01.case.toml", "--out", "o", "-q").exit_code == 0
 
 
 @pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root reads anything")

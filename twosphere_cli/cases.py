@@ -108,6 +108,7 @@ __all__ = [
     "resolve",
     "command_of",
     "check_style",
+    "locate_style",
     "load_case",
     "parse_case",
     "parse_flag_value",
@@ -407,8 +408,12 @@ class Case:
 
     def restyled(self, style: str) -> "Case":
         """The same case drawn in another figure style (a shipped style's name or a style
-        file; checked): ``twosphere reproduce --style``."""
+        file, relative to the working directory; checked): ``twosphere reproduce --style``.
+        A case that draws no figure is returned as it is."""
+        style = locate_style(style)
         check_style(style)
+        if not self.output.figure:
+            return self
         document = copy.deepcopy(self.document)
         document.setdefault("figure", {})["style"] = style
         return dataclasses.replace(self, document=document,
@@ -1001,7 +1006,7 @@ def _check_name(output: dict, name: _Names) -> None:
         raise CaseError(f"{name('output', 'dir')} contains a NUL character")
 
 
-def _style_located(style: str, case_path=None) -> str:
+def locate_style(style: str, case_path=None) -> str:
     """A style file as an absolute path, so that the written case finds it from anywhere:
     relative to the case file that names it, or to the working directory for ``--style``.
     A shipped style's name, or a path that is no file, is returned as it is (and
@@ -1112,17 +1117,21 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         if output["figure"]:
             output.setdefault("figure_formats", ["png"])
             document.setdefault("figure", {}).setdefault("style", DEFAULT_STYLE)
-            document["figure"]["style"] = _style_located(
+            document["figure"]["style"] = locate_style(
                 document["figure"]["style"],
                 None if ("figure", "style") in name.from_flags else path)
             check_style(document["figure"]["style"], name("figure", "style"))
         else:  # what only a figure uses is refused, as a command's unused keys are
-            without = ("--no-figure" if ("output", "figure") in name.from_flags
-                       else "output.figure = false")
-            for section, key in sorted(given):
+            off_by_flag = ("output", "figure") in name.from_flags
+            refused = name.from_flags if off_by_flag else given
+            for section, key in sorted(refused):
                 if section == "figure" or (section, key) == ("output", "figure_formats"):
-                    raise CaseError(f"{name(section, key)} does not apply with {without}: "
-                                    "no figure is drawn")
+                    raise CaseError(f"{name(section, key)} does not apply with "
+                                    f"{'--no-figure' if off_by_flag else 'output.figure = false'}"
+                                    ": no figure is drawn")
+            # --no-figure over a case file that draws: its figure settings go with it
+            document.pop("figure", None)
+            output.pop("figure_formats", None)
     if command == "velocity" and output.get("dir") is None and ("output", "name") in given:
         raise CaseError(f"{name('output', 'name')} needs --out: velocity prints only, unless "
                         "--out (output.dir) says where to write")
@@ -1230,7 +1239,7 @@ def _check_mode(command, mode, document, values, settings, name, given) -> None:
                 raise CaseError(f"{name('optimize', 'exact_delta')} applies only beside "
                                 "--method first-harmonic (it samples the costly optima apart "
                                 "from the first harmonic's); without it give those delta "
-                                f"values as {name('swimmer', 'delta')}")
+                                "values with --delta (swimmer.delta)")
             delta_low = min(delta_low, float(np.min(settings["exact_delta"])))
         eps = values.get("eps")
         stroke = document.get("swimmer", {}).get("stroke")

@@ -35,9 +35,9 @@ import numpy as np
 import pandas as pd
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
-           "draw", "close", "styled", "style_names", "style_path", "DEFAULT_STYLE",
-           "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES", "METHOD_NAMES",
-           "CURVE_STYLES", "OURS", "symlog_threshold", "UNTRUSTED_LABEL"]
+           "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
+           "DEFAULT_STYLE", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
+           "METHOD_NAMES", "CURVE_STYLES", "OURS", "symlog_threshold", "UNTRUSTED_LABEL"]
 
 #: Line styles by name: keyword arguments of ``Axes.plot`` (dash lengths in units of the
 #: line width, so they scale with the style's ``lines.linewidth``).
@@ -159,6 +159,8 @@ def style_file_problem(path) -> Optional[str]:
     handler = Collect(level=logging.WARNING)
     logger.addHandler(handler)
     propagate, logger.propagate = logger.propagate, False  # not on stderr
+    level = logger.level
+    logger.setLevel(logging.WARNING)  # heard even where a script quieted matplotlib
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -170,6 +172,7 @@ def style_file_problem(path) -> Optional[str]:
     finally:
         logger.removeHandler(handler)
         logger.propagate = propagate
+        logger.setLevel(level)
     if not said:
         return None
     first = said[0].strip().splitlines()[0].replace(f"in file {str(path)!r}, ", "at ").replace(

@@ -24,6 +24,7 @@ import os
 import pathlib
 import secrets
 import signal
+import stat
 import tempfile
 import threading
 import time
@@ -94,14 +95,20 @@ class StagedOutput:
     def __init__(self, directory) -> None:
         self.directory = check_output_dir(directory)
         self._staged: list[tuple[pathlib.Path, pathlib.Path]] = []
-        self._removed: list[pathlib.Path] = []
+        self._earlier: Optional[tuple[str, str]] = None
 
-    def remove(self, name: str) -> None:
-        """Stage the removal of ``name`` (an earlier run's file this run does not write),
-        done in the commit with the replacements: all or none."""
-        path = self.path(name)
-        if path not in self._removed:
-            self._removed.append(path)
+    def replaces_run(self, name: str, case_file: str) -> None:
+        """This run replaces the earlier run of ``name``: in the commit, under the
+        directory's lock, the files that run listed in ``case_file`` (:func:`manifest`) and
+        this run does not write are removed, if they are still the ones it wrote."""
+        self._earlier = (name, case_file)
+
+    def identities(self, always: tuple = ()) -> dict[str, Optional[str]]:
+        """``{file name: SHA-256 of its content}`` of the files staged so far, for
+        :func:`manifest`; ``None`` for the names in ``always`` (files every run of the name
+        rewrites, e.g. the CSV: they are never stale, and a large one is not hashed)."""
+        return {final.name: None if final.name in always else _digest(temporary)
+                for temporary, final in self._staged}
 
     def path(self, name: str) -> pathlib.Path:
         """The final path of ``name``, which must stay inside the output directory."""
@@ -157,11 +164,10 @@ class StagedOutput:
             with _directory_lock(self.directory), _signals_held():
                 for final in finals:
                     _check_target(final)
-                removed = [path for path in self._removed
-                           if path not in finals and path.is_file() and not path.is_symlink()]
+                removed = (_stale_files(self.directory, *self._earlier, finals)
+                           if self._earlier else [])
                 _replace_all(staged + [(None, path) for path in removed])
                 self._staged.clear()
-                self._removed.clear()
                 if _GUARD is not None:  # before a held signal is delivered
                     _GUARD.written.extend(finals)
         except BaseException:
@@ -558,8 +564,9 @@ def write_result(case, result) -> list[pathlib.Path]:
     from .cases import dump_case
 
     output = case.output
+    case_file = f"{output.name}.case.toml"
     with interruptible(), staged_output(output.dir) as out:
-        earlier = _files_of_earlier_run(out.path(f"{output.name}.case.toml"))
+        out.replaces_run(output.name, case_file)
         out.write_csv(f"{output.name}.csv", result.table)
         for spec in result.figures if output.figure else ():
             with figures.styled(case.figure.style):
@@ -571,12 +578,9 @@ def write_result(case, result) -> list[pathlib.Path]:
                     figures.close(figure)
         for suffix, text in result.files.items():
             out.write_text(f"{output.name}{suffix}", text)
-        case_file = f"{output.name}.case.toml"
-        files = [path.name for path in out.paths] + [case_file]
-        out.write_text(case_file, _manifest(files) + dump_case(case.document))
-        for name in earlier:  # e.g. a figure the earlier run drew and this one does not
-            if name not in files:
-                out.remove(name)
+        always = (f"{output.name}.csv", case_file)
+        out.write_text(case_file, manifest({**out.identities(always), case_file: None})
+                       + dump_case(case.document))
         paths = out.paths
     return paths
 
@@ -587,34 +591,46 @@ def write_result(case, result) -> list[pathlib.Path]:
 MANIFEST_PREFIX = "# files of this run: "
 
 
-def _manifest(files) -> str:
-    import json
+def manifest(identities: dict) -> str:
+    """The case file's first line: ``{file name: SHA-256 of its content}`` of the run's
+    files (``None`` for those every run of the name rewrites).  Contents, not inodes or
+    times, so that the same run writes the same case file."""
+    return MANIFEST_PREFIX + json.dumps(identities) + "\n"
 
-    return MANIFEST_PREFIX + json.dumps(list(files)) + "\n"
+
+def _digest(path: pathlib.Path) -> str:
+    import hashlib
+
+    with open(path, "rb") as handle:
+        return hashlib.file_digest(handle, "sha256").hexdigest()
 
 
-def _files_of_earlier_run(case_file: pathlib.Path) -> list[str]:
-    """The file names listed in an earlier run's case file (none if it has no list)."""
-    import json
-
+def _stale_files(directory: pathlib.Path, name: str, case_file: str,
+                 written: list[pathlib.Path]) -> list[pathlib.Path]:
+    """The files of the earlier run of ``name`` that this run does not write: listed in the
+    manifest of ``case_file`` (which must list ``case_file`` itself: a copied case file
+    names another run's files), named ``name.*`` or ``name-*``, and still with the content
+    that run wrote (its SHA-256), so a file another run has since written is not taken."""
     try:
-        with open(case_file, encoding="utf-8") as handle:
-            first = handle.readline(64 * 1024)
-    except (OSError, UnicodeDecodeError):
+        with open(directory / case_file, encoding="utf-8") as handle:
+            first = handle.readline(1 << 20)
+        listed = json.loads(first[len(MANIFEST_PREFIX):]) \
+            if first.startswith(MANIFEST_PREFIX) else None
+    except (OSError, UnicodeDecodeError, ValueError):
         return []
-    if not first.startswith(MANIFEST_PREFIX):
+    if not isinstance(listed, dict) or case_file not in listed:
         return []
-    try:
-        names = json.loads(first[len(MANIFEST_PREFIX):])
-    except ValueError:
-        return []
-    directory_name = case_file.parent
-    keep = []
-    for name in names if isinstance(names, list) else ():
-        try:  # only plain names: never a path out of the directory
-            if isinstance(name, str) and check_file_name(name) and \
-                    (directory_name / name).parent == directory_name:
-                keep.append(name)
-        except OutputError:
+    stale = []
+    for file_name, identity in listed.items():
+        path = directory / str(file_name)
+        if (not isinstance(file_name, str) or path in written
+                or not file_name.startswith((f"{name}.", f"{name}-"))
+                or os.sep in file_name or file_name in (".", "..")
+                or not isinstance(identity, str)):
             continue
-    return keep
+        try:
+            if stat.S_ISREG(os.lstat(path).st_mode) and _digest(path) == identity:
+                stale.append(path)
+        except OSError:
+            continue
+    return stale

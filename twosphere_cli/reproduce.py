@@ -107,7 +107,8 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     """
     start = time.perf_counter()
     paths = case_paths(only)
-    if style is not None:  # refused before anything is computed
+    if style is not None:  # refused before anything is computed; a file found from anywhere
+        style = cases.locate_style(style)
         cases.check_style(style)
     cache: dict = {}
     for path in paths:
