@@ -273,7 +273,7 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
     """The curve's ``(x, y)`` rows sorted by ``x`` (columns ``x``, ``"y"`` and ``"trusted"``:
     no :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the row's ``status``), or ``None``
     if the table has none."""
-    from .solvers import UNTRUSTED
+    from .solvers import trusted as trusted_status
 
     rows = _select(table, curve.where).sort_values(x)
     y = curve.y or y
@@ -282,7 +282,7 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
     rows = rows.drop_duplicates(x) if curve.y else rows
     if "status" in rows:
         status = pd.to_numeric(rows["status"], errors="coerce").fillna(0).astype(np.int64)
-        trusted = (status.to_numpy() & int(UNTRUSTED)) == 0
+        trusted = trusted_status(status.to_numpy())
     else:
         trusted = np.ones(len(rows), dtype=bool)
     return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(), "trusted": trusted})

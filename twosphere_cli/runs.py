@@ -18,7 +18,7 @@ import pandas as pd
 from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
 from .chunks import GROUP_NAMES
 from .params import overlapping
-from .solvers import Status, status_notes
+from .solvers import Status, flag_non_finite, status_notes
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
 
@@ -300,7 +300,7 @@ def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
     for law in (c for c in _sweep_curves(case) if c in LAWS):
         V = asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
         # a closed form has no error estimate, but a status like every row (an overflow noted)
-        status = np.where(np.isfinite(V), 0, int(Status.NON_FINITE_OUTPUT))
+        status = flag_non_finite(np.zeros(np.shape(V)), V)
         tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
                                     "status": status, "note": status_notes(status)}))
     return pd.concat(tables, ignore_index=True)

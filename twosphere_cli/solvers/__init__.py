@@ -20,8 +20,8 @@ from .base import METHODS, Method, register_method, resolve_method, solve
 from .first_harmonic import FirstHarmonic
 from .harmonic_balance import HarmonicBalance
 from .periodic import ExactPeriodic
-from .result import (UNTRUSTED, ScalingForm, Solution, Status, combine_notes, rounding_floor,
-                     status_notes)
+from .result import (UNTRUSTED, ScalingForm, Solution, Status, combine_notes, flag_non_finite,
+                     rounding_floor, status_notes, trusted)
 
 __all__ = [
     "METHODS",
@@ -36,6 +36,8 @@ __all__ = [
     "ScalingForm",
     "Status",
     "UNTRUSTED",
+    "trusted",
+    "flag_non_finite",
     "status_notes",
     "combine_notes",
     "rounding_floor",

@@ -15,6 +15,8 @@ from ..physics.moments import Moments
 __all__ = [
     "Status",
     "UNTRUSTED",
+    "trusted",
+    "flag_non_finite",
     "status_notes",
     "combine_notes",
     "ScalingForm",
@@ -81,6 +83,22 @@ class Status(enum.IntFlag):
 UNTRUSTED = (Status.NOT_CONVERGED | Status.ROUNDING_FLOOR | Status.NON_FINITE_INPUT
              | Status.NON_FINITE_OUTPUT | Status.AT_EDGE | Status.SKIPPED
              | Status.OUTSIDE_MODEL_RANGE)
+
+def trusted(status) -> np.ndarray:
+    """True where no :data:`UNTRUSTED` flag is set in ``status`` (array_like of int)."""
+    return (np.asarray(status, dtype=np.int64) & int(UNTRUSTED)) == 0
+
+
+def flag_non_finite(status, *values) -> np.ndarray:
+    """``status`` with ``NON_FINITE_OUTPUT`` where one of ``values`` is not finite and no
+    flag explains it already (``NO_EXTREMUM``, ``NO_MAXIMUM``, ``NO_REVERSAL``)."""
+    status = np.array(status, dtype=np.int64, copy=True)
+    explained = int(Status.NO_EXTREMUM | Status.NO_MAXIMUM | Status.NO_REVERSAL
+                    | Status.NON_FINITE_OUTPUT)
+    bad = np.logical_or.reduce([~np.isfinite(v) for v in values])
+    status[bad & ((status & explained) == 0)] |= int(Status.NON_FINITE_OUTPUT)
+    return status
+
 
 _NOTES = {
     Status.NOT_CONVERGED: "not converged: error estimate {error} above the method's tolerance",
@@ -330,7 +348,7 @@ class Solution:
     def converged(self) -> np.ndarray:
         """True where no :data:`UNTRUSTED` flag is set: the value can be trusted to its
         error estimate."""
-        return (np.asarray(self.status) & int(UNTRUSTED)) == 0
+        return trusted(self.status)
 
     @property
     def notes(self) -> np.ndarray:

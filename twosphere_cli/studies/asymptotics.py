@@ -34,7 +34,7 @@ from ..errors import ParameterError
 from ..physics.models import OSEEN
 from ..physics.moments import paper_model
 from .expansion import expansion_coefficients, mass_coefficients
-from ..solvers import Status, status_notes
+from ..solvers import Status, flag_non_finite, status_notes
 from .optimize import maximize, search_extremum
 
 __all__ = [
@@ -364,8 +364,7 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     R_2xx = np.where(np.isfinite(xi_x), best.R_2x, np.nan)
     V_2xx = np.where(np.isfinite(xi_x), best.V_2x, np.where(status & int(Status.NO_EXTREMUM),
                                                              0.0, np.nan))
-    bad = ~(np.isfinite(R_2xx) & np.isfinite(V_2xx)) & ((status & int(Status.NO_EXTREMUM)) == 0)
-    status[bad] |= int(Status.NON_FINITE_OUTPUT)
+    status = flag_non_finite(status, R_2xx, V_2xx)
     return SmallAmplitudeOptimum(xi_x=xi_x.reshape(shape), R_2xx=R_2xx.reshape(shape),
                                  V_2xx=V_2xx.reshape(shape), status=status.reshape(shape))
 

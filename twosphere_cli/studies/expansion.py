@@ -46,7 +46,7 @@ import pandas as pd
 from ..errors import ParameterError
 from ..params import Swimmer
 from ..physics.moments import paper_model
-from ..solvers import UNTRUSTED, Status, combine_notes, solve, status_notes
+from ..solvers import UNTRUSTED, flag_non_finite, solve, status_notes
 
 __all__ = [
     "ExpansionCoefficients",
@@ -269,8 +269,12 @@ def expanded_velocity(eps, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0, model="ose
     ``V = (A2 eps^2 + A4 eps^4) R / (B0 + B2 eps^2 + (C0 + C2 eps^2) R^2)``; it differs from
     the full ``V^(1)`` (Eq. 4.3) by ``O(eps^6)``.  See :func:`velocity_expansion`.
     """
-    e = velocity_expansion(xi=xi, delta=delta, R=R, sigma_a=sigma_a, sigma_b=sigma_b,
-                           model=model)
+    return _expanded_velocity(velocity_expansion(xi=xi, delta=delta, R=R, sigma_a=sigma_a,
+                                                 sigma_b=sigma_b, model=model), eps)
+
+
+def _expanded_velocity(e: VelocityExpansion, eps) -> np.ndarray:
+    """:func:`expanded_velocity` from the coefficients ``e`` already computed."""
     eps2 = np.asarray(eps, dtype=float) ** 2
     with np.errstate(divide="ignore", invalid="ignore"):  # divided by R, as in v2 and v4
         inverse = np.where(e.R > 0, 1 / np.where(e.R > 0, e.R, 1.0), np.inf)
@@ -307,7 +311,7 @@ def expansion_table(*, xi, delta, R, sigma_a, sigma_b, model, eps) -> pd.DataFra
         e = velocity_expansion(model=model, **groups)
         columns = {
             "eps": eps,
-            "V1_expanded": expanded_velocity(eps, model=model, **groups),
+            "V1_expanded": _expanded_velocity(e, eps),
             "V_eps2": e.v2 * eps**2,
             "V_eps4": e.v2 * eps**2 + e.v4 * eps**4,
         }
@@ -317,7 +321,7 @@ def expansion_table(*, xi, delta, R, sigma_a, sigma_b, model, eps) -> pd.DataFra
     status = (first.status | exact.status) & int(UNTRUSTED)
     expanded = np.stack([np.asarray(columns[k], dtype=float) for k in
                          ("V1_expanded", "V_eps2", "V_eps4")])
-    status[~np.all(np.isfinite(expanded), axis=0)] |= int(Status.NON_FINITE_OUTPUT)
+    status = flag_non_finite(status, *expanded)
     table["status"] = status
-    table["note"] = combine_notes(status_notes(status, exact.error_estimate))
+    table["note"] = status_notes(status, exact.error_estimate)
     return table

@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..params import Swimmer
 from ..physics.models import get_model
-from ..solvers import Status, resolve_method, solve
+from ..solvers import Status, flag_non_finite, resolve_method, solve
 
 __all__ = [
     "maximize",
@@ -254,17 +254,7 @@ def _closed_form_peak(scaling) -> RMaximum:
     status[vanishing] |= int(Status.NO_EXTREMUM)
     R_x = np.where(vanishing, np.nan, R_x)
     V_x = np.where(vanishing, 0.0, V_x)
-    return RMaximum(R_x=R_x, V_x=V_x + 0.0, status=_flag_non_finite(status, R_x, V_x))
-
-
-def _flag_non_finite(status, *values):
-    """``NON_FINITE_OUTPUT`` where a value is not finite and no flag explains it already."""
-    status = np.array(status, dtype=np.int64, copy=True)
-    explained = int(Status.NO_EXTREMUM | Status.NO_MAXIMUM | Status.NO_REVERSAL
-                    | Status.NON_FINITE_OUTPUT)
-    bad = np.logical_or.reduce([~np.isfinite(v) for v in values])
-    status[bad & ((status & explained) == 0)] |= int(Status.NON_FINITE_OUTPUT)
-    return status
+    return RMaximum(R_x=R_x, V_x=V_x + 0.0, status=flag_non_finite(status, R_x, V_x))
 
 
 def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
@@ -343,7 +333,7 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
                         model, solver)
         V_x[solvable] = at_peak.V
         status[solvable] |= at_peak.status & ~int(Status.NO_INERTIA)
-    status = _flag_non_finite(status, R_x, V_x)
+    status = flag_non_finite(status, R_x, V_x)
     return RMaximum(R_x=R_x.reshape(shape), V_x=V_x.reshape(shape), status=status.reshape(shape))
 
 
@@ -454,7 +444,7 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
     peak_x = abscissae[everyone, top]
     peak = values[everyone, top]
     return Reversal(x=x.reshape(shape), peak_x=peak_x.reshape(shape), peak=peak.reshape(shape),
-                    status=_flag_non_finite(status, x).reshape(shape))
+                    status=flag_non_finite(status, x).reshape(shape))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -654,7 +644,7 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         best = peak(xi_x[solvable], solvable)
         R_xx[solvable], V_xx[solvable] = best.R_x, best.V_x
         status[solvable] |= best.status
-    status = _flag_non_finite(status, xi_x, R_xx, V_xx)
+    status = flag_non_finite(status, xi_x, R_xx, V_xx)
     amplitude = stroke_amplitude(flat_delta, np.where(np.isfinite(xi_x), xi_x, np.nan), stroke,
                                  flat_eps)
     return RadiusRatioOptimum(xi_x=xi_x.reshape(shape), R_xx=R_xx.reshape(shape),

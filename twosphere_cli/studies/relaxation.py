@@ -37,13 +37,12 @@ def two_pole_absorption(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0):
 def relaxation_table(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0) -> pd.DataFrame:
     """Fig. 1 data: ``omega``, ``chi''`` and ``chi''_2``, with a ``status`` like every table
     (``NON_FINITE_OUTPUT`` where a value overflowed, else 0) and its ``note``."""
-    from ..solvers import Status, status_notes
+    from ..solvers import flag_non_finite, status_notes
 
     omega = np.asarray(omega, dtype=float)
     with np.errstate(all="ignore"):
         single = absorption(omega, chi0, gamma)
         two = two_pole_absorption(omega, chi0, gamma, chi02, gamma2)
-    status = np.where(np.isfinite(single) & np.isfinite(two), 0,
-                      int(Status.NON_FINITE_OUTPUT)).astype(np.int64)
+    status = flag_non_finite(np.zeros(omega.shape), single, two)
     return pd.DataFrame({"omega": omega, "chi_single": single, "chi_two_poles": two,
                          "status": status, "note": status_notes(status)})
