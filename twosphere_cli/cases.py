@@ -86,7 +86,6 @@ import numpy as np
 import tomli_w
 
 from . import published
-from .chunks import check_memory
 from .errors import UserError
 from .params import distinct_digits, overlapping
 from .physics.models import MODELS
@@ -733,8 +732,9 @@ def _defaults(command: str, mode: str, user: dict) -> dict:
     if command == "power":
         return {"power": {"table1": True}}
     if command == "navier-stokes":
-        return {"solver": {"model": ["oseen", "oseen-star", "oseen-dipole",
-                                     "oseen-dipole-streaming"]},
+        from .report import MEASURED_MODELS
+
+        return {"solver": {"model": list(MEASURED_MODELS)},
                 "navier_stokes": {"R": {"start": 0.05, "stop": 1000.0, "num": 121,
                                         "spacing": "log"}}}
     return {"relaxation": {"omega": {"start": 0.01, "stop": 1000.0, "num": 241,
@@ -956,10 +956,6 @@ def _single(values: dict, keys, name: _Names, why: str) -> None:
                             f" given): {why}")
 
 
-def _size(spec_or_array) -> int:
-    return 1 if spec_or_array is None else int(np.size(spec_or_array))
-
-
 def _check_points(document: dict, force: bool, name: "_Names") -> None:
     """Refuse more than :data:`MAX_POINTS` evaluations before any array is made: the outer
     product of every value list, times the models and methods (and the laws of a V(R)
@@ -1155,6 +1151,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     elif "harmonics" in solver:
         raise CaseError(f"{name('solver', 'harmonics')} applies only with --method harmonics "
                         f"(methods: {', '.join(methods) or 'none'})")
+    from .chunks import check_memory  # here: chunks imports multiprocessing, costly at start
+
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
         check_memory(method, {"harmonics": solver["harmonics"]} if method == "harmonics" else {})
     _check_points(document, force, name)

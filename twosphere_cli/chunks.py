@@ -414,9 +414,10 @@ def evaluate(
     local = scheduler is None or (isinstance(scheduler, str) and scheduler.strip() == "local")
     if local and size:
         # refused here if one point (naming the option) or one chunk cannot fit
-        chunk_bytes = check_memory(method, sizing, points=min(chunk_size, size), budget=memory)
+        budget = memory_budget() if memory is None else memory  # /proc and cgroups read once
+        chunk_bytes = check_memory(method, sizing, points=min(chunk_size, size), budget=budget)
         if jobs > 1:
-            jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, memory)
+            jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, budget)
             if note:
                 (notify or _warn)(note)
     assembler = _Assembler(size, shape)

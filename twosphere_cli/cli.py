@@ -45,7 +45,7 @@ class Group(click.Group):
     """Aliases (``sweep``, ``optimize``) and the mapping of exceptions to exit codes."""
 
     def get_command(self, ctx, name):
-        return super().get_command(ctx, cases.ALIASES.get(name, name))
+        return super().get_command(ctx, cases.canonical_command(name))
 
     def resolve_command(self, ctx, args):
         name, command, rest = super().resolve_command(ctx, args)
@@ -115,6 +115,18 @@ def batch_backend() -> None:
     matplotlib.use("Agg")
 
 
+@contextlib.contextmanager
+def batch_run():
+    """Around a run: no window, signals turned into a clean stop (:func:`output.interruptible`),
+    and numpy's warnings silenced (the table's notes say what is wrong)."""
+    from .output import interruptible
+
+    batch_backend()
+    with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
 def execute(command: str, ctx: click.Context, **options) -> None:
     """Resolve, run, write and report one command."""
     from . import output, runs
@@ -130,9 +142,7 @@ def execute(command: str, ctx: click.Context, **options) -> None:
             raise BadInput(f"{flag} does not apply here: only velocity tables (velocity, "
                            "sweep-R over R) are evaluated in chunks")
     quiet = options.get("quiet", False)
-    batch_backend()
-    with output.interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)  # the notes say what is wrong
+    with batch_run():
         result = runs.run(case, evaluate=evaluator(options) if parallel else None)
         paths = output.write_result(case, result) if case.output.dir is not None else []
     click.echo(output.format_rows(result.stdout if result.stdout is not None else result.table,
@@ -358,14 +368,11 @@ def reproduce_command(out_dir, only, style, check, quiet):
       twosphere reproduce --only fig05,table1 --out /tmp/check
       twosphere reproduce --check
     """
-    from .output import interruptible
     from .reproduce import reproduce
 
-    batch_backend()
     log = None if quiet else (lambda line: click.echo(line, err=True))
     try:
-        with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore", RuntimeWarning)
+        with batch_run():
             outcome = reproduce(out_dir, only=only, log=log, style=style)
     except KeyboardInterrupt as error:
         error.outcome = "cases written before the interrupt are kept; no report was written"

@@ -28,7 +28,7 @@ import stat
 import tempfile
 import threading
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from typing import Callable, Iterator, Optional
 
 import numpy as np
@@ -568,8 +568,9 @@ def write_result(case, result) -> list[pathlib.Path]:
     with interruptible(), staged_output(output.dir) as out:
         out.replaces_run(output.name, case_file)
         out.write_csv(f"{output.name}.csv", result.table)
-        for spec in result.figures if output.figure else ():
-            with figures.styled(case.figure.style):
+        drawn = result.figures if output.figure else ()
+        with figures.styled(case.figure.style) if drawn else nullcontext():
+            for spec in drawn:  # the style (a file: read and checked) entered once
                 figure = figures.draw(spec, result.table)
                 try:
                     for fmt in output.figure_formats:
@@ -622,15 +623,13 @@ def _stale_files(directory: pathlib.Path, name: str, case_file: str,
         return []
     stale = []
     for file_name, identity in listed.items():
-        path = directory / str(file_name)
-        if (not isinstance(file_name, str) or path in written
-                or not file_name.startswith((f"{name}.", f"{name}-"))
-                or os.sep in file_name or file_name in (".", "..")
-                or not isinstance(identity, str)):
+        if not (file_name.startswith((f"{name}.", f"{name}-")) and isinstance(identity, str)):
             continue
         try:
-            if stat.S_ISREG(os.lstat(path).st_mode) and _digest(path) == identity:
+            path = directory / check_file_name(file_name)  # never a path out of the directory
+            if path not in written and stat.S_ISREG(os.lstat(path).st_mode) \
+                    and _digest(path) == identity:
                 stale.append(path)
-        except OSError:
+        except OSError:  # OutputError (not a plain name) included
             continue
     return stale

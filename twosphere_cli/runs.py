@@ -359,11 +359,12 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
                 selection = {**where, "method": curve, **({"model": model} if model else {})}
                 curves.append(Curve(where=selection, label=text, style=style, color=color))
     p = swimmers.iloc[0]
-    pairs = [(SYMBOLS[k], float(p[k])) for k in ("xi", "delta", "eps") if k not in varying]
+    fixed = [k for k in ("xi", "delta", "eps") if k not in varying]
     if not {"sigma_a", "sigma_b"} & set(varying):
-        pairs = _swimmer_pairs(p, [k for k in ("xi", "delta", "eps") if k not in varying])
+        pairs = _swimmer_pairs(p, fixed)
     else:
-        pairs += [(SYMBOLS[k], float(p[k])) for k in ("sigma_a", "sigma_b") if k not in varying]
+        pairs = [(SYMBOLS[k], float(p[k])) for k in
+                 (*fixed, *(k for k in ("sigma_a", "sigma_b") if k not in varying))]
     annotation = _annotation(case, _model_note(case), _equalities(pairs))
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
     return RunResult(table, [LineFigure(
