@@ -368,6 +368,32 @@ def test_the_same_run_writes_the_same_case_file(tmp_path, monkeypatch):
     assert first.replace('"a"', '"b"') == (tmp_path / "b" / "x.case.toml").read_text()
 
 
+@linux_only
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_signal_whose_exception_python_swallowed_still_stops_the_run(tmp_path):
+    """Python ignores an exception raised in a weakref callback (or a destructor, or an
+    import's lock callback: seen once as a SIGHUP run that exited 0). The signal is kept:
+    nothing is committed after it, and the run ends with its exit code."""
+    import weakref
+
+    class Thing:
+        pass
+
+    def deliver(_):  # what the signal handler does when the signal lands in the callback
+        signal.getsignal(signal.SIGHUP)(signal.SIGHUP, None)
+
+    directory = tmp_path / "out"
+    with pytest.raises(output.Interrupted) as caught:
+        with output.interruptible(), output.staged_output(directory) as out:
+            out.write_text("run.csv", "x\n")
+            thing = Thing()
+            reference = weakref.ref(thing, deliver)
+            del thing  # the callback's Interrupted is printed and ignored by Python
+            assert reference() is None
+    assert caught.value.exit_code == 129
+    assert os.listdir(directory) == []
+
+
 def test_a_commit_that_fails_half_way_puts_the_earlier_files_back(earlier, monkeypatch):
     before = snapshot(earlier)
     real = os.replace

@@ -161,6 +161,8 @@ class StagedOutput:
         staged = list(self._staged)
         finals = [final for _, final in staged]
         try:
+            if _GUARD is not None:  # nothing is committed after a signal (swallowed or not)
+                _GUARD.raise_pending()
             with _directory_lock(self.directory), _signals_held():
                 for final in finals:
                     _check_target(final)
@@ -420,6 +422,14 @@ class _Guard:
 
     def __init__(self) -> None:
         self.written: list[pathlib.Path] = []
+        #: The signal that arrived, kept in case its exception was swallowed: Python ignores
+        #: an exception raised in a weakref callback or a destructor (e.g. while importing).
+        self.signum: Optional[int] = None
+
+    def raise_pending(self) -> None:
+        """Raise the :class:`Interrupted` of a signal whose exception was swallowed."""
+        if self.signum is not None:
+            raise Interrupted(self.signum, self.written)
 
 
 _GUARD: Optional[_Guard] = None
@@ -451,6 +461,7 @@ def interruptible() -> Iterator[Optional[_Guard]]:
     guard = _Guard()
 
     def handler(signum, frame):
+        guard.signum = signum
         raise Interrupted(signum, guard.written)
 
     previous = {}
@@ -460,6 +471,7 @@ def interruptible() -> Iterator[Optional[_Guard]]:
     _GUARD = guard
     try:
         yield guard
+        guard.raise_pending()  # a signal that arrived must end the run, even if swallowed
     finally:
         _GUARD = None
         for signum, old in previous.items():
