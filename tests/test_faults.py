@@ -182,6 +182,30 @@ def test_no_worker_outlives_its_parent(tmp_path, signum):
     assert not (tmp_path / "out").exists()  # nothing was staged yet
 
 
+def test_a_stopped_pool_leaves_no_manager_thread_behind(monkeypatch):
+    """CI saw "OSError: Bad file descriptor" after a SIGTERM: the pool's manager thread was
+    still closing its wake-up pipe when the exit hook wrote to it.  Slow that thread down:
+    once ``_stop_pool`` returns it must have ended all the same."""
+    import concurrent.futures.process as futures_process
+
+    closing = futures_process._ExecutorManagerThread.join_executor_internals
+
+    def slow_close(self):
+        time.sleep(0.5)
+        closing(self)
+
+    monkeypatch.setattr(futures_process._ExecutorManagerThread, "join_executor_internals",
+                        slow_close)
+    pool = futures_process.ProcessPoolExecutor(max_workers=1)
+    pending = {pool.submit(time.sleep, 30): 0}
+    deadline = time.monotonic() + 30
+    while not pool._processes and time.monotonic() < deadline:
+        time.sleep(0.01)
+    manager = pool._executor_manager_thread
+    chunks._stop_pool(pool, pending)
+    assert not manager.is_alive(), "the manager thread outlived _stop_pool"
+
+
 def test_plan_workers_caps_and_says_why(monkeypatch):
     monkeypatch.setattr(chunks, "usable_cores", lambda: 4)
     gib = 2**30

@@ -524,23 +524,32 @@ def _run_processes(func, options, chunk, finished, count, jobs) -> None:
 
 
 def _stop_pool(pool, pending) -> None:
-    """Cancel what has not started and end the workers now (not after their chunks)."""
+    """Cancel what has not started, end the workers now (not after their chunks) and wait
+    for the pool's manager thread.
+
+    ``shutdown(wait=False)`` forgets the manager thread, so a later ``shutdown(wait=True)``
+    no longer joins it.  Left running, it closes its wake-up pipe while the interpreter's
+    exit hook writes to it, and the run ends with "OSError: Bad file descriptor" on stderr.
+    """
     for future in pending:
         future.cancel()
+    manager = getattr(pool, "_executor_manager_thread", None)
     terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
     if terminate is not None:
         terminate()
-        return
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        if process.is_alive():
-            process.terminate()
-    for process in processes:
-        process.join(timeout=5)
-        if process.is_alive():
-            process.kill()
+    else:
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+        for process in processes:
             process.join(timeout=5)
+            if process.is_alive():
+                process.kill()
+                process.join(timeout=5)
+    if manager is not None and manager is not threading.current_thread():
+        manager.join(timeout=10)
     pool.shutdown(wait=True)
 
 
