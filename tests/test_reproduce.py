@@ -17,6 +17,7 @@ from tests.conftest import REPO
 from twosphere_cli.cli import main
 from twosphere_cli.published import published_values, rounds_to_printed, table1
 from twosphere_cli.report import NOTES
+from twosphere_cli.solvers import ExactPeriodic, HarmonicBalance
 
 COMMITTED = REPO / "outputs"
 CASES = sorted(p.stem for p in (REPO / "cases").glob("*.toml"))
@@ -69,9 +70,52 @@ def test_report_lists_every_published_value(reproduced):
         assert f"**{key}**" in text
 
 
+#: What each method promises of one value, relative (the tolerance of a column computed
+#: directly): ``exact`` and ``harmonics`` their ``rtol``; the closed forms (first harmonic,
+#: small-amplitude and asymptotic formulas, the relaxation analogy) double-precision rounding
+#: with some cancellation, 100 eps.
+VALUE_RTOL = {"exact": ExactPeriodic.rtol, "harmonics": HarmonicBalance.rtol,
+              "closed": 100 * np.finfo(float).eps}
+#: Optima located by a search: a maximum is flat, so values good to ``e`` relative place it
+#: only to ``sqrt(2 e / kappa)`` (``kappa = |f''| x^2 / f``, the relative curvature, about 1
+#: for ``V(R)`` in ``log R``); allowing ``kappa`` down to 0.02 gives ``10 sqrt(e)``.  (The
+#: golden section's bracket after its iterations, below 1e-9, is smaller still.)
+LOCATIONS = {"xi_x", "R_x", "R_xx", "R_2xx", "xi_asx", "R_peak"}
+#: The value at a maximum: its own error ``e`` plus the second-order error of the location,
+#: ``kappa/2 (10 sqrt(e))^2 / kappa``-ish = 50 e, so ``100 e`` in all.
+AT_OPTIMUM = {"V_x", "V_xx", "V_2xx_per_eps2", "V_asxx_per_eps2", "V_peak"}
+#: A root (``R_rev``) is first order: regula falsi's ``xtol = 1e-10`` in ``log R`` plus the
+#: value error ``e`` over a slope of order one in ``log R`` (of the order of ``V_peak``).
+ROOTS = {"R_rev"}
+ROOT_XTOL = 1e-10
+
+
+def committed_tolerance(name: str, frame: pd.DataFrame, column: str) -> np.ndarray:
+    """Per row, the relative tolerance of ``column`` of the committed ``name`` (above)."""
+    if "method" in frame:
+        methods = frame["method"].fillna("").map(lambda m: m if m in VALUE_RTOL else "closed")
+    else:  # table1, fig02: the exact columns say so in their names
+        methods = pd.Series(["exact" if "exact" in column else "closed"] * len(frame))
+    value = methods.map(VALUE_RTOL).to_numpy(float)
+    if name == "reproduction.csv" and column in ("ours", "deviation"):
+        # the published values include optima of the exact V (their rows name no method)
+        return np.full(len(frame), 10 * np.sqrt(VALUE_RTOL["exact"]))
+    if column in LOCATIONS:
+        return 10 * np.sqrt(value)
+    if column in AT_OPTIMUM:
+        return 100 * value
+    if column in ROOTS:
+        return ROOT_XTOL + 10 * value
+    return value
+
+
 def test_committed_outputs_are_current(reproduced):
-    """outputs/ holds the committed result of twosphere reproduce: the CSVs regenerate to
-    1e-9 relative (so they never go stale)."""
+    """outputs/ holds the committed result of twosphere reproduce: the CSVs regenerate within
+    what each method promises (:func:`committed_tolerance`), so they never go stale and pass
+    on any CPU (measured on an AMD EPYC against the committed numbers: optima ``xi_x`` to
+    3.4e-8, ``R_xx`` 6.7e-9, exact ``R_x`` 1.3e-7, exact ``V_x`` 2.8e-12, exact values
+    4e-12; every other column to 1e-12).  Text and integer columns (status, note) match
+    exactly; an error estimate only has to stay within the tolerance of its value."""
     # only what reproduce writes: other runs into outputs/ (twosphere optimize --delta 3.5
     # at the repository root) leave files there that are none of this test's business
     written = sorted(reproduced.glob("*.csv"))
@@ -81,11 +125,25 @@ def test_committed_outputs_are_current(reproduced):
         old, new = pd.read_csv(COMMITTED / path.name), pd.read_csv(path)
         assert list(old.columns) == list(new.columns), path.name
         for column in old.columns:
-            if pd.api.types.is_numeric_dtype(old[column]):
-                np.testing.assert_allclose(new[column], old[column], rtol=1e-9, atol=1e-15,
-                                           err_msg=f"{path.name}:{column}")
+            where = f"{path.name}:{column}"
+            if pd.api.types.is_integer_dtype(old[column]):
+                assert old[column].equals(new[column]), where
+            elif pd.api.types.is_numeric_dtype(old[column]):
+                measured, committed = new[column].to_numpy(float), old[column].to_numpy(float)
+                assert np.array_equal(np.isnan(measured), np.isnan(committed)), where
+                if column == "error_estimate":
+                    bound = old["V"].abs().to_numpy() * committed_tolerance(path.name, old, "V")
+                    assert np.all(np.isnan(committed)
+                                  | (np.abs(measured - committed) <= bound)), where
+                    continue
+                rtol = committed_tolerance(path.name, old, column)
+                # near a zero of the column (a reversal, eps = 0) its scale is what counts
+                scale = np.nanmax(np.abs(committed), initial=0.0)
+                ok = np.isnan(committed) | (np.abs(measured - committed)
+                                            <= rtol * np.abs(committed) + 1e-3 * rtol * scale)
+                assert ok.all(), (where, measured[~ok], committed[~ok], rtol[~ok])
             else:
-                assert old[column].fillna("").equals(new[column].fillna("")), f"{path.name}:{column}"
+                assert old[column].fillna("").equals(new[column].fillna("")), where
 
 
 def test_rounding_rule():

@@ -59,19 +59,53 @@ def test_first_order_field_moves_with_the_sphere_and_tends_to_stokes():
                                    rtol=1e-7)
 
 
+def _rounding_envelope(beta, r):
+    """The solver's rounding error at ``beta``, measured: re-solved at ``beta`` moved by one
+    and two ulps (a true change of 1e-16 relative) its profile moves only by rounding,
+    which is what another CPU's elementary functions and summation order also change."""
+    profile = solve_single_sphere(beta)
+    U, L = profile.axial_velocity(r), profile.axial_laplacian(r)
+    noise_U, noise_L = np.zeros_like(U), np.zeros_like(L)
+    for ulps in (1, -1, 2, -2):
+        moved = solve_single_sphere(beta * (1 + ulps * np.finfo(float).eps))
+        noise_U = np.maximum(noise_U, np.abs(moved.axial_velocity(r) - U))
+        noise_L = np.maximum(noise_L, np.abs(moved.axial_laplacian(r) - L))
+    return profile, U, L, noise_U, noise_L
+
+
 @pytest.mark.parametrize("row", [0, 20, 88, 120, 178])
 def test_shipped_table_is_the_solver_at_its_grid(row):
     """The shipped table is reproducible from the committed solver (tools/streaming_table.py
-    regenerates all of it the same way)."""
+    regenerates all of it the same way), to the solver's rounding error: ten times its
+    measured envelope (:func:`_rounding_envelope`, the largest over five neighbouring radii)
+    plus ``n eps`` of the row's largest value (the rounding of the ``n``-term cumulative
+    integrals).  At large ``beta`` the Faxen Laplacian near the wall is a second difference
+    of a profile that cancels ``beta^(3/2)``: its rounding there reaches 1e-2 relative
+    (``beta = 10^4.1``, ``r = 1.05``; measured on an AMD EPYC against the table built on
+    another CPU: 2.5e-3 there, at most 0.33 of this tolerance over 29 rows)."""
+    from scipy.ndimage import maximum_filter1d
+
     table = shipped_table()
     beta = 10 ** table.log_beta[row]
-    profile = solve_single_sphere(beta)
     r = 10**table.log_r
-    np.testing.assert_allclose(table.velocity[row], profile.axial_velocity(r), rtol=1e-12,
-                               atol=1e-15)
-    np.testing.assert_allclose(table.laplacian[row], profile.axial_laplacian(r), rtol=1e-12,
-                               atol=1e-15)
-    assert table.far_field[row] == pytest.approx(profile.F_inf, rel=1e-12)
+    profile, U, L, noise_U, noise_L = _rounding_envelope(beta, r)
+    floor = profile.r.size * np.finfo(float).eps
+    for shipped, solved, noise in ((table.velocity[row], U, noise_U),
+                                   (table.laplacian[row], L, noise_L)):
+        tolerance = 10 * maximum_filter1d(noise, 5) + floor * np.max(np.abs(solved))
+        assert np.all(np.abs(shipped - solved) <= tolerance)
+    assert table.far_field[row] == pytest.approx(profile.F_inf, rel=floor)
+
+
+def test_rounding_envelope_is_a_tolerance_not_a_pass():
+    """The tolerance above is far below the solver's discretization error: a table built on
+    a grid 1 % coarser fails it."""
+    beta = 10 ** shipped_table().log_beta[120]
+    r = 10**shipped_table().log_r
+    profile, U, L, noise_U, _ = _rounding_envelope(beta, r)
+    coarser = solve_single_sphere(beta, samples=int(profile.r.size * 0.99))
+    tolerance = 10 * noise_U + profile.r.size * np.finfo(float).eps * np.max(np.abs(U))
+    assert np.any(np.abs(coarser.axial_velocity(r) - U) > tolerance)
 
 
 def test_interpolation_between_grid_points_and_beyond():
