@@ -52,3 +52,26 @@ def groups(draw, min_gap=0.3, max_xi=4.0):
         R=10 ** draw(st.floats(-1.5, 1.5)),
         sigma_a=draw(st.floats(0.0, 3.0)), sigma_b=draw(st.floats(0.0, 3.0)),
     )
+
+
+def spectral_derivative(values):
+    """d/dtau of periodic samples on the phase grid (trailing axis)."""
+    c = np.fft.rfft(values, axis=-1)
+    k = np.arange(c.shape[-1])
+    return np.fft.irfft(1j * k * c, n=values.shape[-1], axis=-1)
+
+
+def coefficients_from_matrices(model, tau, swimmer):
+    """``Z, M, I`` of Eq. 2.5 from the model's matrices alone, a route that shares nothing
+    with the models' closed forms: ``Z = u.zeta.u``, ``M = u.m.u`` (Eq. 2.6) and
+    ``I = -d/dt(u.m.d') - u.zeta.d' + F_s`` (Eqs. 2.7, 2.8) with the time derivative taken
+    spectrally on the phase grid ``tau`` (``swimmer`` expanded against it)."""
+    x = swimmer.d + swimmer.f * np.sin(tau)
+    rate = swimmer.f * swimmer.omega * np.cos(tau)
+    d_dot = np.stack([-rate / 2, rate / 2], axis=-1)
+    zeta, m = model.friction_matrix(x, swimmer), model.mass_matrix(x, swimmer)
+    m_d = np.einsum("...ij,...j->...i", m, d_dot).sum(-1)
+    zeta_d = np.einsum("...ij,...j->...i", zeta, d_dot).sum(-1)
+    drive = (-swimmer.omega * spectral_derivative(m_d) - zeta_d
+             + model.streaming_force(tau, swimmer))
+    return np.broadcast_arrays(zeta.sum(axis=(-2, -1)), m.sum(axis=(-2, -1)), drive)

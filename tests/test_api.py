@@ -26,19 +26,8 @@ def test_broadcasting(method):
                 ts.velocity(xi=0.5, delta=3.5, eps=eps[j], R=R[i, 0], method=method), rel=1e-12)
 
 
-@pytest.mark.parametrize("method", list(ts.METHODS))
-def test_units_round_trip(method):
-    """V depends only on the groups: a dimensional swimmer gives the same V, and the speed
-    is V a omega in the user's units."""
-    a, b, d, f, eta, rho, rho_a, rho_b, omega = 2e-3, 1e-3, 7e-3, 3e-3, 1e-3, 1e3, 1.1e3, 0.9e3, 12.0
-    swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a, rho_b=rho_b,
-                                 omega=omega)
-    g = {k: float(v) for k, v in swimmer.groups().items()}
-    assert g["R"] == pytest.approx(a**2 * omega * rho / eta)
-    V = ts.velocity(**g, method=method)
-    speed = ts.mean_swimming_speed(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a,
-                                   rho_b=rho_b, omega=omega, method=method)
-    assert speed == pytest.approx(V * a * omega, rel=1e-10)
+# test_units_round_trip restated R = a^2 omega rho/eta; tests/test_units.py checks the
+# units against a change of units and time stepping instead.
 
 
 def test_table1_groups():

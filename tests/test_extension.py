@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import twosphere_cli as ts
-from tests.conftest import swimmer_spread
+from tests.conftest import coefficients_from_matrices, swimmer_spread
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import extension
 from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING, StreamingModel,
@@ -108,14 +108,17 @@ def test_unsteady_stokes_drag_and_basset_mass(spread):
     np.testing.assert_allclose(zeta[..., 0, 1], 0, atol=1e-8 * np.max(zeta[..., 0, 0]))
 
 
-def test_fused_coefficients_equal_the_generic_route(spread):
-    """Z, M, I in one pass equal the base Model's route from the matrices and I_0, with the
+def test_fused_coefficients_equal_the_route_from_the_matrices(spread):
+    """Z, M, I in one pass equal Eqs. 2.6-2.8 from the model's matrices with the impetus
+    differentiated spectrally and the steady force added
+    (:func:`tests.conftest.coefficients_from_matrices`, no closed form shared), with the
     mean impetus computed inside or handed in."""
     sw = spread.expand()
     given = MODEL.coefficients(TAU, sw, mean_impetus=MODEL.mean_impetus(spread)[:, None])
-    for got, handed, want in zip(MODEL.coefficients(TAU, sw), given,
-                                 Model.coefficients(MODEL, TAU, sw)):
-        assert relative(got, want) < 1e-13 and np.array_equal(got, handed)
+    for got, handed, want, tolerance in zip(MODEL.coefficients(TAU, sw), given,
+                                            coefficients_from_matrices(MODEL, TAU, sw),
+                                            (1e-13, 1e-13, 1e-11)):
+        assert relative(got, want) < tolerance and np.array_equal(got, handed)
 
 
 @pytest.mark.parametrize("method", ["first-harmonic", "harmonics", "exact"])

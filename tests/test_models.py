@@ -8,21 +8,15 @@ import numpy as np
 import pytest
 
 import twosphere_cli as ts
-from tests.conftest import PAPER_MODELS
+from tests.conftest import PAPER_MODELS, coefficients_from_matrices, spectral_derivative
 from tests.extension_model import RETARDED, SWITCHED_OFF
+from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import models
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, OSEEN_STAR, Model, get_model
 from twosphere_cli.physics.moments import fourier_coefficients, phase_grid
 
 SAMPLES = 256
 ALL_MODELS = [*MODELS.values(), RETARDED]
-
-
-def spectral_derivative(values):
-    """d/dtau of periodic samples on the phase grid (trailing axis)."""
-    c = np.fft.rfft(values, axis=-1)
-    k = np.arange(c.shape[-1])
-    return np.fft.irfft(1j * k * c, n=values.shape[-1], axis=-1)
 
 
 def phase_and_swimmer(swimmer):
@@ -41,14 +35,39 @@ def test_registry_is_ordered_and_shared_with_the_api():
         get_model("stokes")
 
 
-def test_added_mass_is_defined_once_per_model(spread):
-    """Bare masses for oseen; bare plus rho/2 per unit volume (Eq. 2.4) for the others."""
-    volume_a = 4 * np.pi / 3 * spread.a**3
-    volume_b = 4 * np.pi / 3 * spread.b**3
-    for model, added in (("oseen", 0.0), ("oseen-star", 0.5), ("oseen-dipole", 0.5)):
-        m1, m2 = get_model(model).sphere_masses(spread)
-        np.testing.assert_allclose(m1, volume_a * (spread.rho_a + added * spread.rho), rtol=1e-14)
-        np.testing.assert_allclose(m2, volume_b * (spread.rho_b + added * spread.rho), rtol=1e-14)
+def _potential_flow_added_mass(radius, rho):
+    """Twice the kinetic energy of the fluid around a sphere moving at unit speed, by
+    quadrature: the dipole potential ``phi = -a^3 cos(theta)/(2 r^2)`` has
+    ``u_r = a^3 cos/r^3``, ``u_theta = a^3 sin/(2 r^3)``; ``m_add = rho int |u|^2 dV``."""
+    from scipy.integrate import dblquad
+
+    def density(theta, r):
+        u_r = radius**3 * np.cos(theta) / r**3
+        u_theta = radius**3 * np.sin(theta) / (2 * r**3)
+        return (u_r**2 + u_theta**2) * 2 * np.pi * r**2 * np.sin(theta)
+
+    energy, _ = dblquad(density, radius, np.inf, 0.0, np.pi, epsabs=0, epsrel=1e-12)
+    return rho * energy
+
+
+def test_sphere_masses_are_the_bare_mass_plus_the_potential_flow_added_mass():
+    """Eqs. 2.3, 2.4 from their physics: the bare mass is the density integrated over the
+    ball, the added mass of Oseen* and Oseen-Dipole that of the potential flow around the
+    sphere (the kinetic energy of the dipole flow, by quadrature), none for Oseen; and the
+    dipole mass matrix tends to the same far apart."""
+    from scipy.integrate import quad
+
+    swimmer = Swimmer.from_units(a=0.7, b=1.9, d=4.0, f=0.5, eta=1.3, rho=1.7, rho_a=2.3,
+                                 rho_b=0.4, omega=2.0)
+    ball = [quad(lambda r: 4 * np.pi * r**2, 0, radius, epsrel=1e-13)[0]
+            for radius in (0.7, 1.9)]
+    bare = np.array([ball[0] * 2.3, ball[1] * 0.4])
+    added = np.array([_potential_flow_added_mass(radius, 1.7) for radius in (0.7, 1.9)])
+    for model, with_added in (("oseen", False), ("oseen-star", True), ("oseen-dipole", True)):
+        masses = np.array(get_model(model).sphere_masses(swimmer), dtype=float).ravel()
+        np.testing.assert_allclose(masses, bare + (added if with_added else 0), rtol=1e-10)
+    far = OSEEN_DIPOLE.mass_matrix(1e6 * swimmer.d, swimmer)
+    np.testing.assert_allclose([far[..., 0, 0], far[..., 1, 1]], bare + added, rtol=1e-10)
 
 
 def test_register_a_new_model_and_use_it_by_name(monkeypatch):
@@ -92,12 +111,7 @@ def test_impetus_from_matrices(spread, model):
     differentiated spectrally, equals the model's impetus (analytic in the paper's models,
     the generic complex-step route in the test model)."""
     tau, sw = phase_and_swimmer(spread)
-    x = sw.d + sw.f * np.sin(tau)
-    rate = sw.f * sw.omega * np.cos(tau)
-    d_dot = np.stack([-rate / 2, rate / 2], axis=-1)
-    m_d = np.einsum("...ij,...j->...i", model.mass_matrix(x, sw), d_dot).sum(-1)
-    zeta_d = np.einsum("...ij,...j->...i", model.friction_matrix(x, sw), d_dot).sum(-1)
-    from_matrices = -sw.omega * spectral_derivative(m_d) - zeta_d + model.streaming_force(tau, sw)
+    from_matrices = coefficients_from_matrices(model, tau, sw)[2]
     analytic = model.impetus(tau, sw)
     scale = np.max(np.abs(analytic), axis=-1, keepdims=True)
     np.testing.assert_allclose(from_matrices / scale, analytic / scale, atol=1e-11)
@@ -134,16 +148,21 @@ def test_test_model_has_a_steady_force(spread):
 
 
 @pytest.mark.parametrize("model", PAPER_MODELS)
-def test_fused_coefficients_equal_the_generic_route(spread, model):
-    """OseenModel's fused Z, M, I equal the base Model's route from the matrices (sums of
-    entries, complex-step slope of the mass difference): the defaults a new model gets."""
+def test_fused_coefficients_equal_the_route_from_the_matrices(spread, model):
+    """OseenModel's fused Z, M, I (closed forms sharing the powers of x) equal Eqs. 2.6-2.8
+    evaluated from its matrices, the time derivative of the impetus taken spectrally
+    (:func:`tests.conftest.coefficients_from_matrices`, which uses no closed form; the
+    old test compared the fused impetus with itself), and so does the base Model's route
+    a new model inherits."""
     model = get_model(model)
     tau, sw = phase_and_swimmer(spread)
     fused = model.coefficients(tau, sw)
+    reference = coefficients_from_matrices(model, tau, sw)
     generic = Model.coefficients(model, tau, sw)
-    for got, want in zip(fused, generic):
+    for got, base, want, tolerance in zip(fused, generic, reference, (1e-13, 1e-13, 1e-11)):
         scale = np.max(np.abs(want), axis=-1, keepdims=True) + 1e-300
-        np.testing.assert_allclose(got / scale, want / scale, atol=1e-13)
+        np.testing.assert_allclose(got / scale, want / scale, atol=tolerance)
+        np.testing.assert_allclose(base / scale, want / scale, atol=tolerance)
     assert model.paper_model and not RETARDED.paper_model
 
 

@@ -92,6 +92,11 @@ def test_results_are_finite_and_trusted(g, model, method):
     allowed = ts.Status.ROUNDING_FLOOR | ts.Status.NOT_CONVERGED | ts.Status.OUTSIDE_MODEL_RANGE
     assert result.status & ~int(allowed) & int(ts.UNTRUSTED) == 0
     if result.status & ts.Status.NOT_CONVERGED:
-        assert method == "harmonics"
+        # harmonic balance short of its rtol, or an exact value resolved to its rounding
+        # floor only, above rtol |V| (light spheres: V far below the oscillation)
+        assert method == "harmonics" or (
+            result.error_estimate <= 8 * np.finfo(float).eps * 2 * np.sum(
+                np.abs(result.coefficients)) * (1 + 1e-12)
+            and result.error_estimate > 1e-10 * abs(result.V))
     if result.status & ts.Status.ROUNDING_FLOOR:
         assert abs(result.V) < 1e-14 * (abs(result.U1c) + abs(result.U1s))

@@ -163,7 +163,12 @@ def test_search_reversal_on_known_functions():
     found = search_reversal(value, np.full(4, 0.2), 6.0, grid=21)
     np.testing.assert_allclose(found.x[:3], roots[:3], rtol=1e-9)
     assert found.status[3] == int(Status.NO_REVERSAL) and np.isnan(found.x[3])
-    assert len(calls) <= 21 + 25
+    assert len(calls) <= 21 + 25 + 42  # the scan, regula falsi, the peak's golden section
+    # the peak before the root: x e^-x (r - x) is stationary at ((2 + r) - sqrt(4 + r^2))/2
+    peaks = ((2 + roots[:3]) - np.sqrt(4 + roots[:3] ** 2)) / 2
+    np.testing.assert_allclose(found.peak_x[:3], peaks, rtol=1e-7)
+    np.testing.assert_allclose(found.peak[:3], peaks * np.exp(-peaks) * (roots[:3] - peaks),
+                               rtol=1e-14)
     triple = search_reversal(lambda x, i: value(x, i, power=3), np.full(3, 0.2), 6.0, grid=21)
     np.testing.assert_allclose(triple.x, roots[:3], rtol=1e-6)
     # rising through zero before the peak is no reversal
@@ -371,7 +376,10 @@ def test_exact_error_estimate_bounds_the_error_on_random_swimmers():
     rounding floor; the references' own errors are of that size too."""
     swimmer = swimmer_spread(21, n=60, near_contact=False)
     exact = solve(swimmer, "oseen-dipole", "exact")
-    assert np.all(exact.converged)
+    # flagged only where the estimate (then the rounding floor) exceeds rtol |V|
+    loose = exact.error_estimate > ExactPeriodic.rtol * np.abs(exact.V)
+    np.testing.assert_array_equal(exact.converged, ~loose)
+    assert 0 < loose.sum() < 20
     samples = 1024
     friction, mass, drive = (np.ascontiguousarray(c) for c in np.broadcast_arrays(
         *OSEEN_DIPOLE.coefficients(phase_grid(samples), swimmer.expand())))
@@ -392,24 +400,29 @@ def test_exact_flags_not_converged_at_max_samples():
     assert int(coarse.status) == int(Status.NOT_CONVERGED) and not coarse.converged
     assert "not converged" in str(coarse.notes) and coarse.coefficients.shape[-1] == 17
     fine = ts.solution(**groups, method=ExactPeriodic(rtol=1e-13, max_samples=4096))
-    assert fine.status == 0
+    # converged to the rounding floor, which is above 1e-13 |V| here: flagged as well
+    assert fine.status == int(Status.NOT_CONVERGED) and fine.coefficients.shape[-1] < 2049
+    assert ts.solution(**groups, method=ExactPeriodic(max_samples=4096)).status == 0
     assert abs(float(coarse.V - fine.V)) <= float(coarse.error_estimate)
 
 
 def test_not_converged_means_the_same_in_exact_and_harmonics():
-    """NOT_CONVERGED in both: the error estimate exceeds rtol |V| and the rounding floor of
-    the mean, 8 eps max|U|.  At rtol = 1e-15 an easy point is resolved to that floor by
-    both: neither flags it, and both report the floor as the estimate, above rtol |V|
-    (harmonic balance used to flag it: it compared its floored estimate with rtol |V|
-    alone).  Its larger floor at stiff rows is its own rounding loss and stays flagged."""
+    """NOT_CONVERGED in both: the error estimate, never below the rounding floor of the
+    mean (8 eps max|U|), exceeds rtol |V|.  At rtol = 1e-15 an easy point is resolved to
+    that floor by both, and both flag it: the value is good to the floor, not to 1e-15
+    (issue 20: an estimate at the floor used to pass unflagged); at rtol = 1e-11, above
+    the floor of 1.4e-12 |V|, neither does.  Harmonic balance's larger floor at stiff rows is its own rounding loss and is
+    flagged at the default rtol."""
     groups = dict(xi=0.5, delta=6.0, eps=0.5, R=1.0)
     exact = ts.solution(**groups, method="exact", rtol=1e-15)
     harmonics = ts.solution(**groups, method="harmonics", harmonics=24, rtol=1e-15)
     for result in (exact, harmonics):
-        assert result.status == 0
+        assert result.status == int(Status.NOT_CONVERGED)
         assert 1e-15 * abs(float(result.V)) < float(result.error_estimate) < 1e-15
     assert abs(float(exact.V - harmonics.V)) <= max(exact.error_estimate,
                                                     harmonics.error_estimate)
+    assert ts.solution(**groups, method="exact", rtol=1e-11).status == 0
+    assert ts.solution(**groups, method="harmonics", harmonics=24, rtol=1e-11).status == 0
     stiff = ts.solution(xi=20.0, delta=22.5, eps=0.5, R=1e4, method="harmonics")
     assert stiff.status & Status.NOT_CONVERGED
 

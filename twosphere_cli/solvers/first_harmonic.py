@@ -74,6 +74,27 @@ def first_harmonic_coefficients(moments, omega):
     return U0, U1c, U1s
 
 
+#: Densities below the smallest normal double are scaled up by this power of two (exact)
+#: to compute the ``R``-independent ``A, B, C``: a subnormal density carries few digits,
+#: and the masses formed from it fewer (``A`` was 116.437 at ``R = 1e-320`` for 116.409).
+_LIFT = 2.0**600
+
+
+def _subnormal_density(swimmer: Swimmer) -> np.ndarray:
+    """Where a density of the (flat) swimmer is subnormal."""
+    tiny = np.finfo(float).tiny
+    return np.logical_or.reduce([(x > 0) & (x < tiny)
+                                 for x in (swimmer.rho, swimmer.rho_a, swimmer.rho_b)])
+
+
+def _lifted(swimmer: Swimmer) -> Swimmer:
+    """The swimmer with its three densities times :data:`_LIFT`: the same ``xi, delta,
+    eps, sigma_a, sigma_b`` exactly (a power of two), ``R`` normal."""
+    return Swimmer(a=swimmer.a, b=swimmer.b, d=swimmer.d, f=swimmer.f, eta=swimmer.eta,
+                   rho=swimmer.rho * _LIFT, rho_a=swimmer.rho_a * _LIFT,
+                   rho_b=swimmer.rho_b * _LIFT, omega=swimmer.omega)
+
+
 @register_method
 @dataclasses.dataclass(frozen=True)
 class FirstHarmonic(Method):
@@ -139,7 +160,7 @@ class FirstHarmonic(Method):
         scaled = model.paper_model
         # Blocks of cache size: no full-size temporaries (each would be a fresh allocation,
         # page-faulted anew), outputs written in place.
-        names = ("V", "c1", "A", "B", "C") + MOMENT_NAMES
+        names = ("V", "c1", "A", "B", "C", "root_C") + MOMENT_NAMES
         out = {name: np.empty(size, dtype=complex if name == "c1" else float) for name in names}
         status = np.zeros(size, dtype=np.int64)
         block = BLOCK if route == "closed-form" else max(1, BLOCK * 16 // max(self.samples, 16))
@@ -149,7 +170,7 @@ class FirstHarmonic(Method):
             U0, U1c, U1s = first_harmonic_coefficients(values, part.omega)
             unit = part.a * part.omega
             where = slice(start, start + block)
-            out["V"][where] = U0 / unit
+            out["V"][where] = U0 / unit + 0.0  # + 0.0: no -0 in a table (eps = 0)
             c1 = out["c1"][where]
             c1.real = U1c / 2 / unit
             c1.imag = -U1s / 2 / unit
@@ -158,7 +179,15 @@ class FirstHarmonic(Method):
             code[np.abs(part.omega * values.M0) <= _EPS * np.abs(values.Z0)] |= _NO_INERTIA
             if scaled:
                 scaling = scaling_form(values, part)
-                for name in ("A", "B", "C"):
+                subnormal = _subnormal_density(part)
+                if subnormal.any():  # A, B, C and V from densities that carry their digits
+                    lifted = _lifted(part[subnormal])
+                    exact = scaling_form(moment_function(lifted), lifted)
+                    for name in ("A", "B", "C", "root_C"):
+                        getattr(scaling, name)[subnormal] = getattr(exact, name)
+                    out["V"][start:start + block][subnormal] = exact.velocity(
+                        part.R[subnormal])
+                for name in ("A", "B", "C", "root_C"):
                     out[name][where] = getattr(scaling, name)
                 # no maximum over R where C <= 0; A and C are NaN at R = 0 (no fluid inertia)
                 no_maximum = (scaling.C <= 0) | (part.rho == 0)
@@ -170,7 +199,8 @@ class FirstHarmonic(Method):
         full = {name: value.reshape(shape) for name, value in out.items()}
         coefficients = np.stack([full["V"] + 0j, full["c1"]], axis=-1)
         moments = Moments(**{name: full[name] for name in MOMENT_NAMES})
-        scaling = ScalingForm(A=full["A"], B=full["B"], C=full["C"]) if scaled else None
+        scaling = ScalingForm(A=full["A"], B=full["B"], C=full["C"],
+                              root_C=full["root_C"]) if scaled else None
         status = status.reshape(shape)
         return Solution(
             V=full["V"],

@@ -12,7 +12,7 @@ from ..params import Swimmer
 from ..physics.models import Model
 from ..physics.moments import sample_coefficients
 from .base import Method, register_method
-from .result import Solution, Status, rounding_floor
+from .result import Solution, Status
 
 __all__ = ["HarmonicBalance", "harmonic_balance_coefficients"]
 
@@ -88,10 +88,10 @@ class HarmonicBalance(Method):
     harmonics : int
         Order ``N >= 1``.
     rtol : float
-        Tolerance: a point is flagged ``NOT_CONVERGED`` where its error estimate exceeds
-        ``rtol |V|`` and the rounding floor of the mean of its oscillation,
-        ``8 eps max|U|`` (the definition every method shares; an estimate at that floor
-        is the accuracy double precision allows).
+        Tolerance: a point is flagged ``NOT_CONVERGED`` where its error estimate, the
+        rounding floor below included, exceeds ``rtol |V|`` (the definition every method
+        shares: a value good only to rounding of a large oscillation is not good to
+        ``rtol``).
     estimate_error : bool
         Estimate the truncation error as ``|V_N - V_{N-1}|`` (the error of ``V_{N-1}``, an
         upper bound for ``V_N`` under exponential convergence; for ``N = 1``:
@@ -100,8 +100,8 @@ class HarmonicBalance(Method):
         method's rounding error of the mean, ``4 eps sum|u_k| sqrt(s)`` with
         ``s = 1 + N omega M_0/Z_0`` (large ``R`` and ``xi``: the stiff mass rows of the
         linear solve; ``|V|`` below it is flagged ``ROUNDING_FLOOR``).  Where ``s`` is
-        large that floor exceeds ``8 eps max|U|``: a real rounding loss of the method,
-        flagged ``NOT_CONVERGED`` where it exceeds ``rtol |V|`` (e.g. ``xi = 20,
+        large that floor exceeds ``8 eps max|U|``: a real rounding loss of the method
+        (flagged ``NOT_CONVERGED`` where it exceeds ``rtol |V|``) (e.g. ``xi = 20,
         R = 10^4``: 3e-6 off exact at ``N = 8``, 4e-4 at ``R = 10^6``).
 
     References
@@ -136,7 +136,7 @@ class HarmonicBalance(Method):
         unit = swimmer.a * swimmer.omega
         u = harmonic_balance_coefficients(friction, mass, drive, swimmer.omega, order, mean_drive)
         coefficients = u[..., order:] / unit[..., None]
-        V = coefficients[..., 0].real
+        V = coefficients[..., 0].real + 0.0  # + 0.0: no -0 in a table
         status = np.zeros(swimmer.shape, dtype=np.int64)
         massless = np.all(swimmer.omega[..., None] * mass <= np.finfo(float).eps * friction,
                           axis=-1)
@@ -156,13 +156,9 @@ class HarmonicBalance(Method):
             floor = 4 * np.finfo(float).eps * amplitude * np.sqrt(stiffness)
             error = np.maximum(error, floor)
             status[np.abs(V) < floor] |= int(Status.ROUNDING_FLOOR)
-            # NOT_CONVERGED as in every method: the estimate exceeds rtol |V| and the
-            # rounding floor of the mean of this oscillation (8 eps max|U|, what double
-            # precision allows any method); this method's own rounding loss at stiff rows
-            # (the sqrt(stiffness) above) counts, being the method's
-            oscillation = np.max(np.abs(np.fft.irfft(coefficients * samples, n=samples,
-                                                     axis=-1)), axis=-1)
-            limit = np.maximum(self.rtol * np.abs(V), rounding_floor(oscillation))
+            # NOT_CONVERGED as in every method: the estimate, rounding floor included,
+            # exceeds rtol |V| (a value good only to the floor is not good to rtol either)
+            limit = self.rtol * np.abs(V)
             status[error > limit] |= int(Status.NOT_CONVERGED)
         else:
             error = np.full(swimmer.shape, np.nan)

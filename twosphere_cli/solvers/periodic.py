@@ -183,9 +183,11 @@ class ExactPeriodic(Method):
     the estimate alone bounds the error, against that reference and harmonic balance of
     order 40).  ``|V|`` below the floor is flagged ``ROUNDING_FLOOR`` (at ``R -> 0`` the
     mean is a tiny residue of the oscillation).  ``NOT_CONVERGED`` is set, as by every
-    method, where the estimate exceeds ``rtol |V|`` and the rounding floor, i.e. where
-    ``max_samples`` was reached first; an estimate at the floor is the accuracy double
-    precision allows and is not flagged.
+    method, where the estimate exceeds ``rtol |V|``: where ``max_samples`` was reached
+    first, and where the estimate sits at the rounding floor above ``rtol |V|`` (``V`` far
+    below its oscillation, at large or small ``R``: ``xi = 0.5, delta = 3.5, eps = 2``,
+    ``R = 2e13`` has a floor at half of ``|V|``).  Refinement stops at the floor (it cannot
+    improve on rounding), but the value is not called good to ``rtol``.
     ``coefficients`` are the ``tau``-harmonics of ``U`` from its samples, zero-padded to the
     finest level used.  The result of a point does not depend on the other points solved
     with it.
@@ -224,7 +226,7 @@ class ExactPeriodic(Method):
         shape = swimmer.shape
         unit = (swimmer.a * swimmer.omega).reshape(-1)
         return Solution(
-            V=(V / unit).reshape(shape),
+            V=(V / unit).reshape(shape) + 0.0,  # + 0.0: no -0 in a table
             model=model,
             method=self.name,
             harmonics=None,
@@ -270,11 +272,17 @@ class ExactPeriodic(Method):
                         grid[:, fresh] = extra
                         refined.append(grid)
                     grids = tuple(refined)
+                drive_mean = None if mean_drive is None else mean_drive[rows]
                 U, V_half, massless[rows] = periodic_velocity(
-                    *grids, sub.omega, modes_for(samples),
-                    None if mean_drive is None else mean_drive[rows])
+                    *grids, sub.omega, modes_for(samples), drive_mean)
                 V[rows] = U.mean(-1)
-                change[rows] = np.abs(V[rows] - V_half)
+                # the samples' own error: every other sample, half the modes (a quarter of
+                # the work).  Both V(K) and V(K/2) see the same n samples, so their change
+                # misses the aliasing of coefficients too sharp for n (near contact at large
+                # R the extension model's V was 8e-10 off with an estimate of 6e-11)
+                coarse = periodic_velocity(*(g[:, ::2] for g in grids), sub.omega,
+                                           modes_for(samples // 2), drive_mean)[0].mean(-1)
+                change[rows] = np.maximum(np.abs(V[rows] - V_half), np.abs(V[rows] - coarse))
                 amplitude = np.max(np.abs(U), axis=-1)
                 floor[rows] = rounding_floor(amplitude)
                 level[rows] = samples
@@ -299,7 +307,9 @@ class ExactPeriodic(Method):
             coefficients[rows[chosen], :n // 2 + 1] = fourier_coefficients(values[chosen])
         error = np.maximum(change, floor)
         status = np.zeros(count, dtype=np.int64)
-        status[~_converged(V, change, floor, self.rtol)] |= int(Status.NOT_CONVERGED)
+        # the tolerance is rtol |V|, whatever limits the estimate: an estimate at the
+        # rounding floor above rtol |V| is as far from rtol as a truncation error would be
+        status[error > self.rtol * np.abs(V)] |= int(Status.NOT_CONVERGED)
         status[np.abs(V) < floor] |= int(Status.ROUNDING_FLOOR)
         status[massless] |= int(Status.NO_INERTIA)
         return coefficients, V, error, status

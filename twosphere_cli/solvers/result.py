@@ -23,6 +23,7 @@ __all__ = [
     "Solution",
     "scaling_form",
     "rounding_floor",
+    "rational_peak",
     "ROUNDING_FACTOR",
 ]
 
@@ -42,13 +43,13 @@ class Status(enum.IntFlag):
     """
 
     OK = 0
-    #: The error estimate exceeds the method's tolerance: ``error_estimate > rtol |V|`` and
-    #: above the rounding floor of the mean of the oscillation, ``8 eps max|U|``
-    #: (:func:`rounding_floor`), the same definition in ``exact`` and ``harmonics``.  An
-    #: estimate at that floor is the accuracy double precision allows any method: it is
-    #: reported in ``error_estimate`` but not flagged (``ROUNDING_FLOOR`` says when ``|V|``
-    #: itself is below it).  The estimate is the method's own: that of ``harmonics``
-    #: includes its larger rounding loss at stiff rows, which is flagged.
+    #: The error estimate exceeds the method's tolerance: ``error_estimate > rtol |V|``,
+    #: the same definition in ``exact`` and ``harmonics``.  The estimate is never below the
+    #: rounding floor of the mean of the oscillation, ``8 eps max|U|``
+    #: (:func:`rounding_floor`): a value whose floor exceeds ``rtol |V|`` is flagged too
+    #: (``ROUNDING_FLOOR`` says when ``|V|`` itself is below the floor).  The estimate is
+    #: the method's own: that of ``harmonics`` includes its larger rounding loss at stiff
+    #: rows.
     NOT_CONVERGED = 1
     #: ``|V|`` is below the rounding floor of the oscillation (``~ eps |U|``): its sign and
     #: digits are rounding noise.
@@ -58,7 +59,8 @@ class Status(enum.IntFlag):
     #: A dimensionless group of the input is not finite (its ratios overflowed), which is
     #: why the result is not finite (set together with ``NON_FINITE_OUTPUT``).
     NON_FINITE_INPUT = 8
-    #: The result is not finite: double precision overflowed.
+    #: The result is not finite (inf or NaN): double precision overflowed, or the model's
+    #: arithmetic is undefined there (0/0, inf - inf, a NaN of the model's own).
     NON_FINITE_OUTPUT = 16
     #: First harmonic: ``C <= 0`` in ``V^(1) = A R/(B + C R^2)``, no maximum over ``R``.
     NO_MAXIMUM = 32
@@ -106,7 +108,9 @@ _NOTES = {
                            "sign and digits are rounding noise",
     Status.NO_INERTIA: "no inertia (omega M below rounding of Z): quasi-static, U = I/Z",
     Status.NON_FINITE_INPUT: "a dimensionless group of the input is not finite (overflow)",
-    Status.NON_FINITE_OUTPUT: "not finite: double precision overflowed for these parameters",
+    Status.NON_FINITE_OUTPUT: "not finite: the computation gave inf or NaN for these "
+                              "parameters (an overflow of double precision, or a value the "
+                              "model leaves undefined)",
     Status.NO_MAXIMUM: "no maximum over R (C <= 0: no inertia)",
     Status.AT_EDGE: "extremum at the edge of the search range",
     Status.NO_EXTREMUM: "no interior extremum: V = 0 identically",
@@ -216,26 +220,55 @@ class ScalingForm:
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
+    #: ``sqrt(C)`` formed without ``C`` (``C`` grows like ``sigma^2`` and overflows from
+    #: ``sigma ~ 1e152``, where ``R_x ~ 1/sigma`` and ``V_x`` are still ordinary numbers);
+    #: ``None``: ``sqrt(C)``.
+    root_C: Optional[np.ndarray] = None
+
+    @property
+    def _root_C(self) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(self.C) if self.root_C is None else np.asarray(self.root_C)
 
     @property
     def R_x(self) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.C > 0, np.sqrt(self.B / np.where(self.C > 0, self.C, 1.0)),
-                            np.nan)
+            return np.where(self.C > 0, np.sqrt(self.B) / np.where(self.C > 0, self._root_C,
+                                                                     1.0), np.nan)
 
     @property
     def V_x(self) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
-            return self.A * self.R_x / (2 * self.B)
+            return self.A * self.R_x / (2 * self.B) + 0.0
 
     @property
     def half_width(self) -> np.ndarray:
         return 2 * np.sqrt(3) * self.R_x
 
     def velocity(self, R) -> np.ndarray:
-        """``V^(1)(R) = A R / (B + C R^2)`` (Eq. 4.5) at any ``R``."""
-        R = np.asarray(R, dtype=float)
-        return self.A * R / (self.B + self.C * R**2)
+        """``V^(1)(R) = A R / (B + C R^2)`` (Eq. 4.5) at any ``R`` (:func:`rational_peak`)."""
+        return rational_peak(self.A, self.B, self.C, R, root_C=self._root_C)
+
+
+def rational_peak(A, B, C, R, root_C=None) -> np.ndarray:
+    """``A R / (B + C R^2)`` without overflow: as ``A / (B/R + C R)`` above ``R = 1`` (``R^2``
+    overflows from ``R ~ 1e154``, where the value is still ``~ A/(C R)``, far from zero);
+    where ``C`` itself overflowed ``C R^2`` is formed as ``(root_C R)^2`` from ``root_C =
+    sqrt(C)`` (given).
+
+    The form of Eqs. 4.5, 6.1 and 6.7.
+    """
+    A, B, C, R = (np.asarray(v, dtype=float) for v in (A, B, C, R))
+    large = R > 1
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        low = A * R / (B + C * R**2)
+        high = A / (B / R + C * R)
+        if root_C is not None:
+            overflowed = np.isinf(C)
+            scaled = np.asarray(root_C, dtype=float) * R
+            low = np.where(overflowed, A * R / (B + scaled**2), low)
+            high = np.where(overflowed, A / (B / R + scaled * root_C), high)
+    return np.where(large, high, low)
 
 
 def scaling_form(moments: Moments, swimmer: Swimmer) -> ScalingForm:
@@ -257,10 +290,13 @@ def scaling_form(moments: Moments, swimmer: Swimmer) -> ScalingForm:
         m0, m1s = M0 / R_safe, M1s / R_safe
         B = Z0 * (2 * Z0**2 - Z1s**2) / friction_unit
         C = omega**2 * m0 * (2 * m0 * Z0 - m1s * Z1s) / friction_unit
+        # sqrt(C) from the square roots of its factors (C overflows for sigma > ~1e152)
+        root_C = np.where(C > 0, omega * np.sqrt(np.abs(m0)) * np.sqrt(np.abs(
+            2 * m0 * Z0 - m1s * Z1s)) / np.sqrt(friction_unit), np.nan)
         A = -Z1s * (Z0 * (moments.I1s / R_safe) + omega * m0 * moments.I1c) / (
             friction_unit * a * omega
         )
-    return ScalingForm(A=A, B=B, C=C)
+    return ScalingForm(A=A + 0.0, B=B, C=C, root_C=root_C)  # + 0.0: A = -0 at eps = 0
 
 
 @dataclasses.dataclass(frozen=True)

@@ -35,6 +35,7 @@ from ..physics.models import OSEEN
 from ..physics.moments import paper_model
 from .expansion import expansion_coefficients, mass_coefficients
 from ..solvers import Status, flag_non_finite, status_notes
+from ..solvers.result import rational_peak
 from .optimize import maximize, search_extremum
 
 __all__ = [
@@ -107,8 +108,9 @@ def asymptotic_velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, variant=
     s_a, s_b = effective_densities(sigma_a, sigma_b, variant)
     xi, R = np.asarray(xi, dtype=float), np.asarray(R, dtype=float)
     ratio2 = (np.asarray(eps, dtype=float) / np.asarray(delta, dtype=float)) ** 2
-    return (27 * xi**2 / (1 + xi) * (s_a - xi**2 * s_b)
-            / (81 * (1 + xi) ** 2 + 4 * (s_a + xi**3 * s_b) ** 2 * R**2) * ratio2 * R)
+    # A R/(B + C R^2) without overflow of R^2 (V = 0 at R > 1e155 before)
+    return rational_peak(27 * xi**2 / (1 + xi) * (s_a - xi**2 * s_b) * ratio2,
+                         81 * (1 + xi) ** 2, 4 * (s_a + xi**3 * s_b) ** 2, R)
 
 
 def asymptotic_low_frequency(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0,
@@ -294,8 +296,7 @@ def small_amplitude_velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0,
     times ``eps^2``.  Equal to ``v2 eps^2`` of Sec. V (Eq. 5.1) and exact at this order.
     """
     p = small_amplitude_peak(xi=xi, delta=delta, sigma_a=sigma_a, sigma_b=sigma_b, model=model)
-    R = np.asarray(R, dtype=float)
-    return p.A2 * np.asarray(eps, dtype=float) ** 2 * R / (p.B0 + p.C0 * R**2)
+    return rational_peak(p.A2 * np.asarray(eps, dtype=float) ** 2, p.B0, p.C0, R)
 
 
 @dataclasses.dataclass(frozen=True)

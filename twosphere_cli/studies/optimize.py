@@ -344,7 +344,8 @@ REVERSAL_R_RANGE = (0.1, 1e4)
 @dataclasses.dataclass(frozen=True)
 class Reversal:
     """Result of :func:`search_reversal`: the root ``x``, the abscissa and value of the
-    positive peak before it, and a :class:`~twosphere_cli.solvers.Status` per point."""
+    positive peak before it (refined by a golden-section search), and a
+    :class:`~twosphere_cli.solvers.Status` per point."""
 
     x: np.ndarray
     peak_x: np.ndarray
@@ -441,8 +442,18 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
     with np.errstate(divide="ignore", invalid="ignore"):
         x[rows] = np.where(fa - fb != 0, b - fb * (b - a) / (fb - fa), 0.5 * (a + b))
     x[rows[failed]] = np.nan
+    # the peak itself, refined between the scan's neighbours of its best point (a grid
+    # node is not the peak: 13.34 for 11.82)
     peak_x = abscissae[everyone, top]
     peak = values[everyone, top]
+    positive = np.flatnonzero(np.isfinite(peak) & (peak > 0))
+    if positive.size:
+        def refine(points):
+            found = value(points, positive)
+            return np.where(np.isfinite(found), found, -np.inf)
+
+        a, b = _neighbours(lo[positive], hi[positive], top[positive], grid)
+        peak_x[positive], peak[positive], _ = _golden(refine, a, b, iterations)
     return Reversal(x=x.reshape(shape), peak_x=peak_x.reshape(shape), peak=peak.reshape(shape),
                     status=flag_non_finite(status, x).reshape(shape))
 
@@ -450,7 +461,8 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
 @dataclasses.dataclass(frozen=True)
 class RReversal:
     """Where ``V(R)`` reverses beyond its positive peak: ``R_rev`` (``V(R_rev) = 0``), and
-    the peak ``R_peak``, ``V_peak`` of the scan before it, with a status per point."""
+    the peak ``R_peak``, ``V_peak`` before it (searched, not a node of the scan), with a
+    status per point."""
 
     R_rev: np.ndarray
     R_peak: np.ndarray
