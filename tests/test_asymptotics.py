@@ -59,7 +59,7 @@ def test_asymptotic_peak_is_the_maximum_over_R(variant):
                   sigma_a=np.array([1.0, 8.0, 2.0]), sigma_b=np.array([1.0, 8.0, 0.2]))
     peak = asy.asymptotic_peak(variant=variant, **groups)
     log_R, V = maximize(lambda lr: asy.asymptotic_velocity(R=np.exp(lr), variant=variant,
-                                                           **groups), -8.0, 8.0, iterations=80)
+                                                           **groups), -8.0, 8.0, xtol=1e-12)
     np.testing.assert_allclose(np.exp(log_R), peak.R_asx, rtol=1e-6)
     np.testing.assert_allclose(V, peak.V_asx, rtol=1e-12)
 

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from tests.extension_model import RETARDED
+from tests.moment_reference import ROOTS
 from twosphere_cli.params import Swimmer
-from twosphere_cli.physics.models import OSEEN_DIPOLE
-from twosphere_cli.physics.moments import ROOTS, quadrature_moments
+from twosphere_cli.physics.models import OSEEN_DIPOLE, get_model
+from twosphere_cli.physics.moments import quadrature_moments
 from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import solve
 from twosphere_cli.studies import expansion
@@ -34,7 +35,7 @@ def numerical_expansion(a, b, d):
     f = eps * a
     swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=1.0, rho=1.0, rho_a=0.0, rho_b=0.0,
                                  omega=1.0)
-    q = quadrature_moments(swimmer, "oseen-dipole", samples=256)
+    q = quadrature_moments(swimmer, get_model("oseen-dipole"), samples=256)
     m1, m2 = OSEEN_DIPOLE.sphere_masses(swimmer)
     scaled = dict(  # Eq. 4.1 with eta = rho = omega = 1
         z0=(q.Z0 / a, False), z1s=(q.Z1s / a, True), m0i=((q.M0 - m1 - m2) / a**3, False),

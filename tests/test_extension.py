@@ -15,7 +15,7 @@ from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import extension
 from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING, StreamingModel,
                                              unsteady_stokeslet)
-from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, Model, get_model
+from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, get_model
 from twosphere_cli.physics.moments import phase_grid
 from twosphere_cli.physics.streaming import solve_single_sphere
 from twosphere_cli.solvers import Status, solve
@@ -306,7 +306,7 @@ def test_every_study_works_on_it():
                                methods=["exact"])
     assert reversals["R_rev"].between(70, 90).all() and (reversals["note"] == "").all()
     best = optimize_radius_ratio(np.array([3.5]), sigma_a=1.0, sigma_b=1.0, model=MODEL,
-                                 method="first-harmonic", grid=6, iterations=8)
+                                 method="first-harmonic", grid=6, xtol=1e-4)
     assert np.all(np.isfinite(best.xi_x)) and np.all(np.isfinite(best.V_xx))
     power = ts.power(R_a=[1.0, 10.0], S_a=[1.0], xi=0.5, delta=3.5, eps=2.0, model=name,
                      method=["first-harmonic", "exact"])

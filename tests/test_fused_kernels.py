@@ -5,9 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests import moment_reference as reference
 from tests.conftest import swimmer_spread
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import moments
+from twosphere_cli.physics.models import get_model
 from twosphere_cli.solvers import solve
 
 
@@ -28,15 +30,19 @@ def _groups_spread(n=600, seed=11):
 @pytest.mark.parametrize("model", ["oseen", "oseen-star", "oseen-dipole"])
 @pytest.mark.parametrize("make", [_groups_spread, lambda: swimmer_spread(4, 200)])
 def test_fused_moments_equal_single_moment_functions(model, make):
+    """The package's fused real-arithmetic kernel against the one-function-per-moment
+    complex forms of tests/moment_reference.py (no shared code)."""
     swimmer = make()
+    model = get_model(model)
     fused = moments.closed_form_moments(swimmer, model)
+    masses = model.sphere_masses(swimmer)
     single = dict(
-        Z0=moments.mean_friction(swimmer),
-        Z1s=moments.friction_sine_moment(swimmer),
-        M0=moments.mean_mass(swimmer, model),
-        M1s=moments.mass_sine_moment(swimmer, model),
-        I1c=moments.impetus_cosine_moment(swimmer),
-        I1s=moments.impetus_sine_moment(swimmer, model),
+        Z0=reference.mean_friction(swimmer),
+        Z1s=reference.friction_sine_moment(swimmer),
+        M0=reference.mean_mass(swimmer, masses, model.dipole),
+        M1s=reference.mass_sine_moment(swimmer, model.dipole),
+        I1c=reference.impetus_cosine_moment(swimmer),
+        I1s=reference.impetus_sine_moment(swimmer, masses, model.dipole),
     )
     # Z1s passes through zero (at d = 3b/2 in units a = 1), so compare against the size of
     # its two cancelling terms, 9 pi eta sqrt(ab) (a + b) f / (2d)^2 -> use Z0 f / d as scale.
@@ -53,7 +59,7 @@ def test_fused_moments_equal_single_moment_functions(model, make):
 
 def test_fused_moments_are_exactly_zero_at_zero_amplitude():
     swimmer = Swimmer.from_groups(xi=[0.5, 2.0], delta=4.0, eps=0.0, R=2.0)
-    values = moments.closed_form_moments(swimmer, "oseen-dipole")
+    values = moments.closed_form_moments(swimmer, get_model("oseen-dipole"))
     for name in ("Z1s", "M1s", "I1c", "I1s"):
         assert np.all(getattr(values, name) == 0.0), name
 

@@ -171,3 +171,20 @@ def test_switched_off_test_model_is_oseen_dipole(spread):
     for got, want in zip(SWITCHED_OFF.coefficients(tau, sw), OSEEN_DIPOLE.coefficients(tau, sw)):
         scale = np.max(np.abs(want), axis=-1, keepdims=True) + 1e-300
         np.testing.assert_allclose(got / scale, want / scale, atol=1e-13)
+
+
+def test_physics_imports_run_one_way():
+    """moments <- models <- extension: no module of physics imports one above it (the
+    extension used to be imported at the bottom of models, moments imported models back)."""
+    import ast
+    import pathlib
+
+    order = ["moments", "models", "extension"]
+    root = pathlib.Path(models.__file__).parent
+    for position, name in enumerate(order):
+        tree = ast.parse((root / f"{name}.py").read_text())
+        imported = {node.module.rsplit(".", 1)[-1] for node in ast.walk(tree)
+                    if isinstance(node, ast.ImportFrom) and node.module and node.level == 1}
+        imported |= {alias.name for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
+                     and node.level == 1 and node.module is None for alias in node.names}
+        assert not imported & set(order[position + 1:]), (name, imported)

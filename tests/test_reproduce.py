@@ -79,13 +79,14 @@ VALUE_RTOL = {"exact": ExactPeriodic.rtol, "harmonics": HarmonicBalance.rtol,
 #: Optima located by a search: a maximum is flat, so values good to ``e`` relative place it
 #: only to ``sqrt(2 e / kappa)`` (``kappa = |f''| x^2 / f``, the relative curvature, about 1
 #: for ``V(R)`` in ``log R``); allowing ``kappa`` down to 0.02 gives ``10 sqrt(e)``.  (The
-#: golden section's bracket after its iterations, below 1e-9, is smaller still.)
+#: searches' own tolerance, ``xtol`` 1e-9 absolute in ``log R`` and ``xi``, 1e-6 in ``xi``
+#: for ``exact``'s optimum curves, is below it.)
 LOCATIONS = {"xi_x", "R_x", "R_xx", "R_2xx", "xi_asx", "R_peak"}
 #: The value at a maximum: its own error ``e`` plus the second-order error of the location,
 #: ``kappa/2 (10 sqrt(e))^2 / kappa``-ish = 50 e, so ``100 e`` in all.
 AT_OPTIMUM = {"V_x", "V_xx", "V_2xx_per_eps2", "V_asxx_per_eps2", "V_peak"}
-#: A root (``R_rev``) is first order: regula falsi's ``xtol = 1e-10`` in ``log R`` plus the
-#: value error ``e`` over a slope of order one in ``log R`` (of the order of ``V_peak``).
+#: A root (``R_rev``) is first order: the root search's ``xtol = 1e-10`` in ``log R`` plus
+#: the value error ``e`` over a slope of order one in ``log R`` (of the order of ``V_peak``).
 ROOTS = {"R_rev"}
 ROOT_XTOL = 1e-10
 
@@ -100,6 +101,8 @@ def committed_tolerance(name: str, frame: pd.DataFrame, column: str) -> np.ndarr
     if name == "reproduction.csv" and column in ("ours", "deviation"):
         # the published values include optima of the exact V (their rows name no method)
         return np.full(len(frame), 10 * np.sqrt(VALUE_RTOL["exact"]))
+    if column == "R" and "method" in frame:  # navier-stokes.csv: R_rev on "reversal" rows
+        return np.where(frame["method"] == "reversal", ROOT_XTOL + 10 * value, value)
     if column in LOCATIONS:
         return 10 * np.sqrt(value)
     if column in AT_OPTIMUM:

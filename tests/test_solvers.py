@@ -17,7 +17,7 @@ import twosphere_cli as ts
 from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
 from twosphere_cli.params import Swimmer
-from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE
+from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, get_model
 from twosphere_cli.physics.moments import phase_grid, quadrature_moments, sample_coefficients
 from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import (METHODS, ExactPeriodic, FirstHarmonic, HarmonicBalance, Status,
@@ -107,9 +107,9 @@ def test_backward_swimmers_peak_is_the_extremum_of_the_speed(groups):
 
 def test_peak_at_the_edge_is_reported():
     """A search confined to +-1 % around R_x^(1) = 3.117, which excludes the exact peak
-    (~3.2), ends on the edge and says so; with its shifts allowed it finds the peak."""
+    (~3.2), ends on the edge and says so; allowed beyond its scan it finds the peak."""
     groups = dict(xi=0.5, delta=3.5, eps=2.0, sigma_a=1.0, sigma_b=1.0)
-    confined = maximize_over_R(**groups, method="exact", shifts=0, bracket=1.01, grid=5)
+    confined = maximize_over_R(**groups, method="exact", R_bounds=None, bracket=1.01, grid=5)
     assert confined.status & Status.AT_EDGE
     shifted = maximize_over_R(**groups, method="exact", bracket=1.01, grid=5)
     free = maximize_over_R(**groups, method="exact")
@@ -125,14 +125,14 @@ def test_search_extremum_on_known_functions():
     def magnitude(x, index):  # interior peak at 0.3; increasing; identically zero
         return np.stack([1 - (x - 0.3) ** 2, x, 0 * x])[index, np.arange(x.size)]
 
-    found = search_extremum(magnitude, lo, hi, grid=9, iterations=60)
+    found = search_extremum(magnitude, lo, hi, grid=9, xtol=1e-10)
     assert found.x[0] == pytest.approx(0.3, abs=1e-8) and found.status[0] == 0
     assert found.x[1] == pytest.approx(1.0) and found.status[1] & Status.AT_EDGE
     assert np.isnan(found.x[2]) and found.status[2] & Status.NO_EXTREMUM
 
 
-@pytest.mark.parametrize("iterations", [8, 25, 60])
-def test_search_extremum_flags_the_edge_at_any_number_of_iterations(iterations):
+@pytest.mark.parametrize("xtol", [1e-3, 1e-6, 1e-10])
+def test_search_extremum_flags_the_edge_at_any_tolerance(xtol):
     """After n golden-section steps the bracket is 2 step 0.618^n wide (6e-6 step at n = 25),
     so a tolerance of 1e-6 step on the distance from the end missed every edge at n <= 25;
     a peak near, not at, the end is interior."""
@@ -141,12 +141,11 @@ def test_search_extremum_flags_the_edge_at_any_number_of_iterations(iterations):
     def magnitude(x, index):  # rising to the right end; falling from the left end; a peak
         return np.stack([x, 2 - x, 1 - (x - 0.01) ** 2])[index, np.arange(x.size)]
 
-    found = search_extremum(magnitude, np.zeros(3), np.ones(3), grid=9, iterations=iterations)
+    found = search_extremum(magnitude, np.zeros(3), np.ones(3), grid=9, xtol=xtol)
     assert found.status[0] & Status.AT_EDGE and found.status[1] & Status.AT_EDGE
-    assert found.x[0] == pytest.approx(1.0, abs=0.2 * 0.62**iterations)
-    assert found.x[1] == pytest.approx(0.0, abs=0.2 * 0.62**iterations)
-    assert found.status[2] == 0
-    assert found.x[2] == pytest.approx(0.01, abs=max(0.2 * 0.62**iterations, 1e-8))
+    assert found.x[0] == 1.0 and found.x[1] == 0.0  # the limits themselves
+    assert found.status[2] == 0  # near the edge, not on it
+    assert found.x[2] == pytest.approx(0.01, abs=max(2 * xtol, 1e-8))
 
 
 def test_search_reversal_on_known_functions():
@@ -163,7 +162,7 @@ def test_search_reversal_on_known_functions():
     found = search_reversal(value, np.full(4, 0.2), 6.0, grid=21)
     np.testing.assert_allclose(found.x[:3], roots[:3], rtol=1e-9)
     assert found.status[3] == int(Status.NO_REVERSAL) and np.isnan(found.x[3])
-    assert len(calls) <= 21 + 25 + 42  # the scan, regula falsi, the peak's golden section
+    assert len(calls) <= 21 + 60  # the scan, the root and the peak searches
     # the peak before the root: x e^-x (r - x) is stationary at ((2 + r) - sqrt(4 + r^2))/2
     peaks = ((2 + roots[:3]) - np.sqrt(4 + roots[:3] ** 2)) / 2
     np.testing.assert_allclose(found.peak_x[:3], peaks, rtol=1e-7)
@@ -178,10 +177,10 @@ def test_search_reversal_on_known_functions():
 
 def test_search_reversal_across_a_hole_of_nan():
     """cos(x) with NaN on a hole: on the scan point before the first negative value (the
-    bracket then starts at the last finite value, and the root is found), and around the
-    root (no finite value inside the bracket: NaN and NON_FINITE_OUTPUT, where a
-    non-finite value used to be taken for a root and a NaN scan point gave x = NaN with
-    status 0)."""
+    bracket then starts at the last finite value; scipy's root search bisects first, into
+    the hole) and around the root: the point is given up, NaN and NON_FINITE_OUTPUT, never
+    a non-finite value taken for a root (as one used to be, and a NaN scan point gave
+    x = NaN with status 0); without a hole the root is found."""
     holes = np.array([[1.45, 1.56], [1.54, 1.599], [0.0, 0.0]])
 
     def value(x, index):
@@ -189,9 +188,9 @@ def test_search_reversal_across_a_hole_of_nan():
         return np.where((x > start) & (x < stop), np.nan, np.cos(x))
 
     found = search_reversal(value, np.zeros(3), 3.0, grid=31)  # scan step 0.1
-    np.testing.assert_allclose(found.x[[0, 2]], np.pi / 2, rtol=1e-9)
-    assert found.status[0] == 0 and found.status[2] == 0
-    assert np.isnan(found.x[1]) and found.status[1] == int(Status.NON_FINITE_OUTPUT)
+    assert found.x[2] == pytest.approx(np.pi / 2, rel=1e-9) and found.status[2] == 0
+    assert np.all(np.isnan(found.x[:2]))
+    np.testing.assert_array_equal(found.status[:2], int(Status.NON_FINITE_OUTPUT))
 
 
 @pytest.mark.parametrize("method", list(METHODS))
@@ -248,7 +247,7 @@ def truncated_galerkin(swimmer, model):
     """The first-harmonic approximation by another route: harmonic balance of order 1 with
     Z, M and I themselves truncated to harmonics 0 and 1 (Sec. III), from quadrature."""
     samples = 256
-    friction, mass, drive = sample_coefficients(swimmer, model, samples)
+    friction, mass, drive = sample_coefficients(swimmer, get_model(model), samples)
     truncated = []
     for values in (friction, mass, drive):
         c = np.fft.rfft(values, axis=-1)
@@ -308,7 +307,7 @@ def test_solution_satisfies_equation_of_motion(method, model):
     swimmer = swimmer_spread(11, n=12, near_contact=False)
     result = solve(swimmer, model, method, **options_for(method, 24))
     samples = 512
-    friction, mass, drive = sample_coefficients(swimmer, model, samples)
+    friction, mass, drive = sample_coefficients(swimmer, get_model(model), samples)
     tau = 2 * np.pi * np.arange(samples) / samples
     velocities = np.stack([
         result.swim_velocity(tau / float(w))[i] for i, w in enumerate(swimmer.omega)

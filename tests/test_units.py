@@ -4,7 +4,6 @@ time-stepping Eq. 2.5 in the user's units, not against the formulas of the group
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import twosphere_cli as ts

@@ -46,8 +46,9 @@ from typing import Optional
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, UserError
 from ..params import Swimmer
+from .moments import Moments, oseen_closed_form_moments
 
 __all__ = [
     "Model",
@@ -58,6 +59,7 @@ __all__ = [
     "OSEEN_DIPOLE",
     "get_model",
     "register_model",
+    "paper_model",
     "distance",
     "distance_rate",
     "oseen_friction_matrix",
@@ -353,9 +355,10 @@ class OseenModel(Model):
 
     Notes
     -----
-    :meth:`coefficients` evaluates ``Z``, ``M`` and ``I`` in one fused pass sharing the
-    powers of ``x``; it equals the generic :class:`Model` route from the matrices to
-    rounding (tested).
+    The scalar coefficients (:meth:`friction`, :meth:`mass`, their differences and slope)
+    and :meth:`coefficients` are all read off one pass, :meth:`_closed_forms`, that shares
+    the powers of ``x``; it equals the route from the matrices to rounding (tested against
+    Eqs. 2.6-2.8 evaluated from the matrices with a spectral time derivative).
 
     References
     ----------
@@ -408,47 +411,55 @@ class OseenModel(Model):
         return _symmetric(m11, m22, -prefactor * 3 * a3 * b3 * x3 * rho)
 
     # ------------------------------------------------------------------ closed forms
-    def friction(self, x, swimmer: Swimmer):
-        """``Z(x) = 24 pi eta x ((a + b) x - 3ab) / (4x^2 - 9ab)`` (Eq. 2.10)."""
-        a, b = swimmer.a, swimmer.b
-        return 24 * np.pi * swimmer.eta * x * ((a + b) * x - 3 * a * b) / (4 * x * x - 9 * a * b)
+    def _closed_forms(self, x, swimmer: Swimmer):
+        """``Z``, ``zeta_11 - zeta_22``, ``M``, ``m_11 - m_22`` and ``d(m_11 - m_22)/dx`` at
+        ``x`` in one pass (the only implementation of Eqs. 2.9, 2.10, 2.13, 2.14):
 
-    def friction_difference(self, x, swimmer: Swimmer):
-        """``zeta_11 - zeta_22 = 24 pi eta (a - b) x^2 / (4x^2 - 9ab)`` (gives Eq. 2.14)."""
+        ``Z = 24 pi eta x ((a + b) x - 3ab) / (4x^2 - 9ab)`` (Eq. 2.10),
+        ``zeta_11 - zeta_22 = 24 pi eta (a - b) x^2 / (4x^2 - 9ab)`` (gives Eq. 2.14), and
+        with the dipole ``t = x^6 - a^3 b^3``, ``s = 2 pi rho a^3 b^3``:
+        ``M = m1* + m2* - s (2x^3 - a^3 - b^3)/t`` (Eq. 2.9),
+        ``m_11 - m_22 = m1* - m2* + s (a^3 - b^3)/t`` and its slope
+        ``-6 s (a^3 - b^3) x^5 / t^2`` (Eq. 2.13); without it the masses are constant.
+        """
         a, b = swimmer.a, swimmer.b
         x2 = x * x
-        return 24 * np.pi * swimmer.eta * (a - b) * x2 / (4 * x2 - 9 * a * b)
-
-    def _dipole_terms(self, x, swimmer: Swimmer):
-        """``(M - m1 - m2, m_11 - m_22 - (m1 - m2), d(m_11 - m_22)/dx)`` of the dipole."""
-        a3, b3, rho = swimmer.a**3, swimmer.b**3, swimmer.rho
-        x3 = x * x * x
+        ab = a * b
+        scale = 24 * np.pi * swimmer.eta / (4 * x2 - 9 * ab)
+        friction = scale * x * ((a + b) * x - 3 * ab)
+        friction_difference = scale * (a - b) * x2
+        m1, m2 = self.sphere_masses(swimmer)
+        if not self.dipole:
+            zero = 0 * x
+            return friction, friction_difference, m1 + m2 + zero, m1 - m2 + zero, zero
+        a3, b3 = a**3, b**3
+        x3 = x2 * x
         t = x3 * x3 - a3 * b3
-        scale = 2 * np.pi * rho * a3 * b3
-        interaction = -scale * (2 * x3 - a3 - b3) / t
-        difference = scale * (a3 - b3) / t
-        slope = -6 * scale * (a3 - b3) * (x3 * x * x) / (t * t)
-        return interaction, difference, slope
+        dipole = 2 * np.pi * swimmer.rho * a3 * b3
+        mass = m1 + m2 - dipole * (2 * x3 - a3 - b3) / t
+        mass_difference = m1 - m2 + dipole * (a3 - b3) / t
+        slope = -6 * dipole * (a3 - b3) * (x3 * x2) / (t * t)
+        return friction, friction_difference, mass, mass_difference, slope
+
+    def friction(self, x, swimmer: Swimmer):
+        """``Z(x)`` (Eq. 2.10, :meth:`_closed_forms`)."""
+        return self._closed_forms(x, swimmer)[0]
+
+    def friction_difference(self, x, swimmer: Swimmer):
+        """``zeta_11 - zeta_22`` (gives Eq. 2.14, :meth:`_closed_forms`)."""
+        return self._closed_forms(x, swimmer)[1]
 
     def mass(self, x, swimmer: Swimmer):
-        """``M = m1* + m2* - 2 pi rho a^3 b^3 (2x^3 - a^3 - b^3)/(x^6 - a^3 b^3)`` (Eq. 2.9)
-        with the dipole, else the constant ``m1 + m2``."""
-        m1, m2 = self.sphere_masses(swimmer)
-        if not self.dipole:
-            return m1 + m2 + 0 * x
-        return m1 + m2 + self._dipole_terms(x, swimmer)[0]
+        """``M(x)`` (Eq. 2.9 with the dipole, else the constant ``m1 + m2``)."""
+        return self._closed_forms(x, swimmer)[2]
 
     def mass_difference(self, x, swimmer: Swimmer):
-        m1, m2 = self.sphere_masses(swimmer)
-        if not self.dipole:
-            return m1 - m2 + 0 * x
-        return m1 - m2 + self._dipole_terms(x, swimmer)[1]
+        """``m_11 - m_22`` (:meth:`_closed_forms`)."""
+        return self._closed_forms(x, swimmer)[3]
 
     def mass_difference_slope(self, x, swimmer: Swimmer):
-        """``-12 pi rho a^3 b^3 (a^3 - b^3) x^5/(x^6 - a^3 b^3)^2`` with the dipole, else 0."""
-        if not self.dipole:
-            return 0 * x
-        return self._dipole_terms(x, swimmer)[2]
+        """``d(m_11 - m_22)/dx`` (:meth:`_closed_forms`; 0 without the dipole)."""
+        return self._closed_forms(x, swimmer)[4]
 
     def mean_impetus(self, swimmer: Swimmer):
         """Zero: ``I = d(G_m + G_f)/dt`` is a total derivative (Eqs. 2.12, 2.15)."""
@@ -461,42 +472,30 @@ class OseenModel(Model):
         return self.coefficients(phase, swimmer)[2]
 
     def coefficients(self, phase, swimmer: Swimmer, mean_impetus=None):
-        """``Z``, ``M``, ``I`` in one pass (Eqs. 2.9, 2.10, 2.11-2.14); the mean impetus is
-        zero and ``mean_impetus`` is not used."""
+        """``Z``, ``M``, ``I`` from one pass of :meth:`_closed_forms` (Eqs. 2.9-2.14); the
+        mean impetus is zero and ``mean_impetus`` is not used."""
         sin, cos = np.sin(phase), np.cos(phase)
-        a, b, f, omega = swimmer.a, swimmer.b, swimmer.f, swimmer.omega
+        f, omega = swimmer.f, swimmer.omega
         x = swimmer.d + f * sin
-        x2 = x * x
-        ab = a * b
-        pi_eta = np.pi * swimmer.eta
-        denominator = 4 * x2 - 9 * ab
-        friction = 24 * pi_eta * x * ((a + b) * x - 3 * ab) / denominator
+        friction, friction_difference, mass, mass_difference, slope = self._closed_forms(
+            x, swimmer)
         rate = f * omega * cos
-        drive = 12 * pi_eta * (a - b) * rate * x2 / denominator  # I_f, Eq. 2.14
-        m1, m2 = self.sphere_masses(swimmer)
         acceleration = -f * omega * omega * sin
-        if self.dipole:
-            interaction, difference, slope = self._dipole_terms(x, swimmer)
-            mass = m1 + m2 + interaction
-            drive = drive + 0.5 * (acceleration * (m1 - m2 + difference) + rate * rate * slope)
-        else:
-            mass = m1 + m2 + 0 * x
-            drive = drive + 0.5 * acceleration * (m1 - m2)
+        drive = 0.5 * (rate * friction_difference + acceleration * mass_difference
+                       + rate * rate * slope)
         return np.broadcast_arrays(friction, mass, drive)
 
     @property
     def has_closed_form_moments(self) -> bool:
         return self.paper_model
 
-    def closed_form_moments(self, swimmer: Swimmer):
-        """The closed forms of Eqs. 3.6-3.19
+    def closed_form_moments(self, swimmer: Swimmer) -> Optional[Moments]:
+        """The closed forms of Eqs. 3.6-3.19 with this model's sphere masses
         (:func:`~twosphere_cli.physics.moments.oseen_closed_form_moments`); ``None`` for a
         subclass, whose physics may differ."""
         if not self.paper_model:
             return None
-        from .moments import oseen_closed_form_moments
-
-        return oseen_closed_form_moments(swimmer, self)
+        return oseen_closed_form_moments(swimmer, self.sphere_masses(swimmer), self.dipole)
 
 
 #: The paper's models.
@@ -508,7 +507,8 @@ OSEEN_DIPOLE = OseenModel("oseen-dipole", "effective masses and the dipolar inte
                           "(Eqs. 2.2, 2.9, 2.13)", added_mass=0.5, dipole=True)
 
 #: Registered models by name, in the order oseen, oseen-star, oseen-dipole, then
-#: oseen-dipole-streaming (:mod:`.extension`) and any registered later.  ``list(MODELS)``
+#: oseen-dipole-streaming (:mod:`.extension`, which registers itself when the package
+#: ``twosphere_cli.physics`` is imported) and any registered later.  ``list(MODELS)``
 #: gives the names.
 MODELS: dict[str, Model] = {m.name: m for m in (OSEEN, OSEEN_STAR, OSEEN_DIPOLE)}
 
@@ -538,6 +538,12 @@ def get_model(model) -> Model:
     raise ParameterError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
 
 
-# The extension model (not the paper's) registers itself after the paper's three: it builds
-# on the Oseen-Dipole model above.
-from . import extension as _extension  # noqa: E402,F401
+def paper_model(model, what: str = "the closed forms of Secs. III-VI") -> OseenModel:
+    """The :class:`OseenModel` named by ``model`` (or given), or a
+    :class:`~twosphere_cli.errors.UserError` (a ``ValueError``) naming the model if it is
+    not one of the paper's models (``what`` says what needs it)."""
+    resolved = get_model(model)
+    if not resolved.paper_model:
+        raise UserError(f"model {resolved.name!r} is not one of the paper's models "
+                        f"(oseen, oseen-star, oseen-dipole): {what} do not apply to it")
+    return resolved

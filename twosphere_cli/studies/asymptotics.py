@@ -31,11 +31,10 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ParameterError
-from ..physics.models import OSEEN
-from ..physics.moments import paper_model
-from .expansion import expansion_coefficients, mass_coefficients
+from ..physics.models import OSEEN, paper_model
 from ..solvers import Status, flag_non_finite, status_notes
 from ..solvers.result import rational_peak
+from .expansion import expansion_coefficients, mass_coefficients
 from .optimize import maximize, search_extremum
 
 __all__ = [
@@ -181,7 +180,7 @@ def optimal_asymptotic_ratio() -> float:
     return float(real[(real > 0) & (real < 1)][0])
 
 
-def asymptotic_optimum(sigma_a=1.0, sigma_b=1.0, variant="oseen-star", iterations=80):
+def asymptotic_optimum(sigma_a=1.0, sigma_b=1.0, variant="oseen-star", xtol=1e-12):
     """Numerical maximizer ``xi`` of ``V_asx`` (Eq. 6.6) on ``(0, 1)``, and ``V_asx delta^2/eps^2``.
 
     For ``sigma_a = sigma_b`` this is :func:`optimal_asymptotic_ratio`; for unequal densities
@@ -193,7 +192,7 @@ def asymptotic_optimum(sigma_a=1.0, sigma_b=1.0, variant="oseen-star", iteration
         return asymptotic_peak(xi=xi, delta=1.0, sigma_a=sigma_a, sigma_b=sigma_b,
                                variant=variant).V_asx
 
-    return maximize(peak, np.full(shape, 1e-6), np.ones(shape), grid=40, iterations=iterations)
+    return maximize(peak, np.full(shape, 1e-6), np.ones(shape), grid=40, xtol=xtol)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -316,10 +315,10 @@ class SmallAmplitudeOptimum:
 
 
 def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-                             grid=40, iterations=60) -> SmallAmplitudeOptimum:
+                             grid=40, xtol=1e-9) -> SmallAmplitudeOptimum:
     """``xi_x(delta)`` and ``V_2xx(delta)``, the small-amplitude optimum (Sec. VI, Figs. 3, 4).
 
-    Vectorized scan and golden-section search
+    Vectorized scan and scipy's bracketed search
     (:func:`~twosphere_cli.studies.optimize.search_extremum`) of ``|V_2x|`` (Eq. 6.10,
     corrected Eq. 6.8) over ``xi`` in ``(0, min(1, delta - 1))``, the
     interval of the paper.  At large ``delta``, ``xi_x -> 0.549`` and
@@ -332,8 +331,9 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     sigma_a, sigma_b : array_like
     model : str or OseenModel
         One of the paper's models.
-    grid, iterations : int
-        Coarse scan points and golden-section steps.
+    grid, xtol : int, float
+        Coarse scan points and the tolerance of ``xi_x``
+        (:func:`~twosphere_cli.studies.optimize.search_extremum`).
 
     Notes
     -----
@@ -358,7 +358,7 @@ def optimize_small_amplitude(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-di
 
     with np.errstate(all="ignore"):  # overflow (delta ~ 1e50 and beyond) goes to the status
         found = search_extremum(lambda xi, index: np.abs(peak(xi, index).V_2x), lo.ravel(),
-                                hi.ravel(), grid=grid, iterations=iterations)
+                                hi.ravel(), grid=grid, xtol=xtol)
         xi_x = found.x.ravel()
         best = peak(np.where(np.isfinite(xi_x), xi_x, 0.5), np.arange(xi_x.size))
     status = found.status.ravel().copy()

@@ -45,7 +45,7 @@ import pandas as pd
 
 from ..errors import ParameterError
 from ..params import Swimmer
-from ..physics.moments import paper_model
+from ..physics.models import paper_model
 from ..solvers import UNTRUSTED, flag_non_finite, solve, status_notes
 
 __all__ = [

@@ -2,7 +2,9 @@
 
 All searches are vectorized: they run one search per parameter point, all points advancing
 together, so a whole curve ``xi_x(delta)`` costs a few dozen array evaluations rather than a
-Python loop over points.
+Python loop over points.  A scan of the range guards against a second, lower maximum;
+scipy's elementwise solvers (:mod:`scipy.optimize.elementwise`: ``bracket_minimum``,
+``find_minimum``, ``find_root``, scipy >= 1.15) do the rest.
 
 The peak over ``R`` is the extremum of the speed ``|V|`` (as ``R_x = sqrt(B/C)`` is for
 ``V^(1)``), so a swimmer that swims backward (``V < 0``: ``xi > 1``, heavy small spheres)
@@ -23,6 +25,7 @@ import dataclasses
 from typing import Callable, Optional
 
 import numpy as np
+from scipy.optimize.elementwise import bracket_minimum, find_minimum, find_root
 
 from ..errors import ParameterError
 from ..params import Swimmer
@@ -48,13 +51,22 @@ __all__ = [
     "method_for",
 ]
 
-_INVERSE_GOLDEN = (np.sqrt(5.0) - 1) / 2
-
 #: Stroke rules of Sec. VII: ``f = d - 2a`` (Figs. 8-12) and ``f = d - a - b`` (contact).
 STROKES = ("d-2a", "d-a-b")
 
 #: ``log R`` is searched within these bounds at most (``R`` from 1e-12 to 1e12).
 LOG_R_BOUNDS = (np.log(1e-12), np.log(1e12))
+
+#: Absolute tolerance of a search's abscissa by default (``log R``: relative in ``R``; the
+#: radius ratio ``xi``).  A flat maximum is located only to about ``sqrt(e)`` of the
+#: relative error ``e`` of its values anyway (1.5e-8 for closed forms, 1e-5 for ``exact``
+#: at its rtol), so a smaller tolerance would buy nothing.
+XTOL = 1e-9
+#: The factor by which scipy's bracket search grows (or closes in on a limit) per step.
+_BRACKET_FACTOR = 8.0
+#: Iterations of the bracket search: from a scan step to the limit at ``_BRACKET_FACTOR``
+#: per step takes about 20.
+_BRACKET_ITERATIONS = 60
 
 
 def method_for(method, harmonics: Optional[int] = None):
@@ -66,35 +78,28 @@ def method_for(method, harmonics: Optional[int] = None):
     return resolve_method(method)
 
 
-def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 0,
-             iterations: int = 60):
-    """Maximize ``func`` on ``[lo, hi]`` elementwise, by vectorized golden-section search.
-
-    Parameters
-    ----------
-    func : callable
-        Maps an array of abscissae (the broadcast shape of ``lo, hi``) to values.
-    lo, hi : array_like
-        Brackets, one per point.
-    grid : int
-        If positive, first evaluate ``func`` on ``grid`` equally spaced abscissae and
-        narrow each bracket to the neighbours of the best one (guards against a second,
-        lower local maximum).
-    iterations : int
-        Golden-section steps; the bracket shrinks by ``0.618`` per step.
+def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 9,
+             xtol: float = XTOL):
+    """Maximize ``func`` on ``[lo, hi]`` elementwise (:func:`search_extremum` without the
+    point index: ``func(x)`` maps an array of the broadcast shape of ``lo, hi`` and of
+    ``func``'s own output, found from one evaluation at the midpoint, to values).
 
     Returns
     -------
     x, value : numpy.ndarray
         The maximizer and the maximum.
     """
-    lo, hi = np.broadcast_arrays(np.asarray(lo, dtype=float), np.asarray(hi, dtype=float))
-    if grid:
-        abscissae = _scan_grid(lo, hi, grid)
-        values = np.stack([func(abscissae[..., i]) for i in range(grid)], axis=-1)
-        lo, hi = _neighbours(lo, hi, _best(values), grid)
-    x, value, _ = _golden(func, lo, hi, iterations)
-    return x, value
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    shape = np.broadcast_shapes(lo.shape, hi.shape, np.shape(func(0.5 * (lo + hi))))
+    lo, hi = np.broadcast_to(lo, shape), np.broadcast_to(hi, shape)
+
+    def magnitude(x, index):
+        full = np.full(lo.size, np.nan)
+        full[index] = x
+        return np.asarray(func(full.reshape(shape)), dtype=float).reshape(-1)[index]
+
+    found = search_extremum(magnitude, lo, hi, grid=grid, xtol=xtol, signed=True)
+    return found.x.reshape(shape), found.magnitude.reshape(shape)
 
 
 def _scan_grid(lo, hi, grid: int):
@@ -107,30 +112,71 @@ def _best(values):
     return np.argmax(np.where(np.isfinite(values), values, -np.inf), axis=-1)
 
 
-def _neighbours(lo, hi, best, grid: int):
-    """The bracket between the neighbours of scan point ``best`` (within ``[lo, hi]``)."""
-    step = (hi - lo) / (grid - 1)
-    centre = lo + step * best
-    return np.maximum(lo, centre - step), np.minimum(hi, centre + step)
+def _refine_maximum(func, abscissae, values, best, limits, xtol):
+    """Refine the scan's best points to the maximum of ``func(x, row)`` by scipy:
+    :func:`scipy.optimize.elementwise.bracket_minimum` from a best point at an end of its
+    scan (growing toward ``limits``, or closing in on a limit), then
+    :func:`scipy.optimize.elementwise.find_minimum` (Chandrupatla) to ``xtol`` absolute.
 
+    ``func`` takes the abscissae and the row indices of the scan (1-D) and returns values
+    to maximize; NaN counts as a value below every one of the scan.  Returns ``x``, the
+    maximum and ``at_limit``: the maximum is a limit itself (the bracket search reached
+    it, scipy's status -1, or ``x`` is within ``2 xtol`` of it).
+    """
+    rows, grid = abscissae.shape
+    index = np.arange(rows)
+    step = abscissae[:, 1] - abscissae[:, 0]
+    x_best, f_best = abscissae[index, best], values[index, best]
+    floor = np.nanmin(np.where(np.isfinite(values), values, np.nan), axis=-1)
 
-def _golden(func, lo, hi, iterations):
-    """Golden-section maximization of ``func`` on each ``[lo, hi]``: the maximizer, the
-    maximum and the final bracket ``(a, b)``.  A bracket end that never moved (``a == lo``
-    or ``b == hi`` exactly) means that every step found the maximum toward that end."""
-    a, b = lo.copy(), hi.copy()
-    c = b - _INVERSE_GOLDEN * (b - a)
-    d = a + _INVERSE_GOLDEN * (b - a)
-    fc, fd = func(c), func(d)
-    for _ in range(iterations):
-        left = fc > fd  # the maximum lies in [a, d]
-        a, b = np.where(left, a, c), np.where(left, d, b)
-        x = np.where(left, b - _INVERSE_GOLDEN * (b - a), a + _INVERSE_GOLDEN * (b - a))
-        fx = func(x)
-        c, d, fc, fd = (np.where(left, x, d), np.where(left, c, x),
-                        np.where(left, fx, fd), np.where(left, fc, fx))
-    x = np.where(fc > fd, c, d)
-    return x, np.maximum(fc, fd), (a, b)
+    def minus(x, row):
+        found = func(x, row)
+        return -np.where(np.isfinite(found), found, floor[row] - np.abs(floor[row]) - 1.0)
+
+    x, peak = x_best.copy(), f_best.copy()
+    at_limit = np.zeros(rows, dtype=bool)
+    left, right = best == 0, best == grid - 1
+    interior = ~left & ~right
+    bracket = [np.empty(rows) for _ in range(3)]
+    if interior.any():
+        i = index[interior]
+        bracket[0][i], bracket[1][i], bracket[2][i] = (abscissae[i, best[i] - 1], x_best[i],
+                                                       abscissae[i, best[i] + 1])
+    edge = index[~interior]
+    if edge.size:
+        lower, upper = limits[0][edge], limits[1][edge]
+        sign = np.where(left[edge], 1.0, -1.0)  # from the end into the scan
+        end, inner = x_best[edge], x_best[edge] + sign * step[edge]
+        # inside the limits strictly, so that the search can close in on one
+        outer = np.where((end > lower) & (end < upper), end, end + sign * step[edge] / 4)
+        middle = end + sign * step[edge] / 2
+        low, high = np.where(sign > 0, outer, inner), np.where(sign > 0, inner, outer)
+        found = bracket_minimum(minus, middle, xl0=low, xr0=high, xmin=lower, xmax=upper,
+                                factor=_BRACKET_FACTOR, args=(edge,),
+                                maxiter=_BRACKET_ITERATIONS)
+        valid = found.status == 0
+        for k in range(3):
+            bracket[k][edge] = found.bracket[k]
+        f_bracket = -np.stack(found.f_bracket)
+        closest = np.argmax(f_bracket, axis=0)  # the best point the search saw
+        x[edge] = np.stack(found.bracket)[closest, np.arange(edge.size)]
+        peak[edge] = f_bracket[closest, np.arange(edge.size)]
+        at_limit[edge] = ~valid
+        interior[edge[valid]] = True
+    refine = index[interior]
+    if refine.size:
+        result = find_minimum(minus, tuple(b[refine] for b in bracket), args=(refine,),
+                              tolerances=dict(xatol=xtol, xrtol=0.0))
+        # an invalid bracket (a plateau of equal values) keeps the scan's point
+        good = result.status != -1
+        x[refine[good]], peak[refine[good]] = result.x[good], -result.f_x[good]
+    # a maximum within the tolerance of a limit is on it (closing in on a limit, the bracket
+    # search may stop on a "bracket" of rounding noise next to it)
+    near_lower, near_upper = (np.abs(x - limit) <= 2 * xtol for limit in limits)
+    at_limit |= near_lower | near_upper
+    x = np.where(at_limit, np.where(np.abs(x - limits[0]) <= np.abs(x - limits[1]),
+                                    limits[0], limits[1]), x)
+    return x, peak, at_limit
 
 
 @dataclasses.dataclass(frozen=True)
@@ -144,14 +190,14 @@ class Extremum:
 
 
 def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, hi, *,
-                    grid: int = 9, iterations: int = 40, shifts: int = 0,
-                    bounds: tuple[float, float] = (-np.inf, np.inf)) -> Extremum:
+                    grid: int = 9, xtol: float = XTOL, limits=None,
+                    signed: bool = False) -> Extremum:
     """Maximize a non-negative ``magnitude(x, index)`` (e.g. ``|V|``) over ``x``, per point.
 
-    A grid scan of ``grid`` abscissae over ``[lo, hi]`` finds the best one; where it is an
-    end of the range the range is shifted that way by its width less two steps (at most
-    ``shifts`` times, never beyond ``bounds``), then a golden-section search refines between
-    the best point's neighbours.
+    A scan of ``grid`` abscissae over ``[lo, hi]`` finds the best one (and guards against a
+    second, lower maximum); where it is an end of the scan, scipy's bracket search
+    (:func:`scipy.optimize.elementwise.bracket_minimum`) carries on toward ``limits``; then
+    :func:`scipy.optimize.elementwise.find_minimum` refines to ``xtol``.
 
     Parameters
     ----------
@@ -160,71 +206,52 @@ def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], l
         abscissae ``x`` (same length); NaN counts as no value.  Values at or below rounding
         should be passed as 0 (then a point whose every value is 0 has no extremum).
     lo, hi : array_like
-        Initial ranges (broadcast together).
-    grid, iterations, shifts : int
-    bounds : (float, float)
-        Limits of the shifted ranges.
+        The scan ranges (broadcast together).
+    grid : int
+    xtol : float
+        Absolute tolerance of ``x``.
+    limits : (array_like, array_like), optional
+        How far beyond the scan the extremum is followed (default: not beyond it).
+    signed : bool
+        ``magnitude`` may be negative (a plain maximum; no ``NO_EXTREMUM`` test).
 
     Returns
     -------
     Extremum
         ``x`` and ``magnitude`` (NaN and 0 where there is none), ``status``: ``AT_EDGE``
-        where the refined extremum is an end of the final range (the scan's best point is
-        that end and the golden-section bracket never left it), ``NO_EXTREMUM`` where every
-        value was 0, ``NON_FINITE_OUTPUT`` where none was finite.
+        where the extremum is a limit (the bracket search reached it), ``NO_EXTREMUM`` where
+        every value was 0, ``NON_FINITE_OUTPUT`` where none was finite.
     """
     lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
         np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
     shape = np.broadcast(np.asarray(lo), np.asarray(hi)).shape
     count = lo.size
-    status = np.zeros(count, dtype=np.int64)
-    best = np.zeros(count, dtype=int)
-    values = np.zeros((count, grid))
-    pending = np.arange(count)
-    for attempt in range(shifts + 1):
-        abscissae = _scan_grid(lo[pending], hi[pending], grid)
-        values[pending] = np.stack(
-            [magnitude(abscissae[:, i], pending) for i in range(grid)], axis=-1)
-        best[pending] = _best(values[pending])
-        at_end = (best[pending] == 0) | (best[pending] == grid - 1)
-        at_end &= np.max(np.where(np.isfinite(values[pending]), values[pending], -np.inf),
-                         axis=-1) > 0
-        if attempt == shifts or not at_end.any():
-            break
-        moving = pending[at_end]
-        width = hi[moving] - lo[moving]
-        shift = np.where(best[moving] == 0, -1.0, 1.0) * width * (grid - 3) / (grid - 1)
-        new_lo = np.clip(lo[moving] + shift, bounds[0], bounds[1] - width)
-        moved = new_lo != lo[moving]
-        lo[moving], hi[moving] = new_lo, new_lo + width
-        pending = moving[moved]
-        if not pending.size:
-            break
+    if limits is None:
+        lower, upper = lo, hi
+    else:
+        lower, upper = (np.broadcast_to(np.asarray(v, dtype=float), (count,))
+                        for v in limits)
+    everyone = np.arange(count)
+    abscissae = _scan_grid(lo, hi, grid)
+    values = np.stack([magnitude(abscissae[:, i], everyone) for i in range(grid)], axis=-1)
     finite = np.isfinite(values)
     largest = np.max(np.where(finite, values, -np.inf), axis=-1)
     none_finite = ~finite.any(axis=-1)
-    flat_zero = ~none_finite & (largest <= 0)
+    flat_zero = ~none_finite & (largest <= 0) & (not signed)
+    status = np.zeros(count, dtype=np.int64)
     status[none_finite] |= int(Status.NON_FINITE_OUTPUT)
     status[flat_zero] = int(Status.NO_EXTREMUM)
     solvable = np.flatnonzero(~none_finite & ~flat_zero)
     x = np.full(count, np.nan)
     peak = np.where(flat_zero, 0.0, np.nan)
     if solvable.size:
-        a, b = _neighbours(lo[solvable], hi[solvable], best[solvable], grid)
+        def refine(points, rows):
+            return magnitude(points, solvable[rows])
 
-        def refine(points):
-            values = magnitude(points, solvable)
-            return np.where(np.isfinite(values), values, -np.inf)
-
-        x[solvable], peak[solvable], (left, right) = _golden(refine, a, b, iterations)
-        # On the edge: the refinement ran into an end of the final range (the golden
-        # section converges to an end when the extremum lies beyond it, and then that end
-        # of its bracket never moves).  Any number of iterations: after n the bracket is
-        # still 2 step 0.618^n wide (6e-6 step at n = 25), so a distance from the end
-        # cannot tell.
-        edge = ((left == lo[solvable]) & (best[solvable] == 0)) | (
-            (right == hi[solvable]) & (best[solvable] == grid - 1))
-        status[solvable[edge]] |= int(Status.AT_EDGE)
+        x[solvable], peak[solvable], at_limit = _refine_maximum(
+            refine, abscissae[solvable], values[solvable], _best(values[solvable]),
+            (lower[solvable], upper[solvable]), xtol)
+        status[solvable[at_limit]] |= int(Status.AT_EDGE)
     return Extremum(x=x.reshape(shape), magnitude=peak.reshape(shape),
                     status=status.reshape(shape))
 
@@ -258,15 +285,16 @@ def _closed_form_peak(scaling) -> RMaximum:
 
 
 def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
-                    method="first-harmonic", harmonics=None, iterations=40, bracket=20.0,
-                    grid=9, shifts=6) -> RMaximum:
+                    method="first-harmonic", harmonics=None, xtol=XTOL, bracket=20.0,
+                    grid=9, R_bounds=(1e-12, 1e12)) -> RMaximum:
     """``R_x`` and ``V_x``, the extremum of the speed ``|V|`` over ``R`` (Eq. 4.6, Sec. VII).
 
     For ``first-harmonic`` of a paper model this is the closed form ``R_x = sqrt(B/C)``,
-    ``V_x = A R_x/(2B)``.  Otherwise it is a search in ``log R``: a scan of ``grid`` points
-    over ``[R_0/bracket, bracket R_0]`` (``R_0 = R_x^(1)`` where the closed form exists,
-    else 1), shifted up to ``shifts`` times where the best point is at an end, then a
-    golden-section refinement (``iterations`` steps).
+    ``V_x = A R_x/(2B)``.  Otherwise it is a search in ``log R``
+    (:func:`search_extremum`): a scan of ``grid`` points over ``[R_0/bracket, bracket R_0]``
+    (``R_0 = R_x^(1)`` where the closed form exists, else 1), followed by scipy's bracket
+    search up to ``R_bounds`` where the best point is an end of the scan, then refined to
+    ``xtol`` in ``log R`` (relative in ``R``) by scipy's ``find_minimum``.
 
     The extremum is taken over the branch of ``V(R)`` that has the sign of ``V`` at
     ``R_0/bracket``, the low end of the first scan: for the paper's models, whose ``V``
@@ -284,12 +312,16 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     method : str or Method
     harmonics : int, optional
         Order of the ``harmonics`` method given by name.
+    xtol, bracket, grid
+        The search (above).
+    R_bounds : (float, float) or None
+        How far the search may follow the peak beyond its scan; ``None``: not beyond it.
 
     Returns
     -------
     RMaximum
         ``V_x`` signed; ``R_x`` NaN and ``V_x = 0`` where ``V`` vanishes identically
-        (``NO_EXTREMUM``); ``AT_EDGE`` where the extremum is at ``R = 1e-12`` or ``1e12``.
+        (``NO_EXTREMUM``); ``AT_EDGE`` where the extremum is at an end of ``R_bounds``.
     """
     model = get_model(model)
     solver = method_for(method, harmonics)
@@ -321,8 +353,9 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
         return np.where((result.status & int(Status.ROUNDING_FLOOR)) | ~on_branch, 0.0,
                         np.abs(result.V))
 
-    found = search_extremum(speed, guess - width, guess + width, grid=grid,
-                            iterations=iterations, shifts=shifts, bounds=LOG_R_BOUNDS)
+    limits = None if R_bounds is None else tuple(np.log(R_bounds))
+    found = search_extremum(speed, guess - width, guess + width, grid=grid, xtol=xtol,
+                            limits=limits)
     R_x = np.exp(found.x.ravel())
     status = found.status.ravel().copy()
     V_x = np.where(status & int(Status.NO_EXTREMUM), 0.0, np.nan)
@@ -344,7 +377,7 @@ REVERSAL_R_RANGE = (0.1, 1e4)
 @dataclasses.dataclass(frozen=True)
 class Reversal:
     """Result of :func:`search_reversal`: the root ``x``, the abscissa and value of the
-    positive peak before it (refined by a golden-section search), and a
+    positive peak before it (refined by scipy's ``find_minimum``), and a
     :class:`~twosphere_cli.solvers.Status` per point."""
 
     x: np.ndarray
@@ -354,17 +387,15 @@ class Reversal:
 
 
 def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, hi, *,
-                    grid: int = 41, iterations: int = 40, xtol: float = 1e-10) -> Reversal:
+                    grid: int = 41, xtol: float = 1e-10, peak_xtol: float = XTOL) -> Reversal:
     """The first change of sign from + to - of ``value(x, index)`` beyond its positive peak.
 
     A scan of ``grid`` abscissae over ``[lo, hi]`` finds the largest (positive) value and
     the first negative one after it; the root between that one and the last finite value
-    before it is refined by the Illinois variant of regula falsi (vectorized: every point
-    advances together, the converged ones drop out), to ``|bracket| <= xtol`` or
-    ``iterations`` steps.  A step that does not halve the bracket in two, or whose secant
-    point gives no finite value, is followed by a bisection step; a point whose bisection
-    midpoint gives no finite value either is given up (``x`` NaN, ``NON_FINITE_OUTPUT``),
-    never taken for a root.
+    before it is refined by :func:`scipy.optimize.elementwise.find_root` (Chandrupatla's
+    method) to ``xtol``, the peak by :func:`_refine_maximum` within the scan range.  A
+    point whose root search meets a non-finite value is given up (``x`` NaN,
+    ``NON_FINITE_OUTPUT``), never taken for a root.
 
     Parameters
     ----------
@@ -373,16 +404,16 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
         abscissae ``x`` (same length); NaN counts as no value.
     lo, hi : array_like
         The ranges (broadcast together).
-    grid, iterations : int
-    xtol : float
-        Width of the final bracket (in ``x``).
+    grid : int
+    xtol, peak_xtol : float
+        Absolute tolerances of the root and of the peak (in ``x``).
 
     Returns
     -------
     Reversal
         ``x`` NaN with ``NO_REVERSAL`` where no value is positive or none after the peak
         is negative (a reversal further out, or none); ``NON_FINITE_OUTPUT`` where no value
-        was finite, or where the refinement met only non-finite values inside its bracket.
+        was finite, or where the root search met a non-finite value.
     """
     lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
         np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
@@ -406,54 +437,19 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
     last = grid - 1 - np.argmax(before_first[:, ::-1], axis=-1)
     rows = np.flatnonzero(found)
     x = np.full(count, np.nan)
-    a, b = abscissae[rows, last[rows]], abscissae[rows, first[rows]]
-    fa, fb = values[rows, last[rows]], values[rows, first[rows]]
-    side = np.zeros(rows.size, dtype=int)  # which end was kept last (Illinois halving)
-    width = np.abs(b - a)
-    before = width.copy()  # the width two steps back
-    bisect = np.zeros(rows.size, dtype=bool)  # the next step bisects
-    failed = np.zeros(rows.size, dtype=bool)  # no finite value found inside the bracket
-    for _ in range(iterations):
-        k = np.flatnonzero((width > xtol) & ~failed)
-        if not k.size:
-            break
-        secant = b[k] - fb[k] * (b[k] - a[k]) / (fb[k] - fa[k])
-        midpoint = bisect[k] | ~np.isfinite(secant)
-        c = np.where(midpoint, 0.5 * (a[k] + b[k]), secant)
-        fc = value(c, rows[k])
-        hole = ~np.isfinite(fc)
-        failed[k[hole & midpoint]] = True  # the midpoint too: give the point up
-        bisect[k[hole & ~midpoint]] = True  # a secant point in a hole: bisect next
-        k, c, fc = k[~hole], c[~hole], fc[~hole]
-        positive = fc > 0  # the root lies in [c, b]: c replaces a, else b
-        for end, end_value, replaced, other_value, sign in ((a, fa, positive, fb, -1),
-                                                            (b, fb, ~positive, fa, 1)):
-            # the same end replaced twice running: halve the other end's value (Illinois)
-            twice = k[replaced & (side[k] == sign)]
-            other_value[twice] *= 0.5
-            end[k[replaced]] = c[replaced]
-            end_value[k[replaced]] = fc[replaced]
-        side[k] = np.where(positive, -1, 1)
-        exact = k[fc == 0]
-        a[exact] = b[exact]
-        new_width = np.abs(b[k] - a[k])
-        bisect[k] = ~bisect[k] & (new_width > 0.5 * before[k])
-        before[k], width[k] = width[k], new_width
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x[rows] = np.where(fa - fb != 0, b - fb * (b - a) / (fb - fa), 0.5 * (a + b))
-    x[rows[failed]] = np.nan
-    # the peak itself, refined between the scan's neighbours of its best point (a grid
-    # node is not the peak: 13.34 for 11.82)
+    if rows.size:
+        root = find_root(lambda points, k: value(points, rows[k]),
+                         (abscissae[rows, last[rows]], abscissae[rows, first[rows]]),
+                         args=(np.arange(rows.size),), tolerances=dict(xatol=xtol, xrtol=0.0))
+        x[rows] = np.where(root.status == -3, np.nan, root.x)  # -3: met a non-finite value
+    # the peak itself, refined (a node of the scan is not the peak: 13.34 for 11.82)
     peak_x = abscissae[everyone, top]
     peak = values[everyone, top]
     positive = np.flatnonzero(np.isfinite(peak) & (peak > 0))
     if positive.size:
-        def refine(points):
-            found = value(points, positive)
-            return np.where(np.isfinite(found), found, -np.inf)
-
-        a, b = _neighbours(lo[positive], hi[positive], top[positive], grid)
-        peak_x[positive], peak[positive], _ = _golden(refine, a, b, iterations)
+        peak_x[positive], peak[positive], _ = _refine_maximum(
+            lambda points, k: value(points, positive[k]), abscissae[positive],
+            values[positive], top[positive], (lo[positive], hi[positive]), peak_xtol)
     return Reversal(x=x.reshape(shape), peak_x=peak_x.reshape(shape), peak=peak.reshape(shape),
                     status=flag_non_finite(status, x).reshape(shape))
 
@@ -476,8 +472,8 @@ def reversal_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     """``R_rev``: the first ``R`` beyond the positive peak of ``V(R)`` where ``V = 0`` and
     turns negative (the swimmer reverses its direction), per point.
 
-    A scan of ``grid`` values of ``log R`` over ``R_range`` and a vectorized regula-falsi
-    refinement (:func:`search_reversal`).
+    A scan of ``grid`` values of ``log R`` over ``R_range`` and scipy's root search
+    (:func:`search_reversal`).
 
     Parameters
     ----------
@@ -584,7 +580,7 @@ class RadiusRatioOptimum:
 
 def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
                           method="first-harmonic", stroke="d-2a", eps=None, harmonics=None,
-                          grid=24, iterations=50, inner_grid=5, inner_iterations=None
+                          grid=24, xtol=XTOL, inner_grid=5, inner_xtol=None
                           ) -> RadiusRatioOptimum:
     """The radius ratio ``xi_x(delta)`` maximizing ``|V_x|``, with ``R_xx``, ``V_xx`` (Sec. VII).
 
@@ -603,12 +599,12 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         Fixed amplitude.
     harmonics : int, optional
         Order of the ``harmonics`` method given by name.
-    grid, iterations : int
-        Scan points and golden-section steps over ``xi``.
-    inner_grid, inner_iterations : int
+    grid, xtol : int, float
+        Scan points over ``xi`` and the tolerance of ``xi_x`` (:func:`search_extremum`).
+    inner_grid, inner_xtol : int, float
         The same for the searches over ``log R`` of the numerical methods, which start from
         ``R_x^(1)`` within a factor 3 (the exact optimum lies within a few per cent of it)
-        and shift where needed; ``inner_iterations`` defaults to ``iterations``.
+        and follow the peak beyond where needed; ``inner_xtol`` defaults to ``xtol``.
 
     Notes
     -----
@@ -625,8 +621,7 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
     delta = np.asarray(delta, dtype=float)
     lo, hi = radius_ratio_bounds(delta, stroke, eps)
     solver = method_for(method, harmonics)
-    inner = dict(iterations=iterations if inner_iterations is None else inner_iterations,
-                 bracket=3.0, grid=inner_grid)
+    inner = dict(xtol=xtol if inner_xtol is None else inner_xtol, bracket=3.0, grid=inner_grid)
     flat_delta = np.broadcast_to(delta, np.broadcast(delta, lo).shape).ravel()
     sigmas = {k: np.broadcast_to(np.asarray(v, dtype=float), flat_delta.shape).ravel()
               for k, v in (("sigma_a", sigma_a), ("sigma_b", sigma_b))}
@@ -645,7 +640,7 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         found = peak(xi, index)
         return np.where(found.status & int(Status.NO_EXTREMUM), 0.0, np.abs(found.V_x))
 
-    found = search_extremum(speed, lo.ravel(), hi.ravel(), grid=grid, iterations=iterations)
+    found = search_extremum(speed, lo.ravel(), hi.ravel(), grid=grid, xtol=xtol)
     xi_x = found.x.ravel()
     status = found.status.ravel().copy()
     shape = np.shape(lo)

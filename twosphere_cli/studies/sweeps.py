@@ -190,15 +190,17 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
     """``xi_x, R_xx, V_xx`` over ``delta`` for each model and method (Figs. 8-12; Sec. VII).
 
     ``xi_x`` maximizes the speed ``|V_x(xi)|``.  ``method="exact"`` optimizes the exact
-    ``V`` (coarser searches: 12 + 25 steps in ``xi``, 5 + 25 in ``R``, enough for curves;
-    the first harmonic uses 24 + 50 in ``xi`` and the closed form in ``R``).  Columns
+    ``V`` (coarser searches: a scan of 12 in ``xi`` and 5 in ``R``, to 1e-6, enough for
+    curves; the first harmonic scans 24 in ``xi`` to 1e-9 and takes the closed form in
+    ``R``).  Columns
     ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``.
     """
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
 
     def optimum(model, solver):
-        search = dict(grid=24, iterations=50) if solver.name == "first-harmonic" else dict(
-            grid=12, iterations=25)
+        # exact: a coarser scan, xi_x to 1e-6 (its values are good to 1e-10, which place a
+        # flat maximum to ~1e-5 anyway)
+        search = dict(grid=24) if solver.name == "first-harmonic" else dict(grid=12, xtol=1e-6)
         best = optimize_radius_ratio(points["delta"], sigma_a=points["sigma_a"],
                                      sigma_b=points["sigma_b"], model=model, method=solver,
                                      stroke=stroke, eps=eps, **search)
