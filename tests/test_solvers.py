@@ -446,7 +446,8 @@ def test_exact_below_the_rounding_floor_says_so():
     value is rounding noise, flagged, and its error estimate covers the true value (the
     limit V ~ R, from R = 1e-4 and 1e-5 where V is resolved)."""
     groups = dict(xi=0.5, delta=3.5, eps=2.0, model="oseen")
-    resolved = ts.velocity(**groups, R=np.array([1e-4, 1e-5]), method="exact")
+    # good to their rounding floor, 3e-9 and 3e-8 relative (flagged against rtol 1e-10)
+    resolved = ts.solution(**groups, R=np.array([1e-4, 1e-5]), method="exact").V
     slope = resolved / np.array([1e-4, 1e-5])
     assert slope[1] == pytest.approx(slope[0], rel=1e-3)
     truth = slope[1] * 1e-16
