@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import pathlib
+import signal
 
 import numpy as np
 import pytest
@@ -52,3 +54,30 @@ def groups(draw, min_gap=0.3, max_xi=4.0):
         R=10 ** draw(st.floats(-1.5, 1.5)),
         sigma_a=draw(st.floats(0.0, 3.0)), sigma_b=draw(st.floats(0.0, 3.0)),
     )
+
+
+#: The signals a run handles.  A test never assumes the dispositions it inherits: run from a
+#: background non-interactive shell (``cmd &``, ``nohup``, many CI runners) SIGINT arrives
+#: ignored, and a child process inherits that.
+RUN_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def default_signals_in_child() -> None:
+    """``preexec_fn`` of a child that is to see a terminal's dispositions: SIGINT, SIGTERM
+    and SIGHUP at their defaults (Python then installs its own SIGINT handler)."""
+    for signum in RUN_SIGNALS:
+        signal.signal(signum, signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def default_signals():
+    """In this process: the dispositions of an interactive run, restored afterwards."""
+    previous = {signum: signal.getsignal(signum) for signum in RUN_SIGNALS}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)

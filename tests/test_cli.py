@@ -19,6 +19,7 @@ import pytest
 from click.testing import CliRunner
 
 from twosphere_cli.cli import main
+from twosphere_cli.published import published_value, rounds_to_printed
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POINT = ["--xi", "0.5", "--delta", "3.5", "--eps", "2", "--R", "3.117"]
@@ -59,26 +60,30 @@ def run_row(*args):
 def test_velocity_first_harmonic_json_contract():
     row = run_row("velocity", *POINT, "--model", "oseen-dipole", "--method", "first-harmonic")
     assert COMMON_KEYS | {"A", "B", "C", "R_x", "V_x"} <= set(row)
-    assert row["V"] == pytest.approx(0.0088452, abs=5e-8)
-    assert row["R_x"] == pytest.approx(3.117, abs=1e-3)
-    assert row["V_x"] == pytest.approx(0.00885, abs=5e-6)
-    # V = A R / (B + C R^2), R_x = sqrt(B/C), V_x = A R_x / (2B)  (Eqs. 4.5-4.6)
-    A, B, C, R = row["A"], row["B"], row["C"], row["R"]
-    assert row["V"] == pytest.approx(A * R / (B + C * R * R), rel=1e-12)
-    assert row["R_x"] == pytest.approx((B / C) ** 0.5, rel=1e-12)
-    assert row["V_x"] == pytest.approx(A * row["R_x"] / (2 * B), rel=1e-12)
     assert (row["model"], row["method"]) == ("oseen-dipole", "first-harmonic")
+    # the paper's first case (Sec. VII): R_x^(1) = 3.117, V_x^(1) = 0.00885 as printed
+    for key, column in (("sec7-case1-Rx1", "R_x"), ("sec7-case1-Vx1", "V_x")):
+        assert rounds_to_printed(row[column], published_value(key).printed), (key, row[column])
+    # R_x, V_x are the peak of the printed V(R): found on a fine grid, not by Eq. 4.6
+    rows = run_json("velocity", *POINT[:6], "--R", "3.0:3.25:251")
+    peak = max(rows, key=lambda r: r["V"])
+    assert peak["R"] == pytest.approx(row["R_x"], abs=1e-3)
+    assert peak["V"] == pytest.approx(row["V_x"], rel=1e-8)
+    assert row["V"] == pytest.approx(row["V_x"], rel=1e-6)  # R = 3.117 is at the peak
 
 
 def test_velocity_exact_and_harmonics_json():
     exact = run_row("velocity", *POINT, "--method", "exact")
     assert COMMON_KEYS <= set(exact) and exact["method"] == "exact"
-    assert exact["V"] == pytest.approx(0.0085855, abs=5e-8)
+    # R = 3.117 is on the flat top of the exact V(R): its peak, 0.00859 as printed
+    assert rounds_to_printed(exact["V"], published_value("sec7-case1-Vx-exact").printed)
     harmonics = run_row("velocity", *POINT, "--method", "harmonics", "--harmonics", 12)
     assert COMMON_KEYS <= set(harmonics) and harmonics["harmonics"] == 12
     assert harmonics["V"] == pytest.approx(exact["V"], rel=1e-7)
     one = run_row("velocity", *POINT, "--method", "harmonics", "--harmonics", 1)
-    assert one["V"] == pytest.approx(0.0089927, abs=5e-8)  # N = 1 is not V^(1)
+    first = run_row("velocity", *POINT, "--method", "first-harmonic")
+    # N = 1 is not V^(1): it keeps the second harmonics of Z and M (1.7 % apart here)
+    assert abs(one["V"] / first["V"] - 1) > 1e-2 and abs(one["V"] / exact["V"] - 1) > 1e-2
 
 
 def test_velocity_repeated_model_and_method_give_a_list():
@@ -98,8 +103,14 @@ def test_velocity_in_units_reports_mean_speed():
 
     assert row["xi"] == pytest.approx(5 / 8) and row["delta"] == pytest.approx(3.5)
     assert row["eps"] == pytest.approx(10 / 8) and row["sigma_a"] == pytest.approx(8)
-    assert row["R"] == pytest.approx(64 * 0.5 * 1 / (1 / 6))
-    assert row["mean_speed"] == pytest.approx(row["V"] * 8 * 0.5, rel=1e-12)
+    # similarity, not the formula: lengths doubled and eta four times (a^2/eta kept) is the
+    # same swimmer in other units; its speed doubles (it scales with a omega)
+    scaled = {**units, **{k: 2 * units[k] for k in ("a", "b", "d", "f")}, "eta": 4 * units["eta"]}
+    twin = run_row("velocity", *[x for k, v in scaled.items()
+                                 for x in (f"--{k.replace('_', '-')}", v)], "--method", "exact")
+    assert twin["R"] == pytest.approx(row["R"], rel=1e-14)
+    assert twin["V"] == pytest.approx(row["V"], rel=1e-12)
+    assert twin["mean_speed"] == pytest.approx(2 * row["mean_speed"], rel=1e-12)
     assert row["mean_speed"] == pytest.approx(ts.mean_swimming_speed(**units, method="exact"),
                                               rel=1e-10)
 

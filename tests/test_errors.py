@@ -29,6 +29,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.conftest import default_signals_in_child
 from twosphere_cli import cases
 from twosphere_cli.cli import main
 
@@ -131,8 +132,8 @@ BAD_INPUTS = [
     ("flag-inf-in-list", None, [*GOOD[:-2], "--R", "1,inf"], ["--R", "finite"]),
     # non-positive a, b, d, eta, omega; negative densities and groups
     *[(f"non-positive-{key}", None,
-       ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1, "--rho", 1, "--omega", 1,
-        f"--{key}", value], [f"{key} = {value}", "> 0"])
+       [x for k, v in {"a": 1, "b": 0.5, "d": 3.5, "f": 1, "eta": 1, "rho": 1, "omega": 1,
+                       key: value}.items() for x in (f"--{k}", v)], [f"{key} = {value}", "> 0"])
       for key in ("a", "b", "d", "eta", "omega") for value in ("0", "-1")],
     ("negative-rho-a", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1,
                               "--rho", 1, "--omega", 1, "--rho-a", -1], ["rho_a", ">= 0"]),
@@ -333,7 +334,8 @@ def _start(workdir, args, slow_writes=False):
     env.pop("TWOSPHERE_DEBUG", None)
     launch = ["-c", SLOW_WRITES] if slow_writes else ["-m", "twosphere_cli"]
     return subprocess.Popen([sys.executable, *launch, *args], cwd=workdir,
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals_in_child)
 
 
 def _temporaries(directory):

@@ -33,7 +33,8 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from twosphere_cli import chunks, output
+from tests.conftest import default_signals, default_signals_in_child
+from twosphere_cli import chunks, output, signals
 from twosphere_cli.cli import main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -87,7 +88,8 @@ def start(cwd, args, *, env=None, code=None) -> subprocess.Popen:
     # stdout is not read: a full pipe (a long table) would block the run
     return subprocess.Popen([sys.executable, *command, *map(str, args)], cwd=cwd,
                             env=environment, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals_in_child)
 
 
 def _stat(pid: int):
@@ -283,17 +285,16 @@ def test_interruptible_leaves_ignored_and_foreign_handlers_alone():
     def mine(signum, frame):
         pass
 
-    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN), signal.signal(signal.SIGTERM, mine)
-    try:
-        with output.interruptible():
+    # SIGINT as in an interactive run, whatever this process inherited (the test sets it)
+    with default_signals():
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)  # default_signals puts them back
+        signal.signal(signal.SIGTERM, mine)
+        with signals.interruptible():
             assert signal.getsignal(signal.SIGHUP) is signal.SIG_IGN  # nohup stays nohup
             assert signal.getsignal(signal.SIGTERM) is mine
             assert signal.getsignal(signal.SIGINT) not in (signal.default_int_handler,
                                                            signal.SIG_DFL)
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-    finally:
-        signal.signal(signal.SIGHUP, previous[0])
-        signal.signal(signal.SIGTERM, previous[1])
 
 
 # ----------------------------------------------------------------------------- commit
@@ -407,15 +408,15 @@ def test_a_signal_whose_exception_python_swallowed_still_stops_the_run(tmp_path)
         signal.getsignal(signal.SIGHUP)(signal.SIGHUP, None)
 
     directory = tmp_path / "out"
-    with pytest.raises(output.Interrupted) as caught:
-        with output.interruptible(), output.staged_output(directory) as out:
+    with pytest.raises(signals.Interrupted) as caught:
+        with signals.interruptible(), output.staged_output(directory) as out:
             out.write_text("run.csv", "x\n")
             thing = Thing()
             reference = weakref.ref(thing, deliver)
             del thing  # the callback's Interrupted is printed and ignored by Python
             assert reference() is None
     assert caught.value.exit_code == 129
-    assert os.listdir(directory) == []
+    assert not directory.exists()  # the run made it, and leaves nothing: not even it
 
 
 def test_a_commit_that_fails_half_way_puts_the_earlier_files_back(earlier, monkeypatch):
@@ -423,8 +424,8 @@ def test_a_commit_that_fails_half_way_puts_the_earlier_files_back(earlier, monke
     real = os.replace
 
     def replace(source, target, *args, **kwargs):
-        name = pathlib.Path(source).name  # the last of the three new files, not a backup
-        if name.startswith(".run.case.toml.") and not name.endswith(".old.tmp"):
+        # the last of the three new files, not a backup put back
+        if pathlib.Path(target).name == "run.case.toml" and not str(source).endswith(".old.tmp"):
             raise OSError(errno.EIO, "Input/output error")
         return real(source, target, *args, **kwargs)
 
@@ -479,7 +480,7 @@ def test_a_commit_waits_for_the_lock_then_refuses(tmp_path, monkeypatch):
         staged = output.StagedOutput(tmp_path)
         staged.write_text("a.txt", "new")
         began = time.monotonic()
-        with pytest.raises(output.OutputError, match="another run is writing into"):
+        with pytest.raises(output.OutputBusy, match="another run is writing into"):
             staged.commit()
         assert 0.2 <= time.monotonic() - began < 5
     assert list(tmp_path.iterdir()) == []  # nothing written, no lock file

@@ -168,9 +168,9 @@ def test_dataframe_api_keeps_a_pandas_index():
 def test_dataframe_api_refuses_what_the_cli_refuses():
     with pytest.raises(ValueError, match="overlap"):
         ts.sweep(xi=0.5, delta=3.5, eps=2.5, R=1.0)
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match="xi = '0.5'"):  # ValueError, as the README says
         ts.sweep(xi="0.5", delta=3.5, eps=1, R=1)
-    with pytest.raises(ValueError, match="does not apply with --table1"):
+    with pytest.raises(ValueError, match="xi does not apply with table1: "):  # no flags
         ts.power(table1=True, xi=0.7)
 
 
@@ -246,3 +246,27 @@ def test_solution_has_a_short_repr_and_a_frame():
     table = table.sort_values(["R", "eps"]).reset_index(drop=True)
     np.testing.assert_allclose(frame.sort_values(["R", "eps"])["V"], table["V"], rtol=1e-12)
     assert set(frame.columns) <= set(table.columns) | {"harmonics"}
+
+
+def test_a_skipped_point_in_the_middle_of_each_block_keeps_its_place(tmp_path, monkeypatch):
+    """eps = 3 overlaps (delta - 1 - xi = 2) between two points that do not: in each block
+    (model x method) it stays second, and every other row holds its own point's value."""
+    monkeypatch.chdir(tmp_path)
+    solver = ["--method", "exact", "--method", "first-harmonic", "--model", "oseen-dipole",
+              "--model", "oseen-star", "--format", "json"]
+    swimmer = ["--xi", "0.5", "--delta", "3.5", "--R", "1.5"]
+    rows = json.loads(CliRunner().invoke(main, ["velocity", *swimmer, "--eps", "1,3,1.5",
+                                                "--skip-invalid", *solver]).stdout)
+    valid = json.loads(CliRunner().invoke(main, ["velocity", *swimmer, "--eps", "1,1.5",
+                                                 *solver]).stdout)
+    assert [row["eps"] for row in rows] == [1, 3, 1.5] * 4
+    skipped = rows[1::3]
+    assert all(row["status"] == int(Status.SKIPPED) and row["V"] is None for row in skipped)
+    kept = [row for row in rows if row["eps"] != 3]
+    assert [(r["model"], r["method"], r["eps"]) for r in kept] == [
+        (r["model"], r["method"], r["eps"]) for r in valid]
+    assert [r["V"] for r in kept] == pytest.approx([r["V"] for r in valid], rel=1e-12)
+    assert {(r["model"], r["method"]) for r in skipped} == {
+        (r["model"], r["method"]) for r in valid}
+    assert [(r["model"], r["method"]) for r in skipped] == [
+        (r["model"], r["method"]) for r in valid[::2]]

@@ -49,6 +49,8 @@ _KEYS = {
     "R_a": ("power", "R_a"), "S_a": ("power", "S_a"), "grid": ("power", "grid"),
     "table1": ("power", "table1"),
 }
+#: Messages name a value by its argument, not by a flag of the command line.
+_LABELS = {key: name for name, key in _KEYS.items()}
 #: Groups whose column in the result holds the input values unchanged (for the index).
 _INDEXABLE = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b", "R_a", "S_a")
 
@@ -57,21 +59,23 @@ def _case_value(name: str, value: Any):
     """A keyword argument as a case-document value."""
     if isinstance(value, (bool, np.bool_)):
         if name not in ("skip_invalid", "small_amplitude", "grid", "table1"):
-            raise TypeError(f"{name} = {value!r}: a number or an array is expected")
+            raise cases.CaseError(f"{name} = {value!r}: a number or an array is expected")
         return bool(value)
     if isinstance(value, str):
         if name in ("model", "method", "curves", "over", "stroke", "find"):
             return value
-        raise TypeError(f"{name} = {value!r}: a number or an array is expected, not a string")
+        raise cases.CaseError(f"{name} = {value!r}: a number or an array is expected, not a "
+                              "string")
     if name in ("model", "method", "curves"):
         return list(value)
     if name == "harmonics":
         return int(value) if float(value) == int(value) else value
     array = np.asarray(value)
     if array.dtype.kind not in "iuf":
-        raise TypeError(f"{name} = {value!r}: a number or an array of numbers is expected")
+        raise cases.CaseError(f"{name} = {value!r}: a number or an array of numbers is "
+                              "expected")
     if array.ndim > 1:
-        raise ValueError(f"{name} has shape {array.shape}: give 1-d arrays (several combine "
+        raise cases.CaseError(f"{name} has shape {array.shape}: give 1-d arrays (several combine "
                          "as an outer product)")
     return [float(v) for v in array] if array.ndim else float(array)
 
@@ -109,7 +113,7 @@ def _indexed(table: pd.DataFrame, values: dict) -> pd.DataFrame:
 
 
 def _table(command: str, values: dict) -> pd.DataFrame:
-    case = cases.resolve(command, None, _document(values))
+    case = cases.resolve(command, None, _document(values), labels=_LABELS)
     return _indexed(runs.run(case).table, values)
 
 
@@ -184,7 +188,7 @@ def navier_stokes(model=None, R=None) -> pd.DataFrame:
             model, str) else model)}
     if R is not None:
         document["navier_stokes"] = {"R": _case_value("R", R)}
-    return runs.run(cases.resolve("navier-stokes", None, document)).table
+    return runs.run(cases.resolve("navier-stokes", None, document, labels=_LABELS)).table
 
 
 def run_case(path, **values) -> pd.DataFrame:
@@ -193,5 +197,5 @@ def run_case(path, **values) -> pd.DataFrame:
     from .reproduce import find_case
 
     path = find_case(path)
-    case = cases.resolve(cases.command_of(path), path, _document(values))
+    case = cases.resolve(cases.command_of(path), path, _document(values), labels=_LABELS)
     return _indexed(runs.run(case).table, values)

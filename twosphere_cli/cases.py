@@ -78,7 +78,9 @@ import copy
 import dataclasses
 import difflib
 import math
+import os
 import pathlib
+import stat
 import tomllib
 from typing import Any, Optional
 
@@ -126,6 +128,10 @@ STROKES = ("d-2a", "d-a-b")
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Larger evaluations need ``--force`` (10^7 first-harmonic points take a few seconds).
 MAX_POINTS = 20_000_000
+#: The largest magnitude of a relaxation parameter (see the check of that command).
+RELAXATION_MAX = 1e100
+#: The longest file or directory name most file systems take, in bytes.
+NAME_MAX = 255
 #: A case file is a few hundred bytes; anything beyond this is not one.
 MAX_CASE_BYTES = 1 << 20
 #: Harmonic balance of order N solves a (2N+1)-square system per point (the solver's limit).
@@ -318,10 +324,10 @@ _REASONS = {
 }
 
 _MODE_PHRASES = {
-    ("sweep-R", "over-group"): "with --over {over}",
+    ("sweep-R", "over-group"): "with {over_flag} {over}",
     ("sweep-R", "over-R"): "to sweep-R over R",
-    ("optimize-xi", "small-amplitude"): "with --small-amplitude",
-    ("power", "table1"): "with --table1",
+    ("optimize-xi", "small-amplitude"): "with {small_flag}",
+    ("power", "table1"): "with {table1_flag}",
 }
 
 
@@ -548,8 +554,9 @@ def _check(where: str, kind: Kind, value: Any):
 _MOVED = {"expand": "the eps values of 'twosphere expand' are swimmer.eps"}
 
 
-def parse_case(document: dict, source: str = "case") -> dict:
-    """Validate a case document against :data:`SCHEMA` (unknown keys are errors)."""
+def parse_case(document: dict, source: str = "case", labels: Optional[dict] = None) -> dict:
+    """Validate a case document against :data:`SCHEMA` (unknown keys are errors);
+    ``labels`` names keys in messages (``{("swimmer", "xi"): "--xi"}``)."""
     case: dict[str, Any] = {}
     for key, value in document.items():
         if key in _MOVED:
@@ -564,7 +571,8 @@ def parse_case(document: dict, source: str = "case") -> dict:
             for inner, item in value.items():
                 if inner not in kind:
                     raise CaseError(f"{source}: unknown key {key}.{inner}{_suggest(inner, kind)}")
-                section[inner] = _check(f"{key}.{inner}", kind[inner], item)
+                section[inner] = _check((labels or {}).get((key, inner), f"{key}.{inner}"),
+                                        kind[inner], item)
             case[key] = section
         else:
             case[key] = _check(key, kind, value)
@@ -581,11 +589,20 @@ def command_of(path) -> str:
 
 
 def load_case(path) -> dict:
-    """Read and validate a TOML case file; syntax errors name the line and column."""
+    """Read and validate a TOML case file; syntax errors name the line and column.  Only
+    a regular file is read (a FIFO or a device would block or never end)."""
     path = pathlib.Path(path)
     try:
-        with open(path, "rb") as handle:
-            data = handle.read(MAX_CASE_BYTES + 1)
+        # O_NONBLOCK: opening a FIFO does not wait for a writer; it is refused below
+        handle = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        try:
+            if not stat.S_ISREG(os.fstat(handle).st_mode):
+                raise CaseError(f"case file {str(path)!r} is not a regular file (a FIFO, "
+                                "device or directory); give a TOML case file")
+            with os.fdopen(os.dup(handle), "rb") as reader:
+                data = reader.read(MAX_CASE_BYTES + 1)
+        finally:
+            os.close(handle)
     except OSError as error:
         raise CaseError(f"cannot read case file {str(path)!r}: {error.strerror}") from None
     if len(data) > MAX_CASE_BYTES:
@@ -745,13 +762,18 @@ def _defaults(command: str, mode: str, user: dict) -> dict:
 class _Names:
     """How to name a key in a message: the flag the user typed, or the file's key."""
 
-    def __init__(self, path: Optional[str], flags: dict):
+    def __init__(self, path: Optional[str], flags: dict, labels: Optional[dict] = None):
         self.path, self.flags = path, flags
+        self.labels = FLAG_NAMES if labels is None else labels
         self.from_flags = _keys_of(flags)
+
+    def label(self, section: str, key: str) -> str:
+        """The flag (or argument) of a key, given or not (its positive form)."""
+        return self.labels.get((section, key), f"{section}.{key}").split("/")[0]
 
     def __call__(self, section: str, key: str) -> str:
         if (section, key) in self.from_flags:
-            flag = FLAG_NAMES.get((section, key), f"{section}.{key}")
+            flag = self.labels.get((section, key), f"{section}.{key}")
             if "/" in flag:  # a --x/--no-x pair: the one given
                 positive, negative = flag.split("/")
                 return positive if self.flags[section][key] else negative
@@ -770,7 +792,9 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
     uses = USES[(command, mode)]
     reasons = _REASONS.get((command, mode), {})
     phrase = _MODE_PHRASES.get((command, mode), "to {command}").format(
-        command=command, over=document.get("sweep", {}).get("over", ""))
+        command=command, over=document.get("sweep", {}).get("over", ""),
+        over_flag=name.label("sweep", "over"), table1_flag=name.label("power", "table1"),
+        small_flag=name.label("optimize", "small_amplitude"))
     for section, key in sorted(given):
         if (section, key) in uses:
             continue
@@ -1000,6 +1024,11 @@ def _check_name(output: dict, name: _Names) -> None:
     directory = output.get("dir")
     if directory is not None and "\x00" in directory:
         raise CaseError(f"{name('output', 'dir')} contains a NUL character")
+    for part in pathlib.Path(directory or ".").parts:
+        if len(part.encode("utf-8", "surrogateescape")) > NAME_MAX:
+            raise CaseError(f"{name('output', 'dir')}: a directory name of "
+                            f"{len(part.encode('utf-8', 'surrogateescape'))} bytes is longer "
+                            f"than the file system allows ({NAME_MAX} bytes)")
 
 
 def locate_style(style: str, case_path=None) -> str:
@@ -1020,12 +1049,15 @@ def locate_style(style: str, case_path=None) -> str:
 def check_style(style: str, label: str = "--style") -> None:
     """A shipped style's name or a readable style file (checked before anything is
     computed); ``label`` names the flag or key in the message."""
-    from .figures import style_path
+    from .figures import style_draw_problem, style_path
 
     try:
         style_path(style)
     except ValueError as error:
         raise CaseError(f"{label}: {error}") from None
+    problem = style_draw_problem(style)
+    if problem:
+        raise CaseError(f"{label}: style {style!r}: {problem}")
 
 
 def _math_error(text: str):
@@ -1057,7 +1089,7 @@ def _settings(command: str, document: dict) -> dict:
 
 
 def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: bool = False,
-            version: str = "") -> Case:
+            version: str = "", labels: Optional[dict] = None) -> Case:
     """Resolve a case file and flags into one :class:`Case` for ``command``.
 
     Parameters
@@ -1073,6 +1105,9 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         Allow more than :data:`MAX_POINTS` points.
     version : str
         Recorded as ``twosphere_version``.
+    labels : dict, optional
+        How messages name the values of ``flags``: ``(section, key) -> name``; default the
+        command-line flags (:data:`FLAG_NAMES`); the Python API passes its argument names.
 
     Raises
     ------
@@ -1090,8 +1125,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     if "command" in from_file and canonical_command(from_file["command"]) != command:
         raise CaseError(f"{path}: command = {from_file['command']!r} but this is "
                         f"'twosphere {command}'")
-    from_flags = parse_case(flags or {}, "flags")
-    name = _Names(source if path is not None else None, from_flags)
+    from_flags = parse_case(flags or {}, "flags", labels)
+    name = _Names(source if path is not None else None, from_flags, labels)
     _check_units_replaced(from_file, from_flags, name)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
     mode = _mode(command, user)
@@ -1149,7 +1184,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     if "harmonics" in methods:
         solver.setdefault("harmonics", 8)
     elif "harmonics" in solver:
-        raise CaseError(f"{name('solver', 'harmonics')} applies only with --method harmonics "
+        raise CaseError(f"{name('solver', 'harmonics')} applies only with "
+                        f"{name.label('solver', 'method')} harmonics "
                         f"(methods: {', '.join(methods) or 'none'})")
     from .chunks import check_memory  # here: chunks imports multiprocessing, costly at start
 
@@ -1294,6 +1330,13 @@ def _check_mode(command, mode, document, values, settings, name, given) -> None:
         for key, value in settings.items():
             if key != "omega" and np.ndim(value):
                 raise CaseError(f"relaxation.{key} must be a single number")
+            # Eqs. 4.12-4.13 square gamma and omega and multiply three values: keep each
+            # within 1e100 so that no product overflows double precision
+            largest = float(np.max(np.abs(value)))
+            if largest > RELAXATION_MAX:
+                raise CaseError(f"relaxation.{key} = {largest:g} is too large; its magnitude "
+                                f"must be at most {RELAXATION_MAX:g} (Eqs. 4.12-4.13 square "
+                                "it, which overflows double precision)")
     elif command == "navier-stokes":
         R = settings["R"]
         if np.any(R <= 0):

@@ -49,6 +49,7 @@ from typing import Any, Optional
 import numpy as np
 
 from .errors import ComputationError, UserError
+from .signals import interruptible
 
 __all__ = [
     "evaluate",
@@ -393,7 +394,7 @@ def evaluate(
     ValueError
         On columns that do not broadcast or a bad ``chunk_size``/``jobs``; errors raised by
         ``func`` on a chunk propagate unchanged.
-    output.Interrupted
+    signals.Interrupted
         On SIGINT, SIGTERM or SIGHUP while local workers run (they are stopped first).
     """
     options = dict(options or {})
@@ -490,8 +491,7 @@ def _window(jobs: int) -> int:
 # --------------------------------------------------------------------------- processes
 def _run_processes(func, options, chunk, finished, count, jobs) -> None:
     """The chunks on ``jobs`` worker processes; any error or signal (SIGINT, SIGTERM,
-    SIGHUP: :class:`~twosphere_cli.output.Interrupted`) stops the workers at once."""
-    from .output import interruptible
+    SIGHUP: :class:`~twosphere_cli.signals.Interrupted`) stops the workers at once."""
 
     context = multiprocessing.get_context()
     # A forkserver's workers are its children, not ours: check the parent only otherwise.
@@ -734,8 +734,6 @@ def _dask_client(scheduler, jobs, timeout: float = CONNECT_TIMEOUT):
 
 
 def _run_dask(func, options, chunk, finished, count, scheduler, jobs) -> None:
-    from .output import interruptible
-
     distributed = _import_distributed()
     with interruptible():
         client, owned = _dask_client(scheduler, jobs)

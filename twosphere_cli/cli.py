@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import pathlib
 import signal
 import sys
 import warnings
@@ -21,18 +22,13 @@ import numpy as np
 
 from . import __version__, cases
 from .errors import UserError
-from .options import (CASE, FLUID_R, FORCE, NAVIER_STOKES_OPTIONS, OPTIMIZE_OPTIONS,
+from .signals import interruptible
+from .options import (CASE, BadInput, FLUID_R, FORCE, NAVIER_STOKES_OPTIONS, OPTIMIZE_OPTIONS,
                       PARALLEL_OPTIONS, POWER_OPTIONS, SKIP_INVALID, SWEEP_OPTIONS, UNIT_OPTIONS,
                       Command, apply, flags_of, option, output_options, solver_options,
                       swimmer_options)
 
 # ----------------------------------------------------------------------------- errors
-
-
-class BadInput(click.ClickException):
-    """Bad input: exit code 2, one line."""
-
-    exit_code = 2
 
 
 class Failed(click.ClickException):
@@ -53,7 +49,10 @@ class Group(click.Group):
 
     def invoke(self, ctx):
         try:
-            return super().invoke(ctx)
+            # the whole command, to its last line on stdout: a signal after the commit is
+            # reported with the files it leaves in place, and its exit code
+            with interruptible():
+                return super().invoke(ctx)
         except (click.ClickException, click.exceptions.Exit, click.Abort):
             raise
         except KeyboardInterrupt as error:  # Ctrl-C, or output.Interrupted for a signal
@@ -119,8 +118,6 @@ def batch_backend() -> None:
 def batch_run():
     """Around a run: no window, signals turned into a clean stop (:func:`output.interruptible`),
     and numpy's warnings silenced (the table's notes say what is wrong)."""
-    from .output import interruptible
-
     batch_backend()
     with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -141,6 +138,11 @@ def execute(command: str, ctx: click.Context, **options) -> None:
         if given and not parallel:
             raise BadInput(f"{flag} does not apply here: only velocity tables (velocity, "
                            "sweep-R over R) are evaluated in chunks")
+    scheduler, jobs = options.get("scheduler"), options.get("jobs", 1)
+    if scheduler and scheduler.strip() != "local" and jobs > 1:
+        raise BadInput(f"--jobs {jobs} does not apply with --scheduler {scheduler}: a Dask "
+                       "cluster runs on its own workers (--jobs sets the workers of "
+                       "--scheduler local)")
     quiet = options.get("quiet", False)
     with batch_run():
         result = runs.run(case, evaluate=evaluator(options) if parallel else None)
@@ -374,10 +376,13 @@ def reproduce_command(out_dir, only, style, check, quiet):
     try:
         with batch_run():
             outcome = reproduce(out_dir, only=only, log=log, style=style)
+            click.echo(outcome.summary)
     except KeyboardInterrupt as error:
-        error.outcome = "cases written before the interrupt are kept; no report was written"
+        written = getattr(error, "written", ())
+        error.outcome = (f"every output and the report were written into {out_dir}" if any(
+            pathlib.Path(p).name == "reproduction.md" for p in written) else
+            "cases written before the interrupt are kept; no report was written")
         raise
-    click.echo(outcome.summary)
     if check and outcome.failures:
         raise Failed(f"{outcome.failures} published value(s) differ without a documented "
                      "note (see reproduction.md)")

@@ -29,6 +29,7 @@ import dataclasses
 import math
 import os
 import pathlib
+import re
 from typing import Optional
 
 import numpy as np
@@ -175,9 +176,81 @@ def style_file_problem(path) -> Optional[str]:
         logger.setLevel(level)
     if not said:
         return None
-    first = said[0].strip().splitlines()[0].replace(f"in file {str(path)!r}, ", "at ").replace(
-        f" in file {path},", " at")
-    return first.rstrip(":") + (f" (and {len(said) - 1} more)" if len(said) > 1 else "")
+    return _without_content(said[0]) + (f" (and {len(said) - 1} more)" if len(said) > 1 else "")
+
+
+def _without_content(message: str) -> str:
+    """matplotlib's complaint about a style file, without the file's lines: a path that is
+    not a style file (``/etc/shadow``) must not have its content echoed.  Only a key that
+    matplotlib knows (so the file is a style file) and the reason its value is refused are
+    kept."""
+    import difflib
+
+    import matplotlib
+
+    text = message.strip()
+    found = re.search(r"line (\d+)", text)
+    where = f"line {found.group(1)}" if found else "a line"
+    if text.startswith("Missing colon"):
+        return f"Missing colon at {where} (a setting is 'key: value')"
+    if text.startswith("Duplicate key"):
+        return f"Duplicate key at {where}"
+    if text.startswith("Bad key"):
+        key = text.split()[2]
+        close = difflib.get_close_matches(key, list(matplotlib.rcParams), n=1)
+        # a dotted name is a key of a style file gone wrong; anything else is not echoed
+        shown = f" {key}" if re.fullmatch(r"[a-z0-9_]+(\.[a-z0-9_]+)+", key) else ""
+        return f"Bad key{shown} at {where}, not a matplotlib setting" + (
+            f" (did you mean {close[0]!r}?)" if close else "")
+    if text.startswith("Bad value"):
+        key = re.search(r"\(['\"]\s*([^:'\"]+?)\s*:", text)
+        reason = text.rsplit("): ", 1)[-1].splitlines()[0]
+        known = key and key.group(1) in matplotlib.rcParams
+        return f"Bad value at {where}" + (f" ({reason})" if known else "")
+    return text.splitlines()[0]
+
+
+#: The largest figure side written, in pixels (matplotlib's Agg refuses 2^16 and more; a
+#: figure this size already takes 1.6 GB to draw).
+MAX_FIGURE_PIXELS = 20000
+
+
+def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
+    """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a
+    size or resolution out of range, or a trial figure failing to draw (``text.usetex``
+    without LaTeX, an empty ``axes.prop_cycle``, a negative ``savefig.pad_inches``, ...).
+    Checked before anything is computed, so such a style is bad input, not a failure after
+    the computation."""
+    import io
+
+    import matplotlib
+    import matplotlib.figure
+    import matplotlib.style
+
+    with matplotlib.style.context(["default", str(style_path(style))]):
+        rc = matplotlib.rcParams
+        width, height = rc["figure.figsize"]
+        dpi = rc["figure.dpi"]
+        saved = dpi if rc["savefig.dpi"] == "figure" else rc["savefig.dpi"]
+        if not (dpi > 0 and saved > 0):
+            return f"figure.dpi and savefig.dpi must be > 0 (got {dpi:g}, {saved:g})"
+        if not (width > 0 and height > 0):
+            return f"figure.figsize must be > 0 (got {width:g}, {height:g})"
+        side = max(width, height) * max(dpi, saved)
+        if side > MAX_FIGURE_PIXELS:
+            return (f"a figure of {width:g} x {height:g} in at {max(dpi, saved):g} dpi is "
+                    f"{side:.3g} pixels a side, more than {MAX_FIGURE_PIXELS}")
+        try:  # the few things only drawing finds; at 10 dpi, so the trial costs little
+            figure = matplotlib.figure.Figure()
+            axes = figure.add_subplot()
+            axes.plot([1, 2], [1, 2], label="$x$")
+            axes.set_title("title")
+            axes.legend()
+            figure.savefig(io.BytesIO(), format="png", dpi=10)
+        except Exception as error:  # whatever matplotlib raises, in one line
+            reason = (str(error).strip().splitlines() or [""])[0]
+            return f"matplotlib cannot draw in it ({type(error).__name__}: {reason})"
+    return None
 
 
 @contextlib.contextmanager

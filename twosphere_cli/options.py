@@ -15,6 +15,12 @@ from .physics.models import MODELS
 from .solvers import METHODS
 
 
+class BadInput(click.ClickException):
+    """Bad input: exit code 2, one line."""
+
+    exit_code = 2
+
+
 class ValueSpec(click.ParamType):
     """A number, a list ``a,b,c`` or a range ``start:stop:num[:log]``."""
 
@@ -52,6 +58,10 @@ class Command(click.Command):
         if self.help and not self.short_help:
             self.short_help = self.help.strip().splitlines()[0].rstrip(".")
 
+    def parse_args(self, ctx, args):
+        refuse_repeated(self, ctx, args)
+        return super().parse_args(ctx, args)
+
     def format_options(self, ctx, formatter):
         groups: dict[str, list] = {}
         for param in self.get_params(ctx):
@@ -62,6 +72,40 @@ class Command(click.Command):
         for title, records in groups.items():
             with formatter.section(title):
                 formatter.write_dl(records)
+
+
+def refuse_repeated(command: click.Command, ctx: click.Context, args) -> None:
+    """A flag that takes one value, given twice (``--xi 0.5 --xi 0.6``, ``--figure
+    --no-figure``), is refused: click would silently keep the last."""
+    single = {}
+    for param in command.get_params(ctx):
+        if isinstance(param, click.Option) and not param.multiple and param.expose_value:
+            for opt in param.opts + param.secondary_opts:
+                single[opt] = param
+    takes_value = {opt for opt, param in single.items() if not param.is_flag}
+    seen: dict = {}
+    args = list(args)
+    index = 0
+    while index < len(args):
+        token = args[index]
+        if token == "--":
+            break
+        opt = token.split("=", 1)[0] if token.startswith("--") else token
+        param = single.get(opt)
+        if param is not None:
+            if param.name in seen:
+                given = "" if seen[param.name] == opt else f" ({seen[param.name]}, then {opt})"
+                raise BadInput(f"{'/'.join(param.opts + param.secondary_opts)} is given twice "
+                               f"{given}; give it once")
+            seen[param.name] = opt
+            if opt in takes_value and "=" not in token:
+                index += 1  # its value, even one that looks like a flag (--name --xi)
+        elif token.startswith("--") and "=" not in token:
+            other = next((p for p in command.get_params(ctx)
+                          if isinstance(p, click.Option) and token in p.opts), None)
+            if other is not None and not other.is_flag:
+                index += 1
+        index += 1
 
 
 def option(*decls, group, key=None, to_case=None, **kwargs):

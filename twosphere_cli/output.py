@@ -8,10 +8,7 @@ back, so a directory holds either all of a run's files or none of them.  Commits
 directory are serialized by a lock on the directory itself (no lock file), so two runs
 never mix their files.  Names may not leave the output directory.
 
-Signals: inside :func:`interruptible` (the context a command runs in) SIGINT, SIGTERM and
-SIGHUP raise :class:`Interrupted`, a ``KeyboardInterrupt`` that carries the signal
-(``signum``, exit code ``128 + signum``) and what became of the outputs (``outcome``).
-A failed or interrupted run removes its temporary files and leaves earlier outputs exactly
+Signals (:mod:`twosphere_cli.signals`): a failed or interrupted run removes its temporary files and leaves earlier outputs exactly
 as they were; a signal that arrives during a commit is held until the commit is complete.
 """
 
@@ -23,10 +20,8 @@ import math
 import os
 import pathlib
 import secrets
-import signal
 import stat
 import tempfile
-import threading
 import time
 from contextlib import contextmanager, nullcontext
 from typing import Callable, Iterator, Optional
@@ -34,18 +29,17 @@ from typing import Callable, Iterator, Optional
 import numpy as np
 import pandas as pd
 
-from .errors import UserError
+from .errors import ComputationError, UserError
+from .signals import active_guard, interruptible, signals_held
 
 __all__ = [
     "OutputError",
-    "Interrupted",
     "StagedOutput",
     "staged_output",
     "check_output_dir",
     "check_file_name",
     "format_rows",
     "records",
-    "interruptible",
 ]
 
 
@@ -53,14 +47,22 @@ class OutputError(UserError, OSError):
     """The output directory or a file in it cannot be written (a user error)."""
 
 
+class OutputBusy(ComputationError):
+    """Another run has held the output directory's lock for longer than
+    :data:`LOCK_TIMEOUT`: not bad input but a run that could not complete (exit 1; the same
+    command succeeds once the other run is done)."""
+
+
 def check_output_dir(path) -> pathlib.Path:
     """The output directory, created if missing; an error if it is a file or not writable."""
     directory = pathlib.Path(path)
-    if directory.exists() and not directory.is_dir():
-        raise OutputError(f"output path {str(directory)!r} is a file, not a directory")
     try:
+        if directory.exists() and not directory.is_dir():
+            raise OutputError(f"output path {str(directory)!r} is a file, not a directory")
         directory.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
+    except OutputError:
+        raise
+    except OSError as error:  # a name too long, a loop of links, ...: the user's to fix
         raise OutputError(f"cannot create output directory {str(directory)!r}: "
                           f"{error.strerror}") from None
     if not os.access(directory, os.W_OK | os.X_OK):
@@ -68,14 +70,20 @@ def check_output_dir(path) -> pathlib.Path:
     return directory
 
 
-#: Output names: the longest file made from one (``NAME-V_2xx_per_eps2.png``) must fit the
-#: file system's 255-byte limit.
-MAX_NAME_BYTES = 200
+#: The longest file name most file systems take, in bytes.
+NAME_MAX = 255
+#: The longest suffix a run adds to its name (``-V_2xx_per_eps2.png`` is 19 bytes; a
+#: Navier-Stokes series adds its groups, ``-delta3.5.png``): room is kept for 55.
+MAX_SUFFIX_BYTES = 55
+#: Output names (``--name``): with the longest suffix the file name still fits NAME_MAX, so
+#: a name is refused before the computation, never after it.
+MAX_NAME_BYTES = NAME_MAX - MAX_SUFFIX_BYTES
 
 
-def check_file_name(name: str) -> str:
+def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
     """``name`` if it is a plain file name: no directory part (it cannot leave the output
-    directory), no control character, at most :data:`MAX_NAME_BYTES` bytes."""
+    directory), no control character, at most ``limit`` bytes (an output's base name:
+    :data:`MAX_NAME_BYTES`; a file of the run: :data:`NAME_MAX`)."""
     if any(ord(c) < 32 for c in name):
         raise OutputError(f"output name {name!r} contains a control character (NUL, newline, "
                           "...); give a plain file name")
@@ -83,9 +91,11 @@ def check_file_name(name: str) -> str:
         raise OutputError(f"output name {name!r} must be a plain file name; give the directory "
                           "with --out")
     size = len(name.encode("utf-8", "surrogateescape"))
-    if size > MAX_NAME_BYTES:
-        raise OutputError(f"output name of {size} bytes is too long; it may have at most "
-                          f"{MAX_NAME_BYTES} bytes")
+    if size > limit:
+        what = "output name" if limit == MAX_NAME_BYTES else "file name"
+        raise OutputError(f"{what} of {size} bytes is too long; it may have at most {limit} "
+                          "bytes" + (f" (the files add up to {MAX_SUFFIX_BYTES} to it)"
+                                     if limit == MAX_NAME_BYTES else ""))
     return name
 
 
@@ -93,6 +103,9 @@ class StagedOutput:
     """Files staged in an output directory, committed together at the end of a run."""
 
     def __init__(self, directory) -> None:
+        # the directories this run makes, removed again if it writes nothing
+        self._made = [p for p in (pathlib.Path(directory), *pathlib.Path(directory).parents)
+                      if not _exists(p)]
         self.directory = check_output_dir(directory)
         self._staged: list[tuple[pathlib.Path, pathlib.Path]] = []
         self._earlier: Optional[tuple[str, str]] = None
@@ -112,14 +125,15 @@ class StagedOutput:
 
     def path(self, name: str) -> pathlib.Path:
         """The final path of ``name``, which must stay inside the output directory."""
-        return self.directory / check_file_name(name)
+        return self.directory / check_file_name(name, NAME_MAX)
 
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
         """Stage ``name``: ``writer(temporary_path)`` writes the content."""
         final = self.path(name)
         try:
-            with _signals_held():  # a temporary file is never made without being recorded
-                handle, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp",
+            with signals_held():  # a temporary file is never made without being recorded
+                # a short hidden name: a long final name still leaves room for it
+                handle, temporary = tempfile.mkstemp(prefix=".twosphere-", suffix=".tmp",
                                                      dir=self.directory)
                 os.close(handle)
                 temporary = pathlib.Path(temporary)
@@ -138,7 +152,8 @@ class StagedOutput:
 
     def write_csv(self, name: str, table: pd.DataFrame) -> pathlib.Path:
         _refuse_silent_nan(name, table)
-        return self.write(name, lambda p: table.to_csv(p, index=False, float_format="%.12g"))
+        return self.write(name, lambda p: tidy(table).to_csv(p, index=False,
+                                                             float_format="%.12g"))
 
     def write_figure(self, name: str, figure) -> pathlib.Path:
         fmt = name.rsplit(".", 1)[-1]
@@ -161,30 +176,43 @@ class StagedOutput:
         staged = list(self._staged)
         finals = [final for _, final in staged]
         try:
-            if _GUARD is not None:  # nothing is committed after a signal (swallowed or not)
-                _GUARD.raise_pending()
-            with _directory_lock(self.directory), _signals_held():
+            guard = active_guard()
+            if guard is not None:  # nothing is committed after a signal (swallowed or not)
+                guard.raise_pending()
+            with _directory_lock(self.directory), signals_held():
                 for final in finals:
                     _check_target(final)
                 removed = (_stale_files(self.directory, *self._earlier, finals)
                            if self._earlier else [])
                 _replace_all(staged + [(None, path) for path in removed])
                 self._staged.clear()
-                if _GUARD is not None:  # before a held signal is delivered
-                    _GUARD.written.extend(finals)
+                if guard is not None:  # before a held signal is delivered
+                    guard.written.extend(finals)
         except BaseException:
             self.discard()
             raise
         return finals
 
     def discard(self) -> None:
-        with _signals_held():  # a second Ctrl-C does not leave half the temporaries behind
+        with signals_held():  # a second Ctrl-C does not leave half the temporaries behind
             for temporary, _ in self._staged:
                 try:
                     temporary.unlink()
                 except FileNotFoundError:
                     pass
             self._staged.clear()
+            for made in self._made:  # deepest first; one that is not empty stays
+                try:
+                    made.rmdir()
+                except OSError:
+                    break
+
+
+def _exists(path: pathlib.Path) -> bool:
+    try:
+        return os.path.lexists(path)
+    except (OSError, ValueError):
+        return True  # not ours to remove
 
 
 def _umask() -> int:
@@ -236,7 +264,7 @@ def _keep(final: pathlib.Path) -> Optional[pathlib.Path]:
     if not os.path.lexists(final):
         return None
     while True:
-        backup = final.with_name(f".{final.name}.{secrets.token_hex(4)}.old.tmp")
+        backup = final.with_name(f".twosphere-{secrets.token_hex(4)}.old.tmp")
         try:
             os.link(final, backup, follow_symlinks=False)
             return backup
@@ -310,9 +338,10 @@ def _directory_lock(directory: pathlib.Path, timeout: Optional[float] = None) ->
                 break
             except BlockingIOError:
                 if time.monotonic() > deadline:
-                    raise OutputError(f"another run is writing into {str(directory)!r} and has "
-                                      f"held it for more than {timeout:g} s; try again "
-                                      "later") from None
+                    raise OutputBusy(f"another run is writing into {str(directory)!r} and has "
+                                     f"held it for more than {timeout:g} s; nothing was "
+                                     "written (earlier outputs are unchanged): try again "
+                                     "later") from None
                 time.sleep(0.02)
             except OSError as error:
                 if error.errno not in (errno.EBADF, errno.ENOLCK, errno.EOPNOTSUPP,
@@ -382,141 +411,15 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
                                    "without a note; refusing to write them")
 
 
-# --------------------------------------------------------------------------- signals
-#: The signals a run turns into :class:`Interrupted`: Ctrl-C, ``kill``, a closed terminal.
-SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
-                if hasattr(signal, name))
-
-
-class Interrupted(KeyboardInterrupt):
-    """A run stopped by a signal.
-
-    ``signum`` is the signal and ``exit_code`` is ``128 + signum`` (130 for SIGINT, 143 for
-    SIGTERM, 129 for SIGHUP); ``written`` lists the files this run had already committed
-    (none unless the signal came after its outputs were complete); ``outcome`` says what
-    that means for the outputs (a caller may set another), ``message`` is the whole line.
-    """
-
-    def __init__(self, signum: int, written=()) -> None:
-        self.signum = int(signum)
-        self.written = tuple(written)
-        self.outcome = (f"the outputs were written: {', '.join(str(p) for p in self.written)}"
-                        if self.written else "earlier outputs are unchanged")
-        super().__init__(self.message)
-
-    @property
-    def exit_code(self) -> int:
-        return 128 + self.signum
-
-    @property
-    def message(self) -> str:
-        try:
-            name = signal.Signals(self.signum).name
-        except ValueError:
-            name = f"signal {self.signum}"
-        return f"interrupted by {name}; {self.outcome}"
-
-
-class _Guard:
-    """The state of the active :func:`interruptible` context."""
-
-    def __init__(self) -> None:
-        self.written: list[pathlib.Path] = []
-        #: The signal that arrived, kept in case its exception was swallowed: Python ignores
-        #: an exception raised in a weakref callback or a destructor (e.g. while importing).
-        self.signum: Optional[int] = None
-
-    def raise_pending(self) -> None:
-        """Raise the :class:`Interrupted` of a signal whose exception was swallowed."""
-        if self.signum is not None:
-            raise Interrupted(self.signum, self.written)
-
-
-_GUARD: Optional[_Guard] = None
-_HOLDING = False
-
-
-def _in_main_thread() -> bool:
-    return threading.current_thread() is threading.main_thread()
-
-
-def _is_default(handler) -> bool:
-    return handler in (signal.SIG_DFL, signal.default_int_handler)
-
-
-@contextmanager
-def interruptible() -> Iterator[Optional[_Guard]]:
-    """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`.
-
-    Wrap a whole run in it: staged files are then removed, local worker pools stopped
-    (:func:`twosphere_cli.chunks.evaluate`) and the command ends with ``exc.exit_code``
-    and ``exc.message``.  A signal whose handler is not the default (ignored under
-    ``nohup``, or set by the caller) is left alone.  Re-entrant (an inner context is a
-    no-op); outside the main thread it does nothing.
-    """
-    global _GUARD
-    if _GUARD is not None or not _in_main_thread():
-        yield _GUARD
-        return
-    guard = _Guard()
-
-    def handler(signum, frame):
-        guard.signum = signum
-        raise Interrupted(signum, guard.written)
-
-    previous = {}
-    for signum in SIGNALS:
-        if _is_default(signal.getsignal(signum)):
-            previous[signum] = signal.signal(signum, handler)
-    _GUARD = guard
-    try:
-        yield guard
-        guard.raise_pending()  # a signal that arrived must end the run, even if swallowed
-    finally:
-        _GUARD = None
-        for signum, old in previous.items():
-            signal.signal(signum, old)
-
-
-@contextmanager
-def _signals_held() -> Iterator[None]:
-    """Hold SIGINT, SIGTERM and SIGHUP until the block has run, then deliver them.
-
-    Each arriving signal is only noted; at the end the previous handlers are back and the
-    noted signals are raised again, so they take effect exactly as they would have (an
-    :class:`Interrupted`, or the default action) once the block is complete.  Re-entrant;
-    outside the main thread it holds nothing.
-    """
-    global _HOLDING
-    if _HOLDING or not _in_main_thread():
-        yield
-        return
-    pending: list[int] = []
-
-    def note(signum, frame):
-        pending.append(signum)
-
-    previous = {}
-    for signum in SIGNALS:
-        old = signal.getsignal(signum)
-        if old not in (signal.SIG_IGN, None):
-            previous[signum] = signal.signal(signum, note)
-    _HOLDING = True
-    try:
-        yield
-    finally:
-        _HOLDING = False
-        for signum, old in previous.items():
-            signal.signal(signum, old)
-        for signum in dict.fromkeys(pending):
-            signal.raise_signal(signum)
-
-
 # --------------------------------------------------------------------------- stdout
 def _clean(value):
+    """One cell for JSON: a non-finite number is ``null`` (its row's note says why), ``-0``
+    is ``0``, numpy scalars are plain Python ones."""
+    if value is None or value is pd.NA:
+        return None
     if isinstance(value, (np.floating, float)):
         value = float(value)
-        return None if math.isnan(value) else value
+        return value + 0.0 if math.isfinite(value) else None
     if isinstance(value, np.integer):
         return int(value)
     if isinstance(value, np.bool_):
@@ -525,8 +428,29 @@ def _clean(value):
 
 
 def records(table: pd.DataFrame) -> list[dict]:
-    """Rows as plain dicts (NaN as None) for JSON."""
-    return [{k: _clean(v) for k, v in row.items()} for row in table.to_dict(orient="records")]
+    """Rows as plain dicts for JSON (non-finite numbers as None)."""
+    return [{k: _clean(v) for k, v in row.items()}
+            for row in tidy(table).to_dict(orient="records")]
+
+
+#: Columns of whole numbers, NaN where they do not apply (``harmonics`` of a first-harmonic
+#: row): written as integers, never ``12.0`` in one output and ``12`` in another.
+INTEGER_COLUMNS = ("harmonics", "status", "mesh")
+
+
+def tidy(table: pd.DataFrame) -> pd.DataFrame:
+    """The table as every writer shows it: whole-number columns as integers (empty where
+    they do not apply), ``-0.0`` as ``0``."""
+    table = table.copy()
+    for column in table.columns:
+        values = table[column]
+        if column in INTEGER_COLUMNS and pd.api.types.is_float_dtype(values):
+            finite = values.dropna()
+            if np.all(np.isfinite(finite)) and np.all(finite == np.round(finite)):
+                table[column] = values.astype("Int64")
+        elif pd.api.types.is_float_dtype(values):
+            table[column] = values + 0.0  # -0.0 + 0.0 is 0.0
+    return table
 
 
 def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
@@ -543,12 +467,13 @@ def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
     if fmt == "ndjson":
         return "\n".join(json.dumps(row, allow_nan=False) for row in records(table))
     if fmt == "csv":
-        return table.to_csv(index=False, float_format="%.12g").rstrip("\n")
+        return tidy(table).to_csv(index=False, float_format="%.12g").rstrip("\n")
     if fmt != "table":
         raise ValueError(f"format = {fmt!r} is not known; allowed: table, csv, json, ndjson")
     cut = terminal and len(table) > max_rows
     shown = table.head(max_rows) if cut else table
-    text = shown.to_string(index=False, float_format=lambda v: f"{v:.6g}")
+    text = tidy(shown).to_string(index=False, na_rep="",
+                                 float_format=lambda v: f"{v:.6g}" if math.isfinite(v) else "")
     if cut:
         text += (f"\n... ({len(table) - max_rows} more rows; pipe the output, or use --format "
                  "csv or --out, for all rows)")
@@ -591,8 +516,7 @@ def write_result(case, result) -> list[pathlib.Path]:
                     figures.close(figure)
         for suffix, text in result.files.items():
             out.write_text(f"{output.name}{suffix}", text)
-        always = (f"{output.name}.csv", case_file)
-        out.write_text(case_file, manifest({**out.identities(always), case_file: None})
+        out.write_text(case_file, manifest({**out.identities(), case_file: None})
                        + dump_case(case.document))
         paths = out.paths
     return paths
@@ -638,7 +562,7 @@ def _stale_files(directory: pathlib.Path, name: str, case_file: str,
         if not (file_name.startswith((f"{name}.", f"{name}-")) and isinstance(identity, str)):
             continue
         try:
-            path = directory / check_file_name(file_name)  # never a path out of the directory
+            path = directory / check_file_name(file_name, NAME_MAX)  # never a path out of the directory
             if path not in written and stat.S_ISREG(os.lstat(path).st_mode) \
                     and _digest(path) == identity:
                 stale.append(path)

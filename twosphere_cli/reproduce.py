@@ -23,7 +23,7 @@ from typing import Callable, Optional
 
 from . import __version__, cases, runs
 from .cases import CaseError
-from .output import interruptible, staged_output, write_result
+from .output import staged_output, write_result
 from .report import (navier_stokes_summary, reproduction_markdown, reproduction_table,
                      summary_line)
 
@@ -53,7 +53,10 @@ def shipped_cases() -> dict[str, pathlib.Path]:
 def find_case(argument):
     """A case argument as a path: an existing file, else a shipped case of that name (``fig05``),
     else the argument as given (its reading then says what is wrong)."""
-    if argument is None or pathlib.Path(argument).exists():
+    try:
+        if argument is None or pathlib.Path(argument).exists():
+            return argument
+    except (OSError, ValueError):  # a name too long for the file system: reading says so
         return argument
     return shipped_cases().get(str(argument), argument)
 
@@ -123,7 +126,7 @@ def reproduce(out_dir, *, only: Optional[str] = None,
             log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")
     report = reproduction_table()
     measured = navier_stokes_summary()
-    with interruptible(), staged_output(out_dir) as out:
+    with staged_output(out_dir) as out:
         out.write_csv("reproduction.csv", report)
         out.write_text("reproduction.md", reproduction_markdown(report, measured))
     if log:

@@ -138,12 +138,6 @@ def _no_figure(case: Case, why: str) -> list[str]:
     return [f"no figure: {why}; the CSV has the table"] if case.output.figure else []
 
 
-def _drop_empty(table: pd.DataFrame, keep=("note", "V")) -> pd.DataFrame:
-    """Drop columns that apply to no row (e.g. A, B, C without first-harmonic)."""
-    empty = [c for c in table.columns if c not in keep and table[c].isna().all()]
-    return table.drop(columns=empty)
-
-
 def _scales(case: Case, x="linear", y="linear") -> dict:
     return {"xscale": case.figure.xscale or x, "yscale": case.figure.yscale or y}
 
@@ -259,7 +253,7 @@ def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
     points = _combine(case.values, VELOCITY_GROUPS)
     table = _skipping_invalid(case, points, lambda points: _velocity_table(
         case, points, case.methods, evaluate))
-    return _drop_empty(_mean_speed(case, table))
+    return _mean_speed(case, table)
 
 
 def velocity_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -278,7 +272,7 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b", "R"))
         table = _skipping_invalid(case, points, lambda points: _v_of_R_table(
             case, points, evaluate))
-        return _drop_empty(_mean_speed(case, table))
+        return _mean_speed(case, table)
     from .studies.sweeps import peak_table, reversal_table
 
     search = reversal_table if case.settings.get("find") == "reversal" else peak_table

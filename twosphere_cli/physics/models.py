@@ -48,11 +48,13 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..params import Swimmer
+from ..plugins import MODEL_GROUP, PluginError, entry_point_objects
 
 __all__ = [
     "Model",
     "OseenModel",
     "MODELS",
+    "model_names",
     "OSEEN",
     "OSEEN_STAR",
     "OSEEN_DIPOLE",
@@ -524,7 +526,9 @@ def register_model(model: Model) -> Model:
 
 
 def get_model(model) -> Model:
-    """The :class:`Model` for a registered name, or ``model`` itself if it is one.
+    """The :class:`Model` for a registered name, or ``model`` itself if it is one.  Looked
+    up when used: a name registered later, or declared by another installed package
+    (entry-point group ``twosphere.models``, :func:`model_names`), is found.
 
     Raises
     ------
@@ -533,9 +537,24 @@ def get_model(model) -> Model:
     """
     if isinstance(model, Model):
         return model
+    if isinstance(model, str) and model not in MODELS:
+        model_names()  # perhaps another package's
     if isinstance(model, str) and model in MODELS:
         return MODELS[model]
     raise ParameterError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
+
+
+def model_names() -> list[str]:
+    """Every model name: the registered ones and those of the entry-point group
+    ``twosphere.models`` (each entry a :class:`Model` or a callable returning one),
+    registered on the first call."""
+    for entry, loaded in entry_point_objects(MODEL_GROUP):
+        model = loaded if isinstance(loaded, Model) else loaded() if callable(loaded) else None
+        if not isinstance(model, Model):
+            raise PluginError(f"entry point {entry!r} of {MODEL_GROUP!r} gives "
+                              f"{type(model).__name__}, not a Model (or a callable returning one)")
+        MODELS.setdefault(model.name, model)
+    return list(MODELS)
 
 
 # The extension model (not the paper's) registers itself after the paper's three: it builds
