@@ -59,8 +59,9 @@ except ImportError:
 
 from twosphere_cli import chunks  # noqa: E402
 from twosphere_cli.params import Swimmer  # noqa: E402
-from twosphere_cli.solvers import solve  # noqa: E402
+from twosphere_cli.solvers import FirstHarmonic, solve  # noqa: E402
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity  # noqa: E402
+from twosphere_cli.studies.sweeps import velocity_chunk  # noqa: E402
 
 MODEL = "oseen-dipole"
 MATCHED = 1e-8  # required relative error of the baseline against exact
@@ -121,12 +122,16 @@ def memory_demo(points: int) -> dict:
     calls = []
     before = peak_rss_bytes()
     start = time.perf_counter()
-    out = chunks.evaluate(chunks.velocity_chunk, columns, progress=calls.append,
-                          options=dict(model=MODEL, method="first-harmonic"))
+    method = FirstHarmonic()
+    out = chunks.evaluate(velocity_chunk, columns, progress=calls.append,
+                          options=dict(model=MODEL, method=method),
+                          point_bytes=method.bytes_per_point(),
+                          max_chunk_points=method.max_chunk_points)
     seconds = time.perf_counter() - start
     assert sum(calls) == out["V"].size == points and np.all(np.isfinite(out["V"]))
     return dict(points=points, seconds=seconds, chunks=len(calls),
-                chunk_size=chunks.default_chunk_size("first-harmonic"),
+                chunk_size=chunks.chunk_size_for(method.bytes_per_point(),
+                                                 method.max_chunk_points),
                 peak_rss=peak_rss_bytes(), rss_before=before)
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from twosphere_cli import chunks
+from twosphere_cli.studies.sweeps import velocity_chunk
 from twosphere_cli.params import Swimmer
 from twosphere_cli.solvers import solve
 
@@ -39,7 +40,7 @@ def test_chunked_equals_unchunked(method, chunk_size):
     options = dict(model="oseen-dipole", method=method)
     if method == "harmonics":  # only the harmonics method takes the option
         options["harmonics"] = 8
-    out = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=chunk_size, options=options)
+    out = chunks.evaluate(velocity_chunk, columns, chunk_size=chunk_size, options=options)
     np.testing.assert_array_equal(out["V"], V)
     np.testing.assert_array_equal(out["error_estimate"], error)
 
@@ -53,7 +54,7 @@ def test_order_shape_and_broadcasting_are_preserved():
     # open grid: columns broadcast to (4, 5), taken in C order without materializing
     xi = np.array([0.5, 1.0, 1.5, 2.0])[:, None]
     R = np.logspace(-1, 1, 5)[None, :]
-    grid = chunks.evaluate(chunks.velocity_chunk, dict(xi=xi, delta=5.0, eps=1.0, R=R),
+    grid = chunks.evaluate(velocity_chunk, dict(xi=xi, delta=5.0, eps=1.0, R=R),
                            chunk_size=3)
     assert grid["V"].shape == (4, 5)
     expected = solve(Swimmer.from_groups(xi=xi, delta=5.0, eps=1.0, R=R)).V
@@ -70,14 +71,14 @@ def test_progress_is_called_per_chunk_and_sums_to_the_point_count():
 def test_jobs_2_is_identical():
     columns = _columns(600)
     options = dict(model="oseen-dipole", method="exact")
-    sequential = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=128, options=options)
+    sequential = chunks.evaluate(velocity_chunk, columns, chunk_size=128, options=options)
     calls = []
-    parallel = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=128, options=options,
+    parallel = chunks.evaluate(velocity_chunk, columns, chunk_size=128, options=options,
                                jobs=2, progress=calls.append)
     for name in sequential:
         np.testing.assert_array_equal(parallel[name], sequential[name])
     assert sorted(calls) == sorted([128] * 4 + [88])
-    fh = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=77, jobs=2)
+    fh = chunks.evaluate(velocity_chunk, columns, chunk_size=77, jobs=2)
     np.testing.assert_array_equal(fh["V"], _reference(columns, "first-harmonic")[0])
 
 
@@ -89,12 +90,12 @@ def test_errors_are_reported():
     with pytest.raises(ValueError, match="jobs"):
         chunks.evaluate(indexed_chunk, {"i": np.ones(3)}, jobs=0)
     with pytest.raises(ValueError, match="overlap"):
-        chunks.evaluate(chunks.velocity_chunk, dict(xi=1.0, delta=3.0, eps=[0.5, 1.5], R=1.0),
+        chunks.evaluate(velocity_chunk, dict(xi=1.0, delta=3.0, eps=[0.5, 1.5], R=1.0),
                         jobs=2, chunk_size=1)
 
 
 def test_empty_columns_give_empty_results():
-    out = chunks.evaluate(chunks.velocity_chunk, dict(xi=np.ones(0), delta=4.0, eps=1.0, R=1.0))
+    out = chunks.evaluate(velocity_chunk, dict(xi=np.ones(0), delta=4.0, eps=1.0, R=1.0))
     assert out["V"].shape == (0,)
 
 
@@ -117,12 +118,12 @@ def test_dask_local_cluster_is_identical():
     distributed = pytest.importorskip("distributed")
     columns = _columns(500)
     options = dict(model="oseen-dipole", method="exact")
-    sequential = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=64, options=options)
+    sequential = chunks.evaluate(velocity_chunk, columns, chunk_size=64, options=options)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         calls = []
-        on_dask = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=64,
+        on_dask = chunks.evaluate(velocity_chunk, columns, chunk_size=64,
                                   options=options, scheduler=client, progress=calls.append)
         by_address = chunks.evaluate(indexed_chunk, {"i": np.arange(50.0)}, chunk_size=7,
                                      scheduler=cluster.scheduler_address)

@@ -34,7 +34,9 @@ import pytest
 from click.testing import CliRunner
 
 from tests.conftest import default_signals, default_signals_in_child
-from twosphere_cli import chunks, output, signals
+from twosphere_cli import chunks, cli, output, signals
+from twosphere_cli.solvers import ExactPeriodic, FirstHarmonic, HarmonicBalance, resolve_method
+from twosphere_cli.studies.sweeps import velocity_chunk
 from twosphere_cli.cli import main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -184,28 +186,26 @@ def test_no_worker_outlives_its_parent(tmp_path, signum):
     assert not (tmp_path / "out").exists()  # nothing was staged yet
 
 
-def test_a_stopped_pool_leaves_no_manager_thread_behind(monkeypatch):
-    """CI saw "OSError: Bad file descriptor" after a SIGTERM: the pool's manager thread was
-    still closing its wake-up pipe when the exit hook wrote to it.  Slow that thread down:
-    once ``_stop_pool`` returns it must have ended all the same."""
-    import concurrent.futures.process as futures_process
+def fail_or_sleep(i):
+    """Chunk 0 fails at once; the others would compute for 30 s."""
+    if i[0] == 0:
+        raise ZeroDivisionError("chunk 0 failed")
+    time.sleep(30)
+    return {"i": i}
 
-    closing = futures_process._ExecutorManagerThread.join_executor_internals
 
-    def slow_close(self):
-        time.sleep(0.5)
-        closing(self)
-
-    monkeypatch.setattr(futures_process._ExecutorManagerThread, "join_executor_internals",
-                        slow_close)
-    pool = futures_process.ProcessPoolExecutor(max_workers=1)
-    pending = {pool.submit(time.sleep, 30): 0}
-    deadline = time.monotonic() + 30
-    while not pool._processes and time.monotonic() < deadline:
-        time.sleep(0.01)
-    manager = pool._executor_manager_thread
-    chunks._stop_pool(pool, pending)
-    assert not manager.is_alive(), "the manager thread outlived _stop_pool"
+@linux_only
+def test_a_stopped_pool_leaves_no_thread_or_worker_behind():
+    """An error in one chunk stops the pool at once: its workers are ended (not left to
+    finish their chunks) and its manager thread is joined before evaluate returns (CI saw
+    "OSError: Bad file descriptor" when that thread outlived the stop)."""
+    before = set(threading.enumerate())
+    began = time.monotonic()
+    with pytest.raises(ZeroDivisionError, match="chunk 0 failed"):
+        chunks.evaluate(fail_or_sleep, {"i": np.arange(6.0)}, chunk_size=1, jobs=2)
+    assert time.monotonic() - began < 20
+    assert set(threading.enumerate()) <= before
+    assert children(os.getpid()) == {}
 
 
 def test_plan_workers_caps_and_says_why(monkeypatch):
@@ -225,12 +225,12 @@ def test_evaluate_notifies_and_gives_the_same_result(monkeypatch):
     monkeypatch.setattr(chunks, "usable_cores", lambda: 1)
     notes = []
     columns = {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": np.logspace(-1, 1, 300)}
-    out = chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=64, jobs=8,
+    out = chunks.evaluate(velocity_chunk, columns, chunk_size=64, jobs=8,
                           notify=notes.append)
     assert notes == ["--jobs 8: running 1 worker process(es) (1 usable core(s))"]
-    np.testing.assert_array_equal(out["V"], chunks.velocity_chunk(**columns)["V"])
+    np.testing.assert_array_equal(out["V"], velocity_chunk(**columns)["V"])
     with pytest.warns(chunks.ResourceNote, match="--jobs 8: running 1"):
-        chunks.evaluate(chunks.velocity_chunk, columns, chunk_size=64, jobs=8)
+        chunks.evaluate(velocity_chunk, columns, chunk_size=64, jobs=8)
 
 
 # ----------------------------------------------------------------------------- signals
@@ -550,10 +550,10 @@ def test_a_dask_scheduler_over_tcp_passes_the_probe():
                                   protocol="tcp://", dashboard_address=None) as cluster:
         address = cluster.scheduler_address
         assert address.startswith("tcp://")
-        out = chunks.evaluate(chunks.velocity_chunk, {"xi": 0.5, "delta": 3.5, "eps": 2.0,
+        out = chunks.evaluate(velocity_chunk, {"xi": 0.5, "delta": 3.5, "eps": 2.0,
                                                       "R": np.logspace(-1, 1, 50)},
                               chunk_size=16, scheduler=address)
-    np.testing.assert_array_equal(out["V"], chunks.velocity_chunk(
+    np.testing.assert_array_equal(out["V"], velocity_chunk(
         xi=0.5, delta=3.5, eps=2.0, R=np.logspace(-1, 1, 50))["V"])
 
 
@@ -569,45 +569,49 @@ def test_a_point_that_cannot_fit_is_refused_naming_the_flag(tmp_path, monkeypatc
     line = error_line(result)
     assert "--harmonics 200 needs about 10.4 MB" in line and "(5 MB" in line
     fits = int(re.search(r"use --harmonics (\d+) or less", line).group(1))
-    assert chunks.bytes_per_point("harmonics", {"harmonics": fits}) <= 5 * 10**6 < \
-        chunks.bytes_per_point("harmonics", {"harmonics": fits + 1})
+    assert HarmonicBalance(harmonics=fits).bytes_per_point() <= 5 * 10**6 < \
+        HarmonicBalance(harmonics=fits + 1).bytes_per_point()
     assert not (tmp_path / "outputs").exists()
-    with pytest.raises(chunks.MemoryLimitError, match="--harmonics 100000 needs about 2.56 TB"):
-        chunks.evaluate(chunks.velocity_chunk, {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": 1.0},
-                        options={"method": "harmonics", "harmonics": 100000})
-    with pytest.raises(chunks.MemoryLimitError, match="--harmonics 2000 needs about 1.03 GB"):
-        chunks.check_memory("harmonics", {"harmonics": 2000}, budget=2**29)
+    largest = HarmonicBalance(harmonics=256)
+    with pytest.raises(chunks.MemoryLimitError, match="--harmonics 256 needs about 16.9 MB"):
+        chunks.evaluate(velocity_chunk, {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": 1.0},
+                        options={"method": largest}, point_bytes=largest.bytes_per_point(),
+                        memory=10**7, what="--method harmonics with --harmonics 256")
     with pytest.raises(chunks.MemoryLimitError, match="chunks of 65,536 points.*smaller chunks"):
-        chunks.check_memory("first-harmonic", points=65536, budget=2**20)
-    assert chunks.check_memory("first-harmonic", points=1024, budget=2**20) == 2**18
+        chunks.check_memory(256, points=65536, budget=2**20)
+    assert chunks.check_memory(256, points=1024, budget=2**20) == 2**18
+
+
+def chunk_size(method) -> int:
+    return chunks.chunk_size_for(method.bytes_per_point(), method.max_chunk_points)
 
 
 def test_chunks_are_bounded_by_memory_not_by_points():
-    for order in (1, 8, 50, 200, 361, 2000):
-        size = chunks.default_chunk_size("harmonics", order)
-        per_point = chunks.bytes_per_point("harmonics", {"harmonics": order})
-        assert size == 1 or size * per_point <= chunks.CHUNK_BYTES
-    assert chunks.default_chunk_size("harmonics", 8) == 2048  # as before: same chunks
-    assert chunks.default_chunk_size("harmonics", 2000) == 1  # was 64 points, 15 GiB
-    assert chunks.default_chunk_size("first-harmonic") == 65536
-    assert chunks.default_chunk_size("exact") == 1024
+    for order in (1, 8, 50, 200, 256):
+        method = HarmonicBalance(harmonics=order)
+        assert chunk_size(method) == 1 or \
+            chunk_size(method) * method.bytes_per_point() <= chunks.CHUNK_BYTES
+    assert chunk_size(HarmonicBalance(harmonics=8)) == 2048  # as before: same chunks
+    assert chunk_size(HarmonicBalance(harmonics=256)) == 2  # 16.9 MB a point
+    assert chunk_size(FirstHarmonic()) == 65536
+    assert chunk_size(ExactPeriodic()) == 1024
 
 
 MEASURE = """
 import resource, sys, numpy as np
 from threadpoolctl import threadpool_limits
-from twosphere_cli import chunks
+from twosphere_cli.studies.sweeps import velocity_chunk
 threadpool_limits(limits=1, user_api="blas")  # quick on a busy machine
 method, order, points = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 small = dict(xi=0.5, delta=3.5, eps=2.0, R=np.ones(1))
 # only the harmonics method takes an order
 def options(order):
     return {"harmonics": order} if method == "harmonics" else {}
-chunks.velocity_chunk(**small, method=method, **options(2))  # imports and caches
+velocity_chunk(**small, method=method, **options(2))  # imports and caches
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 # touching spheres (eps = delta - 1 - xi): the exact method refines them the most
-chunks.velocity_chunk(xi=0.5, delta=3.5, eps=2.0, R=np.logspace(-2, 2, points), method=method,
-                      **options(order))
+velocity_chunk(xi=0.5, delta=3.5, eps=2.0, R=np.logspace(-2, 2, points), method=method,
+               **options(order))
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - before)
 """
 
@@ -616,37 +620,36 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - before)
 @pytest.mark.parametrize("method,order", [("harmonics", 250), ("harmonics", 8),
                                           ("exact", 8), ("first-harmonic", 8)])
 def test_bytes_per_point_bounds_the_measured_peak(method, order):
-    """The estimate is an upper bound of a chunk's peak memory: adapt
-    :func:`chunks.bytes_per_point` when a solver changes its arrays."""
-    points = chunks.default_chunk_size(method, order)
+    """The estimate is an upper bound of a chunk's peak memory: adapt the method's
+    ``bytes_per_point`` when a solver changes its arrays."""
+    solver = resolve_method(method, **({"harmonics": order} if method == "harmonics" else {}))
+    points = chunk_size(solver)
     peak = int(subprocess.run([sys.executable, "-c", MEASURE, method, str(order), str(points)],
                               capture_output=True, text=True, check=True,
                               env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout)
-    estimate = points * chunks.bytes_per_point(method, {"harmonics": order})
+    estimate = points * solver.bytes_per_point()
     assert peak <= estimate + 16 * 2**20, (peak, estimate)
 
 
 def test_chunks_follow_method_options_as_the_cli_passes_them(monkeypatch):
-    """The CLI nests the method's options (evaluate(..., options={"method_options": ...}));
-    the chunk size and the memory check must read them there too, not the defaults."""
+    """The CLI's evaluator sizes chunks and checks memory by the method with its options
+    (velocity_table passes them as method_options), not by the method's defaults."""
     seen = []
     original = chunks.check_memory
 
-    def spy(method, options=None, **kwargs):
-        seen.append((method, dict(options or {}), kwargs.get("points")))
-        return original(method, options, **kwargs)
+    def spy(point_bytes, points=1, budget=None, what=""):
+        seen.append((point_bytes, points))
+        return original(point_bytes, points, budget, what)
 
     monkeypatch.setattr(chunks, "check_memory", spy)
     points = {"xi": 0.5, "delta": 3.5, "eps": 2.0, "R": np.logspace(-1, 1, 6)}
-    nested = chunks.evaluate(chunks.velocity_chunk, points,
-                             options={"method": "harmonics",
-                                      "method_options": {"harmonics": 200}})
-    assert seen[-1] == ("harmonics", {"harmonics": 200}, chunks.default_chunk_size(
-        "harmonics", 200)) and chunks.default_chunk_size("harmonics", 200) == 4
-    flat = chunks.evaluate(chunks.velocity_chunk, points,
-                           options={"method": "harmonics", "harmonics": 200})
-    assert seen[-1] == seen[-2]
-    np.testing.assert_array_equal(nested["V"], flat["V"])
+    evaluate = cli.evaluator({"jobs": 1, "quiet": True})
+    nested = evaluate(model="oseen-dipole", method="harmonics",
+                      method_options={"harmonics": 200}, **points)
+    method = HarmonicBalance(harmonics=200)
+    assert seen[-1] == (method.bytes_per_point(), chunk_size(method)) and chunk_size(method) == 4
+    direct = velocity_chunk(**points, method="harmonics", harmonics=200)
+    np.testing.assert_array_equal(nested["V"], direct["V"])
 
 
 def test_a_file_system_that_cannot_lock_is_one_error_not_a_loop(tmp_path, monkeypatch):

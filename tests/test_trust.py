@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from twosphere_cli import chunks
+from twosphere_cli.studies.sweeps import velocity_chunk
 from twosphere_cli.output import _refuse_silent_nan
 from twosphere_cli.solvers import Status, combine_notes
 from twosphere_cli.studies import asymptotics, expansion, power, sweeps
@@ -126,19 +127,19 @@ def test_the_issue_examples():
 
 
 def test_velocity_chunk_returns_the_status():
-    out = chunks.evaluate(chunks.velocity_chunk, dict(xi=0.5, delta=3.5, eps=2.0,
+    out = chunks.evaluate(velocity_chunk, dict(xi=0.5, delta=3.5, eps=2.0,
                                                       R=[1e-16, 3.117]),
                           options=dict(model="oseen", method="exact"), chunk_size=1)
     assert out["status"].dtype == np.int64
     assert out["status"][0] & Status.ROUNDING_FLOOR and out["status"][1] == 0
     with pytest.raises(ValueError, match="harmonics"):
-        chunks.velocity_chunk(model="oseen", method="exact", harmonics=8, xi=0.5, delta=3.5,
+        velocity_chunk(model="oseen", method="exact", harmonics=8, xi=0.5, delta=3.5,
                               eps=2.0, R=1.0)
 
 
 def test_non_finite_groups_of_dimensional_input_are_flagged():
     """Finite dimensional input whose ratios overflow (d/a = 1e400)."""
-    out = chunks.velocity_chunk(a=1e-200, b=5e-201, d=1e200, f=1e199, eta=1.0, rho=1.0,
+    out = velocity_chunk(a=1e-200, b=5e-201, d=1e200, f=1e199, eta=1.0, rho=1.0,
                                 rho_a=1.0, rho_b=1.0, omega=1.0, method="exact")
     assert out["status"][()] & Status.NON_FINITE_INPUT
 

@@ -90,7 +90,7 @@ _STUDIES = ("sweep", "optimize", "expand", "power", "navier_stokes", "run_case")
 
 def __getattr__(name):
     if name in _STUDIES:
-        from . import api
+        from . import api  # lazy: pandas and the resolver only for the DataFrame studies
 
         return getattr(api, name)
     raise AttributeError(f"module 'twosphere_cli' has no attribute {name!r}")

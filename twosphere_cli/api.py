@@ -32,7 +32,7 @@ from typing import Any, Optional
 import numpy as np
 import pandas as pd
 
-from . import cases, runs
+from . import cases, reproduce, runs
 
 __all__ = ["sweep", "optimize", "expand", "power", "navier_stokes", "run_case"]
 
@@ -66,8 +66,8 @@ def _case_value(name: str, value: Any):
             return value
         raise cases.CaseError(f"{name} = {value!r}: a number or an array is expected, not a "
                               "string")
-    if name in ("model", "method", "curves"):
-        return list(value)
+    if name in ("model", "method", "curves"):  # one object (a Model, a Method) or several
+        return list(value) if isinstance(value, (list, tuple)) else [value]
     if name == "harmonics":
         return int(value) if float(value) == int(value) else value
     array = np.asarray(value)
@@ -194,8 +194,6 @@ def navier_stokes(model=None, R=None) -> pd.DataFrame:
 def run_case(path, **values) -> pd.DataFrame:
     """The table of a case file (a path, or a shipped case's name such as ``"fig05"``),
     with ``values`` overriding the file's."""
-    from .reproduce import find_case
-
-    path = find_case(path)
+    path = reproduce.find_case(path)
     case = cases.resolve(cases.command_of(path), path, _document(values), labels=_LABELS)
     return _indexed(runs.run(case).table, values)

@@ -7,7 +7,8 @@ use, and returns a :class:`Case` whose ``document`` is exactly what runs (defaul
 package version recorded).  That document is written beside the outputs as
 ``NAME.case.toml``, so re-running it reproduces the result.
 
-Schema (every section and key optional; which keys a command uses is in :data:`USES`)::
+Schema (every section and key optional; which keys a command uses is in its
+:class:`CommandSpec`, :data:`COMMANDS`)::
 
     command = "sweep-R"              # the subcommand the case is for
     title = "Fig. 5"
@@ -82,16 +83,20 @@ import os
 import pathlib
 import stat
 import tomllib
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 import tomli_w
 
 from . import published
 from .errors import UserError
+from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
+from .output import OutputError, check_file_name
+from .report import MEASURED_MODELS
 from .params import distinct_digits, overlapping
-from .physics.models import MODELS
-from .solvers import METHODS
+from .physics.models import Model, model_names, plugin_problem
+from . import chunks
+from .solvers import METHODS, Method, resolve_method
 from .solvers.harmonic_balance import MAX_ORDER
 
 __all__ = [
@@ -100,7 +105,6 @@ __all__ = [
     "Output",
     "FigureOptions",
     "SCHEMA",
-    "USES",
     "COMMANDS",
     "ALIASES",
     "CURVES",
@@ -137,12 +141,6 @@ MAX_CASE_BYTES = 1 << 20
 #: Harmonic balance of order N solves a (2N+1)-square system per point (the solver's limit).
 MAX_HARMONICS = MAX_ORDER
 
-#: The subcommands a case can be for, and their aliases.
-COMMANDS = ("velocity", "sweep-R", "optimize-xi", "expand", "power", "relaxation",
-            "navier-stokes")
-ALIASES = {"sweep": "sweep-R", "optimize": "optimize-xi"}
-
-
 class CaseError(UserError):
     """Invalid or inconsistent case input; the message names the key or flag."""
 
@@ -154,7 +152,9 @@ class Kind:
     ``int``, ``bool`` or ``text``."""
 
     kind: str
-    choices: tuple[str, ...] = ()
+    choices: Any = ()  # a tuple, or a function giving the names registered now
+    objects: bool = False  # names: from Python also the objects named (a Model)
+    explain: Any = None  # names: why an unknown name is not there (a broken plugin)
     minimum: float | None = None
     maximum: float | None = None
 
@@ -169,7 +169,7 @@ QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_pe
 FINDS = ("peak", "reversal")
 
 SCHEMA: dict[str, Any] = {
-    "command": Kind("choice", COMMANDS + tuple(ALIASES)),
+    "command": Kind("choice", lambda: (*COMMANDS, *ALIASES)),
     "title": Kind("text"),
     "swimmer": {
         **{key: NUMBER for key in GROUP_KEYS + UNIT_KEYS},
@@ -178,8 +178,8 @@ SCHEMA: dict[str, Any] = {
     },
     "fluid": {key: NUMBER for key in ("R",) + FLUID_UNIT_KEYS},
     "solver": {
-        "model": Kind("names", tuple(MODELS)),
-        "method": Kind("names", tuple(METHODS)),
+        "model": Kind("names", model_names, objects=True, explain=plugin_problem),
+        "method": Kind("names", lambda: tuple(METHODS), objects=True),
         "harmonics": Kind("int", minimum=1, maximum=MAX_HARMONICS),
     },
     "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES),
@@ -197,138 +197,67 @@ SCHEMA: dict[str, Any] = {
     "twosphere_version": Kind("text"),
 }
 
+#: The command line of the case keys that have one: ``(section, key) -> (flag, --help group,
+#: help)``; a command takes the flags of the keys its modes read (:class:`CommandSpec`).
+#: ``--x/--no-x`` is a switch.  Messages name a key given as a flag by its flag.
+_GROUPS, _UNITS, _SOLVER_GROUP = "Swimmer (groups)", "Swimmer in units (any consistent system)", \
+    "Solver"
+FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
+    ("swimmer", "xi"): ("--xi", _GROUPS, "radius ratio b/a"),
+    ("swimmer", "delta"): ("--delta", _GROUPS, "distance ratio d/a"),
+    ("swimmer", "eps"): ("--eps", _GROUPS, "amplitude ratio f/a"),
+    ("swimmer", "sigma_a"): ("--sigma-a", _GROUPS, "density ratio rho_a/rho (default 1)"),
+    ("swimmer", "sigma_b"): ("--sigma-b", _GROUPS, "density ratio rho_b/rho (default 1)"),
+    ("fluid", "R"): ("--R", _GROUPS, "scale number a^2 omega rho/eta"),
+    ("swimmer", "skip_invalid"): ("--skip-invalid/--no-skip-invalid", _GROUPS,
+                                  "keep going past points whose spheres overlap (their row "
+                                  "stays, V empty, note says why)"),
+    ("swimmer", "stroke"): ("--stroke", _GROUPS, "stroke rule instead of --eps: f = d-2a "
+                            "(default) or f = d-a-b"),
+    ("swimmer", "a"): ("--a", _UNITS, "radius a"), ("swimmer", "b"): ("--b", _UNITS, "radius b"),
+    ("swimmer", "d"): ("--d", _UNITS, "mean distance d"),
+    ("swimmer", "f"): ("--f", _UNITS, "stroke amplitude f"),
+    ("swimmer", "rho_a"): ("--rho-a", _UNITS, "density of sphere a"),
+    ("swimmer", "rho_b"): ("--rho-b", _UNITS, "density of sphere b"),
+    ("fluid", "eta"): ("--eta", _UNITS, "fluid viscosity (with the swimmer as groups: a = 1, "
+                       "R = omega rho/eta)"),
+    ("fluid", "rho"): ("--rho", _UNITS, "fluid density"),
+    ("fluid", "omega"): ("--omega", _UNITS, "angular frequency"),
+    ("solver", "model"): ("--model", _SOLVER_GROUP, "model (repeatable)"),
+    ("solver", "method"): ("--method", _SOLVER_GROUP, "solution method (repeatable; default "
+                           "first-harmonic)"),
+    ("solver", "harmonics"): ("--harmonics", _SOLVER_GROUP, "order N of --method harmonics "
+                              "(default 8)"),
+    ("optimize", "small_amplitude"): ("--small-amplitude/--no-small-amplitude", _SOLVER_GROUP,
+                                      "optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) "
+                                      "instead"),
+    ("optimize", "exact_delta"): ("--exact-delta", _SOLVER_GROUP, "delta values of the exact "
+                                  "and harmonics optima, if not --delta (they cost ~1000 "
+                                  "solves a point)"),
+    ("sweep", "over"): ("--over", "Sweep", "sweep this group instead of R: R_x, V_x at each "
+                        "value (Figs. 6-7)"),
+    ("sweep", "curves"): ("--curve", "Sweep", "V(R) curves to draw (repeatable; default: the "
+                          "--method values)"),
+    ("sweep", "find"): ("--find", "Sweep", "with --over: the peak R_x, V_x over R (default) or "
+                        "the reversal R_rev, where V(R) turns negative beyond its peak"),
+    ("power", "R_a"): ("--R-a", "Power", "R_a = a^2 omega rho_a/eta"),
+    ("power", "S_a"): ("--S-a", "Power", "S_a = rho/rho_a"),
+    ("power", "grid"): ("--grid/--pairs", "Power", "outer product of R_a and S_a (default) or "
+                        "pairs in order"),
+    ("power", "table1"): ("--table1/--no-table1", "Power", "the 12 points of Table I, with the "
+                          "paper's values beside ours"),
+    ("navier_stokes", "R"): ("--R", "Navier-Stokes", "R of the model curves (default "
+                             "0.05:1000:121:log)"),
+    ("output", "dir"): ("--out", "Output", "output directory"),
+    ("output", "name"): ("--name", "Output", "base name of the output files"),
+    ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
+    ("output", "figure"): ("--figure/--no-figure", "Output", "write the figures (default) or "
+                           "not"),
+    ("figure", "style"): ("--style", "Output", "figure style: paper (default; one journal "
+                          "column, no title), talk, or a matplotlib .mplstyle file"),
+}
 #: The flag that sets each case key (for messages that name what the user typed).
-FLAG_NAMES = {
-    **{("swimmer", key): "--" + key.replace("_", "-") for key in GROUP_KEYS + UNIT_KEYS},
-    ("swimmer", "stroke"): "--stroke", ("swimmer", "skip_invalid"): "--skip-invalid/--no-skip-invalid",
-    **{("fluid", key): "--" + key for key in ("R",) + FLUID_UNIT_KEYS},
-    ("solver", "model"): "--model", ("solver", "method"): "--method",
-    ("solver", "harmonics"): "--harmonics",
-    ("sweep", "over"): "--over", ("sweep", "curves"): "--curve", ("sweep", "find"): "--find",
-    ("navier_stokes", "R"): "--R",
-    ("optimize", "small_amplitude"): "--small-amplitude/--no-small-amplitude",
-    ("optimize", "exact_delta"): "--exact-delta", ("figure", "style"): "--style",
-    ("power", "R_a"): "--R-a", ("power", "S_a"): "--S-a", ("power", "grid"): "--grid/--pairs",
-    ("power", "table1"): "--table1/--no-table1",
-    ("output", "dir"): "--out", ("output", "name"): "--name",
-    ("output", "figure"): "--figure/--no-figure", ("output", "figure_formats"): "--fig-format",
-}
-
-
-def _keys(section: str, *keys: str) -> set[tuple[str, str]]:
-    return {(section, key) for key in keys}
-
-
-_SWIMMER_ALL = (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid")
-                | _keys("fluid", "R", *FLUID_UNIT_KEYS))
-_SOLVER = _keys("solver", "model", "method", "harmonics")
-_FILES = _keys("output", "dir", "name")
-_DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
-    "figure", "xscale", "yscale", "style", "annotation")
-
-#: (command, mode) -> the case keys it uses; every other key given is refused.
-USES: dict[tuple[str, str], set[tuple[str, str]]] = {
-    ("velocity", "grid"): _SWIMMER_ALL | _SOLVER | _FILES,
-    ("sweep-R", "over-R"): _SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
-    ("sweep-R", "over-group"): (_keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER
-                                | _DRAWN | _keys("sweep", "over", "find")
-                                | _keys("figure", "quantity")),
-    ("optimize-xi", "large-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps",
-                                               "stroke") | _SOLVER | _DRAWN
-                                         | _keys("optimize", "small_amplitude",
-                                                 "exact_delta")
-                                         | _keys("figure", "quantity")),
-    ("optimize-xi", "small-amplitude"): (_keys("swimmer", "delta", "sigma_a", "sigma_b")
-                                         | _keys("solver", "model") | _DRAWN
-                                         | _keys("optimize", "small_amplitude")
-                                         | _keys("figure", "quantity")),
-    ("expand", "expansion"): (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS)
-                              | _keys("fluid", "R", *FLUID_UNIT_KEYS) | _keys("solver", "model")
-                              | _DRAWN),
-    ("power", "grid"): (_keys("swimmer", "xi", "delta", "eps") | _SOLVER | _DRAWN
-                        | _keys("power", "R_a", "S_a", "grid", "table1")
-                        | _keys("figure", "quantity")),
-    ("power", "table1"): _FILES | _keys("power", "table1"),
-    ("relaxation", "relaxation"): (_keys("relaxation", "omega", "chi0", "gamma", "chi02",
-                                         "gamma2") | _DRAWN),
-    ("navier-stokes", "comparison"): (_keys("solver", "model") | _DRAWN
-                                      | _keys("navier_stokes", "R")),
-}
-
-def figure_quantities(command: str, mode: str, find: Optional[str] = None):
-    """``(drawn, also)``: the quantities a mode draws by default (one figure each) and the
-    others ``figure.quantity`` may choose instead; ``((), ())`` where it draws one figure
-    of its own."""
-    if (command, mode) == ("sweep-R", "over-group"):  # what the sweep finds
-        return (("R_rev",), ()) if find == "reversal" else (("R_x", "V_x"), ())
-    return {
-        ("optimize-xi", "large-amplitude"): (("xi_x", "R_xx", "V_xx"), ()),
-        ("optimize-xi", "small-amplitude"): (("xi_x", "V_2xx_per_eps2"), ("R_2xx",)),
-        ("power", "grid"): (("D_hat",), ("V", "L")),
-    }.get((command, mode), ((), ()))
-
-
-def _table1_fixes() -> str:
-    """What Table I fixes (from the package's published values)."""
-    table = published.table1()
-    fixed = ", ".join(f"{key} = {value:g}" for key, value in table.parameters().items())
-    return (f"Table I fixes {fixed}, the {table.model} model, both methods and its "
-            f"{len(table.rows)} (R_a, S_a) points")
-
-#: Why a key does not apply, by (command, mode) and section or key; the fallback names the
-#: command and mode.
-_REASONS = {
-    ("velocity", "grid"): {"figure": "velocity draws no figure",
-                           ("output", "figure"): "velocity draws no figure",
-                           ("output", "figure_formats"): "velocity draws no figure"},
-    ("sweep-R", "over-group"): {"fluid": "the peak R_x is searched over R",
-                                "units": "sweep --over takes the swimmer as groups "
-                                         "(xi, delta, eps, sigma_a, sigma_b)",
-                                ("sweep", "curves"): "curves are V(R) curves (sweep over R)"},
-    ("sweep-R", "over-R"): {("figure", "quantity"): "sweep over R draws V(R)",
-                           ("sweep", "find"): "find is what a sweep --over another group "
-                                              "finds over R at each value (peak or reversal)"},
-    ("optimize-xi", "large-amplitude"): {
-        ("swimmer", "xi"): "optimize-xi chooses xi itself",
-        "fluid": "optimize-xi chooses R itself",
-        "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, sigma_b, eps)"},
-    ("optimize-xi", "small-amplitude"): {
-        ("swimmer", "xi"): "optimize-xi chooses xi itself",
-        ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 (Eq. 6.10)",
-        ("swimmer", "stroke"): "the small-amplitude optimum is per eps^2 (Eq. 6.10)",
-        "fluid": "optimize-xi chooses R itself",
-        "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, sigma_b)",
-        ("solver", "method"): "the small-amplitude theory (Sec. VI) is its own method",
-        ("solver", "harmonics"): "the small-amplitude theory (Sec. VI) is its own method",
-        ("optimize", "exact_delta"): "the small-amplitude theory (Sec. VI) is its own method"},
-    ("expand", "expansion"): {
-        ("solver", "method"): "expand compares V^(1), its Sec. V expansion and the exact V",
-        ("solver", "harmonics"): "expand compares V^(1), its Sec. V expansion and the exact V",
-        ("swimmer", "stroke"): "expand sweeps eps"},
-    ("power", "grid"): {
-        ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = rho/rho_a (--S-a)",
-        ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = rho/rho_a (--S-a)",
-        "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
-        "units": "power takes the swimmer as groups (xi, delta, eps)"},
-    ("navier-stokes", "comparison"): {
-        "swimmer": "the swimmers are those of the shipped Navier-Stokes data",
-        "fluid": "the R values are those of the shipped Navier-Stokes data; --R sets the "
-                 "model curves",
-        ("solver", "method"): "the comparison is of the small-amplitude v2 = V/eps^2 (the "
-                              "exact O(eps^2) limit of each model)",
-        ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = V/eps^2"},
-    ("power", "table1"): {"*": "Table I",
-                          ("output", "figure"): "Table I is a table (no figure)",
-                          ("output", "figure_formats"): "Table I is a table (no figure)",
-                          "figure": "Table I is a table (no figure)"},
-}
-
-_MODE_PHRASES = {
-    ("sweep-R", "over-group"): "with {over_flag} {over}",
-    ("sweep-R", "over-R"): "to sweep-R over R",
-    ("optimize-xi", "small-amplitude"): "with {small_flag}",
-    ("power", "table1"): "with {table1_flag}",
-}
+FLAG_NAMES = {key: flag for key, (flag, _, _) in FLAGS.items()}
 
 
 # --------------------------------------------------------------------------- the case
@@ -362,7 +291,7 @@ class Case:
     Attributes
     ----------
     command, mode : str
-        The canonical subcommand and its mode (a key of :data:`USES`).
+        The canonical subcommand and its mode (a key of its spec's ``modes``).
     document : dict
         The resolved case document (defaults filled in, version recorded): written beside
         the outputs as ``NAME.case.toml``; re-running it reproduces the run.
@@ -401,9 +330,18 @@ class Case:
     title: Optional[str] = None
 
     @property
+    def model_names(self) -> tuple[str, ...]:
+        """The models' names (``models`` may hold :class:`Model` objects from Python)."""
+        return tuple(getattr(model, "name", model) for model in self.models)
+
+    @property
     def skip_invalid(self) -> bool:
         """Points whose spheres overlap stay as rows with empty results and a note."""
         return bool(self.document.get("swimmer", {}).get("skip_invalid", False))
+
+    def text(self) -> str:
+        """The resolved case as TOML: what is written as ``NAME.case.toml``."""
+        return dump_case(self.document)
 
     def study_key(self) -> str:
         """What the computation depends on (the document without output, figure, title):
@@ -536,17 +474,24 @@ def _check(where: str, kind: Kind, value: Any):
             raise CaseError(f"{where} = {value!r} must be a whole number {allowed}")
         return value
     if kind.kind == "choice":
-        if value not in kind.choices:
-            raise CaseError(f"{where} = {value!r} is not allowed; allowed: {', '.join(kind.choices)}")
+        choices = kind.choices() if callable(kind.choices) else kind.choices
+        if value not in choices:
+            raise CaseError(f"{where} = {value!r} is not allowed; allowed: {', '.join(choices)}")
         return value
-    # names: a string or a list of strings from the choices
-    names = [value] if isinstance(value, str) else value
-    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+    # names: a string or a list of strings from the choices (looked up now: a registry may
+    # have grown), or from Python the objects they name (a Model)
+    choices = kind.choices() if callable(kind.choices) else kind.choices
+    names = [value] if isinstance(value, (str, Model, Method)) else value
+    if not isinstance(names, list) or not names or not all(
+            isinstance(n, str) or (isinstance(n, (Model, Method)) and kind.objects)
+            for n in names):
         raise CaseError(f"{where} = {value!r} must be a name or a list of names "
-                        f"({', '.join(kind.choices)})")
+                        f"({', '.join(choices)})")
     for name in names:
-        if name not in kind.choices:
-            raise CaseError(f"{where} = {name!r} is not known; allowed: {', '.join(kind.choices)}")
+        if isinstance(name, str) and name not in choices:
+            why = kind.explain(name) if kind.explain else None
+            raise CaseError(f"{where} = {name!r}: {why}" if why else
+                            f"{where} = {name!r} is not known; allowed: {', '.join(choices)}")
     return list(dict.fromkeys(names))
 
 
@@ -696,69 +641,6 @@ def _check_units_replaced(lower: dict, higher: dict, name: "_Names") -> None:
                         "and --R")
 
 
-def canonical_command(name: str) -> str:
-    return ALIASES.get(name, name)
-
-
-def _mode(command: str, document: dict) -> str:
-    if command == "velocity":
-        return "grid"
-    if command == "sweep-R":
-        return "over-R" if document.get("sweep", {}).get("over", "R") == "R" else "over-group"
-    if command == "optimize-xi":
-        small = document.get("optimize", {}).get("small_amplitude", False)
-        return "small-amplitude" if small else "large-amplitude"
-    if command == "expand":
-        return "expansion"
-    if command == "power":
-        return "table1" if document.get("power", {}).get("table1", False) else "grid"
-    if command == "relaxation":
-        return "relaxation"
-    if command == "navier-stokes":
-        return "comparison"
-    raise CaseError(f"unknown command {command!r}; known: {', '.join(COMMANDS)}")
-
-
-def _defaults(command: str, mode: str, user: dict) -> dict:
-    """The command's defaults in this mode (only keys the mode uses)."""
-    solver = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
-    groups = {"sigma_a": 1.0, "sigma_b": 1.0}
-    if command == "velocity":
-        return {"swimmer": groups, "solver": solver}
-    if command == "sweep-R" and mode == "over-R":
-        return {"swimmer": groups, "solver": solver, "sweep": {"over": "R"},
-                "fluid": {"R": {"start": 0.01, "stop": 100.0, "num": 121, "spacing": "log"}}}
-    if command == "sweep-R":  # over one group; --over sigma sets sigma_b = sigma_a itself
-        if user.get("sweep", {}).get("over") == "sigma":
-            groups = {"sigma_a": 1.0}
-        return {"swimmer": groups, "solver": solver}
-    if command == "optimize-xi" and mode == "large-amplitude":
-        return {"swimmer": {**groups, "stroke": "d-2a"}, "solver": solver,
-                "optimize": {"small_amplitude": False}}
-    if command == "optimize-xi":
-        return {"swimmer": groups, "solver": {"model": ["oseen-dipole"]},
-                "optimize": {"small_amplitude": True}}
-    if command == "expand":
-        return {"swimmer": groups, "solver": {"model": ["oseen-dipole"]}}
-    if command == "power" and mode == "grid":  # by default Table I's swimmer (Sec. VIII)
-        return {"swimmer": published.table1().parameters(),
-                "solver": {"model": ["oseen-dipole"], "method": ["first-harmonic", "exact"]},
-                "power": {"R_a": {"start": 0.05, "stop": 100.0, "num": 25, "spacing": "log"},
-                          "S_a": {"start": 0.5, "stop": 2.0, "num": 13, "spacing": "log"},
-                          "grid": True}}
-    if command == "power":
-        return {"power": {"table1": True}}
-    if command == "navier-stokes":
-        from .report import MEASURED_MODELS
-
-        return {"solver": {"model": list(MEASURED_MODELS)},
-                "navier_stokes": {"R": {"start": 0.05, "stop": 1000.0, "num": 121,
-                                        "spacing": "log"}}}
-    return {"relaxation": {"omega": {"start": 0.01, "stop": 1000.0, "num": 241,
-                                     "spacing": "log"},
-                           "chi0": 1.0, "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}}
-
-
 class _Names:
     """How to name a key in a message: the flag the user typed, or the file's key."""
 
@@ -789,9 +671,9 @@ def _keys_of(document: dict) -> set[tuple[str, str]]:
 
 def _check_applies(command: str, mode: str, document: dict, given: set, name: _Names) -> None:
     """Refuse every given key the command and mode do not use, saying why."""
-    uses = USES[(command, mode)]
-    reasons = _REASONS.get((command, mode), {})
-    phrase = _MODE_PHRASES.get((command, mode), "to {command}").format(
+    spec = COMMANDS[command].modes[mode]
+    uses, reasons = spec.uses, spec.reasons
+    phrase = spec.phrase.format(
         command=command, over=document.get("sweep", {}).get("over", ""),
         over_flag=name.label("sweep", "over"), table1_flag=name.label("power", "table1"),
         small_flag=name.label("optimize", "small_amplitude"))
@@ -802,8 +684,8 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
             section == "fluid" and key in FLUID_UNIT_KEYS)
         reason = (reasons.get((section, key)) or (reasons.get("units") if unit else None)
                   or reasons.get(section) or reasons.get("*"))
-        if reason == "Table I":
-            reason = _table1_fixes()
+        if callable(reason):
+            reason = reason()
         if reason is None:
             used = sorted({s for s, _ in uses})
             reason = f"{command} uses only the sections {', '.join(used)}"
@@ -980,6 +862,39 @@ def _single(values: dict, keys, name: _Names, why: str) -> None:
                             f" given): {why}")
 
 
+def solver_method(method, harmonics: Optional[int] = None) -> Method:
+    """The method object a case's ``solver.method`` entry stands for (a name, or from
+    Python an object), with the case's ``solver.harmonics`` where a named method takes it."""
+    if isinstance(method, Method):
+        return method
+    takes = harmonics is not None and "harmonics" in METHODS[method].option_names()
+    return resolve_method(method, **({"harmonics": harmonics} if takes else {}))
+
+
+def check_point_memory(method: Method, name: "_Names", budget: Optional[int] = None) -> None:
+    """Refuse a method whose one point needs more than the memory budget, naming the
+    option that sets it (:attr:`Method.memory_option`) and its largest value that fits."""
+    budget = chunks.memory_budget() if budget is None else budget
+    option = method.memory_option
+    label = (name("solver", option) if (("solver", option) in name.from_flags
+                                        or option == "harmonics") else option)
+    label = label if label.startswith("--") else f"{label} ="
+    what = f"--method {method.name}" + (f" with {label} {getattr(method, option)}"
+                                        if option else "")
+    try:
+        chunks.check_memory(method.bytes_per_point(), 1, budget, what)
+    except chunks.MemoryLimitError as error:
+        if not option:
+            raise
+        low, high = 0, int(getattr(method, option))  # the memory grows with the option
+        while high - low > 1:
+            middle = (low + high) // 2
+            fits = dataclasses.replace(method, **{option: middle}).bytes_per_point() <= budget
+            low, high = (middle, high) if fits else (low, middle)
+        advice = f"use {label} {low} or less" if low else f"lower {label}"
+        raise chunks.MemoryLimitError(f"{error}; {advice}") from None
+
+
 def _check_points(document: dict, force: bool, name: "_Names") -> None:
     """Refuse more than :data:`MAX_POINTS` evaluations before any array is made: the outer
     product of every value list, times the models and methods (and the laws of a V(R)
@@ -1015,8 +930,6 @@ def _check_points(document: dict, force: bool, name: "_Names") -> None:
 def _check_name(output: dict, name: _Names) -> None:
     """``output.name`` and ``output.dir`` before anything is made (the file-name rule is
     :func:`twosphere_cli.output.check_file_name`, which the writer applies too)."""
-    from .output import OutputError, check_file_name
-
     try:
         check_file_name(output["name"])
     except OutputError as error:
@@ -1036,8 +949,6 @@ def locate_style(style: str, case_path=None) -> str:
     relative to the case file that names it, or to the working directory for ``--style``.
     A shipped style's name, or a path that is no file, is returned as it is (and
     :func:`check_style` says what is wrong)."""
-    from .figures import style_names
-
     if style in style_names():
         return style
     located = pathlib.Path(style).expanduser()
@@ -1049,8 +960,6 @@ def locate_style(style: str, case_path=None) -> str:
 def check_style(style: str, label: str = "--style") -> None:
     """A shipped style's name or a readable style file (checked before anything is
     computed); ``label`` names the flag or key in the message."""
-    from .figures import style_draw_problem, style_path
-
     try:
         style_path(style)
     except ValueError as error:
@@ -1079,8 +988,7 @@ def _math_error(text: str):
 
 
 def _settings(command: str, document: dict) -> dict:
-    section = {"sweep-R": "sweep", "optimize-xi": "optimize", "power": "power",
-               "relaxation": "relaxation", "navier-stokes": "navier_stokes"}.get(command)
+    section = COMMANDS[command].section
     settings = dict(document.get(section, {})) if section else {}
     for key, value in settings.items():
         if SCHEMA[section].get(key) is NUMBER:
@@ -1129,21 +1037,21 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     name = _Names(source if path is not None else None, from_flags, labels)
     _check_units_replaced(from_file, from_flags, name)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
-    mode = _mode(command, user)
+    mode = COMMANDS[command].mode_of(user)
+    uses = COMMANDS[command].modes[mode].uses
     given = _keys_of(user)
-    document = merge(_without_alternatives(_defaults(command, mode, user), user), user)
+    document = merge(_without_alternatives(COMMANDS[command].modes[mode].defaults(user),
+                                           user), user)
     _check_applies(command, mode, document, given, name)
     document["command"] = command
     stem = pathlib.Path(path).stem if path is not None else command
     output = document.setdefault("output", {})
-    draws = ("output", "figure") in USES[(command, mode)]
+    draws = ("output", "figure") in uses
     if command != "velocity":
         output.setdefault("dir", "outputs")
     if output.get("dir") is not None:  # velocity without --out writes nothing: no name
         output.setdefault("name", stem)
     if draws:
-        from .figures import DEFAULT_STYLE
-
         output.setdefault("figure", True)
         if output["figure"]:
             output.setdefault("figure_formats", ["png"])
@@ -1187,13 +1095,11 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         raise CaseError(f"{name('solver', 'harmonics')} applies only with "
                         f"{name.label('solver', 'method')} harmonics "
                         f"(methods: {', '.join(methods) or 'none'})")
-    from .chunks import check_memory  # here: chunks imports multiprocessing, costly at start
-
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
-        check_memory(method, {"harmonics": solver["harmonics"]} if method == "harmonics" else {})
+        check_point_memory(solver_method(method, solver.get("harmonics")), name)
     _check_points(document, force, name)
-    values = _groups_of(document, name) if ("swimmer", "xi") in USES[(command, mode)] or (
-        "swimmer", "delta") in USES[(command, mode)] else {}
+    values = _groups_of(document, name) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
+        else {}
     settings = _settings(command, document)
     _check_mode(command, mode, document, values, settings, name, given)
     figure = document.get("figure", {})
@@ -1220,125 +1126,444 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
 
 def _check_mode(command, mode, document, values, settings, name, given) -> None:
     """The checks that depend on the command and its mode (values already range-checked)."""
-    models, methods = document.get("solver", {}).get("model", []), document.get(
-        "solver", {}).get("method", [])
     quantity = document.get("figure", {}).get("quantity")
-    drawn, also = figure_quantities(command, mode, document.get("sweep", {}).get("find"))
-    if quantity is not None and drawn:
-        allowed = drawn + also
-        if quantity not in allowed:
-            raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
-                            f"allowed: {', '.join(allowed)}")
-    skip = document.get("swimmer", {}).get("skip_invalid", False)
-    if command == "velocity":
-        _require(values, ("xi", "delta", "eps", "R"))
-        _check_groups(values, name, skip, grid=True)
-    elif command == "sweep-R" and mode == "over-R":
-        _require(values, ("xi", "delta", "eps", "R"))
-        _check_groups(values, name, skip, grid=True)
+    drawn, also = figure_quantities(command, mode, document)
+    if quantity is not None and drawn and quantity not in drawn + also:
+        raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
+                        f"allowed: {', '.join(drawn + also)}")
+    COMMANDS[command].check(_Checking(mode, document, values, settings, name, given))
+
+
+# --------------------------------------------------------------------------- the commands
+def _keys(section: str, *keys: str) -> frozenset:
+    return frozenset((section, key) for key in keys)
+
+
+_SWIMMER_ALL = (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid")
+                | _keys("fluid", "R", *FLUID_UNIT_KEYS))
+_SOLVER = _keys("solver", "model", "method", "harmonics")
+_FILES = _keys("output", "dir", "name")
+_DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
+    "figure", "xscale", "yscale", "style", "annotation")
+_SOLVER_DEFAULTS = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
+_DENSITIES = {"sigma_a": 1.0, "sigma_b": 1.0}
+
+
+def _log_range(start, stop, num):
+    return {"start": start, "stop": stop, "num": num, "spacing": "log"}
+
+
+def _table1_fixes() -> str:
+    """What Table I fixes (from the package's published values)."""
+    table = published.table1()
+    fixed = ", ".join(f"{key} = {value:g}" for key, value in table.parameters().items())
+    return (f"Table I fixes {fixed}, the {table.model} model, both methods and its "
+            f"{len(table.rows)} (R_a, S_a) points")
+
+
+@dataclasses.dataclass(frozen=True)
+class Mode:
+    """One way a command runs.
+
+    ``uses``: the case keys it reads; any other key given is refused, saying why:
+    ``reasons`` by key, by ``"units"`` (a swimmer or fluid in units), by section, or ``"*"``,
+    each a text or a function giving one.  ``phrase`` names the mode in that message.
+    ``defaults(user)``: its defaults (keys it uses), given what the user set.  ``drawn(doc)``:
+    the quantities it draws by default (one figure each), ``also`` those ``figure.quantity``
+    may choose instead.
+    """
+
+    uses: frozenset
+    defaults: Callable[[dict], dict]
+    reasons: dict = dataclasses.field(default_factory=dict)
+    phrase: str = "to {command}"
+    drawn: Callable[[dict], tuple] = lambda document: ()
+    also: tuple = ()
+
+
+@dataclasses.dataclass(frozen=True)
+class CommandSpec:
+    """A command, declared once: its ``--help`` text, its modes (``mode_of(document)`` picks
+    one), the section of its own settings, its checks (``check(c)``, after the checks every
+    command shares) and whether it takes ``--jobs``/``--scheduler`` (``parallel``) and
+    ``--force``.  Its flags are those of the keys its modes read (:data:`FLAGS`); its recipe
+    is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
+
+    name: str
+    help: str
+    modes: dict
+    mode_of: Callable[[dict], str]
+    check: Callable[["_Checking"], None]
+    section: Optional[str] = None
+    aliases: tuple = ()
+    parallel: bool = False
+    force: bool = True
+
+    def uses(self) -> frozenset:
+        """Every key some mode reads: the command's flags."""
+        return frozenset().union(*(mode.uses for mode in self.modes.values()))
+
+
+@dataclasses.dataclass
+class _Checking:
+    """What a command's checks look at."""
+
+    mode: str
+    document: dict
+    values: dict
+    settings: dict
+    name: "_Names"
+    given: set
+
+    @property
+    def methods(self) -> list:
+        return self.document.get("solver", {}).get("method", [])
+
+    @property
+    def models(self) -> list:
+        return self.document.get("solver", {}).get("model", [])
+
+
+def _check_velocity(c: _Checking) -> None:
+    _require(c.values, ("xi", "delta", "eps", "R"))
+    _check_groups(c.values, c.name, c.document.get("swimmer", {}).get("skip_invalid", False),
+                  grid=True)
+
+
+def _check_sweep(c: _Checking) -> None:
+    values, name, skip = c.values, c.name, c.document.get("swimmer", {}).get("skip_invalid")
+    if c.mode == "over-R":
+        _check_velocity(c)
         if np.ndim(values["R"]) == 0:
             raise CaseError(f"sweep-R needs a range or list of R ({name('fluid', 'R')}, e.g. "
                             "--R 0.01:100:121:log)")
-        curves = document.get("sweep", {}).get("curves")
-        if curves is not None:
-            missing = [c for c in curves if c not in LAWS and c not in methods]
-            if missing:
-                raise CaseError(f"{name('sweep', 'curves')} = {', '.join(missing)} needs "
-                                f"{name('solver', 'method')} to include {', '.join(missing)}")
-    elif command == "sweep-R":
-        over = document["sweep"]["over"]
-        _require(values, ("xi", "delta", "eps"))
-        _check_groups(values, name, skip, grid=True)
-        key = "sigma_a" if over == "sigma" else over
-        if over == "sigma" and ("swimmer", "sigma_b") in given:
-            raise CaseError(f"{name('swimmer', 'sigma_b')} does not apply with --over sigma: "
-                            "sigma_b = sigma_a there")
-        if np.ndim(values[key]) == 0:
-            raise CaseError(f"sweep --over {over} needs a range or list of {key} "
-                            f"({name('swimmer', key)})")
-    elif command == "optimize-xi":
-        _require(values, ("delta",))
-        _check_groups({k: v for k, v in values.items() if k in ("delta", "sigma_a", "sigma_b",
-                                                                   "eps")}, name)
-        _single(values, ("sigma_a", "sigma_b"), name,
-                "optimize-xi draws xi_x(delta) for one pair of densities")
-        delta_low = float(np.min(values["delta"]))
-        if "exact_delta" in settings:
-            costly = [m for m in methods if m != "first-harmonic"]
-            if not costly:
-                raise CaseError(f"{name('optimize', 'exact_delta')} applies only with --method "
-                                "exact or harmonics (it samples their optimum apart from the "
-                                "first harmonic's)")
-            if "first-harmonic" not in methods:  # then --delta would be used by no method
-                raise CaseError(f"{name('optimize', 'exact_delta')} applies only beside "
-                                "--method first-harmonic (it samples the costly optima apart "
-                                "from the first harmonic's); without it give those delta "
-                                "values with --delta (swimmer.delta)")
-            delta_low = min(delta_low, float(np.min(settings["exact_delta"])))
-        eps = values.get("eps")
-        stroke = document.get("swimmer", {}).get("stroke")
-        if mode == "large-amplitude":
-            if eps is not None:
-                worst = float(np.max(eps))
-                if delta_low - 1 - worst <= 1e-3:
-                    raise CaseError(f"no radius ratio avoids overlap at delta = {delta_low:g}, "
-                                    f"eps = {worst:g}: need delta - 1 - eps > 0.001 "
-                                    f"({name('swimmer', 'delta')})")
-            elif stroke == "d-2a" and delta_low <= 2:
-                raise CaseError(f"delta = {delta_low:g} is not allowed with stroke = 'd-2a' "
-                                f"(eps = delta - 2 must be > 0): {name('swimmer', 'delta')} "
-                                "must be > 2")
-            elif stroke == "d-a-b" and delta_low <= 1.001:
-                raise CaseError(f"delta = {delta_low:g} leaves no room for a second sphere: "
-                                f"{name('swimmer', 'delta')} must be > 1.001")
-        elif delta_low <= 1:
-            raise CaseError(f"delta = {delta_low:g} is not allowed: {name('swimmer', 'delta')} "
-                            "must be > 1")
-    elif command == "expand":
-        _require(values, ("xi", "delta", "R"))
-        _single(values, ("xi", "delta", "R", "sigma_a", "sigma_b"), name,
-                "expand expands V^(1)(eps) of one swimmer")
-        if values.get("eps") is None:  # default: up to nine tenths of contact
-            gap = float(values["delta"] - 1 - values["xi"])
-            if gap <= 0:
-                raise CaseError(f"the spheres overlap at rest: delta = "
-                                f"{float(values['delta']):g} <= 1 + xi = "
-                                f"{1 + float(values['xi']):g}")
-            spec = {"start": 0.0, "stop": 0.9 * gap, "num": 61, "spacing": "linear"}
-            document["swimmer"]["eps"] = spec
-            values["eps"] = values_of(spec)
-        elif np.ndim(values["eps"]) == 0:
-            raise CaseError(f"expand needs a range or list of eps ({name('swimmer', 'eps')}): "
-                            "it draws V^(1)(eps)")
-        _check_groups(values, name)
-        if len(models) > 1:
-            raise CaseError(f"{name('solver', 'model')} names {len(models)} models; expand "
-                            "expands one model at a time")
-    elif command == "power" and mode == "grid":
-        _single(values, ("xi", "delta", "eps"), name, "the power study is over (R_a, S_a)")
-        _check_groups(values, name)
-        R_a, S_a = settings["R_a"], settings["S_a"]
-        for key, array in (("R_a", R_a), ("S_a", S_a)):
-            if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
-                allowed = "> 0" if key == "S_a" else ">= 0"
-                raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                                f"{name('power', key)} must be {allowed}")
-        if not settings["grid"] and np.size(R_a) != np.size(S_a):
-            raise CaseError(f"--pairs needs as many R_a as S_a values (got {np.size(R_a)} and "
-                            f"{np.size(S_a)})")
-    elif command == "relaxation":
-        for key, value in settings.items():
-            if key != "omega" and np.ndim(value):
-                raise CaseError(f"relaxation.{key} must be a single number")
-            # Eqs. 4.12-4.13 square gamma and omega and multiply three values: keep each
-            # within 1e100 so that no product overflows double precision
-            largest = float(np.max(np.abs(value)))
-            if largest > RELAXATION_MAX:
-                raise CaseError(f"relaxation.{key} = {largest:g} is too large; its magnitude "
-                                f"must be at most {RELAXATION_MAX:g} (Eqs. 4.12-4.13 square "
-                                "it, which overflows double precision)")
-    elif command == "navier-stokes":
-        R = settings["R"]
-        if np.any(R <= 0):
-            raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
-                            f"{name('navier_stokes', 'R')} must be > 0 (a log axis)")
+        curves = c.document.get("sweep", {}).get("curves")
+        missing = [k for k in curves or () if k not in LAWS and k not in c.methods]
+        if missing:
+            raise CaseError(f"{name('sweep', 'curves')} = {', '.join(missing)} needs "
+                            f"{name('solver', 'method')} to include {', '.join(missing)}")
+        return
+    over = c.document["sweep"]["over"]
+    _require(values, ("xi", "delta", "eps"))
+    _check_groups(values, name, skip, grid=True)
+    key = "sigma_a" if over == "sigma" else over
+    if over == "sigma" and ("swimmer", "sigma_b") in c.given:
+        raise CaseError(f"{name('swimmer', 'sigma_b')} does not apply with "
+                        f"{name.label('sweep', 'over')} sigma: sigma_b = sigma_a there")
+    if np.ndim(values[key]) == 0:
+        raise CaseError(f"sweep --over {over} needs a range or list of {key} "
+                        f"({name('swimmer', key)})")
+
+
+def _check_optimize(c: _Checking) -> None:
+    values, name, methods = c.values, c.name, c.methods
+    _require(values, ("delta",))
+    _check_groups({k: v for k, v in values.items() if k in ("delta", "sigma_a", "sigma_b",
+                                                               "eps")}, name)
+    _single(values, ("sigma_a", "sigma_b"), name,
+            "optimize-xi draws xi_x(delta) for one pair of densities")
+    delta_low = float(np.min(values["delta"]))
+    method = name.label("solver", "method")
+    if "exact_delta" in c.settings:
+        if not [m for m in methods if m != "first-harmonic"]:
+            raise CaseError(f"{name('optimize', 'exact_delta')} applies only with {method} "
+                            "exact or harmonics (it samples their optimum apart from the "
+                            "first harmonic's)")
+        if "first-harmonic" not in methods:  # then --delta would be used by no method
+            raise CaseError(f"{name('optimize', 'exact_delta')} applies only beside {method} "
+                            "first-harmonic (it samples the costly optima apart from the first "
+                            f"harmonic's); without it give those delta values with "
+                            f"{name.label('swimmer', 'delta')} (swimmer.delta)")
+        delta_low = min(delta_low, float(np.min(c.settings["exact_delta"])))
+    eps, stroke = values.get("eps"), c.document.get("swimmer", {}).get("stroke")
+    delta = name("swimmer", "delta")
+    if c.mode == "small-amplitude":
+        if delta_low <= 1:
+            raise CaseError(f"delta = {delta_low:g} is not allowed: {delta} must be > 1")
+    elif eps is not None:
+        worst = float(np.max(eps))
+        if delta_low - 1 - worst <= 1e-3:
+            raise CaseError(f"no radius ratio avoids overlap at delta = {delta_low:g}, eps = "
+                            f"{worst:g}: need delta - 1 - eps > 0.001 ({delta})")
+    elif stroke == "d-2a" and delta_low <= 2:
+        raise CaseError(f"delta = {delta_low:g} is not allowed with stroke = 'd-2a' (eps = "
+                        f"delta - 2 must be > 0): {delta} must be > 2")
+    elif stroke == "d-a-b" and delta_low <= 1.001:
+        raise CaseError(f"delta = {delta_low:g} leaves no room for a second sphere: {delta} "
+                        "must be > 1.001")
+
+
+def _check_expand(c: _Checking) -> None:
+    values, name = c.values, c.name
+    _require(values, ("xi", "delta", "R"))
+    _single(values, ("xi", "delta", "R", "sigma_a", "sigma_b"), name,
+            "expand expands V^(1)(eps) of one swimmer")
+    if values.get("eps") is None:  # default: up to nine tenths of contact
+        gap = float(values["delta"] - 1 - values["xi"])
+        if gap <= 0:
+            raise CaseError(f"the spheres overlap at rest: delta = {float(values['delta']):g} "
+                            f"<= 1 + xi = {1 + float(values['xi']):g}")
+        spec = {"start": 0.0, "stop": 0.9 * gap, "num": 61, "spacing": "linear"}
+        c.document["swimmer"]["eps"] = spec
+        values["eps"] = values_of(spec)
+    elif np.ndim(values["eps"]) == 0:
+        raise CaseError(f"expand needs a range or list of eps ({name('swimmer', 'eps')}): it "
+                        "draws V^(1)(eps)")
+    _check_groups(values, name)
+    if len(c.models) > 1:
+        raise CaseError(f"{name('solver', 'model')} names {len(c.models)} models; expand "
+                        "expands one model at a time")
+
+
+def _check_power(c: _Checking) -> None:
+    if c.mode == "table1":
+        return
+    _single(c.values, ("xi", "delta", "eps"), c.name, "the power study is over (R_a, S_a)")
+    _check_groups(c.values, c.name)
+    R_a, S_a = c.settings["R_a"], c.settings["S_a"]
+    for key, array, allowed in (("R_a", R_a, ">= 0"), ("S_a", S_a, "> 0")):
+        if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
+            raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
+                            f"{c.name('power', key)} must be {allowed}")
+    if not c.settings["grid"] and np.size(R_a) != np.size(S_a):
+        raise CaseError(f"{c.name.label('power', 'grid').replace('grid', 'pairs')} needs as "
+                        f"many R_a as S_a values (got {np.size(R_a)} and {np.size(S_a)})")
+
+
+def _check_relaxation(c: _Checking) -> None:
+    for key, value in c.settings.items():
+        if key != "omega" and np.ndim(value):
+            raise CaseError(f"relaxation.{key} must be a single number")
+        # Eqs. 4.12-4.13 square gamma and omega and multiply three values: keep each within
+        # 1e100 so that no product overflows double precision
+        largest = float(np.max(np.abs(value)))
+        if largest > RELAXATION_MAX:
+            raise CaseError(f"relaxation.{key} = {largest:g} is too large; its magnitude must "
+                            f"be at most {RELAXATION_MAX:g} (Eqs. 4.12-4.13 square it, which "
+                            "overflows double precision)")
+
+
+def _check_navier_stokes(c: _Checking) -> None:
+    R = c.settings["R"]
+    if np.any(R <= 0):
+        raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
+                        f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
+
+
+_EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
+_SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
+_NO_XI = "optimize-xi chooses xi itself"
+_TABLE = "Table I is a table (no figure)"
+
+COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
+    CommandSpec(
+        "velocity", parallel=True, check=_check_velocity, mode_of=lambda d: "grid",
+        modes={"grid": Mode(_SWIMMER_ALL | _SOLVER | _FILES, lambda user: {
+            "swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)}, reasons={
+                "figure": "velocity draws no figure",
+                ("output", "figure"): "velocity draws no figure",
+                ("output", "figure_formats"): "velocity draws no figure"})},
+        help="""V at one point or a grid of points, for each model and method.
+
+    For first-harmonic also A, B, C (V = A R/(B + C R^2)), R_x, V_x and the half width.
+    Prints only, unless --out is given (then the CSV and the resolved case are written).
+
+    \b
+    Example:
+      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 \\
+          --method first-harmonic --method exact --format json
+    """),
+    CommandSpec(
+        "sweep-R", aliases=("sweep",), section="sweep", parallel=True, check=_check_sweep,
+        mode_of=lambda d: "over-R" if d.get("sweep", {}).get("over", "R") == "R"
+        else "over-group",
+        modes={
+            "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
+                           lambda user: {"swimmer": dict(_DENSITIES),
+                                         "solver": dict(_SOLVER_DEFAULTS),
+                                         "sweep": {"over": "R"},
+                                         "fluid": {"R": _log_range(0.01, 100.0, 121)}},
+                           phrase="to sweep-R over R", reasons={
+                               ("figure", "quantity"): "sweep over R draws V(R)",
+                               ("sweep", "find"): "find is what a sweep --over another group "
+                                                  "finds over R at each value (peak or "
+                                                  "reversal)"}),
+            "over-group": Mode(
+                _keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER | _DRAWN
+                | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
+                # --over sigma sets sigma_b = sigma_a itself
+                lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
+                    "over") == "sigma" else dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
+                phrase="with {over_flag} {over}",
+                drawn=lambda d: ("R_rev",) if d.get("sweep", {}).get("find") == "reversal"
+                else ("R_x", "V_x"),
+                reasons={"fluid": "the peak R_x is searched over R",
+                         "units": "sweep --over takes the swimmer as groups (xi, delta, eps, "
+                                  "sigma_a, sigma_b)",
+                         ("sweep", "curves"): "curves are V(R) curves (sweep over R)"})},
+        help="""V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
+
+    Curves: exact, first-harmonic, harmonics, asymptotic (Eq. 6.1) and hubert (Eq. 6.1 with
+    bare densities).  Alias: sweep.
+
+    \b
+    Examples:
+      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
+          --method exact --method first-harmonic --curve asymptotic --curve hubert
+      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
+          --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
+      twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
+          --model oseen-dipole-streaming --method exact
+    """),
+    CommandSpec(
+        "optimize-xi", aliases=("optimize",), section="optimize", check=_check_optimize,
+        mode_of=lambda d: "small-amplitude" if d.get("optimize", {}).get("small_amplitude")
+        else "large-amplitude",
+        modes={
+            "large-amplitude": Mode(
+                _keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke") | _SOLVER
+                | _DRAWN | _keys("optimize", "small_amplitude", "exact_delta")
+                | _keys("figure", "quantity"),
+                lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
+                              "solver": dict(_SOLVER_DEFAULTS),
+                              "optimize": {"small_amplitude": False}},
+                drawn=lambda d: ("xi_x", "R_xx", "V_xx"),
+                reasons={("swimmer", "xi"): _NO_XI, "fluid": "optimize-xi chooses R itself",
+                         "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, "
+                                  "sigma_b, eps)"}),
+            "small-amplitude": Mode(
+                _keys("swimmer", "delta", "sigma_a", "sigma_b") | _keys("solver", "model")
+                | _DRAWN | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
+                lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
+                              "optimize": {"small_amplitude": True}},
+                phrase="with {small_flag}", drawn=lambda d: ("xi_x", "V_2xx_per_eps2"),
+                also=("R_2xx",),
+                reasons={("swimmer", "xi"): _NO_XI,
+                         ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 "
+                                             "(Eq. 6.10)",
+                         ("swimmer", "stroke"): "the small-amplitude optimum is per eps^2 "
+                                                "(Eq. 6.10)",
+                         "fluid": "optimize-xi chooses R itself",
+                         "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, "
+                                  "sigma_b)",
+                         ("solver", "method"): _SMALL_IS, ("solver", "harmonics"): _SMALL_IS,
+                         ("optimize", "exact_delta"): _SMALL_IS})},
+        help="""The radius ratio xi_x and scale number R_xx that maximize V at given delta.
+
+    Defaults: oseen-dipole, sigma_a = sigma_b = 1, stroke f = d - 2a, first harmonic;
+    --method exact optimizes the exact V.  A range of delta gives curves (Figs. 8-12).
+    Alias: optimize.
+
+    \b
+    Examples:
+      twosphere optimize --delta 3.5 --format json
+      twosphere optimize --delta 2.5:10:40 --model oseen-dipole --model oseen-star
+      twosphere optimize --delta 2:20:40 --small-amplitude
+    """),
+    CommandSpec(
+        "expand", force=False, check=_check_expand, mode_of=lambda d: "expansion",
+        modes={"expansion": Mode(
+            _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
+            | _keys("solver", "model") | _DRAWN,
+            lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
+            reasons={("solver", "method"): _EXPAND_IS, ("solver", "harmonics"): _EXPAND_IS,
+                     ("swimmer", "stroke"): "expand sweeps eps"})},
+        help="""The amplitude expansion of Sec. V: v_2, v_4, and V^(1)(eps) beside its expansion.
+
+    Compares the first-harmonic V^(1), its expansion in eps and the exact V for one
+    swimmer; prints v_2, v_4 (V^(1) = v_2 eps^2 + v_4 eps^4 + ...).
+
+    \b
+    Example:
+      twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
+    """),
+    CommandSpec(
+        "power", section="power", check=_check_power,
+        mode_of=lambda d: "table1" if d.get("power", {}).get("table1") else "grid",
+        modes={
+            # by default Table I's swimmer (Sec. VIII)
+            "grid": Mode(_keys("swimmer", "xi", "delta", "eps") | _SOLVER | _DRAWN
+                         | _keys("power", "R_a", "S_a", "grid", "table1")
+                         | _keys("figure", "quantity"),
+                         lambda user: {
+                             "swimmer": published.table1().parameters(),
+                             "solver": {"model": ["oseen-dipole"],
+                                        "method": ["first-harmonic", "exact"]},
+                             "power": {"R_a": _log_range(0.05, 100.0, 25),
+                                       "S_a": _log_range(0.5, 2.0, 13), "grid": True}},
+                         drawn=lambda d: ("D_hat",), also=("V", "L"), reasons={
+                             ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = "
+                                                     "rho/rho_a (--S-a)",
+                             ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = "
+                                                     "rho/rho_a (--S-a)",
+                             "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
+                             "units": "power takes the swimmer as groups (xi, delta, eps)"}),
+            "table1": Mode(_FILES | _keys("power", "table1"),
+                           lambda user: {"power": {"table1": True}}, phrase="with {table1_flag}",
+                           reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
+                                    ("output", "figure_formats"): _TABLE, "figure": _TABLE})},
+        help="""Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
+
+    \b
+    Examples:
+      twosphere power --table1
+      twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method exact
+    """),
+    CommandSpec(
+        "relaxation", section="relaxation", force=False, check=_check_relaxation,
+        mode_of=lambda d: "relaxation",
+        modes={"relaxation": Mode(
+            _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
+            lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
+                                         "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}})},
+        help="""chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
+
+    The single pole has the frequency dependence of V^(1)(R); a second pole of negative
+    residue reverses the sign at high frequency, like the swimming reversal of Dombrowski
+    and Klotsa.  The parameters come from the case file ([relaxation]).
+
+    \b
+    Example:
+      twosphere relaxation fig01 --out outputs
+    """),
+    CommandSpec(
+        "navier-stokes", section="navier_stokes", force=False, check=_check_navier_stokes,
+        mode_of=lambda d: "comparison",
+        modes={"comparison": Mode(
+            _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R"),
+            lambda user: {"solver": {"model": list(MEASURED_MODELS)},
+                          "navier_stokes": {"R": _log_range(0.05, 1000.0, 121)}},
+            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data",
+                     "fluid": "the R values are those of the shipped Navier-Stokes data; "
+                              "--R sets the model curves",
+                     ("solver", "method"): "the comparison is of the small-amplitude v2 = "
+                                           "V/eps^2 (the exact O(eps^2) limit of each model)",
+                     ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = "
+                                              "V/eps^2"})},
+        help="""The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
+
+    Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
+    Mech. 952, A8, 2022).  The CSV has each model's v2 at the data's R, the reversal R and
+    curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
+    three and oseen-dipole-streaming (an extension, not the paper's).
+
+    \b
+    Examples:
+      twosphere navier-stokes --out results
+      twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
+    """),
+)}
+#: Aliases of the commands.
+ALIASES = {alias: spec.name for spec in COMMANDS.values() for alias in spec.aliases}
+
+
+def canonical_command(name: str) -> str:
+    return ALIASES.get(name, name)
+
+
+def figure_quantities(command: str, mode: str, document: dict):
+    """``(drawn, also)``: the quantities a mode draws by default (one figure each) and the
+    others ``figure.quantity`` may choose instead; ``((), ())`` where it draws one figure of
+    its own."""
+    spec = COMMANDS[command].modes[mode]
+    return spec.drawn(document), spec.also

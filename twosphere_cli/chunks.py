@@ -1,34 +1,27 @@
-"""Chunked evaluation of parameter sweeps: bounded memory, a progress hook, local processes
-or Dask.
+"""Chunked evaluation: bounded memory, a progress hook, local processes or Dask.
 
 :func:`evaluate` splits flat parameter columns into chunks, calls a picklable module-level
 function on each chunk and puts the results back together in the original order::
 
     from twosphere_cli import chunks
-    out = chunks.evaluate(
-        chunks.velocity_chunk,
-        {"xi": xi, "delta": 4.0, "eps": 1.5, "R": np.logspace(-2, 2, 10**7)},
-        options={"model": "oseen-dipole", "method": "first-harmonic"},
-    )
-    out["V"]                     # shape (10**7,)
+    from twosphere_cli.studies.sweeps import velocity_chunk
+    out = chunks.evaluate(velocity_chunk, {"xi": 0.5, "delta": 4.0, "eps": 1.5,
+                                           "R": np.logspace(-2, 2, 10**7)},
+                          options={"model": "oseen-dipole", "method": "first-harmonic"},
+                          point_bytes=256, max_chunk_points=65536)
 
-The work of one chunk depends only on that chunk's values, so every way of running the chunks
-gives bit-identical results: sequentially (``jobs=1``), in a
-:class:`concurrent.futures.ProcessPoolExecutor` (``jobs > 1``) or on a Dask cluster
-(``scheduler=...``, the optional extra ``pip install 'twosphere[dask]'``).  Dask does all the
-scheduling there; this module only submits the chunks and gathers them in order.
+The work of one chunk depends only on that chunk's values, so every way of running the
+chunks gives bit-identical results: in this process (``jobs=1``), on local worker processes
+(:class:`concurrent.futures.ProcessPoolExecutor`, public API only) or on a Dask cluster
+(``scheduler=...``, the optional extra ``pip install 'twosphere[dask]'``).
 
-Resources are bounded: a chunk's size follows from the memory one point needs
-(:func:`bytes_per_point`, per method and options) so that a chunk works in about
-:data:`CHUNK_BYTES`; a point that alone needs more than the memory budget (half the memory
-available) is refused with :class:`MemoryLimitError`; local workers are capped at the usable
-cores, the number of chunks and the memory budget (:func:`plan_workers`, said through
-``notify``), die with their parent, and are stopped at once when the evaluation ends by an
-error or a signal.  A Dask address is checked and probed with a timeout first
-(:class:`SchedulerAddressError`, :class:`SchedulerUnavailable`).
-
-This is the numeric layer: no click, no printing.  A progress bar is driven through the
-``progress`` callback, notes for the user go through ``notify``.
+This module knows nothing of models or methods: the caller says what a point costs
+(``point_bytes``, e.g. :meth:`twosphere_cli.solvers.Method.bytes_per_point`).  A chunk
+works in about :data:`CHUNK_BYTES`; a point (or chunk) that needs more than the memory
+budget (half the memory available) is refused with :class:`MemoryLimitError`; local workers
+are capped at the usable cores, the chunks and the memory budget (:func:`plan_workers`,
+said through ``notify``), die with their parent, and are stopped at once when the
+evaluation ends by an error or a signal.
 """
 
 from __future__ import annotations
@@ -51,32 +44,10 @@ import numpy as np
 from .errors import ComputationError, UserError
 from .signals import interruptible
 
-__all__ = [
-    "evaluate",
-    "velocity_chunk",
-    "default_chunk_size",
-    "chunk_bounds",
-    "bytes_per_point",
-    "available_memory",
-    "memory_budget",
-    "check_memory",
-    "usable_cores",
-    "plan_workers",
-    "check_scheduler_address",
-    "probe_scheduler",
-    "DaskNotInstalled",
-    "MemoryLimitError",
-    "SchedulerAddressError",
-    "SchedulerUnavailable",
-    "ResourceNote",
-    "GROUP_NAMES",
-    "UNIT_NAMES",
-]
-
-#: Columns :func:`velocity_chunk` accepts as dimensionless groups (Eq. 4.4).
-GROUP_NAMES = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
-#: Columns :func:`velocity_chunk` accepts as dimensional parameters (Sec. I).
-UNIT_NAMES = ("a", "b", "d", "f", "eta", "rho", "rho_a", "rho_b", "omega")
+__all__ = ["evaluate", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
+           "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
+           "probe_scheduler", "DaskNotInstalled", "MemoryLimitError", "SchedulerAddressError",
+           "SchedulerUnavailable", "ResourceNote"]
 
 
 class DaskNotInstalled(UserError, ImportError):
@@ -84,8 +55,8 @@ class DaskNotInstalled(UserError, ImportError):
 
 
 class MemoryLimitError(UserError):
-    """One parameter point (or the chunk asked for) needs more memory than the budget; the
-    message names the option (flag) that sets it and the largest value that fits (exit 2)."""
+    """One parameter point (or the chunk asked for) needs more memory than the budget (exit
+    2; the caller's message names the option that sets it)."""
 
 
 class SchedulerAddressError(UserError):
@@ -101,57 +72,16 @@ class SchedulerUnavailable(ComputationError):
 #: Working memory a chunk aims at.  A constant, not a share of the free memory, so that the
 #: chunks (and so the results) are the same on every machine.
 CHUNK_BYTES = 64 * 2**20
-#: Points per chunk at most, so that a chunk takes some 10-100 ms (progress, Ctrl-C).
-MAX_CHUNK_POINTS = {"first-harmonic": 65536, "exact": 1024, "harmonics": 65536}
 #: Share of the available memory one evaluation may use (all its workers together).
 MEMORY_FRACTION = 0.5
 #: What a worker process needs besides its chunk (interpreter, numpy, scipy, work arrays).
 WORKER_BYTES = 256 * 2**20
-#: The option that sets the memory of a point, per method, and how to name it to the user.
-MEMORY_OPTIONS = {"harmonics": ("harmonics", "--harmonics {}"),
-                  "exact": ("max_samples", "max_samples = {}")}
-#: Defaults of the options :func:`bytes_per_point` reads (as in the solvers).
-_DEFAULTS = {"harmonics": 8, "max_samples": 512}
 
 
-def bytes_per_point(method: str = "first-harmonic",
-                    options: Optional[Mapping[str, Any]] = None) -> int:
-    """Peak working memory of one parameter point of ``method`` with ``options``, in bytes.
-
-    Measured (peak RSS per point of :func:`velocity_chunk`, Python 3.11, numpy 2) and
-    rounded up; adapt it here when a solver's options or arrays change:
-
-    * ``first-harmonic``: elementwise, about 180 B a point: 256.
-    * ``exact``: at most ``max_samples`` values of ``Z, M, I, U`` and their transforms (the
-      method refines each point up to it): ``64 max_samples``, 32 KiB at the default 512
-      (measured 7.5 KiB a point for 1024 random swimmers, touching ones among them).
-    * ``harmonics``: the ``(2N+1)``-square complex system, its gathered parts, the scaled
-      copy and LAPACK's copy (measured 3.1-3.5 times one matrix): ``64 (2N+1)^2`` plus
-      ``48 samples`` for the ``samples = max(128, 8N)`` coefficient samples.
-      ``N = 8``: 24 KiB; ``N = 2000``: 1.0 GB.
-    """
-    options = {**_DEFAULTS, **(options or {})}
-    if method == "first-harmonic":
-        return 256
-    if method == "exact":
-        return 64 * int(options["max_samples"])
-    if method == "harmonics":
-        order = int(options["harmonics"])
-        samples = 2 ** math.ceil(math.log2(max(128, 8 * order)))
-        return 64 * (2 * order + 1) ** 2 + 48 * samples
-    raise ValueError(f"method = {method!r} is not known; allowed: first-harmonic, harmonics, exact")
-
-
-def default_chunk_size(method: str = "first-harmonic", harmonics: int = 8, **options) -> int:
-    """Points per chunk for a method: a power of two with a working memory of at most
-    :data:`CHUNK_BYTES` (one point if a point needs more), and at most
-    :data:`MAX_CHUNK_POINTS` so that a chunk takes some 10-100 ms on one core.
-
-    ``first-harmonic``: 65536 points.  ``exact``: 1024.  ``harmonics``: 2048 for
-    ``N = 8``, 64 for ``N = 50``, 4 for ``N = 200``, one point from ``N = 361``.
-    """
-    per_point = bytes_per_point(method, {"harmonics": harmonics, **options})
-    size = min(MAX_CHUNK_POINTS[method], max(1, CHUNK_BYTES // per_point))
+def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
+    """Points per chunk: a power of two working in at most :data:`CHUNK_BYTES` (one point
+    if a point needs more), and at most ``max_chunk_points``."""
+    size = min(int(max_chunk_points), max(1, CHUNK_BYTES // max(1, int(point_bytes))))
     return 2 ** int(math.log2(size))
 
 
@@ -162,9 +92,8 @@ def available_memory() -> Optional[int]:
     found = []
     try:
         with open("/proc/meminfo", encoding="ascii") as meminfo:
-            for line in meminfo:
-                if line.startswith("MemAvailable:"):
-                    found.append(int(line.split()[1]) * 1024)
+            found += [int(line.split()[1]) * 1024 for line in meminfo
+                      if line.startswith("MemAvailable:")]
     except (OSError, ValueError, IndexError):
         pass
     found += _cgroup_limits()
@@ -177,25 +106,21 @@ def available_memory() -> Optional[int]:
 
 
 def _cgroup_limits() -> list[int]:
-    limits = []
+    """The memory limits of this process's cgroups (no library reads them; the CPU limit
+    is the affinity, see :func:`usable_cores`)."""
     try:
         lines = pathlib.Path("/proc/self/cgroup").read_text().splitlines()
     except OSError:
-        return limits
-    root = pathlib.Path("/sys/fs/cgroup")
-    for line in lines:
-        parts = line.split(":", 2)
-        if len(parts) != 3:
-            continue
-        _, controllers, path = parts
+        return []
+    root, limits = pathlib.Path("/sys/fs/cgroup"), []
+    for _, controllers, path in (line.split(":", 2) for line in lines if line.count(":") >= 2):
         if controllers == "":  # v2
             base, name = root, "memory.max"
         elif "memory" in controllers.split(","):  # v1
             base, name = root / "memory", "memory.limit_in_bytes"
         else:
             continue
-        # the cgroup as seen from here (a container sees its own at the root)
-        for directory in (base / path.lstrip("/"), base):
+        for directory in (base / path.lstrip("/"), base):  # a container sees its own at /
             try:
                 value = (directory / name).read_text().strip()
             except OSError:
@@ -213,58 +138,39 @@ def memory_budget() -> int:
     return int(MEMORY_FRACTION * available) if available else 4 * 2**30
 
 
-def _size(count: float) -> str:
+def size_text(count: float) -> str:
+    """A byte count for people: ``10.4 MB``."""
     for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if count >= scale:
             return f"{count / scale:.3g} {unit}"
     return f"{count:.0f} B"
 
 
-def check_memory(method: str = "first-harmonic", options: Optional[Mapping[str, Any]] = None,
-                 *, points: int = 1, budget: Optional[int] = None) -> int:
-    """The bytes ``points`` points of ``method`` need (:func:`bytes_per_point`).
-
-    Raises :class:`MemoryLimitError` if they need more than ``budget`` (default
-    :func:`memory_budget`): for one point the message names the option of
-    :data:`MEMORY_OPTIONS` (``--harmonics``) and its largest value that fits.
-    """
-    options = dict(options or {})
+def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None,
+                 what: str = "one point") -> int:
+    """The bytes ``points`` points of ``point_bytes`` need; :class:`MemoryLimitError` if
+    that is more than ``budget`` (default :func:`memory_budget`), the message starting with
+    ``what`` (the caller names the option that sets a point's memory)."""
     share = ", half the available memory" if budget is None else ""
     budget = memory_budget() if budget is None else int(budget)
-    per_point = bytes_per_point(method, options)
-    need = per_point * int(points)
+    need = int(point_bytes) * int(points)
     if need <= budget:
         return need
-    limit = f"more than this run may use ({_size(budget)}{share})"
-    if per_point <= budget:  # the chunk is too big, not a point
-        raise MemoryLimitError(f"chunks of {points:,} points of --method {method} need about "
-                               f"{_size(need)} of memory, {limit}; use smaller chunks")
-    what = f"--method {method}"
-    advice = "it cannot run here"
-    if method in MEMORY_OPTIONS:
-        key, label = MEMORY_OPTIONS[method]
-        value = int(options.get(key, _DEFAULTS[key]))
-        what += " with " + label.format(value)
-        fits = _largest_fitting(method, options, key, value, budget)
-        advice = f"use {label.format(fits)} or less" if fits else f"lower {label.format('')}"
-    raise MemoryLimitError(f"{what} needs about {_size(per_point)} of memory for one point, "
-                           f"{limit}; {advice}")
-
-
-def _largest_fitting(method, options, key, value, budget) -> int:
-    low, high = 0, value  # bytes_per_point grows with the option
-    while high - low > 1:
-        middle = (low + high) // 2
-        if bytes_per_point(method, {**options, key: middle}) <= budget:
-            low = middle
-        else:
-            high = middle
-    return low
+    limit = f"more than this run may use ({size_text(budget)}{share})"
+    if point_bytes <= budget:  # the chunk is too big, not a point
+        raise MemoryLimitError(f"chunks of {points:,} points need about {size_text(need)} of "
+                               f"memory, {limit}; use smaller chunks")
+    raise MemoryLimitError(f"{what} needs about {size_text(point_bytes)} of memory for one "
+                           f"point, {limit}")
 
 
 # --------------------------------------------------------------------------- workers
 def usable_cores() -> int:
-    """Cores this process may run on (its CPU affinity; ``os.cpu_count()`` elsewhere)."""
+    """Cores this process may run on: its CPU affinity (``os.process_cpu_count`` from
+    Python 3.13, ``os.sched_getaffinity`` before; ``os.cpu_count`` elsewhere)."""
+    count = getattr(os, "process_cpu_count", None)
+    if count is not None:
+        return max(1, count() or 1)
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):
@@ -280,8 +186,8 @@ def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
     budget = memory_budget() if budget is None else int(budget)
     limits = [(usable_cores(), "{} usable core(s)"), (chunks, "the work is {} chunk(s)"),
               (max(1, budget // (int(chunk_bytes) + WORKER_BYTES)),
-               f"each needs about {_size(chunk_bytes + WORKER_BYTES)} of the "
-               f"{_size(budget)} this run may use")]
+               f"each needs about {size_text(chunk_bytes + WORKER_BYTES)} of the "
+               f"{size_text(budget)} this run may use")]
     workers = min([jobs] + [limit for limit, _ in limits])
     if workers >= jobs:
         return jobs, None
@@ -296,19 +202,6 @@ def chunk_bounds(size: int, chunk_size: int) -> list[tuple[int, int]]:
     return [(start, min(start + chunk_size, size)) for start in range(0, size, chunk_size)]
 
 
-# --------------------------------------------------------------------------- columns
-def _prepare_columns(columns: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], tuple[int, ...]]:
-    if not columns:
-        raise ValueError("no parameter columns given")
-    arrays = {name: np.asarray(value) for name, value in columns.items()}
-    try:
-        shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
-    except ValueError:
-        shapes = ", ".join(f"{n}{a.shape}" for n, a in arrays.items())
-        raise ValueError(f"parameter columns do not broadcast: {shapes}") from None
-    return arrays, shape
-
-
 def _take(array: np.ndarray, shape: tuple[int, ...], start: int, stop: int) -> np.ndarray:
     """Flat points ``start:stop`` of ``array`` broadcast to ``shape``, without materializing
     the broadcast (a view for full contiguous columns and for scalars, else a chunk copy)."""
@@ -319,23 +212,13 @@ def _take(array: np.ndarray, shape: tuple[int, ...], start: int, stop: int) -> n
     return np.broadcast_to(array, shape).flat[start:stop]
 
 
-def _chunk_columns(arrays, shape, start, stop) -> dict[str, np.ndarray]:
-    return {name: _take(array, shape, start, stop) for name, array in arrays.items()}
-
-
 # --------------------------------------------------------------------------- evaluate
-def evaluate(
-    func: Callable[..., Mapping[str, Any]],
-    columns: Mapping[str, Any],
-    *,
-    options: Optional[Mapping[str, Any]] = None,
-    chunk_size: Optional[int] = None,
-    jobs: int = 1,
-    scheduler: Any = None,
-    progress: Optional[Callable[[int], Any]] = None,
-    notify: Optional[Callable[[str], Any]] = None,
-    memory: Optional[int] = None,
-) -> dict[str, np.ndarray]:
+def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any], *,
+             options: Optional[Mapping[str, Any]] = None, point_bytes: int = 256,
+             max_chunk_points: int = 65536, chunk_size: Optional[int] = None, jobs: int = 1,
+             scheduler: Any = None, progress: Optional[Callable[[int], Any]] = None,
+             notify: Optional[Callable[[str], Any]] = None, memory: Optional[int] = None,
+             what: str = "one point") -> dict[str, np.ndarray]:
     """Evaluate ``func`` over parameter points in chunks and reassemble the results.
 
     Parameters
@@ -343,100 +226,77 @@ def evaluate(
     func : callable
         A picklable (module-level) function ``func(**chunk_columns, **options)`` returning a
         mapping ``name -> array`` whose arrays have the chunk's point count as their first
-        axis (further axes allowed), e.g. :func:`velocity_chunk`.
+        axis, e.g. :func:`twosphere_cli.studies.sweeps.velocity_chunk`.
     columns : mapping of str to array_like
-        Parameter columns that broadcast to one shape ``S`` (a full 1-D column, a scalar, or
-        open-grid axes such as ``x[:, None]`` and ``y[None, :]``).  Points are taken in C
-        order of ``S``; broadcast columns are never materialized beyond one chunk.
+        Parameter columns that broadcast to one shape ``S`` (full columns, scalars, or
+        open-grid axes); points are taken in C order of ``S``, broadcast columns are never
+        materialized beyond one chunk.
     options : mapping, optional
-        Fixed keyword arguments for every call (``model``, ``method``, ...).  ``method``
-        (first-harmonic when absent) and its options also set the memory of a point
-        (:func:`bytes_per_point`).
-    chunk_size : int, optional
-        Points per chunk; default :func:`default_chunk_size` of ``options["method"]``.
-        Results do not depend on the way chunks are run, only on this size (and for the
-        elementwise ``first-harmonic`` not even on it).
+        Fixed keyword arguments for every call.
+    point_bytes, max_chunk_points : int
+        The working memory of one point and the most points a chunk holds (the method's
+        :meth:`~twosphere_cli.solvers.Method.bytes_per_point` and ``max_chunk_points``);
+        they set the chunk size (:func:`chunk_size_for`) unless ``chunk_size`` is given.
     jobs : int
-        ``1``: run the chunks one after the other in this process.  ``> 1``: up to that many
-        local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`), capped by
-        :func:`plan_workers` at the usable cores, the chunks and the memory budget.  With
-        ``scheduler="local"``: the number of Dask workers, capped the same way.
+        ``1``: the chunks one after the other in this process.  ``> 1``: up to that many
+        local worker processes (or Dask workers of ``scheduler="local"``), capped by
+        :func:`plan_workers`.
     scheduler : None, "local", str, or distributed.Client
-        ``None``: local evaluation as set by ``jobs``.  ``"local"``: a Dask
-        ``LocalCluster`` started (and closed) for this call.  Any other string: the address
-        of a running Dask scheduler (``"tcp://host:8786"``), checked and probed first with
-        a timeout of :data:`CONNECT_TIMEOUT` seconds.  A ``distributed.Client`` (or a
-        cluster object) is used as it is and left open.  Needs the ``dask`` extra.
+        ``"local"``: a Dask ``LocalCluster`` for this call; another string: the address of
+        a running Dask scheduler, checked and probed first; a ``distributed.Client`` (or a
+        cluster) is used as it is and left open.
     progress : callable, optional
-        Called as ``progress(n)`` each time a chunk of ``n`` points has finished (so the
-        calls sum to the point count; chunks may finish out of order with ``jobs > 1`` or
-        Dask).  Suits ``click.progressbar(...).update`` and ``tqdm.update``.
+        ``progress(n)`` each time a chunk of ``n`` points has finished.
     notify : callable, optional
-        Called with a one-line note for the user when fewer workers run than ``jobs`` asks
-        for; default: a :class:`ResourceNote` warning.
+        Called with a one-line note when fewer workers run than ``jobs``; default a
+        :class:`ResourceNote` warning.
     memory : int, optional
-        Bytes this evaluation may use in all; default :func:`memory_budget` (half the
-        available memory).  Not applied to a remote scheduler.
+        Bytes this evaluation may use in all; default :func:`memory_budget`.
+    what : str
+        How a refusal names the point's cost (``"--method harmonics with --harmonics 300"``).
 
     Returns
     -------
     dict of str to numpy.ndarray
         Each output of ``func`` with shape ``S + trailing``, in the order of the points.
-
-    Raises
-    ------
-    DaskNotInstalled
-        If a Dask scheduler is requested without the ``dask`` extra.
-    MemoryLimitError
-        If one point (or one chunk of the given ``chunk_size``) needs more than ``memory``.
-    SchedulerAddressError, SchedulerUnavailable
-        A malformed scheduler address; no Dask scheduler answering at it.
-    ValueError
-        On columns that do not broadcast or a bad ``chunk_size``/``jobs``; errors raised by
-        ``func`` on a chunk propagate unchanged.
-    signals.Interrupted
-        On SIGINT, SIGTERM or SIGHUP while local workers run (they are stopped first).
     """
     options = dict(options or {})
-    arrays, shape = _prepare_columns(columns)
+    arrays = {name: np.asarray(value) for name, value in columns.items()}
+    if not arrays:
+        raise ValueError("no parameter columns given")
+    try:
+        shape = np.broadcast_shapes(*(a.shape for a in arrays.values()))
+    except ValueError:
+        shapes = ", ".join(f"{n}{a.shape}" for n, a in arrays.items())
+        raise ValueError(f"parameter columns do not broadcast: {shapes}") from None
     size = math.prod(shape)
-    method = options.get("method", "first-harmonic")
-    # the memory of a point follows the method's options, given flat or as method_options
-    # (as velocity_chunk takes them)
-    sizing = {k: v for k, v in {**options, **(options.get("method_options") or {})}.items()
-              if k in _DEFAULTS and v is not None}
-    if chunk_size is None:
-        chunk_size = default_chunk_size(method, **sizing)
-    chunk_size = int(chunk_size)
-    jobs = int(jobs)
-    if jobs < 1:
+    chunk_size = chunk_size_for(point_bytes, max_chunk_points) if chunk_size is None else int(
+        chunk_size)
+    if int(jobs) < 1:
         raise ValueError(f"jobs = {jobs} is not allowed; it must be >= 1")
     bounds = chunk_bounds(size, chunk_size)
     local = scheduler is None or (isinstance(scheduler, str) and scheduler.strip() == "local")
-    if local and size:
-        # refused here if one point (naming the option) or one chunk cannot fit
+    if local and size:  # a point (or chunk) that cannot fit is refused here
         budget = memory_budget() if memory is None else memory  # /proc and cgroups read once
-        chunk_bytes = check_memory(method, sizing, points=min(chunk_size, size), budget=budget)
+        chunk_bytes = check_memory(point_bytes, min(chunk_size, size), budget, what)
         if jobs > 1:
             jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, budget)
             if note:
                 (notify or _warn)(note)
     assembler = _Assembler(size, shape)
-    if size == 0:
-        # One empty call fixes the outputs' dtypes and trailing shapes.
+    if size == 0:  # one empty call fixes the outputs' dtypes and trailing shapes
         empty = {name: np.broadcast_to(a, shape).reshape(-1) for name, a in arrays.items()}
         assembler.put(0, 0, func(**empty, **options))
         return assembler.result()
 
     def chunk(i):
         start, stop = bounds[i]
-        return _chunk_columns(arrays, shape, start, stop)
+        return {name: _take(array, shape, start, stop) for name, array in arrays.items()}
 
     def finished(i, result):
-        start, stop = bounds[i]
-        assembler.put(start, stop, result)
+        assembler.put(*bounds[i], result)
         if progress is not None:
-            progress(stop - start)
+            progress(bounds[i][1] - bounds[i][0])
 
     if scheduler is not None:
         _run_dask(func, options, chunk, finished, len(bounds), scheduler, jobs)
@@ -467,10 +327,8 @@ class _Assembler:
         values = {name: np.asarray(value) for name, value in result.items()}
         for name, value in values.items():
             if value.ndim == 0 or value.shape[0] != stop - start:
-                raise ValueError(
-                    f"chunk function output {name!r} has shape {value.shape}; its first axis "
-                    f"must be the chunk's {stop - start} points"
-                )
+                raise ValueError(f"chunk function output {name!r} has shape {value.shape}; "
+                                 f"its first axis must be the chunk's {stop - start} points")
         if self.out is None:
             self.out = {name: np.empty((self.size,) + v.shape[1:], dtype=v.dtype)
                         for name, v in values.items()}
@@ -491,15 +349,20 @@ def _window(jobs: int) -> int:
 # --------------------------------------------------------------------------- processes
 def _run_processes(func, options, chunk, finished, count, jobs) -> None:
     """The chunks on ``jobs`` worker processes; any error or signal (SIGINT, SIGTERM,
-    SIGHUP: :class:`~twosphere_cli.signals.Interrupted`) stops the workers at once."""
+    SIGHUP: :class:`~twosphere_cli.signals.Interrupted`) stops the workers at once.
 
+    Public APIs only: each worker reports its process id through a queue from its
+    initializer, so that the pool's workers can be ended by ``os.kill`` (the executor's
+    own ``shutdown`` waits for running chunks; ``terminate_workers`` is Python 3.14's).
+    """
     context = multiprocessing.get_context()
     # A forkserver's workers are its children, not ours: check the parent only otherwise.
     parent = os.getpid() if context.get_start_method() != "forkserver" else None
+    started = context.SimpleQueue()
     with interruptible():
         pool = concurrent.futures.ProcessPoolExecutor(
             max_workers=jobs, mp_context=context, initializer=_worker_init,
-            initargs=(parent,))
+            initargs=(parent, started))
         pending: dict[concurrent.futures.Future, int] = {}
         try:
             next_index = 0
@@ -508,58 +371,44 @@ def _run_processes(func, options, chunk, finished, count, jobs) -> None:
                     pending[pool.submit(_call, func, chunk(next_index), options)] = next_index
                     next_index += 1
                 done, _ = concurrent.futures.wait(
-                    pending, return_when=concurrent.futures.FIRST_COMPLETED
-                )
+                    pending, return_when=concurrent.futures.FIRST_COMPLETED)
                 for future in done:
                     finished(pending.pop(future), future.result())
         except concurrent.futures.process.BrokenProcessPool:
-            _stop_pool(pool, pending)
+            _stop_pool(pool, started)
             raise ComputationError(
                 "a worker process ended abruptly (killed, e.g. by the out-of-memory killer); "
                 "try fewer --jobs") from None
         except BaseException:
-            _stop_pool(pool, pending)
+            _stop_pool(pool, started)
             raise
         pool.shutdown(wait=True)
 
 
-def _stop_pool(pool, pending) -> None:
-    """Cancel what has not started, end the workers now (not after their chunks) and wait
-    for the pool's manager thread.
-
-    ``shutdown(wait=False)`` forgets the manager thread, so a later ``shutdown(wait=True)``
-    no longer joins it.  Left running, it closes its wake-up pipe while the interpreter's
-    exit hook writes to it, and the run ends with "OSError: Bad file descriptor" on stderr.
-    """
-    for future in pending:
-        future.cancel()
-    manager = getattr(pool, "_executor_manager_thread", None)
+def _stop_pool(pool, started) -> None:
+    """End the workers now (not after their chunks), then shut the pool down, waiting for
+    its manager thread (left running, it closes its wake-up pipe while the interpreter's
+    exit hook writes to it: "OSError: Bad file descriptor" on stderr)."""
     terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
     if terminate is not None:
         terminate()
     else:
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            if process.is_alive():
-                process.terminate()
-        for process in processes:
-            process.join(timeout=5)
-            if process.is_alive():
-                process.kill()
-                process.join(timeout=5)
-    if manager is not None and manager is not threading.current_thread():
-        manager.join(timeout=10)
-    pool.shutdown(wait=True)
+        while not started.empty():
+            try:
+                os.kill(started.get(), signal.SIGKILL)
+            except OSError:  # already gone
+                pass
+    pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _worker_init(parent: Optional[int]) -> None:
-    """In each worker: leave Ctrl-C to the parent (it stops the pool), take the default
-    action on SIGTERM/SIGHUP, die with the parent (the kernel kills the worker when the
-    parent dies, by ``prctl(PR_SET_PDEATHSIG)`` on Linux, else a watch thread), and use one
-    BLAS thread (the workers are one process per core already)."""
-    from threadpoolctl import threadpool_limits
+def _worker_init(parent: Optional[int], started) -> None:
+    """In each worker: say its process id, leave Ctrl-C to the parent (it stops the pool),
+    take the default action on SIGTERM/SIGHUP, die with the parent (``prctl
+    (PR_SET_PDEATHSIG)`` on Linux, else a watch thread), and use one BLAS thread (the
+    workers are one process per core already)."""
+    from threadpoolctl import threadpool_limits  # lazy: only workers limit their threads
 
+    started.put(os.getpid())
     threadpool_limits(limits=1, user_api="blas")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name in ("SIGTERM", "SIGHUP"):
@@ -577,7 +426,7 @@ def _kill_with_parent() -> bool:
     if not sys.platform.startswith("linux"):
         return False
     try:
-        import ctypes
+        import ctypes  # lazy: Linux workers only
 
         libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
@@ -587,7 +436,7 @@ def _kill_with_parent() -> bool:
 
 
 def _watch_parent(parent: int) -> None:
-    import time
+    import time  # lazy: where prctl is missing only
 
     while os.getppid() == parent:
         time.sleep(0.5)
@@ -609,7 +458,7 @@ _ALLOWED = ("tcp://HOST:PORT (port 8786 if left out), tls://, ws://, wss://, ucx
 
 def _import_distributed():
     try:
-        import distributed
+        import distributed  # lazy: the optional extra, only for --scheduler
     except ImportError as error:
         raise DaskNotInstalled(
             "the Dask scheduler needs the optional extra 'dask': "
@@ -654,7 +503,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
     as a frame length and try to allocate exabytes.  The probe runs in its own thread and
     event loop, so it also works where the caller has a running loop (Jupyter).
     """
-    import asyncio
+    import asyncio  # lazy: only a remote scheduler is probed
     import socket
 
     scheme, _, location = address.partition("://")
@@ -758,49 +607,3 @@ def _run_dask(func, options, chunk, finished, count, scheduler, jobs) -> None:
         finally:
             for thing in owned:
                 thing.close()
-
-
-# --------------------------------------------------------------------------- velocity
-def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=None,
-                   method_options=None, **parameters) -> dict[str, np.ndarray]:
-    """Velocity function ``V``, its error estimate and status for one chunk of points.
-
-    A ready-made ``func`` for :func:`evaluate`.  ``parameters`` are either dimensionless
-    groups (:data:`GROUP_NAMES`: ``xi, delta, eps, R`` and optionally ``sigma_a, sigma_b``,
-    default 1) or dimensional values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
-    :class:`~twosphere_cli.physics.models.Model`; ``method`` a name or a method object;
-    ``method_options`` the method's options (e.g. ``{"rtol": 1e-12}``) and ``harmonics``
-    shorthand for ``method_options={"harmonics": N}`` (only the ``harmonics`` method takes
-    it: for another method it is a ``ValueError``, as every option a method does not take).
-
-    Returns
-    -------
-    dict
-        ``V`` (Eq. 1.2), ``error_estimate`` (NaN for ``first-harmonic``) and ``status`` (the
-        :class:`~twosphere_cli.solvers.Status` flags, int64), one value per point; for
-        ``first-harmonic`` of a paper model also the scaling form ``A, B, C, R_x, V_x,
-        half_width`` (Eqs. 4.5-4.7).
-    """
-    from .params import Swimmer
-    from .solvers import solve
-
-    names = set(parameters)
-    if names <= set(GROUP_NAMES) and {"xi", "delta", "eps", "R"} <= names:
-        swimmer = Swimmer.from_groups(**parameters)
-    elif names == set(UNIT_NAMES):
-        swimmer = Swimmer.from_units(**parameters)
-    else:
-        raise ValueError(
-            f"parameters {sorted(names)} are neither the groups {', '.join(GROUP_NAMES)} "
-            f"(sigma_a, sigma_b optional) nor the units {', '.join(UNIT_NAMES)}"
-        )
-    options = dict(method_options or {})
-    if harmonics is not None:
-        options["harmonics"] = harmonics
-    solution = solve(swimmer, model, method, **options)
-    out = {"V": solution.V, "error_estimate": solution.error_estimate,
-           "status": solution.status}
-    if solution.scaling is not None:
-        s = solution.scaling
-        out.update(A=s.A, B=s.B, C=s.C, R_x=s.R_x, V_x=s.V_x, half_width=s.half_width)
-    return out

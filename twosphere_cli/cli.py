@@ -20,13 +20,12 @@ import warnings
 import click
 import numpy as np
 
-from . import __version__, cases
+from . import __version__, cases, chunks, output, reproduce, runs
+from .solvers import resolve_method
+from .studies.sweeps import velocity_chunk
 from .errors import UserError
 from .signals import interruptible
-from .options import (CASE, BadInput, FLUID_R, FORCE, NAVIER_STOKES_OPTIONS, OPTIMIZE_OPTIONS,
-                      PARALLEL_OPTIONS, POWER_OPTIONS, SKIP_INVALID, SWEEP_OPTIONS, UNIT_OPTIONS,
-                      Command, apply, flags_of, option, output_options, solver_options,
-                      swimmer_options)
+from .options import BadInput, Command, apply, command_options, flags_of, option
 
 # ----------------------------------------------------------------------------- errors
 
@@ -80,9 +79,8 @@ OUTCOME = "earlier outputs are unchanged"
 
 def evaluator(options):
     """Velocity-table evaluation in chunks (bounded memory, a progress bar on a terminal),
-    over ``--jobs`` local processes or a Dask ``--scheduler``."""
-    from . import chunks
-
+    over ``--jobs`` local processes or a Dask ``--scheduler``; the method says what a point
+    costs."""
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
     quiet = options.get("quiet", False)
     show = not quiet and sys.stderr.isatty()
@@ -94,15 +92,19 @@ def evaluator(options):
             click.echo(f"twosphere: {note}", err=True)
 
     def evaluate(*, model, method, method_options=None, **points):
+        solver = resolve_method(method, **(method_options or {}))
         size = int(np.size(next(iter(points.values()))))
-        solver = {"model": model, "method": method, "method_options": method_options}
-        chunk_size = chunks.default_chunk_size(method, **(method_options or {}))
-        bar = (click.progressbar(length=size, label=f"{model} {method}", file=sys.stderr)
+        chunk_size = chunks.chunk_size_for(solver.bytes_per_point(), solver.max_chunk_points)
+        label = getattr(model, "name", model)
+        bar = (click.progressbar(length=size, label=f"{label} {solver.name}", file=sys.stderr)
                if show and size > chunk_size else contextlib.nullcontext())
         with bar:
-            return chunks.evaluate(chunks.velocity_chunk, points, options=solver,
-                                   chunk_size=chunk_size, jobs=jobs, scheduler=scheduler,
-                                   progress=getattr(bar, "update", None), notify=notify)
+            return chunks.evaluate(
+                velocity_chunk, points,
+                options={"model": model, "method": method, "method_options": method_options},
+                point_bytes=solver.bytes_per_point(), chunk_size=chunk_size, jobs=jobs,
+                scheduler=scheduler, progress=getattr(bar, "update", None), notify=notify,
+                what=f"--method {solver.name}")
 
     return evaluate
 
@@ -126,11 +128,7 @@ def batch_run():
 
 def execute(command: str, ctx: click.Context, **options) -> None:
     """Resolve, run, write and report one command."""
-    from . import output, runs
-
-    from .reproduce import find_case
-
-    case = cases.resolve(command, find_case(options.get("case")), flags_of(ctx),
+    case = cases.resolve(command, reproduce.find_case(options.get("case")), flags_of(ctx),
                          force=options.get("force", False), version=__version__)
     parallel = runs.uses_parallel_evaluation(case)
     for flag, given in (("--jobs", options.get("jobs", 1) > 1),
@@ -158,19 +156,6 @@ def execute(command: str, ctx: click.Context, **options) -> None:
             click.echo(f"warning: {count} row(s): {note}", err=True)
 
 
-def command(name, *groups, **settings):
-    """A twosphere subcommand taking ``groups`` of options, run by :func:`execute`."""
-    def decorate(function):
-        @click.pass_context
-        def callback(ctx, **options):
-            execute(name, ctx, **options)
-
-        callback.__doc__ = function.__doc__
-        return main.command(name, cls=Command, **settings)(apply(*groups)(callback))
-
-    return decorate
-
-
 # ----------------------------------------------------------------------------- commands
 
 
@@ -193,113 +178,17 @@ def main() -> None:
     """
 
 
-@command("velocity", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS,
-         solver_options(), output_options(figure=False), PARALLEL_OPTIONS, FORCE)
-def velocity_command():
-    """V at one point or a grid of points, for each model and method.
+def _add_command(spec: cases.CommandSpec) -> None:
+    """The subcommand of a spec: its options and help from the spec, run by :func:`execute`."""
+    @click.pass_context
+    def callback(ctx, **options):
+        execute(spec.name, ctx, **options)
 
-    For first-harmonic also A, B, C (V = A R/(B + C R^2)), R_x, V_x and the half width.
-    Prints only, unless --out is given (then the CSV and the resolved case are written).
-
-    \b
-    Example:
-      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 \\
-          --method first-harmonic --method exact --format json
-    """
+    main.command(spec.name, cls=Command, help=spec.help)(apply(command_options(spec))(callback))
 
 
-@command("sweep-R", CASE, swimmer_options(), FLUID_R, SKIP_INVALID, UNIT_OPTIONS, SWEEP_OPTIONS,
-         solver_options(), output_options(), PARALLEL_OPTIONS, FORCE)
-def sweep_command():
-    """V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
-
-    Curves: exact, first-harmonic, harmonics, asymptotic (Eq. 6.1) and hubert (Eq. 6.1 with
-    bare densities).  Alias: sweep.
-
-    \b
-    Examples:
-      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
-          --method exact --method first-harmonic --curve asymptotic --curve hubert
-      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
-          --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
-      twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
-          --model oseen-dipole-streaming --method exact
-    """
-
-
-@command("optimize-xi", CASE, swimmer_options("delta", "eps", "sigma_a", "sigma_b"),
-         OPTIMIZE_OPTIONS, solver_options(), output_options(), FORCE)
-def optimize_command():
-    """The radius ratio xi_x and scale number R_xx that maximize V at given delta.
-
-    Defaults: oseen-dipole, sigma_a = sigma_b = 1, stroke f = d - 2a, first harmonic;
-    --method exact optimizes the exact V.  A range of delta gives curves (Figs. 8-12).
-    Alias: optimize.
-
-    \b
-    Examples:
-      twosphere optimize --delta 3.5 --format json
-      twosphere optimize --delta 2.5:10:40 --model oseen-dipole --model oseen-star
-      twosphere optimize --delta 2:20:40 --small-amplitude
-    """
-
-
-@command("expand", CASE, swimmer_options(), FLUID_R, UNIT_OPTIONS,
-         solver_options(method=False), output_options())
-def expand_command():
-    """The amplitude expansion of Sec. V: v_2, v_4, and V^(1)(eps) beside its expansion.
-
-    Compares the first-harmonic V^(1), its expansion in eps and the exact V for one
-    swimmer; prints v_2, v_4 (V^(1) = v_2 eps^2 + v_4 eps^4 + ...).
-
-    \b
-    Example:
-      twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
-    """
-
-
-@command("power", CASE, swimmer_options("xi", "delta", "eps"), POWER_OPTIONS, solver_options(),
-         output_options(), FORCE)
-def power_command():
-    """Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
-
-    \b
-    Examples:
-      twosphere power --table1
-      twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method exact
-    """
-
-
-@command("relaxation", CASE, output_options())
-def relaxation_command():
-    """chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
-
-    The single pole has the frequency dependence of V^(1)(R); a second pole of negative
-    residue reverses the sign at high frequency, like the swimming reversal of Dombrowski
-    and Klotsa.  The parameters come from the case file ([relaxation]).
-
-    \b
-    Example:
-      twosphere relaxation fig01 --out outputs
-    """
-
-
-@command("navier-stokes", CASE, NAVIER_STOKES_OPTIONS,
-         solver_options(method=False, default_model="the paper's three and the extension"),
-         output_options())
-def navier_stokes_command():
-    """The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
-
-    Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
-    Mech. 952, A8, 2022).  The CSV has each model's v2 at the data's R, the reversal R and
-    curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
-    three and oseen-dipole-streaming (an extension, not the paper's).
-
-    \b
-    Examples:
-      twosphere navier-stokes --out results
-      twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
-    """
+for _spec in cases.COMMANDS.values():
+    _add_command(_spec)
 
 
 @main.group("cases", invoke_without_command=True,
@@ -318,10 +207,8 @@ def cases_group(ctx):
       twosphere cases show fig05 > my-case.toml
       twosphere sweep-R fig05 --R 0.1:10:50:log --out results
     """
-    from .reproduce import shipped_cases
-
     if ctx.invoked_subcommand is None:
-        found = shipped_cases()
+        found = reproduce.shipped_cases()
         width = max(map(len, found))
         for name, path in found.items():
             case = cases.load_case(path)
@@ -337,9 +224,7 @@ def cases_show(name):
     Example:
       twosphere cases show fig05
     """
-    from .reproduce import shipped_cases
-
-    found = shipped_cases()
+    found = reproduce.shipped_cases()
     if name not in found:
         raise BadInput(f"no shipped case {name!r}; known: {', '.join(found)}")
     click.echo(found[name].read_text(encoding="utf-8"), nl=False)
@@ -370,12 +255,10 @@ def reproduce_command(out_dir, only, style, check, quiet):
       twosphere reproduce --only fig05,table1 --out /tmp/check
       twosphere reproduce --check
     """
-    from .reproduce import reproduce
-
     log = None if quiet else (lambda line: click.echo(line, err=True))
     try:
         with batch_run():
-            outcome = reproduce(out_dir, only=only, log=log, style=style)
+            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style)
             click.echo(outcome.summary)
     except KeyboardInterrupt as error:
         written = getattr(error, "written", ())

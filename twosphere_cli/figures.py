@@ -35,6 +35,8 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
+from .solvers import trusted as trusted_status
+
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
            "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
            "DEFAULT_STYLE", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
@@ -346,8 +348,6 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
     """The curve's ``(x, y)`` rows sorted by ``x`` (columns ``x``, ``"y"`` and ``"trusted"``:
     no :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the row's ``status``), or ``None``
     if the table has none."""
-    from .solvers import trusted as trusted_status
-
     rows = _select(table, curve.where).sort_values(x)
     y = curve.y or y
     if rows.empty or y not in rows:

@@ -1,9 +1,10 @@
-"""The options of the ``twosphere`` commands, defined once and applied by group.
+"""The options of the ``twosphere`` commands, derived from the command specs.
 
-Each option knows the ``--help`` heading it is listed under (swimmer, units, solver,
-output, parallel) and, where it sets a case value, the case key (``key=(section, key)``), so
-:func:`flags_of` turns the parsed command line into a case document for
-:func:`twosphere_cli.cases.resolve`.  A command takes only the groups it uses.
+A command takes the flag of every case key its modes read (:data:`twosphere_cli.cases.FLAGS`
+gives the flag, its ``--help`` heading and text; the key's kind in the schema gives its
+type), and the options of no key: ``--format``, ``--quiet``, ``--force``, ``--jobs`` and
+``--scheduler`` where the spec says.  :func:`flags_of` turns the parsed command line into a
+case document for :func:`twosphere_cli.cases.resolve`.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import click
 
 from . import cases
-from .physics.models import MODELS
+from .physics.models import model_names
 from .solvers import METHODS
 
 
@@ -38,6 +39,23 @@ class ValueSpec(click.ParamType):
 
 
 VALUE = ValueSpec()
+
+
+class LiveChoice(click.Choice):
+    """A choice among the names a registry holds when the command line is read (a model
+    from another installed package included), never a list frozen at import."""
+
+    def __init__(self, names):
+        self._names = names
+        super().__init__((), case_sensitive=True)
+
+    @property
+    def choices(self):
+        return tuple(self._names())
+
+    @choices.setter
+    def choices(self, value):  # click sets them in __init__; they are the registry's
+        pass
 
 
 class Option(click.Option):
@@ -112,156 +130,84 @@ def option(*decls, group, key=None, to_case=None, **kwargs):
     return click.option(*decls, cls=Option, group=group, key=key, to_case=to_case, **kwargs)
 
 
-def value_option(flag, section, key, text, group):
-    return option(flag, "opt_" + key, type=VALUE, metavar="VALUE", help=text, group=group,
-                  key=(section, key))
-
-
-def names(values):
+def _names(values):
     return list(values) if values else None
 
 
 def _formats(text):
     formats = [f.strip() for f in text.split(",") if f.strip()]
-    if not formats:
-        raise click.BadParameter(f"{text!r} names no format; give one or more of "
-                                 f"{', '.join(cases.FIGURE_FORMATS)}", param_hint="'--fig-format'")
-    for fmt in formats:
-        if fmt not in cases.FIGURE_FORMATS:
-            raise click.BadParameter(f"{fmt!r} is not one of {', '.join(cases.FIGURE_FORMATS)}",
-                                     param_hint="'--fig-format'")
+    wrong = [f for f in formats if f not in cases.FIGURE_FORMATS] or ([] if formats else [text])
+    if wrong:
+        raise click.BadParameter(f"{wrong[0]!r} is not one of {', '.join(cases.FIGURE_FORMATS)}"
+                                 if formats else f"{text!r} names no format; give one or more "
+                                 f"of {', '.join(cases.FIGURE_FORMATS)}",
+                                 param_hint="'--fig-format'")
     return formats
 
 
-GROUPS = {  # flag, key, help
-    "xi": ("--xi", "radius ratio b/a"), "delta": ("--delta", "distance ratio d/a"),
-    "eps": ("--eps", "amplitude ratio f/a"),
-    "sigma_a": ("--sigma-a", "density ratio rho_a/rho (default 1)"),
-    "sigma_b": ("--sigma-b", "density ratio rho_b/rho (default 1)"),
-}
-UNITS = {"a": "radius a", "b": "radius b", "d": "mean distance d", "f": "stroke amplitude f",
-         "rho_a": "density of sphere a", "rho_b": "density of sphere b"}
-FLUID = {"eta": "fluid viscosity (with the swimmer as groups: a = 1, R = omega rho/eta)",
-         "rho": "fluid density", "omega": "angular frequency"}
+#: Live choices for the kinds whose names a registry holds.
+_CHOICES = {("solver", "model"): model_names, ("solver", "method"): lambda: list(METHODS)}
 
 
-def swimmer_options(*keys):
-    """The swimmer as dimensionless groups (all of them, or ``keys``)."""
-    return [value_option(GROUPS[k][0], "swimmer", k, GROUPS[k][1], "Swimmer (groups)")
-            for k in (keys or GROUPS)]
+def key_option(spec: cases.CommandSpec, section: str, key: str):
+    """The click option of one case key, typed by its kind in the schema."""
+    flag, group, text = cases.FLAGS[(section, key)]
+    kind = cases.SCHEMA[section][key]
+    settings = dict(group=group, key=(section, key), help=text)
+    if (section, key) == ("solver", "model"):  # its default depends on the command
+        default = next(iter(spec.modes.values())).defaults({})["solver"]["model"]
+        settings["help"] = f"{text[:-1]}; default {', '.join(default)})"
+    if (section, key) == ("output", "dir") and ("output", "figure") not in spec.uses():
+        settings["help"] = f"{text} (default: print only)"
+    elif (section, key) == ("output", "dir"):
+        settings["help"] = f"{text} (default outputs/)"
+    if (section, key) == ("output", "figure_formats"):
+        return option(flag, "fig_formats", to_case=_formats, **settings)
+    if kind.kind == "bool":
+        return option(flag, default=None, **settings)
+    if kind.kind == "number":
+        return option(flag, f"opt_{section}_{key}", type=VALUE, metavar="VALUE", **settings)
+    if kind.kind == "int":
+        return option(flag, type=click.IntRange(kind.minimum, kind.maximum), **settings)
+    if kind.kind == "names":
+        choice = LiveChoice(_CHOICES[(section, key)]) if (section, key) in _CHOICES \
+            else click.Choice(kind.choices)
+        return option(flag, f"opt_{section}_{key}", multiple=True, type=choice,
+                      to_case=_names, **settings)
+    if kind.kind == "choice":
+        return option(flag, type=click.Choice(kind.choices), **settings)
+    return option(flag, f"opt_{section}_{key}", metavar=None if key != "style" else "NAME|PATH",
+                  type=click.Path() if key == "dir" else None, **settings)
 
 
-SKIP_INVALID = [option("--skip-invalid/--no-skip-invalid", default=None,
-                       group="Swimmer (groups)", key=("swimmer", "skip_invalid"),
-                       help="keep going past points whose spheres overlap (their row stays, "
-                       "V empty, note says why)")]
-
-
-FLUID_R = [value_option("--R", "fluid", "R", "scale number a^2 omega rho/eta",
-                        "Swimmer (groups)")]
-IN_UNITS = "Swimmer in units (any consistent system)"
-UNIT_OPTIONS = (
-    [value_option("--" + k.replace("_", "-"), "swimmer", k, text, IN_UNITS)
-     for k, text in UNITS.items()]
-    + [value_option("--" + k, "fluid", k, text, IN_UNITS) for k, text in FLUID.items()])
-
-
-def solver_options(method=True, default_model="oseen-dipole"):
-    choices = [option("--model", "models", multiple=True, type=click.Choice(list(MODELS)),
-                      help=f"model (repeatable; default {default_model})", group="Solver",
-                      key=("solver", "model"), to_case=names)]
-    if method:
-        choices += [option("--method", "methods", multiple=True, type=click.Choice(list(METHODS)),
-                           help="solution method (repeatable; default first-harmonic)",
-                           group="Solver", key=("solver", "method"), to_case=names),
-                    option("--harmonics", type=click.IntRange(1, cases.MAX_HARMONICS),
-                           help="order N of --method harmonics (default 8)", group="Solver",
-                           key=("solver", "harmonics"))]
-    return choices
-
-
-STYLE = option("--style", metavar="NAME|PATH", group="Output", key=("figure", "style"),
-               help="figure style: paper (default; one journal column, no title), talk, or "
-               "a matplotlib .mplstyle file")
-
-
-def output_options(figure=True):
-    """Where the files go and what stdout shows (``figure``: the command draws)."""
-    files = [option("--out", "out_dir", type=click.Path(), group="Output",
-                    help="output directory" + (" (default outputs/)" if figure else
-                                               " (default: print only)"),
-                    key=("output", "dir")),
-             option("--name", group="Output", help="base name of the output files",
-                    key=("output", "name"))]
-    if figure:
-        files += [option("--fig-format", "fig_formats", group="Output",
-                         help="figure formats, e.g. png,pdf,svg", key=("output", "figure_formats"),
-                         to_case=_formats),
-                  option("--figure/--no-figure", default=None, group="Output",
-                         help="write the figures (default) or not", key=("output", "figure")),
-                  STYLE]
-    return files + [
+def command_options(spec: cases.CommandSpec) -> list:
+    """Every option of a command: its keys' flags (in the order of :data:`cases.FLAGS`), what
+    goes to stdout, and the parallel and ``--force`` options where the spec says."""
+    uses = spec.uses()
+    options = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
+    options += [key_option(spec, *key) for key in cases.FLAGS if key in uses]
+    options += [
         option("--format", "fmt", type=click.Choice(["table", "csv", "json", "ndjson"]),
                default="table", show_default=True, group="Output",
                help="what goes to stdout (json: always an array; ndjson: one object a line)"),
         option("--quiet", "-q", is_flag=True, group="Output",
-               help="no messages on stderr (results still go to stdout)"),
-    ]
+               help="no messages on stderr (results still go to stdout)")]
+    if spec.parallel:
+        options += [
+            option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+                   group="Parallel", help="local worker processes for chunked evaluation"),
+            option("--scheduler", group="Parallel",
+                   help="Dask scheduler address, or 'local' (needs the [dask] extra)")]
+    if spec.force:
+        options.append(option("--force", is_flag=True, group="Other",
+                              help=f"allow more than {cases.MAX_POINTS:,} points"))
+    return options
 
 
-PARALLEL_OPTIONS = [
-    option("--jobs", type=click.IntRange(min=1), default=1, show_default=True, group="Parallel",
-           help="local worker processes for chunked evaluation"),
-    option("--scheduler", group="Parallel",
-           help="Dask scheduler address, or 'local' (needs the [dask] extra)"),
-]
-FORCE = [option("--force", is_flag=True, group="Other",
-                help=f"allow more than {cases.MAX_POINTS:,} points")]
-CASE = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
-
-
-# The options of single commands.
-SWEEP_OPTIONS = [
-    option("--over", type=click.Choice(cases.SWEEP_VARIABLES), group="Sweep",
-           key=("sweep", "over"), help="sweep this group instead of R: R_x, V_x at each value "
-           "(Figs. 6-7)"),
-    option("--curve", "curves", multiple=True, type=click.Choice(cases.CURVES), group="Sweep",
-           key=("sweep", "curves"), to_case=names,
-           help="V(R) curves to draw (repeatable; default: the --method values)"),
-    option("--find", type=click.Choice(cases.FINDS), group="Sweep", key=("sweep", "find"),
-           help="with --over: the peak R_x, V_x over R (default) or the reversal R_rev, "
-           "where V(R) turns negative beyond its peak"),
-]
-OPTIMIZE_OPTIONS = [
-    option("--stroke", type=click.Choice(cases.STROKES), group="Swimmer (groups)",
-           key=("swimmer", "stroke"), help="stroke rule instead of --eps: f = d-2a (default) "
-           "or f = d-a-b"),
-    option("--small-amplitude/--no-small-amplitude", default=None, group="Solver",
-           key=("optimize", "small_amplitude"),
-           help="optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) instead"),
-    value_option("--exact-delta", "optimize", "exact_delta", "delta values of the exact and "
-                 "harmonics optima, if not --delta (they cost ~1000 solves a point)", "Solver"),
-]
-POWER_OPTIONS = [
-    value_option("--R-a", "power", "R_a", "R_a = a^2 omega rho_a/eta", "Power"),
-    value_option("--S-a", "power", "S_a", "S_a = rho/rho_a", "Power"),
-    option("--grid/--pairs", default=None, group="Power", key=("power", "grid"),
-           help="outer product of R_a and S_a (default) or pairs in order"),
-    option("--table1/--no-table1", default=None, group="Power", key=("power", "table1"),
-           help="the 12 points of Table I, with the paper's values beside ours"),
-]
-NAVIER_STOKES_OPTIONS = [
-    value_option("--R", "navier_stokes", "R", "R of the model curves (default "
-                 "0.05:1000:121:log)", "Navier-Stokes"),
-]
-
-
-def apply(*groups):
-    """Decorate a command with option groups (lists of click decorators)."""
-    decorators = [d for group in groups for d in group]
-
+def apply(options):
+    """Decorate a command with click decorators, the first outermost."""
     def decorate(function):
-        for decorator in reversed(decorators):
+        for decorator in reversed(options):
             function = decorator(function)
         return function
 

@@ -1,15 +1,15 @@
 """Writing results: CSV/JSON/table text, and all-or-nothing file output.
 
-Every file of a run is first written to a hidden temporary file in the output directory;
-only when the whole run has succeeded are they moved into place together
-(:meth:`StagedOutput.commit`): every target is checked first, the replaced files are kept
-as hidden hard links until the last one is in place, and any failure puts the earlier files
-back, so a directory holds either all of a run's files or none of them.  Commits into one
-directory are serialized by a lock on the directory itself (no lock file), so two runs
-never mix their files.  Names may not leave the output directory.
-
-Signals (:mod:`twosphere_cli.signals`): a failed or interrupted run removes its temporary files and leaves earlier outputs exactly
-as they were; a signal that arrives during a commit is held until the commit is complete.
+Every file of a run is first written into a hidden stage directory inside the output
+directory; only when the whole run has succeeded are they renamed into place together
+(:meth:`StagedOutput.commit`), under a lock on the output directory (two runs never mix
+their files) and with the signals held.  The files replaced are kept in the stage until
+the last new one is in place, and put back if a rename fails: a directory holds either all
+of a run's files or none of them.  The first line of the case file lists the run's files
+with their SHA-256, so that the next run of the name removes those it does not write (if
+they still hold what that run wrote).  Names may not leave the output directory.  A failed
+or interrupted run removes its stage (and the directories it made) and leaves earlier
+outputs exactly as they were.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import json
 import math
 import os
 import pathlib
-import secrets
+import shutil
 import stat
 import tempfile
 import time
@@ -29,6 +29,7 @@ from typing import Callable, Iterator, Optional
 import numpy as np
 import pandas as pd
 
+from . import figures
 from .errors import ComputationError, UserError
 from .signals import active_guard, interruptible, signals_held
 
@@ -100,14 +101,16 @@ def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
 
 
 class StagedOutput:
-    """Files staged in an output directory, committed together at the end of a run."""
+    """Files staged in a hidden directory inside the output directory, moved into place
+    together at the end of a run (:meth:`commit`), or removed with it (:meth:`discard`)."""
 
     def __init__(self, directory) -> None:
         # the directories this run makes, removed again if it writes nothing
         self._made = [p for p in (pathlib.Path(directory), *pathlib.Path(directory).parents)
                       if not _exists(p)]
         self.directory = check_output_dir(directory)
-        self._staged: list[tuple[pathlib.Path, pathlib.Path]] = []
+        self._stage: Optional[pathlib.Path] = None
+        self._finals: list[pathlib.Path] = []
         self._earlier: Optional[tuple[str, str]] = None
 
     def replaces_run(self, name: str, case_file: str) -> None:
@@ -116,30 +119,21 @@ class StagedOutput:
         this run does not write are removed, if they are still the ones it wrote."""
         self._earlier = (name, case_file)
 
-    def identities(self, always: tuple = ()) -> dict[str, Optional[str]]:
-        """``{file name: SHA-256 of its content}`` of the files staged so far, for
-        :func:`manifest`; ``None`` for the names in ``always`` (files every run of the name
-        rewrites, e.g. the CSV: they are never stale, and a large one is not hashed)."""
-        return {final.name: None if final.name in always else _digest(temporary)
-                for temporary, final in self._staged}
-
-    def path(self, name: str) -> pathlib.Path:
-        """The final path of ``name``, which must stay inside the output directory."""
-        return self.directory / check_file_name(name, NAME_MAX)
+    def identities(self) -> dict[str, str]:
+        """``{file name: SHA-256 of its content}`` of the files staged so far."""
+        return {final.name: _digest(self._stage / final.name) for final in self._finals}
 
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
-        """Stage ``name``: ``writer(temporary_path)`` writes the content."""
-        final = self.path(name)
+        """Stage ``name`` (a plain file name): ``writer(staged_path)`` writes the content."""
+        final = self.directory / check_file_name(name, NAME_MAX)
         try:
-            with signals_held():  # a temporary file is never made without being recorded
-                # a short hidden name: a long final name still leaves room for it
-                handle, temporary = tempfile.mkstemp(prefix=".twosphere-", suffix=".tmp",
-                                                     dir=self.directory)
-                os.close(handle)
-                temporary = pathlib.Path(temporary)
-                self._staged.append((temporary, final))
-            os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs are ordinary
-            writer(temporary)
+            if self._stage is None:
+                with signals_held():  # the stage is never made without being recorded
+                    self._stage = pathlib.Path(tempfile.mkdtemp(
+                        prefix=".twosphere-", suffix=".tmp", dir=self.directory))
+                os.chmod(self._stage, 0o777 & ~_umask())  # the files keep ordinary modes
+            self._finals.append(final)
+            writer(self._stage / final.name)
         except OutputError:
             raise
         except OSError as error:  # permission, disk full, ...: the user's to fix, not ours
@@ -162,49 +156,80 @@ class StagedOutput:
     @property
     def paths(self) -> list[pathlib.Path]:
         """The final paths of the files staged so far."""
-        return [final for _, final in self._staged]
+        return list(self._finals)
 
     def commit(self) -> list[pathlib.Path]:
         """Move every staged file into place, all or none; returns the final paths.
 
-        Under the directory's lock (another run's commit into the same directory waits):
-        every target is checked first; then, with SIGINT/SIGTERM/SIGHUP held, each file
-        that is replaced is kept as a hidden hard link until the last new file is in place.
-        If anything fails, the files already replaced are put back and the staged files
-        removed, and :class:`OutputError` says so: the directory is as it was before.
+        Under the directory's lock (another run's commit into the same directory waits) and
+        with SIGINT/SIGTERM/SIGHUP held: every target is checked, each file to be replaced
+        (or removed as stale) is kept in the stage by a hard link, then the new files are
+        renamed into place.  If a rename fails, the kept files are put back: the directory
+        is as it was before, and :class:`OutputError` says so.
         """
-        staged = list(self._staged)
-        finals = [final for _, final in staged]
+        finals, committed = list(self._finals), False
         try:
             guard = active_guard()
             if guard is not None:  # nothing is committed after a signal (swallowed or not)
                 guard.raise_pending()
             with _directory_lock(self.directory), signals_held():
                 for final in finals:
-                    _check_target(final)
-                removed = (_stale_files(self.directory, *self._earlier, finals)
-                           if self._earlier else [])
-                _replace_all(staged + [(None, path) for path in removed])
-                self._staged.clear()
+                    if final.is_dir() and not final.is_symlink():
+                        raise OutputError(
+                            f"cannot write {str(final)!r}: a directory of that name is in the "
+                            "way; remove it or choose another --name (nothing was written, "
+                            "earlier outputs are unchanged)")
+                stale = (_stale_files(self.directory, *self._earlier, finals)
+                         if self._earlier else [])
+                if finals or stale:
+                    self._swap(finals, stale)
                 if guard is not None:  # before a held signal is delivered
                     guard.written.extend(finals)
-        except BaseException:
-            self.discard()
-            raise
+                committed = True
+        finally:
+            self.discard(keep_directory=committed and bool(finals))
         return finals
 
-    def discard(self) -> None:
-        with signals_held():  # a second Ctrl-C does not leave half the temporaries behind
-            for temporary, _ in self._staged:
+    def _swap(self, finals: list[pathlib.Path], stale: list[pathlib.Path]) -> None:
+        kept = []  # (final, its earlier content in the stage)
+        for index, final in enumerate(finals + stale):
+            if os.path.lexists(final):
+                backup = self._stage / f"{index}.old.tmp"
                 try:
-                    temporary.unlink()
-                except FileNotFoundError:
-                    pass
-            self._staged.clear()
-            for made in self._made:  # deepest first; one that is not empty stays
+                    os.link(final, backup, follow_symlinks=False)
+                except OSError:  # a file system without hard links: a copy
+                    shutil.copy2(final, backup, follow_symlinks=False)
+                kept.append((final, backup))
+        done = []
+        try:
+            for final in finals:
+                os.replace(self._stage / final.name, final)
+                done.append(final)
+            for final in stale:
+                final.unlink()
+        except OSError as error:
+            for final in done + stale:  # put back what was there; remove what was not
+                earlier = dict(kept).get(final)
+                if earlier is not None:
+                    os.replace(earlier, final)
+                elif os.path.lexists(final):
+                    final.unlink()
+            raise OutputError(f"cannot write {str(error.filename or final)!r}: "
+                              f"{error.strerror or error} (nothing was written, earlier "
+                              "outputs are unchanged)") from None
+
+    def discard(self, keep_directory: bool = False) -> None:
+        """Remove the stage (and, unless ``keep_directory``, the directories this run made,
+        if they are empty)."""
+        with signals_held():  # a second Ctrl-C does not leave half the stage behind
+            if self._stage is not None:
+                shutil.rmtree(self._stage, ignore_errors=True)
+                self._stage = None
+            self._finals.clear()
+            for made in ([] if keep_directory else self._made):  # deepest first
                 try:
                     made.rmdir()
-                except OSError:
+                except OSError:  # not empty: another run's, or in use
                     break
 
 
@@ -219,94 +244,6 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
-
-
-def _check_target(final: pathlib.Path) -> None:
-    """An error now, before any file is replaced, if ``final`` cannot take a file."""
-    if final.is_dir() and not final.is_symlink():
-        raise OutputError(f"cannot write {str(final)!r}: a directory of that name is in the "
-                          "way; remove it or choose another --name (nothing was written, "
-                          "earlier outputs are unchanged)")
-
-
-def _replace_all(staged: list[tuple[Optional[pathlib.Path], pathlib.Path]]) -> None:
-    """``os.replace`` every ``(temporary, final)`` (``temporary = None``: remove ``final``);
-    on any failure undo the ones done."""
-    done: list[tuple[pathlib.Path, Optional[pathlib.Path]]] = []  # (final, its backup)
-    current = None
-    try:
-        for temporary, current in staged:
-            done.append((current, _keep(current)))
-            if temporary is None:
-                _unlink_quietly(current)  # its backup restores it if a later step fails
-            else:
-                os.replace(temporary, current)
-    except BaseException as error:
-        lost = _restore(done)
-        if not isinstance(error, OSError):
-            raise
-        reason = error.strerror or str(error)
-        if lost:
-            raise OutputError(
-                f"cannot write {str(current)!r}: {reason}; could not put back "
-                f"{', '.join(repr(str(f)) for f, _ in lost)} (the earlier versions are kept as "
-                f"{', '.join(repr(str(b)) for _, b in lost)})") from None
-        raise OutputError(f"cannot write {str(current)!r}: {reason} (nothing was written, "
-                          "earlier outputs are unchanged)") from None
-    for _, backup in done:
-        if backup is not None:
-            _unlink_quietly(backup)
-
-
-def _keep(final: pathlib.Path) -> Optional[pathlib.Path]:
-    """A hidden second name (hard link) for the file about to be replaced, or ``None`` if
-    there is none; the file itself moved there where the file system has no hard links."""
-    if not os.path.lexists(final):
-        return None
-    while True:
-        backup = final.with_name(f".twosphere-{secrets.token_hex(4)}.old.tmp")
-        try:
-            os.link(final, backup, follow_symlinks=False)
-            return backup
-        except FileExistsError:
-            continue
-        except OSError as error:
-            if error.errno not in (errno.EPERM, errno.EOPNOTSUPP, errno.EMLINK, errno.ENOSYS):
-                raise
-            os.replace(final, backup)  # final is absent until the new file is moved in
-            return backup
-
-
-def _restore(done) -> list[tuple[pathlib.Path, pathlib.Path]]:
-    """Put the earlier files back (last first); returns those that could not be."""
-    lost = []
-    for final, backup in reversed(done):
-        try:
-            if backup is None:
-                _unlink_quietly(final)  # it did not exist before this commit
-            elif _same_file(backup, final):  # not replaced yet (rename would do nothing)
-                backup.unlink()
-            else:
-                os.replace(backup, final)
-        except OSError:
-            if backup is not None:
-                lost.append((final, backup))
-    return lost
-
-
-def _same_file(one: pathlib.Path, other: pathlib.Path) -> bool:
-    try:
-        a, b = os.lstat(one), os.lstat(other)
-    except FileNotFoundError:
-        return False
-    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
-
-
-def _unlink_quietly(path: pathlib.Path) -> None:
-    try:
-        path.unlink()
-    except FileNotFoundError:
-        pass
 
 
 #: How long a commit waits for another run's commit into the same directory.
@@ -497,9 +434,6 @@ def write_result(case, result) -> list[pathlib.Path]:
     :class:`~twosphere_cli.runs.RunResult`.  Figures are drawn from ``result.table`` and
     saved in the case's style (``case.figure.style``).  Returns the paths written.
     """
-    from . import figures
-    from .cases import dump_case
-
     output = case.output
     case_file = f"{output.name}.case.toml"
     with interruptible(), staged_output(output.dir) as out:
@@ -517,7 +451,7 @@ def write_result(case, result) -> list[pathlib.Path]:
         for suffix, text in result.files.items():
             out.write_text(f"{output.name}{suffix}", text)
         out.write_text(case_file, manifest({**out.identities(), case_file: None})
-                       + dump_case(case.document))
+                       + case.text())
         paths = out.paths
     return paths
 

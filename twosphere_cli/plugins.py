@@ -30,12 +30,15 @@ class PluginError(UserError):
 
 @functools.lru_cache(maxsize=None)
 def entry_point_objects(group: str) -> tuple[tuple[str, object], ...]:
-    """``(entry name, loaded object)`` of every entry point of ``group``, loaded once."""
+    """``(entry name, loaded object)`` of every entry point of ``group``, loaded once; an
+    entry that cannot be loaded gives its :class:`PluginError` instead of an object (raised
+    only for whoever asks for that name, see :func:`~twosphere_cli.physics.models.get_model`)."""
     found = []
     for entry in sorted(metadata.entry_points(group=group), key=lambda e: e.name):
         try:
             found.append((entry.name, entry.load()))
         except Exception as error:  # whatever the other package raises, in one line
-            raise PluginError(f"entry point {entry.name!r} of {group!r} ({entry.value}) "
-                              f"cannot be loaded: {type(error).__name__}: {error}") from None
+            found.append((entry.name, PluginError(
+                f"entry point {entry.name!r} of {group!r} ({entry.value}) cannot be loaded: "
+                f"{type(error).__name__}: {error}")))
     return tuple(found)

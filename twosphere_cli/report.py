@@ -23,7 +23,14 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
+from . import published
 from .published import PublishedValue, published_values, rounds_to_printed
+from .studies.asymptotics import (asymptotic_peak, effective_densities, optimal_asymptotic_ratio,
+                                  small_amplitude_peak)
+from .studies.expansion import velocity_expansion
+from .studies.navier_stokes import comparison_table, summary_markdown, summary_table
+from .studies.optimize import maximize_over_R, optimize_radius_ratio
+from .studies.power import table1 as table1_study
 
 __all__ = ["NOTES", "DOCUMENTED_DEVIATION", "COMPUTATIONS", "reproduction_table", "reproduction_markdown",
            "summary_line", "rounds_to_printed", "MEASURED_MODELS", "navier_stokes_summary"]
@@ -81,15 +88,11 @@ DOCUMENTED_DEVIATION = {"rxx-3.5": 0.01, "table1": 0.01, "xi-star-3.5": 0.002}
 
 # ----------------------------------------------------------------------------- computations
 def _expansion(value: PublishedValue):
-    from .studies.expansion import velocity_expansion
-
     return velocity_expansion(**value.parameters(), model=value.model)
 
 
 def _asymptotic_optimum(value: PublishedValue) -> dict[str, float]:
     """``xi_asx`` (root of the quartic below Eq. 6.6) and Eqs. 6.5, 6.6 there."""
-    from .studies.asymptotics import asymptotic_peak, effective_densities, optimal_asymptotic_ratio
-
     params = {"sigma_a": 1.0, "sigma_b": 1.0, **value.parameters()}
     xi = optimal_asymptotic_ratio()
     peak = asymptotic_peak(xi=xi, delta=1.0, eps=1.0, variant=value.model, **params)
@@ -99,27 +102,19 @@ def _asymptotic_optimum(value: PublishedValue) -> dict[str, float]:
 
 
 def _asymptotic_peak(value: PublishedValue):
-    from .studies.asymptotics import asymptotic_peak
-
     return asymptotic_peak(**value.parameters(), eps=1.0, variant=value.model)
 
 
 def _small_amplitude_peak(value: PublishedValue):
-    from .studies.asymptotics import small_amplitude_peak
-
     return small_amplitude_peak(**value.parameters(), model=value.model)
 
 
 def _peak(value: PublishedValue):
-    from .studies.optimize import maximize_over_R
-
     return maximize_over_R(**value.parameters(), model=value.model,
                            method=value.method or "first-harmonic")
 
 
 def _optimum(value: PublishedValue):
-    from .studies.optimize import optimize_radius_ratio
-
     q = value.parameters()
     return optimize_radius_ratio(q["delta"], sigma_a=q["sigma_a"], sigma_b=q["sigma_b"],
                                  eps=q["eps"], model=value.model,
@@ -189,9 +184,6 @@ def reproduction_table() -> pd.DataFrame:
         rows.append(dict(id=value.id, where=value.where, quantity=value.quantity,
                          model=value.model or "", published=value.text, ours=ours,
                          deviation=deviation, status=status, note=note))
-    from . import published
-    from .studies.power import table1 as table1_study
-
     data = published.table1()
     ours_table = table1_study()
     for R_a, S_a, V_text, L_text, (_, row) in zip(
@@ -212,8 +204,6 @@ def navier_stokes_summary(models=MEASURED_MODELS) -> pd.DataFrame:
     """Measured, not published: per Navier-Stokes series and model, the rms relative error
     of ``v2`` (``R <= 20`` and all ``R``) and the reversal ``R``
     (:func:`twosphere_cli.studies.navier_stokes.summary_table`)."""
-    from .studies.navier_stokes import comparison_table, summary_table
-
     return summary_table(comparison_table(models))
 
 
@@ -232,8 +222,6 @@ def reproduction_markdown(report: pd.DataFrame, measured: pd.DataFrame | None = 
     for key, text in NOTES.items():
         lines.append(f"- **{key}**: {text}")
     if measured is not None:
-        from .studies.navier_stokes import summary_markdown
-
         lines += ["", "## Measured, not published: the models against small-amplitude "
                   "Navier-Stokes", "",
                   "Not numbers of the paper (they are not in the count above): the "

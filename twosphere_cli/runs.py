@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
-from .chunks import GROUP_NAMES
+from .studies import asymptotics, expansion, navier_stokes, power, relaxation, sweeps
 from .params import overlapping
 from .solvers import Status, flag_non_finite, status_notes
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
@@ -96,9 +96,8 @@ def uses_parallel_evaluation(case: Case) -> bool:
 # ----------------------------------------------------------------------------- helpers
 def _combine(values: dict, keys) -> dict[str, np.ndarray]:
     """Outer product of the 1-d arrays among ``values[keys]`` (scalars broadcast), flat."""
-    from .studies.sweeps import combine
 
-    return combine({key: values[key] for key in keys})
+    return sweeps.combine({key: values[key] for key in keys})
 
 
 
@@ -147,7 +146,7 @@ def _quantities(case: Case) -> list[tuple[str, str]]:
     figure per quantity the mode draws by default (:func:`cases.figure_quantities`)."""
     if case.figure.quantity:
         return [("", case.figure.quantity)]
-    drawn, _ = figure_quantities(case.command, case.mode, case.settings.get("find"))
+    drawn, _ = figure_quantities(case.command, case.mode, case.document)
     return [(f"-{quantity}", quantity) for quantity in drawn]
 
 
@@ -225,18 +224,17 @@ def _method_note(methods) -> str:
 
 def _model_note(case: Case) -> str:
     """The model, for figures whose curves are not one per model."""
-    return MODEL_NAMES.get(case.models[0], case.models[0]) if len(case.models) == 1 else ""
+    return MODEL_NAMES.get(case.model_names[0], case.model_names[0]) if len(case.model_names) == 1 else ""
 
 
 # ----------------------------------------------------------------------------- velocity
 #: The groups of a velocity table, in its column order (as chunks.velocity_chunk takes them).
-VELOCITY_GROUPS = GROUP_NAMES
+VELOCITY_GROUPS = sweeps.GROUPS
 
 
 def _velocity_table(case: Case, points: dict, methods, evaluate) -> pd.DataFrame:
-    from .studies.sweeps import velocity_table
 
-    return velocity_table(points, models=case.models, methods=methods,
+    return sweeps.velocity_table(points, models=case.models, methods=methods,
                           harmonics=case.harmonics, evaluate=evaluate)
 
 
@@ -273,9 +271,8 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
         table = _skipping_invalid(case, points, lambda points: _v_of_R_table(
             case, points, evaluate))
         return _mean_speed(case, table)
-    from .studies.sweeps import peak_table, reversal_table
 
-    search = reversal_table if case.settings.get("find") == "reversal" else peak_table
+    search = sweeps.reversal_table if case.settings.get("find") == "reversal" else sweeps.peak_table
     over = case.settings["over"]
     if over == "sigma":  # one density for both spheres: sigma_b follows sigma_a
         points = _combine(case.values, ("xi", "delta", "eps", "sigma_a"))
@@ -288,11 +285,10 @@ def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
 
 def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
     """The V(R) curves: the methods' velocity table, then the small-amplitude laws."""
-    from .studies.asymptotics import asymptotic_velocity
 
     tables = [_velocity_table(case, points, case.methods, evaluate)]
     for law in (c for c in _sweep_curves(case) if c in LAWS):
-        V = asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
+        V = asymptotics.asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
         # a closed form has no error estimate, but a status like every row (an overflow noted)
         status = flag_non_finite(np.zeros(np.shape(V)), V)
         tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
@@ -308,12 +304,12 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
              if k != x and not (over == "sigma" and k == "sigma_b")]
     reversal = case.settings.get("find") == "reversal"
-    one_model = reversal and len(case.models) == 1  # its name in the annotation
+    one_model = reversal and len(case.model_names) == 1  # its name in the annotation
     annotation = _annotation(case, _model_note(case) if one_model else "",
                              _method_note(case.methods), _equalities(_groups(case, fixed)))
     figures = []
     for suffix, quantity in _quantities(case):
-        curves = _model_curves(case.models, case.methods, name_model=not one_model)
+        curves = _model_curves(case.model_names, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
         figures.append(LineFigure(
@@ -344,9 +340,9 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
         named = _equalities([(SYMBOLS[k], float(swimmer[k])) for k in varying])
         for curve in _sweep_curves(case):
             style, label = CURVE_STYLES[curve]
-            for model in ([None] if curve in LAWS else case.models):
+            for model in ([None] if curve in LAWS else case.model_names):
                 text = ", ".join(part for part in (
-                    label, MODEL_NAMES.get(model, model) if model and len(case.models) > 1
+                    label, MODEL_NAMES.get(model, model) if model and len(case.model_names) > 1
                     else "", named) if part)
                 color = (palette[index] if varying else
                          "black" if model is None else MODEL_COLORS.get(model, "black"))
@@ -373,11 +369,9 @@ def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
     delta = np.atleast_1d(case.values["delta"])
     sigma = {k: float(case.values[k]) for k in ("sigma_a", "sigma_b")}
     if case.mode == "small-amplitude":
-        from .studies.asymptotics import small_amplitude_optimum_table
 
-        return small_amplitude_optimum_table(delta, **sigma, models=case.models).assign(
+        return asymptotics.small_amplitude_optimum_table(delta, **sigma, models=case.models).assign(
             method="small-amplitude")
-    from .studies.sweeps import optimum_table
 
     stroke = case.document["swimmer"].get("stroke", "d-2a")
     # optimize.exact_delta: the searches of the exact and harmonics methods (~1000 solves a
@@ -387,14 +381,13 @@ def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
         cheap = [m for m in case.methods if m == "first-harmonic"]
         costly = [m for m in case.methods if m != "first-harmonic"]
         grids = [(delta, cheap), (np.atleast_1d(case.settings["exact_delta"]), costly)]
-    return pd.concat([optimum_table(values, **sigma, models=case.models, methods=methods,
+    return pd.concat([sweeps.optimum_table(values, **sigma, models=case.models, methods=methods,
                                     stroke=stroke, eps=case.values.get("eps"),
                                     harmonics=case.harmonics)
                       for values, methods in grids if methods], ignore_index=True)
 
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
-    from .studies.asymptotics import optimal_asymptotic_ratio
 
     if table["delta"].nunique() < 2:
         return RunResult(table, messages=_no_figure(case, "one value of delta (a range of "
@@ -410,13 +403,13 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
                              _equalities(_groups(case, ("sigma_a", "sigma_b"))))
     figures = []
     for suffix, quantity in _quantities(case):
-        curves = _model_curves(case.models, methods)
+        curves = _model_curves(case.model_names, methods)
         hlines = []
         if small and quantity == "xi_x":
-            hlines = [HLine(optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]
+            hlines = [HLine(asymptotics.optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]
         if quantity == "V_2xx_per_eps2" and "V_asxx_per_eps2" in table:
             # the caption compares with this function; the paper does not draw it
-            curves.append(Curve(where={"model": case.models[0]}, y="V_asxx_per_eps2",
+            curves.append(Curve(where={"model": case.model_names[0]}, y="V_asxx_per_eps2",
                                 label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
                                 style="short-dash", color="0.35"))
         figures.append(LineFigure(
@@ -430,21 +423,19 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
 # ----------------------------------------------------------------------------- expand
 def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. V: ``V^(1)(eps)``, its expansion and the exact ``V``; ``v2, v4`` on stdout."""
-    from .studies.expansion import expansion_table
 
-    from .studies.expansion import velocity_expansion
 
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    table = expansion_table(**scalars, model=case.models[0],
+    table = expansion.expansion_table(**scalars, model=case.models[0],
                             eps=np.atleast_1d(case.values["eps"]))
     # the coefficients of V^(1) = v2 eps^2 + v4 eps^4 + ... (Eq. 5.1), the stdout summary
-    summary = velocity_expansion(**scalars, model=case.models[0])
+    summary = expansion.velocity_expansion(**scalars, model=case.models[0])
     return table.assign(v2=float(summary.v2), v4=float(summary.v4))
 
 
 def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    model = case.models[0]
+    model = case.model_names[0]
     summary = table.iloc[0]
     stdout = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
                             "v4": float(summary.v4)}])
@@ -466,35 +457,33 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
 # ----------------------------------------------------------------------------- power
 def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. VIII: ``V``, ``D_hat``, ``L`` over ``(R_a, S_a)``, or Table I."""
-    from .studies import power as power_study
 
     if case.mode == "table1":
-        return power_study.table1()
+        return power.table1()
     swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "eps")}
     R_a, S_a = np.atleast_1d(case.settings["R_a"]), np.atleast_1d(case.settings["S_a"])
     if case.settings["grid"]:
         R_a, S_a = (g.ravel() for g in np.meshgrid(R_a, S_a))
-    frames = [power_study.power_table(R_a=R_a, S_a=S_a, **swimmer, model=model,
+    frames = [power.power_table(R_a=R_a, S_a=S_a, **swimmer, model=model,
                                       methods=case.methods, harmonics=case.harmonics)
               for model in case.models]
     return pd.concat(frames, ignore_index=True)
 
 
 def power_result(case: Case, table: pd.DataFrame) -> RunResult:
-    from .studies import power as power_study
 
     if case.mode == "table1":
-        return RunResult(table, files={".md": power_study.table1_markdown(table)})
+        return RunResult(table, files={".md": power.table1_markdown(table)})
     if not (case.settings["grid"] and table["R_a"].nunique() > 1 and table["S_a"].nunique() > 1):
         why = ("pairs of (R_a, S_a) (the surface needs --grid)" if not case.settings["grid"]
                else "one value of R_a or S_a (the surface needs a range of each)")
         return RunResult(table, messages=_no_figure(case, why))
     panels = []
-    for model in case.models:
+    for model in case.model_names:
         for method in case.methods:
             label = METHOD_NAMES.get(method, method) + (
                 "" if method in PAPER_METHODS else " (ours)")
-            if len(case.models) > 1:
+            if len(case.model_names) > 1:
                 label = f"{MODEL_NAMES.get(model, model)}, {label}"
             panels.append(Panel(where={"model": model, "method": method}, label=label))
     (_, quantity), = _quantities(case)
@@ -514,11 +503,10 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
 def relaxation_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Fig. 1: ``chi''(omega)`` of one and of two relaxation poles (Eqs. 4.12, 4.13 as
     printed; see docs/errata.md)."""
-    from .studies.relaxation import relaxation_table as study
 
     settings = dict(case.settings)
     omega = settings.pop("omega")
-    return study(omega, **{k: float(v) for k, v in settings.items()})
+    return relaxation.relaxation_table(omega, **{k: float(v) for k, v in settings.items()})
 
 
 def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -542,28 +530,26 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
 def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
     """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
     reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`)."""
-    from .studies.navier_stokes import comparison_table
 
-    return comparison_table(case.models, case.settings["R"])
+    return navier_stokes.comparison_table(case.models, case.settings["R"])
 
 
 def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     """One figure per series (``v2(R)`` on a signed axis, the ratios to Navier-Stokes below),
     the summary (errors and reversals) on stdout and as ``NAME.md``."""
-    from .studies.navier_stokes import NAVIER_STOKES, summary_markdown, summary_table
 
-    summary = summary_table(table)
+    summary = navier_stokes.summary_table(table)
     series = table.drop_duplicates("series")
     varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]
     figures = []
     for row in series.itertuples():
-        data = Curve(where={"series": row.series, "model": NAVIER_STOKES, "method": "data"},
-                     label=MODEL_NAMES[NAVIER_STOKES], style=MODEL_STYLES[NAVIER_STOKES],
-                     color=MODEL_COLORS[NAVIER_STOKES])
+        data = Curve(where={"series": row.series, "model": navier_stokes.NAVIER_STOKES, "method": "data"},
+                     label=MODEL_NAMES[navier_stokes.NAVIER_STOKES], style=MODEL_STYLES[navier_stokes.NAVIER_STOKES],
+                     color=MODEL_COLORS[navier_stokes.NAVIER_STOKES])
         curves = [data] + [
             Curve(where={"series": row.series, "model": model, "method": "curve"},
                   label=MODEL_NAMES.get(model, model), style=MODEL_STYLES.get(model, "solid"),
-                  color=MODEL_COLORS.get(model, "black")) for model in case.models]
+                  color=MODEL_COLORS.get(model, "black")) for model in case.model_names]
         pairs = _swimmer_pairs(row._asdict(), ("xi", "delta"))
         suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
         figures.append(LineFigure(
@@ -574,7 +560,7 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
             title=_title(case, r"$v_2(R)$ against Navier-Stokes"),
             **_scales(case, x="log", y="symlog")))
     text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
-            + summary_markdown(summary))
+            + navier_stokes.summary_markdown(summary))
     return RunResult(table, figures, files={".md": text}, stdout=summary)
 
 

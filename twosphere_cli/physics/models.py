@@ -55,6 +55,7 @@ __all__ = [
     "OseenModel",
     "MODELS",
     "model_names",
+    "plugin_problem",
     "OSEEN",
     "OSEEN_STAR",
     "OSEEN_DIPOLE",
@@ -541,20 +542,46 @@ def get_model(model) -> Model:
         model_names()  # perhaps another package's
     if isinstance(model, str) and model in MODELS:
         return MODELS[model]
+    if isinstance(model, str) and model in _BROKEN:  # another package's, giving no model
+        raise _BROKEN[model]
     raise ParameterError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
 
 
 def model_names() -> list[str]:
     """Every model name: the registered ones and those of the entry-point group
     ``twosphere.models`` (each entry a :class:`Model` or a callable returning one),
-    registered on the first call."""
+    registered on the first call.  An entry that fails is kept aside and raised only for
+    whoever names it (a broken plugin does not break the listing or ``--help``)."""
     for entry, loaded in entry_point_objects(MODEL_GROUP):
-        model = loaded if isinstance(loaded, Model) else loaded() if callable(loaded) else None
-        if not isinstance(model, Model):
-            raise PluginError(f"entry point {entry!r} of {MODEL_GROUP!r} gives "
-                              f"{type(model).__name__}, not a Model (or a callable returning one)")
+        if entry in _LOADED:
+            continue
+        _LOADED.add(entry)
+        try:
+            if isinstance(loaded, Exception):
+                raise loaded
+            model = loaded if isinstance(loaded, Model) else loaded()
+            if not isinstance(model, Model):
+                raise PluginError(f"entry point {entry!r} of {MODEL_GROUP!r} gives "
+                                  f"{type(model).__name__}, not a Model (or a callable "
+                                  "returning one)")
+        except Exception as error:  # whatever the other package raises
+            _BROKEN[entry] = error if isinstance(error, PluginError) else PluginError(
+                f"entry point {entry!r} of {MODEL_GROUP!r} failed: {type(error).__name__}: "
+                f"{error}")
+            continue
         MODELS.setdefault(model.name, model)
     return list(MODELS)
+
+
+def plugin_problem(name: str) -> Optional[str]:
+    """Why the entry point ``name`` of ``twosphere.models`` gives no model (``None`` if it
+    does, or there is none)."""
+    model_names()
+    return str(_BROKEN[name]) if name in _BROKEN else None
+
+
+_LOADED: set = set()  # the entry points read (a callable is called once)
+_BROKEN: dict = {}  # entry name -> why it gives no model
 
 
 # The extension model (not the paper's) registers itself after the paper's three: it builds

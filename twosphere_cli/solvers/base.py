@@ -33,6 +33,17 @@ class Method:
     name: ClassVar[str] = ""
     #: Whether the method's kernels are BLAS calls (many small ones: run on one thread).
     blas: ClassVar[bool] = False
+    #: Points a chunk holds at most, so that one takes some 10-100 ms on one core (progress,
+    #: Ctrl-C); the chunked evaluation sizes chunks by this and :meth:`bytes_per_point`.
+    max_chunk_points: ClassVar[int] = 1024
+    #: The option that sets the memory of a point, if one does (named in a refusal).
+    memory_option: ClassVar[str] = ""
+
+    def bytes_per_point(self) -> int:
+        """Peak working memory of one parameter point, in bytes (an upper bound: the
+        chunked evaluation keeps a chunk within its budget by it).  A new method should
+        measure its own; this default allows 64 KiB."""
+        return 64 * 2**10
 
     @classmethod
     def option_names(cls) -> tuple[str, ...]:

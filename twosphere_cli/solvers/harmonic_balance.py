@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -112,9 +113,19 @@ class HarmonicBalance(Method):
 
     name: ClassVar[str] = "harmonics"
     blas: ClassVar[bool] = True  # batched linear solves
+    max_chunk_points: ClassVar[int] = 65536
+    memory_option: ClassVar[str] = "harmonics"
     harmonics: int = 8
     rtol: float = 1e-6
     estimate_error: bool = True
+
+    def bytes_per_point(self) -> int:
+        """The ``(2N+1)``-square complex system, its gathered parts, the scaled copy and
+        LAPACK's (measured 3.1-3.5 times one matrix): ``64 (2N+1)^2``, plus ``48 samples``
+        for the ``max(128, 8N)`` coefficient samples.  ``N = 8``: 24 KiB; ``N = 2000``:
+        1.0 GB."""
+        samples = 2 ** math.ceil(math.log2(max(128, 8 * self.harmonics)))
+        return 64 * (2 * self.harmonics + 1) ** 2 + 48 * samples
 
     def __post_init__(self) -> None:
         order = self.harmonics

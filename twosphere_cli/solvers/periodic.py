@@ -198,8 +198,16 @@ class ExactPeriodic(Method):
 
     name: ClassVar[str] = "exact"
     blas: ClassVar[bool] = True  # batched matrix products
+    max_chunk_points: ClassVar[int] = 1024
+    memory_option: ClassVar[str] = "max_samples"
     rtol: float = 1e-10
     max_samples: int = 512
+
+    def bytes_per_point(self) -> int:
+        """At most ``max_samples`` values of ``Z, M, I, U`` and their transforms (each
+        point is refined up to it): ``64 max_samples``, 32 KiB at the default (measured
+        7.5 KiB a point for 1024 random swimmers, touching ones among them)."""
+        return 64 * self.max_samples
 
     def __post_init__(self) -> None:
         _check_rtol(self.rtol)

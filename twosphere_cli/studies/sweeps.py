@@ -15,13 +15,14 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from ..chunks import velocity_chunk
+from ..params import Swimmer
 from ..physics.models import get_model
-from ..solvers import Status, combine_notes, status_notes
+from ..solvers import Status, combine_notes, solve, status_notes
 from .optimize import maximize_over_R, method_for, optimize_radius_ratio, reversal_over_R
 
 __all__ = [
     "GROUPS",
+    "velocity_chunk",
     "combine",
     "velocity_table",
     "peak_table",
@@ -59,6 +60,52 @@ def _harmonics_column(method) -> int:
     return {"harmonics": getattr(method, "harmonics", 0), "first-harmonic": 1}.get(method.name, 0)
 
 
+#: Columns :func:`velocity_chunk` accepts as dimensional parameters (Sec. I).
+UNIT_NAMES = ("a", "b", "d", "f", "eta", "rho", "rho_a", "rho_b", "omega")
+
+
+def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=None,
+                   method_options=None, **parameters) -> dict[str, np.ndarray]:
+    """Velocity function ``V``, its error estimate and status for one chunk of points.
+
+    A ready-made ``func`` for :func:`evaluate`.  ``parameters`` are either dimensionless
+    groups (:data:`GROUPS`: ``xi, delta, eps, R`` and optionally ``sigma_a, sigma_b``,
+    default 1) or dimensional values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
+    :class:`~twosphere_cli.physics.models.Model`; ``method`` a name or a method object;
+    ``method_options`` the method's options (e.g. ``{"rtol": 1e-12}``) and ``harmonics``
+    shorthand for ``method_options={"harmonics": N}`` (only the ``harmonics`` method takes
+    it: for another method it is a ``ValueError``, as every option a method does not take).
+
+    Returns
+    -------
+    dict
+        ``V`` (Eq. 1.2), ``error_estimate`` (NaN for ``first-harmonic``) and ``status`` (the
+        :class:`~twosphere_cli.solvers.Status` flags, int64), one value per point; for
+        ``first-harmonic`` of a paper model also the scaling form ``A, B, C, R_x, V_x,
+        half_width`` (Eqs. 4.5-4.7).
+    """
+    names = set(parameters)
+    if names <= set(GROUPS) and {"xi", "delta", "eps", "R"} <= names:
+        swimmer = Swimmer.from_groups(**parameters)
+    elif names == set(UNIT_NAMES):
+        swimmer = Swimmer.from_units(**parameters)
+    else:
+        raise ValueError(
+            f"parameters {sorted(names)} are neither the groups {', '.join(GROUPS)} "
+            f"(sigma_a, sigma_b optional) nor the units {', '.join(UNIT_NAMES)}"
+        )
+    options = dict(method_options or {})
+    if harmonics is not None:
+        options["harmonics"] = harmonics
+    solution = solve(swimmer, model, method, **options)
+    out = {"V": solution.V, "error_estimate": solution.error_estimate,
+           "status": solution.status}
+    if solution.scaling is not None:
+        s = solution.scaling
+        out.update(A=s.A, B=s.B, C=s.C, R_x=s.R_x, V_x=s.V_x, half_width=s.half_width)
+    return out
+
+
 def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8,
                    evaluate: Optional[Evaluator] = None) -> pd.DataFrame:
     """``V`` at every point for every model and method (long format).
@@ -76,7 +123,7 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         ``evaluate(model=, method=, method_options=, **points) -> dict of arrays`` (``V``,
         ``error_estimate``, ``status`` and, for first-harmonic, ``A, B, C, R_x, V_x,
         half_width``); the CLI passes a chunked, optionally parallel evaluator.  Default:
-        one direct call of :func:`twosphere_cli.chunks.velocity_chunk`, the same unit of
+        one direct call of :func:`velocity_chunk`, the same unit of
         work.
 
     Returns
