@@ -322,3 +322,34 @@ def test_the_case_file_lists_every_file_with_its_digest(in_tmp):
     first = (in_tmp / "o" / "sweep-R.case.toml").read_text().splitlines()[0]
     listed = json.loads(first[len(output.MANIFEST_PREFIX):])
     assert all(len(listed[name]) == 64 for name in ("sweep-R.csv", "sweep-R.png"))
+
+
+UNITS = {"a": 1, "b": 0.5, "d": 3.5, "f": 2, "eta": 1, "rho_a": 1, "rho_b": 1, "omega": 1}
+
+
+def test_rho_0_is_no_fluid_inertia_and_is_computed():
+    """rho = 0: R = 0, the spheres keep their inertia (R_a = a^2 omega rho_a/eta).  The
+    value is the limit rho -> 0 (an independent route: continuity), and what the API gives."""
+    def exact(rho):
+        args = [x for k, v in {**UNITS, "rho": rho}.items()
+                for x in (f"--{k.replace('_', '-')}", v)]
+        rows = json.loads(invoke("velocity", *args, "--method", "exact", "--format",
+                                 "json").stdout)
+        return rows[0]
+
+    row = exact(0)
+    assert row["R"] == 0 and row["R_a"] == 1 and row["sigma_a"] is None
+    assert "no fluid inertia" in row["note"] and row["status"] == 0
+    assert row["V"] == pytest.approx(exact(1e-9)["V"], rel=1e-7)
+    assert row["mean_speed"] == pytest.approx(
+        ts.mean_swimming_speed(**UNITS, rho=0, method="exact"), rel=1e-12)
+    assert row["V"] > 0  # the spheres' inertia alone makes it swim
+
+
+def test_rho_0_is_refused_where_it_cannot_be_computed():
+    def flags(**changed):
+        return [x for k, v in {**UNITS, "rho": 0, **changed}.items()
+                for x in (f"--{k.replace('_', '-')}", v)]
+
+    assert "must be single numbers" in one_line(invoke("velocity", *flags(omega="1,2")))
+    assert "taken by velocity only" in one_line(invoke("expand", *flags(f="0:1:3")))

@@ -709,7 +709,7 @@ def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
             raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be >= 0")
     R = values.get("R")
     for key in ("sigma_a", "sigma_b"):  # the solvers work with rho_a = R sigma_a
-        if R is not None and values.get(key) is not None:
+        if R is not None and values.get(key) is not None and "R_a" not in values:
             with np.errstate(all="ignore"):
                 product = float(np.max(R)) * float(np.max(values[key]))
             if not np.isfinite(product):
@@ -763,9 +763,14 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
     for section, key, array in (("swimmer", "a", a), ("swimmer", "b", b), ("swimmer", "d", d),
                                 ("fluid", "eta", eta), ("fluid", "omega", omega),
                                 ("fluid", "rho", rho)):
-        if np.any(array <= 0):
+        if np.any(array < 0) if key == "rho" else np.any(array <= 0):
             raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                            f"{name(section, key)} must be > 0")
+                            f"{name(section, key)} must be {'>=' if key == 'rho' else '>'} 0")
+    inertialess = float(rho) == 0  # no fluid inertia: R = 0, the spheres' own inertia stays
+    if inertialess and (eta.ndim or omega.ndim):
+        raise CaseError(f"with {name('fluid', 'rho')} = 0 (no fluid inertia, R = 0) "
+                        f"{name('fluid', 'eta')} and {name('fluid', 'omega')} must be single "
+                        "numbers (both set the spheres' inertia, which R no longer carries)")
     for key in ("rho_a", "rho_b", "f"):
         if key in swimmer and np.any(values_of(swimmer[key]) < 0):
             raise CaseError(f"{key} = {float(np.min(values_of(swimmer[key]))):g} is not "
@@ -788,7 +793,11 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
         out = dict(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta, sigma_a=rho_a / rho,
                    sigma_b=rho_b / rho,
                    eps=values_of(swimmer["f"]) / a if "f" in swimmer else None)
+    if inertialess:  # sigma = rho_a/rho is infinite; the inertia is R_a = a^2 omega rho_a/eta
+        out.update(R_a=a**2 * omega * rho_a / eta, R_b=a**2 * omega * rho_b / eta)
     for group, keys in _UNITS_OF_GROUP.items():
+        if inertialess and group in ("sigma_a", "sigma_b"):
+            continue
         if out[group] is not None and not np.all(np.isfinite(out[group])):
             flags = ", ".join(name("fluid" if k in FLUID_UNIT_KEYS else "swimmer", k)
                               for k in keys)
@@ -1101,6 +1110,9 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     values = _groups_of(document, name) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
         else {}
     settings = _settings(command, document)
+    if "R_a" in values and command != "velocity":
+        raise CaseError(f"{name('fluid', 'rho')} = 0 (no fluid inertia) is taken by velocity "
+                        f"only; {command} works with R = a^2 omega rho/eta > 0")
     _check_mode(command, mode, document, values, settings, name, given)
     figure = document.get("figure", {})
     return Case(

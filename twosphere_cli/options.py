@@ -113,7 +113,7 @@ def refuse_repeated(command: click.Command, ctx: click.Context, args) -> None:
         if param is not None:
             if param.name in seen:
                 given = "" if seen[param.name] == opt else f" ({seen[param.name]}, then {opt})"
-                raise BadInput(f"{'/'.join(param.opts + param.secondary_opts)} is given twice "
+                raise BadInput(f"{'/'.join(param.opts + param.secondary_opts)} is given twice"
                                f"{given}; give it once")
             seen[param.name] = opt
             if opt in takes_value and "=" not in token:

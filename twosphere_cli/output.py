@@ -196,9 +196,14 @@ class StagedOutput:
             if os.path.lexists(final):
                 backup = self._stage / f"{index}.old.tmp"
                 try:
-                    os.link(final, backup, follow_symlinks=False)
-                except OSError:  # a file system without hard links: a copy
-                    shutil.copy2(final, backup, follow_symlinks=False)
+                    try:
+                        os.link(final, backup, follow_symlinks=False)
+                    except OSError:  # a file system without hard links: a copy
+                        shutil.copy2(final, backup, follow_symlinks=False)
+                except OSError as error:  # nothing is replaced yet
+                    raise OutputError(f"cannot replace {str(final)!r}: {error.strerror or error}"
+                                      " (nothing was written, earlier outputs are unchanged)"
+                                      ) from None
                 kept.append((final, backup))
         done = []
         try:

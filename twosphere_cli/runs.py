@@ -18,7 +18,7 @@ import pandas as pd
 from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
 from .studies import asymptotics, expansion, navier_stokes, power, relaxation, sweeps
 from .params import overlapping
-from .solvers import Status, flag_non_finite, status_notes
+from .solvers import Status, combine_notes, flag_non_finite, status_notes
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
 
@@ -248,9 +248,14 @@ def _mean_speed(case: Case, table: pd.DataFrame) -> pd.DataFrame:
 
 def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V`` at every point of the grid, for each model and method."""
-    points = _combine(case.values, VELOCITY_GROUPS)
+    inertialess = "R_a" in case.values  # rho = 0: the spheres' inertia as R_a, R_b
+    points = _combine(case.values, VELOCITY_GROUPS + (("R_a", "R_b") if inertialess else ()))
     table = _skipping_invalid(case, points, lambda points: _velocity_table(
         case, points, case.methods, evaluate))
+    if inertialess:
+        table["note"] = combine_notes(table["note"].to_numpy(), np.full(
+            len(table), "no fluid inertia (rho = 0): R = 0, sigma_a and sigma_b infinite, "
+            "R_a and R_b the spheres' inertia"))
     return _mean_speed(case, table)
 
 

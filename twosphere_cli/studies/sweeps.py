@@ -70,7 +70,8 @@ def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=N
 
     A ready-made ``func`` for :func:`evaluate`.  ``parameters`` are either dimensionless
     groups (:data:`GROUPS`: ``xi, delta, eps, R`` and optionally ``sigma_a, sigma_b``,
-    default 1) or dimensional values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
+    default 1; without fluid inertia, ``R = 0``, the spheres' ``R_a = a^2 omega rho_a/eta``
+    and ``R_b`` as well, which then stand for ``R sigma_a``, ``R sigma_b``) or dimensional values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
     :class:`~twosphere_cli.physics.models.Model`; ``method`` a name or a method object;
     ``method_options`` the method's options (e.g. ``{"rtol": 1e-12}``) and ``harmonics``
     shorthand for ``method_options={"harmonics": N}`` (only the ``harmonics`` method takes
@@ -85,7 +86,11 @@ def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=N
         half_width`` (Eqs. 4.5-4.7).
     """
     names = set(parameters)
-    if names <= set(GROUPS) and {"xi", "delta", "eps", "R"} <= names:
+    if {"R_a", "R_b"} <= names:  # no fluid inertia (R = 0): the spheres' as R_a, R_b
+        p = parameters
+        swimmer = Swimmer(a=1.0, b=p["xi"], d=p["delta"], f=p["eps"], eta=1.0, rho=p["R"],
+                          rho_a=p["R_a"], rho_b=p["R_b"], omega=1.0)
+    elif names <= set(GROUPS) and {"xi", "delta", "eps", "R"} <= names:
         swimmer = Swimmer.from_groups(**parameters)
     elif names == set(UNIT_NAMES):
         swimmer = Swimmer.from_units(**parameters)
