@@ -106,6 +106,8 @@ __all__ = [
     "FigureOptions",
     "SCHEMA",
     "COMMANDS",
+    "CommandSpec",
+    "FLAGS",
     "ALIASES",
     "CURVES",
     "SWEEP_VARIABLES",

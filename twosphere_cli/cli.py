@@ -54,7 +54,7 @@ class Group(click.Group):
                 return super().invoke(ctx)
         except (click.ClickException, click.exceptions.Exit, click.Abort):
             raise
-        except KeyboardInterrupt as error:  # Ctrl-C, or output.Interrupted for a signal
+        except KeyboardInterrupt as error:  # Ctrl-C, or signals.Interrupted for a signal
             message = getattr(error, "message", None) or (
                 f"interrupted; {getattr(error, 'outcome', OUTCOME)}")
             click.echo(f"twosphere: {message}", err=True)
@@ -118,7 +118,7 @@ def batch_backend() -> None:
 
 @contextlib.contextmanager
 def batch_run():
-    """Around a run: no window, signals turned into a clean stop (:func:`output.interruptible`),
+    """Around a run: no window, signals turned into a clean stop (:func:`signals.interruptible`),
     and numpy's warnings silenced (the table's notes say what is wrong)."""
     batch_backend()
     with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):

@@ -228,7 +228,7 @@ def _model_note(case: Case) -> str:
 
 
 # ----------------------------------------------------------------------------- velocity
-#: The groups of a velocity table, in its column order (as chunks.velocity_chunk takes them).
+#: The groups of a velocity table, in its column order (as sweeps.velocity_chunk takes them).
 VELOCITY_GROUPS = sweeps.GROUPS
 
 
