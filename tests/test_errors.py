@@ -140,7 +140,7 @@ BAD_INPUTS = [
     ("negative-rho-b", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1,
                               "--rho", 1, "--omega", 1, "--rho-b", -2], ["rho_b", ">= 0"]),
     ("negative-rho", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1,
-                            "--rho", -1, "--omega", 1], ["rho", "> 0"]),
+                            "--rho", -1, "--omega", 1], ["rho", ">= 0"]),  # 0: no inertia
     ("units-without-densities", None, ["--a", 1, "--b", 0.5, "--d", 3.5, "--f", 1, "--eta", 1,
                                        "--rho", 1, "--omega", 1, "--rho-a", 1],
      ["swimmer.rho_b", "--rho-b"]),
