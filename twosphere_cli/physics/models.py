@@ -49,11 +49,14 @@ import numpy as np
 from ..errors import ParameterError, UserError
 from ..params import Swimmer
 from .moments import Moments, oseen_closed_form_moments
+from ..plugins import MODEL_GROUP, PluginError, entry_point_objects
 
 __all__ = [
     "Model",
     "OseenModel",
     "MODELS",
+    "model_names",
+    "plugin_problem",
     "OSEEN",
     "OSEEN_STAR",
     "OSEEN_DIPOLE",
@@ -524,7 +527,9 @@ def register_model(model: Model) -> Model:
 
 
 def get_model(model) -> Model:
-    """The :class:`Model` for a registered name, or ``model`` itself if it is one.
+    """The :class:`Model` for a registered name, or ``model`` itself if it is one.  Looked
+    up when used: a name registered later, or declared by another installed package
+    (entry-point group ``twosphere.models``, :func:`model_names`), is found.
 
     Raises
     ------
@@ -533,8 +538,12 @@ def get_model(model) -> Model:
     """
     if isinstance(model, Model):
         return model
+    if isinstance(model, str) and model not in MODELS:
+        model_names()  # perhaps another package's
     if isinstance(model, str) and model in MODELS:
         return MODELS[model]
+    if isinstance(model, str) and model in _BROKEN:  # another package's, giving no model
+        raise _BROKEN[model]
     raise ParameterError(f"model = {model!r} is not known; allowed: {', '.join(MODELS)}")
 
 
@@ -547,3 +556,41 @@ def paper_model(model, what: str = "the closed forms of Secs. III-VI") -> OseenM
         raise UserError(f"model {resolved.name!r} is not one of the paper's models "
                         f"(oseen, oseen-star, oseen-dipole): {what} do not apply to it")
     return resolved
+
+
+def model_names() -> list[str]:
+    """Every model name: the registered ones and those of the entry-point group
+    ``twosphere.models`` (each entry a :class:`Model` or a callable returning one),
+    registered on the first call.  An entry that fails is kept aside and raised only for
+    whoever names it (a broken plugin does not break the listing or ``--help``)."""
+    for entry, loaded in entry_point_objects(MODEL_GROUP):
+        if entry in _LOADED:
+            continue
+        _LOADED.add(entry)
+        try:
+            if isinstance(loaded, Exception):
+                raise loaded
+            model = loaded if isinstance(loaded, Model) else loaded()
+            if not isinstance(model, Model):
+                raise PluginError(f"entry point {entry!r} of {MODEL_GROUP!r} gives "
+                                  f"{type(model).__name__}, not a Model (or a callable "
+                                  "returning one)")
+        except Exception as error:  # whatever the other package raises
+            _BROKEN[entry] = error if isinstance(error, PluginError) else PluginError(
+                f"entry point {entry!r} of {MODEL_GROUP!r} failed: {type(error).__name__}: "
+                f"{error}")
+            continue
+        MODELS.setdefault(model.name, model)
+    return list(MODELS)
+
+
+def plugin_problem(name: str) -> Optional[str]:
+    """Why the entry point ``name`` of ``twosphere.models`` gives no model (``None`` if it
+    does, or there is none)."""
+    model_names()
+    return str(_BROKEN[name]) if name in _BROKEN else None
+
+
+_LOADED: set = set()  # the entry points read (a callable is called once)
+_BROKEN: dict = {}  # entry name -> why it gives no model
+

@@ -51,6 +51,7 @@ import functools
 import numpy as np
 
 from . import _streaming_source as source
+from ..data import streaming_table_arrays
 
 __all__ = [
     "first_order_constants",
@@ -273,8 +274,6 @@ def tabulate(log_beta=TABLE_LOG_BETA, log_r=TABLE_LOG_R) -> StreamingTable:
 @functools.lru_cache(maxsize=1)
 def shipped_table() -> StreamingTable:
     """The table shipped as package data (``twosphere_cli/data/single-sphere-streaming.npz``)."""
-    from ..data import streaming_table_arrays
-
     return StreamingTable(**streaming_table_arrays())
 
 

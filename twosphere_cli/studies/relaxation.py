@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..solvers import flag_non_finite, status_notes
+
 __all__ = ["absorption", "two_pole_absorption", "relaxation_table"]
 
 
@@ -37,8 +39,6 @@ def two_pole_absorption(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0):
 def relaxation_table(omega, chi0=1.0, gamma=1.0, chi02=-1.0, gamma2=10.0) -> pd.DataFrame:
     """Fig. 1 data: ``omega``, ``chi''`` and ``chi''_2``, with a ``status`` like every table
     (``NON_FINITE_OUTPUT`` where a value overflowed, else 0) and its ``note``."""
-    from ..solvers import flag_non_finite, status_notes
-
     omega = np.asarray(omega, dtype=float)
     with np.errstate(all="ignore"):
         single = absorption(omega, chi0, gamma)
