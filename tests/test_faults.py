@@ -408,7 +408,8 @@ def test_a_signal_whose_exception_python_swallowed_still_stops_the_run(tmp_path)
         signal.getsignal(signal.SIGHUP)(signal.SIGHUP, None)
 
     directory = tmp_path / "out"
-    with pytest.raises(signals.Interrupted) as caught:
+    # SIGHUP arrives ignored under nohup, and interruptible() leaves an ignored signal alone
+    with default_signals(), pytest.raises(signals.Interrupted) as caught:
         with signals.interruptible(), output.staged_output(directory) as out:
             out.write_text("run.csv", "x\n")
             thing = Thing()
