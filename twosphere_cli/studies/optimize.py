@@ -30,7 +30,7 @@ from scipy.optimize.elementwise import bracket_minimum, find_minimum, find_root
 from ..errors import ParameterError
 from ..params import Swimmer
 from ..physics.models import get_model
-from ..solvers import Status, flag_non_finite, resolve_method, solve
+from ..solvers import ScalingForm, Status, flag_non_finite, resolve_method, solve
 
 __all__ = [
     "maximize",
@@ -47,6 +47,7 @@ __all__ = [
     "radius_ratio_bounds",
     "RadiusRatioOptimum",
     "optimize_radius_ratio",
+    "optimize_radius_ratios",
     "STROKES",
     "method_for",
 ]
@@ -284,6 +285,83 @@ def _closed_form_peak(scaling) -> RMaximum:
     return RMaximum(R_x=R_x, V_x=V_x + 0.0, status=flag_non_finite(status, R_x, V_x))
 
 
+class _Solvers:
+    """A (model, method) pair per parameter point, so that one vectorized search serves
+    several models and methods at once: :meth:`solve` calls :func:`solve` once per pair
+    among the points asked for (the searches' cost is then that of the points, not of a
+    Python loop over pairs).
+
+    Parameters
+    ----------
+    groups : dict
+        Flat, equal-length arrays ``xi, delta, eps, sigma_a, sigma_b`` (no ``R``).
+    pairs : sequence of (Model, Method)
+    which : numpy.ndarray of int
+        Per point, its pair (index into ``pairs``).
+    """
+
+    def __init__(self, groups, pairs, which):
+        self.groups = groups
+        self.pairs = tuple(pairs)
+        self.which = np.asarray(which)
+        self.size = self.which.size
+
+    @property
+    def paper(self) -> bool:
+        """Every model is one of the paper's (the scaling form of Eq. 4.5 exists)."""
+        return all(model.paper_model for model, _ in self.pairs)
+
+    def _blocks(self, index):
+        """``(pair, positions)``: the positions within ``index`` of each pair's points."""
+        if len(self.pairs) == 1:
+            yield self.pairs[0], slice(None)
+            return
+        kinds = self.which[index]
+        for k, pair in enumerate(self.pairs):
+            rows = np.flatnonzero(kinds == k)
+            if rows.size:
+                yield pair, rows
+
+    def solve(self, R, index, *, first_harmonic=False):
+        """``V``, ``status``, ``error_estimate`` of the points ``index`` at ``R`` (or their
+        :class:`~twosphere_cli.solvers.ScalingForm` with ``first_harmonic``, paper models
+        only)."""
+        index = np.asarray(index)
+        R = np.broadcast_to(np.asarray(R, dtype=float), index.shape)
+        count = index.size
+        out = (dict(A=np.empty(count), B=np.empty(count), C=np.empty(count),
+                    root_C=np.empty(count)) if first_harmonic else
+               dict(V=np.empty(count), status=np.empty(count, dtype=np.int64),
+                    error_estimate=np.empty(count)))
+        for (model, method), rows in self._blocks(index):
+            points = index[rows]
+            swimmer = Swimmer.from_groups(R=R[rows], **{k: v[points]
+                                                        for k, v in self.groups.items()})
+            if first_harmonic:
+                found = solve(swimmer, model, "first-harmonic").scaling
+                for name in out:
+                    out[name][rows] = getattr(found, name)
+            else:
+                found = solve(swimmer, model, method)
+                for name in out:
+                    out[name][rows] = getattr(found, name)
+        if first_harmonic:
+            return ScalingForm(**out)
+        return out["V"] + 0.0, out["status"], out["error_estimate"]
+
+    def subset(self, rows):
+        """The same pairs for the points ``rows`` only."""
+        return _Solvers({k: v[rows] for k, v in self.groups.items()}, self.pairs,
+                        self.which[rows])
+
+
+def _flat_groups(**groups):
+    """The groups broadcast together and flattened, and their shape."""
+    shape = np.broadcast(*(np.asarray(v, dtype=float) for v in groups.values())).shape
+    return {k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
+            for k, v in groups.items()}, shape
+
+
 def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
                     method="first-harmonic", harmonics=None, xtol=XTOL, bracket=20.0,
                     grid=9, R_bounds=(1e-12, 1e12)) -> RMaximum:
@@ -325,33 +403,48 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     """
     model = get_model(model)
     solver = method_for(method, harmonics)
-    base = dict(xi=xi, delta=delta, eps=eps, sigma_a=sigma_a, sigma_b=sigma_b)
-    unit = Swimmer.from_groups(R=1.0, **base)
-    first = solve(unit, model, "first-harmonic").scaling if model.paper_model else None
-    if solver.name == "first-harmonic" and first is not None:
+    # validates the groups (a user's error is reported here, not inside the search)
+    unit = Swimmer.from_groups(R=1.0, xi=xi, delta=delta, eps=eps, sigma_a=sigma_a,
+                               sigma_b=sigma_b)
+    flat, shape = _flat_groups(xi=xi, delta=delta, eps=eps, sigma_a=sigma_a,
+                               sigma_b=sigma_b)
+    solvers = _Solvers(flat, [(model, solver)], np.zeros(unit.a.size, dtype=int))
+    found = _maximize_over_R(solvers, np.arange(unit.a.size), xtol=xtol, bracket=bracket,
+                             grid=grid, R_bounds=R_bounds)
+    return RMaximum(R_x=found.R_x.reshape(shape), V_x=found.V_x.reshape(shape),
+                    status=found.status.reshape(shape))
+
+
+def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=9,
+                     R_bounds=(1e-12, 1e12)) -> RMaximum:
+    """:func:`maximize_over_R` of the points ``index`` of ``solvers`` (flat results).
+
+    The closed form where every pair is the first harmonic of a paper model; the search
+    (with ``R_0 = R_x^(1)``) where every model is a paper model; the search from ``R_0 = 1``
+    and on the branch of ``V`` at the scan's low end where none is.
+    """
+    index = np.asarray(index)
+    count = index.size
+    first = solvers.solve(1.0, index, first_harmonic=True) if solvers.paper else None
+    if first is not None and all(m.name == "first-harmonic" for _, m in solvers.pairs):
         return _closed_form_peak(first)
-    shape = unit.shape
-    flat = {k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
-            for k, v in base.items()}
     if first is not None:
-        guess = np.log(np.where(np.isfinite(first.R_x), first.R_x, 1.0)).ravel()
+        guess = np.log(np.where(np.isfinite(first.R_x), first.R_x, 1.0))
     else:
-        guess = np.zeros(unit.a.size)
+        guess = np.zeros(count)
     width = np.log(bracket)
     # The branch searched: the sign of V at the low end of the scan, for a model that may
     # reverse (0: any sign; the paper's models never reverse, and V at a rounding floor
     # has no sign)
-    branch = np.zeros(unit.a.size)
+    branch = np.zeros(count)
     if first is None:
-        low = solve(Swimmer.from_groups(R=np.exp(guess - width), **flat), model, solver)
-        branch = np.where(low.status & int(Status.ROUNDING_FLOOR), 0.0, np.sign(low.V))
+        V, status, _ = solvers.solve(np.exp(guess - width), index)
+        branch = np.where(status & int(Status.ROUNDING_FLOOR), 0.0, np.sign(V))
 
-    def speed(log_R, index):
-        swimmer = Swimmer.from_groups(R=np.exp(log_R), **{k: v[index] for k, v in flat.items()})
-        result = solve(swimmer, model, solver)
-        on_branch = (branch[index] == 0) | (np.sign(result.V) == branch[index])
-        return np.where((result.status & int(Status.ROUNDING_FLOOR)) | ~on_branch, 0.0,
-                        np.abs(result.V))
+    def speed(log_R, rows):
+        V, status, _ = solvers.solve(np.exp(log_R), index[rows])
+        on_branch = (branch[rows] == 0) | (np.sign(V) == branch[rows])
+        return np.where((status & int(Status.ROUNDING_FLOOR)) | ~on_branch, 0.0, np.abs(V))
 
     limits = None if R_bounds is None else tuple(np.log(R_bounds))
     found = search_extremum(speed, guess - width, guess + width, grid=grid, xtol=xtol,
@@ -361,13 +454,10 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     V_x = np.where(status & int(Status.NO_EXTREMUM), 0.0, np.nan)
     solvable = np.flatnonzero(np.isfinite(R_x))
     if solvable.size:  # V at R_x, signed, with the solver's own status there
-        at_peak = solve(Swimmer.from_groups(R=R_x[solvable],
-                                            **{k: v[solvable] for k, v in flat.items()}),
-                        model, solver)
-        V_x[solvable] = at_peak.V
-        status[solvable] |= at_peak.status & ~int(Status.NO_INERTIA)
+        V_x[solvable], at_peak, _ = solvers.solve(R_x[solvable], index[solvable])
+        status[solvable] |= at_peak & ~int(Status.NO_INERTIA)
     status = flag_non_finite(status, R_x, V_x)
-    return RMaximum(R_x=R_x.reshape(shape), V_x=V_x.reshape(shape), status=status.reshape(shape))
+    return RMaximum(R_x=R_x, V_x=V_x, status=status)
 
 
 #: The range of ``R`` a reversal is searched in (:func:`reversal_over_R`).
@@ -580,8 +670,8 @@ class RadiusRatioOptimum:
 
 def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
                           method="first-harmonic", stroke="d-2a", eps=None, harmonics=None,
-                          grid=24, xtol=XTOL, inner_grid=5, inner_xtol=None
-                          ) -> RadiusRatioOptimum:
+                          grid=24, xtol=XTOL, inner_grid=5, inner_xtol=None,
+                          warm_start=True) -> RadiusRatioOptimum:
     """The radius ratio ``xi_x(delta)`` maximizing ``|V_x|``, with ``R_xx``, ``V_xx`` (Sec. VII).
 
     Parameters
@@ -605,6 +695,9 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         The same for the searches over ``log R`` of the numerical methods, which start from
         ``R_x^(1)`` within a factor 3 (the exact optimum lies within a few per cent of it)
         and follow the peak beyond where needed; ``inner_xtol`` defaults to ``xtol``.
+    warm_start : bool
+        For a numerical method of a paper model, search near the first-harmonic optimum
+        (:func:`optimize_radius_ratios`); ``False``: the full scans above.
 
     Notes
     -----
@@ -618,32 +711,127 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
     .. [1] B. U. Felderhof, "Optimizing the mean swimming velocity of a model two-sphere
        swimmer", arXiv:2206.05272 (2022), Sec. VII and Figs. 8-12.
     """
+    return optimize_radius_ratios(delta, sigma_a=sigma_a, sigma_b=sigma_b, models=[model],
+                                  method=method, stroke=stroke, eps=eps, harmonics=harmonics,
+                                  grid=grid, xtol=xtol, inner_grid=inner_grid,
+                                  inner_xtol=inner_xtol, warm_start=warm_start)[0]
+
+
+#: Warm start of a numerical method's optimum (:func:`optimize_radius_ratios`): the first
+#: scan spans ``xi_x^(1) (1 -+ w)`` and ``R_x^(1)(xi) / b .. b R_x^(1)(xi)``.  The exact
+#: optimum of the paper's models lies within 0.5 % of ``xi_x^(1)`` and 2 % of ``R_x^(1)``
+#: (Figs. 8-12, delta from 2.25 to 10); a peak outside the scan is followed beyond it by
+#: scipy's bracket search, as from any scan.
+WARM_XI_WIDTH = 0.03
+WARM_R_BRACKET = 1.1
+
+
+def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-dipole",),
+                           method="first-harmonic", stroke="d-2a", eps=None, harmonics=None,
+                           grid=24, xtol=XTOL, inner_grid=5, inner_xtol=None,
+                           warm_start=True) -> list[RadiusRatioOptimum]:
+    """:func:`optimize_radius_ratio` for several models in one vectorized search: every
+    ``delta`` of every model advances together (one :func:`solve` per model and step).
+
+    With ``warm_start`` a numerical method (``exact``, ``harmonics``) of the paper's models
+    first finds the first-harmonic optimum ``xi_x^(1), R_xx^(1)`` (closed form in ``R``,
+    cheap), then scans only 3 radius ratios ``xi_x^(1) (1 -+ WARM_XI_WIDTH)`` (followed
+    beyond by the bracket search up to the allowed range, as in :func:`search_extremum`)
+    and, at each ``xi``, 3 scale numbers around ``R_x^(1)(xi)`` within
+    ``WARM_R_BRACKET``; scipy's ``find_minimum`` refines both to their tolerances.  That
+    is about a fifth of the solves of the full scans (``grid x inner_grid``).  Points whose
+    first-harmonic optimum is not an interior maximum (any status) get the full scans.
+    The warm start assumes that the numerical optimum is the continuation of the
+    first-harmonic one (no second, higher maximum far from it): for the paper's models the
+    two differ by < 1 %.
+
+    Returns
+    -------
+    list of RadiusRatioOptimum
+        One per model, in the order of ``models``.
+    """
     delta = np.asarray(delta, dtype=float)
     lo, hi = radius_ratio_bounds(delta, stroke, eps)
     solver = method_for(method, harmonics)
-    inner = dict(xtol=xtol if inner_xtol is None else inner_xtol, bracket=3.0, grid=inner_grid)
+    models = [get_model(m) for m in models]
+    shape = np.shape(lo)
     flat_delta = np.broadcast_to(delta, np.broadcast(delta, lo).shape).ravel()
+    size = flat_delta.size
     sigmas = {k: np.broadcast_to(np.asarray(v, dtype=float), flat_delta.shape).ravel()
               for k, v in (("sigma_a", sigma_a), ("sigma_b", sigma_b))}
     flat_eps = None if eps is None else np.broadcast_to(np.asarray(eps, dtype=float),
                                                         flat_delta.shape).ravel()
+    # every model's points one after the other: point j of model k is k * size + j
+    tiled = {"delta": np.tile(flat_delta, len(models)),
+             **{k: np.tile(v, len(models)) for k, v in sigmas.items()}}
+    tiled_eps = None if flat_eps is None else np.tile(flat_eps, len(models))
+    which = np.repeat(np.arange(len(models)), size)
+    bounds = (np.tile(lo.ravel(), len(models)), np.tile(hi.ravel(), len(models)))
+    inner = dict(xtol=xtol if inner_xtol is None else inner_xtol, bracket=3.0, grid=inner_grid)
 
-    def peak(xi, index):
-        amplitude = stroke_amplitude(flat_delta[index], xi, stroke,
-                                     None if flat_eps is None else flat_eps[index])
-        return maximize_over_R(xi=xi, delta=flat_delta[index], eps=amplitude,
-                               sigma_a=sigmas["sigma_a"][index],
-                               sigma_b=sigmas["sigma_b"][index], model=model, method=solver,
-                               **inner)
+    def solvers_for(method_object):
+        def at(xi, index):
+            amplitude = stroke_amplitude(tiled["delta"][index], xi, stroke,
+                                         None if tiled_eps is None else tiled_eps[index])
+            groups = dict(xi=xi, delta=tiled["delta"][index], eps=amplitude,
+                          sigma_a=tiled["sigma_a"][index], sigma_b=tiled["sigma_b"][index])
+            return _Solvers(groups, [(m, method_object) for m in models], which[index])
+        return at
 
-    def speed(xi, index):
-        found = peak(xi, index)
+    everyone = np.arange(which.size)
+    if solver.name == "first-harmonic" or not warm_start or \
+            not all(m.paper_model for m in models):
+        found = _optimize_xi(solvers_for(solver), everyone, bounds, bounds, grid=grid,
+                             xtol=xtol, inner=inner)
+    else:
+        start = _optimize_xi(solvers_for(method_for("first-harmonic")), everyone, bounds,
+                             bounds, grid=24, xtol=XTOL, inner=inner)
+        warm = np.isfinite(start["xi_x"]) & (start["status"] == 0)
+        found = {k: np.empty_like(v) for k, v in start.items()}
+        for rows, scan, search in (
+                (everyone[warm], "warm", dict(grid=3, xtol=xtol, inner=dict(
+                    inner, grid=3, bracket=WARM_R_BRACKET))),
+                (everyone[~warm], "full", dict(grid=grid, xtol=xtol, inner=inner))):
+            if not rows.size:
+                continue
+            limits = tuple(b[rows] for b in bounds)
+            if scan == "warm":
+                centre = start["xi_x"][rows]
+                scan_range = (np.maximum(centre * (1 - WARM_XI_WIDTH), limits[0]),
+                              np.minimum(centre * (1 + WARM_XI_WIDTH), limits[1]))
+            else:
+                scan_range = limits
+            part = _optimize_xi(solvers_for(solver), rows, scan_range, limits, **search)
+            for k in found:
+                found[k][rows] = part[k]
+    amplitude = stroke_amplitude(tiled["delta"], np.where(np.isfinite(found["xi_x"]),
+                                                          found["xi_x"], np.nan), stroke,
+                                 tiled_eps)
+    amplitude = np.broadcast_to(amplitude, which.shape)
+    return [RadiusRatioOptimum(**{k: v[which == k_model].reshape(shape)
+                                  for k, v in dict(found, eps=amplitude).items()})
+            for k_model in range(len(models))]
+
+
+def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner) -> dict:
+    """The search of :func:`optimize_radius_ratios` over ``xi`` for the points ``index``
+    (scan over ``scan_range``, followed up to ``limits``); ``solvers_at(xi, index)`` gives
+    the :class:`_Solvers` of those points at those radius ratios.  Returns flat ``xi_x,
+    R_xx, V_xx, status`` (a dict)."""
+    index = np.asarray(index)
+
+    def peak(xi, rows):
+        solvers = solvers_at(xi, index[rows])
+        return _maximize_over_R(solvers, np.arange(len(rows)), **inner)
+
+    def speed(xi, rows):
+        found = peak(xi, rows)
         return np.where(found.status & int(Status.NO_EXTREMUM), 0.0, np.abs(found.V_x))
 
-    found = search_extremum(speed, lo.ravel(), hi.ravel(), grid=grid, xtol=xtol)
+    found = search_extremum(speed, scan_range[0], scan_range[1], grid=grid, xtol=xtol,
+                            limits=limits)
     xi_x = found.x.ravel()
     status = found.status.ravel().copy()
-    shape = np.shape(lo)
     R_xx, V_xx = np.full(xi_x.shape, np.nan), np.where(status & int(Status.NO_EXTREMUM), 0.0,
                                                         np.nan)
     solvable = np.flatnonzero(np.isfinite(xi_x))
@@ -652,8 +840,4 @@ def optimize_radius_ratio(delta, *, sigma_a=1.0, sigma_b=1.0, model="oseen-dipol
         R_xx[solvable], V_xx[solvable] = best.R_x, best.V_x
         status[solvable] |= best.status
     status = flag_non_finite(status, xi_x, R_xx, V_xx)
-    amplitude = stroke_amplitude(flat_delta, np.where(np.isfinite(xi_x), xi_x, np.nan), stroke,
-                                 flat_eps)
-    return RadiusRatioOptimum(xi_x=xi_x.reshape(shape), R_xx=R_xx.reshape(shape),
-                              V_xx=V_xx.reshape(shape), eps=np.asarray(amplitude).reshape(shape),
-                              status=status.reshape(shape))
+    return dict(xi_x=xi_x, R_xx=R_xx, V_xx=V_xx, status=status)

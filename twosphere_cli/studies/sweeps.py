@@ -18,7 +18,7 @@ import pandas as pd
 from ..chunks import velocity_chunk
 from ..physics.models import get_model
 from ..solvers import Status, combine_notes, status_notes
-from .optimize import maximize_over_R, method_for, optimize_radius_ratio, reversal_over_R
+from .optimize import maximize_over_R, method_for, optimize_radius_ratios, reversal_over_R
 
 __all__ = [
     "GROUPS",
@@ -190,21 +190,29 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
     """``xi_x, R_xx, V_xx`` over ``delta`` for each model and method (Figs. 8-12; Sec. VII).
 
     ``xi_x`` maximizes the speed ``|V_x(xi)|``.  ``method="exact"`` optimizes the exact
-    ``V`` (coarser searches: a scan of 12 in ``xi`` and 5 in ``R``, to 1e-6, enough for
-    curves; the first harmonic scans 24 in ``xi`` to 1e-9 and takes the closed form in
-    ``R``).  Columns
+    ``V`` (coarser searches: xi_x to 1e-6, enough for curves, warm-started from the first
+    harmonic's optimum; the first harmonic scans 24 in ``xi`` to 1e-9 and takes the closed
+    form in ``R``).  All models of a method are searched together, in one vectorized search
+    (:func:`~twosphere_cli.studies.optimize.optimize_radius_ratios`).  Columns
     ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``.
     """
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
-
-    def optimum(model, solver):
+    frames = {}
+    for method in methods:
+        solver = method_for(method, harmonics)
         # exact: a coarser scan, xi_x to 1e-6 (its values are good to 1e-10, which place a
         # flat maximum to ~1e-5 anyway)
         search = dict(grid=24) if solver.name == "first-harmonic" else dict(grid=12, xtol=1e-6)
-        best = optimize_radius_ratio(points["delta"], sigma_a=points["sigma_a"],
-                                     sigma_b=points["sigma_b"], model=model, method=solver,
-                                     stroke=stroke, eps=eps, **search)
-        return {"stroke": stroke if eps is None else "fixed eps", "eps": best.eps,
-                "xi_x": best.xi_x, "R_xx": best.R_xx, "V_xx": best.V_xx, "status": best.status}
-
-    return _searched(points, models, methods, harmonics, optimum)
+        found = optimize_radius_ratios(points["delta"], sigma_a=points["sigma_a"],
+                                       sigma_b=points["sigma_b"], models=models,
+                                       method=solver, stroke=stroke, eps=eps, **search)
+        for model, best in zip(models, found):
+            frames[model_label(model), solver.name] = pd.DataFrame({
+                **points, "model": model_label(model), "method": solver.name,
+                "stroke": stroke if eps is None else "fixed eps", "eps": best.eps,
+                "xi_x": best.xi_x, "R_xx": best.R_xx, "V_xx": best.V_xx,
+                "status": best.status})
+    # the order of _searched: model by model, each with its methods
+    order = [(model_label(m), method_for(k, harmonics).name)
+             for m, k in itertools.product(models, methods)]
+    return _with_notes(pd.concat([frames[key] for key in order], ignore_index=True))
