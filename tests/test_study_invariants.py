@@ -9,6 +9,7 @@ import numpy as np
 
 from twosphere_cli.solvers import Status, flag_non_finite
 from twosphere_cli.studies import sweeps
+from twosphere_cli.studies import optimize
 from twosphere_cli.studies.optimize import maximize_over_R
 
 
@@ -51,3 +52,68 @@ def test_extreme_peaks_with_a_non_finite_value_carry_a_status():
     bad = ~np.isfinite(found.R_x) | ~np.isfinite(found.V_x)
     assert bad.sum() > 10  # the test sees such rows
     assert np.all(found.status[bad] != 0)
+
+
+# ------------------------------------------- batched, warm-started optima (issue 24)
+def _optimum_columns(found):
+    return np.column_stack([found.xi_x, found.R_xx, found.V_xx])
+
+
+def test_warm_started_batched_exact_optimum_is_the_full_search_s():
+    """The exact optimum searched near the first-harmonic one, for two models in one batch,
+    is the one of the full scans (12 radius ratios x 5 scale numbers, one model at a time)
+    to the search's tolerance: ``xi_x``, ``R_xx`` to 1e-5 relative (xtol 1e-6 in a flat
+    maximum), ``V_xx`` to 1e-9, the same statuses.  Also where the warm scan is made too
+    narrow to hold the optimum (the bracket search then follows it out of the scan)."""
+    delta = np.array([2.3, 3.5, 8.0])
+    models = ["oseen-dipole", "oseen-star"]
+    search = dict(method="exact", grid=12, xtol=1e-6)
+    batched = optimize.optimize_radius_ratios(delta, models=models, **search)
+    for model, warm in zip(models, batched):
+        full = optimize.optimize_radius_ratio(delta, model=model, warm_start=False, **search)
+        np.testing.assert_array_equal(warm.status, full.status)
+        np.testing.assert_allclose(_optimum_columns(warm)[:, :2], _optimum_columns(full)[:, :2],
+                                   rtol=1e-5)
+        np.testing.assert_allclose(warm.V_xx, full.V_xx, rtol=1e-9)
+        np.testing.assert_array_equal(warm.eps, full.eps)
+
+
+def test_a_warm_scan_that_misses_the_optimum_follows_it(monkeypatch):
+    """With a scan of +-1e-4 around ``xi_x^(1)`` (the exact ``xi_x`` is 0.1-0.4 % away) and
+    1.001 around ``R_x^(1)`` (the exact ``R_xx`` is 0.3-2 % above), scipy's bracket search
+    carries the search out of the scan to the same optimum."""
+    delta = np.array([2.3, 3.5])
+    search = dict(method="exact", grid=12, xtol=1e-6)
+    wide = optimize.optimize_radius_ratio(delta, **search)
+    monkeypatch.setattr(optimize, "WARM_XI_WIDTH", 1e-4)
+    monkeypatch.setattr(optimize, "WARM_R_BRACKET", 1.001)
+    narrow = optimize.optimize_radius_ratio(delta, **search)
+    np.testing.assert_array_equal(narrow.status, wide.status)
+    np.testing.assert_allclose(_optimum_columns(narrow)[:, :2], _optimum_columns(wide)[:, :2],
+                               rtol=1e-5)
+    np.testing.assert_allclose(narrow.V_xx, wide.V_xx, rtol=1e-9)
+
+
+def test_a_first_harmonic_optimum_at_the_edge_gets_the_full_search(monkeypatch):
+    """Where the first-harmonic optimum is not interior (here: forced to carry a status)
+    the exact one is searched with the full scans, never near a point that is not a
+    maximum; the result is the same as without a warm start."""
+    delta = np.array([3.5])
+    search = dict(method="exact", grid=12, xtol=1e-6)
+    calls = []
+    original = optimize._optimize_xi
+
+    def flagged(solvers_at, index, scan_range, limits, **kwargs):
+        found = original(solvers_at, index, scan_range, limits, **kwargs)
+        calls.append(kwargs["grid"])
+        if len(calls) == 1:  # the first-harmonic start: mark it untrustworthy
+            found["status"] = found["status"] | int(Status.AT_EDGE)
+        return found
+
+    monkeypatch.setattr(optimize, "_optimize_xi", flagged)
+    found = optimize.optimize_radius_ratio(delta, **search)
+    assert calls == [24, 12]  # the start, then the full scan (not the 3-point warm scan)
+    monkeypatch.undo()
+    full = optimize.optimize_radius_ratio(delta, warm_start=False, **search)
+    np.testing.assert_allclose(found.xi_x, full.xi_x, rtol=1e-12)
+    np.testing.assert_array_equal(found.status, full.status)
