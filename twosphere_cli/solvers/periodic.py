@@ -48,8 +48,9 @@ __all__ = ["ExactPeriodic", "periodic_velocity", "COARSEST_SAMPLES"]
 COARSEST_SAMPLES = 32
 #: Points per chunk: bounds the ``points x samples x modes`` work of one level.
 CHUNK = 256
-#: Parameter points per block of the powers ``e^{ik theta_j}`` (kept in cache).
-POWER_BLOCK = 16
+#: Bytes of the powers ``e^{ik theta_j}`` of one block of points (some 256 points at 64
+#: samples: long numpy calls; more gains nothing).
+POWER_BYTES = 8 * 2**20
 _POWER_STEP = 8
 
 
@@ -107,14 +108,20 @@ def periodic_velocity(friction, mass, drive, omega, modes: int, mean_drive=None)
     P = np.empty(base.shape)
     P_half = np.empty(base.shape)
     half = modes // 2
-    # Blocks of a few points keep the powers e^{ik theta_j} (block x K x n) in cache; the two
-    # transforms are batched matrix products (BLAS).
-    block = max(POWER_BLOCK, POWER_BLOCK * 128 // samples)
-    work = np.empty((min(block, points), _padded(modes), samples), dtype=complex)
+    # The powers e^{ik theta_j} of a block of points are stored mode-major (K x points x n):
+    # each power is then one contiguous product over the whole block (point-major, the rows
+    # of one mode lie a power-of-two stride apart and thrash the cache: 3x slower), and
+    # the blocks are as large as POWER_BYTES allows (fewer, longer numpy calls).  The two
+    # transforms are batched matrix products (BLAS) on strided views, one matrix a point.
+    padded = _padded(modes)
+    block = int(max(1, min(points, POWER_BYTES // (16 * padded * samples))))
+    work = np.empty((padded, block, samples), dtype=complex)
     for start in range(0, points, block):
         part = slice(start, start + block)
         z = base[part]
-        powers = _powers(z, modes, work[: z.shape[0]])  # (points, K, n): e^{ik theta_j}
+        count = z.shape[0]
+        # (points, K, n) views of the mode-major powers e^{ik theta_j}
+        powers = np.moveaxis(_powers(z, modes, work[:, :count]), 0, 1)
         # F is real, so conj(sum_j F_j e^{ik theta_j}) = sum_j F_j e^{-ik theta_j}.
         J = np.matmul(powers, complex_force[part, :, None])[..., 0].conj()
         Pk = (J * weights[part])[:, None, :]
@@ -134,22 +141,23 @@ def _padded(count: int) -> int:
 
 
 def _powers(base, count: int, out):
-    """``base**k`` for ``k = 1..count`` into ``out[:, k - 1, :]`` (``base``: points x n).
+    """``base**k`` for ``k = 1..count`` into ``out[k - 1]`` (``base``: points x n, ``out``:
+    modes x points x n).
 
     Sequential products within blocks of ``B = 8`` and across blocks (``base^(B m + r) =
     (base^B)^m base^r``), so the rounding error grows like ``B + K/B`` products, not ``K``.
     """
     block = _POWER_STEP
-    out[:, 0, :] = base
+    out[0] = base
     for r in range(1, block):
-        np.multiply(out[:, r - 1, :], base, out=out[:, r, :])
-    small = out[:, :block, :]
-    step = out[:, block - 1:block, :].copy()
+        np.multiply(out[r - 1], base, out=out[r])
+    small = out[:block]
+    step = out[block - 1].copy()
     anchor = step.copy()
-    for m in range(1, out.shape[1] // block):
-        np.multiply(anchor, small, out=out[:, m * block:(m + 1) * block, :])
+    for m in range(1, out.shape[0] // block):
+        np.multiply(anchor, small, out=out[m * block:(m + 1) * block])
         anchor *= step
-    return out[:, :count, :]
+    return out[:count]
 
 
 @register_method
