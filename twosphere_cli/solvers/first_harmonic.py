@@ -80,11 +80,14 @@ def first_harmonic_coefficients(moments, omega):
 _LIFT = 2.0**600
 
 
-def _subnormal_density(swimmer: Swimmer) -> np.ndarray:
-    """Where a density of the (flat) swimmer is subnormal."""
+def _subnormal_density(swimmer: Swimmer):
+    """Where a density of the (flat) swimmer is subnormal; ``None`` where none is (found
+    from the smallest positive density, a cheaper test than the full mask)."""
     tiny = np.finfo(float).tiny
-    return np.logical_or.reduce([(x > 0) & (x < tiny)
-                                 for x in (swimmer.rho, swimmer.rho_a, swimmer.rho_b)])
+    densities = (swimmer.rho, swimmer.rho_a, swimmer.rho_b)
+    if all(np.min(x, where=x > 0, initial=np.inf) >= tiny for x in densities):
+        return None
+    return np.logical_or.reduce([(x > 0) & (x < tiny) for x in densities])
 
 
 def _lifted(swimmer: Swimmer) -> Swimmer:
@@ -160,8 +163,10 @@ class FirstHarmonic(Method):
         scaled = model.paper_model
         # Blocks of cache size: no full-size temporaries (each would be a fresh allocation,
         # page-faulted anew), outputs written in place.
-        names = ("V", "c1", "A", "B", "C", "root_C") + MOMENT_NAMES
-        out = {name: np.empty(size, dtype=complex if name == "c1" else float) for name in names}
+        names = ("V", "A", "B", "C", "root_C") + MOMENT_NAMES
+        out = {name: np.empty(size) for name in names}
+        # the harmonics 0 and 1 of U, written block by block (no full-size stack at the end)
+        coefficients = np.empty((size, 2), dtype=complex)
         status = np.zeros(size, dtype=np.int64)
         block = BLOCK if route == "closed-form" else max(1, BLOCK * 16 // max(self.samples, 16))
         for start in range(0, size, block):
@@ -171,7 +176,7 @@ class FirstHarmonic(Method):
             unit = part.a * part.omega
             where = slice(start, start + block)
             out["V"][where] = U0 / unit + 0.0  # + 0.0: no -0 in a table (eps = 0)
-            c1 = out["c1"][where]
+            c1 = coefficients[where, 1]
             c1.real = U1c / 2 / unit
             c1.imag = -U1s / 2 / unit
             code = status[where]
@@ -180,7 +185,7 @@ class FirstHarmonic(Method):
             if scaled:
                 scaling = scaling_form(values, part)
                 subnormal = _subnormal_density(part)
-                if subnormal.any():  # A, B, C and V from densities that carry their digits
+                if subnormal is not None:  # A, B, C and V from densities that carry their digits
                     lifted = _lifted(part[subnormal])
                     exact = scaling_form(moment_function(lifted), lifted)
                     for name in ("A", "B", "C", "root_C"):
@@ -197,7 +202,8 @@ class FirstHarmonic(Method):
             for name in MOMENT_NAMES:
                 out[name][where] = getattr(values, name)  # I0 may be a scalar 0
         full = {name: value.reshape(shape) for name, value in out.items()}
-        coefficients = np.stack([full["V"] + 0j, full["c1"]], axis=-1)
+        coefficients[:, 0] = out["V"]  # after the lift below rounding: the final V
+        coefficients = coefficients.reshape(shape + (2,))
         moments = Moments(**{name: full[name] for name in MOMENT_NAMES})
         scaling = ScalingForm(A=full["A"], B=full["B"], C=full["C"],
                               root_C=full["root_C"]) if scaled else None

@@ -46,8 +46,10 @@ __all__ = ["ExactPeriodic", "periodic_velocity", "COARSEST_SAMPLES"]
 
 #: Phase samples of the first level; each further level doubles them.
 COARSEST_SAMPLES = 32
-#: Points per chunk: bounds the ``points x samples x modes`` work of one level.
-CHUNK = 256
+#: Points per chunk: bounds the ``points x samples x modes`` work of one level (the
+#: largest chunk of chunked evaluation, ``chunks.MAX_CHUNK_POINTS``; 256 ran at 0.7x the
+#: points/s, the numpy calls on short arrays).
+CHUNK = 1024
 #: Bytes of the powers ``e^{ik theta_j}`` of one block of points (some 256 points at 64
 #: samples: long numpy calls; more gains nothing).
 POWER_BYTES = 8 * 2**20
@@ -281,15 +283,20 @@ class ExactPeriodic(Method):
                         refined.append(grid)
                     grids = tuple(refined)
                 drive_mean = None if mean_drive is None else mean_drive[rows]
-                U, V_half, massless[rows] = periodic_velocity(
-                    *grids, sub.omega, modes_for(samples), drive_mean)
-                V[rows] = U.mean(-1)
                 # the samples' own error: every other sample, half the modes (a quarter of
                 # the work).  Both V(K) and V(K/2) see the same n samples, so their change
                 # misses the aliasing of coefficients too sharp for n (near contact at large
-                # R the extension model's V was 8e-10 off with an estimate of 6e-11)
-                coarse = periodic_velocity(*(g[:, ::2] for g in grids), sub.omega,
-                                           modes_for(samples // 2), drive_mean)[0].mean(-1)
+                # R the extension model's V was 8e-10 off with an estimate of 6e-11).  After
+                # a doubling that is the previous level's V, computed from the same samples
+                # with the same modes: taken, not computed again.
+                if factor == 2:
+                    coarse = V[rows]
+                else:
+                    coarse = periodic_velocity(*(g[:, ::2] for g in grids), sub.omega,
+                                               modes_for(samples // 2), drive_mean)[0].mean(-1)
+                U, V_half, massless[rows] = periodic_velocity(
+                    *grids, sub.omega, modes_for(samples), drive_mean)
+                V[rows] = U.mean(-1)
                 change[rows] = np.maximum(np.abs(V[rows] - V_half), np.abs(V[rows] - coarse))
                 amplitude = np.max(np.abs(U), axis=-1)
                 floor[rows] = rounding_floor(amplitude)

@@ -282,17 +282,22 @@ def scaling_form(moments: Moments, swimmer: Swimmer) -> ScalingForm:
     """
     Z0, Z1s, M0, M1s = moments.Z0, moments.Z1s, moments.M0, moments.M1s
     omega, a, eta = swimmer.omega, swimmer.a, swimmer.eta
-    friction_unit = (eta * a) ** 3
+    eta_a = eta * a
+    friction_unit = eta_a * eta_a * eta_a  # not ** 3: np.power is a slow general pow
     R = swimmer.R
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         R_safe = np.where(R > 0, R, np.nan)
         # M and I_1s grow like R: divide them by R first (no overflow at R ~ 1e300)
         m0, m1s = M0 / R_safe, M1s / R_safe
         B = Z0 * (2 * Z0**2 - Z1s**2) / friction_unit
-        C = omega**2 * m0 * (2 * m0 * Z0 - m1s * Z1s) / friction_unit
-        # sqrt(C) from the square roots of its factors (C overflows for sigma > ~1e152)
-        root_C = np.where(C > 0, omega * np.sqrt(np.abs(m0)) * np.sqrt(np.abs(
-            2 * m0 * Z0 - m1s * Z1s)) / np.sqrt(friction_unit), np.nan)
+        inertia = 2 * m0 * Z0 - m1s * Z1s
+        C = omega**2 * m0 * inertia / friction_unit
+        root_C = np.sqrt(np.where(C > 0, C, np.nan))
+        # where C overflowed (sigma > ~1e152) sqrt(C) from the square roots of its factors
+        overflowed = np.isinf(C)
+        if overflowed.any():
+            root_C = np.where(overflowed, omega * np.sqrt(np.abs(m0)) * np.sqrt(np.abs(
+                inertia)) / np.sqrt(friction_unit), root_C)
         A = -Z1s * (Z0 * (moments.I1s / R_safe) + omega * m0 * moments.I1c) / (
             friction_unit * a * omega
         )
