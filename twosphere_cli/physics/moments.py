@@ -100,7 +100,7 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     Fused so that the square roots are shared and the dipole root sums run in real
     arithmetic (:func:`_fused_moments`); tested against quadrature and against the
     one-function-per-moment complex forms of ``tests/moment_reference.py``.  Evaluated in
-    cache-sized blocks of :data:`BLOCK` points.
+    blocks of :data:`BLOCK` points.
     """
     shape = swimmer.shape
     flat = swimmer.flat()
@@ -122,8 +122,10 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     return Moments(*(v.reshape(shape) for v in out))
 
 
-#: Points per block of :func:`closed_form_moments`: the block's temporaries stay in cache.
-BLOCK = 4096
+#: Points per block of :func:`closed_form_moments` and of the first-harmonic solver: long
+#: numpy calls (each of its ~150 operations costs a call's overhead; blocks of 4096, in
+#: cache, ran at 0.7x the points/s of 65536 on one core beside other work).
+BLOCK = 65536
 
 _MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "omega")
 

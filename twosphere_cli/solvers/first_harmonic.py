@@ -98,6 +98,11 @@ def _lifted(swimmer: Swimmer) -> Swimmer:
                    rho_b=swimmer.rho_b * _LIFT, omega=swimmer.omega)
 
 
+#: Phase samples per block of the quadrature route (points x samples; its temporaries are
+#: ``samples`` times larger a point than the closed forms').
+QUADRATURE_BLOCK = 4096 * 16
+
+
 @register_method
 @dataclasses.dataclass(frozen=True)
 class FirstHarmonic(Method):
@@ -161,14 +166,14 @@ class FirstHarmonic(Method):
         flat = swimmer.flat()
         size = flat.a.size
         scaled = model.paper_model
-        # Blocks of cache size: no full-size temporaries (each would be a fresh allocation,
+        # Blocks of BLOCK points: no full-size temporaries (each would be a fresh allocation,
         # page-faulted anew), outputs written in place.
         names = ("V", "A", "B", "C", "root_C") + MOMENT_NAMES
         out = {name: np.empty(size) for name in names}
         # the harmonics 0 and 1 of U, written block by block (no full-size stack at the end)
         coefficients = np.empty((size, 2), dtype=complex)
         status = np.zeros(size, dtype=np.int64)
-        block = BLOCK if route == "closed-form" else max(1, BLOCK * 16 // max(self.samples, 16))
+        block = BLOCK if route == "closed-form" else max(1, QUADRATURE_BLOCK // max(self.samples, 16))
         for start in range(0, size, block):
             part = flat[start:start + block]
             values = moment_function(part)
