@@ -117,3 +117,40 @@ def test_a_first_harmonic_optimum_at_the_edge_gets_the_full_search(monkeypatch):
     full = optimize.optimize_radius_ratio(delta, warm_start=False, **search)
     np.testing.assert_allclose(found.xi_x, full.xi_x, rtol=1e-12)
     np.testing.assert_array_equal(found.status, full.status)
+
+
+def test_a_search_does_not_evaluate_its_scan_again():
+    """``find_minimum`` starts from three points of the scan (or of the bracket search)
+    whose values are known: they are passed on, not evaluated again (the nested optimum
+    over ``xi`` and ``R`` paid for them twice at each level).  The maxima are those of
+    the functions.  (A bracket search from an end of the scan still evaluates its own
+    start, two points of which are the scan's: rare in the warm-started optima.)"""
+    centre = np.array([0.37, 0.61])
+    evaluated = []
+
+    def magnitude(x, index):
+        evaluated.append(np.column_stack([index, x]))
+        return 1.0 / (1.0 + (x - centre[index]) ** 2)
+
+    found = optimize.search_extremum(magnitude, np.zeros(2), np.ones(2), grid=9, xtol=1e-10)
+    np.testing.assert_allclose(found.x, centre, atol=1e-8)
+    np.testing.assert_array_equal(found.status, 0)
+    scan = {tuple(pair) for pair in np.concatenate(evaluated[:9])}  # the 9 scan calls
+    later = {tuple(pair) for pair in np.concatenate(evaluated[9:])}
+    assert not scan & later, "a point of the scan was evaluated again"
+
+
+def test_known_start_evaluates_what_it_does_not_know():
+    """The known values answer only calls at exactly their abscissae, in order."""
+    calls = []
+
+    def func(x):
+        calls.append(x.copy())
+        return x * 2.0
+
+    known = optimize._known_start(func, (np.array([1.0, 2.0]), np.array([3.0, 4.0])),
+                                  (np.array([-1.0, -1.0]), np.array([-2.0, -2.0])))
+    np.testing.assert_array_equal(known(np.array([1.0, 2.0])), [-1.0, -1.0])
+    np.testing.assert_array_equal(known(np.array([3.0, 5.0])), [6.0, 10.0])  # not the known
+    np.testing.assert_array_equal(known(np.array([3.0, 4.0])), [6.0, 8.0])  # queue is spent
+    assert len(calls) == 2

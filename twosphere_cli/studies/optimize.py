@@ -130,19 +130,23 @@ def _refine_maximum(func, abscissae, values, best, limits, xtol):
     x_best, f_best = abscissae[index, best], values[index, best]
     floor = np.nanmin(np.where(np.isfinite(values), values, np.nan), axis=-1)
 
-    def minus(x, row):
-        found = func(x, row)
+    def sanitized(found, row):
         return -np.where(np.isfinite(found), found, floor[row] - np.abs(floor[row]) - 1.0)
+
+    def minus(x, row):
+        return sanitized(func(x, row), row)
 
     x, peak = x_best.copy(), f_best.copy()
     at_limit = np.zeros(rows, dtype=bool)
     left, right = best == 0, best == grid - 1
     interior = ~left & ~right
     bracket = [np.empty(rows) for _ in range(3)]
+    f_bracket = [np.empty(rows) for _ in range(3)]  # minus at the bracket, known already
     if interior.any():
         i = index[interior]
-        bracket[0][i], bracket[1][i], bracket[2][i] = (abscissae[i, best[i] - 1], x_best[i],
-                                                       abscissae[i, best[i] + 1])
+        for k in range(3):
+            bracket[k][i] = abscissae[i, best[i] + k - 1]
+            f_bracket[k][i] = sanitized(values[i, best[i] + k - 1], i)
     edge = index[~interior]
     if edge.size:
         lower, upper = limits[0][edge], limits[1][edge]
@@ -158,16 +162,18 @@ def _refine_maximum(func, abscissae, values, best, limits, xtol):
         valid = found.status == 0
         for k in range(3):
             bracket[k][edge] = found.bracket[k]
-        f_bracket = -np.stack(found.f_bracket)
-        closest = np.argmax(f_bracket, axis=0)  # the best point the search saw
+            f_bracket[k][edge] = found.f_bracket[k]
+        seen = -np.stack(found.f_bracket)
+        closest = np.argmax(seen, axis=0)  # the best point the search saw
         x[edge] = np.stack(found.bracket)[closest, np.arange(edge.size)]
-        peak[edge] = f_bracket[closest, np.arange(edge.size)]
+        peak[edge] = seen[closest, np.arange(edge.size)]
         at_limit[edge] = ~valid
         interior[edge[valid]] = True
     refine = index[interior]
     if refine.size:
-        result = find_minimum(minus, tuple(b[refine] for b in bracket), args=(refine,),
-                              tolerances=dict(xatol=xtol, xrtol=0.0))
+        start = tuple(b[refine] for b in bracket)
+        result = find_minimum(_known_start(minus, start, tuple(f[refine] for f in f_bracket)),
+                              start, args=(refine,), tolerances=dict(xatol=xtol, xrtol=0.0))
         # an invalid bracket (a plateau of equal values) keeps the scan's point
         good = result.status != -1
         x[refine[good]], peak[refine[good]] = result.x[good], -result.f_x[good]
@@ -178,6 +184,23 @@ def _refine_maximum(func, abscissae, values, best, limits, xtol):
     x = np.where(at_limit, np.where(np.abs(x - limits[0]) <= np.abs(x - limits[1]),
                                     limits[0], limits[1]), x)
     return x, peak, at_limit
+
+
+def _known_start(func, abscissae, values):
+    """``func`` that answers its first calls at the bracket ``abscissae`` (in order, as
+    :func:`scipy.optimize.elementwise.find_minimum` makes them) from ``values`` known
+    already (the scan's or the bracket search's): three evaluations fewer per search, the
+    most costly part of a nested search.  Any other call is evaluated."""
+    pending = list(zip(abscissae, values))
+
+    def answered(x, *args):
+        if pending:
+            known_x, known_value = pending.pop(0)
+            if np.shape(x) == known_x.shape and np.array_equal(x, known_x):
+                return known_value.copy()
+        return func(x, *args)
+
+    return answered
 
 
 @dataclasses.dataclass(frozen=True)
