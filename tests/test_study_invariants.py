@@ -154,3 +154,22 @@ def test_known_start_evaluates_what_it_does_not_know():
     np.testing.assert_array_equal(known(np.array([3.0, 5.0])), [6.0, 10.0])  # not the known
     np.testing.assert_array_equal(known(np.array([3.0, 4.0])), [6.0, 8.0])  # queue is spent
     assert len(calls) == 2
+
+
+def test_the_value_at_a_searched_peak_is_the_solver_s_there():
+    """``V_x`` and the status at ``R_x`` are taken from the search's own evaluation where it
+    ended on one (not solved again): they are what a fresh solve at ``R_x`` gives."""
+    from twosphere_cli.params import Swimmer
+    from twosphere_cli.solvers import solve
+
+    groups = dict(xi=np.array([0.4, 0.56, 0.8]), delta=3.5, eps=1.5)
+    peak = maximize_over_R(**groups, method="exact")
+    fresh = solve(Swimmer.from_groups(R=peak.R_x, **groups), "oseen-dipole", "exact")
+    np.testing.assert_allclose(peak.V_x, fresh.V, rtol=1e-14)
+    np.testing.assert_array_equal(peak.status, fresh.status & ~int(Status.NO_INERTIA))
+    best = optimize.optimize_radius_ratio(np.array([3.5, 6.0]), method="exact", grid=12,
+                                          xtol=1e-6)
+    again = maximize_over_R(xi=best.xi_x, delta=np.array([3.5, 6.0]), eps=best.eps,
+                            method="exact", bracket=3.0, grid=3)
+    np.testing.assert_allclose(again.V_x, best.V_xx, rtol=1e-9)
+    np.testing.assert_allclose(again.R_x, best.R_xx, rtol=1e-5)

@@ -378,6 +378,37 @@ class _Solvers:
                         self.which[rows])
 
 
+class _BestSeen:
+    """Per point, the abscissa of the largest value a search evaluated, and what came with
+    it (``payload``): the value at the optimum a search returns is then taken, not solved
+    for again (the searches of scipy end on a point they evaluated, unless it is moved to
+    a limit)."""
+
+    def __init__(self, count: int):
+        self.x = np.full(count, np.nan)
+        self.value = np.full(count, -np.inf)
+        self.payload: dict[str, np.ndarray] = {}
+
+    def record(self, x, rows, value, **payload):
+        """Keep ``x`` and ``payload`` of ``rows`` (distinct) where ``value`` is the largest
+        so far (NaN never is)."""
+        rows = np.asarray(rows)
+        better = np.asarray(value) > self.value[rows]
+        chosen = rows[better]
+        self.x[chosen] = np.broadcast_to(x, rows.shape)[better]
+        self.value[chosen] = np.asarray(value)[better]
+        for name, values in payload.items():
+            values = np.broadcast_to(np.asarray(values), rows.shape)
+            if name not in self.payload:
+                self.payload[name] = np.zeros(self.x.size, dtype=values.dtype)
+            self.payload[name][chosen] = values[better]
+
+    def lookup(self, x, rows):
+        """Positions (within ``rows``) where ``x`` is the recorded abscissa, and the others."""
+        seen = self.x[rows] == x
+        return np.flatnonzero(seen), np.flatnonzero(~seen)
+
+
 def _flat_groups(**groups):
     """The groups broadcast together and flattened, and their shape."""
     shape = np.broadcast(*(np.asarray(v, dtype=float) for v in groups.values())).shape
@@ -464,10 +495,15 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
         V, status, _ = solvers.solve(np.exp(guess - width), index)
         branch = np.where(status & int(Status.ROUNDING_FLOOR), 0.0, np.sign(V))
 
+    best = _BestSeen(count)
+
     def speed(log_R, rows):
         V, status, _ = solvers.solve(np.exp(log_R), index[rows])
         on_branch = (branch[rows] == 0) | (np.sign(V) == branch[rows])
-        return np.where((status & int(Status.ROUNDING_FLOOR)) | ~on_branch, 0.0, np.abs(V))
+        magnitude = np.where((status & int(Status.ROUNDING_FLOOR)) | ~on_branch, 0.0,
+                             np.abs(V))
+        best.record(log_R, rows, magnitude, V=V, status=status)
+        return magnitude
 
     limits = None if R_bounds is None else tuple(np.log(R_bounds))
     found = search_extremum(speed, guess - width, guess + width, grid=grid, xtol=xtol,
@@ -477,7 +513,13 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
     V_x = np.where(status & int(Status.NO_EXTREMUM), 0.0, np.nan)
     solvable = np.flatnonzero(np.isfinite(R_x))
     if solvable.size:  # V at R_x, signed, with the solver's own status there
-        V_x[solvable], at_peak, _ = solvers.solve(R_x[solvable], index[solvable])
+        seen, fresh = best.lookup(found.x.ravel()[solvable], solvable)
+        V_x[solvable[seen]] = best.payload["V"][solvable[seen]]
+        at_peak = np.zeros(solvable.size, dtype=np.int64)
+        at_peak[seen] = best.payload["status"][solvable[seen]]
+        if fresh.size:
+            V_x[solvable[fresh]], at_peak[fresh], _ = solvers.solve(R_x[solvable[fresh]],
+                                                                    index[solvable[fresh]])
         status[solvable] |= at_peak & ~int(Status.NO_INERTIA)
     status = flag_non_finite(status, R_x, V_x)
     return RMaximum(R_x=R_x, V_x=V_x, status=status)
@@ -847,9 +889,13 @@ def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner) ->
         solvers = solvers_at(xi, index[rows])
         return _maximize_over_R(solvers, np.arange(len(rows)), **inner)
 
+    best = _BestSeen(index.size)
+
     def speed(xi, rows):
         found = peak(xi, rows)
-        return np.where(found.status & int(Status.NO_EXTREMUM), 0.0, np.abs(found.V_x))
+        magnitude = np.where(found.status & int(Status.NO_EXTREMUM), 0.0, np.abs(found.V_x))
+        best.record(xi, rows, magnitude, R_x=found.R_x, V_x=found.V_x, status=found.status)
+        return magnitude
 
     found = search_extremum(speed, scan_range[0], scan_range[1], grid=grid, xtol=xtol,
                             limits=limits)
@@ -859,8 +905,14 @@ def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner) ->
                                                         np.nan)
     solvable = np.flatnonzero(np.isfinite(xi_x))
     if solvable.size:
-        best = peak(xi_x[solvable], solvable)
-        R_xx[solvable], V_xx[solvable] = best.R_x, best.V_x
-        status[solvable] |= best.status
+        # the peak over R at xi_x: the search's own where it ended on a point it evaluated
+        seen, fresh = best.lookup(xi_x[solvable], solvable)
+        for name, target in (("R_x", R_xx), ("V_x", V_xx)):
+            target[solvable[seen]] = best.payload[name][solvable[seen]]
+        status[solvable[seen]] |= best.payload["status"][solvable[seen]]
+        if fresh.size:
+            again = peak(xi_x[solvable[fresh]], solvable[fresh])
+            R_xx[solvable[fresh]], V_xx[solvable[fresh]] = again.R_x, again.V_x
+            status[solvable[fresh]] |= again.status
     status = flag_non_finite(status, xi_x, R_xx, V_xx)
     return dict(xi_x=xi_x, R_xx=R_xx, V_xx=V_xx, status=status)
