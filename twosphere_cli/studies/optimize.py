@@ -2,9 +2,14 @@
 
 All searches are vectorized: they run one search per parameter point, all points advancing
 together, so a whole curve ``xi_x(delta)`` costs a few dozen array evaluations rather than a
-Python loop over points.  A scan of the range guards against a second, lower maximum;
-scipy's elementwise solvers (:mod:`scipy.optimize.elementwise`: ``bracket_minimum``,
-``find_minimum``, ``find_root``, scipy >= 1.15) do the rest.
+Python loop over points; the optima of several models advance in one search too
+(:func:`optimize_radius_ratios`: one :func:`solve` per model and step).  A scan of the
+range guards against a second, lower maximum; scipy's elementwise solvers
+(:mod:`scipy.optimize.elementwise`: ``bracket_minimum``, ``find_minimum``, ``find_root``,
+scipy >= 1.15) do the rest, handed the values the scan already has.  The optimum of a
+numerical method (``exact``, ``harmonics``) of the paper's models starts from the
+first-harmonic one, with 3-point scans around it (about 70 solves an optimum, 1000 with the
+full scans).
 
 The peak over ``R`` is the extremum of the speed ``|V|`` (as ``R_x = sqrt(B/C)`` is for
 ``V^(1)``), so a swimmer that swims backward (``V < 0``: ``xi > 1``, heavy small spheres)
