@@ -108,9 +108,15 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     m1, m2 = (np.broadcast_to(m, shape).reshape(-1) for m in masses)
 
     def block(part, where):
-        fields = [np.broadcast_to(getattr(part, name), part.a.shape)
+        count = part.a.size
+        # a field constant over the block (a broadcast scalar: a = eta = omega = 1 of
+        # Swimmer.from_groups) enters as a scalar, so that the operations on it alone (a^3,
+        # sqrt(a), pi eta) cost nothing; the same values, the same arithmetic
+        fields = [_scalar_if_constant(np.broadcast_to(getattr(part, name), (count,)))
                   for name in _MOMENT_FIELDS]
-        return _fused_moments(*fields, m1=m1[where], m2=m2[where], dipole=dipole)
+        values = _fused_moments(*fields, m1=_scalar_if_constant(m1[where]),
+                                m2=_scalar_if_constant(m2[where]), dipole=dipole)
+        return tuple(v if np.shape(v) == (count,) else np.full(count, v) for v in values)
 
     if size <= BLOCK:
         return Moments(*(v.reshape(shape) for v in block(flat, slice(None))))
@@ -120,6 +126,13 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
         for target, value in zip(out, block(flat[part], part)):
             target[part] = value
     return Moments(*(v.reshape(shape) for v in out))
+
+
+def _scalar_if_constant(values: np.ndarray):
+    """``values`` (1-D), or its one value where it is a broadcast scalar (stride 0)."""
+    if values.size and values.strides == (0,):
+        return values[0]
+    return values
 
 
 #: Points per block of :func:`closed_form_moments` and of the first-harmonic solver: long
