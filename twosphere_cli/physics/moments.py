@@ -100,7 +100,7 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     Fused so that the square roots are shared and the dipole root sums run in real
     arithmetic (:func:`_fused_moments`); tested against quadrature and against the
     one-function-per-moment complex forms of ``tests/moment_reference.py``.  Evaluated in
-    cache-sized blocks of :data:`BLOCK` points.
+    blocks of :data:`BLOCK` points.
     """
     shape = swimmer.shape
     flat = swimmer.flat()
@@ -108,9 +108,15 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     m1, m2 = (np.broadcast_to(m, shape).reshape(-1) for m in masses)
 
     def block(part, where):
-        fields = [np.broadcast_to(getattr(part, name), part.a.shape)
+        count = part.a.size
+        # a field constant over the block (a broadcast scalar: a = eta = omega = 1 of
+        # Swimmer.from_groups) enters as a scalar, so that the operations on it alone (a^3,
+        # sqrt(a), pi eta) cost nothing; the same values, the same arithmetic
+        fields = [_scalar_if_constant(np.broadcast_to(getattr(part, name), (count,)))
                   for name in _MOMENT_FIELDS]
-        return _fused_moments(*fields, m1=m1[where], m2=m2[where], dipole=dipole)
+        values = _fused_moments(*fields, m1=_scalar_if_constant(m1[where]),
+                                m2=_scalar_if_constant(m2[where]), dipole=dipole)
+        return tuple(v if np.shape(v) == (count,) else np.full(count, v) for v in values)
 
     if size <= BLOCK:
         return Moments(*(v.reshape(shape) for v in block(flat, slice(None))))
@@ -122,8 +128,17 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     return Moments(*(v.reshape(shape) for v in out))
 
 
-#: Points per block of :func:`closed_form_moments`: the block's temporaries stay in cache.
-BLOCK = 4096
+def _scalar_if_constant(values: np.ndarray):
+    """``values`` (1-D), or its one value where it is a broadcast scalar (stride 0)."""
+    if values.size and values.strides == (0,):
+        return values[0]
+    return values
+
+
+#: Points per block of :func:`closed_form_moments` and of the first-harmonic solver: long
+#: numpy calls (each of its ~150 operations costs a call's overhead; blocks of 4096, in
+#: cache, ran at 0.7x the points/s of 65536 on one core beside other work).
+BLOCK = 65536
 
 _MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "omega")
 
