@@ -1,0 +1,17 @@
+"""Small-amplitude Navier-Stokes solver for the two-sphere swimmer (numeric layer).
+
+Axisymmetric P2-P1 finite elements (scikit-fem) on graded gmsh meshes: the first-order
+unsteady Stokes flow of the freely moving pair, then the mean swimming velocity ``v2 =
+V/eps^2`` from the reciprocal theorem with the steady flow of the rigid pair.  Needs the
+optional extra ``navier-stokes`` (``pip install 'twosphere[navier-stokes]'``).
+
+:func:`solve_small_amplitude` is the entry point; :mod:`.small_amplitude` states the
+equations, :mod:`.stokes` the discretization, :mod:`.mesh` the meshes.
+"""
+
+from .mesh import MESH_LEVELS, MeshSpec, pair_mesh
+from .solver import (COARSENING, R_VALIDATED, RTOL, NavierStokesSolution,
+                     solve_small_amplitude)
+
+__all__ = ["solve_small_amplitude", "NavierStokesSolution", "MeshSpec", "MESH_LEVELS",
+           "pair_mesh", "RTOL", "R_VALIDATED", "COARSENING"]
