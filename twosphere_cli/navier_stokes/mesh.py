@@ -15,7 +15,7 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["MeshSpec", "PairMesh", "pair_mesh", "MESH_LEVELS"]
+__all__ = ["MeshSpec", "PairMesh", "pair_mesh", "sphere_mesh", "surface_sizes", "MESH_LEVELS"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,10 +87,12 @@ def surface_sizes(spec: MeshSpec, xi: float, R: float) -> tuple[float, float]:
 
 
 def _triangulate(xi, delta, spec, R):
-    """gmsh: the linear triangulation (points, triangles) of the meridian domain."""
+    """gmsh: the linear triangulation (points, triangles) of the meridian domain
+    (``xi = 0``: sphere 1 alone, centred at the origin)."""
     import gmsh
 
-    z1, z2 = -0.5 * delta, 0.5 * delta
+    single = xi == 0
+    z1, z2 = (0.0, 0.0) if single else (-0.5 * delta, 0.5 * delta)
     h1, h2 = surface_sizes(spec, xi, R)
     far = spec.far
     # interruptible=False: gmsh must not install its own SIGINT handler in our process
@@ -103,26 +105,36 @@ def _triangulate(xi, delta, spec, R):
         geo = gmsh.model.geo
         # gmsh's x is r, its y is z
         p = {}
-        for name, (x, y) in {"far_s": (0, -far), "s1_s": (0, z1 - 1), "s1_c": (0, z1),
-                             "s1_e": (1, z1), "s1_n": (0, z1 + 1), "s2_s": (0, z2 - xi),
-                             "s2_c": (0, z2), "s2_e": (xi, z2), "s2_n": (0, z2 + xi),
-                             "far_n": (0, far), "o": (0, 0), "far_e": (far, 0)}.items():
-            p[name] = geo.addPoint(x, y, 0)
+        points = {"far_s": (0, -far), "s1_s": (0, z1 - 1), "s1_c": (0, z1),
+                  "s1_e": (1, z1), "s1_n": (0, z1 + 1), "far_n": (0, far), "far_e": (far, 0)}
+        if single:
+            points["o"] = points["s1_c"]
+        else:
+            points.update({"s2_s": (0, z2 - xi), "s2_c": (0, z2), "s2_e": (xi, z2),
+                           "s2_n": (0, z2 + xi), "o": (0, 0)})
+        for name, (x, y) in points.items():
+            if name == "o" and single:
+                p[name] = p["s1_c"]
+            else:
+                p[name] = geo.addPoint(x, y, 0)
         curves = [geo.addLine(p["far_s"], p["s1_s"]),
                   geo.addCircleArc(p["s1_s"], p["s1_c"], p["s1_e"]),
-                  geo.addCircleArc(p["s1_e"], p["s1_c"], p["s1_n"]),
-                  geo.addLine(p["s1_n"], p["s2_s"]),
-                  geo.addCircleArc(p["s2_s"], p["s2_c"], p["s2_e"]),
-                  geo.addCircleArc(p["s2_e"], p["s2_c"], p["s2_n"]),
-                  geo.addLine(p["s2_n"], p["far_n"]),
-                  geo.addCircleArc(p["far_n"], p["o"], p["far_e"]),
-                  geo.addCircleArc(p["far_e"], p["o"], p["far_s"])]
+                  geo.addCircleArc(p["s1_e"], p["s1_c"], p["s1_n"])]
+        if single:
+            curves.append(geo.addLine(p["s1_n"], p["far_n"]))
+        else:
+            curves += [geo.addLine(p["s1_n"], p["s2_s"]),
+                       geo.addCircleArc(p["s2_s"], p["s2_c"], p["s2_e"]),
+                       geo.addCircleArc(p["s2_e"], p["s2_c"], p["s2_n"]),
+                       geo.addLine(p["s2_n"], p["far_n"])]
+        curves += [geo.addCircleArc(p["far_n"], p["o"], p["far_e"]),
+                   geo.addCircleArc(p["far_e"], p["o"], p["far_s"])]
         loop = geo.addCurveLoop(curves)
         geo.addPlaneSurface([loop])
         geo.synchronize()
         field = gmsh.model.mesh.field
         sizes = []
-        for zc, radius, h in ((z1, 1.0, h1), (z2, xi, h2)):
+        for zc, radius, h in ((z1, 1.0, h1),) + (() if single else ((z2, xi, h2),)):
             f = field.add("MathEval")
             field.setString(f, "F", f"{h} + {spec.growth} * abs(sqrt(x*x + (y - ({zc}))^2)"
                                     f" - {radius})")
@@ -146,14 +158,24 @@ def _triangulate(xi, delta, spec, R):
     return points, index[triangles].T
 
 
+def sphere_mesh(R: float, spec: MeshSpec) -> PairMesh:
+    """The mesh around sphere 1 alone, centred at the origin (``sphere2`` is empty)."""
+    return _mesh(0.0, 0.0, R, spec)
+
+
 def pair_mesh(xi: float, delta: float, R: float, spec: MeshSpec) -> PairMesh:
     """The quadratic mesh of the fluid around spheres of radii 1 and ``xi`` at centre
     distance ``delta``, graded for the Stokes layer at ``R`` (``R = 0``: steady Stokes)."""
+    xi, delta = float(xi), float(delta)
+    if not (xi > 0 and delta > 1.0 + xi):
+        raise ValueError(f"the spheres overlap: delta = {delta} <= 1 + xi = {1 + xi}")
+    return _mesh(xi, delta, R, spec)
+
+
+def _mesh(xi, delta, R, spec):
     from skfem import MeshTri1, MeshTri2
 
     xi, delta, R = float(xi), float(delta), float(R)
-    if not delta > 1.0 + xi:
-        raise ValueError(f"the spheres overlap: delta = {delta} <= 1 + xi = {1 + xi}")
     points, triangles = _triangulate(xi, delta, spec, R)
     # drop nodes gmsh keeps that no triangle uses (geometry points such as the centres)
     used = np.unique(triangles)
@@ -162,7 +184,7 @@ def pair_mesh(xi: float, delta: float, R: float, spec: MeshSpec) -> PairMesh:
     linear = MeshTri1(np.ascontiguousarray(points[:, used]),
                       np.ascontiguousarray(renumber[triangles]))
     mesh = MeshTri2.from_mesh(linear)
-    z1, z2 = -0.5 * delta, 0.5 * delta
+    z1, z2 = (-0.5 * delta, 0.5 * delta) if xi else (0.0, np.nan)
     mid = mesh.p[:, mesh.facets].mean(axis=1)   # facet midpoints of the linear mesh
     boundary = mesh.boundary_facets()
     r, z = mid[:, boundary]
@@ -170,7 +192,7 @@ def pair_mesh(xi: float, delta: float, R: float, spec: MeshSpec) -> PairMesh:
     dist1 = np.hypot(r, z - z1) - 1.0
     dist2 = np.hypot(r, z - z2) - xi
     on_1 = ~on_axis & (np.abs(dist1) < 0.1)
-    on_2 = ~on_axis & (np.abs(dist2) < 0.1 * xi)
+    on_2 = ~on_axis & (np.abs(dist2) < 0.1 * xi) if xi else np.zeros_like(on_axis)
     on_outer = ~on_axis & ~on_1 & ~on_2 & (np.hypot(r, z) > 0.5 * spec.far)
     if not np.all(on_axis | on_1 | on_2 | on_outer):
         raise RuntimeError("a boundary facet of the mesh lies on no known boundary")

@@ -89,8 +89,8 @@ import numpy as np
 from .mesh import MeshSpec, pair_mesh
 from .stokes import Discretization, discretize
 
-__all__ = ["PairResponse", "first_order_response", "mean_velocity", "point_v2",
-           ]
+__all__ = ["PairResponse", "first_order_response", "mean_velocity", "point_v2", "mean_flow",
+           "wall_slip"]
 
 #: Quadrature order of the second-order integrals (P2 x P1 x P2 times ``r``).
 EVALUATION_ORDER = 6
@@ -215,3 +215,51 @@ def point_v2(xi, delta, sigma_a, sigma_b, R, spec: MeshSpec, *, form: str = "tra
     hat = disc.solve(0.0, [[1.0, 1.0]])
     first = first_order_response(disc, R, sigma_a, sigma_b)
     return mean_velocity(disc, first, hat, form=form)
+
+
+def wall_slip(disc: Discretization, first: PairResponse) -> np.ndarray:
+    """The slip ``s_i = -<X_i d_z u_1> = -n_z <X_i tau_1>`` at the wall unknowns (P2 trace
+    in velocity unknowns, zero elsewhere), from the consistent traction ``tau_1``."""
+    ub = disc.ubasis
+    slip = np.zeros(disc.n_u)
+    for facets, X, zc, radius in ((disc.pair.sphere1, first.X[0], disc.pair.z1, 1.0),
+                                  (disc.pair.sphere2, first.X[1], disc.pair.z2, disc.pair.xi)):
+        if not facets.size:
+            continue
+        t = disc.traction(first.residual, facets)
+        dofs = ub.get_dofs(facets)
+        for kind in ("nodal", "facet"):
+            ir, iz = getattr(dofs, kind)["u^1"], getattr(dofs, kind)["u^2"]
+            n_r = ub.doflocs[0, ir] / radius
+            n_z = (ub.doflocs[1, ir] - zc) / radius
+            normal = t[ir] * n_r + t[iz] * n_z
+            slip[ir] = -n_z * _mean(X, t[ir] - normal * n_r)
+            slip[iz] = -n_z * _mean(X, t[iz] - normal * n_z)
+    return slip
+
+
+def mean_flow(disc: Discretization, first: PairResponse, V: float = 0.0):
+    """The ``O(eps^2)`` mean flow itself (laboratory frame): the steady Stokes problem
+    ``div sigma_2 = R <omega_1 x u_1>`` (the gradient part of the Reynolds force only
+    changes the pressure), ``u_2 = V e_z + s_i`` on sphere ``i``, ``u_2 = 0`` far away.
+
+    The swimmer's ``v2`` never needs it (the reciprocal theorem); the tests use it for the
+    streaming of one sphere.  Returns a :class:`~.stokes.FlowSolution`.
+    """
+    from skfem import LinearForm, asm
+
+    basis = disc.ubasis
+    u = basis.interpolate(first.u)
+    omega = u.grad[0][1] - u.grad[1][0]
+    force_r = first.R * _mean(omega, u.value[1])
+    force_z = -first.R * _mean(omega, u.value[0])
+
+    @LinearForm
+    def reynolds(v, w):
+        return -(force_r * v[0] + force_z * v[1]) * w.x[0]
+
+    values = np.zeros(disc.n_u + disc.n_p)
+    values[:disc.n_u] = wall_slip(disc, first)
+    for dofs in disc.sphere_z:
+        values[dofs] += V
+    return disc.solve_general(0.0, values[:, None], asm(reynolds, basis)[:, None])

@@ -90,18 +90,29 @@ class Discretization:
         One LU factorization (``scipy.sparse.linalg.splu``) serves all right-hand sides.
         """
         velocities = np.atleast_2d(np.asarray(sphere_velocities))
-        K = self.system(R)
-        n = K.shape[0]
-        dtype = complex if (R or np.iscomplexobj(velocities)) else float
-        values = np.zeros((n, velocities.shape[0]), dtype=dtype)
+        values = np.zeros((self.n_u + self.n_p, velocities.shape[0]),
+                          dtype=complex if np.iscomplexobj(velocities) else float)
         for i, dofs in enumerate(self.sphere_z):
             values[dofs, :] = velocities[:, i]
+        return self.solve_general(R, values)
+
+    def solve_general(self, R: float, values: np.ndarray, load=None) -> FlowSolution:
+        """Flows with the Dirichlet values ``values[fixed]`` (columns: flows; the other rows
+        are ignored) and the load vector ``load`` (velocity rows: ``int g . phi r``, where
+        ``div sigma = -g``), one factorization for all columns."""
+        K = self.system(R)
+        n = K.shape[0]
+        values = np.array(values)
+        dtype = complex if (R or np.iscomplexobj(values) or np.iscomplexobj(load)) else float
+        values = values.astype(dtype)
+        forcing = np.zeros(values.shape, dtype=dtype)
+        if load is not None:
+            forcing[:self.n_u] = load.reshape(self.n_u, -1)
         free = np.setdiff1d(np.arange(n), self.fixed)
-        K_ff = K[free][:, free].tocsc()
-        rhs = -(K[free][:, self.fixed] @ values[self.fixed])
-        lu = spla.splu(K_ff.astype(dtype), permc_spec="COLAMD")
-        values[free] = lu.solve(np.asarray(rhs, dtype=dtype))
-        residual = K @ values
+        K_ff = K[free][:, free].tocsc().astype(dtype)
+        rhs = forcing[free] - K[free][:, self.fixed] @ values[self.fixed]
+        values[free] = spla.splu(K_ff, permc_spec="COLAMD").solve(np.asarray(rhs))
+        residual = K @ values - forcing
         force = np.array([-2.0 * np.pi * residual[dofs].sum(axis=0)
                           for dofs in self.sphere_z])
         return FlowSolution(u=values[:self.n_u], p=values[self.n_u:], force=force,
@@ -127,9 +138,7 @@ class Discretization:
         dofs = self.ubasis.get_dofs(facets).all()
         M = asm(wall_mass, fb).tocsr()[dofs][:, dofs].tocsc()
         out = np.zeros(residual.shape, dtype=residual.dtype)
-        out[dofs] = spla.spsolve(M, -residual[dofs].astype(complex)).reshape(out[dofs].shape) \
-            if np.iscomplexobj(residual) else spla.spsolve(M, -residual[dofs])\
-            .reshape(out[dofs].shape)
+        out[dofs] = spla.spsolve(M, -residual[dofs]).reshape(out[dofs].shape)
         return out
 
 

@@ -48,6 +48,7 @@ __all__ = [
     "UNDER_RESOLVED_R",
     "EXTENSION_VALID_FROM_R",
     "NAVIER_STOKES",
+    "navier_stokes_v2_table",
 ]
 
 #: The range of ``R`` of the headline error (``R <= 20``: below the reversal, where the
@@ -294,3 +295,35 @@ def summary_markdown(summary: pd.DataFrame) -> str:
             f"{f'{row.R_rev:.1f}' if reverses else 'none'} | {row.R_rev_ns:.1f} | "
             f"{f'{100 * row.R_rev_error:+.1f} %' if reverses else '-'} |")
     return "\n".join(lines) + "\n"
+
+
+def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
+                           mesh="default") -> pd.DataFrame:
+    """Small-amplitude Navier-Stokes ``v2(R)`` of any swimmer from the finite-element solver.
+
+    A table around :func:`twosphere_cli.navier_stokes.solve_small_amplitude` (needs the
+    optional extra ``navier-stokes``).
+
+    Parameters
+    ----------
+    xi, delta, sigma_a, sigma_b : float
+        The swimmer.
+    R : array_like
+        The values of ``R``.
+    mesh : {"default", "fine", "coarse"} or MeshSpec
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per ``R``: ``xi, delta, sigma_a, sigma_b, R, v2`` (Felderhof's sign, as the
+        shipped data), ``v2_coarse``, ``v2_error`` (the two-level estimate), ``status``
+        (:class:`~twosphere_cli.solvers.Status`), ``note``, ``seconds``.
+    """
+    from ..navier_stokes import solve_small_amplitude
+
+    solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
+    return pd.DataFrame({"xi": solution.xi, "delta": solution.delta,
+                         "sigma_a": solution.sigma_a, "sigma_b": solution.sigma_b,
+                         "R": solution.R, "v2": solution.v2, "v2_coarse": solution.v2_coarse,
+                         "v2_error": solution.error_estimate, "status": solution.status,
+                         "note": solution.notes, "seconds": solution.seconds})
