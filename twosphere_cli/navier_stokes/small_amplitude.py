@@ -36,14 +36,15 @@ the mean configuration obeys
 
 (the Reynolds stress, and the mean of the Taylor expansion of no slip on the moving surface;
 both spheres have the same mean velocity ``V`` since their gap is prescribed).  The total
-mean force on the swimmer vanishes; as the momentum flux ``R <u_1 u_1>`` dies out at
+mean force on the swimmer vanishes (the mean of each sphere's ``m dU/dt`` is zero, the
+motion being periodic, and the internal forces cancel); as the momentum flux ``R <u_1 u_1>`` dies out at
 infinity this says that ``u_2`` has no Stokeslet, ``int_{S_inf} sigma_2 . n = 0``.  The
 auxiliary flow is the steady Stokes flow ``u_hat`` of the pair translating rigidly at unit
 velocity (``sigma_hat``, total force ``F_hat < 0`` on the spheres); let ``w = u_hat - e_z``
 (zero on the spheres, ``-e_z`` at infinity).  From ``div(sigma_2 . w - sigma_hat . (u_2 -
 V e_z)) = f . w`` over the fluid, the boundary terms on the spheres vanish except the slip,
-those at infinity leave ``V F_hat`` (no Stokeslet in ``u_2``), hence (Derr et al. 2022, their
-Sec. 3; Felderhof & Jones 2017 use the same theorem)
+those at infinity leave ``V F_hat`` (no Stokeslet in ``u_2``), hence (the formulation of
+Derr et al. 2022, written here from the equations)
 
     V F_hat = int f . w dV - sum_i int_{S_i} s_i . sigma_hat . n dS        (A)
 
@@ -73,9 +74,8 @@ References
 ----------
 .. [1] N. Derr, T. Dombrowski, C. H. Rycroft and D. Klotsa, "Reciprocal swimming at
    intermediate Reynolds number", J. Fluid Mech. 952, A8 (2022), arXiv:2202.03669.
-.. [2] B. U. Felderhof and R. B. Jones, "Swimming of a uniform deformable sphere in a
-   viscous incompressible fluid with inertia", Eur. J. Mech. B 75, 312 (2019), and
-   B. U. Felderhof, arXiv:2206.05272 (2022), Eq. 1.1.
+.. [2] B. U. Felderhof, arXiv:2206.05272 (2022), Eq. 1.1 (the stroke and the
+   normalization of ``V``).
 .. [3] L. D. Landau and E. M. Lifshitz, *Fluid Mechanics*, 2nd ed., Sec. 24 (the force on
    an oscillating sphere; used in the tests).
 """

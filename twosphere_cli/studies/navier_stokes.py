@@ -49,6 +49,8 @@ __all__ = [
     "EXTENSION_VALID_FROM_R",
     "NAVIER_STOKES",
     "navier_stokes_v2_table",
+    "NavierStokesOptimum",
+    "navier_stokes_optimum",
 ]
 
 #: The range of ``R`` of the headline error (``R <= 20``: below the reversal, where the
@@ -327,3 +329,102 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
                          "R": solution.R, "v2": solution.v2, "v2_coarse": solution.v2_coarse,
                          "v2_error": solution.error_estimate, "status": solution.status,
                          "note": solution.notes, "seconds": solution.seconds})
+
+
+@dataclasses.dataclass(frozen=True)
+class NavierStokesOptimum:
+    """The forward optimum of the small-amplitude Navier-Stokes ``v2`` over ``xi`` and ``R``.
+
+    ``xi, R, v2`` at the optimum (``v2`` and ``error_estimate`` re-solved there on the
+    default mesh), ``status`` (:class:`~twosphere_cli.solvers.Status`: the solver's flags
+    there, ``AT_EDGE`` where the optimum lies on an edge of the search box,
+    ``NOT_CONVERGED`` where the optimizer did not meet its tolerance), ``evaluations``
+    (solver calls of the search) and ``note``.
+    """
+
+    delta: float
+    sigma_a: float
+    sigma_b: float
+    xi: float
+    R: float
+    v2: float
+    error_estimate: float
+    status: int
+    evaluations: int
+    note: str
+
+
+def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
+                          R_bounds=(0.3, 100.0), start=(0.5, 5.0), search_mesh="coarse",
+                          xatol=0.01, maxiter=80) -> NavierStokesOptimum:
+    """The radius ratio and ``R`` that maximize the small-amplitude Navier-Stokes ``v2``.
+
+    The small-amplitude analogue of the paper's Sec. VII optimum (Figs. 8-12: ``xi_x`` and
+    ``R_xx`` at given ``delta``), with the finite-element solver
+    (:func:`twosphere_cli.navier_stokes.solve_small_amplitude`) in place of a model: the
+    forward (positive) peak of ``v2`` over ``xi`` and ``log R``, by Nelder-Mead
+    (``scipy.optimize.minimize``) inside the box.  Beyond the reversal ``-v2`` grows with
+    ``R`` without a peak (as for the extension model), so only the forward peak is sought.
+
+    Parameters
+    ----------
+    delta, sigma_a, sigma_b : float
+        The fixed geometry and densities.
+    xi_bounds : (float, float), optional
+        Default ``(0.1, min(2, delta - 1.05))``: the spheres may not touch.
+    R_bounds : (float, float)
+        The range of ``R``.
+    start : (float, float)
+        ``(xi, R)`` to start from.
+    search_mesh : str or MeshSpec
+        The mesh of the search (one level, no error estimate); the optimum is then
+        solved again on the default mesh with its estimate.
+    xatol : float
+        Tolerance of the simplex in ``xi`` and ``log10 R``.
+    maxiter : int
+
+    Notes
+    -----
+    Each evaluation meshes and solves anew (a few seconds on the coarse mesh), and the
+    mesh changes with ``xi``, which makes ``v2`` a slightly noisy function (about 1e-4
+    relative); the simplex tolerance is set well above that.
+    """
+    from scipy.optimize import minimize
+
+    from ..navier_stokes import MESH_LEVELS, MeshSpec, solve_small_amplitude
+    from ..navier_stokes.small_amplitude import point_v2
+
+    delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
+    if xi_bounds is None:
+        xi_bounds = (0.1, min(2.0, delta - 1.05))
+    spec = search_mesh if isinstance(search_mesh, MeshSpec) else MESH_LEVELS[search_mesh]
+    box = [tuple(map(float, xi_bounds)), tuple(np.log10(np.asarray(R_bounds, dtype=float)))]
+    calls = 0
+
+    def objective(x):
+        nonlocal calls
+        calls += 1
+        return -point_v2(float(x[0]), delta, sigma_a, sigma_b, 10.0 ** float(x[1]), spec)
+
+    x0 = np.array([start[0], np.log10(start[1])], dtype=float)
+    found = minimize(objective, x0, method="Nelder-Mead", bounds=box,
+                     options={"xatol": xatol, "fatol": 1e-9, "maxiter": maxiter,
+                              "initial_simplex": [x0, x0 + [0.15, 0.0], x0 + [0.0, 0.3]]})
+    xi, R = float(found.x[0]), float(10.0 ** found.x[1])
+    solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, [R])
+    status = int(solution.status[0])
+    edge = any(abs(v - lo) < 2 * xatol or abs(hi - v) < 2 * xatol
+               for v, (lo, hi) in zip(found.x, box))
+    if edge:
+        status |= int(Status.AT_EDGE)
+    if not found.success:
+        status |= int(Status.NOT_CONVERGED)
+    notes = [str(solution.notes[0])] if solution.notes[0] else []
+    if edge:
+        notes.append("optimum at the edge of the search box")
+    if not found.success:
+        notes.append(f"optimizer: {found.message}")
+    return NavierStokesOptimum(delta=delta, sigma_a=sigma_a, sigma_b=sigma_b, xi=xi, R=R,
+                               v2=float(solution.v2[0]),
+                               error_estimate=float(solution.error_estimate[0]),
+                               status=status, evaluations=calls, note="; ".join(notes))
