@@ -387,7 +387,11 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     -----
     Each evaluation meshes and solves anew (a few seconds on the coarse mesh), and the
     mesh changes with ``xi``, which makes ``v2`` a slightly noisy function (about 1e-4
-    relative); the simplex tolerance is set well above that.
+    relative); the simplex stops when its vertices agree to ``xatol`` and their ``v2`` to
+    1e-3 relative.  Measured at ``delta = 3``, neutrally buoyant, coarse search: after 32
+    evaluations (3-30 s each on a loaded machine) the last ten lay within
+    ``xi = 0.580-0.589``, ``R = 5.5-6.4``, ``v2 = 0.00512-0.00513`` (the shipped series'
+    peak at ``xi = 0.5``: 0.00488 at ``R = 5``).
     """
     from scipy.optimize import minimize
 
@@ -400,15 +404,18 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     spec = search_mesh if isinstance(search_mesh, MeshSpec) else MESH_LEVELS[search_mesh]
     box = [tuple(map(float, xi_bounds)), tuple(np.log10(np.asarray(R_bounds, dtype=float)))]
     calls = 0
+    x0 = np.array([start[0], np.log10(start[1])], dtype=float)
+    scale = abs(point_v2(float(x0[0]), delta, sigma_a, sigma_b, 10.0 ** x0[1], spec)) or 1.0
 
     def objective(x):
+        # -v2 in units of |v2| at the start: fatol is then relative, above the mesh noise
         nonlocal calls
         calls += 1
-        return -point_v2(float(x[0]), delta, sigma_a, sigma_b, 10.0 ** float(x[1]), spec)
+        return -point_v2(float(x[0]), delta, sigma_a, sigma_b, 10.0 ** float(x[1]),
+                         spec) / scale
 
-    x0 = np.array([start[0], np.log10(start[1])], dtype=float)
     found = minimize(objective, x0, method="Nelder-Mead", bounds=box,
-                     options={"xatol": xatol, "fatol": 1e-9, "maxiter": maxiter,
+                     options={"xatol": xatol, "fatol": 1e-3, "maxiter": maxiter,
                               "initial_simplex": [x0, x0 + [0.15, 0.0], x0 + [0.0, 0.3]]})
     xi, R = float(found.x[0]), float(10.0 ** found.x[1])
     solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, [R])
