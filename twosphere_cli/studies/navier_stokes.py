@@ -303,7 +303,7 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
                            mesh="default") -> pd.DataFrame:
     """Small-amplitude Navier-Stokes ``v2(R)`` of any swimmer from the finite-element solver.
 
-    A table around :func:`twosphere_cli.navier_stokes.solve_small_amplitude` (needs the
+    A table around :func:`twosphere_cli.navier_stokes_fem.solve_small_amplitude` (needs the
     optional extra ``navier-stokes``).
 
     Parameters
@@ -321,7 +321,7 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
         shipped data), ``v2_coarse``, ``v2_error`` (the two-level estimate), ``status``
         (:class:`~twosphere_cli.solvers.Status`), ``note``, ``seconds``.
     """
-    from ..navier_stokes import solve_small_amplitude
+    from ..navier_stokes_fem import solve_small_amplitude
 
     solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
     return pd.DataFrame({"xi": solution.xi, "delta": solution.delta,
@@ -361,7 +361,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
 
     The small-amplitude analogue of the paper's Sec. VII optimum (Figs. 8-12: ``xi_x`` and
     ``R_xx`` at given ``delta``), with the finite-element solver
-    (:func:`twosphere_cli.navier_stokes.solve_small_amplitude`) in place of a model: the
+    (:func:`twosphere_cli.navier_stokes_fem.solve_small_amplitude`) in place of a model: the
     forward (positive) peak of ``v2`` over ``xi`` and ``log R``, by Nelder-Mead
     (``scipy.optimize.minimize``) inside the box.  Beyond the reversal ``-v2`` grows with
     ``R`` without a peak (as for the extension model), so only the forward peak is sought.
@@ -395,8 +395,8 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     """
     from scipy.optimize import minimize
 
-    from ..navier_stokes import MESH_LEVELS, MeshSpec, solve_small_amplitude
-    from ..navier_stokes.small_amplitude import point_v2
+    from ..navier_stokes_fem import MESH_LEVELS, MeshSpec, solve_small_amplitude
+    from ..navier_stokes_fem.small_amplitude import point_v2
 
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
     if xi_bounds is None:

@@ -7,6 +7,9 @@ optional extra ``navier-stokes`` (``pip install 'twosphere[navier-stokes]'``).
 
 :func:`solve_small_amplitude` is the entry point; :mod:`.small_amplitude` states the
 equations, :mod:`.stokes` the discretization, :mod:`.mesh` the meshes.
+
+(Not named ``twosphere_cli.navier_stokes``: importing a subpackage of that name would
+replace the API function ``twosphere_cli.navier_stokes``.)
 """
 
 from .mesh import MESH_LEVELS, MeshSpec, pair_mesh
