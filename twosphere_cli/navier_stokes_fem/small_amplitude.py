@@ -37,8 +37,8 @@ the mean configuration obeys
 (the Reynolds stress, and the mean of the Taylor expansion of no slip on the moving surface;
 both spheres have the same mean velocity ``V`` since their gap is prescribed).  The total
 mean force on the swimmer vanishes (the mean of each sphere's ``m dU/dt`` is zero, the
-motion being periodic, and the internal forces cancel); as the momentum flux ``R <u_1 u_1>`` dies out at
-infinity this says that ``u_2`` has no Stokeslet, ``int_{S_inf} sigma_2 . n = 0``.  The
+motion being periodic, and the internal forces cancel); as the momentum flux
+``R <u_1 u_1>`` dies out at infinity this says that ``u_2`` has no Stokeslet, ``int_{S_inf} sigma_2 . n = 0``.  The
 auxiliary flow is the steady Stokes flow ``u_hat`` of the pair translating rigidly at unit
 velocity (``sigma_hat``, total force ``F_hat < 0`` on the spheres); let ``w = u_hat - e_z``
 (zero on the spheres, ``-e_z`` at infinity).  From ``div(sigma_2 . w - sigma_hat . (u_2 -
@@ -132,7 +132,7 @@ def first_order_response(disc: Discretization, R: float, sigma_a: float,
 def _fields(u, p, basis, pbasis):
     """Values and gradients of a velocity and pressure at the quadrature points."""
     field = basis.interpolate(u)
-    return field.value, field.grad, pbasis.interpolate(p).value
+    return np.array(field), field.grad, np.array(pbasis.interpolate(p))
 
 
 def _stress(G, p):
@@ -160,8 +160,8 @@ def _wall_term(disc, first, hat, facets, X, form):
                     intorder=EVALUATION_ORDER)
     n = -fb.normals                                # skfem's normals point into the sphere
     if form == "traction":
-        t1 = fb.interpolate(disc.traction(first.residual, facets)).value
-        t_hat = fb.interpolate(disc.traction(hat.residual[:, 0], facets)).value
+        t1 = np.array(fb.interpolate(disc.traction(first.residual, facets)))
+        t_hat = np.array(fb.interpolate(disc.traction(hat.residual[:, 0], facets)))
         normal_1 = t1[0] * n[0] + t1[1] * n[1]
         tau = (t1[0] - normal_1 * n[0], t1[1] - normal_1 * n[1])
         slip = [-n[1] * _mean(X, tau[k]) for k in range(2)]
@@ -172,7 +172,7 @@ def _wall_term(disc, first, hat, facets, X, form):
         h_rr, h_rz, h_zz = _stress(Gh, ph)
         t_hat = (h_rr * n[0] + h_rz * n[1], h_rz * n[0] + h_zz * n[1])
         slip = [-_mean(X, G1[k][1]) for k in range(2)]
-    r = fb.global_coordinates().value[0]
+    r = np.array(fb.global_coordinates())[0]
     return -float(np.sum((slip[0] * t_hat[0] + slip[1] * t_hat[1]) * 2.0 * np.pi * r * fb.dx))
 
 
@@ -197,7 +197,7 @@ def mean_velocity(disc: Discretization, first: PairResponse, hat, *,
         raise ValueError(f"form must be 'traction' or 'gradient', not {form!r}")
     basis = Basis(disc.pair.mesh, disc.ubasis.elem, intorder=EVALUATION_ORDER)
     pbasis = basis.with_element(ElementTriP1())
-    r = basis.global_coordinates().value[0]
+    r = np.array(basis.global_coordinates())[0]
     u, G, _ = _fields(first.u, first.p, basis, pbasis)
     w, _, _ = _fields(hat.u[:, 0], hat.p[:, 0], basis, pbasis)
     w = w - np.array([0.0, 1.0])[:, None, None]   # w = u_hat - e_z
@@ -251,8 +251,8 @@ def mean_flow(disc: Discretization, first: PairResponse, V: float = 0.0):
     basis = disc.ubasis
     u = basis.interpolate(first.u)
     omega = u.grad[0][1] - u.grad[1][0]
-    force_r = first.R * _mean(omega, u.value[1])
-    force_z = -first.R * _mean(omega, u.value[0])
+    force_r = first.R * _mean(omega, np.array(u)[1])
+    force_z = -first.R * _mean(omega, np.array(u)[0])
 
     @LinearForm
     def reynolds(v, w):
