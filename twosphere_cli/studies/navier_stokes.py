@@ -28,6 +28,8 @@ import numpy as np
 import pandas as pd
 
 from ..data import navier_stokes_document
+from ..navier_stokes_fem import MESH_LEVELS, MeshSpec, solve_small_amplitude
+from ..navier_stokes_fem.small_amplitude import point_v2
 from ..params import Swimmer
 from ..physics.extension import EXTENSION_VALID_FROM_R
 from ..physics.models import get_model
@@ -321,7 +323,6 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
         shipped data), ``v2_coarse``, ``v2_error`` (the two-level estimate), ``status``
         (:class:`~twosphere_cli.solvers.Status`), ``note``, ``seconds``.
     """
-    from ..navier_stokes_fem import solve_small_amplitude
 
     solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
     return pd.DataFrame({"xi": solution.xi, "delta": solution.delta,
@@ -395,8 +396,6 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     """
     from scipy.optimize import minimize
 
-    from ..navier_stokes_fem import MESH_LEVELS, MeshSpec, solve_small_amplitude
-    from ..navier_stokes_fem.small_amplitude import point_v2
 
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
     if xi_bounds is None:
