@@ -122,6 +122,21 @@ def test_R_independent_columns_do_not_move_at_subnormal_R():
                                atol=2 * np.finfo(float).smallest_subnormal)
 
 
+def test_R_independent_columns_are_kept_at_the_largest_R():
+    """At ``R = 1e308`` (``eta = 1e-308`` in the groups' units: ``(eta a)^3`` underflows)
+    ``A, B, C, R_x, V_x`` are those of ``R = 1`` (they were inf and 0 under a NaN ``V``), and
+    ``V`` keeps the ``1/R`` law of Eq. 6.4 down to a subnormal (it was NaN, then 0)."""
+    R = np.array([1.0, 1e150, 1e300, 1e308])
+    solution = ts.solution(xi=0.5, delta=3.5, eps=2.0, R=R)
+    scaling = solution.scaling
+    for name in ("A", "B", "C", "R_x", "V_x"):
+        column = np.asarray(getattr(scaling, name))
+        np.testing.assert_allclose(column, column[0], rtol=1e-13, err_msg=name)
+    assert (solution.status == 0).all()
+    law = solution.V[1] * R[1]  # V R at R = 1e150, where nothing is near a limit
+    np.testing.assert_allclose(solution.V[2:] * R[2:], law, rtol=1e-13)
+
+
 # ------------------------------------------------------------- 4. the peak before reversal
 def test_reversal_reports_the_peak_not_a_node_of_its_scan():
     """``sweep --over eps --find reversal``: ``R_peak``, ``V_peak`` are the maximum of ``V``

@@ -98,6 +98,13 @@ def _lifted(swimmer: Swimmer) -> Swimmer:
                    rho_b=swimmer.rho_b * _LIFT, omega=swimmer.omega)
 
 
+def _at_unit_R(swimmer: Swimmer) -> Swimmer:
+    """The swimmer's groups ``xi, delta, eps, sigma_a, sigma_b`` at ``R = 1`` in units
+    ``a = omega = eta = rho = 1`` (the ``R``-independent ``A, B, C`` of Eq. 4.5 from it)."""
+    return Swimmer(a=1.0, b=swimmer.xi, d=swimmer.delta, f=swimmer.eps, eta=1.0, rho=1.0,
+                   rho_a=swimmer.sigma_a, rho_b=swimmer.sigma_b, omega=1.0)
+
+
 #: Phase samples per block of the quadrature route (points x samples; its temporaries are
 #: ``samples`` times larger a point than the closed forms').
 QUADRATURE_BLOCK = 4096 * 16
@@ -202,6 +209,17 @@ class FirstHarmonic(Method):
                         getattr(scaling, name)[subnormal] = getattr(exact, name)
                     out["V"][start:start + block][subnormal] = exact.velocity(
                         part.R[subnormal])
+                # A, B, C do not depend on R: where the given units put them out of range
+                # (R = 1e308 from a tiny eta: (eta a)^3 underflows) they come from the same
+                # groups at R = 1, and V from them (Eq. 4.5 holds for the paper's models)
+                lost = ~(np.isfinite(scaling.A) & np.isfinite(scaling.B)
+                         & np.isfinite(scaling.C)) & (part.rho > 0) & np.isfinite(part.R)
+                if lost.any():
+                    groups = _at_unit_R(part[lost])
+                    exact = scaling_form(moment_function(groups), groups)
+                    for name in ("A", "B", "C", "root_C"):
+                        getattr(scaling, name)[lost] = getattr(exact, name)
+                    out["V"][start:start + block][lost] = exact.velocity(part.R[lost]) + 0.0
                 for name in ("A", "B", "C", "root_C"):
                     out[name][where] = getattr(scaling, name)
                 # no maximum over R where C <= 0; A and C are NaN at R = 0 (no fluid inertia)

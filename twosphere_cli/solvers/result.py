@@ -263,6 +263,9 @@ def rational_peak(A, B, C, R, root_C=None) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         low = A * R / (B + C * R**2)
         high = A / (B / R + C * R)
+        # where C R overflows (R ~ 1e308) V = A/(C R) may still be a subnormal, not 0
+        beyond = np.isinf(C * R) & np.isfinite(C)
+        high = np.where(beyond, (A / R) / (B / R / R + C), high)
         if root_C is not None:
             overflowed = np.isinf(C)
             scaled = np.asarray(root_C, dtype=float) * R
