@@ -1,7 +1,7 @@
 """Fit the one amplitude of the extension model to the shipped Navier-Stokes data, with
 leave-one-series-out, and print the errors and reversals.
 
-    python benchmarks/navier_stokes_fit.py
+    python benchmarks/navier_stokes_fit.py [--retarded-pair]
 
 The extension model ``oseen-dipole-streaming`` (twosphere_cli/physics/extension.py) has no
 fitted constant: every term is derived.  The one overall factor a fit could adjust is the
@@ -37,9 +37,14 @@ from twosphere_cli.studies.navier_stokes import (comparison_table, navier_stokes
 BOUNDS = (0.0, 5.0)
 
 
+#: ``--retarded-pair``: score the extension with its mechanical pair coupling retarded
+#: (term 5, ``StreamingModel.retarded_pair``) instead of the default.
+BASE = {"model": OSEEN_DIPOLE_STREAMING}
+
+
 def model_with(kappa: float):
     """The extension with the streaming amplitude ``kappa`` (1: as derived)."""
-    return dataclasses.replace(OSEEN_DIPOLE_STREAMING, name=f"kappa_S = {kappa:.3f}",
+    return dataclasses.replace(BASE["model"], name=f"kappa_S = {kappa:.3f}",
                                streaming=float(kappa))
 
 
@@ -72,7 +77,11 @@ def line(label: str, row) -> str:
             f"Navier-Stokes {row.R_rev_ns:5.1f} ({error})")
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if "--retarded-pair" in args:
+        BASE["model"] = dataclasses.replace(OSEEN_DIPOLE_STREAMING, retarded_pair=True)
+        print("(mechanical pair coupling: retarded, term 5 on)")
     series = navier_stokes_series()
     by_delta = {s.delta: s for s in series}
     print("Extension model oseen-dipole-streaming against the shipped small-amplitude "

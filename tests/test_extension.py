@@ -13,7 +13,8 @@ import twosphere_cli as ts
 from tests.conftest import coefficients_from_matrices, swimmer_spread
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics import extension
-from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING, StreamingModel,
+from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING,
+                                             STREAMING_REYNOLDS_MAX, StreamingModel,
                                              unsteady_stokeslet)
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, get_model
 from twosphere_cli.physics.moments import phase_grid
@@ -29,6 +30,11 @@ MODEL = OSEEN_DIPOLE_STREAMING
 OFF = dataclasses.replace(MODEL, name="extension-off", retarded=False, basset=False,
                           streaming=0.0, stokes_mean_drag=False)
 TAU = phase_grid(128)
+#: The mechanical pair coupling retarded (term 5), every other term as derived.
+PAIR = dataclasses.replace(MODEL, name="extension-retarded-pair", retarded_pair=True)
+#: The closure switches of term 3.
+CLOSURE = ("closure_relative", "closure_frame", "closure_shift", "closure_quasi_static",
+           "closure_faxen")
 
 
 def relative(got, want):
@@ -67,6 +73,58 @@ def test_everything_off_is_the_oseen_dipole_model_to_rounding(spread):
     for method in ("first-harmonic", "harmonics", "exact"):
         assert relative(solve(spread, OFF, method).V, solve(spread, "oseen-dipole", method).V
                         ) < 1e-11, method
+
+
+def test_closure_switches_default_on_and_each_one_matters():
+    """The term-3 closure pieces are on by default; each one off moves v2 (the ablations of
+    docs/navier-stokes.md), and none touches the mechanics (Z, M at streaming = 0)."""
+    R = np.array([1.0, 10.0, 80.0])
+    assert all(getattr(MODEL, field) for field in CLOSURE) and not MODEL.retarded_pair
+    v2 = small_amplitude_v2(MODEL, xi=0.5, delta=3.0, R=R)
+    for field in CLOSURE:
+        ablated = dataclasses.replace(MODEL, **{field: False})
+        changed = small_amplitude_v2(ablated, xi=0.5, delta=3.0, R=R)
+        assert np.max(np.abs(changed / v2 - 1)) > 1e-3, field
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.0, eps=0.5, R=R)
+    assert relative(dataclasses.replace(MODEL, closure_faxen=False).friction(swimmer.d, swimmer),
+                    MODEL.friction(swimmer.d, swimmer)) == 0
+
+
+def test_retarded_pair_coupling_is_the_inverse_of_the_unsteady_mobility(spread):
+    """Term 5: the friction and mass matrices are Re and -Im/omega of the inverse of the
+    point-force mobility [[1/zeta_a, G], [G, 1/zeta_b]] with the unsteady Stokeslet
+    G = g(lam x)/(4 pi eta x) (numpy's complex inverse here, not the closed form); without
+    fluid inertia it is the Oseen friction (Eq. 2.1); everything off still reduces (the
+    reduction test above, with retarded_pair False by default)."""
+    sw = spread.expand()
+    x = sw.d + sw.f * np.sin(TAU)
+    lam = (1 - 1j) * np.sqrt(sw.rho * sw.omega / (2 * sw.eta))
+    coupling = unsteady_stokeslet(lam * x) / (4 * np.pi * sw.eta * x)
+    mobility = np.stack([np.stack([1 / (6 * np.pi * sw.eta * sw.a) + 0 * x, coupling], -1),
+                         np.stack([coupling, 1 / (6 * np.pi * sw.eta * sw.b) + 0 * x], -1)], -2)
+    impedance = np.linalg.inv(mobility)  # e^{-i omega t}: K = zeta - i omega m
+    base = dataclasses.replace(PAIR, retarded=False, basset=False)
+    from twosphere_cli.physics.models import oseen_friction_matrix
+    friction = base.friction_matrix(x, sw)
+    scale = np.max(np.abs(friction), axis=(-2, -1), keepdims=True)
+    assert np.max(np.abs(friction - impedance.real) / scale) < 1e-10
+    dipole = OSEEN_DIPOLE.mass_matrix(x, sw)
+    mass = base.mass_matrix(x, sw) - dipole
+    assert np.max(np.abs(mass + impedance.imag / sw.omega[..., None, None])
+                  / np.max(np.abs(impedance.imag / sw.omega[..., None, None]),
+                           axis=(-2, -1), keepdims=True)) < 1e-10
+    still = Swimmer.from_units(a=1.3, b=0.6, d=3.7, f=1.1, eta=0.8, rho=0.0, rho_a=2.0,
+                               rho_b=1.5, omega=2.0)
+    assert relative(base.friction_matrix(still.d, still),
+                    oseen_friction_matrix(still.d, still)) < 1e-15
+    for got, want in zip(PAIR.coefficients(TAU, sw), coefficients_from_matrices(PAIR, TAU, sw)):
+        assert relative(got, want) < 1e-9
+    # the slopes (finite differences of fourth order) against a plain central difference
+    h = 1e-5 * sw.d
+    for slope, value in ((PAIR.friction_slope, PAIR.friction),
+                         (PAIR.mass_difference_slope, PAIR.mass_difference)):
+        want = (value(sw.d + h, sw) - value(sw.d - h, sw)) / (2 * h)
+        assert relative(slope(sw.d, sw), want) < 1e-6
 
 
 def test_stokes_mean_drag_alone_changes_nothing(spread):
@@ -229,6 +287,21 @@ def test_small_R_keeps_its_sign_and_is_flagged(monkeypatch):
 
 
 # ----------------------------------------------------------------------------- methods
+def test_finite_amplitude_beyond_the_streaming_reynolds_number_is_flagged():
+    """The streaming is O(eps^2): beyond eps^2 R = STREAMING_REYNOLDS_MAX (1) every solver
+    flags the point OUTSIDE_MODEL_RANGE with a note naming the bound; within it, not."""
+    assert STREAMING_REYNOLDS_MAX == 1.0
+    R = np.array([1.0, 3.9, 4.1, 40.0])  # eps^2 R = 0.25, 0.975, 1.025, 10 at eps = 0.5
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.0, eps=0.5, R=R)
+    for method in ("first-harmonic", "exact"):
+        result = solve(swimmer, MODEL, method)
+        outside = (result.status & Status.OUTSIDE_MODEL_RANGE) != 0
+        assert outside.tolist() == [False, False, True, True], method
+        assert "eps^2 R <= 1" in result.notes[2] and result.notes[1] == ""
+    assert not np.any(solve(swimmer, OFF, "exact").status & Status.OUTSIDE_MODEL_RANGE)
+    assert not np.any(solve(swimmer, "oseen-dipole", "exact").status)
+
+
 @pytest.mark.parametrize("method, options", [("first-harmonic", {}),
                                              ("harmonics", {"harmonics": 8}), ("exact", {})])
 def test_every_method_has_the_small_amplitude_limit(method, options):

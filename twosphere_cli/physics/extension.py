@@ -32,16 +32,26 @@ import dataclasses
 import numpy as np
 
 from ..params import Swimmer
-from .models import OSEEN_DIPOLE, Model, _symmetric, oseen_friction_matrix, register_model
+from .models import (OSEEN_DIPOLE, Model, _symmetric, complex_step_derivative,
+                     oseen_friction_matrix, register_model)
 from .streaming import axial_field, single_sphere_streaming
 
 __all__ = ["StreamingModel", "OSEEN_DIPOLE_STREAMING", "unsteady_stokeslet",
-           "EXTENSION_VALID_FROM_R"]
+           "EXTENSION_VALID_FROM_R", "STREAMING_REYNOLDS_MAX"]
 
 #: Below this ``R`` (and above zero) the extension is not validated: measured against
 #: small-amplitude Navier-Stokes it is 1.3-1.7 times too high at ``R = 0.003-0.03``
 #: (docs/navier-stokes.md); :meth:`StreamingModel.valid` flags those points.
 EXTENSION_VALID_FROM_R = 0.1
+
+#: Beyond this streaming Reynolds number ``Re_s = eps^2 R`` (``eps = f/a``; the steady
+#: streaming velocity ``~ eps^2 a omega`` times ``a/nu``) a finite-amplitude value is not
+#: the model's O(eps^2) physics any more: the streaming of term 3 is the O(eps^2) Stokes
+#: flow driven by the Reynolds stress, valid for ``Re_s << 1`` (Riley 2001, Sec. 3; above
+#: ``Re_s ~ 1`` the mean flow's own inertia reshapes it, and the O(eps^2) impetus at the
+#: mean distance is an assumption, docs/navier-stokes.md, Sec. 4).  :meth:`StreamingModel.
+#: valid` flags ``eps^2 R > STREAMING_REYNOLDS_MAX`` ``OUTSIDE_MODEL_RANGE``.
+STREAMING_REYNOLDS_MAX = 1.0
 
 #: Below this ``|lam d|`` the unsteady Stokeslet is summed as a series (its closed form
 #: cancels ``|lam d|^2`` there).
@@ -186,25 +196,38 @@ class StreamingModel(Model):
     basset: bool = True
     streaming: float = 1.0
     stokes_mean_drag: bool = True
+    retarded_pair: bool = False
+    closure_relative: bool = True
+    closure_frame: bool = True
+    closure_shift: bool = True
+    closure_quasi_static: bool = True
+    closure_faxen: bool = True
 
     # ------------------------------------------------------------------ validity
     @property
     def _any_term(self) -> bool:
         return bool(self.retarded or self.basset or self.streaming != 0.0
-                    or self.stokes_mean_drag)
+                    or self.stokes_mean_drag or self.retarded_pair)
 
     def valid(self, swimmer: Swimmer) -> np.ndarray:
         """False where ``0 < R < EXTENSION_VALID_FROM_R`` (0.1): the range the model was
-        validated in against Navier-Stokes starts there (class Notes).  ``R = 0`` is valid:
-        without fluid inertia every term vanishes and the model is the Oseen-Dipole model
-        exactly; so is the model with every term off."""
+        validated in against Navier-Stokes starts there (class Notes); and where the
+        streaming Reynolds number ``eps^2 R`` exceeds :data:`STREAMING_REYNOLDS_MAX` (1):
+        the streaming term is O(eps^2) by construction.  ``R = 0`` is valid: without fluid
+        inertia every term vanishes and the model is the Oseen-Dipole model exactly; so is
+        the model with every term off."""
         R = np.broadcast_to(swimmer.R, swimmer.shape)
-        return ~((R > 0) & (R < EXTENSION_VALID_FROM_R)) | (not self._any_term)
+        streaming_reynolds = np.broadcast_to(swimmer.eps**2 * swimmer.R, swimmer.shape)
+        outside = (((R > 0) & (R < EXTENSION_VALID_FROM_R))
+                   | (streaming_reynolds > STREAMING_REYNOLDS_MAX))
+        return ~outside | (not self._any_term)
 
     @property
     def validity(self) -> str:
         return (f"R >= {EXTENSION_VALID_FROM_R:g} (or R = 0), against small-amplitude "
-                "Navier-Stokes (docs/navier-stokes.md, limitation 1)")
+                "Navier-Stokes (docs/navier-stokes.md, limitation 1), and streaming "
+                f"Reynolds number eps^2 R <= {STREAMING_REYNOLDS_MAX:g} (its streaming is "
+                "O(eps^2) by construction; limitation 5)")
 
     # ------------------------------------------------------------------ the additions
     @staticmethod
@@ -226,20 +249,86 @@ class StreamingModel(Model):
         on = 6 * np.pi * swimmer.eta * float(self.basset) / swimmer.omega
         return on * swimmer.a * ratio_a, on * swimmer.b * ratio_b
 
+    def pair_impedances(self, x, swimmer: Swimmer):
+        """``(K_-, K_+)``: the Oseen-level pair impedance with the retarded coupling (term 5).
+
+        The point-force mobility of the pair, ``U_i = F_i/(6 pi eta a_i) + G_par(x) F_j``,
+        with the longitudinal unsteady Stokeslet ``G_par(x) = g(lam x)/(4 pi eta x)``
+        (:func:`unsteady_stokeslet`; Kim & Karrila, *Microhydrodynamics*, Sec. 6.2;
+        Pozrikidis, *Introduction to Theoretical and Computational Fluid Dynamics*,
+        Sec. 6.14) in place of the steady Oseen ``1/(4 pi eta x)`` of Eq. 2.1, inverted:
+
+            K = [[1/zeta_b, -G], [-G, 1/zeta_a]] / (1/(zeta_a zeta_b) - G^2),
+
+        ``zeta_i = 6 pi eta a_i``.  ``K_-`` is the amplitude of ``e^{-i omega t}``
+        (``lam = (1 - i)/delta_s``), ``K_+`` of ``e^{+i omega t}`` (``lam`` conjugated):
+        ``(K_- + K_+)/2`` and ``i (K_- - K_+)/(2 omega)`` are the friction and the mass of
+        the coupling (real: ``K_+ = conj(K_-)`` for real ``x``; their imaginary parts cancel
+        only to rounding, so a complex step cannot differentiate them: :meth:`_pair_slope`).
+        At ``omega rho/eta -> 0`` both are Eq. 2.1's Oseen friction matrix.
+        """
+        eta = swimmer.eta
+        inverse_delta = self.layer_ratios(swimmer)[0] / swimmer.a
+        self_a, self_b = 6 * np.pi * eta * swimmer.a, 6 * np.pi * eta * swimmer.b
+
+        def impedance(lam):
+            coupling = unsteady_stokeslet(lam * x) / (4 * np.pi * eta * x)
+            det = 1 / (self_a * self_b) - coupling**2
+            return _symmetric(1 / (self_b * det), 1 / (self_a * det), -coupling / det)
+
+        return impedance((1 - 1j) * inverse_delta), impedance((1 + 1j) * inverse_delta)
+
+    def pair_correction(self, x, swimmer: Swimmer):
+        """``(dzeta, dm)``: what term 5 (``retarded_pair``) adds to the friction and mass
+        matrices, ``Re K - zeta_Oseen`` and ``-Im K_-/omega`` (:meth:`pair_impedances`),
+        or ``None`` when it is off."""
+        if not self.retarded_pair:
+            return None
+        minus, plus = self.pair_impedances(x, swimmer)
+        friction = 0.5 * (minus + plus) - oseen_friction_matrix(x, swimmer)
+        mass = 0.5j * (minus - plus) / np.asarray(swimmer.omega)[..., None, None]
+        return friction.real, mass.real
+
+    def _pair_sum(self, x, swimmer: Swimmer, which: int, sign: float):
+        """``dzeta_11 + sign dzeta_22 + (1 + sign) dzeta_12`` (``which = 0``) or the same
+        of ``dm`` (1): term 5's part of ``Z``, ``M`` or of their differences; 0 if off."""
+        correction = None if which is None else self.pair_correction(x, swimmer)
+        if correction is None:
+            return 0.0
+        m = correction[which]
+        return m[..., 0, 0] + sign * m[..., 1, 1] + (1 + sign) * m[..., 0, 1]
+
+    def _pair_slope(self, x, swimmer: Swimmer, which: int, sign: float):
+        """``d/dx`` of :meth:`_pair_sum` by the fourth-order central difference with step
+        ``1e-3 x`` (truncation ~1e-12, rounding ~1e-13 relative; see
+        :meth:`pair_impedances` for why not a complex step); 0 if term 5 is off."""
+        if not self.retarded_pair:
+            return 0.0
+        x = np.asarray(x, dtype=float)
+        h = 1e-3 * x
+        value = lambda k: self._pair_sum(x + k * h, swimmer, which, sign)  # noqa: E731
+        return (8 * (value(1) - value(-1)) - (value(2) - value(-2))) / (12 * h)
+
     # ------------------------------------------------------------------ the matrices
     def friction_matrix(self, x, swimmer: Swimmer):
-        """``zeta_Oseen(x) + diag(6 pi eta a^2/delta_s, 6 pi eta b^2/delta_s)`` (term 1)."""
+        """``zeta_Oseen(x) + diag(6 pi eta a^2/delta_s, 6 pi eta b^2/delta_s)`` (term 1),
+        plus term 5's ``dzeta`` (:meth:`pair_correction`)."""
         extra_a, extra_b = self.excess_friction(swimmer)
         zero = 0 * x
-        return oseen_friction_matrix(x, swimmer) + _symmetric(extra_a + zero, extra_b + zero,
+        zeta = oseen_friction_matrix(x, swimmer) + _symmetric(extra_a + zero, extra_b + zero,
                                                               zero)
+        correction = self.pair_correction(x, swimmer)
+        return zeta if correction is None else zeta + correction[0]
 
     def mass_matrix(self, x, swimmer: Swimmer):
-        """The dipole mass matrix (Eq. 2.2) plus ``diag(m_B,a, m_B,b)`` (term 2)."""
+        """The dipole mass matrix (Eq. 2.2) plus ``diag(m_B,a, m_B,b)`` (term 2), plus
+        term 5's ``dm``."""
         extra_a, extra_b = self.basset_masses(swimmer)
         zero = 0 * x
-        return OSEEN_DIPOLE.mass_matrix(x, swimmer) + _symmetric(extra_a + zero,
-                                                                 extra_b + zero, zero)
+        m = OSEEN_DIPOLE.mass_matrix(x, swimmer) + _symmetric(extra_a + zero,
+                                                              extra_b + zero, zero)
+        correction = self.pair_correction(x, swimmer)
+        return m if correction is None else m + correction[1]
 
     def sphere_masses(self, swimmer: Swimmer):
         """``m_i* + m_B,i`` (Eq. 2.4 plus the Basset mass)."""
@@ -248,28 +337,41 @@ class StreamingModel(Model):
         return m1 + extra_a, m2 + extra_b
 
     # ------------------------------------------------------------------ scalar closed forms
-    def _added(self, name: str, x, swimmer: Swimmer, extras, sign: float):
-        """The Oseen-Dipole's ``name(x)`` plus ``extra_a + sign extra_b`` of ``extras``."""
+    def _added(self, name: str, x, swimmer: Swimmer, extras, sign: float, which: int):
+        """The Oseen-Dipole's ``name(x)`` plus ``extra_a + sign extra_b`` of ``extras``,
+        plus term 5's part (:meth:`_pair_sum` of matrix ``which``)."""
         extra_a, extra_b = extras(swimmer)
-        return getattr(OSEEN_DIPOLE, name)(x, swimmer) + extra_a + sign * extra_b
+        return (getattr(OSEEN_DIPOLE, name)(x, swimmer) + extra_a + sign * extra_b
+                + self._pair_sum(x, swimmer, which, sign))
 
     def friction(self, x, swimmer: Swimmer):
-        """``Z = Z_Oseen(x) + 6 pi eta (a^2 + b^2)/delta_s`` (Eq. 2.10 plus term 1)."""
-        return self._added("friction", x, swimmer, self.excess_friction, 1.0)
+        """``Z = Z_Oseen(x) + 6 pi eta (a^2 + b^2)/delta_s`` (Eq. 2.10 plus term 1; plus
+        term 5)."""
+        return self._added("friction", x, swimmer, self.excess_friction, 1.0, 0)
 
     def friction_difference(self, x, swimmer: Swimmer):
-        return self._added("friction_difference", x, swimmer, self.excess_friction, -1.0)
+        return self._added("friction_difference", x, swimmer, self.excess_friction, -1.0, 0)
 
     def mass(self, x, swimmer: Swimmer):
-        """``M = M_dipole(x) + m_B,a + m_B,b`` (Eq. 2.9 plus term 2)."""
-        return self._added("mass", x, swimmer, self.basset_masses, 1.0)
+        """``M = M_dipole(x) + m_B,a + m_B,b`` (Eq. 2.9 plus term 2; plus term 5)."""
+        return self._added("mass", x, swimmer, self.basset_masses, 1.0, 1)
 
     def mass_difference(self, x, swimmer: Swimmer):
-        return self._added("mass_difference", x, swimmer, self.basset_masses, -1.0)
+        return self._added("mass_difference", x, swimmer, self.basset_masses, -1.0, 1)
 
     def mass_difference_slope(self, x, swimmer: Swimmer):
-        """The dipole's (the Basset masses do not depend on ``x``)."""
-        return OSEEN_DIPOLE.mass_difference_slope(x, swimmer)
+        """The dipole's (the Basset masses do not depend on ``x``), plus term 5's by a
+        complex step."""
+        return (OSEEN_DIPOLE.mass_difference_slope(x, swimmer)
+                + self._pair_slope(x, swimmer, 1, -1.0))
+
+    def friction_slope(self, x, swimmer: Swimmer):
+        """``dZ/dx``: the Oseen-Dipole's by a complex step, term 5's by
+        :meth:`_pair_slope`."""
+        return (complex_step_derivative(lambda z: self._added("friction", z, swimmer,
+                                                               self.excess_friction, 1.0,
+                                                               None), x)
+                + self._pair_slope(x, swimmer, 0, 1.0))
 
     # ------------------------------------------------------------------ first order
     def first_order_velocities(self, swimmer: Swimmer, response=None):
@@ -293,6 +395,8 @@ class StreamingModel(Model):
         ratio_a, _ = self.layer_ratios(swimmer)
         lam_d = (1 - 1j) * ratio_a * d / a  # lam d, lam = (1 - i)/delta_s
         zeta = oseen_friction_matrix(d, swimmer)  # the Oseen-Dipole interaction (steady)
+        if self.retarded_pair:  # the pair's own friction forces, e^{-i omega t}
+            zeta = self.pair_impedances(d, swimmer)[0]
         F1 = zeta[..., 0, 0] * W1 + zeta[..., 0, 1] * W2
         F2 = zeta[..., 1, 0] * W1 + zeta[..., 1, 1] * W2
         steady = 1 / (4 * np.pi * eta * d)
@@ -305,20 +409,27 @@ class StreamingModel(Model):
             _, z = axial_field(beta_scale * a_i**2, r)
             z_st = -1.5 / r**2 + 1.5 / r**4
             ambient, ambient_st = F_j * retarded, F_j * steady
-            relative = W_i - ambient
+            relative = W_i - ambient if self.closure_relative else W_i
+            relative_st = W_i - ambient_st if self.closure_relative else W_i
             frame = ambient * np.conj(relative)  # -<X_inf . grad u_1>
-            frame_st = ambient_st * np.conj(W_i - ambient_st)
+            frame_st = ambient_st * np.conj(relative_st)
             shift = W_j * np.conj(relative)  # <X_j . grad u_1> at the moving sphere
-            shift_st = W_j * np.conj(W_i - ambient_st)
-            u = (np.abs(relative) ** 2 * (U + (a_j / a_i) ** 2 / 6 * L)
-                 - 0.5 * np.imag(z * np.conj(frame)) - 0.5 * np.imag(frame_st) * z_st
-                 + 0.5 * np.imag(z * np.conj(shift)) + 0.5 * np.imag(shift_st) * z_st)
+            shift_st = W_j * np.conj(relative_st)
+            faxen = (a_j / a_i) ** 2 / 6 * L if self.closure_faxen else 0.0
+            quasi_static = float(self.closure_quasi_static)
+            u = np.abs(relative) ** 2 * (U + faxen)
+            if self.closure_frame:
+                u = u - 0.5 * (np.imag(z * np.conj(frame))
+                               + quasi_static * np.imag(frame_st) * z_st)
+            if self.closure_shift:
+                u = u + 0.5 * (np.imag(z * np.conj(shift))
+                               + quasi_static * np.imag(shift_st) * z_st)
             velocity.append(u / a_i)
         u_b, u_a = velocity
         return -u_b, u_a
 
     def _stokes(self) -> "StreamingModel":
-        return dataclasses.replace(self, retarded=False, basset=False)
+        return dataclasses.replace(self, retarded=False, basset=False, retarded_pair=False)
 
     def mean_impetus(self, swimmer: Swimmer):
         """The constant impetus ``I_0`` (terms 3 and 4): ``F_s``, or with the Stokes mean
@@ -358,8 +469,16 @@ class StreamingModel(Model):
         drive = (drive + 0.5 * rate * (extra_a - extra_b)
                  + 0.5 * acceleration * (basset_a - basset_b)
                  + (self.mean_impetus(swimmer) if mean_impetus is None else mean_impetus))
-        return np.broadcast_arrays(friction + extra_a + extra_b, mass + basset_a + basset_b,
-                                   drive)
+        friction, mass = friction + extra_a + extra_b, mass + basset_a + basset_b
+        if self.retarded_pair:  # term 5, as Model.impetus has it (Eqs. 2.11-2.14)
+            x = swimmer.d + swimmer.f * sin
+            pair_slope = self._pair_slope(x, swimmer, 1, -1.0)
+            friction = friction + self._pair_sum(x, swimmer, 0, 1.0)
+            mass = mass + self._pair_sum(x, swimmer, 1, 1.0)
+            drive = drive + 0.5 * (rate * self._pair_sum(x, swimmer, 0, -1.0)
+                                   + acceleration * self._pair_sum(x, swimmer, 1, -1.0)
+                                   + rate * rate * pair_slope)
+        return np.broadcast_arrays(friction, mass, drive)
 
 
 #: The extension model with every term on and nothing fitted.
