@@ -318,7 +318,9 @@ def test_harmonics_and_exact_agree_at_finite_amplitude():
     swimmer = Swimmer.from_groups(xi=0.5, delta=3.5, eps=np.array([1.0, 2.0]),
                                   R=np.array([[0.1], [3.0], [77.0], [300.0]]))
     exact = solve(swimmer, MODEL, "exact")
-    assert exact.converged.all()
+    assert not np.any(exact.status & Status.NOT_CONVERGED)
+    # trusted only where the streaming Reynolds number eps^2 R is within its bound
+    assert exact.converged.tolist() == (swimmer.eps**2 * swimmer.R <= 1).tolist()
     harmonics = solve(swimmer, MODEL, "harmonics", harmonics=24)
     np.testing.assert_allclose(harmonics.V, exact.V, rtol=1e-8, atol=1e-14)
 
@@ -338,14 +340,17 @@ def test_it_reverses_and_the_streaming_is_why():
 def test_reversal_carries_the_solvers_status_at_R_rev():
     """The solve at R_rev is the one R_rev rests on: an exact solution held to 32 phase
     samples at touching (eps = 2) is not converged there, and harmonic balance of order 2
-    not at either amplitude; V = 0 at R_rev by construction sets no flag of its own."""
+    not at either amplitude; V = 0 at R_rev by construction sets no flag of its own.  At
+    R_rev ~ 78 both amplitudes are beyond the streaming Reynolds number eps^2 R = 1:
+    OUTSIDE_MODEL_RANGE on every one."""
     groups = dict(xi=0.5, delta=3.5, eps=np.array([0.5, 2.0]), model=MODEL)
+    outside = int(Status.OUTSIDE_MODEL_RANGE)
     coarse = reversal_over_R(**groups, method=ts.ExactPeriodic(max_samples=32))
-    assert coarse.status.tolist() == [0, int(Status.NOT_CONVERGED)]
+    assert coarse.status.tolist() == [outside, outside | int(Status.NOT_CONVERGED)]
     low = reversal_over_R(**groups, method=ts.HarmonicBalance(harmonics=2))
-    assert np.all(low.status == int(Status.NOT_CONVERGED))
+    assert np.all(low.status == outside | int(Status.NOT_CONVERGED))
     fine = reversal_over_R(**groups, method="exact")
-    assert np.all(fine.status == 0)
+    assert np.all(fine.status == outside)
     np.testing.assert_allclose(coarse.R_rev, fine.R_rev, rtol=1e-5)
 
 
@@ -360,24 +365,28 @@ def test_every_study_works_on_it():
     peaks = ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1.0, 2.0], model=name,
                      method="exact")
     # the forward peak before the reversal (the backward |V| grows to the end of any range:
-    # 0.079 at R = 1e3 for eps = 2, against the peak's 0.0116), interior and trusted; a
-    # dense scan of V(R) has the same maximum
-    assert (peaks["V_x"] > 0).all() and (peaks["status"] == 0).all()
+    # 0.079 at R = 1e3 for eps = 2, against the peak's 0.0116), interior, flagged only as
+    # beyond the streaming Reynolds number (eps^2 R_x ~ 12-48 > 1); a dense scan of V(R)
+    # has the same maximum
+    outside = int(Status.OUTSIDE_MODEL_RANGE)
+    assert (peaks["V_x"] > 0).all() and (peaks["status"] == outside).all()
     assert peaks["R_x"].between(10.0, 14.0).all()
     R = np.geomspace(3.0, 40.0, 300)
-    scan = ts.velocity(xi=0.5, delta=3.5, eps=np.array([[1.0], [2.0]]), R=R, model=name,
-                       method="exact")
+    with pytest.warns(ts.TrustWarning, match=r"eps\^2 R <= 1"):
+        scan = ts.velocity(xi=0.5, delta=3.5, eps=np.array([[1.0], [2.0]]), R=R,
+                           model=name, method="exact")
+        far = ts.velocity(xi=0.5, delta=3.5, eps=2.0, R=1e3, model=name, method="exact")
     np.testing.assert_allclose(peaks["V_x"], scan.max(axis=-1), rtol=1e-5)
-    assert np.all(-ts.velocity(xi=0.5, delta=3.5, eps=2.0, R=1e3, model=name, method="exact")
-                  > peaks["V_x"].iloc[1])
+    assert np.all(-far > peaks["V_x"].iloc[1])
     wide = maximize_over_R(xi=0.5, delta=3.5, eps=2.0, model=name, method="exact",
                            bracket=1e4)  # the scan reaches far into the backward branch
     assert float(wide.V_x) == pytest.approx(peaks["V_x"].iloc[1], rel=1e-6)
-    assert wide.status == 0
+    assert wide.status == outside
     reversals = reversal_table({"xi": 0.5, "delta": 3.5, "eps": np.array([0.5, 2.0]),
                                 "sigma_a": 1.0, "sigma_b": 1.0}, models=[name],
                                methods=["exact"])
-    assert reversals["R_rev"].between(70, 90).all() and (reversals["note"] == "").all()
+    assert reversals["R_rev"].between(70, 90).all()
+    assert reversals["note"].str.contains("eps^2 R <= 1", regex=False).all()
     best = optimize_radius_ratio(np.array([3.5]), sigma_a=1.0, sigma_b=1.0, model=MODEL,
                                  method="first-harmonic", grid=6, xtol=1e-4)
     assert np.all(np.isfinite(best.xi_x)) and np.all(np.isfinite(best.V_xx))
