@@ -102,13 +102,15 @@ def _refine_reversals(table, spec):
     return rows
 
 
-def navier_stokes_grid(spec, path=None) -> pd.DataFrame:
-    """The solver's ``v2`` on :data:`GRID` x :data:`R_GRID` (read from / written to
-    ``path`` if given)."""
-    if path is not None and path.exists():
-        return pd.read_csv(path)
+def navier_stokes_grid(spec, paths=(), geometries=None) -> pd.DataFrame:
+    """The solver's ``v2`` on :data:`GRID` (the entries ``geometries``, default all) x
+    :data:`R_GRID`: read from ``paths`` if they all exist (concatenated), else computed and
+    written to the first."""
+    if paths and all(path.exists() for path in paths):
+        return pd.concat([pd.read_csv(path) for path in paths], ignore_index=True)
     rows = []
-    for xi, delta, densities in GRID:
+    chosen = range(len(GRID)) if geometries is None else geometries
+    for xi, delta, densities in (GRID[i] for i in chosen):
         rows += _solve_geometry(xi, delta, densities, R_GRID, spec)
         print(f"  Navier-Stokes xi = {xi:g}, delta = {delta:g}: "
               f"{sum(r['seconds'] for r in rows[-len(R_GRID) * len(densities):]):.0f} s",
@@ -116,8 +118,8 @@ def navier_stokes_grid(spec, path=None) -> pd.DataFrame:
     table = pd.DataFrame(rows)
     table = pd.concat([table, pd.DataFrame(_refine_reversals(table, spec))],
                       ignore_index=True).sort_values(["xi", "delta", "sigma_a", "sigma_b", "R"])
-    if path is not None:
-        table.to_csv(path, index=False)
+    if paths:
+        table.to_csv(paths[0], index=False)
     return table
 
 
@@ -152,11 +154,16 @@ def _label(groups) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--navier-stokes-csv", type=pathlib.Path, default=None)
+    parser.add_argument("--navier-stokes-csv", type=pathlib.Path, nargs="*", default=(),
+                        help="read the solver's values from these files (concatenated) if "
+                        "they exist, else write them to the first")
+    parser.add_argument("--geometries", type=int, nargs="*", default=None,
+                        help="indices into GRID to solve (to split the work over cores)")
     parser.add_argument("--mesh", default="coarse", choices=sorted(MESH_LEVELS))
     args = parser.parse_args(argv)
     start = time.perf_counter()
-    table = navier_stokes_grid(MESH_LEVELS[args.mesh], args.navier_stokes_csv)
+    table = navier_stokes_grid(MESH_LEVELS[args.mesh], tuple(args.navier_stokes_csv),
+                               args.geometries)
     print(f"Navier-Stokes grid: {len(table)} points, mesh {args.mesh!r}, "
           f"{table.seconds.sum():.0f} s of solver time\n")
     variants = extension_variants()

@@ -159,7 +159,8 @@ def test_extension_error_estimate_bounds_the_error_near_contact_at_high_R(eps, R
     reference = solve(swimmer, "oseen-dipole-streaming",
                       ExactPeriodic(rtol=1e-14, max_samples=4096))
     assert abs(solution.V - reference.V) <= solution.error_estimate
-    assert solution.status == 0 or solution.status & NOT_CONVERGED
+    # (beyond the streaming Reynolds number eps^2 R = 1 the extension is flagged besides)
+    assert solution.status & ~int(Status.OUTSIDE_MODEL_RANGE) in (0, int(NOT_CONVERGED))
 
 
 # ------------------------------------------------ 6. huge densities: the optimum exists

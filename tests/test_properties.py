@@ -83,11 +83,13 @@ def test_results_are_finite_and_trusted(g, model, method):
     """Ordinary swimmers: finite, and no untrusted flag except where the exact mean is a
     residue of the oscillation below its rounding floor, or harmonic balance of order 8 is
     short of its 1e-6 (touching spheres), which the flags then say, and the extension
-    model's R < 0.1, which it is not validated for."""
+    model's R < 0.1 and streaming Reynolds number eps^2 R > 1, which it is not validated
+    for."""
     result = ts.solution(**g, model=model, method=method)
     assert np.isfinite(result.V)
     assert np.all(np.isfinite(result.coefficients))
-    outside = model == "oseen-dipole-streaming" and 0 < g["R"] < 0.1
+    outside = model == "oseen-dipole-streaming" and (0 < g["R"] < 0.1
+                                                     or g["eps"] ** 2 * g["R"] > 1)
     assert bool(result.status & ts.Status.OUTSIDE_MODEL_RANGE) == outside
     allowed = ts.Status.ROUNDING_FLOOR | ts.Status.NOT_CONVERGED | ts.Status.OUTSIDE_MODEL_RANGE
     assert result.status & ~int(allowed) & int(ts.UNTRUSTED) == 0

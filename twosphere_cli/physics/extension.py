@@ -147,6 +147,27 @@ class StreamingModel(Model):
        so that ``mean(U) = (F_s + F_m)/Z_St(d)`` to order ``f^2``.  Without it,
        ``I_0 = F_s`` with the retarded ``zeta(d)`` in ``F_s``.
 
+    5. ``retarded_pair`` (off by default) -- the mechanical pair coupling at the stroke
+       frequency, the same retarded Stokeslet the streaming's ambient uses: the point-force
+       mobility ``[[1/zeta_a, G_par(x)], [G_par(x), 1/zeta_b]]`` (``zeta_i = 6 pi eta a_i``;
+       Eq. 2.1 is its inverse with the steady ``G = 1/(4 pi eta x)``) with the unsteady
+       Stokeslet ``G_par(x) = g(lam x)/(4 pi eta x)`` (:func:`unsteady_stokeslet`), inverted
+       to the complex impedance ``K = zeta - i omega m`` (``e^{-i omega t}``): ``Re K``
+       replaces the Oseen friction matrix, ``-Im K/omega`` is added to the mass matrix
+       (:meth:`pair_impedances`, :meth:`pair_correction`); the streaming's first-order forces
+       ``F_j`` are then ``K . W``.  Without fluid inertia it is Eq. 2.1.  Measured, it makes
+       the model worse (docs/navier-stokes.md, Sec. 3: rms error of ``v2`` for ``R <= 20``
+       0.205 -> 0.414 at ``delta = 3``, 0.200 -> 0.538 at ``delta = 3.5``, the reversal
+       7 % -> 18 % low), and it is the in-phase part that does (its friction alone: 0.489,
+       0.539; its mass alone: 0.324, 0.159); so it is an option, off by default.
+
+    Term 3 is a closure, not a derivation from the Navier-Stokes equations: its pieces
+    have switches for the ablations of docs/navier-stokes.md -- ``closure_relative`` (each
+    sphere's velocity relative to the other's ambient flow, ``W_rel``; off: ``W``),
+    ``closure_frame`` (the ``c`` terms), ``closure_shift`` (the ``c_3`` terms),
+    ``closure_quasi_static`` (the subtraction of the ``St`` parts) and ``closure_faxen`` (the
+    Faxen Laplacian ``L``).
+
     The impetus is ``I = d/dt[(x'/2)(m_11 - m_22)] + (x'/2)(zeta_11 - zeta_22) + I_0``
     (Eqs. 2.11-2.14 with these matrices, plus the constant ``I_0``), so every method and
     study of the package applies; the first-harmonic method takes its moments by
@@ -163,11 +184,17 @@ class StreamingModel(Model):
         ``kappa_S``, the amplitude of term 3 (1: derived; 0: off).
     stokes_mean_drag : bool
         Term 4.
+    retarded_pair : bool
+        Term 5 (default off, measured worse).
+    closure_relative, closure_frame, closure_shift, closure_quasi_static, closure_faxen : bool
+        The pieces of term 3 (all on by default; off only for ablations).
 
     Notes
     -----
-    Everything off (``retarded=False, basset=False, streaming=0, stokes_mean_drag=False``)
-    is the Oseen-Dipole model to rounding (tested).  Validity, measured against
+    Everything off (``retarded=False, basset=False, streaming=0, stokes_mean_drag=False``,
+    and ``retarded_pair=False``, its default) is the Oseen-Dipole model to rounding
+    (tested).  Finite amplitude beyond the streaming Reynolds number ``eps^2 R =``
+    :data:`STREAMING_REYNOLDS_MAX` is flagged by :meth:`valid`.  Validity, measured against
     small-amplitude Navier-Stokes (docs/navier-stokes.md): ``v2`` within about 20 % rms for
     ``0.1 <= R <= 20`` and the reversal within a few per cent at ``xi = 0.5``; not validated
     below ``R = 0.1`` (1.3-1.7 times too high at ``R = 0.003-0.03``, where the ``O(sqrt R)``
