@@ -10,8 +10,8 @@ the interpolated root, and prints, as markdown (docs/navier-stokes.md, Sec. 7):
 
 1. per swimmer and model: the rms relative error of ``v2`` over the points where
    ``|v2_NS|`` exceeds 10 % of its largest value on the grid (near the reversal a relative
-   error means nothing), the range of the ratio ``v2_model / v2_NS`` where both are
-   positive, and the reversal ``R`` of the model (:func:`~twosphere_cli.studies.optimize.
+   error means nothing), the range of the ratio ``v2_model / v2_NS`` over those points
+   where both are positive, and the reversal ``R`` of the model (:func:`~twosphere_cli.studies.optimize.
    reversal_over_R` of its exact small-amplitude ``v2``) against the solver's;
 2. the same rms, pooled over all swimmers, for variants of the extension: the mechanical
    pair coupling steady (default) or retarded (``retarded_pair``), and each piece of the
@@ -20,9 +20,11 @@ the interpolated root, and prints, as markdown (docs/navier-stokes.md, Sec. 7):
    delta = 3``.
 
 Meshes are shared by swimmers of equal geometry (the densities enter only the first-order
-sphere motions).  ``--mesh coarse`` (default) is one level, ~1e-4 relative from the default
-level on this grid (checked on two points when it was written), a few seconds a point on an
-idle core; the whole grid ~5-10 min.  ``--navier-stokes-csv FILE`` reads the solver's values
+sphere motions).  ``--mesh coarse`` (default) is one level; its difference from the default
+level is the solver's error estimate (docs/navier-stokes.md, Sec. 7: ~1e-4 relative at
+``R = 1-30``, up to ~3 % of ``|v2|`` near the reversal, where ``v2`` is small), far below
+the models' errors measured here.  A few seconds a point on an idle core; the whole grid
+~5-10 min (much longer on a loaded machine; ``--geometries`` splits it over processes).  ``--navier-stokes-csv FILE`` reads the solver's values
 from FILE if it exists and writes them there otherwise (nothing is cached in the package).
 """
 
@@ -139,7 +141,7 @@ def _scores(model, series, groups):
     v2 = small_amplitude_v2(model, R=R, **groups)
     significant = np.abs(truth) >= SIGNIFICANT * np.abs(truth).max()
     rms = float(np.sqrt(np.mean(((v2 - truth) / truth)[significant] ** 2)))
-    positive = (v2 > 0) & (truth > 0)
+    positive = (v2 > 0) & (truth > 0) & significant
     ratio = v2[positive] / truth[positive]
     found = reversal_over_R(**groups, eps=0.0, model=model,
                             velocity=lambda R, **g: small_amplitude_v2(model, R=R, **g))
@@ -177,7 +179,7 @@ def main(argv=None) -> int:
         R_ns = _crossing(series.R.to_numpy(), series.v2.to_numpy())
         ns_text = f"{R_ns:.1f}" if np.isfinite(R_ns) else "none <= 100"
         for name, model in [(m, m) for m in PAPER_MODELS] + variants[:2]:
-            label = name if isinstance(name, str) else name
+            label = name
             rms, (low, high), R_rev, _ = _scores(model, series, groups)
             rev = (f"{R_rev:.1f}" + (f" ({100 * (R_rev / R_ns - 1):+.0f} %)"
                                       if np.isfinite(R_ns) else "")
