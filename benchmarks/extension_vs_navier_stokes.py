@@ -11,8 +11,8 @@ the interpolated root, and prints, as markdown (docs/navier-stokes.md, Sec. 7):
 1. per swimmer and model: the rms relative error of ``v2`` over the points where
    ``|v2_NS|`` exceeds 10 % of its largest value on the grid (near the reversal a relative
    error means nothing), the range of the ratio ``v2_model / v2_NS`` over those points
-   where both are positive, and the reversal ``R`` of the model (:func:`~twosphere_cli.studies.optimize.
-   reversal_over_R` of its exact small-amplitude ``v2``) against the solver's;
+   where both are positive, and the reversal ``R`` of the model (``reversal_over_R`` of
+   its exact small-amplitude ``v2``) against the solver's;
 2. the same rms, pooled over all swimmers, for variants of the extension: the mechanical
    pair coupling steady (default) or retarded (``retarded_pair``), and each piece of the
    term-3 closure switched off (``closure_relative``, ``closure_frame``, ``closure_shift``,
@@ -24,8 +24,12 @@ sphere motions).  ``--mesh coarse`` (default) is one level; its difference from 
 level is the solver's error estimate (docs/navier-stokes.md, Sec. 7: ~1e-4 relative at
 ``R = 1-30``, up to ~3 % of ``|v2|`` near the reversal, where ``v2`` is small), far below
 the models' errors measured here.  A few seconds a point on an idle core; the whole grid
-~5-10 min (much longer on a loaded machine; ``--geometries`` splits it over processes).  ``--navier-stokes-csv FILE`` reads the solver's values
-from FILE if it exists and writes them there otherwise (nothing is cached in the package).
+~5-10 min (much longer on a loaded machine; ``--geometries`` splits it over processes).
+``--navier-stokes-csv FILE ...`` reads the solver's values from the files if they all exist
+(concatenated) and writes them to the first otherwise (nothing is cached in the package).
+The table of docs/navier-stokes.md, Sec. 7 came from three processes,
+``--geometries 0``, ``1 2`` and ``3 4 5``, each with its own file, then one run reading all
+three.
 """
 
 from __future__ import annotations
