@@ -21,7 +21,7 @@ the interpolated root, and prints, as markdown (docs/navier-stokes.md, Sec. 7):
 
 Meshes are shared by swimmers of equal geometry (the densities enter only the first-order
 sphere motions).  ``--mesh coarse`` (default) is one level; its difference from the default
-level is the solver's error estimate (docs/navier-stokes.md, Sec. 7: ~1e-4 relative at
+level is the solver's error estimate (docs/navier-stokes.md, Sec. 7: 0.04-0.3 % at
 ``R = 1-30``, up to ~3 % of ``|v2|`` near the reversal, where ``v2`` is small), far below
 the models' errors measured here.  A few seconds a point on an idle core; the whole grid
 ~5-10 min (much longer on a loaded machine; ``--geometries`` splits it over processes).
