@@ -20,6 +20,18 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 
 
+def refused(result, *needles) -> str:
+    """A CliRunner result refused as bad input: exit 2, no traceback, one error line that
+    holds every needle (returned)."""
+    assert result.exit_code == 2, (result.output, result.exception)
+    assert "Traceback" not in result.output
+    errors = [line for line in result.output.splitlines() if line.startswith("Error")]
+    assert len(errors) == 1, result.output
+    for needle in needles:
+        assert needle in errors[0], (needle, errors[0])
+    return errors[0]
+
+
 def swimmer_spread(seed: int = 1, n: int = 40, near_contact: bool = True) -> Swimmer:
     """A spread of dimensional swimmers, a != 1, including touching and tiny strokes."""
     rng = np.random.default_rng(seed)

@@ -23,6 +23,7 @@ import pytest
 import tomli_w
 from click.testing import CliRunner
 
+from tests.conftest import refused
 from twosphere_cli import cases, runs
 from twosphere_cli.cli import main
 
@@ -43,16 +44,6 @@ def rows(*args) -> list[dict]:
     result = invoke(*args, "--format", "json", "-q")
     assert result.exit_code == 0, result.output
     return json.loads(result.stdout)
-
-
-def refused(result, *needles) -> str:
-    assert result.exit_code == 2, (result.output, result.exception)
-    assert "Traceback" not in result.output
-    errors = [line for line in result.output.splitlines() if line.startswith("Error")]
-    assert len(errors) == 1, result.output
-    for needle in needles:
-        assert needle in errors[0], (needle, errors[0])
-    return errors[0]
 
 
 # ----------------------------------------------------------------------------- row counts

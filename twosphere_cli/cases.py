@@ -54,6 +54,8 @@ Schema (every section and key optional; which keys a command uses is in its
 
     [navier_stokes]                  # navier-stokes: the models beside the shipped data
     R = { start = 0.05, stop = 1000, num = 121, spacing = "log" }   # the model curves
+    solve = false                    # true: v2 of swimmer.xi, delta, sigma_a, sigma_b at
+                                     # each R by the finite-element solver (R default 1, 10, 100)
 
     [figure]
     quantity = "R_x"                 # which quantity a one-figure case draws
@@ -89,6 +91,7 @@ import numpy as np
 import tomli_w
 
 from . import published
+from .data import navier_stokes_document
 from .errors import UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
@@ -189,7 +192,7 @@ SCHEMA: dict[str, Any] = {
     "optimize": {"small_amplitude": Kind("bool"), "exact_delta": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
     "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
-    "navier_stokes": {"R": NUMBER},
+    "navier_stokes": {"R": NUMBER, "solve": Kind("bool")},
     "figure": {"quantity": Kind("choice", QUANTITIES),
                "xscale": Kind("choice", ("linear", "log")),
                "yscale": Kind("choice", ("linear", "log", "symlog")),
@@ -249,7 +252,12 @@ FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
     ("power", "table1"): ("--table1/--no-table1", "Power", "the 12 points of Table I, with the "
                           "paper's values beside ours"),
     ("navier_stokes", "R"): ("--R", "Navier-Stokes", "R of the model curves (default "
-                             "0.05:1000:121:log)"),
+                             "0.05:1000:121:log); with --solve the R of the solver (default "
+                             "1,10,100; 2-4 s each)"),
+    ("navier_stokes", "solve"): ("--solve/--no-solve", "Navier-Stokes", "solve the "
+                                 "small-amplitude Navier-Stokes equations (finite elements) "
+                                 "for the swimmer of --xi --delta --sigma-a --sigma-b instead "
+                                 "of comparing the models with the shipped data"),
     ("output", "dir"): ("--out", "Output", "output directory"),
     ("output", "name"): ("--name", "Output", "base name of the output files"),
     ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
@@ -678,7 +686,8 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
     phrase = spec.phrase.format(
         command=command, over=document.get("sweep", {}).get("over", ""),
         over_flag=name.label("sweep", "over"), table1_flag=name.label("power", "table1"),
-        small_flag=name.label("optimize", "small_amplitude"))
+        small_flag=name.label("optimize", "small_amplitude"),
+        solve_flag=name.label("navier_stokes", "solve"))
     for section, key in sorted(given):
         if (section, key) in uses:
             continue
@@ -1200,8 +1209,10 @@ class CommandSpec:
     """A command, declared once: its ``--help`` text, its modes (``mode_of(document)`` picks
     one), the section of its own settings, its checks (``check(c)``, after the checks every
     command shares) and whether it takes ``--jobs``/``--scheduler`` (``parallel``) and
-    ``--force``.  Its flags are those of the keys its modes read (:data:`FLAGS`); its recipe
-    is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
+    ``--force``.  Its flags are those of the keys its modes read (:data:`FLAGS`), and of the
+    keys in ``refused`` that no mode reads but a user may type (hidden in ``--help``; the
+    mode's reason says why they do not apply, where click would only say "no such
+    option"); its recipe is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
 
     name: str
     help: str
@@ -1212,10 +1223,15 @@ class CommandSpec:
     aliases: tuple = ()
     parallel: bool = False
     force: bool = True
+    refused: frozenset = frozenset()
 
     def uses(self) -> frozenset:
-        """Every key some mode reads: the command's flags."""
+        """Every key some mode reads: the command's flags (with :attr:`refused`)."""
         return frozenset().union(*(mode.uses for mode in self.modes.values()))
+
+    def hidden(self) -> frozenset:
+        """The keys of ``refused`` that no mode reads: flags kept out of ``--help``."""
+        return self.refused - self.uses()
 
 
 @dataclasses.dataclass
@@ -1362,12 +1378,38 @@ def _check_navier_stokes(c: _Checking) -> None:
     if np.any(R <= 0):
         raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
                         f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
+    if c.mode != "solve":
+        return
+    values, name = c.values, c.name
+    _single(values, ("xi", "delta", "sigma_a", "sigma_b"), name,
+            "the solver computes v2(R) of one swimmer a run")
+    _check_groups(values, name)
+    for key in ("sigma_a", "sigma_b"):
+        if float(values[key]) <= 0:
+            raise CaseError(f"{key} = {float(values[key]):g} is not allowed; "
+                            f"{name('swimmer', key)} must be > 0 (the solver takes spheres "
+                            "with mass)")
+    xi, delta = float(values["xi"]), float(values["delta"])
+    if delta <= 1 + xi:
+        raise CaseError(f"the spheres overlap at rest: delta = {delta:g} <= 1 + xi = "
+                        f"{1 + xi:g} ({name('swimmer', 'delta')}, {name('swimmer', 'xi')}); "
+                        "the solver needs delta > 1 + xi")
+
+
+def _solver_swimmer(user: dict) -> dict:
+    """The default swimmer of ``navier-stokes --solve``: the first shipped Navier-Stokes
+    series' (xi = 0.5, delta = 3, neutrally buoyant), so that its data check the solver."""
+    series = navier_stokes_document()["series"][0]
+    return {key: float(series[key]) for key in ("xi", "delta", "sigma_a", "sigma_b")}
 
 
 _EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
 _SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
 _NO_XI = "optimize-xi chooses xi itself"
 _TABLE = "Table I is a table (no figure)"
+_EPS_LIMIT = "the solver is the eps -> 0 limit: v2 = V/eps^2"
+_NO_METHOD = ("the solver solves the small-amplitude Navier-Stokes equations (finite "
+              "elements), not Eq. 2.5 by a method")
 
 COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec(
@@ -1542,18 +1584,38 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     """),
     CommandSpec(
         "navier-stokes", section="navier_stokes", force=False, check=_check_navier_stokes,
-        mode_of=lambda d: "comparison",
+        mode_of=lambda d: "solve" if d.get("navier_stokes", {}).get("solve") else "comparison",
+        # typed by users who expect them (--eps 1, --method exact): refused with the reason
+        refused=(_keys("swimmer", "eps", "stroke", *UNIT_KEYS) | _keys("fluid", *FLUID_UNIT_KEYS)
+                 | _keys("solver", "method", "harmonics")),
         modes={"comparison": Mode(
-            _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R"),
+            _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R", "solve"),
             lambda user: {"solver": {"model": list(MEASURED_MODELS)},
                           "navier_stokes": {"R": _log_range(0.05, 1000.0, 121)}},
-            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data",
+            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
+                                "(--solve computes any swimmer)",
                      "fluid": "the R values are those of the shipped Navier-Stokes data; "
                               "--R sets the model curves",
                      ("solver", "method"): "the comparison is of the small-amplitude v2 = "
                                            "V/eps^2 (the exact O(eps^2) limit of each model)",
                      ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = "
-                                              "V/eps^2"})},
+                                              "V/eps^2"}),
+               "solve": Mode(
+            _keys("swimmer", "xi", "delta", "sigma_a", "sigma_b") | _DRAWN
+            | _keys("navier_stokes", "R", "solve"),
+            lambda user: {"swimmer": _solver_swimmer(user),
+                          "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
+            phrase="with {solve_flag}",
+            reasons={("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
+                     ("swimmer", "skip_invalid"): "the solver computes one swimmer, whose "
+                                                  "spheres must not overlap",
+                     "units": "the solver takes the swimmer as groups: give the groups "
+                              "(--xi, --delta, --sigma-a, --sigma-b) and --R",
+                     "fluid": "the solver's R values are navier_stokes.R (--R)",
+                     ("solver", "model"): "the solver computes Navier-Stokes itself, no model "
+                                          "(without --solve the models are compared with the "
+                                          "shipped data)",
+                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD})},
         help="""The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
 
     Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
@@ -1561,10 +1623,17 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
     three and oseen-dipole-streaming (an extension, not the paper's).
 
+    With --solve: v2 of any swimmer (--xi --delta --sigma-a --sigma-b; default the data's
+    xi = 0.5, delta = 3, neutrally buoyant) at each --R (default 1,10,100) from our
+    small-amplitude Navier-Stokes finite-element solver, 2-4 s a value: per R, v2 in
+    Felderhof's sign, v2_error (two mesh levels), status and note; a figure of v2(R) for
+    two or more R.
+
     \b
     Examples:
       twosphere navier-stokes --out results
       twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
+      twosphere navier-stokes --solve --xi 0.7 --delta 3 --sigma-a 2 --R 1,10,50 --out results
     """),
 )}
 #: Aliases of the commands.

@@ -150,10 +150,12 @@ _CHOICES = {("solver", "model"): model_names, ("solver", "method"): lambda: list
 
 
 def key_option(spec: cases.CommandSpec, section: str, key: str):
-    """The click option of one case key, typed by its kind in the schema."""
+    """The click option of one case key, typed by its kind in the schema (hidden in
+    ``--help`` where the command refuses it in every mode, :attr:`cases.CommandSpec.refused`)."""
     flag, group, text = cases.FLAGS[(section, key)]
     kind = cases.SCHEMA[section][key]
-    settings = dict(group=group, key=(section, key), help=text)
+    settings = dict(group=group, key=(section, key), help=text,
+                    hidden=(section, key) in spec.hidden())
     if (section, key) == ("solver", "model"):  # its default depends on the command
         default = next(iter(spec.modes.values())).defaults({})["solver"]["model"]
         settings["help"] = f"{text[:-1]}; default {', '.join(default)})"
@@ -183,7 +185,7 @@ def key_option(spec: cases.CommandSpec, section: str, key: str):
 def command_options(spec: cases.CommandSpec) -> list:
     """Every option of a command: its keys' flags (in the order of :data:`cases.FLAGS`), what
     goes to stdout, and the parallel and ``--force`` options where the spec says."""
-    uses = spec.uses()
+    uses = spec.uses() | spec.refused
     options = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
     options += [key_option(spec, *key) for key in cases.FLAGS if key in uses]
     options += [

@@ -534,15 +534,28 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
 # ----------------------------------------------------------------------------- navier-stokes
 def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
     """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
-    reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`)."""
-
+    reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`);
+    with ``--solve`` the finite-element ``v2`` of the case's swimmer at each ``R``
+    (:func:`~twosphere_cli.studies.navier_stokes.navier_stokes_v2_table`)."""
+    if case.mode == "solve":
+        swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "sigma_a", "sigma_b")}
+        try:
+            table = navier_stokes.navier_stokes_v2_table(
+                **swimmer, R=np.atleast_1d(case.settings["R"]))
+        except ImportError as error:  # the optional extra is not installed
+            raise CaseError(f"--solve needs the optional extra navier-stokes (pip install "
+                            f"'twosphere[navier-stokes]'): {error}") from None
+        # the timings differ from run to run: the table is what the case determines
+        return table.drop(columns="seconds")
     return navier_stokes.comparison_table(case.models, case.settings["R"])
 
 
 def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     """One figure per series (``v2(R)`` on a signed axis, the ratios to Navier-Stokes below),
-    the summary (errors and reversals) on stdout and as ``NAME.md``."""
-
+    the summary (errors and reversals) on stdout and as ``NAME.md``; with ``--solve`` the
+    table on stdout and ``v2(R)`` for two or more ``R``."""
+    if case.mode == "solve":
+        return _solved_result(case, table)
     summary = navier_stokes.summary_table(table)
     series = table.drop_duplicates("series")
     varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]
@@ -567,6 +580,21 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
             + navier_stokes.summary_markdown(summary))
     return RunResult(table, figures, files={".md": text}, stdout=summary)
+
+
+def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
+    """``navier-stokes --solve``: the table (stdout and CSV), ``v2(R)`` on a signed axis."""
+    if table["R"].nunique() < 2:
+        return RunResult(table, messages=_no_figure(case, "one value of R (a list or range "
+                                                          "of R draws v2 against R)"))
+    name = navier_stokes.NAVIER_STOKES
+    curve = Curve(where={}, label="Navier-Stokes, finite elements (ours)",
+                  style=MODEL_STYLES[name], color=MODEL_COLORS[name])
+    pairs = _swimmer_pairs(table.iloc[0], ("xi", "delta"))
+    return RunResult(table, [LineFigure(
+        suffix="", x="R", y="v2", curves=[curve], hlines=[HLine(0.0, None, "solid")],
+        annotation=_annotation(case, "small amplitude", _equalities(pairs)),
+        title=_title(case, r"$v_2(R)$, Navier-Stokes"), **_scales(case, x="log", y="symlog"))])
 
 
 # ----------------------------------------------------------------------------- registry

@@ -1,0 +1,144 @@
+"""Issue 22, item 2: ``twosphere navier-stokes --solve``, the finite-element solver on the
+command line.
+
+One solver point in all (``--solve --R 1``, the default swimmer, about 2-4 s on an idle
+core): its v2 against the shipped Derr et al. value, in the CSV and in ``--format json``.
+The refusals and ``--help`` cost no solve; the figure of several ``R`` is checked with the
+solver replaced by a table of the same shape (that test is of the drawing, not the physics).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from tests.conftest import refused
+from twosphere_cli import cases, runs
+from twosphere_cli.cli import main
+from twosphere_cli.data import navier_stokes_document
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def shipped_series(delta: float) -> dict:
+    """The shipped Derr et al. series of ``delta`` (xi = 0.5, neutrally buoyant)."""
+    return next(s for s in navier_stokes_document()["series"] if s["delta"] == delta)
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory):
+    """One run of ``navier-stokes --solve --R 1`` (the default swimmer) with its files."""
+    out = tmp_path_factory.mktemp("solve")
+    result = invoke("navier-stokes", "--solve", "--R", 1, "--out", out, "--format", "json")
+    assert result.exit_code == 0, result.output
+    return result, out
+
+
+def test_solve_at_R_1_matches_the_shipped_data_in_csv_and_json(solved):
+    result, out = solved
+    series = shipped_series(3.0)
+    shipped = series["v2"][series["R"].index(1)]
+    # the default swimmer is the shipped series' (that is what makes it a check)
+    written = cases.load_case(out / "navier-stokes.case.toml")
+    assert written["swimmer"] == {k: series[k] for k in ("xi", "delta", "sigma_a", "sigma_b")}
+    assert written["navier_stokes"] == {"R": 1.0, "solve": True}
+    csv = pd.read_csv(out / "navier-stokes.csv", keep_default_na=False)
+    assert list(csv["R"]) == [1.0]
+    assert {"R", "v2", "v2_error", "status", "note"} <= set(csv.columns)
+    assert csv["v2"][0] == pytest.approx(shipped, rel=0.01)
+    assert csv["status"][0] == 0 and csv["note"][0] == ""
+    # the error estimate (two mesh levels) is small and positive, not a placeholder
+    assert 0 < csv["v2_error"][0] < 0.01 * abs(csv["v2"][0])
+    row, = json.loads(result.stdout)
+    assert row["R"] == 1.0 and row["v2"] == pytest.approx(shipped, rel=0.01)
+    assert row["v2"] == pytest.approx(csv["v2"][0], rel=1e-9)
+    # one R: the CSV and the case, no figure, and stderr says why
+    assert sorted(p.name for p in out.iterdir()) == ["navier-stokes.case.toml",
+                                                     "navier-stokes.csv"]
+    assert "no figure: one value of R" in result.stderr
+
+
+@pytest.mark.parametrize("args, needles", [
+    (["--eps", 1, "--solve"], ["--eps does not apply with --solve",
+                               "the solver is the eps -> 0 limit: v2 = V/eps^2"]),
+    (["--solve", "--stroke", "d-2a"], ["--stroke", "eps -> 0 limit"]),
+    (["--solve", "--method", "exact"], ["--method does not apply with --solve",
+                                        "Navier-Stokes equations"]),
+    (["--solve", "--harmonics", 4], ["--harmonics does not apply with --solve"]),
+    (["--solve", "--model", "oseen-dipole"], ["--model does not apply with --solve",
+                                              "no model"]),
+    (["--solve", "--a", 1], ["--a does not apply with --solve", "give the groups"]),
+    (["--solve", "--eta", 1], ["--eta", "give the groups"]),
+    # a key of the solve mode without --solve: the comparison's swimmers are the data's
+    (["--xi", 0.7], ["--xi does not apply to navier-stokes", "shipped Navier-Stokes data",
+                     "--solve"]),
+    (["--no-solve", "--delta", 4], ["--delta does not apply", "--solve"]),
+    (["--eps", 1], ["--eps does not apply to navier-stokes"]),
+    (["--solve", "--xi", "0.5,0.6"], ["--xi must be a single number", "one swimmer"]),
+    (["--solve", "--xi", 1, "--delta", 2], ["the spheres overlap at rest", "delta > 1 + xi"]),
+    (["--solve", "--sigma-b", 0], ["--sigma-b must be > 0"]),
+    (["--solve", "--R", "0,1"], ["--R must be > 0"]),
+])
+def test_solve_refusals(tmp_path, args, needles):
+    refused(invoke("navier-stokes", *args, "--out", tmp_path / "o"), *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_solve_case_file_refuses_the_fluid_section(tmp_path):
+    case = tmp_path / "case.toml"
+    case.write_text('command = "navier-stokes"\n[navier_stokes]\nsolve = true\n'
+                    '[fluid]\nR = [1, 10]\n')
+    refused(invoke("navier-stokes", case, "--out", tmp_path / "o"),
+            "fluid.R does not apply with --solve", "navier_stokes.R (--R)")
+
+
+def test_help_shows_solve_with_an_example_and_hides_the_refused_flags():
+    result = invoke("navier-stokes", "--help")
+    assert result.exit_code == 0
+    assert "--solve" in result.stdout
+    example = [line for line in result.stdout.splitlines()
+               if line.strip().startswith("twosphere navier-stokes --solve")]
+    assert example, result.stdout
+    # refused in every mode: accepted on the command line (to say why), not offered
+    for flag in ("--eps", "--method", "--harmonics", "--eta"):
+        assert flag not in result.stdout
+
+
+def test_solve_draws_v2_of_R_for_several_R(tmp_path, monkeypatch):
+    """The figure and the all-or-nothing files of a run with two R, the solver replaced by
+    a table of its shape (the numbers are the shipped series', the test is of the drawing)."""
+    series = shipped_series(3.0)
+    R = np.array([1.0, 100.0])
+    v2 = np.array([series["v2"][series["R"].index(r)] for r in R])
+
+    def table(xi, delta, R, sigma_a, sigma_b):
+        return pd.DataFrame({"xi": xi, "delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b,
+                             "R": R, "v2": v2, "v2_coarse": v2, "v2_error": 0.0, "status": 0,
+                             "note": "", "seconds": 1.0})
+
+    monkeypatch.setattr(runs.navier_stokes, "navier_stokes_v2_table", table)
+    result = invoke("navier-stokes", "--solve", "--R", "1,100", "--out", tmp_path,
+                    "--format", "csv", "-q")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "navier-stokes.case.toml", "navier-stokes.csv", "navier-stokes.png"]
+    assert (tmp_path / "navier-stokes.png").stat().st_size > 0
+    written = pd.read_csv(tmp_path / "navier-stokes.csv")
+    assert "seconds" not in written  # the table is what the case determines
+    assert list(written["R"]) == [1.0, 100.0]
+
+
+def test_solve_without_the_extra_says_how_to_install(tmp_path, monkeypatch):
+    def missing(*args, **kwargs):
+        raise ModuleNotFoundError("No module named 'skfem'")
+
+    monkeypatch.setattr(runs.navier_stokes, "navier_stokes_v2_table", missing)
+    refused(invoke("navier-stokes", "--solve", "--out", tmp_path / "o"),
+            "twosphere[navier-stokes]", "skfem")
+    assert not (tmp_path / "o").exists()
