@@ -253,7 +253,7 @@ FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
                           "paper's values beside ours"),
     ("navier_stokes", "R"): ("--R", "Navier-Stokes", "R of the model curves (default "
                              "0.05:1000:121:log); with --solve the R of the solver (default "
-                             "1,10,100; 2-4 s each)"),
+                             "1,10,100; seconds each on an idle core, a minute under load)"),
     ("navier_stokes", "solve"): ("--solve/--no-solve", "Navier-Stokes", "solve the "
                                  "small-amplitude Navier-Stokes equations (finite elements) "
                                  "for the swimmer of --xi --delta --sigma-a --sigma-b instead "
@@ -1226,7 +1226,7 @@ class CommandSpec:
     refused: frozenset = frozenset()
 
     def uses(self) -> frozenset:
-        """Every key some mode reads: the command's flags (with :attr:`refused`)."""
+        """Every key some mode reads: the command's flags (and those of :attr:`refused`)."""
         return frozenset().union(*(mode.uses for mode in self.modes.values()))
 
     def hidden(self) -> frozenset:
@@ -1625,7 +1625,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
 
     With --solve: v2 of any swimmer (--xi --delta --sigma-a --sigma-b; default the data's
     xi = 0.5, delta = 3, neutrally buoyant) at each --R (default 1,10,100) from our
-    small-amplitude Navier-Stokes finite-element solver, 2-4 s a value: per R, v2 in
+    small-amplitude Navier-Stokes finite-element solver (1.5-4 s a value on an idle core,
+    much more on a loaded one): per R, v2 in
     Felderhof's sign, v2_error (two mesh levels), status and note; a figure of v2(R) for
     two or more R.
 
