@@ -8,8 +8,10 @@ import signal
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 from hypothesis import strategies as st
 
+from twosphere_cli.cli import main
 from twosphere_cli.params import Swimmer
 from twosphere_cli.physics.models import MODELS
 
@@ -18,6 +20,11 @@ PAPER_MODELS = [name for name, model in MODELS.items() if model.paper_model]
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
+
+
+def invoke(*args):
+    """``twosphere ARGS`` through click's CliRunner (arguments turned into strings)."""
+    return CliRunner().invoke(main, [str(a) for a in args])
 
 
 def refused(result, *needles) -> str:

@@ -31,13 +31,11 @@ import tomllib
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
 
-from tests.conftest import default_signals, default_signals_in_child
+from tests.conftest import default_signals, default_signals_in_child, invoke
 from twosphere_cli import chunks, cli, output, signals
 from twosphere_cli.solvers import ExactPeriodic, FirstHarmonic, HarmonicBalance, resolve_method
 from twosphere_cli.studies.sweeps import velocity_chunk
-from twosphere_cli.cli import main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SWIMMER = ["--xi", "0.5", "--delta", "3.5", "--eps", "2"]
@@ -59,10 +57,6 @@ def snapshot(directory: pathlib.Path) -> dict[str, bytes]:
 def hidden(directory: pathlib.Path) -> list[str]:
     """Temporary files, backups, lock files: anything hidden the runs left behind."""
     return sorted(p.name for p in directory.iterdir() if p.name.startswith("."))
-
-
-def invoke(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
 
 
 def error_line(result) -> str:

@@ -17,11 +17,9 @@ import matplotlib
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
 
-from tests.conftest import REPO
+from tests.conftest import REPO, invoke
 from twosphere_cli import cases, figures, runs
-from twosphere_cli.cli import main
 
 matplotlib.use("Agg")
 
@@ -47,10 +45,6 @@ DRAWING = {
 def in_tmp(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def invoke(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
 
 
 def committed(name: str):

@@ -25,12 +25,10 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
 
 import twosphere_cli as ts
-from tests.conftest import default_signals, default_signals_in_child
+from tests.conftest import default_signals, default_signals_in_child, invoke
 from twosphere_cli import output, reproduce
-from twosphere_cli.cli import main
 from twosphere_cli.output import format_rows
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -42,10 +40,6 @@ SIGNALS = [signal.SIGINT, signal.SIGTERM, signal.SIGHUP]
 def in_tmp(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def invoke(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
 
 
 def one_line(result, code=2) -> str:

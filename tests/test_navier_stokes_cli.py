@@ -14,16 +14,10 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-from click.testing import CliRunner
 
-from tests.conftest import refused
+from tests.conftest import invoke, refused
 from twosphere_cli import cases, runs
-from twosphere_cli.cli import main
 from twosphere_cli.data import navier_stokes_document
-
-
-def invoke(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
 
 
 def shipped_series(delta: float) -> dict:

@@ -21,11 +21,9 @@ import numpy as np
 import pandas as pd
 import pytest
 import tomli_w
-from click.testing import CliRunner
 
-from tests.conftest import refused
+from tests.conftest import invoke, refused
 from twosphere_cli import cases, runs
-from twosphere_cli.cli import main
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -34,10 +32,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 def in_tmp(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def invoke(*args):
-    return CliRunner().invoke(main, [str(a) for a in args])
 
 
 def rows(*args) -> list[dict]:
