@@ -48,7 +48,7 @@ def _child(name: str, quick: bool, repeats: int) -> dict:
     """One measurement in this process (the package is the one on ``PYTHONPATH``)."""
     import numpy as np
 
-    from twosphere_cli.params import Swimmer
+    from twosphere_cli import Swimmer  # both versions export it
     from twosphere_cli.solvers import resolve_method, solve
 
     def timed(func):

@@ -58,7 +58,7 @@ except ImportError:
     pass
 
 from twosphere_cli import chunks  # noqa: E402
-from twosphere_cli.params import Swimmer  # noqa: E402
+from twosphere_cli.physics.parameters import Swimmer  # noqa: E402
 from twosphere_cli.solvers import FirstHarmonic, solve  # noqa: E402
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity  # noqa: E402
 from twosphere_cli.studies.sweeps import velocity_chunk  # noqa: E402

@@ -3,7 +3,7 @@ solver, on swimmers the shipped data do not cover; and the ablations of the exte
 
     python benchmarks/extension_vs_navier_stokes.py [--navier-stokes-csv FILE] [--mesh coarse]
 
-Solves the small-amplitude Navier-Stokes ``v2(R)`` (twosphere_cli/navier_stokes_fem/) on a grid
+Solves the small-amplitude Navier-Stokes ``v2(R)`` (twosphere_cli/solvers/navier_stokes/) on a grid
 of swimmers -- other radius ratios ``xi``, distances ``delta`` and densities (heavy, light,
 unequal) -- at ``R = 0.3 .. 100``, refines each Navier-Stokes reversal by one more solve at
 the interpolated root, and prints, as markdown (docs/navier-stokes.md, Sec. 7):
@@ -45,10 +45,10 @@ import pandas as pd
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 
-from twosphere_cli.navier_stokes_fem import MESH_LEVELS, pair_mesh  # noqa: E402
-from twosphere_cli.navier_stokes_fem.small_amplitude import (first_order_response,  # noqa: E402
+from twosphere_cli.solvers.navier_stokes import MESH_LEVELS, pair_mesh  # noqa: E402
+from twosphere_cli.solvers.navier_stokes.small_amplitude import (first_order_response,  # noqa: E402
                                                          mean_velocity)
-from twosphere_cli.navier_stokes_fem.stokes import discretize  # noqa: E402
+from twosphere_cli.solvers.navier_stokes.stokes import discretize  # noqa: E402
 from twosphere_cli.physics.extension import OSEEN_DIPOLE_STREAMING  # noqa: E402
 from twosphere_cli.studies.navier_stokes import small_amplitude_v2  # noqa: E402
 from twosphere_cli.studies.optimize import reversal_over_R  # noqa: E402

@@ -39,7 +39,7 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from twosphere_cli.navier_stokes_fem import solve_small_amplitude  # noqa: E402
+from twosphere_cli.solvers.navier_stokes import solve_small_amplitude  # noqa: E402
 from twosphere_cli.studies.navier_stokes import data_reversal, navier_stokes_series  # noqa: E402
 
 R_MAX = 100.0        # the check stops here (the data are under-resolved beyond)

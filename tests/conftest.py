@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from hypothesis import strategies as st
 
 from twosphere_cli.cli import main
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics.models import MODELS
 
 #: The paper's three models (the registry also holds the extension, which is not one).

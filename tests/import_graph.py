@@ -14,10 +14,8 @@ from dataclasses import dataclass
 #: above (a sub-package is one unit).  Within a layer, imports must not form a cycle.
 LAYERS = (
     ("errors", "signals", "threads", "plugins", "data", "published"),
-    ("params",),
     ("physics",),
     ("solvers",),
-    ("navier_stokes_fem",),
     ("studies",),
     ("chunks", "figures"),
     ("output", "report"),

@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 
 #: Sixth roots of unity ``w_j = exp(2 j pi i / 6)``, ``j = 1..6`` (Eq. 3.11).
 ROOTS = np.exp(2j * np.pi * np.arange(1, 7) / 6)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import twosphere_cli as ts
-from twosphere_cli.params import Swimmer, table1_groups
+from twosphere_cli.physics.parameters import Swimmer, table1_groups
 
 
 def test_scalar_in_float_out():

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tests.extension_model import RETARDED
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.published import published_value, rounds_to_printed
 from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies import asymptotics as asy

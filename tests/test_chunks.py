@@ -7,7 +7,7 @@ import pytest
 
 from twosphere_cli import chunks
 from twosphere_cli.studies.sweeps import velocity_chunk
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.solvers import solve
 
 

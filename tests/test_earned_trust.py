@@ -12,7 +12,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import twosphere_cli as ts
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.solvers import ExactPeriodic, HarmonicBalance, Status, solve
 from twosphere_cli.studies.asymptotics import (asymptotic_high_frequency, asymptotic_velocity,
                                                small_amplitude_peak, small_amplitude_velocity)

@@ -536,7 +536,7 @@ def test_random_documents_and_flags_never_crash(command, document, flags):
 
 
 def _solve(method, **groups):
-    from twosphere_cli.params import Swimmer
+    from twosphere_cli.physics.parameters import Swimmer
     from twosphere_cli.solvers import solve
 
     options = {"harmonics": 20} if method == "harmonics" else {}  # only harmonics takes it

@@ -11,7 +11,7 @@ import pytest
 
 from tests.extension_model import RETARDED
 from tests.moment_reference import ROOTS
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics.models import OSEEN_DIPOLE, get_model
 from twosphere_cli.physics.moments import quadrature_moments
 from twosphere_cli.published import published_value, rounds_to_printed

@@ -11,7 +11,7 @@ import pytest
 
 import twosphere_cli as ts
 from tests.conftest import coefficients_from_matrices, swimmer_spread
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics import extension
 from twosphere_cli.physics.extension import (OSEEN_DIPOLE_STREAMING,
                                              STREAMING_REYNOLDS_MAX, StreamingModel,

@@ -7,7 +7,7 @@ import pytest
 
 from tests import moment_reference as reference
 from tests.conftest import swimmer_spread
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics import moments
 from twosphere_cli.physics.models import get_model
 from twosphere_cli.solvers import solve

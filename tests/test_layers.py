@@ -45,7 +45,7 @@ def test_every_module_imports_top_down_and_bottom_up():
 
 
 @pytest.mark.parametrize("where,line", [
-    ("params.py", "from .cli import main\n"),
+    ("physics/parameters.py", "from ..cli import main\n"),
     ("physics/models.py", "from ..cases import resolve\n"),
     ("output.py", "from .cases import dump_case\n"),
 ])

@@ -10,7 +10,7 @@ import pytest
 import twosphere_cli as ts
 from tests.conftest import PAPER_MODELS, coefficients_from_matrices, spectral_derivative
 from tests.extension_model import RETARDED, SWITCHED_OFF
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics import models
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, OSEEN_STAR, Model, get_model
 from twosphere_cli.physics.moments import fourier_coefficients, phase_grid

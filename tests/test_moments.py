@@ -8,7 +8,7 @@ import pytest
 from tests import moment_reference as reference
 from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics import moments
 from twosphere_cli.physics.models import get_model
 

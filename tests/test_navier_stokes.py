@@ -16,7 +16,7 @@ from tests.extension_model import RETARDED
 from twosphere_cli.cli import main
 from twosphere_cli.data import NAVIER_STOKES_FILE
 from twosphere_cli.figures import symlog_threshold
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies.asymptotics import small_amplitude_velocity
 from twosphere_cli.studies.navier_stokes import (NAVIER_STOKES, comparison_table, data_reversal,

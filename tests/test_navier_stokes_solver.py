@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from twosphere_cli.navier_stokes_fem import MESH_LEVELS, RTOL, solve_small_amplitude
-from twosphere_cli.navier_stokes_fem.mesh import pair_mesh, sphere_mesh
-from twosphere_cli.navier_stokes_fem.small_amplitude import (PairResponse, first_order_response,
+from twosphere_cli.solvers.navier_stokes import MESH_LEVELS, RTOL, solve_small_amplitude
+from twosphere_cli.solvers.navier_stokes.mesh import pair_mesh, sphere_mesh
+from twosphere_cli.solvers.navier_stokes.small_amplitude import (PairResponse, first_order_response,
                                                          mean_flow, mean_velocity)
-from twosphere_cli.navier_stokes_fem.stokes import discretize
+from twosphere_cli.solvers.navier_stokes.stokes import discretize
 from twosphere_cli.physics.streaming import single_sphere_streaming
 from twosphere_cli.solvers import Status
 from twosphere_cli.studies.navier_stokes import (data_reversal, navier_stokes_series,

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 
 from tests.extension_model import RETARDED
 from twosphere_cli import published
-from twosphere_cli.params import Swimmer, speed_from_velocity_function
+from twosphere_cli.physics.parameters import Swimmer, speed_from_velocity_function
 from twosphere_cli.physics.models import OSEEN_DIPOLE
 from twosphere_cli.solvers import solve
 from twosphere_cli.studies import power as pw

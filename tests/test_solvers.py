@@ -16,7 +16,7 @@ from scipy.optimize import minimize_scalar
 import twosphere_cli as ts
 from tests.conftest import PAPER_MODELS, swimmer_spread
 from tests.extension_model import RETARDED
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.physics.models import MODELS, OSEEN_DIPOLE, get_model
 from twosphere_cli.physics.moments import phase_grid, quadrature_moments, sample_coefficients
 from twosphere_cli.published import published_value, rounds_to_printed

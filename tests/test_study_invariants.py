@@ -159,7 +159,7 @@ def test_known_start_evaluates_what_it_does_not_know():
 def test_the_value_at_a_searched_peak_is_the_solver_s_there():
     """``V_x`` and the status at ``R_x`` are taken from the search's own evaluation where it
     ended on one (not solved again): they are what a fresh solve at ``R_x`` gives."""
-    from twosphere_cli.params import Swimmer
+    from twosphere_cli.physics.parameters import Swimmer
     from twosphere_cli.solvers import solve
 
     groups = dict(xi=np.array([0.4, 0.56, 0.8]), delta=3.5, eps=1.5)

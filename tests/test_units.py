@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 import twosphere_cli as ts
-from twosphere_cli.params import Swimmer
+from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity
 
 #: A swimmer in SI units (millimetre spheres in water at 2 Hz).

@@ -21,9 +21,10 @@ or a method is given by its name or as an object.  Every result carries a per-po
 :class:`Status`; :func:`velocity` warns (:class:`TrustWarning`) when a value is not to be
 trusted.
 
-Layers (each imports only those below it): ``params`` (groups, units, validity),
-``data`` (package data and their loaders), ``physics`` (models, Fourier moments, the
-single-sphere streaming), ``solvers`` (the three methods), ``studies``
+Layers (each imports only those below it): ``data`` (package data and their loaders),
+``physics`` (the swimmer's groups, units and validity; models, Fourier moments, the
+single-sphere streaming), ``solvers`` (the three methods; the small-amplitude
+Navier-Stokes solver), ``studies``
 (sweeps, optimization, expansions, power), then the case files, figures and the CLI.
 
 References
@@ -40,7 +41,7 @@ from importlib import metadata as _metadata
 import numpy as _np
 
 from .errors import ParameterError
-from .params import Swimmer, speed_from_velocity_function
+from .physics.parameters import Swimmer, speed_from_velocity_function
 from .physics.models import MODELS, Model, OseenModel, get_model, register_model
 from .solvers import (METHODS, UNTRUSTED, ExactPeriodic, FirstHarmonic, HarmonicBalance,
                       Method, ScalingForm, Solution, Status, solve, status_notes)

@@ -96,7 +96,7 @@ from .errors import UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
 from .report import MEASURED_MODELS
-from .params import distinct_digits, overlapping
+from .physics.parameters import distinct_digits, overlapping
 from .physics.models import Model, model_names, plugin_problem
 from . import chunks
 from .solvers import METHODS, Method, resolve_method

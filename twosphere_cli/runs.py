@@ -17,7 +17,7 @@ import pandas as pd
 
 from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
 from .studies import asymptotics, expansion, navier_stokes, power, relaxation, sweeps
-from .params import overlapping
+from .physics.parameters import overlapping
 from .solvers import Status, combine_notes, flag_non_finite, status_notes
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)

@@ -33,7 +33,7 @@ import dataclasses
 
 import numpy as np
 
-from ..params import Swimmer
+from .parameters import Swimmer
 from .models import (OSEEN_DIPOLE, Model, _symmetric, complex_step_derivative,
                      oseen_friction_matrix, register_model)
 from .streaming import axial_field, single_sphere_streaming

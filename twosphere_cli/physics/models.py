@@ -47,7 +47,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import ParameterError, UserError
-from ..params import Swimmer
+from .parameters import Swimmer
 from .moments import Moments, oseen_closed_form_moments
 from ..plugins import MODEL_GROUP, PluginError, entry_point_objects
 

@@ -37,7 +37,7 @@ import dataclasses
 import numpy as np
 
 from ..errors import UserError
-from ..params import Swimmer
+from .parameters import Swimmer
 
 __all__ = [
     "Moments",

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import Model, get_model
 from ..threads import single_blas_thread
 from .result import Solution, Status

@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import Model
 from ..physics.moments import BLOCK, Moments, closed_form_moments, quadrature_moments
 from .base import Method, register_method

@@ -35,7 +35,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import Model
 from ..physics.moments import fourier_coefficients, phase_grid
 from .base import Method, register_method

@@ -8,7 +8,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import Model, get_model
 from ..physics.moments import Moments
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import Model, get_model
 
 __all__ = ["time_stepping_velocity"]

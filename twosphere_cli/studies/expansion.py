@@ -44,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ParameterError
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import paper_model
 from ..solvers import UNTRUSTED, flag_non_finite, solve, status_notes
 

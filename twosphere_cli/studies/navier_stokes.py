@@ -28,9 +28,9 @@ import numpy as np
 import pandas as pd
 
 from ..data import navier_stokes_document
-from ..navier_stokes_fem import MESH_LEVELS, MeshSpec, solve_small_amplitude
-from ..navier_stokes_fem.small_amplitude import point_v2
-from ..params import Swimmer
+from ..solvers.navier_stokes import MESH_LEVELS, MeshSpec, solve_small_amplitude
+from ..solvers.navier_stokes.small_amplitude import point_v2
+from ..physics.parameters import Swimmer
 from ..physics.extension import EXTENSION_VALID_FROM_R
 from ..physics.models import get_model
 from ..physics.moments import mean_of_impetus, phase_grid
@@ -305,7 +305,7 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
                            mesh="default") -> pd.DataFrame:
     """Small-amplitude Navier-Stokes ``v2(R)`` of any swimmer from the finite-element solver.
 
-    A table around :func:`twosphere_cli.navier_stokes_fem.solve_small_amplitude` (needs the
+    A table around :func:`twosphere_cli.solvers.navier_stokes.solve_small_amplitude` (needs the
     optional extra ``navier-stokes``).
 
     Parameters
@@ -362,7 +362,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
 
     The small-amplitude analogue of the paper's Sec. VII optimum (Figs. 8-12: ``xi_x`` and
     ``R_xx`` at given ``delta``), with the finite-element solver
-    (:func:`twosphere_cli.navier_stokes_fem.solve_small_amplitude`) in place of a model: the
+    (:func:`twosphere_cli.solvers.navier_stokes.solve_small_amplitude`) in place of a model: the
     forward (positive) peak of ``v2`` over ``xi`` and ``log R``, by Nelder-Mead
     (``scipy.optimize.minimize``) inside the box.  Beyond the reversal ``-v2`` grows with
     ``R`` without a peak (as for the extension model), so only the forward peak is sought.

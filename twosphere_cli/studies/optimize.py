@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize.elementwise import bracket_minimum, find_minimum, find_root
 
 from ..errors import ParameterError
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import get_model
 from ..solvers import ScalingForm, Status, flag_non_finite, resolve_method, solve
 

@@ -45,7 +45,7 @@ import pandas as pd
 
 from .. import published
 from ..errors import ParameterError, UserError
-from ..params import Swimmer, table1_groups
+from ..physics.parameters import Swimmer, table1_groups
 from ..physics import models
 from ..physics.moments import phase_grid
 from ..solvers import Solution, Status, combine_notes, solve, status_notes

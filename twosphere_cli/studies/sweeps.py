@@ -15,7 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from ..params import Swimmer
+from ..physics.parameters import Swimmer
 from ..physics.models import get_model
 from ..solvers import Status, combine_notes, solve, status_notes
 from .optimize import maximize_over_R, method_for, optimize_radius_ratios, reversal_over_R

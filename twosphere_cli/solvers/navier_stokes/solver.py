@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from ..solvers.result import Status
+from ..result import Status
 from .mesh import MESH_LEVELS, MeshSpec, pair_mesh, surface_sizes
 from .small_amplitude import first_order_response, mean_velocity
 from .stokes import discretize
@@ -148,7 +148,7 @@ def solve_small_amplitude(xi, delta, sigma_a=1.0, sigma_b=1.0, R=(1.0,), *,
     The ``eps -> 0`` limit of Felderhof's swimmer (arXiv:2206.05272, Eq. 1.1: the gap
     ``d + f sin(omega t)`` is prescribed, the spheres move freely) with the full
     Navier-Stokes equations, as Derr et al., J. Fluid Mech. 952, A8 (2022); the method is
-    described in :mod:`twosphere_cli.navier_stokes_fem.small_amplitude`.  Serial, one core.
+    described in :mod:`twosphere_cli.solvers.navier_stokes.small_amplitude`.  Serial, one core.
     """
     xi, delta, sigma_a, sigma_b = (float(v) for v in (xi, delta, sigma_a, sigma_b))
     R = np.atleast_1d(np.asarray(R, dtype=float)).ravel()
