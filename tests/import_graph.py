@@ -18,7 +18,7 @@ LAYERS = (
     ("solvers",),
     ("studies",),
     ("chunks", "figures"),
-    ("output", "report"),
+    ("output",),
     ("cases",),
     ("runs",),
     ("reproduce",),

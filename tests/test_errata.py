@@ -7,7 +7,7 @@ import subprocess
 
 from tests.conftest import REPO
 from twosphere_cli.published import published_values, table1
-from twosphere_cli.report import NOTES
+from twosphere_cli.studies.reproduction import NOTES
 
 ERRATA = (REPO / "docs" / "errata.md").read_text()
 

@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from tests.conftest import REPO
 from twosphere_cli.cli import main
 from twosphere_cli.published import published_values, rounds_to_printed, table1
-from twosphere_cli.report import NOTES
+from twosphere_cli.studies.reproduction import NOTES
 from twosphere_cli.solvers import ExactPeriodic, HarmonicBalance
 
 COMMITTED = REPO / "outputs"
@@ -165,7 +165,7 @@ def test_rounding_rule():
 def test_check_fails_on_an_unexplained_difference(tmp_path, monkeypatch, entry, factor):
     """--check is a gate: a published value that differs without a note, or by more than
     the deviation its note documents, exits 1."""
-    from twosphere_cli import report
+    from twosphere_cli.studies import reproduction as report
 
     original = report._compute
     monkeypatch.setattr(report, "_compute", lambda value, cache=None: original(value, cache) * (
@@ -183,7 +183,7 @@ def test_check_fails_on_an_unexplained_difference(tmp_path, monkeypatch, entry, 
 def test_a_documented_difference_within_its_bound_passes(monkeypatch):
     """R_xx(3.5) moved within the 0.8 % that errata rxx-3.5 documents (ours -0.27 %; scaled
     to -0.07 %, still not the printed digits) stays 'differs, see note'."""
-    from twosphere_cli import report
+    from twosphere_cli.studies import reproduction as report
 
     original = report._compute
     monkeypatch.setattr(report, "_compute", lambda value, cache=None: original(value, cache) * (

@@ -95,7 +95,7 @@ from .data import navier_stokes_document
 from .errors import UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
-from .report import MEASURED_MODELS
+from .studies.reproduction import MEASURED_MODELS
 from .physics.parameters import distinct_digits, overlapping
 from .physics.models import Model, model_names, plugin_problem
 from . import chunks

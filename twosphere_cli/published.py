@@ -14,7 +14,7 @@ Schema of the TOML file (``schema = 2``)::
     quantity = "V_x^(1)"
     model = "oseen-dipole"         # optional: the model it is stated for
     params = { xi = 0.5, ... }     # the parameters of the computation
-    compute = "peak.V_x"           # a computation registered in twosphere_cli.report
+    compute = "peak.V_x"           # a computation registered in twosphere_cli.studies.reproduction
     method = "exact"               # optional: the solution method of that computation
     value = 0.00885                # as printed
     errata = ["rxx-3.5"]           # optional: docs/errata.md entries that concern it

@@ -1,7 +1,7 @@
 """``twosphere reproduce``: run every shipped case, then report every published number.
 
 The report (``reproduction.md``) ends with the measured, unpublished comparison of the
-models with the shipped Navier-Stokes data (:func:`twosphere_cli.report.navier_stokes_summary`).
+models with the shipped Navier-Stokes data (:func:`twosphere_cli.studies.reproduction.navier_stokes_summary`).
 
 The case files (``cases/*.toml`` in the repository, ``twosphere_cli.paper_cases`` once
 installed) each name their subcommand; each is resolved, run and written exactly as
@@ -24,7 +24,7 @@ from typing import Callable, Optional
 from . import __version__, cases, runs
 from .cases import CaseError
 from .output import staged_output, write_result
-from .report import (navier_stokes_summary, reproduction_markdown, reproduction_table,
+from .studies.reproduction import (navier_stokes_summary, reproduction_markdown, reproduction_table,
                      summary_line)
 
 __all__ = ["case_directory", "shipped_cases", "find_case", "case_paths", "reproduce",

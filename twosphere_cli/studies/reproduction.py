@@ -23,14 +23,14 @@ from typing import Any, Callable
 import numpy as np
 import pandas as pd
 
-from . import published
-from .published import PublishedValue, published_values, rounds_to_printed
-from .studies.asymptotics import (asymptotic_peak, effective_densities, optimal_asymptotic_ratio,
+from .. import published
+from ..published import PublishedValue, published_values, rounds_to_printed
+from .asymptotics import (asymptotic_peak, effective_densities, optimal_asymptotic_ratio,
                                   small_amplitude_peak)
-from .studies.expansion import velocity_expansion
-from .studies.navier_stokes import comparison_table, summary_markdown, summary_table
-from .studies.optimize import maximize_over_R, optimize_radius_ratio
-from .studies.power import table1 as table1_study
+from .expansion import velocity_expansion
+from .navier_stokes import comparison_table, summary_markdown, summary_table
+from .optimize import maximize_over_R, optimize_radius_ratio
+from .power import table1 as table1_study
 
 __all__ = ["NOTES", "DOCUMENTED_DEVIATION", "COMPUTATIONS", "reproduction_table", "reproduction_markdown",
            "summary_line", "rounds_to_printed", "MEASURED_MODELS", "navier_stokes_summary"]
