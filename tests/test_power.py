@@ -58,8 +58,9 @@ def test_table1_L1_reproduced_to_all_printed_digits(table):
 
 def test_table1_V1_within_the_documented_deviation(table):
     # docs/errata.md table1: the printed V^(1) are all high, by up to ~0.8 %; ours is Eq. 3.5.
-    assert np.all(table.V1_deviation > 0)
-    assert np.all(table.V1_deviation < 0.008)
+    # deviation = ours/published - 1 (one convention in every table)
+    assert np.all(table.V1_deviation < 0)
+    assert np.all(table.V1_deviation > -0.008)
     # ... and the printed L^(1) are consistent with *our* V^(1) (rounding only).
     assert np.all(np.abs(table.L1_deviation) < 0.008)
     # every printed V^(1) that does not round from ours is noted, with its errata entry
@@ -110,7 +111,9 @@ def test_table1_columns_and_exact_values(table):
 
 def test_table1_markdown(table):
     text = pw.table1_markdown(table)
-    lines = text.strip().splitlines()
+    header, table_text = text.split("\n\n", 1)
+    assert header == "Deviations are ours/published - 1."
+    lines = table_text.strip().splitlines()
     assert len(lines) == 2 + 12
     assert lines[0].startswith("| R_a | S_a | V1 | L1 |")
     assert all(line.count("|") == len(table.columns) + 1 for line in lines)

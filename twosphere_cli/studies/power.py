@@ -410,7 +410,8 @@ def table1() -> pd.DataFrame:
     pandas.DataFrame
         One row per point in the paper's order: ``R_a, S_a, V1, L1, D_hat1, V_exact,
         L_exact, D_hat_exact``, the printed ``V1_published, L1_published``, the relative
-        deviations ``V1_deviation = V1_published / V1 - 1`` (likewise ``L1_deviation``),
+        deviations ``V1_deviation = V1 / V1_published - 1`` (ours over printed, as everywhere in
+        twosphere; likewise ``L1_deviation``),
         ``status`` (of the two solutions) and ``note`` (the solvers' notes, and where a
         printed value does not round from ours the errata entry that explains it).
 
@@ -439,8 +440,8 @@ def table1() -> pd.DataFrame:
     ))
     df["V1_published"] = data.floats("V1")
     df["L1_published"] = data.floats("L1")
-    df["V1_deviation"] = df.V1_published / df.V1 - 1
-    df["L1_deviation"] = df.L1_published / df.L1 - 1
+    df["V1_deviation"] = df.V1 / df.V1_published - 1
+    df["L1_deviation"] = df.L1 / df.L1_published - 1
     df["status"] = first.status.to_numpy() | exact.status.to_numpy()
     differs = [
         ", ".join(name for name, ours, printed in (("V^(1)", v, pv), ("L^(1)", l, pl))
@@ -471,7 +472,8 @@ def table1_markdown(df: pd.DataFrame, digits: int = 4) -> str:
         return f"{value:#.{digits}g}"
 
     columns = list(df.columns)
-    lines = ["| " + " | ".join(columns) + " |",
+    lines = ["Deviations are ours/published - 1.", "",
+             "| " + " | ".join(columns) + " |",
              "|" + "|".join("---:" for _ in columns) + "|"]
     for row in df.itertuples(index=False):
         lines.append("| " + " | ".join(cell(c, v) for c, v in zip(columns, row)) + " |")

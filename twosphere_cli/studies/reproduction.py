@@ -211,8 +211,9 @@ def reproduction_markdown(report: pd.DataFrame, measured: pd.DataFrame | None = 
     """The report as Markdown: summary line, the table, the errata it cites, and (given
     ``measured``, a :func:`navier_stokes_summary`) the Navier-Stokes section."""
     lines = ["# Published values against ours", "", summary_line(report), "",
-             "A value is *reproduced* when ours rounds to the printed digits. Notes name "
-             "entries of the errata (docs/errata.md in the repository).", "",
+             "A value is *reproduced* when ours rounds to the printed digits; deviation = "
+             "ours/published - 1. Notes name entries of the errata (docs/errata.md in the "
+             "repository).", "",
              "| id | where | quantity | model | published | ours | deviation | status | note |",
              "|---|---|---|---|---:|---:|---:|---|---|"]
     for row in report.itertuples():

@@ -1,0 +1,80 @@
+"""Issue 23, item 3: every column a command writes is documented (data/columns.toml), with
+its unit and meaning, for the command that writes it; and nothing documented is stale.
+
+Each command runs in each of its modes on a few points, from the command line; the CSV
+headers it writes are the columns it writes.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import pandas as pd
+import pytest
+
+from tests.conftest import invoke
+from twosphere_cli.data import column_docs
+
+UNITS = ["--a", 1e-4, "--b", 5e-5, "--d", 3.5e-4, "--f", 1e-4, "--eta", 1e-3, "--rho-a", 1050,
+         "--rho-b", 1050]
+#: (command as documented, arguments): every mode of every command, and the swimmer in units.
+RUNS = [
+    ("velocity", ["velocity", "--xi", 0.5, "--delta", 3.5, "--eps", 1, "--R", "1,2",
+                  "--method", "first-harmonic", "--method", "exact", "--method", "harmonics"]),
+    ("velocity", ["velocity", *UNITS, "--rho", 1000, "--omega", 628.3]),
+    ("velocity", ["velocity", *UNITS, "--rho", 0, "--omega", 628.3]),
+    ("sweep-R", ["sweep-R", "--xi", 0.5, "--delta", 3.5, "--eps", 1, "--R", "0.1:10:4:log",
+                 "--method", "exact", "--method", "first-harmonic", "--curve", "asymptotic",
+                 "--curve", "hubert", "--curve", "exact", "--curve", "first-harmonic"]),
+    ("sweep-R", ["sweep-R", *UNITS, "--rho", 1000, "--omega", "10:1000:3:log"]),
+    ("sweep-R", ["sweep", "--over", "eps", "--xi", 0.5, "--delta", 3.5, "--eps", "0.5,1"]),
+    ("sweep-R", ["sweep", "--over", "eps", "--xi", 0.5, "--delta", 3.5, "--eps", "1,2",
+                 "--find", "reversal", "--model", "oseen-dipole-streaming"]),
+    ("optimize-xi", ["optimize", "--delta", "3.5,4"]),
+    ("optimize-xi", ["optimize", "--delta", 3.5, "--eps", 1, "--method", "exact"]),
+    ("optimize-xi", ["optimize", "--delta", "3.5,4", "--small-amplitude"]),
+    ("expand", ["expand", "--xi", 0.5, "--delta", 3.5, "--R", 2, "--eps", "0:1:3"]),
+    ("power", ["power", "--R-a", "1,10", "--S-a", 1]),
+    ("power", ["power", "--table1"]),
+    ("relaxation", ["relaxation"]),
+    ("navier-stokes", ["navier-stokes"]),
+    ("navier-stokes", ["navier-stokes", "--solve", "--R", 1]),
+    ("reproduce", ["reproduce", "--only", "fig01"]),
+]
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory) -> dict[str, set[str]]:
+    """Columns written, by command (every CSV of every run)."""
+    columns: dict[str, set[str]] = {}
+    for index, (command, args) in enumerate(RUNS):
+        out = tmp_path_factory.mktemp(f"run{index}")
+        result = invoke(*args, "--out", out)
+        assert result.exit_code == 0, (args, result.output)
+        # reproduce's own table is the report; its cases' tables are their commands'
+        pattern = "reproduction.csv" if command == "reproduce" else "*.csv"
+        for csv in pathlib.Path(out).glob(pattern):
+            columns.setdefault(command, set()).update(pd.read_csv(csv, nrows=0).columns)
+    return columns
+
+
+def test_every_written_column_is_documented_for_its_command(written):
+    docs = column_docs()
+    missing = sorted((command, column) for command, names in written.items()
+                     for column in names
+                     if column not in docs or command not in docs[column]["commands"])
+    assert missing == [], f"undocumented in twosphere_cli/data/columns.toml: {missing}"
+
+
+def test_every_documented_column_is_written(written):
+    """A documented column that no run writes is stale (or a run is missing above)."""
+    stale = sorted((command, column) for column, doc in column_docs().items()
+                   for command in doc["commands"] if column not in written.get(command, ()))
+    assert stale == []
+
+
+def test_every_column_has_a_unit_and_a_meaning():
+    for column, doc in column_docs().items():
+        assert isinstance(doc["unit"], str), column
+        assert len(doc["meaning"]) > 5, column
+        assert doc["commands"], column
