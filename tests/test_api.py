@@ -126,3 +126,79 @@ def test_the_examples_in_the_docstrings_run():
 
     failures, tried = doctest.testmod(ts, verbose=False)
     assert tried and failures == 0
+
+
+# ----------------------------------------------------------------------------- one route
+def _same_table(csv_path, frame):
+    """The CSV the command wrote and the API's DataFrame: the same columns in the same order,
+    numbers to the CSV's 12 digits, statuses and notes identical."""
+    import pandas as pd
+
+    written = pd.read_csv(csv_path, keep_default_na=False, na_values=[""])
+    assert list(written.columns) == list(frame.columns)
+    assert len(written) == len(frame)
+    for column in frame.columns:
+        ours = frame[column].reset_index(drop=True)
+        if column in ("model", "method", "note", "stroke"):
+            assert list(written[column].fillna("").astype(str)) == list(ours.astype(str)), column
+        else:
+            np.testing.assert_allclose(written[column].to_numpy(dtype=float),
+                                       ours.to_numpy(dtype=float), rtol=1e-11, atol=0,
+                                       equal_nan=True, err_msg=column)
+
+
+def test_ts_sweep_and_the_command_line_build_one_table(tmp_path, monkeypatch):
+    """ts.sweep calls the study-level table the velocity and sweep-R recipes call (the CLI
+    through its chunked evaluator): numbers, columns, status and notes are the same, here
+    with notes of every kind (an overlap skipped, V^(1) far from exact, the extension
+    outside its validated range)."""
+    from tests.conftest import invoke
+
+    monkeypatch.chdir(tmp_path)
+    result = invoke("velocity", "--xi", 0.5, "--delta", 3.5, "--eps", "0.5,2,2.6",
+                    "--R", "0.05,1,30", "--method", "first-harmonic", "--method", "exact",
+                    "--model", "oseen-dipole-streaming", "--skip-invalid", "--out", "v", "-q")
+    assert result.exit_code == 0, result.output
+    frame = ts.sweep(xi=0.5, delta=3.5, eps=[0.5, 2, 2.6], R=[0.05, 1, 30],
+                     method=["first-harmonic", "exact"], skip_invalid=True,
+                     model="oseen-dipole-streaming")
+    notes = " ".join(frame["note"])
+    for needle in ("skipped", "differs from exact", "validated for"):
+        assert needle in notes, needle
+    _same_table(tmp_path / "v" / "velocity.csv", frame)
+
+    result = invoke("sweep-R", "--over", "eps", "--xi", 0.625, "--delta", 3.5,
+                    "--eps", "0.5,1", "--sigma-a", 8, "--sigma-b", 8, "--model", "oseen",
+                    "--model", "oseen-dipole", "--out", "p", "--no-figure", "-q")
+    assert result.exit_code == 0, result.output
+    peaks = ts.sweep(over="eps", xi=0.625, delta=3.5, eps=[0.5, 1], sigma_a=8, sigma_b=8,
+                     model=["oseen", "oseen-dipole"])
+    _same_table(tmp_path / "p" / "sweep-R.csv", peaks)
+
+
+def test_api_errors_name_the_argument_without_flags():
+    """Validation comes from the numeric core and the study tables: ValueErrors naming the
+    argument, never a command-line flag."""
+    cases = [
+        (lambda: ts.sweep(xi=0.5, delta=3.5, eps=2), "R is missing"),
+        (lambda: ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[1, 2], R=1), "R does not apply"),
+        (lambda: ts.sweep(xi=[[0.5]], delta=3.5, eps=1, R=1), "xi has shape"),
+        (lambda: ts.sweep(xi=-0.5, delta=3.5, eps=1, R=1), "xi = -0.5 is not allowed"),
+        (lambda: ts.sweep(xi=0.5, delta=3.5, eps=1, over="omega"), "over = 'omega'"),
+        (lambda: ts.sweep(xi=0.5, delta=3.5, eps=1, R=1, model="stokes"), "stokes"),
+        (lambda: ts.sweep(xi=0.5, delta=3.5, eps=1, R=1, method="exact", harmonics=3),
+         "harmonics = 3 applies only with method 'harmonics'"),
+        (lambda: ts.sweep(xi=0.5, delta=3.5, eps=3, R=[1, 2], skip_invalid=True),
+         "every point of the grid has overlapping spheres"),
+        (lambda: ts.optimize(delta=2), "delta must be > 2"),
+        (lambda: ts.optimize(delta=3, small_amplitude=True, method="exact"),
+         "method does not apply with small_amplitude"),
+        (lambda: ts.expand(xi=0.5, delta=3.5, R=[1, 2]), "R must be a single number"),
+        (lambda: ts.power(table1=True, xi=0.7), "xi does not apply with table1: "),
+        (lambda: ts.power(R_a=[1, 2], S_a=[1], grid=False), "as many R_a as S_a"),
+        (lambda: ts.navier_stokes(R=[0, 1]), "R must be > 0"),
+    ]
+    for call, message in cases:
+        with pytest.raises(ValueError, match=message) as caught:
+            call()
+        assert "--" not in str(caught.value) and "\n" not in str(caught.value), message

@@ -52,35 +52,16 @@ except _metadata.PackageNotFoundError:  # running from a source tree that is not
     __version__ = "0+unknown"
 
 __all__ = [
-    "MODELS",
-    "METHODS",
-    "Model",
-    "OseenModel",
-    "get_model",
-    "register_model",
-    "Method",
-    "FirstHarmonic",
-    "HarmonicBalance",
-    "ExactPeriodic",
-    "Swimmer",
-    "Solution",
-    "ScalingForm",
-    "Status",
-    "UNTRUSTED",
-    "status_notes",
-    "TrustWarning",
-    "ParameterError",
-    "solve",
-    "solution",
-    "velocity",
-    "mean_swimming_speed",
-    "speed_from_velocity_function",
-    "sweep",
-    "optimize",
-    "expand",
-    "power",
-    "navier_stokes",
-    "run_case",
+    # models and methods (registries, by name or as objects)
+    "MODELS", "METHODS", "Model", "OseenModel", "get_model", "register_model", "Method",
+    "FirstHarmonic", "HarmonicBalance", "ExactPeriodic",
+    # the swimmer, the solution and its status
+    "Swimmer", "Solution", "ScalingForm", "Status", "UNTRUSTED", "status_notes",
+    "TrustWarning", "ParameterError",
+    # arrays in, arrays out
+    "solve", "solution", "velocity", "mean_swimming_speed", "speed_from_velocity_function",
+    # the studies as DataFrames (twosphere_cli.api)
+    "sweep", "optimize", "expand", "power", "navier_stokes", "run_case",
     "__version__",
 ]
 

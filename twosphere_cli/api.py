@@ -1,9 +1,10 @@
 """Studies as DataFrames, for notebooks and scripts: the commands without the command line.
 
-Each function takes the case values as keyword arguments (numbers, lists, numpy arrays or
-pandas Series; several arrays combine as an outer product), resolves them exactly as the
-command line does (:func:`twosphere_cli.cases.resolve`: the same validation, the same
-refusals) and returns the table that the command writes as CSV::
+Each function calls the study-level table of its command
+(:mod:`twosphere_cli.studies.tables`, as ``twosphere COMMAND`` does) and returns the table
+the command writes as CSV.  Groups are numbers, lists, 1-d numpy arrays or pandas Series
+(several arrays combine as an outer product); models and methods are names or objects, one
+or a list::
 
     import numpy as np
     import twosphere_cli as ts
@@ -20,83 +21,47 @@ refusals) and returns the table that the command writes as CSV::
     ts.navier_stokes(model=["oseen-dipole", "oseen-dipole-streaming"])   # v2 beside the data
 
 A pandas Series (or Index) passed for one group keeps its index: the rows of the result are
-labelled by it (repeated for each model and method).  Bad input raises
-:class:`twosphere_cli.errors.UserError` (a ``ValueError``) with the same one-line message
-as the command line.
+labelled by it (repeated for each model and method).  Bad input raises a ``ValueError``
+(:class:`twosphere_cli.errors.UserError`) with a one-line message naming the argument.  A
+swimmer in units: :func:`twosphere_cli.mean_swimming_speed`, or a case file
+(:func:`run_case`).
 """
 
 from __future__ import annotations
 
-from typing import Any, Optional
+import numbers
+from typing import Optional
 
 import numpy as np
 import pandas as pd
 
 from . import cases, reproduce, runs
+from .errors import UserError
+from .physics.parameters import as_float_array
+from .report import MEASURED_MODELS
+from .studies import tables
 
 __all__ = ["sweep", "optimize", "expand", "power", "navier_stokes", "run_case"]
 
-#: Argument -> (section, key) of the case document.
-_KEYS = {
-    **{key: ("swimmer", key) for key in cases.GROUP_KEYS + cases.UNIT_KEYS},
-    "stroke": ("swimmer", "stroke"), "skip_invalid": ("swimmer", "skip_invalid"),
-    **{key: ("fluid", key) for key in ("R",) + cases.FLUID_UNIT_KEYS},
-    "model": ("solver", "model"), "method": ("solver", "method"),
-    "harmonics": ("solver", "harmonics"),
-    "over": ("sweep", "over"), "curves": ("sweep", "curves"), "find": ("sweep", "find"),
-    "small_amplitude": ("optimize", "small_amplitude"),
-    "exact_delta": ("optimize", "exact_delta"),
-    "R_a": ("power", "R_a"), "S_a": ("power", "S_a"), "grid": ("power", "grid"),
-    "table1": ("power", "table1"),
-}
-#: Messages name a value by its argument, not by a flag of the command line.
-_LABELS = {key: name for name, key in _KEYS.items()}
-#: Groups whose column in the result holds the input values unchanged (for the index).
-_INDEXABLE = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b", "R_a", "S_a")
 
-
-def _case_value(name: str, value: Any):
-    """A keyword argument as a case-document value."""
-    if isinstance(value, (bool, np.bool_)):
-        if name not in ("skip_invalid", "small_amplitude", "grid", "table1"):
-            raise cases.CaseError(f"{name} = {value!r}: a number or an array is expected")
-        return bool(value)
-    if isinstance(value, str):
-        if name in ("model", "method", "curves", "over", "stroke", "find"):
-            return value
-        raise cases.CaseError(f"{name} = {value!r}: a number or an array is expected, not a "
-                              "string")
-    if name in ("model", "method", "curves"):  # one object (a Model, a Method) or several
-        return list(value) if isinstance(value, (list, tuple)) else [value]
-    if name == "harmonics":
-        return int(value) if float(value) == int(value) else value
-    array = np.asarray(value)
-    if array.dtype.kind not in "iuf":
-        raise cases.CaseError(f"{name} = {value!r}: a number or an array of numbers is "
-                              "expected")
-    if array.ndim > 1:
-        raise cases.CaseError(f"{name} has shape {array.shape}: give 1-d arrays (several combine "
-                         "as an outer product)")
-    return [float(v) for v in array] if array.ndim else float(array)
-
-
-def _document(values: dict) -> dict:
-    document: dict = {}
+def _groups(**values) -> dict:
+    """Numbers or 1-d arrays of numbers as float arrays (``None``: left out)."""
+    groups = {}
     for name, value in values.items():
         if value is None:
             continue
-        if name not in _KEYS:
-            raise TypeError(f"unexpected argument {name!r}; allowed: {', '.join(_KEYS)}")
-        section, key = _KEYS[name]
-        document.setdefault(section, {})[key] = _case_value(name, value)
-    return document
+        array = as_float_array(name, value)
+        if array.ndim > 1:
+            raise UserError(f"{name} has shape {array.shape}: give numbers or 1-d arrays "
+                            "(several combine as an outer product)")
+        groups[name] = array
+    return groups
 
 
 def _indexed(table: pd.DataFrame, values: dict) -> pd.DataFrame:
     """Label the rows by the index of a pandas Series/Index argument (one of them)."""
     labelled = [(name, value) for name, value in values.items()
-                if isinstance(value, (pd.Series, pd.Index)) and name in _INDEXABLE
-                and name in table]
+                if isinstance(value, (pd.Series, pd.Index)) and name in table]
     if len(labelled) != 1:
         return table
     name, series = labelled[0]
@@ -112,27 +77,29 @@ def _indexed(table: pd.DataFrame, values: dict) -> pd.DataFrame:
     return table
 
 
-def _table(command: str, values: dict) -> pd.DataFrame:
-    case = cases.resolve(command, None, _document(values), labels=_LABELS)
-    return _indexed(runs.run(case).table, values)
-
-
-def sweep(*, over: Optional[str] = None, curves=None, **values) -> pd.DataFrame:
+def sweep(*, xi, delta, eps, R=None, sigma_a=1.0, sigma_b=None, model="oseen-dipole",
+          method=None, harmonics: Optional[int] = None, over: str = "R", curves=None,
+          find: Optional[str] = None, skip_invalid: bool = False) -> pd.DataFrame:
     """``V`` over a grid of swimmers (the ``velocity`` / ``sweep-R`` table).
 
     Parameters
     ----------
-    over : str, optional
-        ``None`` (default): ``V`` at every point of the grid, as ``twosphere velocity``.
-        ``"R"`` with ``curves``: ``V(R)`` with the small-amplitude laws as ``twosphere
-        sweep-R``.  A group (``"eps"``, ``"xi"``, ``"delta"``, ``"sigma_a"``, ``"sigma_b"``,
-        ``"sigma"``): the peak ``R_x, V_x`` at each of its values (Figs. 6, 7), or with
-        ``find="reversal"`` the reversal ``R_rev`` where ``V(R)`` turns negative.
+    xi, delta, eps, R, sigma_a, sigma_b : number or 1-d array
+        The groups of Eq. 4.4 (``sigma_a = sigma_b = 1`` by default).
+    model, method : name or object, or a list of them
+        Default ``oseen-dipole`` and ``first-harmonic`` (or the methods among ``curves``).
+    harmonics : int, optional
+        The order of ``method="harmonics"`` (default 8).
+    over : str
+        ``"R"`` (default): ``V`` at every point, as ``twosphere velocity`` (with ``curves``
+        as ``twosphere sweep-R``).  A group (``"eps"``, ``"xi"``, ``"delta"``,
+        ``"sigma_a"``, ``"sigma_b"``, ``"sigma"``, no ``R``): the peak ``R_x, V_x`` over
+        ``R`` at each of its values (Figs. 6, 7), or with ``find="reversal"`` the reversal
+        ``R_rev`` where ``V(R)`` turns negative.
     curves : sequence of str, optional
-        With ``over="R"``: methods and ``"asymptotic"``, ``"hubert"`` (Eq. 6.1).
-    **values
-        ``xi, delta, eps, R, sigma_a, sigma_b`` (or units ``a, b, d, f, rho_a, rho_b, eta,
-        rho, omega``), ``model``, ``method``, ``harmonics``, ``skip_invalid``.
+        With ``over="R"``: methods and the laws ``"asymptotic"``, ``"hubert"`` (Eq. 6.1).
+    skip_invalid : bool
+        Keep the points whose spheres overlap as rows with a note instead of refusing them.
 
     Returns
     -------
@@ -140,39 +107,60 @@ def sweep(*, over: Optional[str] = None, curves=None, **values) -> pd.DataFrame:
         The columns of the command's CSV, with ``note`` saying why a value is missing or
         should not be trusted.
     """
-    if over in (None, "R") and curves is None:
-        return _table("velocity", values)
-    return _table("sweep-R", {**values, "over": over, "curves": curves})
+    if (R is None) == (over == "R"):
+        raise UserError("R is missing: a sweep over R needs it" if R is None else
+                        f"R does not apply with over = {over!r}: the peak is searched over R")
+    if over == "R" and find is not None:
+        raise UserError("find does not apply with over = 'R': it is what a sweep over another "
+                        "group finds over R at each value (peak or reversal)")
+    if over == "sigma" and sigma_b is not None:
+        raise UserError("sigma_b does not apply with over = 'sigma': sigma_b = sigma_a there")
+    values = dict(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a,
+                  sigma_b=1.0 if sigma_b is None else sigma_b)
+    table = tables.sweep(_groups(**values), over=over, curves=curves, find=find or "peak",
+                         models=model, methods=method, harmonics=harmonics,
+                         skip_invalid=skip_invalid)
+    return _indexed(table, values)
 
 
-def optimize(**values) -> pd.DataFrame:
+def optimize(*, delta, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str] = None,
+             model="oseen-dipole", method=None, harmonics: Optional[int] = None,
+             small_amplitude: bool = False, exact_delta=None) -> pd.DataFrame:
     """The optimum radius ratio ``xi_x`` with ``R_xx``, ``V_xx`` at each ``delta`` (Sec. VII;
     ``small_amplitude=True``: Sec. VI, Figs. 3, 4), as ``twosphere optimize-xi``.
 
-    Arguments: ``delta``, ``sigma_a``, ``sigma_b``, ``eps`` or ``stroke``, ``model``,
-    ``method``, ``harmonics``, ``small_amplitude``, ``exact_delta`` (the exact and harmonics
-    optima at other delta values).
+    The stroke is ``eps`` or the rule ``stroke`` (``"d-2a"``, default, or ``"d-a-b"``);
+    ``method`` default first-harmonic; ``exact_delta``: the delta values of the exact and
+    harmonics optima beside the first harmonic's at ``delta``.
     """
-    return _table("optimize-xi", values)
+    groups = _groups(delta=delta, sigma_a=sigma_a, sigma_b=sigma_b, eps=eps,
+                     exact_delta=exact_delta)
+    table = tables.optimize(groups.pop("delta"), **groups, stroke=stroke, models=model,
+                            methods=method, harmonics=harmonics,
+                            small_amplitude=small_amplitude)
+    return _indexed(table, {"delta": delta})
 
 
-def expand(**values) -> pd.DataFrame:
-    """The amplitude expansion of Sec. V against ``eps``, as ``twosphere expand``.
+def expand(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0, eps=None,
+           model="oseen-dipole") -> pd.DataFrame:
+    """The amplitude expansion of Sec. V against ``eps`` (default 61 values up to nine tenths
+    of contact), as ``twosphere expand``."""
+    values = dict(xi=xi, delta=delta, R=R, sigma_a=sigma_a, sigma_b=sigma_b, eps=eps)
+    return _indexed(tables.expand(**_groups(**values), model=model), values)
 
-    Arguments: ``xi``, ``delta``, ``R`` (or ``eta, rho, omega``), ``sigma_a``, ``sigma_b``,
-    ``eps``, ``model``.
-    """
-    return _table("expand", values)
 
-
-def power(**values) -> pd.DataFrame:
+def power(*, R_a=None, S_a=None, grid: Optional[bool] = None, xi=None, delta=None, eps=None,
+          model="oseen-dipole", method=None, harmonics: Optional[int] = None,
+          table1: bool = False) -> pd.DataFrame:
     """Dissipation, power and efficiency over ``(R_a, S_a)`` (Sec. VIII), as ``twosphere
-    power``; ``table1=True`` gives Table I.
-
-    Arguments: ``R_a``, ``S_a``, ``grid``, ``xi``, ``delta``, ``eps``, ``model``, ``method``,
-    ``harmonics``, ``table1``.
+    power`` (defaults: Table I's swimmer, a grid of ``R_a`` and ``S_a``, first-harmonic and
+    exact); ``table1=True`` gives Table I.
     """
-    return _table("power", values)
+    values = dict(R_a=R_a, S_a=S_a, xi=xi, delta=delta, eps=eps)
+    table = tables.power(**{k: v for k, v in values.items() if v is None}, **_groups(**values),
+                         grid=grid, models=model, methods=method, harmonics=harmonics,
+                         table1=table1)
+    return _indexed(table, values)
 
 
 def navier_stokes(model=None, R=None) -> pd.DataFrame:
@@ -180,20 +168,37 @@ def navier_stokes(model=None, R=None) -> pd.DataFrame:
     ``twosphere navier-stokes``: per series the data, each model's ``v2`` there, the
     reversals and (at ``R``, default 0.05 to 1000) dense curves.
 
-    ``model``: a name or a list (default: the paper's three and oseen-dipole-streaming).
+    ``model``: a name or object, or a list (default: the paper's three and
+    oseen-dipole-streaming).
     """
-    document: dict = {}
-    if model is not None:
-        document["solver"] = {"model": _case_value("model", [model] if isinstance(
-            model, str) else model)}
-    if R is not None:
-        document["navier_stokes"] = {"R": _case_value("R", R)}
-    return runs.run(cases.resolve("navier-stokes", None, document, labels=_LABELS)).table
+    return tables.comparison(MEASURED_MODELS if model is None else model,
+                             _groups(R=R).get("R"))
+
+
+def _case_value(value):
+    """A keyword argument of :func:`run_case` as a case-document value."""
+    if isinstance(value, (str, bool, np.bool_)):
+        return bool(value) if isinstance(value, np.bool_) else value
+    if isinstance(value, numbers.Real):
+        return float(value)
+    if isinstance(value, (list, tuple, np.ndarray, pd.Series, pd.Index)):
+        return [_case_value(item) for item in value]
+    return [value]  # an object: a Model or a Method
 
 
 def run_case(path, **values) -> pd.DataFrame:
     """The table of a case file (a path, or a shipped case's name such as ``"fig05"``),
-    with ``values`` overriding the file's."""
+    with ``values`` (case keys as keyword arguments, ``R=[1, 3]``) overriding the file's.
+    Bad input is refused as the command line refuses it, naming the keys."""
     path = reproduce.find_case(path)
-    case = cases.resolve(cases.command_of(path), path, _document(values), labels=_LABELS)
+    document: dict = {}
+    labels = {}
+    for name, value in values.items():
+        section = next((section for section, keys in cases.SCHEMA.items()
+                        if isinstance(keys, dict) and name in keys), None)
+        if section is None:
+            raise TypeError(f"unexpected argument {name!r} (not a key of a case file)")
+        document.setdefault(section, {})[name] = _case_value(value)
+        labels[section, name] = name
+    case = cases.resolve(cases.command_of(path), path, document, labels=labels)
     return _indexed(runs.run(case).table, values)

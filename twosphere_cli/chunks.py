@@ -209,7 +209,15 @@ def _take(array: np.ndarray, shape: tuple[int, ...], start: int, stop: int) -> n
         return array.reshape(-1)[start:stop]
     if array.size == 1:
         return np.broadcast_to(array.reshape(()), (stop - start,))
-    return np.broadcast_to(array, shape).flat[start:stop]
+    # by whole rows of the leading axis (strided copies; .flat on a broadcast is slow): the
+    # rows the chunk spans, or within one or two rows each part of its row
+    full, inner = np.broadcast_to(array, shape), math.prod(shape[1:])
+    first, last = start // inner, -(-stop // inner)
+    if last - first > 2:
+        return full[first:last].reshape(-1)[start - first * inner:stop - first * inner]
+    parts = [_take(full[row], shape[1:], max(start - row * inner, 0),
+                   min(stop - row * inner, inner)) for row in range(first, last)]
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 # --------------------------------------------------------------------------- evaluate

@@ -16,9 +16,7 @@ import numpy as np
 import pandas as pd
 
 from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
-from .studies import asymptotics, expansion, navier_stokes, power, relaxation, sweeps
-from .physics.parameters import overlapping
-from .solvers import Status, combine_notes, flag_non_finite, status_notes
+from .studies import asymptotics, navier_stokes, power, relaxation, tables
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
                       OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
 
@@ -94,44 +92,6 @@ def uses_parallel_evaluation(case: Case) -> bool:
 
 
 # ----------------------------------------------------------------------------- helpers
-def _combine(values: dict, keys) -> dict[str, np.ndarray]:
-    """Outer product of the 1-d arrays among ``values[keys]`` (scalars broadcast), flat."""
-
-    return sweeps.combine({key: values[key] for key in keys})
-
-
-
-
-def _skipping_invalid(case: Case, points: dict, compute) -> pd.DataFrame:
-    """``compute(points)``, or with ``--skip-invalid`` ``compute`` of the points whose
-    spheres do not overlap, the others kept as rows with empty results and a note.
-
-    ``compute`` returns blocks (per model, method, curve) of one row per point, in the
-    points' order; the skipped rows are put back in their places in every block.
-    """
-    valid = ~overlapping(points["eps"], points["delta"], 1.0, points["xi"])
-    if not case.skip_invalid or valid.all():
-        return compute(points)
-    if not valid.any():
-        raise CaseError("every point of the grid has overlapping spheres (eps > delta - 1 - xi)"
-                        "; --skip-invalid leaves nothing to compute")
-    table = compute({key: value[valid] for key, value in points.items()})
-    count = int(valid.sum())
-    blocks = len(table) // count
-    table["_block"] = np.repeat(np.arange(blocks), count)
-    table["_point"] = np.tile(np.flatnonzero(valid), blocks)
-    first = table.iloc[::count][[c for c in ("model", "method", "harmonics") if c in table]]
-    skipped = pd.concat(
-        [pd.DataFrame({**{k: v[~valid] for k, v in points.items()},
-                       **{c: row[c] for c in first.columns}, "_block": b,
-                       "_point": np.flatnonzero(~valid), "status": int(Status.SKIPPED),
-                       "note": status_notes(int(Status.SKIPPED)).item()})
-         for b, (_, row) in enumerate(first.iterrows())], ignore_index=True)
-    whole = pd.concat([table, skipped], ignore_index=True).sort_values(
-        ["_block", "_point"], kind="stable")
-    return whole.drop(columns=["_block", "_point"]).reset_index(drop=True)
-
-
 def _no_figure(case: Case, why: str) -> list[str]:
     """Why no figure is drawn, for stderr (nothing if none was asked for)."""
     return [f"no figure: {why}; the CSV has the table"] if case.output.figure else []
@@ -172,11 +132,6 @@ def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
                                 style=OURS if ours else MODEL_STYLES.get(model, "solid"),
                                 color=MODEL_COLORS.get(model, "black")))
     return curves
-
-
-def _title(case: Case, fallback: str) -> str:
-    """The case's title, else ``fallback`` (both math text: a style may show it)."""
-    return case.title or fallback
 
 
 #: The groups in the paper's symbols (annotations).
@@ -224,43 +179,19 @@ def _method_note(methods) -> str:
 
 def _model_note(case: Case) -> str:
     """The model, for figures whose curves are not one per model."""
-    return MODEL_NAMES.get(case.model_names[0], case.model_names[0]) if len(case.model_names) == 1 else ""
+    names = case.model_names
+    return MODEL_NAMES.get(names[0], names[0]) if len(names) == 1 else ""
 
 
 # ----------------------------------------------------------------------------- velocity
-#: The groups of a velocity table, in its column order (as sweeps.velocity_chunk takes them).
-VELOCITY_GROUPS = sweeps.GROUPS
-
-
-def _velocity_table(case: Case, points: dict, methods, evaluate) -> pd.DataFrame:
-
-    return sweeps.velocity_table(points, models=case.models, methods=methods,
-                          harmonics=case.harmonics, evaluate=evaluate)
-
-
-def _mean_speed(case: Case, table: pd.DataFrame) -> pd.DataFrame:
-    """With units: the mean speed ``V a omega`` in the user's units."""
-    if case.speed is not None:
-        kind, factor = case.speed
-        table["mean_speed"] = table["V"] * (factor * table["R"] if kind == "per_R" else factor)
-    return table
+def _solver(case: Case) -> dict:
+    return dict(models=case.models, methods=case.methods or None, harmonics=case.harmonics)
 
 
 def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V`` at every point of the grid, for each model and method."""
-    inertialess = "R_a" in case.values  # rho = 0: the spheres' inertia as R_a, R_b
-    points = _combine(case.values, VELOCITY_GROUPS + (("R_a", "R_b") if inertialess else ()))
-    table = _skipping_invalid(case, points, lambda points: _velocity_table(
-        case, points, case.methods, evaluate))
-    if inertialess:
-        table["note"] = combine_notes(table["note"].to_numpy(), np.full(
-            len(table), "no fluid inertia (rho = 0): R = 0, sigma_a and sigma_b infinite, "
-            "R_a and R_b the spheres' inertia"))
-    return _mean_speed(case, table)
-
-
-def velocity_result(case: Case, table: pd.DataFrame) -> RunResult:
-    return RunResult(table)
+    return tables.velocity(case.values, **_solver(case), skip_invalid=case.skip_invalid,
+                           speed=case.speed, evaluate=evaluate)
 
 
 # ----------------------------------------------------------------------------- sweep-R
@@ -271,34 +202,11 @@ def _sweep_curves(case: Case) -> list[str]:
 
 def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V(R)`` (over R) or the peak ``R_x, V_x`` at every value of another group."""
-    if case.mode == "over-R":
-        points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b", "R"))
-        table = _skipping_invalid(case, points, lambda points: _v_of_R_table(
-            case, points, evaluate))
-        return _mean_speed(case, table)
-
-    search = sweeps.reversal_table if case.settings.get("find") == "reversal" else sweeps.peak_table
-    over = case.settings["over"]
-    if over == "sigma":  # one density for both spheres: sigma_b follows sigma_a
-        points = _combine(case.values, ("xi", "delta", "eps", "sigma_a"))
-        points["sigma_b"] = points["sigma_a"]
-    else:
-        points = _combine(case.values, ("xi", "delta", "eps", "sigma_a", "sigma_b"))
-    return _skipping_invalid(case, points, lambda points: search(
-        points, models=case.models, methods=case.methods, harmonics=case.harmonics))
-
-
-def _v_of_R_table(case: Case, points: dict, evaluate) -> pd.DataFrame:
-    """The V(R) curves: the methods' velocity table, then the small-amplitude laws."""
-
-    tables = [_velocity_table(case, points, case.methods, evaluate)]
-    for law in (c for c in _sweep_curves(case) if c in LAWS):
-        V = asymptotics.asymptotic_velocity(**points, variant="oseen-star" if law == "asymptotic" else "hubert")
-        # a closed form has no error estimate, but a status like every row (an overflow noted)
-        status = flag_non_finite(np.zeros(np.shape(V)), V)
-        tables.append(pd.DataFrame({**points, "model": "asymptotic", "method": law, "V": V,
-                                    "status": status, "note": status_notes(status)}))
-    return pd.concat(tables, ignore_index=True)
+    settings = case.settings
+    return tables.sweep(case.values, over=settings.get("over", "R"),
+                        curves=settings.get("curves"), find=settings.get("find") or "peak",
+                        **_solver(case), skip_invalid=case.skip_invalid, speed=case.speed,
+                        evaluate=evaluate)
 
 
 def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -319,7 +227,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
         reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
         figures.append(LineFigure(
             suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
-            title=_title(case, f"{label_of(quantity)} against {label_of(x)}"),
+            title=case.title or f"{label_of(quantity)} against {label_of(x)}",
             ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
             legend="upper left" if quantity == "R_rev" else "best", **_scales(case)))
     return RunResult(table, figures)
@@ -364,32 +272,19 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
     return RunResult(table, [LineFigure(
         suffix="", x="R", y="V", curves=curves, annotation=annotation,
-        legend="outside lower center", title=_title(case, r"$V(R)$"),
+        legend="outside lower center", title=case.title or r"$V(R)$",
         **_scales(case, x="log"))])
 
 
 # ----------------------------------------------------------------------------- optimize-xi
 def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
     """The optimum ``xi_x`` (and ``R_xx``, ``V_xx``) at each ``delta``."""
-    delta = np.atleast_1d(case.values["delta"])
-    sigma = {k: float(case.values[k]) for k in ("sigma_a", "sigma_b")}
-    if case.mode == "small-amplitude":
-
-        return asymptotics.small_amplitude_optimum_table(delta, **sigma, models=case.models).assign(
-            method="small-amplitude")
-
-    stroke = case.document["swimmer"].get("stroke", "d-2a")
-    # optimize.exact_delta: the searches of the exact and harmonics methods (~1000 solves a
-    # point) at their own delta values, the first harmonic at swimmer.delta
-    grids = [(delta, case.methods)]
-    if "exact_delta" in case.settings:
-        cheap = [m for m in case.methods if m == "first-harmonic"]
-        costly = [m for m in case.methods if m != "first-harmonic"]
-        grids = [(delta, cheap), (np.atleast_1d(case.settings["exact_delta"]), costly)]
-    return pd.concat([sweeps.optimum_table(values, **sigma, models=case.models, methods=methods,
-                                    stroke=stroke, eps=case.values.get("eps"),
-                                    harmonics=case.harmonics)
-                      for values, methods in grids if methods], ignore_index=True)
+    values = case.values
+    return tables.optimize(values["delta"], sigma_a=float(values["sigma_a"]),
+                           sigma_b=float(values["sigma_b"]), eps=values.get("eps"),
+                           stroke=case.document["swimmer"].get("stroke"),
+                           small_amplitude=case.mode == "small-amplitude",
+                           exact_delta=case.settings.get("exact_delta"), **_solver(case))
 
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -411,7 +306,8 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
         curves = _model_curves(case.model_names, methods)
         hlines = []
         if small and quantity == "xi_x":
-            hlines = [HLine(asymptotics.optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$", "short-dash")]
+            hlines = [HLine(asymptotics.optimal_asymptotic_ratio(), r"$\xi_{asx} = 0.549$",
+                            "short-dash")]
         if quantity == "V_2xx_per_eps2" and "V_asxx_per_eps2" in table:
             # the caption compares with this function; the paper does not draw it
             curves.append(Curve(where={"model": case.model_names[0]}, y="V_asxx_per_eps2",
@@ -419,7 +315,7 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
                                 style="short-dash", color="0.35"))
         figures.append(LineFigure(
             suffix=suffix, x="delta", y=quantity, curves=curves, hlines=hlines,
-            annotation=annotation, title=_title(case, f"{label_of(quantity)} against "
+            annotation=annotation, title=case.title or (f"{label_of(quantity)} against "
                                                       f"{label_of('delta')}"),
             **_scales(case)))
     return RunResult(table, figures)
@@ -428,14 +324,8 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
 # ----------------------------------------------------------------------------- expand
 def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. V: ``V^(1)(eps)``, its expansion and the exact ``V``; ``v2, v4`` on stdout."""
-
-
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    table = expansion.expansion_table(**scalars, model=case.models[0],
-                            eps=np.atleast_1d(case.values["eps"]))
-    # the coefficients of V^(1) = v2 eps^2 + v4 eps^4 + ... (Eq. 5.1), the stdout summary
-    summary = expansion.velocity_expansion(**scalars, model=case.models[0])
-    return table.assign(v2=float(summary.v2), v4=float(summary.v4))
+    return tables.expand(**scalars, eps=case.values["eps"], model=case.models[0])
 
 
 def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -454,7 +344,7 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
     pairs = _groups(case, ("xi", "delta", "R", "sigma_a", "sigma_b"))
     figure = LineFigure(suffix="", x="eps", y="V1", curves=curves, ylabel=r"$V$",
                         annotation=_annotation(case, _model_note(case), _equalities(pairs)),
-                        title=_title(case, "amplitude expansion (Sec. V)"), ratio_to=exact,
+                        title=case.title or "amplitude expansion (Sec. V)", ratio_to=exact,
                         ratio_label=r"ratio to $V^{(1)}$", **_scales(case))
     return RunResult(table, [figure], stdout=stdout)
 
@@ -462,17 +352,11 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
 # ----------------------------------------------------------------------------- power
 def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. VIII: ``V``, ``D_hat``, ``L`` over ``(R_a, S_a)``, or Table I."""
-
     if case.mode == "table1":
-        return power.table1()
+        return tables.power(table1=True)
     swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "eps")}
-    R_a, S_a = np.atleast_1d(case.settings["R_a"]), np.atleast_1d(case.settings["S_a"])
-    if case.settings["grid"]:
-        R_a, S_a = (g.ravel() for g in np.meshgrid(R_a, S_a))
-    frames = [power.power_table(R_a=R_a, S_a=S_a, **swimmer, model=model,
-                                      methods=case.methods, harmonics=case.harmonics)
-              for model in case.models]
-    return pd.concat(frames, ignore_index=True)
+    return tables.power(R_a=case.settings["R_a"], S_a=case.settings["S_a"],
+                        grid=case.settings["grid"], **swimmer, **_solver(case))
 
 
 def power_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -494,8 +378,8 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     (_, quantity), = _quantities(case)
     names = {"D_hat": "dissipation", "V": "velocity", "L": "efficiency"}
     pairs = _groups(case, ("xi", "delta", "eps"))
-    options = dict(x="R_a", y="S_a", z=quantity, title=_title(
-        case, f"{names[quantity]} {label_of(quantity)}$(R_a, S_a)$"), annotation=_annotation(
+    title = case.title or f"{names[quantity]} {label_of(quantity)}$(R_a, S_a)$"
+    options = dict(x="R_a", y="S_a", z=quantity, title=title, annotation=_annotation(
         case, _model_note(case), _equalities(pairs), r"$\rho_a = \rho_b$"),
         **_scales(case, x="log", y="log"))
     # labelled contour maps of every panel, and the paper's 3-D surface of the first
@@ -526,7 +410,7 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
     figure = LineFigure(suffix="", x="omega", y="chi_single", curves=curves,
                         hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
                         annotation=_annotation(case, _equalities(pairs)),
-                        title=_title(case, "relaxation analogy (Sec. IV)"),
+                        title=case.title or "relaxation analogy (Sec. IV)",
                         **_scales(case, x="log"))
     return RunResult(table, [figure])
 
@@ -547,7 +431,7 @@ def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
                             f"'twosphere[navier-stokes]'): {error}") from None
         # the timings differ from run to run: the table is what the case determines
         return table.drop(columns="seconds")
-    return navier_stokes.comparison_table(case.models, case.settings["R"])
+    return tables.comparison(case.models, case.settings["R"])
 
 
 def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -561,9 +445,9 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]
     figures = []
     for row in series.itertuples():
-        data = Curve(where={"series": row.series, "model": navier_stokes.NAVIER_STOKES, "method": "data"},
-                     label=MODEL_NAMES[navier_stokes.NAVIER_STOKES], style=MODEL_STYLES[navier_stokes.NAVIER_STOKES],
-                     color=MODEL_COLORS[navier_stokes.NAVIER_STOKES])
+        name = navier_stokes.NAVIER_STOKES
+        data = Curve(where={"series": row.series, "model": name, "method": "data"},
+                     label=MODEL_NAMES[name], style=MODEL_STYLES[name], color=MODEL_COLORS[name])
         curves = [data] + [
             Curve(where={"series": row.series, "model": model, "method": "curve"},
                   label=MODEL_NAMES.get(model, model), style=MODEL_STYLES.get(model, "solid"),
@@ -575,7 +459,7 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
             annotation=_annotation(case, "small amplitude", _equalities(pairs)),
             legend="outside lower center", ratio_to=data,
             ratio_label="ratio to Navier-Stokes",
-            title=_title(case, r"$v_2(R)$ against Navier-Stokes"),
+            title=case.title or r"$v_2(R)$ against Navier-Stokes",
             **_scales(case, x="log", y="symlog")))
     text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
             + navier_stokes.summary_markdown(summary))
@@ -594,12 +478,12 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
     return RunResult(table, [LineFigure(
         suffix="", x="R", y="v2", curves=[curve], hlines=[HLine(0.0, None, "solid")],
         annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-        title=_title(case, r"$v_2(R)$, Navier-Stokes"), **_scales(case, x="log", y="symlog"))])
+        title=case.title or r"$v_2(R)$, Navier-Stokes", **_scales(case, x="log", y="symlog"))])
 
 
 # ----------------------------------------------------------------------------- registry
 RECIPES: dict[str, Recipe] = {
-    "velocity": Recipe(velocity_table, velocity_result, lambda case: True),
+    "velocity": Recipe(velocity_table, lambda case, table: RunResult(table), lambda case: True),
     "sweep-R": Recipe(sweep_table, sweep_result, lambda case: case.mode == "over-R"),
     "optimize-xi": Recipe(optimize_table, optimize_result),
     "expand": Recipe(expand_table, expand_result),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 from typing import Any, Optional
 
 import numpy as np
@@ -230,7 +231,7 @@ class ScalingForm:
         with np.errstate(invalid="ignore"):
             return np.sqrt(self.C) if self.root_C is None else np.asarray(self.root_C)
 
-    @property
+    @functools.cached_property  # V_x and half_width use it too (frozen: no __setattr__)
     def R_x(self) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(self.C > 0, np.sqrt(self.B) / np.where(self.C > 0, self._root_C,

@@ -17,7 +17,8 @@ import pandas as pd
 
 from ..physics.parameters import Swimmer
 from ..physics.models import get_model
-from ..solvers import Status, combine_notes, solve, status_notes
+from ..solvers import Status, combine_notes, flag_non_finite, solve, status_notes
+from .asymptotics import asymptotic_velocity
 from .optimize import maximize_over_R, method_for, optimize_radius_ratios, reversal_over_R
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "velocity_chunk",
     "combine",
     "velocity_table",
+    "frame",
     "peak_table",
     "reversal_table",
     "optimum_table",
@@ -71,7 +73,8 @@ def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=N
     A ready-made ``func`` for :func:`evaluate`.  ``parameters`` are either dimensionless
     groups (:data:`GROUPS`: ``xi, delta, eps, R`` and optionally ``sigma_a, sigma_b``,
     default 1; without fluid inertia, ``R = 0``, the spheres' ``R_a = a^2 omega rho_a/eta``
-    and ``R_b`` as well, which then stand for ``R sigma_a``, ``R sigma_b``) or dimensional values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
+    and ``R_b`` as well, which then stand for ``R sigma_a``, ``R sigma_b``) or dimensional
+    values (all of :data:`UNIT_NAMES`).  ``model`` is a name or a
     :class:`~twosphere_cli.physics.models.Model`; ``method`` a name or a method object;
     ``method_options`` the method's options (e.g. ``{"rtol": 1e-12}``) and ``harmonics``
     shorthand for ``method_options={"harmonics": N}`` (only the ``harmonics`` method takes
@@ -112,7 +115,8 @@ def velocity_chunk(*, model="oseen-dipole", method="first-harmonic", harmonics=N
 
 
 def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8,
-                   evaluate: Optional[Evaluator] = None) -> pd.DataFrame:
+                   evaluate: Optional[Evaluator] = None, valid: Optional[np.ndarray] = None,
+                   laws=()) -> pd.DataFrame:
     """``V`` at every point for every model and method (long format).
 
     Parameters
@@ -128,8 +132,12 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         ``evaluate(model=, method=, method_options=, **points) -> dict of arrays`` (``V``,
         ``error_estimate``, ``status`` and, for first-harmonic, ``A, B, C, R_x, V_x,
         half_width``); the CLI passes a chunked, optionally parallel evaluator.  Default:
-        one direct call of :func:`velocity_chunk`, the same unit of
-        work.
+        one direct call of :func:`velocity_chunk`, the same unit of work.
+    valid : boolean array, optional
+        Where to compute; the other points stay as rows with status ``SKIPPED``.
+    laws : sequence of str
+        Small-amplitude laws of Eq. 6.1 (:data:`LAWS`) appended as rows of model
+        ``asymptotic`` (a closed form: no error estimate, a status like every row).
 
     Returns
     -------
@@ -140,71 +148,145 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         (why a value is missing or should not be trusted; empty when fine).
     """
     evaluate = evaluate or velocity_chunk
-    frames = []
+    computed = points if valid is None else {k: v[valid] for k, v in points.items()}
+    blocks = []
     for model, method in itertools.product(models, methods):
         solver = method_for(method, harmonics)
         registered = get_model(model)
-        values = evaluate(model=registered.name if isinstance(model, str) else registered,
-                          method=solver.name, method_options=solver.options(), **points)
-        frame = pd.DataFrame({**points, "model": registered.name, "method": solver.name,
-                              "harmonics": _harmonics_column(solver)})
-        for key, array in values.items():
-            if key == "error_estimate" and solver.name == "first-harmonic":
-                continue  # V^(1) is an approximation: no discretization error to estimate
-            frame[key] = np.asarray(array)
-        frames.append(frame)
-    table = pd.concat(frames, ignore_index=True)
-    table["status"] = table["status"].astype(np.int64)
-    estimate = table["error_estimate"] if "error_estimate" in table else None
-    notes = status_notes(table["status"].to_numpy(),
-                         None if estimate is None else estimate.to_numpy(dtype=float),
-                         table["model"].to_numpy())
-    table["note"] = combine_notes(notes, _approximation_notes(table))
-    return table
+        values = dict(evaluate(model=registered.name if isinstance(model, str) else registered,
+                               method=solver.name, method_options=solver.options(), **computed))
+        if solver.name == "first-harmonic":
+            values.pop("error_estimate", None)  # an approximation: no error to estimate
+        blocks.append((registered, {"model": registered.name, "method": solver.name,
+                                    "harmonics": _harmonics_column(solver), **values}))
+    extra = _approximation_notes(blocks, len(points["xi"]), valid)
+    for law in laws:
+        V = asymptotic_velocity(**computed, variant="oseen-star" if law == "asymptotic"
+                                else "hubert")
+        blocks.append((None, {"model": "asymptotic", "method": law, "V": V,
+                              "status": flag_non_finite(np.zeros(np.shape(V)), V)}))
+    return frame(points, blocks, valid, extra)
 
 
-def _approximation_notes(table: pd.DataFrame) -> np.ndarray:
-    """"V^(1) differs from exact by N %" on both rows where both were computed."""
-    notes = np.full(len(table), "", dtype=object)
-    V = table["V"].to_numpy(dtype=float)
-    status = table["status"].to_numpy()
-    # the blocks of one model share the point order, so the two methods' rows align by
-    # position
-    for model in table["model"].unique():
-        rows = {m: np.flatnonzero((table["model"] == model) & (table["method"] == m))
-                for m in ("first-harmonic", "exact")}
-        if not all(len(r) for r in rows.values()):
+def _approximation_notes(blocks, size: int, valid) -> list:
+    """"V^(1) differs from exact by N %" on both rows where both were computed: ``(rows,
+    texts)`` for :func:`frame`."""
+    found = {(b["model"], b["method"]): (i, b) for i, (_, b) in enumerate(blocks)}
+    where = np.arange(size) if valid is None else np.flatnonzero(valid)
+    extra = []
+    for model in dict.fromkeys(b["model"] for _, b in blocks):
+        first, exact = found.get((model, "first-harmonic")), found.get((model, "exact"))
+        if first is None or exact is None:
             continue
-        first_V, exact_V = V[rows["first-harmonic"]], V[rows["exact"]]
+        V = np.asarray(exact[1]["V"], dtype=float)
         with np.errstate(divide="ignore", invalid="ignore"):
-            gap = np.abs(first_V - exact_V) / np.abs(exact_V)
+            gap = np.abs(np.asarray(first[1]["V"], dtype=float) - V) / np.abs(V)
         # no meaningful gap where the exact V is rounding noise (the solver says so)
-        gap[(status[rows["exact"]] & int(Status.ROUNDING_FLOOR)) != 0] = 0.0
-        for j in np.flatnonzero(gap > APPROXIMATION_WARNING):
-            for i in (rows["first-harmonic"][j], rows["exact"][j]):
-                notes[i] = f"V^(1) differs from exact by {100 * gap[j]:.0f} %"
-    return notes
+        gap[(np.asarray(exact[1]["status"]) & int(Status.ROUNDING_FLOOR)) != 0] = 0.0
+        far = np.flatnonzero(gap > APPROXIMATION_WARNING)
+        if far.size:
+            texts = np.array([f"V^(1) differs from exact by {100 * g:.0f} %" for g in gap[far]],
+                             dtype=object)
+            extra += [(index * size + where[far], texts) for index in (first[0], exact[0])]
+    return extra
 
 
-def peak_table(points: dict[str, np.ndarray], *, models, methods,
-               harmonics: int = 8) -> pd.DataFrame:
+def frame(points: dict[str, np.ndarray], blocks, valid: Optional[np.ndarray] = None,
+          extra=()) -> pd.DataFrame:
+    """The long table of ``blocks`` over ``points``: one row per point and block, the
+    points varying fastest, and the ``note`` of each row's status.
+
+    ``blocks`` are ``(model, columns)``: the model (a name, an object or ``None``) names
+    itself in the notes; ``columns`` maps a column name to a value for every row (a
+    scalar, e.g. ``model``, ``method``) or to an array over the computed points (those
+    where ``valid``, default all), one of them ``status``.  Columns missing from a block are
+    NaN there; skipped points keep the scalars, status ``SKIPPED`` and NaN elsewhere.
+    ``extra`` holds ``(rows, texts)`` joined to the notes of those rows.  Built from numpy
+    arrays in one :class:`pandas.DataFrame` call.
+    """
+    size = len(next(iter(points.values())))
+    count = len(blocks)
+    where = slice(None) if valid is None else valid
+    data = {k: np.tile(v, count) if count > 1 else v for k, v in points.items()}
+    for key in dict.fromkeys(k for _, columns in blocks for k in columns):
+        values = [columns.get(key) for _, columns in blocks]
+        if any(isinstance(v, str) for v in values):  # a label: one category a block
+            labels = list(dict.fromkeys(v for v in values if isinstance(v, str)))
+            codes = [labels.index(v) if isinstance(v, str) else -1 for v in values]
+            data[key] = _text(np.repeat(np.array(codes, np.int32), size), labels)
+            continue
+        status = key == "status"
+        # NaN where a block lacks the column or a skipped point has no value
+        holes = any(v is None for v in values) or (
+            valid is not None and any(np.ndim(v) for v in values))
+        dtype = np.result_type(*(np.asarray(v).dtype for v in values if v is not None),
+                               *((np.float64,) if holes and not status else ()))
+        if count == 1 and not holes and np.ndim(values[0]):
+            data[key] = np.asarray(values[0], dtype)  # one block: its array as it is
+            continue
+        column = np.full(size * count, int(Status.SKIPPED) if status else np.nan, dtype) \
+            if holes else np.empty(size * count, dtype)
+        for index, value in enumerate(values):
+            block = column[index * size:(index + 1) * size]
+            if value is not None:
+                block[slice(None) if np.ndim(value) == 0 else where] = value
+        data[key] = column
+    data["note"] = _notes(data["status"], data.get("error_estimate"), blocks, size, extra)
+    return pd.DataFrame(data, copy=False)
+
+
+def _notes(status, error_estimate, blocks, size: int, extra) -> pd.Series:
+    """The notes of the statuses (:func:`~twosphere_cli.solvers.status_notes`): one text per
+    distinct status and model, one per row only where it quotes the row's error estimate or
+    ``extra`` adds to it."""
+    texts: dict[str, int] = {"": 0}
+    codes = np.zeros(status.size, dtype=np.int32)
+    for index, (model, _) in enumerate(blocks):
+        rows = slice(index * size, (index + 1) * size)
+        block = status[rows]
+        if not block.size:
+            continue
+        present = np.flatnonzero(np.bincount(block, minlength=1))
+        lookup = np.zeros(present[-1] + 1, dtype=np.int32)
+        lookup[present] = [texts.setdefault(t, len(texts))
+                           for t in status_notes(present, model=model)]
+        codes[rows] = lookup[block]
+        quoted = np.flatnonzero(block & int(Status.NOT_CONVERGED))
+        if quoted.size and error_estimate is not None:  # the estimate is quoted row by row
+            quoted_texts = status_notes(block[quoted], error_estimate[rows][quoted], model)
+            codes[rows][quoted] = [texts.setdefault(t, len(texts)) for t in quoted_texts]
+    for rows, added in extra:
+        joined = combine_notes(np.array(list(texts), dtype=object)[codes[rows]], added)
+        codes[rows] = [texts.setdefault(t, len(texts)) for t in joined]
+    return _text(codes, list(texts))
+
+
+def _text(codes: np.ndarray, texts: list) -> pd.Series:
+    """A text column from codes into distinct texts: built as a categorical (a million rows
+    share a few texts), returned as plain text (new texts can be assigned)."""
+    return pd.Series(pd.Categorical.from_codes(codes, texts), copy=False).astype(str)
+
+
+def peak_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8,
+               valid: Optional[np.ndarray] = None) -> pd.DataFrame:
     """``R_x`` and ``V_x`` (the extremum of ``|V|`` over ``R``) at every point (Figs. 6, 7).
 
     ``points`` holds ``xi, delta, eps, sigma_a, sigma_b`` (no ``R``).  For
     ``first-harmonic`` these are Eq. 4.6; otherwise a search over ``R``
     (:func:`~twosphere_cli.studies.optimize.maximize_over_R`).  ``V_x`` is signed
     (negative for a backward swimmer).  ``harmonics``: order of the harmonics method given
-    by name.  Columns: the points, ``model, method, R_x, V_x, status, note``.
+    by name; ``valid`` as in :func:`velocity_table`.  Columns: the points, ``model, method,
+    R_x, V_x, status, note``.
     """
-    def peak(model, solver):
+    def peak(points, model, solver):
         found = maximize_over_R(**points, model=model, method=solver)
         return {"R_x": found.R_x, "V_x": found.V_x, "status": found.status}
 
-    return _searched(points, models, methods, harmonics, peak)
+    return _searched(points, models, methods, harmonics, peak, valid)
 
 
-def reversal_table(points: dict[str, np.ndarray], *, models, methods,
-                   harmonics: int = 8) -> pd.DataFrame:
+def reversal_table(points: dict[str, np.ndarray], *, models, methods, harmonics: int = 8,
+                   valid: Optional[np.ndarray] = None) -> pd.DataFrame:
     """``R_rev``, where ``V(R)`` reverses beyond its positive peak, at every point.
 
     ``points`` holds ``xi, delta, eps, sigma_a, sigma_b`` (no ``R``); the search is
@@ -212,29 +294,24 @@ def reversal_table(points: dict[str, np.ndarray], *, models, methods,
     Columns: the points, ``model, method, R_rev, R_peak, V_peak`` (the positive peak of the
     scan before the reversal), ``status, note`` (``NO_REVERSAL`` where there is none).
     """
-    def reversal(model, solver):
+    def reversal(points, model, solver):
         found = reversal_over_R(**points, model=model, method=solver)
         return {"R_rev": found.R_rev, "R_peak": found.R_peak, "V_peak": found.V_peak,
                 "status": found.status}
 
-    return _searched(points, models, methods, harmonics, reversal)
+    return _searched(points, models, methods, harmonics, reversal, valid)
 
 
-def _searched(points, models, methods, harmonics, search) -> pd.DataFrame:
-    """One block of rows per model and method: the points and ``search(model, method)``
-    (a dict of columns with ``status``), and the notes of the statuses."""
-    frames = []
+def _searched(points, models, methods, harmonics, search, valid) -> pd.DataFrame:
+    """One block of rows per model and method: the points and ``search(points, model,
+    method)`` (a dict of columns with ``status``) over the valid points."""
+    computed = points if valid is None else {k: v[valid] for k, v in points.items()}
+    blocks = []
     for model, method in itertools.product(models, methods):
         solver = method_for(method, harmonics)
-        frames.append(pd.DataFrame({**points, "model": model_label(model),
-                                    "method": solver.name, **search(model, solver)}))
-    return _with_notes(pd.concat(frames, ignore_index=True))
-
-
-def _with_notes(table: pd.DataFrame) -> pd.DataFrame:
-    table["status"] = table["status"].astype(np.int64)
-    table["note"] = status_notes(table["status"].to_numpy(), model=table["model"].to_numpy())
-    return table
+        blocks.append((model, {"model": model_label(model), "method": solver.name,
+                               **search(computed, model, solver)}))
+    return frame(points, blocks, valid)
 
 
 def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", eps=None,
@@ -249,22 +326,22 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
     ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``.
     """
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
-    frames = {}
+    found = {}
     for method in methods:
         solver = method_for(method, harmonics)
         # exact: a coarser scan, xi_x to 1e-6 (its values are good to 1e-10, which place a
         # flat maximum to ~1e-5 anyway)
         search = dict(grid=24) if solver.name == "first-harmonic" else dict(grid=12, xtol=1e-6)
-        found = optimize_radius_ratios(points["delta"], sigma_a=points["sigma_a"],
-                                       sigma_b=points["sigma_b"], models=models,
-                                       method=solver, stroke=stroke, eps=eps, **search)
-        for model, best in zip(models, found):
-            frames[model_label(model), solver.name] = pd.DataFrame({
-                **points, "model": model_label(model), "method": solver.name,
+        optima = optimize_radius_ratios(points["delta"], sigma_a=points["sigma_a"],
+                                        sigma_b=points["sigma_b"], models=models,
+                                        method=solver, stroke=stroke, eps=eps, **search)
+        for model, best in zip(models, optima):
+            found[model_label(model), solver.name] = (model, {
+                "model": model_label(model), "method": solver.name,
                 "stroke": stroke if eps is None else "fixed eps", "eps": best.eps,
                 "xi_x": best.xi_x, "R_xx": best.R_xx, "V_xx": best.V_xx,
                 "status": best.status})
     # the order of _searched: model by model, each with its methods
     order = [(model_label(m), method_for(k, harmonics).name)
              for m, k in itertools.product(models, methods)]
-    return _with_notes(pd.concat([frames[key] for key in order], ignore_index=True))
+    return frame(points, [found[key] for key in order])

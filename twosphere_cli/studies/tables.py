@@ -1,0 +1,264 @@
+"""One table per command: what ``twosphere COMMAND`` writes as CSV and ``ts.*`` returns.
+
+The command line (:mod:`twosphere_cli.runs`, from a resolved case) and the Python API
+(:mod:`twosphere_cli.api`) both call these functions, so the numbers, columns, statuses and
+notes are the same by either route.  Numbers or 1-d arrays in (several arrays combine as an
+outer product, :func:`~twosphere_cli.studies.sweeps.combine`), models and methods by name or
+as objects, a :class:`pandas.DataFrame` out.  A value the numerics cannot take raises a
+``ValueError`` naming it (the swimmer's groups are checked by
+:class:`~twosphere_cli.physics.parameters.Swimmer`).  No files, no figures.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+import pandas as pd
+
+from ..errors import UserError
+from ..physics.parameters import overlapping
+from . import asymptotics, expansion, navier_stokes, power as power_study, sweeps
+
+__all__ = ["velocity", "sweep", "optimize", "expand", "power", "comparison", "LAWS", "SWEPT"]
+
+#: The small-amplitude laws a V(R) sweep draws beside the methods (Eq. 6.1).
+LAWS = ("asymptotic", "hubert")
+#: What a sweep runs over: ``R`` (V(R)), or a group whose peak over R is searched at each of
+#: its values (``sigma``: ``sigma_a = sigma_b``).
+SWEPT = ("R", "eps", "xi", "delta", "sigma_a", "sigma_b", "sigma")
+#: The note of every row of a swimmer without fluid inertia (``R_a``, ``R_b`` given).
+INERTIALESS = ("no fluid inertia (rho = 0): R = 0, sigma_a and sigma_b infinite, R_a and R_b "
+               "the spheres' inertia")
+
+
+def _valid(points: dict, skip_invalid: bool) -> Optional[np.ndarray]:
+    """Where the spheres do not overlap, if ``skip_invalid`` and some do (``None``: all)."""
+    if not skip_invalid:
+        return None  # the swimmer refuses an overlap, naming it
+    valid = ~overlapping(points["eps"], points["delta"], 1.0, points["xi"])
+    if not valid.any():
+        raise UserError("every point of the grid has overlapping spheres (eps > delta - 1 - "
+                        "xi); skip_invalid leaves nothing to compute")
+    return None if valid.all() else valid
+
+
+def _one(values, name: str) -> list:
+    """A name or object, or a sequence of them, as a list."""
+    listed = list(values) if isinstance(values, (list, tuple)) else [values]
+    if not listed:
+        raise UserError(f"{name} is empty: give one or more")
+    return listed
+
+
+def _methods(methods, harmonics) -> list:
+    """The methods as a list; ``harmonics`` only beside the ``harmonics`` method by name."""
+    methods = _one(methods, "method")
+    if harmonics is not None and "harmonics" not in methods:
+        named = ", ".join(getattr(m, "name", str(m)) for m in methods)
+        raise UserError(f"harmonics = {harmonics!r} applies only with method 'harmonics' "
+                        f"(methods: {named}); a method object carries its own options")
+    return methods
+
+
+def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic",),
+             harmonics: Optional[int] = None, skip_invalid: bool = False, laws=(),
+             speed: Optional[tuple] = None, evaluate=None) -> pd.DataFrame:
+    """``V`` at every point of the grid, for each model and method (``twosphere velocity``).
+
+    Parameters
+    ----------
+    groups : dict
+        ``xi, delta, eps, R, sigma_a, sigma_b`` (Eq. 4.4), numbers or 1-d arrays; without
+        fluid inertia also the spheres' ``R_a, R_b`` (with ``R = 0``).
+    models, methods : sequence of names or objects
+    harmonics : int, optional
+        The order of the ``harmonics`` method where it is given by name (default 8).
+    skip_invalid : bool
+        Points whose spheres overlap stay as rows with status ``SKIPPED`` (else refused).
+    laws : sequence of str
+        :data:`LAWS` to add as rows (a V(R) sweep).
+    speed : tuple, optional
+        ``("constant", a omega)`` or ``("per_R", eta/(a rho))``: adds ``mean_speed``, ``V``
+        in the units of a swimmer given in units.
+    evaluate : callable, optional
+        The chunked evaluator (:func:`~twosphere_cli.studies.sweeps.velocity_table`).
+    """
+    inertialess = "R_a" in groups
+    keys = sweeps.GROUPS + (("R_a", "R_b") if inertialess else ())
+    points = sweeps.combine({key: groups[key] for key in keys})
+    table = sweeps.velocity_table(points, models=_one(models, "model"),
+                                  methods=_methods(methods, harmonics),
+                                  harmonics=harmonics or 8, evaluate=evaluate,
+                                  valid=_valid(points, skip_invalid), laws=laws)
+    if inertialess:
+        table["note"] = (table["note"] + "; " + INERTIALESS).str.removeprefix("; ")
+    if speed is not None:
+        kind, factor = speed
+        table["mean_speed"] = table["V"] * (factor * table["R"] if kind == "per_R" else factor)
+    return table
+
+
+def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
+          models=("oseen-dipole",), methods=None, harmonics: Optional[int] = None,
+          skip_invalid: bool = False, speed: Optional[tuple] = None,
+          evaluate=None) -> pd.DataFrame:
+    """``V(R)`` with the laws among ``curves`` (``over="R"``, Fig. 5), or at every value of
+    another group the peak ``R_x, V_x`` over ``R`` (Figs. 6, 7) or with ``find="reversal"``
+    the reversal ``R_rev`` (``twosphere sweep-R``).
+
+    ``methods`` default: the methods among ``curves``, else first-harmonic.  ``over="sigma"``
+    sets ``sigma_b = sigma_a``.  The other arguments are those of :func:`velocity`.
+    """
+    if over not in SWEPT:
+        raise UserError(f"over = {over!r} is not known; allowed: {', '.join(SWEPT)}")
+    curves = list(curves or ())
+    if methods is None:
+        methods = [c for c in curves if c not in LAWS] or ["first-harmonic"]
+    if over == "R":
+        laws = [c for c in curves if c in LAWS]
+        missing = [c for c in curves if c not in LAWS and c not in _one(methods, "method")]
+        if missing:
+            raise UserError(f"curves = {', '.join(missing)} needs method to include them")
+        return velocity(groups, models=models, methods=methods, harmonics=harmonics,
+                        skip_invalid=skip_invalid, laws=laws, speed=speed, evaluate=evaluate)
+    if curves:
+        raise UserError(f"curves do not apply with over = {over!r}: they are V(R) curves")
+    if find not in ("peak", "reversal"):
+        raise UserError(f"find = {find!r} is not known; allowed: peak, reversal")
+    keys = ("xi", "delta", "eps", "sigma_a") + (() if over == "sigma" else ("sigma_b",))
+    points = sweeps.combine({key: groups[key] for key in keys})
+    if over == "sigma":  # one density for both spheres
+        points["sigma_b"] = points["sigma_a"]
+    search = sweeps.reversal_table if find == "reversal" else sweeps.peak_table
+    return search(points, models=_one(models, "model"), methods=_methods(methods, harmonics),
+                  harmonics=harmonics or 8, valid=_valid(points, skip_invalid))
+
+
+def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str] = None,
+             models=("oseen-dipole",), methods=None, harmonics: Optional[int] = None,
+             small_amplitude: bool = False, exact_delta=None) -> pd.DataFrame:
+    """The optimum radius ratio ``xi_x`` with ``R_xx``, ``V_xx`` at each ``delta`` (Sec. VII;
+    ``small_amplitude``: Sec. VI, Figs. 3, 4), as ``twosphere optimize-xi``.
+
+    The stroke is ``eps`` (fixed) or the rule ``stroke`` (``"d-2a"``, the default, or
+    ``"d-a-b"``); ``exact_delta``: the delta values of the methods other than the first
+    harmonic (their searches cost ~1000 solves a point), which keeps ``delta``.
+    """
+    delta = np.atleast_1d(np.asarray(delta, dtype=float))
+    models = _one(models, "model")
+    if small_amplitude:  # its own method (Sec. VI): the optimum per eps^2
+        for name, value in dict(eps=eps, stroke=stroke, method=methods, harmonics=harmonics,
+                                exact_delta=exact_delta).items():
+            if value is not None:
+                raise UserError(f"{name} does not apply with small_amplitude: the "
+                                "small-amplitude theory (Sec. VI) is its own method, per eps^2")
+        if np.min(delta) <= 1:
+            raise UserError(f"delta = {np.min(delta):g} is not allowed: delta must be > 1")
+        return asymptotics.small_amplitude_optimum_table(
+            delta, sigma_a=sigma_a, sigma_b=sigma_b, models=models).assign(
+            method="small-amplitude")
+    if eps is not None and stroke is not None:
+        raise UserError("eps and stroke are mutually exclusive: give one")
+    stroke = stroke or "d-2a"
+    methods = _methods(["first-harmonic"] if methods is None else methods, harmonics)
+    grids = [(delta, methods)]
+    if exact_delta is not None:
+        costly = [m for m in methods if getattr(m, "name", m) != "first-harmonic"]
+        if not costly or len(costly) == len(methods):
+            raise UserError("exact_delta applies beside method first-harmonic and one of exact "
+                            "or harmonics (their optima at other delta values)")
+        grids = [(delta, [m for m in methods if m not in costly]),
+                 (np.atleast_1d(np.asarray(exact_delta, dtype=float)), costly)]
+    low = min(float(np.min(values)) for values, _ in grids)
+    if eps is None and low <= {"d-2a": 2.0, "d-a-b": 1.001}.get(stroke, -np.inf):
+        bound = {"d-2a": 2, "d-a-b": 1.001}[stroke]
+        raise UserError(f"delta = {low:g} leaves no stroke with stroke = {stroke!r}: delta "
+                        f"must be > {bound:g}")
+    return pd.concat([sweeps.optimum_table(values, sigma_a=sigma_a, sigma_b=sigma_b,
+                                           models=models, methods=group, stroke=stroke,
+                                           eps=eps, harmonics=harmonics or 8)
+                      for values, group in grids], ignore_index=True)
+
+
+def expand(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0, eps=None,
+           model="oseen-dipole") -> pd.DataFrame:
+    """Sec. V for one swimmer: ``V^(1)(eps)``, its expansion and the exact ``V``
+    (:func:`~twosphere_cli.studies.expansion.expansion_table`) with the coefficients ``v2,
+    v4`` of Eq. 5.1 on every row, as ``twosphere expand``; ``eps`` default: 61 values up to
+    nine tenths of contact."""
+    scalars = dict(xi=xi, delta=delta, R=R, sigma_a=sigma_a, sigma_b=sigma_b)
+    for name, value in scalars.items():
+        if np.ndim(value):
+            raise UserError(f"{name} must be a single number: expand expands V^(1)(eps) of "
+                            "one swimmer")
+    models = _one(model, "model")
+    if len(models) > 1:
+        raise UserError(f"model names {len(models)} models; expand expands one at a time")
+    if eps is None:
+        eps = np.linspace(0.0, 0.9 * (float(delta) - 1 - float(xi)), 61)
+    table = expansion.expansion_table(**scalars, model=models[0], eps=eps)
+    summary = expansion.velocity_expansion(**scalars, model=models[0])
+    return table.assign(v2=float(summary.v2), v4=float(summary.v4))
+
+
+#: The default grid of the power study (Sec. VIII; Figs. 13, 14).
+POWER_R_A = np.geomspace(0.05, 100.0, 25)
+POWER_S_A = np.geomspace(0.5, 2.0, 13)
+
+
+def power(*, R_a=None, S_a=None, grid: Optional[bool] = None, xi=None, delta=None, eps=None,
+          models=("oseen-dipole",), methods=None, harmonics: Optional[int] = None,
+          table1: bool = False) -> pd.DataFrame:
+    """Sec. VIII: ``V``, ``D_hat``, ``L`` over ``(R_a, S_a)`` (their outer product with
+    ``grid``, the default, else pairs) with ``rho_a = rho_b``, per model and method
+    (default first-harmonic and exact), as ``twosphere power``.  Defaults: Table I's
+    swimmer, :data:`POWER_R_A` and :data:`POWER_S_A`.  ``table1``: Table I itself
+    (:func:`~twosphere_cli.studies.power.table1`), which fixes everything else.
+    """
+    given = dict(R_a=R_a, S_a=S_a, grid=grid, xi=xi, delta=delta, eps=eps, method=methods,
+                 harmonics=harmonics)
+    if table1:
+        for name, value in given.items():
+            if value is not None:
+                raise UserError(f"{name} does not apply with table1: Table I fixes its swimmer, "
+                                "R_a, S_a and methods")
+        return power_study.table1()
+    table = power_study.table1_parameters()  # by default Table I's swimmer
+    swimmer = {k: table[k] if v is None else v for k, v in dict(xi=xi, delta=delta,
+                                                                eps=eps).items()}
+    for name, value in swimmer.items():
+        if np.ndim(value):
+            raise UserError(f"{name} must be a single number: the power study is over "
+                            "(R_a, S_a)")
+    R_a = POWER_R_A if R_a is None else np.atleast_1d(np.asarray(R_a, dtype=float))
+    S_a = POWER_S_A if S_a is None else np.atleast_1d(np.asarray(S_a, dtype=float))
+    for name, value, bad, allowed in (("R_a", R_a, R_a < 0, ">= 0"),
+                                      ("S_a", S_a, S_a <= 0, "> 0")):
+        if np.any(bad):
+            raise UserError(f"{name} = {float(np.min(value)):g} is not allowed; {name} must be "
+                            f"{allowed}")
+    if grid is None or grid:
+        R_a, S_a = (g.ravel() for g in np.meshgrid(R_a, S_a))
+    elif R_a.size != S_a.size:
+        raise UserError(f"pairs of (R_a, S_a) need as many R_a as S_a values (got {R_a.size} "
+                        f"and {S_a.size})")
+    methods = _methods(("first-harmonic", "exact") if methods is None else methods, harmonics)
+    return pd.concat([power_study.power_table(
+        R_a=R_a, S_a=S_a, **{k: float(v) for k, v in swimmer.items()}, model=model,
+        methods=methods, harmonics=harmonics or 8) for model in _one(models, "model")],
+        ignore_index=True)
+
+
+#: The ``R`` of the dense model curves beside the Navier-Stokes data.
+CURVE_R = np.geomspace(0.05, 1000.0, 121)
+
+
+def comparison(models, R=None) -> pd.DataFrame:
+    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data
+    (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`), as ``twosphere
+    navier-stokes``; ``R``: the dense curves' (> 0; default :data:`CURVE_R`)."""
+    R = CURVE_R if R is None else np.atleast_1d(np.asarray(R, dtype=float))
+    if R is not None and np.any(np.asarray(R) <= 0):
+        raise UserError(f"R = {float(np.min(R)):g} is not allowed; R must be > 0 (a log axis)")
+    return navier_stokes.comparison_table(_one(models, "model"), R)
