@@ -134,13 +134,14 @@ def _same_table(csv_path, frame):
     numbers to the CSV's 12 digits, statuses and notes identical."""
     import pandas as pd
 
-    written = pd.read_csv(csv_path, keep_default_na=False, na_values=[""])
+    written = pd.read_csv(csv_path)
+    text = pd.read_csv(csv_path, dtype=str, keep_default_na=False)
     assert list(written.columns) == list(frame.columns)
     assert len(written) == len(frame)
     for column in frame.columns:
         ours = frame[column].reset_index(drop=True)
         if column in ("model", "method", "note", "stroke"):
-            assert list(written[column].fillna("").astype(str)) == list(ours.astype(str)), column
+            assert list(text[column]) == list(ours.astype(str)), column
         else:
             np.testing.assert_allclose(written[column].to_numpy(dtype=float),
                                        ours.to_numpy(dtype=float), rtol=1e-11, atol=0,
@@ -174,6 +175,15 @@ def test_ts_sweep_and_the_command_line_build_one_table(tmp_path, monkeypatch):
     peaks = ts.sweep(over="eps", xi=0.625, delta=3.5, eps=[0.5, 1], sigma_a=8, sigma_b=8,
                      model=["oseen", "oseen-dipole"])
     _same_table(tmp_path / "p" / "sweep-R.csv", peaks)
+
+    result = invoke("sweep-R", "--xi", 0.5, "--delta", "3.5,4", "--eps", 2, "--R", "0.5:5:3",
+                    "--curve", "exact", "--curve", "asymptotic", "--curve", "hubert",
+                    "--out", "r", "--no-figure", "-q")
+    assert result.exit_code == 0, result.output
+    curves = ts.sweep(xi=0.5, delta=[3.5, 4], eps=2, R=np.linspace(0.5, 5, 3),
+                      curves=["exact", "asymptotic", "hubert"])
+    assert list(curves["R"][:3]) == [0.5, 2.75, 5.0]  # V(R): R varies fastest
+    _same_table(tmp_path / "r" / "sweep-R.csv", curves)
 
 
 def test_api_errors_name_the_argument_without_flags():

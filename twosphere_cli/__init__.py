@@ -66,7 +66,7 @@ __all__ = [
 ]
 
 #: The DataFrame studies of :mod:`twosphere_cli.api`, imported on first use (they need
-#: pandas and the case resolver; ``import twosphere_cli`` stays light).
+#: pandas and the study tables; ``import twosphere_cli`` stays light).
 _STUDIES = ("sweep", "optimize", "expand", "power", "navier_stokes", "run_case")
 
 

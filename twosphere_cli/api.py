@@ -78,7 +78,7 @@ def _indexed(table: pd.DataFrame, values: dict) -> pd.DataFrame:
 
 
 def sweep(*, xi, delta, eps, R=None, sigma_a=1.0, sigma_b=None, model="oseen-dipole",
-          method=None, harmonics: Optional[int] = None, over: str = "R", curves=None,
+          method=None, harmonics: Optional[int] = None, over: Optional[str] = "R", curves=None,
           find: Optional[str] = None, skip_invalid: bool = False) -> pd.DataFrame:
     """``V`` over a grid of swimmers (the ``velocity`` / ``sweep-R`` table).
 
@@ -107,6 +107,7 @@ def sweep(*, xi, delta, eps, R=None, sigma_a=1.0, sigma_b=None, model="oseen-dip
         The columns of the command's CSV, with ``note`` saying why a value is missing or
         should not be trusted.
     """
+    over = over or "R"
     if (R is None) == (over == "R"):
         raise UserError("R is missing: a sweep over R needs it" if R is None else
                         f"R does not apply with over = {over!r}: the peak is searched over R")
@@ -117,9 +118,13 @@ def sweep(*, xi, delta, eps, R=None, sigma_a=1.0, sigma_b=None, model="oseen-dip
         raise UserError("sigma_b does not apply with over = 'sigma': sigma_b = sigma_a there")
     values = dict(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a,
                   sigma_b=1.0 if sigma_b is None else sigma_b)
-    table = tables.sweep(_groups(**values), over=over, curves=curves, find=find or "peak",
-                         models=model, methods=method, harmonics=harmonics,
-                         skip_invalid=skip_invalid)
+    solver = dict(models=model, methods=method, harmonics=harmonics, skip_invalid=skip_invalid)
+    if over == "R" and not curves:  # the velocity table (sweep-R's V(R) orders R last)
+        table = tables.velocity(_groups(**values), **{**solver, "methods": method or [
+            "first-harmonic"]})
+    else:
+        table = tables.sweep(_groups(**values), over=over, curves=curves,
+                             find=find or "peak", **solver)
     return _indexed(table, values)
 
 

@@ -51,6 +51,13 @@ def combine(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: g.ravel() for k, g in zip(arrays, grids)}
 
 
+def _flat(points: dict) -> dict[str, np.ndarray]:
+    """``points`` (arrays and scalars that broadcast together) as flat equal-length arrays."""
+    shape = np.broadcast_shapes(*(np.shape(v) for v in points.values()))
+    return {k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
+            for k, v in points.items()}
+
+
 def model_label(model) -> str:
     """The name of a model given by name or object (for the ``model`` column)."""
     return get_model(model).name
@@ -148,6 +155,7 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         (why a value is missing or should not be trusted; empty when fine).
     """
     evaluate = evaluate or velocity_chunk
+    points = _flat(points)
     computed = points if valid is None else {k: v[valid] for k, v in points.items()}
     blocks = []
     for model, method in itertools.product(models, methods):
@@ -305,6 +313,7 @@ def reversal_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
 def _searched(points, models, methods, harmonics, search, valid) -> pd.DataFrame:
     """One block of rows per model and method: the points and ``search(points, model,
     method)`` (a dict of columns with ``status``) over the valid points."""
+    points = _flat(points)
     computed = points if valid is None else {k: v[valid] for k, v in points.items()}
     blocks = []
     for model, method in itertools.product(models, methods):

@@ -27,6 +27,8 @@ LAWS = ("asymptotic", "hubert")
 #: What a sweep runs over: ``R`` (V(R)), or a group whose peak over R is searched at each of
 #: its values (``sigma``: ``sigma_a = sigma_b``).
 SWEPT = ("R", "eps", "xi", "delta", "sigma_a", "sigma_b", "sigma")
+#: The groups of a V(R) sweep in column order (``R`` last, varying fastest).
+V_OF_R = ("xi", "delta", "eps", "sigma_a", "sigma_b", "R")
 #: The note of every row of a swimmer without fluid inertia (``R_a``, ``R_b`` given).
 INERTIALESS = ("no fluid inertia (rho = 0): R = 0, sigma_a and sigma_b infinite, R_a and R_b "
                "the spheres' inertia")
@@ -63,7 +65,8 @@ def _methods(methods, harmonics) -> list:
 
 def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic",),
              harmonics: Optional[int] = None, skip_invalid: bool = False, laws=(),
-             speed: Optional[tuple] = None, evaluate=None) -> pd.DataFrame:
+             speed: Optional[tuple] = None, evaluate=None,
+             order=sweeps.GROUPS) -> pd.DataFrame:
     """``V`` at every point of the grid, for each model and method (``twosphere velocity``).
 
     Parameters
@@ -83,9 +86,11 @@ def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic
         in the units of a swimmer given in units.
     evaluate : callable, optional
         The chunked evaluator (:func:`~twosphere_cli.studies.sweeps.velocity_table`).
+    order : sequence of str
+        The groups in column order, the last varying fastest.
     """
     inertialess = "R_a" in groups
-    keys = sweeps.GROUPS + (("R_a", "R_b") if inertialess else ())
+    keys = tuple(order) + (("R_a", "R_b") if inertialess else ())
     points = sweeps.combine({key: groups[key] for key in keys})
     table = sweeps.velocity_table(points, models=_one(models, "model"),
                                   methods=_methods(methods, harmonics),
@@ -121,7 +126,8 @@ def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
         if missing:
             raise UserError(f"curves = {', '.join(missing)} needs method to include them")
         return velocity(groups, models=models, methods=methods, harmonics=harmonics,
-                        skip_invalid=skip_invalid, laws=laws, speed=speed, evaluate=evaluate)
+                        skip_invalid=skip_invalid, laws=laws, speed=speed, evaluate=evaluate,
+                        order=V_OF_R)  # V(R) curves: R varies fastest
     if curves:
         raise UserError(f"curves do not apply with over = {over!r}: they are V(R) curves")
     if find not in ("peak", "reversal"):
