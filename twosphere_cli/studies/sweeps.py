@@ -25,6 +25,7 @@ __all__ = [
     "GROUPS",
     "velocity_chunk",
     "combine",
+    "open_grid",
     "velocity_table",
     "frame",
     "peak_table",
@@ -49,6 +50,13 @@ def combine(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in values.items()}
     grids = np.meshgrid(*arrays.values(), indexing="ij")
     return {k: g.ravel() for k, g in zip(arrays, grids)}
+
+
+def open_grid(values: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The outer product of :func:`combine` as open-grid axes (``np.ix_``): each array along
+    an axis of its own, nothing materialized; the points in the same order."""
+    arrays = [np.atleast_1d(np.asarray(v, dtype=float)) for v in values.values()]
+    return dict(zip(values, np.ix_(*arrays))) if arrays else {}
 
 
 def _flat(points: dict) -> dict[str, np.ndarray]:
@@ -129,7 +137,8 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
     Parameters
     ----------
     points : dict
-        Flat, equal-length arrays of the six groups (see :func:`combine`).
+        The six groups: flat, equal-length arrays (:func:`combine`) or arrays that
+        broadcast (an open grid, :func:`open_grid`; points in C order).
     models : sequence of str or Model
     methods : sequence of str or Method
         Names or method objects (their options apply).
@@ -154,23 +163,26 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         the first-harmonic scaling columns (where first-harmonic is present), and ``note``
         (why a value is missing or should not be trusted; empty when fine).
     """
+    flat = _flat(points)
+    if valid is not None or evaluate is not None:  # an evaluator sizes its work by columns
+        points = flat if valid is None else {k: v[valid] for k, v in flat.items()}
+    computed, points = points, flat  # the direct call takes an open grid as it is
     evaluate = evaluate or velocity_chunk
-    points = _flat(points)
-    computed = points if valid is None else {k: v[valid] for k, v in points.items()}
     blocks = []
     for model, method in itertools.product(models, methods):
         solver = method_for(method, harmonics)
         registered = get_model(model)
-        values = dict(evaluate(model=registered.name if isinstance(model, str) else registered,
-                               method=solver.name, method_options=solver.options(), **computed))
+        values = {k: np.reshape(v, -1) for k, v in evaluate(
+            model=registered.name if isinstance(model, str) else registered,
+            method=solver.name, method_options=solver.options(), **computed).items()}
         if solver.name == "first-harmonic":
             values.pop("error_estimate", None)  # an approximation: no error to estimate
         blocks.append((registered, {"model": registered.name, "method": solver.name,
                                     "harmonics": _harmonics_column(solver), **values}))
     extra = _approximation_notes(blocks, len(points["xi"]), valid)
     for law in laws:
-        V = asymptotic_velocity(**computed, variant="oseen-star" if law == "asymptotic"
-                                else "hubert")
+        V = np.reshape(asymptotic_velocity(**computed, variant="oseen-star" if law ==
+                                           "asymptotic" else "hubert"), -1)
         blocks.append((None, {"model": "asymptotic", "method": law, "V": V,
                               "status": flag_non_finite(np.zeros(np.shape(V)), V)}))
     return frame(points, blocks, valid, extra)

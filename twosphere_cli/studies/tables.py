@@ -38,7 +38,9 @@ def _valid(points: dict, skip_invalid: bool) -> Optional[np.ndarray]:
     """Where the spheres do not overlap, if ``skip_invalid`` and some do (``None``: all)."""
     if not skip_invalid:
         return None  # the swimmer refuses an overlap, naming it
-    valid = ~overlapping(points["eps"], points["delta"], 1.0, points["xi"])
+    shape = np.broadcast_shapes(*(np.shape(v) for v in points.values()))  # open grids too
+    valid = np.broadcast_to(~overlapping(points["eps"], points["delta"], 1.0, points["xi"]),
+                            shape).ravel()
     if not valid.any():
         raise UserError("every point of the grid has overlapping spheres (eps > delta - 1 - "
                         "xi); skip_invalid leaves nothing to compute")
@@ -91,7 +93,7 @@ def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic
     """
     inertialess = "R_a" in groups
     keys = tuple(order) + (("R_a", "R_b") if inertialess else ())
-    points = sweeps.combine({key: groups[key] for key in keys})
+    points = sweeps.open_grid({key: groups[key] for key in keys})
     table = sweeps.velocity_table(points, models=_one(models, "model"),
                                   methods=_methods(methods, harmonics),
                                   harmonics=harmonics or 8, evaluate=evaluate,
