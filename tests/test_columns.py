@@ -78,3 +78,17 @@ def test_every_column_has_a_unit_and_a_meaning():
         assert isinstance(doc["unit"], str), column
         assert len(doc["meaning"]) > 5, column
         assert doc["commands"], column
+
+
+def test_empty_scaling_columns_say_why(tmp_path):
+    """A paper model beside the extension: the extension's first-harmonic rows have no
+    scaling form; the CSV is written and those empty cells carry a note."""
+    result = invoke("velocity", "--xi", 0.5, "--delta", 3.5, "--eps", 1, "--R", 1,
+                    "--model", "oseen-dipole", "--model", "oseen-dipole-streaming",
+                    "--out", tmp_path)
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(tmp_path / "velocity.csv", keep_default_na=False)
+    paper, extension = table[table.model == "oseen-dipole"], table[table.model != "oseen-dipole"]
+    assert (paper.A != "").all() and (paper.note == "").all()
+    assert (extension.A == "").all()
+    assert extension.note.str.contains("no scaling form A, B, C").all()

@@ -180,12 +180,26 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
         blocks.append((registered, {"model": registered.name, "method": solver.name,
                                     "harmonics": _harmonics_column(solver), **values}))
     extra = _approximation_notes(blocks, len(points["xi"]), valid)
+    extra += _no_scaling_notes(blocks, len(points["xi"]), valid)
     for law in laws:
         V = np.reshape(asymptotic_velocity(**computed, variant="oseen-star" if law ==
                                            "asymptotic" else "hubert"), -1)
         blocks.append((None, {"model": "asymptotic", "method": law, "V": V,
                               "status": flag_non_finite(np.zeros(np.shape(V)), V)}))
     return frame(points, blocks, valid, extra)
+
+
+def _no_scaling_notes(blocks, size: int, valid) -> list:
+    """Why ``A, B, C, R_x, V_x, half_width`` are empty on the first-harmonic rows of a model
+    that has no scaling form, beside a model that has one: ``(rows, texts)``."""
+    if not any("A" in b for _, b in blocks):
+        return []
+    where = np.arange(size) if valid is None else np.flatnonzero(valid)
+    text = ("no scaling form A, B, C (Eqs. 4.5-4.8 hold for the paper's three models, "
+            "not for {})")
+    return [(index * size + where, np.full(where.size, text.format(b["model"]), dtype=object))
+            for index, (_, b) in enumerate(blocks)
+            if b["method"] == "first-harmonic" and "A" not in b]
 
 
 def _approximation_notes(blocks, size: int, valid) -> list:
