@@ -376,14 +376,14 @@ def test_an_earlier_runs_list_never_takes_another_runs_file(tmp_path, monkeypatc
 
 
 def test_the_same_run_writes_the_same_case_file(tmp_path, monkeypatch):
-    """The file list holds contents (SHA-256), not inodes or times: committed outputs stay
-    byte-identical when regenerated."""
+    """The file list holds names, not inodes or times: committed outputs stay byte-identical
+    when regenerated."""
     monkeypatch.chdir(tmp_path)
     for out in ("a", "b"):
         assert invoke("power", "--R-a", "0.1,1", "--S-a", "1,2", "--out", out, "--name", "x",
                       "-q").exit_code == 0
     first = (tmp_path / "a" / "x.case.toml").read_text()
-    assert first.startswith(output.MANIFEST_PREFIX) and '"x.png": "' in first
+    assert first.startswith(output.MANIFEST_PREFIX) and '"x.png"' in first
     assert first.replace('"a"', '"b"') == (tmp_path / "b" / "x.case.toml").read_text()
 
 

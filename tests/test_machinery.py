@@ -8,7 +8,7 @@
 * a repeated flag, ``--jobs`` beside a remote scheduler, a 201-byte ``--name`` are refused
   before anything is computed; API messages speak of arguments, not flags;
 * the column set follows the request, never the data; ``-0`` is ``0``; whole numbers stay
-  whole; the case file's list names every file with its SHA-256.
+  whole; the case file's list names every file of its run.
 """
 
 from __future__ import annotations
@@ -311,11 +311,11 @@ def test_whole_numbers_are_whole_in_every_json():
         assert [type(r["harmonics"]) for r in rows] == [int] * len(rows)
 
 
-def test_the_case_file_lists_every_file_with_its_digest(in_tmp):
+def test_the_case_file_lists_every_file_of_its_run(in_tmp):
     assert invoke("sweep-R", *SWIMMER, "--R", "0.5:2:3", "--out", "o", "-q").exit_code == 0
     first = (in_tmp / "o" / "sweep-R.case.toml").read_text().splitlines()[0]
     listed = json.loads(first[len(output.MANIFEST_PREFIX):])
-    assert all(len(listed[name]) == 64 for name in ("sweep-R.csv", "sweep-R.png"))
+    assert sorted(listed) == sorted(p.name for p in (in_tmp / "o").iterdir())
 
 
 UNITS = {"a": 1, "b": 0.5, "d": 3.5, "f": 2, "eta": 1, "rho_a": 1, "rho_b": 1, "omega": 1}

@@ -1,27 +1,18 @@
 """Chunked evaluation: bounded memory, a progress hook, local processes or Dask.
 
 :func:`evaluate` splits flat parameter columns into chunks, calls a picklable module-level
-function on each chunk and puts the results back together in the original order::
-
-    from twosphere_cli import chunks
-    from twosphere_cli.studies.sweeps import velocity_chunk
-    out = chunks.evaluate(velocity_chunk, {"xi": 0.5, "delta": 4.0, "eps": 1.5,
-                                           "R": np.logspace(-2, 2, 10**7)},
-                          options={"model": "oseen-dipole", "method": "first-harmonic"},
-                          point_bytes=256, max_chunk_points=65536)
-
-The work of one chunk depends only on that chunk's values, so every way of running the
-chunks gives bit-identical results: in this process (``jobs=1``), on local worker processes
+function on each chunk and puts the results back together in the original order.  The work
+of a chunk depends only on its values, so every way of running the chunks gives
+bit-identical results: in this process (``jobs=1``), on local worker processes
 (:class:`concurrent.futures.ProcessPoolExecutor`, public API only) or on a Dask cluster
 (``scheduler=...``, the optional extra ``pip install 'twosphere[dask]'``).
 
 This module knows nothing of models or methods: the caller says what a point costs
-(``point_bytes``, e.g. :meth:`twosphere_cli.solvers.Method.bytes_per_point`).  A chunk
-works in about :data:`CHUNK_BYTES`; a point (or chunk) that needs more than the memory
-budget (half the memory available) is refused with :class:`MemoryLimitError`; local workers
-are capped at the usable cores, the chunks and the memory budget (:func:`plan_workers`,
-said through ``notify``), die with their parent, and are stopped at once when the
-evaluation ends by an error or a signal.
+(``point_bytes``, e.g. :meth:`twosphere_cli.solvers.Method.bytes_per_point`).  A chunk works
+in about :data:`CHUNK_BYTES`; a point (or chunk) that needs more than the memory budget
+(half the memory available) is refused with :class:`MemoryLimitError`; local workers are
+capped at the usable cores, the chunks and the memory budget (:func:`plan_workers`), die
+with their parent, and are ended at once when the evaluation ends by an error or a signal.
 """
 
 from __future__ import annotations
@@ -30,19 +21,22 @@ import concurrent.futures
 import math
 import multiprocessing
 import os
-import pathlib
 import re
 import signal
+import socket
 import sys
 import threading
+import time
 import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Optional
 
+import loky
 import numpy as np
+import psutil
 
 from .errors import ComputationError, UserError
-from .signals import interruptible
+from .signals import interruptible, signals_held
 
 __all__ = ["evaluate", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
            "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
@@ -55,8 +49,8 @@ class DaskNotInstalled(UserError, ImportError):
 
 
 class MemoryLimitError(UserError):
-    """One parameter point (or the chunk asked for) needs more memory than the budget (exit
-    2; the caller's message names the option that sets it)."""
+    """One point (or the chunk asked for) needs more memory than the budget (exit 2; the
+    caller's message names the option that sets it)."""
 
 
 class SchedulerAddressError(UserError):
@@ -68,8 +62,12 @@ class SchedulerUnavailable(ComputationError):
     (exit 1)."""
 
 
+class ResourceNote(UserWarning):
+    """Fewer workers run than asked for (the default ``notify`` of :func:`evaluate`)."""
+
+
 # --------------------------------------------------------------------------- memory
-#: Working memory a chunk aims at.  A constant, not a share of the free memory, so that the
+#: Working memory a chunk aims at: a constant, not a share of the free memory, so that the
 #: chunks (and so the results) are the same on every machine.
 CHUNK_BYTES = 64 * 2**20
 #: Share of the available memory one evaluation may use (all its workers together).
@@ -85,57 +83,41 @@ def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
     return 2 ** int(math.log2(size))
 
 
-def available_memory() -> Optional[int]:
-    """Bytes of memory available to this process: the kernel's ``MemAvailable``, lowered
-    to the limit of the process's memory cgroup (v2 or v1) if that is smaller.  ``None``
-    where neither can be read."""
-    found = []
-    try:
-        with open("/proc/meminfo", encoding="ascii") as meminfo:
-            found += [int(line.split()[1]) * 1024 for line in meminfo
-                      if line.startswith("MemAvailable:")]
-    except (OSError, ValueError, IndexError):
-        pass
-    found += _cgroup_limits()
-    if not found and hasattr(os, "sysconf"):
-        try:
-            found.append(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-        except (ValueError, OSError):
-            pass
-    return min(found) if found else None
+def available_memory() -> int:
+    """Bytes of memory this process may use: what the system has available (psutil, on
+    every platform), lowered to the limit of the process's memory cgroup if that is less."""
+    return min([psutil.virtual_memory().available, *_cgroup_memory_limits()])
 
 
-def _cgroup_limits() -> list[int]:
-    """The memory limits of this process's cgroups (no library reads them; the CPU limit
-    is the affinity, see :func:`usable_cores`)."""
+def _cgroup_memory_limits() -> list[int]:
+    """The memory limits of this process's cgroups, v2 or v1.  No library reads them
+    (psutil sees the host's memory; distributed reads the root's only, and is optional)."""
     try:
-        lines = pathlib.Path("/proc/self/cgroup").read_text().splitlines()
-    except OSError:
+        with open("/proc/self/cgroup", encoding="ascii") as lines:
+            entries = [line.rstrip("\n").split(":", 2) for line in lines]
+    except OSError:  # not Linux
         return []
-    root, limits = pathlib.Path("/sys/fs/cgroup"), []
-    for _, controllers, path in (line.split(":", 2) for line in lines if line.count(":") >= 2):
-        if controllers == "":  # v2
-            base, name = root, "memory.max"
-        elif "memory" in controllers.split(","):  # v1
-            base, name = root / "memory", "memory.limit_in_bytes"
-        else:
+    found = []
+    for _, controllers, path in (entry for entry in entries if len(entry) == 3):
+        base, name = (("/sys/fs/cgroup", "memory.max") if controllers == "" else
+                      ("/sys/fs/cgroup/memory", "memory.limit_in_bytes"))
+        if controllers and "memory" not in controllers.split(","):
             continue
-        for directory in (base / path.lstrip("/"), base):  # a container sees its own at /
+        for directory in (base + path.rstrip("/"), base):  # a container sees its own at /
             try:
-                value = (directory / name).read_text().strip()
+                with open(f"{directory}/{name}", encoding="ascii") as limit:
+                    value = limit.read().strip()
             except OSError:
                 continue
-            if value.isdigit() and int(value) < 2**60:  # "max" or 2^63: no limit
-                limits.append(int(value))
+            if value.isdigit() and int(value) < 2**60:  # "max" or about 2^63: no limit
+                found.append(int(value))
             break
-    return limits
+    return found
 
 
 def memory_budget() -> int:
-    """Bytes one evaluation may use: :data:`MEMORY_FRACTION` of :func:`available_memory`
-    (4 GiB where that is unknown)."""
-    available = available_memory()
-    return int(MEMORY_FRACTION * available) if available else 4 * 2**30
+    """Bytes one evaluation may use: :data:`MEMORY_FRACTION` of :func:`available_memory`."""
+    return int(MEMORY_FRACTION * available_memory())
 
 
 def size_text(count: float) -> str:
@@ -166,15 +148,9 @@ def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None
 
 # --------------------------------------------------------------------------- workers
 def usable_cores() -> int:
-    """Cores this process may run on: its CPU affinity (``os.process_cpu_count`` from
-    Python 3.13, ``os.sched_getaffinity`` before; ``os.cpu_count`` elsewhere)."""
-    count = getattr(os, "process_cpu_count", None)
-    if count is not None:
-        return max(1, count() or 1)
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
+    """Cores this process may use: its CPU affinity and its cgroup's CPU quota
+    (``loky.cpu_count``)."""
+    return max(1, loky.cpu_count())
 
 
 def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
@@ -225,35 +201,32 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     ----------
     func : callable
         A picklable (module-level) function ``func(**chunk_columns, **options)`` returning a
-        mapping ``name -> array`` whose arrays have the chunk's point count as their first
-        axis, e.g. :func:`twosphere_cli.studies.sweeps.velocity_chunk`.
+        mapping ``name -> array`` whose first axis is the chunk's points, e.g.
+        :func:`twosphere_cli.studies.sweeps.velocity_chunk`.
     columns : mapping of str to array_like
-        Parameter columns that broadcast to one shape ``S`` (full columns, scalars, or
-        open-grid axes); points are taken in C order of ``S``, broadcast columns are never
-        materialized beyond one chunk.
+        Columns that broadcast to one shape ``S`` (full columns, scalars, open-grid axes);
+        points are taken in C order of ``S``, never materialized beyond one chunk.
     options : mapping, optional
-        Fixed keyword arguments for every call.
-    point_bytes, max_chunk_points : int
-        The working memory of one point and the most points a chunk holds (the method's
-        :meth:`~twosphere_cli.solvers.Method.bytes_per_point` and ``max_chunk_points``);
-        they set the chunk size (:func:`chunk_size_for`) unless ``chunk_size`` is given.
+        Fixed keyword arguments of every call.
+    point_bytes, max_chunk_points, chunk_size : int
+        A point's working memory and the most points a chunk holds set the chunk size
+        (:func:`chunk_size_for`) unless ``chunk_size`` is given.
     jobs : int
-        ``1``: the chunks one after the other in this process.  ``> 1``: up to that many
+        ``1``: the chunks one after the other in this process; ``> 1``: up to that many
         local worker processes (or Dask workers of ``scheduler="local"``), capped by
         :func:`plan_workers`.
     scheduler : None, "local", str, or distributed.Client
         ``"local"``: a Dask ``LocalCluster`` for this call; another string: the address of
-        a running Dask scheduler, checked and probed first; a ``distributed.Client`` (or a
-        cluster) is used as it is and left open.
+        a running scheduler, checked first; a ``Client`` (or cluster) is used and left open.
     progress : callable, optional
         ``progress(n)`` each time a chunk of ``n`` points has finished.
     notify : callable, optional
-        Called with a one-line note when fewer workers run than ``jobs``; default a
-        :class:`ResourceNote` warning.
+        Called with a one-line note when fewer workers run than ``jobs`` (default: a
+        :class:`ResourceNote` warning).
     memory : int, optional
         Bytes this evaluation may use in all; default :func:`memory_budget`.
     what : str
-        How a refusal names the point's cost (``"--method harmonics with --harmonics 300"``).
+        How a refusal names a point's cost (``"--method harmonics with --harmonics 300"``).
 
     Returns
     -------
@@ -274,131 +247,100 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
         chunk_size)
     if int(jobs) < 1:
         raise ValueError(f"jobs = {jobs} is not allowed; it must be >= 1")
-    bounds = chunk_bounds(size, chunk_size)
+    # no points: one empty call fixes the outputs' dtypes and trailing shapes
+    bounds = chunk_bounds(size, chunk_size) or [(0, 0)]
     local = scheduler is None or (isinstance(scheduler, str) and scheduler.strip() == "local")
     if local and size:  # a point (or chunk) that cannot fit is refused here
-        budget = memory_budget() if memory is None else memory  # /proc and cgroups read once
+        budget = memory_budget() if memory is None else memory  # memory read once
         chunk_bytes = check_memory(point_bytes, min(chunk_size, size), budget, what)
         if jobs > 1:
             jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, budget)
             if note:
                 (notify or _warn)(note)
-    assembler = _Assembler(size, shape)
-    if size == 0:  # one empty call fixes the outputs' dtypes and trailing shapes
-        empty = {name: np.broadcast_to(a, shape).reshape(-1) for name, a in arrays.items()}
-        assembler.put(0, 0, func(**empty, **options))
-        return assembler.result()
+    out: dict[str, np.ndarray] = {}
 
-    def chunk(i):
-        start, stop = bounds[i]
-        return {name: _take(array, shape, start, stop) for name, array in arrays.items()}
+    def chunk(i):  # made when submitted: broadcast columns are copied one chunk at a time
+        return func, {name: _take(a, shape, *bounds[i]) for name, a in arrays.items()}, options
 
     def finished(i, result):
-        assembler.put(*bounds[i], result)
-        if progress is not None:
-            progress(bounds[i][1] - bounds[i][0])
+        start, stop = bounds[i]
+        for name, value in result.items():
+            value = np.asarray(value)
+            if value.ndim == 0 or value.shape[0] != stop - start:
+                raise ValueError(f"chunk function output {name!r} has shape {value.shape}; "
+                                 f"its first axis must be the chunk's {stop - start} points")
+            if name not in out:  # allocated from the first chunk's result
+                out[name] = np.empty((size,) + value.shape[1:], dtype=value.dtype)
+            out[name][start:stop] = value
+        if progress is not None and stop > start:
+            progress(stop - start)
 
-    if scheduler is not None:
-        _run_dask(func, options, chunk, finished, len(bounds), scheduler, jobs)
+    if scheduler is not None and size:
+        _run_dask(chunk, finished, len(bounds), scheduler, jobs)
     elif jobs == 1 or len(bounds) == 1:
         for i in range(len(bounds)):
-            finished(i, func(**chunk(i), **options))
+            finished(i, _call(*chunk(i)))
     else:
-        _run_processes(func, options, chunk, finished, len(bounds), jobs)
-    return assembler.result()
-
-
-class ResourceNote(UserWarning):
-    """Fewer workers run than asked for (the default ``notify`` of :func:`evaluate`)."""
+        _run_processes(chunk, finished, len(bounds), jobs)
+    return {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
 
 
 def _warn(note: str) -> None:
     warnings.warn(note, ResourceNote, stacklevel=3)
 
 
-class _Assembler:
-    """Output arrays allocated from the first chunk's result, filled by point range."""
-
-    def __init__(self, size: int, shape: tuple[int, ...]):
-        self.size, self.shape = size, shape
-        self.out: Optional[dict[str, np.ndarray]] = None
-
-    def put(self, start: int, stop: int, result: Mapping[str, Any]) -> None:
-        values = {name: np.asarray(value) for name, value in result.items()}
-        for name, value in values.items():
-            if value.ndim == 0 or value.shape[0] != stop - start:
-                raise ValueError(f"chunk function output {name!r} has shape {value.shape}; "
-                                 f"its first axis must be the chunk's {stop - start} points")
-        if self.out is None:
-            self.out = {name: np.empty((self.size,) + v.shape[1:], dtype=v.dtype)
-                        for name, v in values.items()}
-        for name, value in values.items():
-            self.out[name][start:stop] = value
-
-    def result(self) -> dict[str, np.ndarray]:
-        assert self.out is not None
-        return {name: v.reshape(self.shape + v.shape[1:]) for name, v in self.out.items()}
+def _call(func, columns, options):
+    return func(**columns, **options)
 
 
 def _window(jobs: int) -> int:
-    # Chunks in flight: enough to keep every worker busy, few enough that the inputs of
+    # Chunks in flight: enough to keep every worker busy, few enough that the inputs of the
     # chunks not yet started (copies for broadcast columns) stay bounded.
     return 2 * jobs + 2
 
 
 # --------------------------------------------------------------------------- processes
-def _run_processes(func, options, chunk, finished, count, jobs) -> None:
-    """The chunks on ``jobs`` worker processes; any error or signal (SIGINT, SIGTERM,
-    SIGHUP: :class:`~twosphere_cli.signals.Interrupted`) stops the workers at once.
+def _run_processes(chunk, finished, count, jobs) -> None:
+    """The chunks on ``jobs`` worker processes; an error or a signal ends the workers at once.
 
-    Public APIs only: each worker reports its process id through a queue from its
-    initializer, so that the pool's workers can be ended by ``os.kill`` (the executor's
-    own ``shutdown`` waits for running chunks; ``terminate_workers`` is Python 3.14's).
+    The signals are held for the whole run (the loop polls for them): an exception raised by
+    a signal handler inside the pool's own code (a ``submit``, a ``wait`` holding the
+    futures' locks) could leave a lock held and the stop hanging on it.  Each worker reports
+    its process id from its initializer, so that the stop can kill the workers (public APIs
+    only; the pool's ``shutdown`` would wait for running chunks): the pool then finds them
+    dead and closes its queues without writing to them again.
     """
     context = multiprocessing.get_context()
     # A forkserver's workers are its children, not ours: check the parent only otherwise.
     parent = os.getpid() if context.get_start_method() != "forkserver" else None
     started = context.SimpleQueue()
-    with interruptible():
+    with signals_held() as pending:
         pool = concurrent.futures.ProcessPoolExecutor(
             max_workers=jobs, mp_context=context, initializer=_worker_init,
             initargs=(parent, started))
-        pending: dict[concurrent.futures.Future, int] = {}
+        running: dict[concurrent.futures.Future, int] = {}
         try:
-            next_index = 0
-            while next_index < count or pending:
-                while next_index < count and len(pending) < _window(jobs):
-                    pending[pool.submit(_call, func, chunk(next_index), options)] = next_index
-                    next_index += 1
+            submitted = 0
+            while (submitted < count or running) and not pending:
+                while submitted < count and len(running) < _window(jobs):
+                    running[pool.submit(_call, *chunk(submitted))] = submitted
+                    submitted += 1
                 done, _ = concurrent.futures.wait(
-                    pending, return_when=concurrent.futures.FIRST_COMPLETED)
+                    running, timeout=0.1, return_when=concurrent.futures.FIRST_COMPLETED)
                 for future in done:
-                    finished(pending.pop(future), future.result())
+                    finished(running.pop(future), future.result())
         except concurrent.futures.process.BrokenProcessPool:
-            _stop_pool(pool, started)
             raise ComputationError(
                 "a worker process ended abruptly (killed, e.g. by the out-of-memory killer); "
                 "try fewer --jobs") from None
-        except BaseException:
-            _stop_pool(pool, started)
-            raise
-        pool.shutdown(wait=True)
-
-
-def _stop_pool(pool, started) -> None:
-    """End the workers now (not after their chunks), then shut the pool down, waiting for
-    its manager thread (left running, it closes its wake-up pipe while the interpreter's
-    exit hook writes to it: "OSError: Bad file descriptor" on stderr)."""
-    terminate = getattr(pool, "terminate_workers", None)  # Python 3.14
-    if terminate is not None:
-        terminate()
-    else:
-        while not started.empty():
-            try:
-                os.kill(started.get(), signal.SIGKILL)
-            except OSError:  # already gone
-                pass
-    pool.shutdown(wait=True, cancel_futures=True)
+        finally:
+            if running or pending:  # an error or a signal: end the workers now
+                while not started.empty():
+                    try:
+                        os.kill(started.get(), signal.SIGKILL)
+                    except OSError:  # already gone
+                        pass
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _worker_init(parent: Optional[int], started) -> None:
@@ -416,8 +358,7 @@ def _worker_init(parent: Optional[int], started) -> None:
             signal.signal(getattr(signal, name), signal.SIG_DFL)
     expected = parent if parent is not None else os.getppid()
     if not _kill_with_parent():
-        threading.Thread(target=_watch_parent, args=(expected,), daemon=True,
-                         name="twosphere-parent-watch").start()
+        threading.Thread(target=_watch_parent, args=(expected,), daemon=True).start()
     if os.getppid() != expected:  # the parent died before the death signal was set
         os._exit(1)
 
@@ -428,23 +369,16 @@ def _kill_with_parent() -> bool:
     try:
         import ctypes  # lazy: Linux workers only
 
-        libc = ctypes.CDLL(None, use_errno=True)
         PR_SET_PDEATHSIG = 1
-        return libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        return ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
     except (OSError, AttributeError):
         return False
 
 
 def _watch_parent(parent: int) -> None:
-    import time  # lazy: where prctl is missing only
-
     while os.getppid() == parent:
         time.sleep(0.5)
     os._exit(1)
-
-
-def _call(func, columns, options):
-    return func(**columns, **options)
 
 
 # --------------------------------------------------------------------------- dask
@@ -494,95 +428,70 @@ def check_scheduler_address(address: str) -> str:
 
 
 def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
-    """:class:`SchedulerUnavailable` unless a Dask scheduler answers at ``address``.
-
-    First a plain TCP connection (a refused connection or an unknown host is reported at
-    once), then Dask's handshake and an ``identity`` request, each bounded by ``timeout``
-    seconds.  ``distributed.Client`` bounds only the connect: a server that accepts but does
-    not speak Dask (an HTTP server, a proxy) makes it wait for minutes, or misread a reply
-    as a frame length and try to allocate exabytes.  The probe runs in its own thread and
-    event loop, so it also works where the caller has a running loop (Jupyter).
-    """
-    import asyncio  # lazy: only a remote scheduler is probed
-    import socket
-
+    """:class:`SchedulerUnavailable` at once unless a server listens at ``address`` (a
+    plain TCP connection: ``distributed.Client`` retries a refused connection or an unknown
+    host until its timeout)."""
     scheme, _, location = address.partition("://")
-    if scheme in ("tcp", "tls", "ws", "wss"):
-        match = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location)
-        host, port = match.group(1), int(match.group(2) or 8786)
-        try:
-            socket.create_connection((host, port), timeout=timeout).close()
-        except socket.gaierror as error:
-            raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: host "
-                                       f"{host!r} not found ({error.strerror})") from None
-        except TimeoutError:
-            raise SchedulerUnavailable(f"no answer from {address} within {timeout:g} s (the "
-                                       "scheduler is down or unreachable)") from None
-        except OSError as error:
-            raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
-                                       f"{error.strerror or error}") from None
+    if scheme not in ("tcp", "tls", "ws", "wss"):
+        return
+    host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
+    try:
+        socket.create_connection((host, int(port or 8786)), timeout=timeout).close()
+    except socket.gaierror as error:
+        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: host "
+                                   f"{host!r} not found ({error.strerror})") from None
+    except TimeoutError:
+        raise SchedulerUnavailable(f"no answer from {address} within {timeout:g} s (the "
+                                   "scheduler is down or unreachable)") from None
+    except OSError as error:
+        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
+                                   f"{error.strerror or error}") from None
 
-    import distributed.comm
-    from distributed.security import Security
 
-    security = Security().get_connection_args("client")  # TLS settings from Dask's config
-
-    async def identify():
-        comm = await distributed.comm.connect(address, timeout=timeout, **security)
-        try:
-            await comm.write({"op": "identity", "reply": True})
-            return await comm.read()
-        finally:
-            comm.abort()
-
+def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
+    """``distributed.Client(address, timeout=timeout)``, given up on after ``timeout`` and
+    a little more: the client's timeout bounds its connection, not the wait for a server
+    that accepts but does not speak Dask (an HTTP server, a proxy), which can be minutes."""
+    probe_scheduler(address, timeout)
     outcome: dict[str, Any] = {}
 
-    def run():
+    def connect():
         try:
-            outcome["reply"] = asyncio.run(asyncio.wait_for(identify(), timeout))
-        except BaseException as error:  # judged below, in the caller's thread
+            outcome["client"] = distributed.Client(address, timeout=timeout)
+        except Exception as error:  # judged below, in the caller's thread
             outcome["error"] = error
 
-    thread = threading.Thread(target=run, daemon=True, name="twosphere-dask-probe")
+    thread = threading.Thread(target=connect, daemon=True, name="twosphere-dask-connect")
     thread.start()
     thread.join(timeout + 5)
-    error, reply = outcome.get("error"), outcome.get("reply")
-    if thread.is_alive() or isinstance(error, TimeoutError):  # ours or Dask's connect's
+    if "client" in outcome:
+        return outcome["client"]
+    error = outcome.get("error")
+    if error is None or isinstance(error, TimeoutError):
         raise SchedulerUnavailable(f"no Dask scheduler answered at {address} within "
                                    f"{timeout:g} s (down, unreachable, or not Dask)")
-    if isinstance(error, OSError):
-        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
-                                   f"{error.strerror or str(error).splitlines()[0]}")
-    if error is not None or not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
-        raise SchedulerUnavailable(f"{address} answers, but not as a Dask scheduler")
+    raise SchedulerUnavailable(f"cannot use the Dask scheduler at {address}: "
+                               f"{str(error).splitlines()[0] if str(error) else error!r}")
 
 
-def _dask_client(scheduler, jobs, timeout: float = CONNECT_TIMEOUT):
-    """``(client, owned)``: a client for ``scheduler`` and whether this call must close it."""
+def _dask_client(scheduler, jobs):
+    """``(client, owned)``: a client for ``scheduler`` and what this call must close."""
     distributed = _import_distributed()
     if isinstance(scheduler, distributed.Client):
         return scheduler, []
+    if isinstance(scheduler, str) and scheduler.strip() == "local":
+        cluster = distributed.LocalCluster(n_workers=jobs if jobs > 1 else None,
+                                           threads_per_worker=1, dashboard_address=None)
+        client = distributed.Client(cluster)
+        return client, [client, cluster]
     if isinstance(scheduler, str):
-        if scheduler.strip() == "local":
-            cluster = distributed.LocalCluster(
-                n_workers=jobs if jobs > 1 else None, threads_per_worker=1,
-                dashboard_address=None,
-            )
-            client = distributed.Client(cluster)
-            return client, [client, cluster]
-        address = check_scheduler_address(scheduler)
-        probe_scheduler(address, timeout)
-        try:
-            client = distributed.Client(address, timeout=timeout)
-        except (OSError, TimeoutError) as error:  # it went away after the probe
-            raise SchedulerUnavailable(f"cannot use the Dask scheduler at {address}: "
-                                       f"{str(error).splitlines()[0]}") from None
+        client = _connect(distributed, check_scheduler_address(scheduler))
         return client, [client]
     client = distributed.Client(scheduler)  # a cluster object
     return client, [client]
 
 
-def _run_dask(func, options, chunk, finished, count, scheduler, jobs) -> None:
+def _run_dask(chunk, finished, count, scheduler, jobs) -> None:
     distributed = _import_distributed()
     with interruptible():
         client, owned = _dask_client(scheduler, jobs)
@@ -591,13 +500,13 @@ def _run_dask(func, options, chunk, finished, count, scheduler, jobs) -> None:
             index = {}
 
             def submit(i):
-                future = client.submit(_call, func, chunk(i), options, pure=False)
+                future = client.submit(_call, *chunk(i), pure=False)
                 index[future.key] = i
                 return future
 
-            first = [submit(i) for i in range(min(window, count))]
-            submitted = len(first)
-            completed = distributed.as_completed(first, with_results=True)
+            completed = distributed.as_completed([submit(i) for i in range(min(window, count))],
+                                                 with_results=True)
+            submitted = min(window, count)
             for future, result in completed:
                 finished(index.pop(future.key), result)
                 future.release()

@@ -1,15 +1,13 @@
 """Writing results: CSV/JSON/table text, and all-or-nothing file output.
 
-Every file of a run is first written into a hidden stage directory inside the output
-directory; only when the whole run has succeeded are they renamed into place together
-(:meth:`StagedOutput.commit`), under a lock on the output directory (two runs never mix
-their files) and with the signals held.  The files replaced are kept in the stage until
-the last new one is in place, and put back if a rename fails: a directory holds either all
-of a run's files or none of them.  The first line of the case file lists the run's files
-with their SHA-256, so that the next run of the name removes those it does not write (if
-they still hold what that run wrote).  Names may not leave the output directory.  A failed
-or interrupted run removes its stage (and the directories it made) and leaves earlier
-outputs exactly as they were.
+A run's files are written into a hidden stage directory inside the output directory and
+moved into place together when the whole run has succeeded (:meth:`StagedOutput.commit`):
+under a lock on the output directory (two runs never mix their files), with the signals
+held, each earlier file moved aside into the stage until the last new one is in place (and
+moved back if a rename fails).  A directory holds all of a run's files or none of them; a
+failed or interrupted run removes its stage and the directories it made.  The first line of
+a case file lists its run's files, so that the next run of the name removes the ones it no
+longer writes.  Names may not leave the output directory.
 """
 
 from __future__ import annotations
@@ -20,7 +18,6 @@ import math
 import os
 import pathlib
 import shutil
-import stat
 import tempfile
 import time
 from contextlib import contextmanager, nullcontext
@@ -33,15 +30,8 @@ from . import figures
 from .errors import ComputationError, UserError
 from .signals import active_guard, interruptible, signals_held
 
-__all__ = [
-    "OutputError",
-    "StagedOutput",
-    "staged_output",
-    "check_output_dir",
-    "check_file_name",
-    "format_rows",
-    "records",
-]
+__all__ = ["OutputError", "OutputBusy", "StagedOutput", "staged_output", "check_output_dir",
+           "check_file_name", "write_result", "format_rows", "records", "tidy", "note_counts"]
 
 
 class OutputError(UserError, OSError):
@@ -50,19 +40,16 @@ class OutputError(UserError, OSError):
 
 class OutputBusy(ComputationError):
     """Another run has held the output directory's lock for longer than
-    :data:`LOCK_TIMEOUT`: not bad input but a run that could not complete (exit 1; the same
-    command succeeds once the other run is done)."""
+    :data:`LOCK_TIMEOUT`: not bad input but a run that could not complete (exit 1)."""
 
 
 def check_output_dir(path) -> pathlib.Path:
     """The output directory, created if missing; an error if it is a file or not writable."""
     directory = pathlib.Path(path)
+    if directory.exists() and not directory.is_dir():
+        raise OutputError(f"output path {str(directory)!r} is a file, not a directory")
     try:
-        if directory.exists() and not directory.is_dir():
-            raise OutputError(f"output path {str(directory)!r} is a file, not a directory")
         directory.mkdir(parents=True, exist_ok=True)
-    except OutputError:
-        raise
     except OSError as error:  # a name too long, a loop of links, ...: the user's to fix
         raise OutputError(f"cannot create output directory {str(directory)!r}: "
                           f"{error.strerror}") from None
@@ -76,8 +63,8 @@ NAME_MAX = 255
 #: The longest suffix a run adds to its name (``-V_2xx_per_eps2.png`` is 19 bytes; a
 #: Navier-Stokes series adds its groups, ``-delta3.5.png``): room is kept for 55.
 MAX_SUFFIX_BYTES = 55
-#: Output names (``--name``): with the longest suffix the file name still fits NAME_MAX, so
-#: a name is refused before the computation, never after it.
+#: Output names (``--name``): with the longest suffix a file name still fits NAME_MAX, so a
+#: name is refused before the computation, never after it.
 MAX_NAME_BYTES = NAME_MAX - MAX_SUFFIX_BYTES
 
 
@@ -100,6 +87,12 @@ def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
     return name
 
 
+#: The first line of a written case file lists the files of its run (a TOML comment, so
+#: the case file runs as it is): the next run of the name removes those it does not write.
+MANIFEST_PREFIX = "# files of this run: "
+UNCHANGED = "(nothing was written, earlier outputs are unchanged)"
+
+
 class StagedOutput:
     """Files staged in a hidden directory inside the output directory, moved into place
     together at the end of a run (:meth:`commit`), or removed with it (:meth:`discard`)."""
@@ -114,14 +107,9 @@ class StagedOutput:
         self._earlier: Optional[tuple[str, str]] = None
 
     def replaces_run(self, name: str, case_file: str) -> None:
-        """This run replaces the earlier run of ``name``: in the commit, under the
-        directory's lock, the files that run listed in ``case_file`` (:func:`manifest`) and
-        this run does not write are removed, if they are still the ones it wrote."""
+        """This run replaces the earlier run of ``name``: the commit removes the files that
+        run listed in ``case_file`` and this run does not write (:meth:`_stale`)."""
         self._earlier = (name, case_file)
-
-    def identities(self) -> dict[str, str]:
-        """``{file name: SHA-256 of its content}`` of the files staged so far."""
-        return {final.name: _digest(self._stage / final.name) for final in self._finals}
 
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
         """Stage ``name`` (a plain file name): ``writer(staged_path)`` writes the content."""
@@ -131,14 +119,14 @@ class StagedOutput:
                 with signals_held():  # the stage is never made without being recorded
                     self._stage = pathlib.Path(tempfile.mkdtemp(
                         prefix=".twosphere-", suffix=".tmp", dir=self.directory))
-                os.chmod(self._stage, 0o777 & ~_umask())  # the files keep ordinary modes
+                mask = os.umask(0)
+                os.umask(mask)
+                os.chmod(self._stage, 0o777 & ~mask)  # the files keep ordinary modes
             self._finals.append(final)
             writer(self._stage / final.name)
-        except OutputError:
-            raise
         except OSError as error:  # permission, disk full, ...: the user's to fix, not ours
             raise OutputError(f"cannot write {str(final)!r}: {error.strerror or error} "
-                              "(nothing was written, earlier outputs are unchanged)") from None
+                              f"{UNCHANGED}") from None
         return final
 
     def write_text(self, name: str, text: str) -> pathlib.Path:
@@ -162,10 +150,9 @@ class StagedOutput:
         """Move every staged file into place, all or none; returns the final paths.
 
         Under the directory's lock (another run's commit into the same directory waits) and
-        with SIGINT/SIGTERM/SIGHUP held: every target is checked, each file to be replaced
-        (or removed as stale) is kept in the stage by a hard link, then the new files are
-        renamed into place.  If a rename fails, the kept files are put back: the directory
-        is as it was before, and :class:`OutputError` says so.
+        with SIGINT/SIGTERM/SIGHUP held, each file to be replaced or removed is moved aside
+        into the stage, then its new file put in its place; if a rename fails, the new
+        files are removed and the earlier ones moved back, and :class:`OutputError` says so.
         """
         finals, committed = list(self._finals), False
         try:
@@ -175,14 +162,11 @@ class StagedOutput:
             with _directory_lock(self.directory), signals_held():
                 for final in finals:
                     if final.is_dir() and not final.is_symlink():
-                        raise OutputError(
-                            f"cannot write {str(final)!r}: a directory of that name is in the "
-                            "way; remove it or choose another --name (nothing was written, "
-                            "earlier outputs are unchanged)")
-                stale = (_stale_files(self.directory, *self._earlier, finals)
-                         if self._earlier else [])
-                if finals or stale:
-                    self._swap(finals, stale)
+                        raise OutputError(f"cannot write {str(final)!r}: a directory of that "
+                                          "name is in the way; remove it or choose another "
+                                          f"--name {UNCHANGED}")
+                if finals:
+                    self._swap(finals, self._stale(finals))
                 if guard is not None:  # before a held signal is delivered
                     guard.written.extend(finals)
                 committed = True
@@ -190,38 +174,39 @@ class StagedOutput:
             self.discard(keep_directory=committed and bool(finals))
         return finals
 
+    def _stale(self, finals: list[pathlib.Path]) -> list[pathlib.Path]:
+        """The files the earlier run of this name listed, named ``NAME.*`` or ``NAME-*``, that
+        this run does not write and no other case file here lists (another run, e.g. one
+        named ``NAME-surface``, has written that file since)."""
+        if self._earlier is None:
+            return []
+        name, case_file = self._earlier
+        others = set()
+        for other in self.directory.glob("*.case.toml"):
+            if other.name != case_file:
+                others.update(_listed(other))
+        return [self.directory / file for file in _listed(self.directory / case_file)
+                if file.startswith((f"{name}.", f"{name}-")) and file not in others
+                and self.directory / file not in finals and (self.directory / file).is_file()
+                and not (self.directory / file).is_symlink()]
+
     def _swap(self, finals: list[pathlib.Path], stale: list[pathlib.Path]) -> None:
-        kept = []  # (final, its earlier content in the stage)
-        for index, final in enumerate(finals + stale):
-            if os.path.lexists(final):
-                backup = self._stage / f"{index}.old.tmp"
-                try:
-                    try:
-                        os.link(final, backup, follow_symlinks=False)
-                    except OSError:  # a file system without hard links: a copy
-                        shutil.copy2(final, backup, follow_symlinks=False)
-                except OSError as error:  # nothing is replaced yet
-                    raise OutputError(f"cannot replace {str(final)!r}: {error.strerror or error}"
-                                      " (nothing was written, earlier outputs are unchanged)"
-                                      ) from None
-                kept.append((final, backup))
-        done = []
+        aside, placed = [], []  # (a file, where its earlier content is kept); new files
         try:
-            for final in finals:
-                os.replace(self._stage / final.name, final)
-                done.append(final)
-            for final in stale:
-                final.unlink()
+            for index, final in enumerate(finals + stale):
+                if os.path.lexists(final):
+                    aside.append((final, self._stage / f"{index}.old.tmp"))
+                    os.replace(final, aside[-1][1])
+                if index < len(finals):
+                    os.replace(self._stage / final.name, final)
+                    placed.append(final)
         except OSError as error:
-            for final in done + stale:  # put back what was there; remove what was not
-                earlier = dict(kept).get(final)
-                if earlier is not None:
-                    os.replace(earlier, final)
-                elif os.path.lexists(final):
-                    final.unlink()
+            for final in placed:  # the directory as it was: no new file, every earlier one
+                os.unlink(final)
+            for final, kept in aside:
+                os.replace(kept, final)
             raise OutputError(f"cannot write {str(error.filename or final)!r}: "
-                              f"{error.strerror or error} (nothing was written, earlier "
-                              "outputs are unchanged)") from None
+                              f"{error.strerror or error} {UNCHANGED}") from None
 
     def discard(self, keep_directory: bool = False) -> None:
         """Remove the stage (and, unless ``keep_directory``, the directories this run made,
@@ -245,10 +230,17 @@ def _exists(path: pathlib.Path) -> bool:
         return True  # not ours to remove
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def _listed(case_file: pathlib.Path) -> list[str]:
+    """The plain file names the first line of ``case_file`` lists (none if it lists none)."""
+    try:
+        with open(case_file, encoding="utf-8") as handle:
+            first = handle.readline(1 << 20)
+        names = json.loads(first[len(MANIFEST_PREFIX):]) if first.startswith(
+            MANIFEST_PREFIX) else []
+    except (OSError, UnicodeDecodeError, ValueError):
+        return []
+    return [name for name in names if isinstance(name, str) and name == os.path.basename(name)
+            and name not in ("", ".", "..")] if isinstance(names, list) else []
 
 
 #: How long a commit waits for another run's commit into the same directory.
@@ -256,24 +248,19 @@ LOCK_TIMEOUT = 60.0
 
 
 @contextmanager
-def _directory_lock(directory: pathlib.Path, timeout: Optional[float] = None) -> Iterator[None]:
-    """An exclusive ``flock`` on the output directory itself, held for a commit.
-
-    No lock file is made: the directory's own descriptor is locked.  Where a file system
-    cannot lock a directory (NFS), a hidden ``.twosphere.lock`` file in it is locked
-    instead and left in place (empty, harmless).  Waits up to ``timeout`` seconds (default
-    :data:`LOCK_TIMEOUT`) for another run, then refuses with :class:`OutputError`.
-    """
+def _directory_lock(directory: pathlib.Path) -> Iterator[None]:
+    """An exclusive ``flock`` on the output directory itself (no lock file), held for a
+    commit; where a file system cannot lock a directory (NFS) a hidden ``.twosphere.lock``
+    in it instead (left in place).  Waits up to :data:`LOCK_TIMEOUT` for another run, then
+    refuses with :class:`OutputBusy`."""
     try:
-        import fcntl
-    except ImportError:  # not POSIX: no lock
+        import fcntl  # lazy: POSIX only
+    except ImportError:  # no lock
         yield
         return
+    deadline, lock_file = time.monotonic() + LOCK_TIMEOUT, False
     handle = os.open(directory, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
     try:
-        timeout = LOCK_TIMEOUT if timeout is None else timeout
-        deadline = time.monotonic() + timeout
-        lock_file = False
         while True:
             try:
                 fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -281,18 +268,17 @@ def _directory_lock(directory: pathlib.Path, timeout: Optional[float] = None) ->
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     raise OutputBusy(f"another run is writing into {str(directory)!r} and has "
-                                     f"held it for more than {timeout:g} s; nothing was "
-                                     "written (earlier outputs are unchanged): try again "
-                                     "later") from None
+                                     f"held it for more than {LOCK_TIMEOUT:g} s; {UNCHANGED[1:-1]}"
+                                     ": try again later") from None
                 time.sleep(0.02)
             except OSError as error:
-                if error.errno not in (errno.EBADF, errno.ENOLCK, errno.EOPNOTSUPP,
-                                       errno.EINVAL) or lock_file:
+                if lock_file or error.errno not in (errno.EBADF, errno.ENOLCK,
+                                                    errno.EOPNOTSUPP, errno.EINVAL):
                     raise OutputError(f"cannot lock the output directory {str(directory)!r} "
                                       f"against another run: {error.strerror}") from None
-                os.close(handle)  # this file system cannot lock a directory: a file, once
-                lock_file = True
-                handle = os.open(directory / ".twosphere.lock", os.O_RDWR | os.O_CREAT, 0o666)
+                os.close(handle)
+                lock_file, handle = True, os.open(directory / ".twosphere.lock",
+                                                  os.O_RDWR | os.O_CREAT, 0o666)
         yield
     finally:
         os.close(handle)  # releases the lock
@@ -455,56 +441,7 @@ def write_result(case, result) -> list[pathlib.Path]:
                     figures.close(figure)
         for suffix, text in result.files.items():
             out.write_text(f"{output.name}{suffix}", text)
-        out.write_text(case_file, manifest({**out.identities(), case_file: None})
-                       + case.text())
+        listing = [path.name for path in out.paths] + [case_file]
+        out.write_text(case_file, MANIFEST_PREFIX + json.dumps(listing) + "\n" + case.text())
         paths = out.paths
     return paths
-
-
-#: The first line of a written case file lists the files of its run (a TOML comment, so
-#: the case file runs as it is), so that the next run of the same name can remove the ones
-#: it does not write: a directory's files under one name always come from one run.
-MANIFEST_PREFIX = "# files of this run: "
-
-
-def manifest(identities: dict) -> str:
-    """The case file's first line: ``{file name: SHA-256 of its content}`` of the run's
-    files (``None`` for those every run of the name rewrites).  Contents, not inodes or
-    times, so that the same run writes the same case file."""
-    return MANIFEST_PREFIX + json.dumps(identities) + "\n"
-
-
-def _digest(path: pathlib.Path) -> str:
-    import hashlib
-
-    with open(path, "rb") as handle:
-        return hashlib.file_digest(handle, "sha256").hexdigest()
-
-
-def _stale_files(directory: pathlib.Path, name: str, case_file: str,
-                 written: list[pathlib.Path]) -> list[pathlib.Path]:
-    """The files of the earlier run of ``name`` that this run does not write: listed in the
-    manifest of ``case_file`` (which must list ``case_file`` itself: a copied case file
-    names another run's files), named ``name.*`` or ``name-*``, and still with the content
-    that run wrote (its SHA-256), so a file another run has since written is not taken."""
-    try:
-        with open(directory / case_file, encoding="utf-8") as handle:
-            first = handle.readline(1 << 20)
-        listed = json.loads(first[len(MANIFEST_PREFIX):]) \
-            if first.startswith(MANIFEST_PREFIX) else None
-    except (OSError, UnicodeDecodeError, ValueError):
-        return []
-    if not isinstance(listed, dict) or case_file not in listed:
-        return []
-    stale = []
-    for file_name, identity in listed.items():
-        if not (file_name.startswith((f"{name}.", f"{name}-")) and isinstance(identity, str)):
-            continue
-        try:
-            path = directory / check_file_name(file_name, NAME_MAX)  # never a path out of the directory
-            if path not in written and stat.S_ISREG(os.lstat(path).st_mode) \
-                    and _digest(path) == identity:
-                stale.append(path)
-        except OSError:  # OutputError (not a plain name) included
-            continue
-    return stale
