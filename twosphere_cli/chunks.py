@@ -1,18 +1,11 @@
 """Chunked evaluation: bounded memory, a progress hook, local processes or Dask.
 
-:func:`evaluate` splits flat parameter columns into chunks, calls a picklable module-level
-function on each chunk and puts the results back together in the original order.  The work
-of a chunk depends only on its values, so every way of running the chunks gives
-bit-identical results: in this process (``jobs=1``), on local worker processes
-(:class:`concurrent.futures.ProcessPoolExecutor`, public API only) or on a Dask cluster
-(``scheduler=...``, the optional extra ``pip install 'twosphere[dask]'``).
-
-This module knows nothing of models or methods: the caller says what a point costs
-(``point_bytes``, e.g. :meth:`twosphere_cli.solvers.Method.bytes_per_point`).  A chunk works
-in about :data:`CHUNK_BYTES`; a point (or chunk) that needs more than the memory budget
-(half the memory available) is refused with :class:`MemoryLimitError`; local workers are
-capped at the usable cores, the chunks and the memory budget (:func:`plan_workers`), die
-with their parent, and are ended at once when the evaluation ends by an error or a signal.
+:func:`evaluate` calls a picklable module-level function on chunks of flat parameter
+columns and puts the results back in the order of the points.  A chunk's work depends only
+on its values, so every way of running the chunks gives bit-identical results: in this
+process, on local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`, public
+API only) or on a Dask cluster (the optional extra ``pip install 'twosphere[dask]'``).  The
+caller says what a point costs (``point_bytes``): this module knows no models or methods.
 """
 
 from __future__ import annotations
@@ -36,11 +29,11 @@ import numpy as np
 import psutil
 
 from .errors import ComputationError, UserError
-from .signals import interruptible, signals_held
+from .signals import signals_held
 
 __all__ = ["evaluate", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
            "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
-           "probe_scheduler", "DaskNotInstalled", "MemoryLimitError", "SchedulerAddressError",
+           "DaskNotInstalled", "MemoryLimitError", "SchedulerAddressError",
            "SchedulerUnavailable", "ResourceNote"]
 
 
@@ -49,17 +42,15 @@ class DaskNotInstalled(UserError, ImportError):
 
 
 class MemoryLimitError(UserError):
-    """One point (or the chunk asked for) needs more memory than the budget (exit 2; the
-    caller's message names the option that sets it)."""
+    """A point (or the chunk asked for) needs more memory than the budget (exit 2)."""
 
 
 class SchedulerAddressError(UserError):
-    """A Dask scheduler address that is malformed (exit 2)."""
+    """A malformed Dask scheduler address (exit 2)."""
 
 
 class SchedulerUnavailable(ComputationError):
-    """No Dask scheduler answers at a well-formed address: down, unreachable, or not Dask
-    (exit 1)."""
+    """No Dask scheduler answers at an address: down, unreachable, or not Dask (exit 1)."""
 
 
 class ResourceNote(UserWarning):
@@ -85,13 +76,13 @@ def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
 
 def available_memory() -> int:
     """Bytes of memory this process may use: what the system has available (psutil, on
-    every platform), lowered to the limit of the process's memory cgroup if that is less."""
+    every platform), lowered to its memory cgroup's limit if that is less."""
     return min([psutil.virtual_memory().available, *_cgroup_memory_limits()])
 
 
 def _cgroup_memory_limits() -> list[int]:
-    """The memory limits of this process's cgroups, v2 or v1.  No library reads them
-    (psutil sees the host's memory; distributed reads the root's only, and is optional)."""
+    """The limits of this process's memory cgroups (v2 or v1).  No library reads them:
+    psutil sees the host's memory, distributed reads the root's only (and is optional)."""
     try:
         with open("/proc/self/cgroup", encoding="ascii") as lines:
             entries = [line.rstrip("\n").split(":", 2) for line in lines]
@@ -99,18 +90,17 @@ def _cgroup_memory_limits() -> list[int]:
         return []
     found = []
     for _, controllers, path in (entry for entry in entries if len(entry) == 3):
-        base, name = (("/sys/fs/cgroup", "memory.max") if controllers == "" else
-                      ("/sys/fs/cgroup/memory", "memory.limit_in_bytes"))
         if controllers and "memory" not in controllers.split(","):
             continue
+        base, name = ("/sys/fs/cgroup/memory", "memory.limit_in_bytes") if controllers \
+            else ("/sys/fs/cgroup", "memory.max")
         for directory in (base + path.rstrip("/"), base):  # a container sees its own at /
             try:
                 with open(f"{directory}/{name}", encoding="ascii") as limit:
                     value = limit.read().strip()
             except OSError:
                 continue
-            if value.isdigit() and int(value) < 2**60:  # "max" or about 2^63: no limit
-                found.append(int(value))
+            found += [int(value)] if value.isdigit() and int(value) < 2**60 else []  # or "max"
             break
     return found
 
@@ -131,7 +121,7 @@ def size_text(count: float) -> str:
 def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None,
                  what: str = "one point") -> int:
     """The bytes ``points`` points of ``point_bytes`` need; :class:`MemoryLimitError` if
-    that is more than ``budget`` (default :func:`memory_budget`), the message starting with
+    more than ``budget`` (default :func:`memory_budget`), the message starting with
     ``what`` (the caller names the option that sets a point's memory)."""
     share = ", half the available memory" if budget is None else ""
     budget = memory_budget() if budget is None else int(budget)
@@ -148,16 +138,15 @@ def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None
 
 # --------------------------------------------------------------------------- workers
 def usable_cores() -> int:
-    """Cores this process may use: its CPU affinity and its cgroup's CPU quota
-    (``loky.cpu_count``)."""
+    """Cores this process may use: its CPU affinity and cgroup quota (``loky.cpu_count``)."""
     return max(1, loky.cpu_count())
 
 
 def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
                  budget: Optional[int] = None) -> tuple[int, Optional[str]]:
-    """``(workers, note)``: ``jobs`` capped at the usable cores, the number of chunks and
-    the workers whose chunks fit in the memory budget together; ``note`` says why when
-    fewer than ``jobs`` run (else ``None``)."""
+    """``(workers, note)``: ``jobs`` capped at the usable cores, the chunks and the workers
+    whose chunks fit in the memory budget together; ``note`` says why fewer than ``jobs``
+    run (else ``None``)."""
     jobs, chunks = int(jobs), max(1, int(chunks))
     budget = memory_budget() if budget is None else int(budget)
     limits = [(usable_cores(), "{} usable core(s)"), (chunks, "the work is {} chunk(s)"),
@@ -200,29 +189,26 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     Parameters
     ----------
     func : callable
-        A picklable (module-level) function ``func(**chunk_columns, **options)`` returning a
-        mapping ``name -> array`` whose first axis is the chunk's points, e.g.
+        A picklable function ``func(**chunk_columns, **options)`` returning ``name ->
+        array`` with the chunk's points on the first axis, e.g.
         :func:`twosphere_cli.studies.sweeps.velocity_chunk`.
     columns : mapping of str to array_like
-        Columns that broadcast to one shape ``S`` (full columns, scalars, open-grid axes);
-        points are taken in C order of ``S``, never materialized beyond one chunk.
+        Columns that broadcast to one shape ``S`` (full columns, scalars, open-grid axes),
+        taken in C order and never materialized beyond one chunk.
     options : mapping, optional
         Fixed keyword arguments of every call.
     point_bytes, max_chunk_points, chunk_size : int
-        A point's working memory and the most points a chunk holds set the chunk size
+        A point's working memory and the most points of a chunk set the chunk size
         (:func:`chunk_size_for`) unless ``chunk_size`` is given.
     jobs : int
-        ``1``: the chunks one after the other in this process; ``> 1``: up to that many
-        local worker processes (or Dask workers of ``scheduler="local"``), capped by
-        :func:`plan_workers`.
+        Local worker processes (or workers of ``scheduler="local"``), capped by
+        :func:`plan_workers`; ``1`` runs the chunks in this process.
     scheduler : None, "local", str, or distributed.Client
-        ``"local"``: a Dask ``LocalCluster`` for this call; another string: the address of
-        a running scheduler, checked first; a ``Client`` (or cluster) is used and left open.
-    progress : callable, optional
-        ``progress(n)`` each time a chunk of ``n`` points has finished.
-    notify : callable, optional
-        Called with a one-line note when fewer workers run than ``jobs`` (default: a
-        :class:`ResourceNote` warning).
+        A Dask ``LocalCluster`` for this call, a scheduler's address, or a ``Client`` (or
+        cluster) used as it is and left open.
+    progress, notify : callable, optional
+        ``progress(n)`` when a chunk of ``n`` points has finished; ``notify(note)`` when
+        fewer workers run than ``jobs`` (default: a :class:`ResourceNote` warning).
     memory : int, optional
         Bytes this evaluation may use in all; default :func:`memory_budget`.
     what : str
@@ -233,7 +219,6 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     dict of str to numpy.ndarray
         Each output of ``func`` with shape ``S + trailing``, in the order of the points.
     """
-    options = dict(options or {})
     arrays = {name: np.asarray(value) for name, value in columns.items()}
     if not arrays:
         raise ValueError("no parameter columns given")
@@ -242,7 +227,7 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     except ValueError:
         shapes = ", ".join(f"{n}{a.shape}" for n, a in arrays.items())
         raise ValueError(f"parameter columns do not broadcast: {shapes}") from None
-    size = math.prod(shape)
+    size, options = math.prod(shape), dict(options or {})
     chunk_size = chunk_size_for(point_bytes, max_chunk_points) if chunk_size is None else int(
         chunk_size)
     if int(jobs) < 1:
@@ -293,61 +278,57 @@ def _call(func, columns, options):
     return func(**columns, **options)
 
 
-def _window(jobs: int) -> int:
-    # Chunks in flight: enough to keep every worker busy, few enough that the inputs of the
-    # chunks not yet started (copies for broadcast columns) stay bounded.
-    return 2 * jobs + 2
+def _feed(submit, first_done, chunk, finished, count, workers, stopped) -> None:
+    """Submit the chunks, at most ``2 workers + 2`` in flight (every worker busy, the inputs
+    of chunks not yet started bounded), until all are done or ``stopped`` (a signal)."""
+    running, submitted = {}, 0
+    while (submitted < count or running) and not stopped:
+        while submitted < count and len(running) < 2 * workers + 2:
+            running[submit(_call, *chunk(submitted))] = submitted
+            submitted += 1
+        for future in first_done(list(running)):
+            finished(running.pop(future), future.result())
 
 
 # --------------------------------------------------------------------------- processes
 def _run_processes(chunk, finished, count, jobs) -> None:
-    """The chunks on ``jobs`` worker processes; an error or a signal ends the workers at once.
+    """The chunks on ``jobs`` worker processes; an error or a signal ends them at once.
 
-    The signals are held for the whole run (the loop polls for them): an exception raised by
-    a signal handler inside the pool's own code (a ``submit``, a ``wait`` holding the
-    futures' locks) could leave a lock held and the stop hanging on it.  Each worker reports
-    its process id from its initializer, so that the stop can kill the workers (public APIs
-    only; the pool's ``shutdown`` would wait for running chunks): the pool then finds them
-    dead and closes its queues without writing to them again.
+    The signals are held while the pool runs and the loop polls for them: an exception
+    raised by a handler inside the pool's code (a ``submit``, a ``wait`` holding the
+    futures' locks) could leave a lock held and the stop hanging on it.  The workers say
+    their process ids from their initializer, so that the stop kills them (``shutdown``
+    would wait for their chunks); the pool then finds them dead and closes its queues.
     """
     context = multiprocessing.get_context()
-    # A forkserver's workers are its children, not ours: check the parent only otherwise.
-    parent = os.getpid() if context.get_start_method() != "forkserver" else None
+    # a forkserver's workers are its children, not ours: they check their parent only
+    parent = None if context.get_start_method() == "forkserver" else os.getpid()
     started = context.SimpleQueue()
-    with signals_held() as pending:
-        pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=jobs, mp_context=context, initializer=_worker_init,
-            initargs=(parent, started))
-        running: dict[concurrent.futures.Future, int] = {}
+    with signals_held() as stopped:
+        pool = concurrent.futures.ProcessPoolExecutor(jobs, context, _worker_init,
+                                                      (parent, started))
+        ended = False
         try:
-            submitted = 0
-            while (submitted < count or running) and not pending:
-                while submitted < count and len(running) < _window(jobs):
-                    running[pool.submit(_call, *chunk(submitted))] = submitted
-                    submitted += 1
-                done, _ = concurrent.futures.wait(
-                    running, timeout=0.1, return_when=concurrent.futures.FIRST_COMPLETED)
-                for future in done:
-                    finished(running.pop(future), future.result())
+            _feed(pool.submit, lambda running: concurrent.futures.wait(
+                running, 0.1, concurrent.futures.FIRST_COMPLETED).done, chunk, finished,
+                count, jobs, stopped)
+            ended = not stopped
         except concurrent.futures.process.BrokenProcessPool:
-            raise ComputationError(
-                "a worker process ended abruptly (killed, e.g. by the out-of-memory killer); "
-                "try fewer --jobs") from None
+            raise ComputationError("a worker process ended abruptly (killed, e.g. by the "
+                                   "out-of-memory killer); try fewer --jobs") from None
         finally:
-            if running or pending:  # an error or a signal: end the workers now
-                while not started.empty():
-                    try:
-                        os.kill(started.get(), signal.SIGKILL)
-                    except OSError:  # already gone
-                        pass
+            while not ended and not started.empty():  # an error or a signal: end them now
+                try:
+                    os.kill(started.get(), signal.SIGKILL)
+                except OSError:  # already gone
+                    pass
             pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _worker_init(parent: Optional[int], started) -> None:
     """In each worker: say its process id, leave Ctrl-C to the parent (it stops the pool),
-    take the default action on SIGTERM/SIGHUP, die with the parent (``prctl
-    (PR_SET_PDEATHSIG)`` on Linux, else a watch thread), and use one BLAS thread (the
-    workers are one process per core already)."""
+    take the default action on SIGTERM/SIGHUP, die with the parent, use one BLAS thread
+    (the workers are one process per core already)."""
     from threadpoolctl import threadpool_limits  # lazy: only workers limit their threads
 
     started.put(os.getpid())
@@ -356,7 +337,7 @@ def _worker_init(parent: Optional[int], started) -> None:
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_DFL)
-    expected = parent if parent is not None else os.getppid()
+    expected = os.getppid() if parent is None else parent
     if not _kill_with_parent():
         threading.Thread(target=_watch_parent, args=(expected,), daemon=True).start()
     if os.getppid() != expected:  # the parent died before the death signal was set
@@ -364,13 +345,13 @@ def _worker_init(parent: Optional[int], started) -> None:
 
 
 def _kill_with_parent() -> bool:
+    """``prctl(PR_SET_PDEATHSIG, SIGKILL)`` (Linux): the kernel kills us when the parent dies."""
     if not sys.platform.startswith("linux"):
         return False
     try:
         import ctypes  # lazy: Linux workers only
 
-        PR_SET_PDEATHSIG = 1
-        return ctypes.CDLL(None).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+        return ctypes.CDLL(None).prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0
     except (OSError, AttributeError):
         return False
 
@@ -384,21 +365,8 @@ def _watch_parent(parent: int) -> None:
 # --------------------------------------------------------------------------- dask
 #: Seconds to connect to a Dask scheduler and hear it answer as one.
 CONNECT_TIMEOUT = 10.0
-#: Address schemes of Dask's comms that take ``host:port``.
-_HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
 _ALLOWED = ("tcp://HOST:PORT (port 8786 if left out), tls://, ws://, wss://, ucx://, or "
             "'local'")
-
-
-def _import_distributed():
-    try:
-        import distributed  # lazy: the optional extra, only for --scheduler
-    except ImportError as error:
-        raise DaskNotInstalled(
-            "the Dask scheduler needs the optional extra 'dask': "
-            "pip install 'twosphere[dask]' (or pip install 'dask[distributed]')"
-        ) from error
-    return distributed
 
 
 def check_scheduler_address(address: str) -> str:
@@ -406,12 +374,11 @@ def check_scheduler_address(address: str) -> str:
     unless it is ``SCHEME://HOST[:PORT]`` with a known scheme and a port in 1-65535."""
     text = address.strip()
     scheme, sep, location = text.partition("://")
-    if not sep:
-        scheme, location = "tcp", text
+    scheme, location = (scheme, location) if sep else ("tcp", text)
     where = f"--scheduler {address!r}"
     if scheme == "inproc":
         return text
-    if scheme not in _HOST_PORT_SCHEMES:
+    if scheme not in ("tcp", "tls", "ws", "wss", "ucx"):
         raise SchedulerAddressError(f"{where}: unknown scheme {scheme + '://'!r}; allowed: "
                                     f"{_ALLOWED}")
     match = re.fullmatch(r"(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]]+)(?::([^/]*))?/?", location)
@@ -421,98 +388,77 @@ def check_scheduler_address(address: str) -> str:
     port = match.group(2)
     if port is not None and not (port.isdigit() and 1 <= int(port) <= 65535):
         raise SchedulerAddressError(f"{where}: port {port!r} is not a number in 1-65535")
-    location = location.rstrip("/")
-    if port is None and scheme != "ucx":
-        location += ":8786"  # Dask's default port
-    return f"{scheme}://{location}"
-
-
-def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
-    """:class:`SchedulerUnavailable` at once unless a server listens at ``address`` (a
-    plain TCP connection: ``distributed.Client`` retries a refused connection or an unknown
-    host until its timeout)."""
-    scheme, _, location = address.partition("://")
-    if scheme not in ("tcp", "tls", "ws", "wss"):
-        return
-    host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
-    try:
-        socket.create_connection((host, int(port or 8786)), timeout=timeout).close()
-    except socket.gaierror as error:
-        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: host "
-                                   f"{host!r} not found ({error.strerror})") from None
-    except TimeoutError:
-        raise SchedulerUnavailable(f"no answer from {address} within {timeout:g} s (the "
-                                   "scheduler is down or unreachable)") from None
-    except OSError as error:
-        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
-                                   f"{error.strerror or error}") from None
+    default = ":8786" if port is None and scheme != "ucx" else ""  # Dask's default port
+    return f"{scheme}://{location.rstrip('/')}{default}"
 
 
 def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
-    """``distributed.Client(address, timeout=timeout)``, given up on after ``timeout`` and
-    a little more: the client's timeout bounds its connection, not the wait for a server
-    that accepts but does not speak Dask (an HTTP server, a proxy), which can be minutes."""
-    probe_scheduler(address, timeout)
+    """``distributed.Client(address, timeout=timeout)``, after a plain TCP connection (the
+    client retries a refused connection or an unknown host until its timeout) and given up
+    on after ``timeout`` and a little more (its timeout bounds its connection, not the wait
+    for a server that accepts but does not speak Dask, an HTTP server: minutes)."""
+    scheme, _, location = address.partition("://")
+    host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
+    try:
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            socket.create_connection((host, int(port or 8786)), timeout=timeout).close()
+    except socket.gaierror as error:
+        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: host "
+                                   f"{host!r} not found ({error.strerror})") from None
+    except OSError as error:
+        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
+                                   f"{error.strerror or 'no answer'}") from None
     outcome: dict[str, Any] = {}
 
     def connect():
         try:
             outcome["client"] = distributed.Client(address, timeout=timeout)
         except Exception as error:  # judged below, in the caller's thread
-            outcome["error"] = error
+            outcome["error"] = str(error).splitlines()[0] if str(error) else repr(error)
 
     thread = threading.Thread(target=connect, daemon=True, name="twosphere-dask-connect")
     thread.start()
     thread.join(timeout + 5)
-    if "client" in outcome:
-        return outcome["client"]
-    error = outcome.get("error")
-    if error is None or isinstance(error, TimeoutError):
+    if "client" not in outcome:
         raise SchedulerUnavailable(f"no Dask scheduler answered at {address} within "
-                                   f"{timeout:g} s (down, unreachable, or not Dask)")
-    raise SchedulerUnavailable(f"cannot use the Dask scheduler at {address}: "
-                               f"{str(error).splitlines()[0] if str(error) else error!r}")
-
-
-def _dask_client(scheduler, jobs):
-    """``(client, owned)``: a client for ``scheduler`` and what this call must close."""
-    distributed = _import_distributed()
-    if isinstance(scheduler, distributed.Client):
-        return scheduler, []
-    if isinstance(scheduler, str) and scheduler.strip() == "local":
-        cluster = distributed.LocalCluster(n_workers=jobs if jobs > 1 else None,
-                                           threads_per_worker=1, dashboard_address=None)
-        client = distributed.Client(cluster)
-        return client, [client, cluster]
-    if isinstance(scheduler, str):
-        client = _connect(distributed, check_scheduler_address(scheduler))
-        return client, [client]
-    client = distributed.Client(scheduler)  # a cluster object
-    return client, [client]
+                                   f"{timeout:g} s ({outcome.get('error', 'not Dask?')})")
+    return outcome["client"]
 
 
 def _run_dask(chunk, finished, count, scheduler, jobs) -> None:
-    distributed = _import_distributed()
-    with interruptible():
-        client, owned = _dask_client(scheduler, jobs)
+    """The chunks on a Dask cluster; a signal (held, polled) or an error closes what this
+    call opened."""
+    try:
+        import distributed  # lazy: the optional extra, only for --scheduler
+    except ImportError as error:
+        raise DaskNotInstalled("the Dask scheduler needs the optional extra 'dask': pip "
+                               "install 'twosphere[dask]' (or pip install 'dask[distributed]')"
+                               ) from error
+    with signals_held() as stopped:
+        owned = []
         try:
-            window = _window(max(1, sum(client.nthreads().values()), jobs))
-            index = {}
+            if isinstance(scheduler, distributed.Client):
+                client = scheduler
+            elif isinstance(scheduler, str) and scheduler.strip() == "local":
+                owned.append(distributed.LocalCluster(n_workers=jobs if jobs > 1 else None,
+                                                      threads_per_worker=1,
+                                                      dashboard_address=None))
+                client = distributed.Client(owned[0])
+            elif isinstance(scheduler, str):
+                client = _connect(distributed, check_scheduler_address(scheduler))
+            else:
+                client = distributed.Client(scheduler)  # a cluster object
+            if client is not scheduler:
+                owned.insert(0, client)
 
-            def submit(i):
-                future = client.submit(_call, *chunk(i), pure=False)
-                index[future.key] = i
-                return future
+            def first_done(running):
+                try:
+                    return distributed.wait(running, 0.1, "FIRST_COMPLETED").done
+                except TimeoutError:
+                    return ()
 
-            completed = distributed.as_completed([submit(i) for i in range(min(window, count))],
-                                                 with_results=True)
-            submitted = min(window, count)
-            for future, result in completed:
-                finished(index.pop(future.key), result)
-                future.release()
-                if submitted < count:
-                    completed.add(submit(submitted))
-                    submitted += 1
+            _feed(lambda *call: client.submit(*call, pure=False), first_done, chunk, finished,
+                  count, max(1, sum(client.nthreads().values()), jobs), stopped)
         finally:
             for thing in owned:
                 thing.close()
