@@ -17,7 +17,6 @@ import os
 import re
 import signal
 import socket
-import sys
 import threading
 import time
 import warnings
@@ -27,9 +26,10 @@ from typing import Any, Optional
 import loky
 import numpy as np
 import psutil
+import threadpoolctl
 
 from .errors import ComputationError, UserError
-from .signals import signals_held
+from .signals import SIGNALS, signals_held
 
 __all__ = ["evaluate", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
            "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
@@ -81,27 +81,16 @@ def available_memory() -> int:
 
 
 def _cgroup_memory_limits() -> list[int]:
-    """The limits of this process's memory cgroups (v2 or v1).  No library reads them:
-    psutil sees the host's memory, distributed reads the root's only (and is optional)."""
-    try:
-        with open("/proc/self/cgroup", encoding="ascii") as lines:
-            entries = [line.rstrip("\n").split(":", 2) for line in lines]
-    except OSError:  # not Linux
-        return []
+    """The memory limit of the cgroup a container sees as its own (v2 or v1).  No library
+    reads it: psutil sees the host's memory (distributed reads it too, but is optional)."""
     found = []
-    for _, controllers, path in (entry for entry in entries if len(entry) == 3):
-        if controllers and "memory" not in controllers.split(","):
+    for path in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+        try:
+            with open(path, encoding="ascii") as limit:
+                value = limit.read().strip()
+        except OSError:  # not Linux, or no such cgroup
             continue
-        base, name = ("/sys/fs/cgroup/memory", "memory.limit_in_bytes") if controllers \
-            else ("/sys/fs/cgroup", "memory.max")
-        for directory in (base + path.rstrip("/"), base):  # a container sees its own at /
-            try:
-                with open(f"{directory}/{name}", encoding="ascii") as limit:
-                    value = limit.read().strip()
-            except OSError:
-                continue
-            found += [int(value)] if value.isdigit() and int(value) < 2**60 else []  # or "max"
-            break
+        found += [int(value)] if value.isdigit() and int(value) < 2**60 else []  # or "max"
     return found
 
 
@@ -189,30 +178,24 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     Parameters
     ----------
     func : callable
-        A picklable function ``func(**chunk_columns, **options)`` returning ``name ->
-        array`` with the chunk's points on the first axis, e.g.
-        :func:`twosphere_cli.studies.sweeps.velocity_chunk`.
+        A picklable ``func(**chunk_columns, **options) -> {name: array}``, the chunk's
+        points on the first axis (:func:`twosphere_cli.studies.sweeps.velocity_chunk`).
     columns : mapping of str to array_like
-        Columns that broadcast to one shape ``S`` (full columns, scalars, open-grid axes),
-        taken in C order and never materialized beyond one chunk.
-    options : mapping, optional
-        Fixed keyword arguments of every call.
+        Columns that broadcast to one shape ``S``, taken in C order, never materialized
+        beyond one chunk.  ``options`` are fixed keyword arguments of every call.
     point_bytes, max_chunk_points, chunk_size : int
-        A point's working memory and the most points of a chunk set the chunk size
-        (:func:`chunk_size_for`) unless ``chunk_size`` is given.
+        Set the chunk size (:func:`chunk_size_for`) unless ``chunk_size`` is given.
     jobs : int
         Local worker processes (or workers of ``scheduler="local"``), capped by
-        :func:`plan_workers`; ``1`` runs the chunks in this process.
+        :func:`plan_workers` (said through ``notify``, default a :class:`ResourceNote`).
     scheduler : None, "local", str, or distributed.Client
         A Dask ``LocalCluster`` for this call, a scheduler's address, or a ``Client`` (or
-        cluster) used as it is and left open.
-    progress, notify : callable, optional
-        ``progress(n)`` when a chunk of ``n`` points has finished; ``notify(note)`` when
-        fewer workers run than ``jobs`` (default: a :class:`ResourceNote` warning).
-    memory : int, optional
-        Bytes this evaluation may use in all; default :func:`memory_budget`.
-    what : str
-        How a refusal names a point's cost (``"--method harmonics with --harmonics 300"``).
+        cluster), used as it is and left open.
+    progress : callable, optional
+        ``progress(n)`` when a chunk of ``n`` points has finished.
+    memory, what
+        The bytes this evaluation may use (default :func:`memory_budget`); how a refusal
+        names a point's cost (``"--method harmonics with --harmonics 300"``).
 
     Returns
     -------
@@ -327,38 +310,20 @@ def _run_processes(chunk, finished, count, jobs) -> None:
 
 def _worker_init(parent: Optional[int], started) -> None:
     """In each worker: say its process id, leave Ctrl-C to the parent (it stops the pool),
-    take the default action on SIGTERM/SIGHUP, die with the parent, use one BLAS thread
-    (the workers are one process per core already)."""
-    from threadpoolctl import threadpool_limits  # lazy: only workers limit their threads
-
+    take the default action on SIGTERM/SIGHUP, use one BLAS thread (the workers are one
+    process per core already) and die with the parent."""
     started.put(os.getpid())
-    threadpool_limits(limits=1, user_api="blas")
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for name in ("SIGTERM", "SIGHUP"):
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), signal.SIG_DFL)
-    expected = os.getppid() if parent is None else parent
-    if not _kill_with_parent():
-        threading.Thread(target=_watch_parent, args=(expected,), daemon=True).start()
-    if os.getppid() != expected:  # the parent died before the death signal was set
-        os._exit(1)
-
-
-def _kill_with_parent() -> bool:
-    """``prctl(PR_SET_PDEATHSIG, SIGKILL)`` (Linux): the kernel kills us when the parent dies."""
-    if not sys.platform.startswith("linux"):
-        return False
-    try:
-        import ctypes  # lazy: Linux workers only
-
-        return ctypes.CDLL(None).prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0
-    except (OSError, AttributeError):
-        return False
+    threadpoolctl.threadpool_limits(limits=1, user_api="blas")
+    for signum in SIGNALS:  # not the parent's handlers (forked)
+        signal.signal(signum, signal.SIG_IGN if signum == signal.SIGINT else signal.SIG_DFL)
+    parent = os.getppid() if parent is None else parent
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
 
 
 def _watch_parent(parent: int) -> None:
+    """End this worker when its parent has died (a killed parent cannot end its workers)."""
     while os.getppid() == parent:
-        time.sleep(0.5)
+        time.sleep(0.2)
     os._exit(1)
 
 

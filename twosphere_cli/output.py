@@ -1,13 +1,12 @@
 """Writing results: CSV/JSON/table text, and all-or-nothing file output.
 
-A run's files are written into a hidden stage directory inside the output directory and
-moved into place together when the whole run has succeeded (:meth:`StagedOutput.commit`):
-under a lock on the output directory (two runs never mix their files), with the signals
-held, each earlier file moved aside into the stage until the last new one is in place (and
-moved back if a rename fails).  A directory holds all of a run's files or none of them; a
-failed or interrupted run removes its stage and the directories it made.  The first line of
-a case file lists its run's files, so that the next run of the name removes the ones it no
-longer writes.  Names may not leave the output directory.
+A run's files are staged in a hidden directory inside the output directory and moved into
+place together once the whole run has succeeded (:meth:`StagedOutput.commit`): under a
+lock on the output directory (two runs never mix their files), with the signals held, each
+earlier file moved aside into the stage until the last new one is in place (and moved back
+if a rename fails).  A failed or interrupted run removes its stage and the directories it
+made.  The first line of a case file lists its run's files: the next run of the name
+removes those it no longer writes.
 """
 
 from __future__ import annotations
@@ -28,7 +27,7 @@ import pandas as pd
 
 from . import figures
 from .errors import ComputationError, UserError
-from .signals import active_guard, interruptible, signals_held
+from .signals import committed, interruptible, raise_pending, signals_held
 
 __all__ = ["OutputError", "OutputBusy", "StagedOutput", "staged_output", "check_output_dir",
            "check_file_name", "write_result", "format_rows", "records", "tidy", "note_counts"]
@@ -39,8 +38,8 @@ class OutputError(UserError, OSError):
 
 
 class OutputBusy(ComputationError):
-    """Another run has held the output directory's lock for longer than
-    :data:`LOCK_TIMEOUT`: not bad input but a run that could not complete (exit 1)."""
+    """Another run has held the output directory for more than :data:`LOCK_TIMEOUT`: a run
+    that could not complete, not bad input (exit 1)."""
 
 
 def check_output_dir(path) -> pathlib.Path:
@@ -60,18 +59,16 @@ def check_output_dir(path) -> pathlib.Path:
 
 #: The longest file name most file systems take, in bytes.
 NAME_MAX = 255
-#: The longest suffix a run adds to its name (``-V_2xx_per_eps2.png`` is 19 bytes; a
-#: Navier-Stokes series adds its groups, ``-delta3.5.png``): room is kept for 55.
+#: Room kept for the longest suffix a run adds to its name (``-V_2xx_per_eps2.png``, a
+#: Navier-Stokes series' ``-delta3.5.png``), so a name is refused before the computation.
 MAX_SUFFIX_BYTES = 55
-#: Output names (``--name``): with the longest suffix a file name still fits NAME_MAX, so a
-#: name is refused before the computation, never after it.
 MAX_NAME_BYTES = NAME_MAX - MAX_SUFFIX_BYTES
 
 
 def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
     """``name`` if it is a plain file name: no directory part (it cannot leave the output
-    directory), no control character, at most ``limit`` bytes (an output's base name:
-    :data:`MAX_NAME_BYTES`; a file of the run: :data:`NAME_MAX`)."""
+    directory), no control character, at most ``limit`` bytes (:data:`MAX_NAME_BYTES` for
+    an output's name, :data:`NAME_MAX` for a file of the run)."""
     if any(ord(c) < 32 for c in name):
         raise OutputError(f"output name {name!r} contains a control character (NUL, newline, "
                           "...); give a plain file name")
@@ -87,10 +84,9 @@ def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
     return name
 
 
-#: The first line of a written case file lists the files of its run (a TOML comment, so
-#: the case file runs as it is): the next run of the name removes those it does not write.
+#: The first line of a case file (a TOML comment: the case file runs as it is).
 MANIFEST_PREFIX = "# files of this run: "
-UNCHANGED = "(nothing was written, earlier outputs are unchanged)"
+UNCHANGED = "nothing was written, earlier outputs are unchanged"
 
 
 class StagedOutput:
@@ -107,8 +103,8 @@ class StagedOutput:
         self._earlier: Optional[tuple[str, str]] = None
 
     def replaces_run(self, name: str, case_file: str) -> None:
-        """This run replaces the earlier run of ``name``: the commit removes the files that
-        run listed in ``case_file`` and this run does not write (:meth:`_stale`)."""
+        """The commit removes the files the earlier run of ``name`` listed in ``case_file``
+        and this run does not write (:meth:`_stale`)."""
         self._earlier = (name, case_file)
 
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
@@ -117,8 +113,8 @@ class StagedOutput:
         try:
             if self._stage is None:
                 with signals_held():  # the stage is never made without being recorded
-                    self._stage = pathlib.Path(tempfile.mkdtemp(
-                        prefix=".twosphere-", suffix=".tmp", dir=self.directory))
+                    self._stage = pathlib.Path(tempfile.mkdtemp(".tmp", ".twosphere-",
+                                                                self.directory))
                 mask = os.umask(0)
                 os.umask(mask)
                 os.chmod(self._stage, 0o777 & ~mask)  # the files keep ordinary modes
@@ -126,7 +122,7 @@ class StagedOutput:
             writer(self._stage / final.name)
         except OSError as error:  # permission, disk full, ...: the user's to fix, not ours
             raise OutputError(f"cannot write {str(final)!r}: {error.strerror or error} "
-                              f"{UNCHANGED}") from None
+                              f"({UNCHANGED})") from None
         return final
 
     def write_text(self, name: str, text: str) -> pathlib.Path:
@@ -147,31 +143,24 @@ class StagedOutput:
         return list(self._finals)
 
     def commit(self) -> list[pathlib.Path]:
-        """Move every staged file into place, all or none; returns the final paths.
-
-        Under the directory's lock (another run's commit into the same directory waits) and
-        with SIGINT/SIGTERM/SIGHUP held, each file to be replaced or removed is moved aside
-        into the stage, then its new file put in its place; if a rename fails, the new
-        files are removed and the earlier ones moved back, and :class:`OutputError` says so.
-        """
-        finals, committed = list(self._finals), False
+        """Move every staged file into place, all or none, under the directory's lock and
+        with the signals held; returns the final paths (:class:`OutputError` if one cannot
+        be put in place: the directory is then as it was)."""
+        finals, done = list(self._finals), False
         try:
-            guard = active_guard()
-            if guard is not None:  # nothing is committed after a signal (swallowed or not)
-                guard.raise_pending()
+            raise_pending()  # nothing is committed after a signal (swallowed or not)
             with _directory_lock(self.directory), signals_held():
                 for final in finals:
                     if final.is_dir() and not final.is_symlink():
                         raise OutputError(f"cannot write {str(final)!r}: a directory of that "
                                           "name is in the way; remove it or choose another "
-                                          f"--name {UNCHANGED}")
+                                          f"--name ({UNCHANGED})")
                 if finals:
-                    self._swap(finals, self._stale(finals))
-                if guard is not None:  # before a held signal is delivered
-                    guard.written.extend(finals)
-                committed = True
+                    self._swap(finals + self._stale(finals), len(finals))
+                committed(finals)  # before a held signal is delivered
+                done = True
         finally:
-            self.discard(keep_directory=committed and bool(finals))
+            self.discard(keep_directory=done and bool(finals))
         return finals
 
     def _stale(self, finals: list[pathlib.Path]) -> list[pathlib.Path]:
@@ -181,23 +170,22 @@ class StagedOutput:
         if self._earlier is None:
             return []
         name, case_file = self._earlier
-        others = set()
-        for other in self.directory.glob("*.case.toml"):
-            if other.name != case_file:
-                others.update(_listed(other))
-        return [self.directory / file for file in _listed(self.directory / case_file)
-                if file.startswith((f"{name}.", f"{name}-")) and file not in others
-                and self.directory / file not in finals and (self.directory / file).is_file()
-                and not (self.directory / file).is_symlink()]
+        others = {file for other in self.directory.glob("*.case.toml")
+                  if other.name != case_file for file in _listed(other)}
+        paths = [self.directory / file for file in _listed(self.directory / case_file)
+                 if file.startswith((f"{name}.", f"{name}-")) and file not in others]
+        return [p for p in paths if p not in finals and p.is_file() and not p.is_symlink()]
 
-    def _swap(self, finals: list[pathlib.Path], stale: list[pathlib.Path]) -> None:
-        aside, placed = [], []  # (a file, where its earlier content is kept); new files
+    def _swap(self, files: list[pathlib.Path], new: int) -> None:
+        """Put the first ``new`` files in place and remove the others: each earlier file is
+        moved aside into the stage first, and back if a rename fails."""
+        aside, placed = [], []
         try:
-            for index, final in enumerate(finals + stale):
+            for index, final in enumerate(files):
                 if os.path.lexists(final):
                     aside.append((final, self._stage / f"{index}.old.tmp"))
                     os.replace(final, aside[-1][1])
-                if index < len(finals):
+                if index < new:
                     os.replace(self._stage / final.name, final)
                     placed.append(final)
         except OSError as error:
@@ -206,7 +194,7 @@ class StagedOutput:
             for final, kept in aside:
                 os.replace(kept, final)
             raise OutputError(f"cannot write {str(error.filename or final)!r}: "
-                              f"{error.strerror or error} {UNCHANGED}") from None
+                              f"{error.strerror or error} ({UNCHANGED})") from None
 
     def discard(self, keep_directory: bool = False) -> None:
         """Remove the stage (and, unless ``keep_directory``, the directories this run made,
@@ -249,10 +237,9 @@ LOCK_TIMEOUT = 60.0
 
 @contextmanager
 def _directory_lock(directory: pathlib.Path) -> Iterator[None]:
-    """An exclusive ``flock`` on the output directory itself (no lock file), held for a
-    commit; where a file system cannot lock a directory (NFS) a hidden ``.twosphere.lock``
-    in it instead (left in place).  Waits up to :data:`LOCK_TIMEOUT` for another run, then
-    refuses with :class:`OutputBusy`."""
+    """An exclusive ``flock`` on the output directory itself (no lock file) for a commit;
+    where a file system cannot lock a directory (NFS), on a hidden ``.twosphere.lock`` in
+    it (left in place).  :class:`OutputBusy` after :data:`LOCK_TIMEOUT` seconds."""
     try:
         import fcntl  # lazy: POSIX only
     except ImportError:  # no lock
@@ -268,8 +255,8 @@ def _directory_lock(directory: pathlib.Path) -> Iterator[None]:
             except BlockingIOError:
                 if time.monotonic() > deadline:
                     raise OutputBusy(f"another run is writing into {str(directory)!r} and has "
-                                     f"held it for more than {LOCK_TIMEOUT:g} s; {UNCHANGED[1:-1]}"
-                                     ": try again later") from None
+                                     f"held it for more than {LOCK_TIMEOUT:g} s; {UNCHANGED}: "
+                                     "try again later") from None
                 time.sleep(0.02)
             except OSError as error:
                 if lock_file or error.errno not in (errno.EBADF, errno.ENOLCK,
@@ -296,24 +283,47 @@ def staged_output(directory) -> Iterator[StagedOutput]:
     staged.commit()
 
 
+def write_result(case, result) -> list[pathlib.Path]:
+    """Write a run (a resolved :class:`~twosphere_cli.cases.Case` and its
+    :class:`~twosphere_cli.runs.RunResult`): ``NAME.csv``, its figures in the case's style,
+    extra files and ``NAME.case.toml``, all or none.  Returns the paths written."""
+    output = case.output
+    case_file = f"{output.name}.case.toml"
+    with interruptible(), staged_output(output.dir) as out:
+        out.replaces_run(output.name, case_file)
+        out.write_csv(f"{output.name}.csv", result.table)
+        drawn = result.figures if output.figure else ()
+        with figures.styled(case.figure.style) if drawn else nullcontext():
+            for spec in drawn:  # the style (a file: read and checked) entered once
+                figure = figures.draw(spec, result.table)
+                try:
+                    for fmt in output.figure_formats:
+                        out.write_figure(f"{output.name}{spec.suffix}.{fmt}", figure)
+                finally:  # pyplot keeps every figure open until closed
+                    figures.close(figure)
+        for suffix, text in result.files.items():
+            out.write_text(f"{output.name}{suffix}", text)
+        listing = [path.name for path in out.paths] + [case_file]
+        out.write_text(case_file, MANIFEST_PREFIX + json.dumps(listing) + "\n" + case.text())
+        return out.paths
+
+
+# --------------------------------------------------------------------------- tables
 #: Result columns that may be NaN only on a row whose ``note`` says why.
 RESULT_COLUMNS = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2")
 
 
 def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
-    """No non-finite number is written silently: it must come with a ``note`` on its row.
+    """No non-finite number is written without a ``note`` on its row.
 
-    Every numeric column is checked.  An infinity always needs a note.  A NaN needs one
-    too, unless its column does not apply to the row's method: the column is NaN for every
-    row of that method and finite for some row of another method (e.g. ``A, B, C`` of an
-    exact row beside first-harmonic rows, or ``error_estimate`` of a first-harmonic row
-    beside exact rows).  The results every method produces (:data:`RESULT_COLUMNS`) never
-    pass that way, except ``R_x, V_x`` where they belong to the first-harmonic scaling form
-    (a table with its ``A, B, C``).  A table without a ``method`` column is one group, so
-    there no NaN passes without a note (a one-row table included).
+    An infinity always needs one; a NaN too, unless its column does not apply to the row's
+    method (NaN on every row of that method, finite on some row of another: ``A, B, C`` of
+    an exact row beside first-harmonic rows).  The results every method produces
+    (:data:`RESULT_COLUMNS`) never pass that way, except ``R_x, V_x`` beside ``A, B, C``
+    (the first-harmonic scaling form).  A table without ``method`` is one group.
     """
-    notes = (table["note"].fillna("").astype(str) if "note" in table
-             else pd.Series("", index=table.index))
+    notes = table["note"].fillna("").astype(str) if "note" in table else pd.Series(
+        "", index=table.index)
     silent_rows = notes == ""
     groups = (list(table.groupby("method", dropna=False).groups.values()) if "method" in table
               else [table.index])
@@ -327,8 +337,7 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
         if infinite.any():
             raise RuntimeError(f"{name}: {int(infinite.sum())} infinite value(s) of {column} "
                                "without a note; refusing to write them")
-        missing = values.isna()
-        finite = np.isfinite(values)
+        missing, finite = values.isna(), np.isfinite(values)
         for rows in groups:
             if (column not in produced_by_all and missing.loc[rows].all()
                     and finite.drop(rows).any()):
@@ -339,26 +348,15 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
                                    "without a note; refusing to write them")
 
 
-# --------------------------------------------------------------------------- stdout
-def _clean(value):
-    """One cell for JSON: a non-finite number is ``null`` (its row's note says why), ``-0``
-    is ``0``, numpy scalars are plain Python ones."""
-    if value is None or value is pd.NA:
-        return None
-    if isinstance(value, (np.floating, float)):
-        value = float(value)
-        return value + 0.0 if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
-
-
 def records(table: pd.DataFrame) -> list[dict]:
-    """Rows as plain dicts for JSON (non-finite numbers as None)."""
-    return [{k: _clean(v) for k, v in row.items()}
-            for row in tidy(table).to_dict(orient="records")]
+    """Rows as plain dicts for JSON: numpy scalars as Python ones, non-finite numbers as
+    ``None`` (their rows' notes say why)."""
+    def clean(value):
+        value = value.item() if isinstance(value, np.generic) else value
+        finite = not isinstance(value, float) or math.isfinite(value)
+        return None if value is pd.NA or not finite else value
+
+    return [{k: clean(v) for k, v in row.items()} for row in tidy(table).to_dict("records")]
 
 
 #: Columns of whole numbers, NaN where they do not apply (``harmonics`` of a first-harmonic
@@ -383,13 +381,9 @@ def tidy(table: pd.DataFrame) -> pd.DataFrame:
 
 def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
                 max_rows: int = 40) -> str:
-    """``table`` for stdout as ``table`` (aligned text), ``csv``, ``json`` or ``ndjson``.
-
-    JSON is always an array of row objects (one row or many: scripts can rely on it);
-    NDJSON is one object a line.  NaN is ``null``.  The aligned table is cut at
-    ``max_rows`` rows only on a terminal (``terminal=True``), saying how to get all rows; a
-    pipe or a file gets every row.
-    """
+    """``table`` for stdout as ``table`` (aligned text), ``csv``, ``json`` (always an array
+    of row objects) or ``ndjson`` (an object a line); NaN is ``null``.  The aligned table is
+    cut at ``max_rows`` rows only on a terminal, saying how to get every row."""
     if fmt == "json":
         return json.dumps(records(table), indent=2, allow_nan=False)
     if fmt == "ndjson":
@@ -399,13 +393,10 @@ def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
     if fmt != "table":
         raise ValueError(f"format = {fmt!r} is not known; allowed: table, csv, json, ndjson")
     cut = terminal and len(table) > max_rows
-    shown = table.head(max_rows) if cut else table
-    text = tidy(shown).to_string(index=False, na_rep="",
-                                 float_format=lambda v: f"{v:.6g}" if math.isfinite(v) else "")
-    if cut:
-        text += (f"\n... ({len(table) - max_rows} more rows; pipe the output, or use --format "
-                 "csv or --out, for all rows)")
-    return text
+    text = tidy(table.head(max_rows) if cut else table).to_string(
+        index=False, na_rep="", float_format=lambda v: f"{v:.6g}" if math.isfinite(v) else "")
+    return text + (f"\n... ({len(table) - max_rows} more rows; pipe the output, or use "
+                   "--format csv or --out, for all rows)" if cut else "")
 
 
 def note_counts(table: pd.DataFrame) -> dict[str, int]:
@@ -414,34 +405,3 @@ def note_counts(table: pd.DataFrame) -> dict[str, int]:
         return {}
     notes = table["note"][table["note"].astype(str) != ""]
     return {str(note): int(count) for note, count in notes.value_counts().items()}
-
-
-# --------------------------------------------------------------------------- a run's files
-def write_result(case, result) -> list[pathlib.Path]:
-    """Write a run: ``NAME.csv``, its figures, extra files and ``NAME.case.toml``, all or none.
-
-    ``case`` is a resolved :class:`~twosphere_cli.cases.Case` (its ``output`` says where and
-    in which formats; its ``document`` is written as the case file), ``result`` a
-    :class:`~twosphere_cli.runs.RunResult`.  Figures are drawn from ``result.table`` and
-    saved in the case's style (``case.figure.style``).  Returns the paths written.
-    """
-    output = case.output
-    case_file = f"{output.name}.case.toml"
-    with interruptible(), staged_output(output.dir) as out:
-        out.replaces_run(output.name, case_file)
-        out.write_csv(f"{output.name}.csv", result.table)
-        drawn = result.figures if output.figure else ()
-        with figures.styled(case.figure.style) if drawn else nullcontext():
-            for spec in drawn:  # the style (a file: read and checked) entered once
-                figure = figures.draw(spec, result.table)
-                try:
-                    for fmt in output.figure_formats:
-                        out.write_figure(f"{output.name}{spec.suffix}.{fmt}", figure)
-                finally:  # pyplot keeps every figure open until closed
-                    figures.close(figure)
-        for suffix, text in result.files.items():
-            out.write_text(f"{output.name}{suffix}", text)
-        listing = [path.name for path in out.paths] + [case_file]
-        out.write_text(case_file, MANIFEST_PREFIX + json.dumps(listing) + "\n" + case.text())
-        paths = out.paths
-    return paths

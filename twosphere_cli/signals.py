@@ -2,11 +2,10 @@
 
 A leaf module (standard library only), so that the command line can guard a whole command
 without importing the numeric layers.  Inside :func:`interruptible` the three signals raise
-:class:`Interrupted` (exit code ``128 + signum``), which carries the files the run had
-committed by then, so that its message says what is true of the outputs;
+:class:`Interrupted` (exit code ``128 + signum``), which says what is true of the outputs;
 :func:`signals_held` defers them while a commit renames files or a process pool runs.  A
-signal the process inherited as ignored (``nohup``, a background job of a non-interactive
-shell) stays ignored: that is what the parent asked for.
+signal inherited as ignored (``nohup``, a background job of a non-interactive shell) stays
+ignored: that is what the parent asked for.
 """
 
 from __future__ import annotations
@@ -16,7 +15,8 @@ import threading
 from contextlib import contextmanager
 from typing import Iterator, Optional
 
-__all__ = ["SIGNALS", "Interrupted", "interruptible", "signals_held", "active_guard"]
+__all__ = ["SIGNALS", "Interrupted", "interruptible", "signals_held", "raise_pending",
+           "committed"]
 
 #: The signals a run turns into :class:`Interrupted`: Ctrl-C, ``kill``, a closed terminal.
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -24,41 +24,25 @@ SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP"
 
 
 class Interrupted(KeyboardInterrupt):
-    """A run stopped by signal ``signum``: ``exit_code`` is ``128 + signum``; ``written``
-    lists the files the run had committed, ``outcome`` what that means for the outputs (a
-    caller may set another) and ``message`` is the whole line."""
+    """A run stopped by signal ``signum`` (``exit_code`` ``128 + signum``) after committing
+    the files ``written``; ``outcome`` says what that means for the outputs (a caller may
+    set another), ``message`` is the whole line."""
 
     def __init__(self, signum: int, written=()) -> None:
         self.signum, self.written = int(signum), tuple(written)
         self.outcome = (f"the outputs were written: {', '.join(map(str, self.written))}"
                         if self.written else "earlier outputs are unchanged")
+        self.exit_code = 128 + self.signum
         super().__init__(self.message)
-
-    @property
-    def exit_code(self) -> int:
-        return 128 + self.signum
 
     @property
     def message(self) -> str:
         return f"interrupted by {signal.Signals(self.signum).name}; {self.outcome}"
 
 
-class _Guard:
-    """The active :func:`interruptible` context: the files committed, and the signal that
-    arrived (kept, as Python ignores an exception raised in a weakref callback or a
-    destructor, e.g. while importing)."""
-
-    def __init__(self) -> None:
-        self.written: list = []
-        self.signum: Optional[int] = None
-
-    def raise_pending(self) -> None:
-        """Raise the :class:`Interrupted` of a signal whose exception was swallowed."""
-        if self.signum is not None:
-            raise Interrupted(self.signum, self.written)
-
-
-_GUARD: Optional[_Guard] = None
+#: The active :func:`interruptible`: the signal that arrived (kept, as Python ignores an
+#: exception raised in a weakref callback or a destructor) and the files committed.
+_ACTIVE: Optional[dict] = None
 _HELD: Optional[list[int]] = None  # the signals noted by the active signals_held()
 
 
@@ -67,42 +51,54 @@ def _main_thread() -> bool:
 
 
 @contextmanager
-def interruptible() -> Iterator[Optional[_Guard]]:
+def interruptible() -> Iterator[None]:
     """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`.
 
     A signal whose handler is not the default (ignored under ``nohup``, or the caller's) is
     left alone.  Re-entrant (an inner context is a no-op); outside the main thread a no-op.
     """
-    global _GUARD
-    if _GUARD is not None or not _main_thread():
-        yield _GUARD
+    global _ACTIVE
+    if _ACTIVE is not None or not _main_thread():
+        yield
         return
-    guard = _Guard()
+    state = _ACTIVE = {"signum": None, "written": []}
 
     def handler(signum, frame):
-        guard.signum = signum
-        raise Interrupted(signum, guard.written)
+        state["signum"] = signum
+        raise Interrupted(signum, state["written"])
 
     previous = {signum: signal.signal(signum, handler) for signum in SIGNALS
                 if signal.getsignal(signum) in (signal.SIG_DFL, signal.default_int_handler)}
-    _GUARD = guard
     try:
-        yield guard
-        guard.raise_pending()  # a signal that arrived must end the run, even if swallowed
+        yield
+        raise_pending()  # a signal that arrived must end the run, even if swallowed
     finally:
-        _GUARD = None
+        _ACTIVE = None
         for signum, old in previous.items():
             signal.signal(signum, old)
+
+
+def raise_pending() -> None:
+    """Raise the :class:`Interrupted` of a signal that arrived in the active
+    :func:`interruptible`, in case its exception was swallowed."""
+    if _ACTIVE is not None and _ACTIVE["signum"] is not None:
+        raise Interrupted(_ACTIVE["signum"], _ACTIVE["written"])
+
+
+def committed(paths) -> None:
+    """The run has committed ``paths``: an :class:`Interrupted` from now on says so."""
+    if _ACTIVE is not None:
+        _ACTIVE["written"].extend(paths)
 
 
 @contextmanager
 def signals_held() -> Iterator[list[int]]:
     """Hold SIGINT, SIGTERM and SIGHUP until the block has run, then deliver them.
 
-    Yields the list of the signals that arrived (a loop may poll it to stop early).  At the
-    end the previous handlers are back and the signals are raised again, so they take
-    effect as they would have (an :class:`Interrupted`, or the default action) once the
-    block is complete.  Re-entrant; outside the main thread it holds nothing.
+    Yields the signals that arrived (a loop may poll them to stop early); at the end the
+    previous handlers are back and the signals are raised again, taking effect as they would
+    have (an :class:`Interrupted`, or the default action).  Re-entrant; outside the main
+    thread it holds nothing.
     """
     global _HELD
     if _HELD is not None or not _main_thread():
@@ -120,8 +116,3 @@ def signals_held() -> Iterator[list[int]]:
             signal.signal(signum, old)
         for signum in dict.fromkeys(pending):
             signal.raise_signal(signum)
-
-
-def active_guard() -> Optional[_Guard]:
-    """The guard of the active :func:`interruptible` context (``None`` outside one)."""
-    return _GUARD
