@@ -359,18 +359,15 @@ def check_scheduler_address(address: str) -> str:
 
 def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
     """``distributed.Client(address, timeout=timeout)``, after a plain TCP connection (the
-    client retries a refused connection or an unknown host until its timeout) and given up
-    on after ``timeout`` and a little more (its timeout bounds its connection, not the wait
-    for a server that accepts but does not speak Dask, an HTTP server: minutes)."""
+    client retries a refused connection or an unknown host until its timeout), given up on
+    after ``timeout`` (which bounds the client's connection, not its wait for a server that
+    accepts but does not speak Dask, e.g. an HTTP server: minutes)."""
     scheme, _, location = address.partition("://")
     host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
     try:
         if scheme in ("tcp", "tls", "ws", "wss"):
             socket.create_connection((host, int(port or 8786)), timeout=timeout).close()
-    except socket.gaierror as error:
-        raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: host "
-                                   f"{host!r} not found ({error.strerror})") from None
-    except OSError as error:
+    except OSError as error:  # refused, an unknown host, no answer
         raise SchedulerUnavailable(f"cannot reach the Dask scheduler at {address}: "
                                    f"{error.strerror or 'no answer'}") from None
     outcome: dict[str, Any] = {}
@@ -383,7 +380,7 @@ def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
 
     thread = threading.Thread(target=connect, daemon=True, name="twosphere-dask-connect")
     thread.start()
-    thread.join(timeout + 5)
+    thread.join(timeout)
     if "client" not in outcome:
         raise SchedulerUnavailable(f"no Dask scheduler answered at {address} within "
                                    f"{timeout:g} s ({outcome.get('error', 'not Dask?')})")
