@@ -202,6 +202,34 @@ def test_a_stopped_pool_leaves_no_thread_or_worker_behind():
     assert children(os.getpid()) == {}
 
 
+def first_or_sleep(i):
+    """Chunk 0 is done at once; the others would compute for 30 s."""
+    if i[0] != 0:
+        time.sleep(30)
+    return {"i": i}
+
+
+@linux_only
+def test_a_signal_stops_the_pool_at_once_then_takes_effect():
+    """A signal while the pool runs is held (a handler raising inside the pool's own code,
+    a submit or a wait holding the futures' locks, could leave a lock held and the stop
+    hanging on it): the loop sees it, the workers are ended without finishing their chunks,
+    and the signal takes effect once the pool is shut down."""
+    def signal_after_the_first_chunk(points):
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    before = set(threading.enumerate())
+    began = time.monotonic()
+    with default_signals(), pytest.raises(signals.Interrupted) as caught:
+        with signals.interruptible():
+            chunks.evaluate(first_or_sleep, {"i": np.arange(6.0)}, chunk_size=1, jobs=2,
+                            progress=signal_after_the_first_chunk)
+    assert caught.value.exit_code == 143
+    assert time.monotonic() - began < 20
+    assert set(threading.enumerate()) <= before
+    assert children(os.getpid()) == {}
+
+
 def test_plan_workers_caps_and_says_why(monkeypatch):
     monkeypatch.setattr(chunks, "usable_cores", lambda: 4)
     gib = 2**30

@@ -173,34 +173,21 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
              scheduler: Any = None, progress: Optional[Callable[[int], Any]] = None,
              notify: Optional[Callable[[str], Any]] = None, memory: Optional[int] = None,
              what: str = "one point") -> dict[str, np.ndarray]:
-    """Evaluate ``func`` over parameter points in chunks and reassemble the results.
+    """``func(**chunk_columns, **options)`` over the points of ``columns`` in chunks:
+    ``{name: array of shape S + trailing}`` in the order of the points.
 
-    Parameters
-    ----------
-    func : callable
-        A picklable ``func(**chunk_columns, **options) -> {name: array}``, the chunk's
-        points on the first axis (:func:`twosphere_cli.studies.sweeps.velocity_chunk`).
-    columns : mapping of str to array_like
-        Columns that broadcast to one shape ``S``, taken in C order, never materialized
-        beyond one chunk.  ``options`` are fixed keyword arguments of every call.
-    point_bytes, max_chunk_points, chunk_size : int
-        Set the chunk size (:func:`chunk_size_for`) unless ``chunk_size`` is given.
-    jobs : int
-        Local worker processes (or workers of ``scheduler="local"``), capped by
-        :func:`plan_workers` (said through ``notify``, default a :class:`ResourceNote`).
-    scheduler : None, "local", str, or distributed.Client
-        A Dask ``LocalCluster`` for this call, a scheduler's address, or a ``Client`` (or
-        cluster), used as it is and left open.
-    progress : callable, optional
-        ``progress(n)`` when a chunk of ``n`` points has finished.
-    memory, what
-        The bytes this evaluation may use (default :func:`memory_budget`); how a refusal
-        names a point's cost (``"--method harmonics with --harmonics 300"``).
-
-    Returns
-    -------
-    dict of str to numpy.ndarray
-        Each output of ``func`` with shape ``S + trailing``, in the order of the points.
+    ``func`` is picklable (module-level, e.g. :func:`twosphere_cli.studies.sweeps.
+    velocity_chunk`) and returns arrays with the chunk's points on the first axis;
+    ``columns`` broadcast to one shape ``S`` (full columns, scalars, open-grid axes), taken
+    in C order and never materialized beyond one chunk.  ``point_bytes`` and
+    ``max_chunk_points`` set the chunk size (:func:`chunk_size_for`) unless ``chunk_size``
+    is given; ``memory`` is what the evaluation may use (default :func:`memory_budget`),
+    ``what`` how a refusal names a point's cost (``"--method harmonics with --harmonics
+    300"``).  ``jobs > 1``: local worker processes (or those of ``scheduler="local"``),
+    capped by :func:`plan_workers` and said through ``notify`` (default: a
+    :class:`ResourceNote` warning).  ``scheduler``: ``"local"`` (a Dask ``LocalCluster``
+    for this call), a scheduler's address, or a ``distributed.Client`` (or cluster) used as
+    it is and left open.  ``progress(n)`` is called when a chunk of ``n`` points is done.
     """
     arrays = {name: np.asarray(value) for name, value in columns.items()}
     if not arrays:
