@@ -76,14 +76,10 @@ def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
 
 def available_memory() -> int:
     """Bytes of memory this process may use: what the system has available (psutil, on
-    every platform), lowered to its memory cgroup's limit if that is less."""
-    return min([psutil.virtual_memory().available, *_cgroup_memory_limits()])
-
-
-def _cgroup_memory_limits() -> list[int]:
-    """The memory limit of the cgroup a container sees as its own (v2 or v1).  No library
-    reads it: psutil sees the host's memory (distributed reads it too, but is optional)."""
-    found = []
+    every platform), lowered to the limit of the memory cgroup a container sees as its own
+    (v2 or v1).  No library reads that limit: psutil sees the host's memory (distributed
+    reads the same files, but is an optional extra)."""
+    found = [psutil.virtual_memory().available]
     for path in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
         try:
             with open(path, encoding="ascii") as limit:
@@ -91,7 +87,7 @@ def _cgroup_memory_limits() -> list[int]:
         except OSError:  # not Linux, or no such cgroup
             continue
         found += [int(value)] if value.isdigit() and int(value) < 2**60 else []  # or "max"
-    return found
+    return min(found)
 
 
 def memory_budget() -> int:
