@@ -23,7 +23,6 @@ import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Optional
 
-import loky
 import numpy as np
 import psutil
 import threadpoolctl
@@ -124,6 +123,8 @@ def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None
 # --------------------------------------------------------------------------- workers
 def usable_cores() -> int:
     """Cores this process may use: its CPU affinity and cgroup quota (``loky.cpu_count``)."""
+    import loky  # lazy: 0.2 s of start-up that only --jobs needs
+
     return max(1, loky.cpu_count())
 
 

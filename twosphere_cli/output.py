@@ -227,6 +227,7 @@ def _listed(case_file: pathlib.Path) -> list[str]:
             MANIFEST_PREFIX) else []
     except (OSError, UnicodeDecodeError, ValueError):
         return []
+    names = list(names) if isinstance(names, dict) else names  # the earlier {name: SHA-256}
     return [name for name in names if isinstance(name, str) and name == os.path.basename(name)
             and name not in ("", ".", "..")] if isinstance(names, list) else []
 
