@@ -202,6 +202,34 @@ def test_a_stopped_pool_leaves_no_thread_or_worker_behind():
     assert children(os.getpid()) == {}
 
 
+def first_or_sleep(i):
+    """Chunk 0 is done at once; the others would compute for 30 s."""
+    if i[0] != 0:
+        time.sleep(30)
+    return {"i": i}
+
+
+@linux_only
+def test_a_signal_stops_the_pool_at_once_then_takes_effect():
+    """A signal while the pool runs is held (a handler raising inside the pool's own code,
+    a submit or a wait holding the futures' locks, could leave a lock held and the stop
+    hanging on it): the loop sees it, the workers are ended without finishing their chunks,
+    and the signal takes effect once the pool is shut down."""
+    def signal_after_the_first_chunk(points):
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    before = set(threading.enumerate())
+    began = time.monotonic()
+    with default_signals(), pytest.raises(signals.Interrupted) as caught:
+        with signals.interruptible():
+            chunks.evaluate(first_or_sleep, {"i": np.arange(6.0)}, chunk_size=1, jobs=2,
+                            progress=signal_after_the_first_chunk)
+    assert caught.value.exit_code == 143
+    assert time.monotonic() - began < 20
+    assert set(threading.enumerate()) <= before
+    assert children(os.getpid()) == {}
+
+
 def test_plan_workers_caps_and_says_why(monkeypatch):
     monkeypatch.setattr(chunks, "usable_cores", lambda: 4)
     gib = 2**30
@@ -376,14 +404,14 @@ def test_an_earlier_runs_list_never_takes_another_runs_file(tmp_path, monkeypatc
 
 
 def test_the_same_run_writes_the_same_case_file(tmp_path, monkeypatch):
-    """The file list holds contents (SHA-256), not inodes or times: committed outputs stay
-    byte-identical when regenerated."""
+    """The file list holds names, not inodes or times: committed outputs stay byte-identical
+    when regenerated."""
     monkeypatch.chdir(tmp_path)
     for out in ("a", "b"):
         assert invoke("power", "--R-a", "0.1,1", "--S-a", "1,2", "--out", out, "--name", "x",
                       "-q").exit_code == 0
     first = (tmp_path / "a" / "x.case.toml").read_text()
-    assert first.startswith(output.MANIFEST_PREFIX) and '"x.png": "' in first
+    assert first.startswith(output.MANIFEST_PREFIX) and '"x.png"' in first
     assert first.replace('"a"', '"b"') == (tmp_path / "b" / "x.case.toml").read_text()
 
 

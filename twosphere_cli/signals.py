@@ -1,26 +1,22 @@
 """Signals: SIGINT, SIGTERM and SIGHUP turned into one clean stop of a run.
 
-A leaf module (standard library only), so that the command line can guard a whole command,
-from parsing to the last line on stdout, without importing the numeric layers.  Inside
-:func:`interruptible` the three signals raise :class:`Interrupted`, a ``KeyboardInterrupt``
-that carries the signal (exit code ``128 + signum``) and the files the run had committed by
-then, so its message says what is true of the outputs.  :func:`signals_held` defers them
-while a commit renames files.
-
-A signal whose disposition the process inherited as ignored (``nohup``, a background job of
-a non-interactive shell, which starts with SIGINT ignored) stays ignored: that is what the
-parent asked for.  The other two signals still stop the run cleanly.
+A leaf module (standard library only), so that the command line can guard a whole command
+without importing the numeric layers.  Inside :func:`interruptible` the three signals raise
+:class:`Interrupted` (exit code ``128 + signum``), which says what is true of the outputs;
+:func:`signals_held` defers them while a commit renames files or a process pool runs.  A
+signal inherited as ignored (``nohup``, a background job of a non-interactive shell) stays
+ignored: that is what the parent asked for.
 """
 
 from __future__ import annotations
 
-import pathlib
 import signal
 import threading
 from contextlib import contextmanager
 from typing import Iterator, Optional
 
-__all__ = ["SIGNALS", "Interrupted", "interruptible", "signals_held", "active_guard"]
+__all__ = ["SIGNALS", "Interrupted", "interruptible", "signals_held", "raise_pending",
+           "committed"]
 
 #: The signals a run turns into :class:`Interrupted`: Ctrl-C, ``kill``, a closed terminal.
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
@@ -28,130 +24,95 @@ SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP"
 
 
 class Interrupted(KeyboardInterrupt):
-    """A run stopped by a signal.
-
-    ``signum`` is the signal and ``exit_code`` is ``128 + signum`` (130 for SIGINT, 143 for
-    SIGTERM, 129 for SIGHUP); ``written`` lists the files this run had already committed
-    (none unless the signal came after its outputs were complete); ``outcome`` says what
-    that means for the outputs (a caller may set another), ``message`` is the whole line.
-    """
+    """A run stopped by signal ``signum`` (``exit_code`` ``128 + signum``) after committing
+    the files ``written``; ``outcome`` says what that means for the outputs (a caller may
+    set another), ``message`` is the whole line."""
 
     def __init__(self, signum: int, written=()) -> None:
-        self.signum = int(signum)
-        self.written = tuple(written)
-        self.outcome = (f"the outputs were written: {', '.join(str(p) for p in self.written)}"
+        self.signum, self.written = int(signum), tuple(written)
+        self.outcome = (f"the outputs were written: {', '.join(map(str, self.written))}"
                         if self.written else "earlier outputs are unchanged")
+        self.exit_code = 128 + self.signum
         super().__init__(self.message)
 
     @property
-    def exit_code(self) -> int:
-        return 128 + self.signum
-
-    @property
     def message(self) -> str:
-        try:
-            name = signal.Signals(self.signum).name
-        except ValueError:
-            name = f"signal {self.signum}"
-        return f"interrupted by {name}; {self.outcome}"
+        return f"interrupted by {signal.Signals(self.signum).name}; {self.outcome}"
 
 
-class _Guard:
-    """The state of the active :func:`interruptible` context."""
-
-    def __init__(self) -> None:
-        self.written: list[pathlib.Path] = []
-        #: The signal that arrived, kept in case its exception was swallowed: Python ignores
-        #: an exception raised in a weakref callback or a destructor (e.g. while importing).
-        self.signum: Optional[int] = None
-
-    def raise_pending(self) -> None:
-        """Raise the :class:`Interrupted` of a signal whose exception was swallowed."""
-        if self.signum is not None:
-            raise Interrupted(self.signum, self.written)
+#: The active :func:`interruptible`: the signal that arrived (kept, as Python ignores an
+#: exception raised in a weakref callback or a destructor) and the files committed.
+_ACTIVE: Optional[dict] = None
+_HELD: Optional[list[int]] = None  # the signals noted by the active signals_held()
 
 
-_GUARD: Optional[_Guard] = None
-_HOLDING = False
-
-
-def _in_main_thread() -> bool:
+def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _is_default(handler) -> bool:
-    return handler in (signal.SIG_DFL, signal.default_int_handler)
-
-
 @contextmanager
-def interruptible() -> Iterator[Optional[_Guard]]:
+def interruptible() -> Iterator[None]:
     """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`.
 
-    Wrap a whole run in it: staged files are then removed, local worker pools stopped
-    (:func:`twosphere_cli.chunks.evaluate`) and the command ends with ``exc.exit_code``
-    and ``exc.message``.  A signal whose handler is not the default (ignored under
-    ``nohup``, or set by the caller) is left alone.  Re-entrant (an inner context is a
-    no-op); outside the main thread it does nothing.
+    A signal whose handler is not the default (ignored under ``nohup``, or the caller's) is
+    left alone.  Re-entrant (an inner context is a no-op); outside the main thread a no-op.
     """
-    global _GUARD
-    if _GUARD is not None or not _in_main_thread():
-        yield _GUARD
+    global _ACTIVE
+    if _ACTIVE is not None or not _main_thread():
+        yield
         return
-    guard = _Guard()
+    state = _ACTIVE = {"signum": None, "written": []}
 
     def handler(signum, frame):
-        guard.signum = signum
-        raise Interrupted(signum, guard.written)
+        state["signum"] = signum
+        raise Interrupted(signum, state["written"])
 
-    previous = {}
-    for signum in SIGNALS:
-        if _is_default(signal.getsignal(signum)):
-            previous[signum] = signal.signal(signum, handler)
-    _GUARD = guard
+    previous = {signum: signal.signal(signum, handler) for signum in SIGNALS
+                if signal.getsignal(signum) in (signal.SIG_DFL, signal.default_int_handler)}
     try:
-        yield guard
-        guard.raise_pending()  # a signal that arrived must end the run, even if swallowed
+        yield
+        raise_pending()  # a signal that arrived must end the run, even if swallowed
     finally:
-        _GUARD = None
+        _ACTIVE = None
         for signum, old in previous.items():
             signal.signal(signum, old)
 
 
+def raise_pending() -> None:
+    """Raise the :class:`Interrupted` of a signal that arrived in the active
+    :func:`interruptible`, in case its exception was swallowed."""
+    if _ACTIVE is not None and _ACTIVE["signum"] is not None:
+        raise Interrupted(_ACTIVE["signum"], _ACTIVE["written"])
+
+
+def committed(paths) -> None:
+    """The run has committed ``paths``: an :class:`Interrupted` from now on says so."""
+    if _ACTIVE is not None:
+        _ACTIVE["written"].extend(paths)
+
+
 @contextmanager
-def signals_held() -> Iterator[None]:
+def signals_held() -> Iterator[list[int]]:
     """Hold SIGINT, SIGTERM and SIGHUP until the block has run, then deliver them.
 
-    Each arriving signal is only noted; at the end the previous handlers are back and the
-    noted signals are raised again, so they take effect exactly as they would have (an
-    :class:`Interrupted`, or the default action) once the block is complete.  Re-entrant;
-    outside the main thread it holds nothing.
+    Yields the signals that arrived (a loop may poll them to stop early); at the end the
+    previous handlers are back and the signals are raised again, taking effect as they would
+    have (an :class:`Interrupted`, or the default action).  Re-entrant; outside the main
+    thread it holds nothing.
     """
-    global _HOLDING
-    if _HOLDING or not _in_main_thread():
-        yield
+    global _HELD
+    if _HELD is not None or not _main_thread():
+        yield [] if _HELD is None else _HELD
         return
     pending: list[int] = []
-
-    def note(signum, frame):
-        pending.append(signum)
-
-    previous = {}
-    for signum in SIGNALS:
-        old = signal.getsignal(signum)
-        if old not in (signal.SIG_IGN, None):
-            previous[signum] = signal.signal(signum, note)
-    _HOLDING = True
+    previous = {signum: signal.signal(signum, lambda signum, frame: pending.append(signum))
+                for signum in SIGNALS if signal.getsignal(signum) not in (signal.SIG_IGN, None)}
+    _HELD = pending
     try:
-        yield
+        yield pending
     finally:
-        _HOLDING = False
+        _HELD = None
         for signum, old in previous.items():
             signal.signal(signum, old)
         for signum in dict.fromkeys(pending):
             signal.raise_signal(signum)
-
-
-
-def active_guard() -> Optional[_Guard]:
-    """The guard of the active :func:`interruptible` context (``None`` outside one)."""
-    return _GUARD
