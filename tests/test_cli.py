@@ -211,7 +211,8 @@ def test_power_table1_writes_markdown(in_tmp):
     run("power", "--table1", "--out", "o", "-q")
     out = in_tmp / "o"
     markdown = (out / "power.md").read_text()
-    assert markdown.startswith("|") and markdown.count("\n") >= 12
+    assert markdown.startswith("Deviations are ours/published - 1.\n\n|")
+    assert markdown.count("\n") >= 14
     table = pd.read_csv(out / "power.csv")
     assert len(table) == 12 and {"V1", "L1"} <= set(table)
 

@@ -38,7 +38,7 @@ import pandas as pd
 from . import cases, reproduce, runs
 from .errors import UserError
 from .physics.parameters import as_float_array
-from .report import MEASURED_MODELS
+from .studies.reproduction import MEASURED_MODELS
 from .studies import tables
 
 __all__ = ["sweep", "optimize", "expand", "power", "navier_stokes", "run_case"]
