@@ -7,72 +7,7 @@ use, and returns a :class:`Case` whose ``document`` is exactly what runs (defaul
 package version recorded).  That document is written beside the outputs as
 ``NAME.case.toml``, so re-running it reproduces the result.
 
-Schema (every section and key optional; which keys a command uses is in its
-:class:`CommandSpec`, :data:`COMMANDS`)::
-
-    command = "sweep-R"              # the subcommand the case is for
-    title = "Fig. 5"
-
-    [swimmer]                        # groups ...
-    xi = 0.5                         # b/a
-    delta = 3.5                      # d/a
-    eps = 2.0                        # f/a   (optimize-xi: or stroke = "d-2a" | "d-a-b")
-    sigma_a = 1.0                    # rho_a/rho
-    sigma_b = 1.0                    # rho_b/rho
-    # ... or units: a, b, d, f, rho_a, rho_b (with [fluid] eta, rho, omega)
-
-    [fluid]
-    R = { start = 0.01, stop = 100, num = 121, spacing = "log" }   # or eta, rho, omega
-
-    [solver]
-    model = ["oseen-dipole"]         # oseen | oseen-star | oseen-dipole
-    method = ["exact", "first-harmonic"]
-    harmonics = 8                    # only with method "harmonics"
-
-    [sweep]                          # sweep-R
-    over = "R"                       # or eps, xi, delta, sigma_a, sigma_b, sigma: R_x, V_x
-    curves = ["exact", "first-harmonic", "asymptotic", "hubert"]   # V(R) curves (over R)
-    find = "peak"                    # with over != R: the peak R_x, V_x, or "reversal": R_rev
-
-    [optimize]                       # optimize-xi: over xi and R at each swimmer.delta,
-    small_amplitude = false          # with swimmer.stroke (default "d-2a") or swimmer.eps
-    exact_delta = { start = 2.25, stop = 10, num = 40 }   # the exact (and harmonics) optimum
-                                     # at these delta instead (it costs ~1000 solves a point)
-
-    [power]                          # power
-    R_a = [0.1, 1, 10, 100]
-    S_a = [1, 2]
-    grid = true                      # outer product (true) or pairs in order (false)
-    table1 = false                   # the paper's Table I (fixes everything else)
-
-    [relaxation]                     # relaxation (Fig. 1): Eqs. (4.12), (4.13) as printed
-    omega = { start = 0.01, stop = 1000, num = 241, spacing = "log" }
-    chi0 = 1.0
-    gamma = 1.0
-    chi02 = -1.0
-    gamma2 = 10.0
-
-    [navier_stokes]                  # navier-stokes: the models beside the shipped data
-    R = { start = 0.05, stop = 1000, num = 121, spacing = "log" }   # the model curves
-    solve = false                    # true: v2 of swimmer.xi, delta, sigma_a, sigma_b at
-                                     # each R by the finite-element solver (R default 1, 10, 100)
-
-    [figure]
-    quantity = "R_x"                 # which quantity a one-figure case draws
-    xscale = "log"
-    yscale = "linear"                # linear | log | symlog (signed, log-like)
-    style = "paper"                  # paper (default) | talk | a path to a .mplstyle file
-    annotation = '$a = 8$, $b = 5$'   # a line of (math) text under the fixed parameters
-
-    [output]
-    dir = "outputs"
-    name = "fig05"
-    figure = true
-    figure_formats = ["png"]
-
-A numeric value is a number, a list of numbers, or a range ``{start, stop, num,
-spacing = "linear" | "log"}``; on the command line ``2``, ``0.5,1,2`` or
-``0.01:100:121:log``.  Several array values combine as an outer product.
+The schema, annotated: docs/case-files.md.
 """
 
 from __future__ import annotations
@@ -96,7 +31,8 @@ from .errors import UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
 from .report import MEASURED_MODELS
-from .physics.parameters import distinct_digits, overlapping
+from .errors import ParameterError
+from .physics.parameters import Swimmer, distinct_digits, overlapping, scale_number
 from .physics.models import Model, model_names, plugin_problem
 from . import chunks
 from .solvers import METHODS, Method, resolve_method
@@ -749,8 +685,18 @@ _UNITS_OF_GROUP = {"xi": ("b", "a"), "delta": ("d", "a"), "eps": ("f", "a"),
                    "sigma_b": ("rho_b", "rho")}
 
 
+def _named(error: ParameterError, name: "_Names") -> CaseError:
+    """The swimmer's refusal (``a = 0 is not allowed; a must be > 0``) naming the flag or key
+    the user typed."""
+    text = str(error)
+    key = text.split(" ", 1)[0]
+    section = "fluid" if key in FLUID_UNIT_KEYS else "swimmer"
+    return CaseError(text.replace(f"; {key} must", f"; {name(section, key)} must", 1))
+
+
 def _groups_from_units(document: dict, name: _Names) -> dict:
-    """The groups of a swimmer given in units (with the fluid in units)."""
+    """The groups of a swimmer given in units (with the fluid in units), validated by
+    :class:`Swimmer` (the one place of the ranges and the no-overlap rule)."""
     swimmer, fluid = document.get("swimmer", {}), document.get("fluid", {})
     missing = [k for k in ("a", "b", "d") if k not in swimmer]
     if missing:
@@ -760,52 +706,44 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
     if fluid_missing:
         raise CaseError("a swimmer in units needs the fluid in units too: missing "
                         + ", ".join("fluid." + k for k in fluid_missing))
-    densities_missing = [k for k in ("rho_a", "rho_b") if k not in swimmer]
-    a, b, d = (values_of(swimmer[k]) for k in ("a", "b", "d"))
-    eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
+    units = {k: values_of(swimmer[k]) for k in UNIT_KEYS if k in swimmer}
+    units.update({k: values_of(fluid[k]) for k in FLUID_UNIT_KEYS})
     # each list must map onto one group, so that lists still combine as an outer product
-    for section, key, array in (("swimmer", "a", a), ("fluid", "rho", rho)):
-        if array.ndim:
+    for section, key in (("swimmer", "a"), ("fluid", "rho")):
+        if units[key].ndim:
             raise CaseError(f"{name(section, key)} must be a single number (it enters several "
                             "groups)")
-    if eta.ndim and omega.ndim:
+    if units["eta"].ndim and units["omega"].ndim:
         raise CaseError(f"{name('fluid', 'eta')} and {name('fluid', 'omega')} cannot both be "
                         "lists (both enter R)")
-    for section, key, array in (("swimmer", "a", a), ("swimmer", "b", b), ("swimmer", "d", d),
-                                ("fluid", "eta", eta), ("fluid", "omega", omega),
-                                ("fluid", "rho", rho)):
-        if np.any(array < 0) if key == "rho" else np.any(array <= 0):
-            raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                            f"{name(section, key)} must be {'>=' if key == 'rho' else '>'} 0")
+    densities_missing = [k for k in ("rho_a", "rho_b") if k not in swimmer]
+    # two points bound every combination of the lists: each value at its least, and the
+    # closest approach (f largest, d least, b largest); 0 for what is not given
+    least = {k: float(np.min(v)) for k, v in units.items()}
+    closest = {**least, "b": float(np.max(units["b"])), "f": float(np.max(units.get("f", 0)))}
+    try:
+        Swimmer.from_units(**{k: [least.get(k, 0.0), closest.get(k, 0.0)]
+                              for k in (*UNIT_KEYS, *FLUID_UNIT_KEYS)})
+    except ParameterError as error:  # overlapping points of --skip-invalid are rows with a note
+        if "f" in units and not swimmer.get("skip_invalid") or "overlap" not in str(error):
+            raise _named(error, name) from None
+    if densities_missing:  # no silent massless spheres
+        raise CaseError("a swimmer in units needs the sphere densities: missing "
+                        + ", ".join("swimmer." + k for k in densities_missing)
+                        + " (--rho-a, --rho-b; 0 for massless spheres)")
+    a, rho, eta, omega = (units[k] for k in ("a", "rho", "eta", "omega"))
     inertialess = float(rho) == 0  # no fluid inertia: R = 0, the spheres' own inertia stays
     if inertialess and (eta.ndim or omega.ndim):
         raise CaseError(f"with {name('fluid', 'rho')} = 0 (no fluid inertia, R = 0) "
                         f"{name('fluid', 'eta')} and {name('fluid', 'omega')} must be single "
                         "numbers (both set the spheres' inertia, which R no longer carries)")
-    for key in ("rho_a", "rho_b", "f"):
-        if key in swimmer and np.any(values_of(swimmer[key]) < 0):
-            raise CaseError(f"{key} = {float(np.min(values_of(swimmer[key]))):g} is not "
-                            f"allowed; {name('swimmer', key)} must be >= 0")
-    if "f" in swimmer and not swimmer.get("skip_invalid"):  # in the user's units, not as eps
-        f = values_of(swimmer["f"])
-        f_max, d_min, b_max = float(f.max()), float(d.min()), float(b.max())
-        gap = d_min - float(a) - b_max
-        if overlapping(f_max, d_min, float(a), b_max):
-            shown_f, shown_gap = distinct_digits(f_max, gap)
-            raise CaseError(f"the spheres overlap: f = {shown_f} > d - a - b = {shown_gap} "
-                            f"(a = {float(a):g}, b = {b_max:g}, d = {d_min:g}); the stroke "
-                            "amplitude must satisfy f <= d - a - b")
-    if densities_missing:  # no silent massless spheres
-        raise CaseError("a swimmer in units needs the sphere densities: missing "
-                        + ", ".join("swimmer." + k for k in densities_missing)
-                        + " (--rho-a, --rho-b; 0 for massless spheres)")
-    rho_a, rho_b = values_of(swimmer["rho_a"]), values_of(swimmer["rho_b"])
     with np.errstate(all="ignore"):  # an overflow is reported below, naming the flags
-        out = dict(xi=b / a, delta=d / a, R=a**2 * omega * rho / eta, sigma_a=rho_a / rho,
-                   sigma_b=rho_b / rho,
-                   eps=values_of(swimmer["f"]) / a if "f" in swimmer else None)
-    if inertialess:  # sigma = rho_a/rho is infinite; the inertia is R_a = a^2 omega rho_a/eta
-        out.update(R_a=a**2 * omega * rho_a / eta, R_b=a**2 * omega * rho_b / eta)
+        out = dict(xi=units["b"] / a, delta=units["d"] / a, R=scale_number(a, omega, rho, eta),
+                   sigma_a=units["rho_a"] / rho, sigma_b=units["rho_b"] / rho,
+                   eps=units["f"] / a if "f" in units else None)
+        if inertialess:  # sigma = rho_a/rho is infinite; the inertia is R_a, R_b
+            out.update(R_a=scale_number(a, omega, units["rho_a"], eta),
+                       R_b=scale_number(a, omega, units["rho_b"], eta))
     for group, keys in _UNITS_OF_GROUP.items():
         if inertialess and group in ("sigma_a", "sigma_b"):
             continue
@@ -853,7 +791,7 @@ def _groups_of(document: dict, name: _Names) -> dict:
         if sum(np.ndim(v) > 0 for v in (eta, rho, omega)) > 1:
             raise CaseError("at most one of fluid.eta, rho and omega can be a list (all three "
                             "enter R)")
-        out["R"] = omega * rho / eta  # a = 1 in the groups
+        out["R"] = scale_number(1.0, omega, rho, eta)  # a = 1 in the groups
     else:
         out["R"] = values_of(fluid["R"]) if "R" in fluid else None
     out["speed"] = None
@@ -872,14 +810,6 @@ def _require(values: dict, keys) -> None:
             section = "fluid" if key == "R" else "swimmer"
             flag = FLAG_NAMES[(section, key)]
             raise CaseError(f"missing {key}: give {flag} or {section}.{key} in the case file")
-
-
-def _single(values: dict, keys, name: _Names, why: str) -> None:
-    for key in keys:
-        if values.get(key) is not None and np.ndim(values[key]):
-            section = "fluid" if key == "R" else "swimmer"
-            raise CaseError(f"{name(section, key)} must be a single number ({np.size(values[key])}"
-                            f" given): {why}")
 
 
 def solver_method(method, harmonics: Optional[int] = None) -> Method:
@@ -1124,7 +1054,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     if "R_a" in values and command != "velocity":
         raise CaseError(f"{name('fluid', 'rho')} = 0 (no fluid inertia) is taken by velocity "
                         f"only; {command} works with R = a^2 omega rho/eta > 0")
-    _check_mode(command, mode, document, values, settings, name, given)
+    _check_mode(COMMANDS[command].modes[mode], _Checking(document, values, settings, name, given))
     figure = document.get("figure", {})
     return Case(
         command=command,
@@ -1147,14 +1077,26 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     )
 
 
-def _check_mode(command, mode, document, values, settings, name, given) -> None:
-    """The checks that depend on the command and its mode (values already range-checked)."""
-    quantity = document.get("figure", {}).get("quantity")
-    drawn, also = figure_quantities(command, mode, document)
+def _check_mode(mode: "Mode", c: "_Checking") -> None:
+    """The checks of a mode, declared by its spec: the figure's quantity, the groups it needs
+    and those that must be single numbers, the ranges and the no-overlap rule of the groups
+    (``--skip-invalid`` where the mode is a grid), then the mode's own ``check``."""
+    quantity = c.document.get("figure", {}).get("quantity")
+    drawn, also = mode.drawn(c.document), mode.also
     if quantity is not None and drawn and quantity not in drawn + also:
-        raise CaseError(f"{name('figure', 'quantity')} = {quantity!r} is not drawn here; "
+        raise CaseError(f"{c.name('figure', 'quantity')} = {quantity!r} is not drawn here; "
                         f"allowed: {', '.join(drawn + also)}")
-    COMMANDS[command].check(_Checking(mode, document, values, settings, name, given))
+    _require(c.values, mode.needs)
+    for key in mode.single[1:]:
+        if c.values.get(key) is not None and np.ndim(c.values[key]):
+            section = "fluid" if key == "R" else "swimmer"
+            raise CaseError(f"{c.name(section, key)} must be a single number "
+                            f"({np.size(c.values[key])} given): {mode.single[0]}")
+    if c.values:
+        skip = mode.grid and c.document.get("swimmer", {}).get("skip_invalid", False)
+        _check_groups(c.values, c.name, skip, grid=mode.grid)
+    if mode.check:
+        mode.check(c)
 
 
 # --------------------------------------------------------------------------- the commands
@@ -1176,6 +1118,11 @@ def _log_range(start, stop, num):
     return {"start": start, "stop": stop, "num": num, "spacing": "log"}
 
 
+def _on(section: str, key: str):
+    """A mode's ``when``: the switch ``section.key`` is on (``--solve``, ``--table1``)."""
+    return lambda document: bool(document.get(section, {}).get(key))
+
+
 def _table1_fixes() -> str:
     """What Table I fixes (from the package's published values)."""
     table = published.table1()
@@ -1189,41 +1136,51 @@ class Mode:
     """One way a command runs.
 
     ``uses``: the case keys it reads; any other key given is refused, saying why:
-    ``reasons`` by key, by ``"units"`` (a swimmer or fluid in units), by section, or ``"*"``,
-    each a text or a function giving one.  ``phrase`` names the mode in that message.
-    ``defaults(user)``: its defaults (keys it uses), given what the user set.  ``drawn(doc)``:
-    the quantities it draws by default (one figure each), ``also`` those ``figure.quantity``
-    may choose instead.
+    ``reasons`` by key, by ``"units"`` (a swimmer or fluid in units), by section, or ``"*"``
+    (a text or a function giving one); ``phrase`` names the mode in that message.
+    ``defaults(user)``: its defaults, given what the user set.  ``when(user)``: the mode runs
+    (the first mode of a command whose ``when`` holds; the one without, otherwise).
+    ``needs``: the groups it requires; ``single``: ``(why, *groups)`` that must be one
+    number; ``grid``: a grid of points (``--skip-invalid`` may skip overlapping ones);
+    ``check(c)``: its own checks.  ``drawn(doc)``: the quantities drawn by default (a
+    figure each), ``also`` those ``figure.quantity`` may choose instead.
     """
 
     uses: frozenset
     defaults: Callable[[dict], dict]
     reasons: dict = dataclasses.field(default_factory=dict)
     phrase: str = "to {command}"
+    when: Optional[Callable[[dict], bool]] = None
+    needs: tuple = ()
+    single: tuple = ()
+    grid: bool = False
+    check: Optional[Callable[["_Checking"], None]] = None
     drawn: Callable[[dict], tuple] = lambda document: ()
     also: tuple = ()
 
 
 @dataclasses.dataclass(frozen=True)
 class CommandSpec:
-    """A command, declared once: its ``--help`` text, its modes (``mode_of(document)`` picks
-    one), the section of its own settings, its checks (``check(c)``, after the checks every
-    command shares) and whether it takes ``--jobs``/``--scheduler`` (``parallel``) and
-    ``--force``.  Its flags are those of the keys its modes read (:data:`FLAGS`), and of the
-    keys in ``refused`` that no mode reads but a user may type (hidden in ``--help``; the
-    mode's reason says why they do not apply, where click would only say "no such
-    option"); its recipe is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
+    """A command, declared once: its ``--help`` text, its modes, the section of its own
+    settings, and whether it takes ``--jobs``/``--scheduler`` (``parallel``) and ``--force``.
+    Its flags are those of the keys its modes read (:data:`FLAGS`), and of the keys in
+    ``refused`` that no mode reads but a user may type (hidden in ``--help``; the mode's
+    reason says why they do not apply, where click would only say "no such option"); its
+    recipe is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
 
     name: str
     help: str
     modes: dict
-    mode_of: Callable[[dict], str]
-    check: Callable[["_Checking"], None]
     section: Optional[str] = None
     aliases: tuple = ()
     parallel: bool = False
     force: bool = True
     refused: frozenset = frozenset()
+
+    def mode_of(self, document: dict) -> str:
+        fallback = next(name for name, mode in self.modes.items() if mode.when is None)
+        return next((name for name, mode in self.modes.items()
+                     if mode.when is not None and mode.when(document)), fallback)
 
     def uses(self) -> frozenset:
         """Every key some mode reads: the command's flags (and those of :attr:`refused`)."""
@@ -1236,9 +1193,8 @@ class CommandSpec:
 
 @dataclasses.dataclass
 class _Checking:
-    """What a command's checks look at."""
+    """What a mode's checks look at."""
 
-    mode: str
     document: dict
     values: dict
     settings: dict
@@ -1254,45 +1210,31 @@ class _Checking:
         return self.document.get("solver", {}).get("model", [])
 
 
-def _check_velocity(c: _Checking) -> None:
-    _require(c.values, ("xi", "delta", "eps", "R"))
-    _check_groups(c.values, c.name, c.document.get("swimmer", {}).get("skip_invalid", False),
-                  grid=True)
+def _check_sweep_R(c: _Checking) -> None:
+    if np.ndim(c.values["R"]) == 0:
+        raise CaseError(f"sweep-R needs a range or list of R ({c.name('fluid', 'R')}, e.g. "
+                        "--R 0.01:100:121:log)")
+    curves = c.document.get("sweep", {}).get("curves")
+    missing = [k for k in curves or () if k not in LAWS and k not in c.methods]
+    if missing:
+        raise CaseError(f"{c.name('sweep', 'curves')} = {', '.join(missing)} needs "
+                        f"{c.name('solver', 'method')} to include {', '.join(missing)}")
 
 
-def _check_sweep(c: _Checking) -> None:
-    values, name, skip = c.values, c.name, c.document.get("swimmer", {}).get("skip_invalid")
-    if c.mode == "over-R":
-        _check_velocity(c)
-        if np.ndim(values["R"]) == 0:
-            raise CaseError(f"sweep-R needs a range or list of R ({name('fluid', 'R')}, e.g. "
-                            "--R 0.01:100:121:log)")
-        curves = c.document.get("sweep", {}).get("curves")
-        missing = [k for k in curves or () if k not in LAWS and k not in c.methods]
-        if missing:
-            raise CaseError(f"{name('sweep', 'curves')} = {', '.join(missing)} needs "
-                            f"{name('solver', 'method')} to include {', '.join(missing)}")
-        return
-    over = c.document["sweep"]["over"]
-    _require(values, ("xi", "delta", "eps"))
-    _check_groups(values, name, skip, grid=True)
+def _check_sweep_over(c: _Checking) -> None:
+    over, name = c.document["sweep"]["over"], c.name
     key = "sigma_a" if over == "sigma" else over
     if over == "sigma" and ("swimmer", "sigma_b") in c.given:
         raise CaseError(f"{name('swimmer', 'sigma_b')} does not apply with "
                         f"{name.label('sweep', 'over')} sigma: sigma_b = sigma_a there")
-    if np.ndim(values[key]) == 0:
+    if np.ndim(c.values[key]) == 0:
         raise CaseError(f"sweep --over {over} needs a range or list of {key} "
                         f"({name('swimmer', key)})")
 
 
 def _check_optimize(c: _Checking) -> None:
-    values, name, methods = c.values, c.name, c.methods
-    _require(values, ("delta",))
-    _check_groups({k: v for k, v in values.items() if k in ("delta", "sigma_a", "sigma_b",
-                                                               "eps")}, name)
-    _single(values, ("sigma_a", "sigma_b"), name,
-            "optimize-xi draws xi_x(delta) for one pair of densities")
-    delta_low = float(np.min(values["delta"]))
+    name, methods = c.name, c.methods
+    delta_low = float(np.min(c.values["delta"]))
     method = name.label("solver", "method")
     if "exact_delta" in c.settings:
         if not [m for m in methods if m != "first-harmonic"]:
@@ -1305,9 +1247,9 @@ def _check_optimize(c: _Checking) -> None:
                             f"harmonic's); without it give those delta values with "
                             f"{name.label('swimmer', 'delta')} (swimmer.delta)")
         delta_low = min(delta_low, float(np.min(c.settings["exact_delta"])))
-    eps, stroke = values.get("eps"), c.document.get("swimmer", {}).get("stroke")
+    eps, stroke = c.values.get("eps"), c.document.get("swimmer", {}).get("stroke")
     delta = name("swimmer", "delta")
-    if c.mode == "small-amplitude":
+    if c.document["optimize"].get("small_amplitude"):
         if delta_low <= 1:
             raise CaseError(f"delta = {delta_low:g} is not allowed: {delta} must be > 1")
     elif eps is not None:
@@ -1325,9 +1267,6 @@ def _check_optimize(c: _Checking) -> None:
 
 def _check_expand(c: _Checking) -> None:
     values, name = c.values, c.name
-    _require(values, ("xi", "delta", "R"))
-    _single(values, ("xi", "delta", "R", "sigma_a", "sigma_b"), name,
-            "expand expands V^(1)(eps) of one swimmer")
     if values.get("eps") is None:  # default: up to nine tenths of contact
         gap = float(values["delta"] - 1 - values["xi"])
         if gap <= 0:
@@ -1339,17 +1278,12 @@ def _check_expand(c: _Checking) -> None:
     elif np.ndim(values["eps"]) == 0:
         raise CaseError(f"expand needs a range or list of eps ({name('swimmer', 'eps')}): it "
                         "draws V^(1)(eps)")
-    _check_groups(values, name)
     if len(c.models) > 1:
         raise CaseError(f"{name('solver', 'model')} names {len(c.models)} models; expand "
                         "expands one model at a time")
 
 
 def _check_power(c: _Checking) -> None:
-    if c.mode == "table1":
-        return
-    _single(c.values, ("xi", "delta", "eps"), c.name, "the power study is over (R_a, S_a)")
-    _check_groups(c.values, c.name)
     R_a, S_a = c.settings["R_a"], c.settings["S_a"]
     for key, array, allowed in (("R_a", R_a, ">= 0"), ("S_a", S_a, "> 0")):
         if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
@@ -1378,12 +1312,9 @@ def _check_navier_stokes(c: _Checking) -> None:
     if np.any(R <= 0):
         raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
                         f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
-    if c.mode != "solve":
+    if not c.values:  # the comparison with the shipped data
         return
     values, name = c.values, c.name
-    _single(values, ("xi", "delta", "sigma_a", "sigma_b"), name,
-            "the solver computes v2(R) of one swimmer a run")
-    _check_groups(values, name)
     for key in ("sigma_a", "sigma_b"):
         if float(values[key]) <= 0:
             raise CaseError(f"{key} = {float(values[key]):g} is not allowed; "
@@ -1403,6 +1334,7 @@ def _solver_swimmer(user: dict) -> dict:
     return {key: float(series[key]) for key in ("xi", "delta", "sigma_a", "sigma_b")}
 
 
+_ONE_PAIR = ("optimize-xi draws xi_x(delta) for one pair of densities", "sigma_a", "sigma_b")
 _EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
 _SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
 _NO_XI = "optimize-xi chooses xi itself"
@@ -1413,9 +1345,10 @@ _NO_METHOD = ("the solver solves the small-amplitude Navier-Stokes equations (fi
 
 COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec(
-        "velocity", parallel=True, check=_check_velocity, mode_of=lambda d: "grid",
+        "velocity", parallel=True,
         modes={"grid": Mode(_SWIMMER_ALL | _SOLVER | _FILES, lambda user: {
-            "swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)}, reasons={
+            "swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)}, grid=True,
+            needs=("xi", "delta", "eps", "R"), reasons={
                 "figure": "velocity draws no figure",
                 ("output", "figure"): "velocity draws no figure",
                 ("output", "figure_formats"): "velocity draws no figure"})},
@@ -1430,16 +1363,14 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
           --method first-harmonic --method exact --format json
     """),
     CommandSpec(
-        "sweep-R", aliases=("sweep",), section="sweep", parallel=True, check=_check_sweep,
-        mode_of=lambda d: "over-R" if d.get("sweep", {}).get("over", "R") == "R"
-        else "over-group",
-        modes={
+        "sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
             "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
                            lambda user: {"swimmer": dict(_DENSITIES),
                                          "solver": dict(_SOLVER_DEFAULTS),
                                          "sweep": {"over": "R"},
                                          "fluid": {"R": _log_range(0.01, 100.0, 121)}},
-                           phrase="to sweep-R over R", reasons={
+                           phrase="to sweep-R over R", grid=True,
+                           needs=("xi", "delta", "eps", "R"), check=_check_sweep_R, reasons={
                                ("figure", "quantity"): "sweep over R draws V(R)",
                                ("sweep", "find"): "find is what a sweep --over another group "
                                                   "finds over R at each value (peak or "
@@ -1450,7 +1381,9 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 # --over sigma sets sigma_b = sigma_a itself
                 lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
                     "over") == "sigma" else dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
-                phrase="with {over_flag} {over}",
+                phrase="with {over_flag} {over}", grid=True, needs=("xi", "delta", "eps"),
+                check=_check_sweep_over,
+                when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
                 drawn=lambda d: ("R_rev",) if d.get("sweep", {}).get("find") == "reversal"
                 else ("R_x", "V_x"),
                 reasons={"fluid": "the peak R_x is searched over R",
@@ -1472,10 +1405,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
           --model oseen-dipole-streaming --method exact
     """),
     CommandSpec(
-        "optimize-xi", aliases=("optimize",), section="optimize", check=_check_optimize,
-        mode_of=lambda d: "small-amplitude" if d.get("optimize", {}).get("small_amplitude")
-        else "large-amplitude",
-        modes={
+        "optimize-xi", aliases=("optimize",), section="optimize", modes={
             "large-amplitude": Mode(
                 _keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke") | _SOLVER
                 | _DRAWN | _keys("optimize", "small_amplitude", "exact_delta")
@@ -1483,7 +1413,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
                               "solver": dict(_SOLVER_DEFAULTS),
                               "optimize": {"small_amplitude": False}},
-                drawn=lambda d: ("xi_x", "R_xx", "V_xx"),
+                drawn=lambda d: ("xi_x", "R_xx", "V_xx"), needs=("delta",), single=_ONE_PAIR,
+                check=_check_optimize,
                 reasons={("swimmer", "xi"): _NO_XI, "fluid": "optimize-xi chooses R itself",
                          "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, "
                                   "sigma_b, eps)"}),
@@ -1493,7 +1424,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
                 phrase="with {small_flag}", drawn=lambda d: ("xi_x", "V_2xx_per_eps2"),
-                also=("R_2xx",),
+                also=("R_2xx",), when=_on("optimize", "small_amplitude"), needs=("delta",),
+                single=_ONE_PAIR, check=_check_optimize,
                 reasons={("swimmer", "xi"): _NO_XI,
                          ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 "
                                              "(Eq. 6.10)",
@@ -1517,11 +1449,13 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
       twosphere optimize --delta 2:20:40 --small-amplitude
     """),
     CommandSpec(
-        "expand", force=False, check=_check_expand, mode_of=lambda d: "expansion",
-        modes={"expansion": Mode(
+        "expand", force=False, modes={"expansion": Mode(
             _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
             | _keys("solver", "model") | _DRAWN,
             lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
+            needs=("xi", "delta", "R"), check=_check_expand,
+            single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
+                    "sigma_b"),
             reasons={("solver", "method"): _EXPAND_IS, ("solver", "harmonics"): _EXPAND_IS,
                      ("swimmer", "stroke"): "expand sweeps eps"})},
         help="""The amplitude expansion of Sec. V: v_2, v_4, and V^(1)(eps) beside its expansion.
@@ -1534,9 +1468,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
       twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
     """),
     CommandSpec(
-        "power", section="power", check=_check_power,
-        mode_of=lambda d: "table1" if d.get("power", {}).get("table1") else "grid",
-        modes={
+        "power", section="power", modes={
             # by default Table I's swimmer (Sec. VIII)
             "grid": Mode(_keys("swimmer", "xi", "delta", "eps") | _SOLVER | _DRAWN
                          | _keys("power", "R_a", "S_a", "grid", "table1")
@@ -1547,7 +1479,9 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                         "method": ["first-harmonic", "exact"]},
                              "power": {"R_a": _log_range(0.05, 100.0, 25),
                                        "S_a": _log_range(0.5, 2.0, 13), "grid": True}},
-                         drawn=lambda d: ("D_hat",), also=("V", "L"), reasons={
+                         drawn=lambda d: ("D_hat",), also=("V", "L"), check=_check_power,
+                         single=("the power study is over (R_a, S_a)", "xi", "delta", "eps"),
+                         reasons={
                              ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = "
                                                      "rho/rho_a (--S-a)",
                              ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = "
@@ -1556,6 +1490,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                              "units": "power takes the swimmer as groups (xi, delta, eps)"}),
             "table1": Mode(_FILES | _keys("power", "table1"),
                            lambda user: {"power": {"table1": True}}, phrase="with {table1_flag}",
+                           when=_on("power", "table1"),
                            reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
                                     ("output", "figure_formats"): _TABLE, "figure": _TABLE})},
         help="""Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
@@ -1566,12 +1501,11 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
       twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method exact
     """),
     CommandSpec(
-        "relaxation", section="relaxation", force=False, check=_check_relaxation,
-        mode_of=lambda d: "relaxation",
-        modes={"relaxation": Mode(
+        "relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
             _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
             lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
-                                         "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}})},
+                                         "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
+            check=_check_relaxation)},
         help="""chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
 
     The single pole has the frequency dependence of V^(1)(R); a second pole of negative
@@ -1583,8 +1517,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
       twosphere relaxation fig01 --out outputs
     """),
     CommandSpec(
-        "navier-stokes", section="navier_stokes", force=False, check=_check_navier_stokes,
-        mode_of=lambda d: "solve" if d.get("navier_stokes", {}).get("solve") else "comparison",
+        "navier-stokes", section="navier_stokes", force=False,
         # typed by users who expect them (--eps 1, --method exact): refused with the reason
         refused=(_keys("swimmer", "eps", "stroke", *UNIT_KEYS) | _keys("fluid", *FLUID_UNIT_KEYS)
                  | _keys("solver", "method", "harmonics")),
@@ -1592,7 +1525,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R", "solve"),
             lambda user: {"solver": {"model": list(MEASURED_MODELS)},
                           "navier_stokes": {"R": _log_range(0.05, 1000.0, 121)}},
-            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
+            check=_check_navier_stokes, reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
                                 "(--solve computes any swimmer)",
                      "fluid": "the R values are those of the shipped Navier-Stokes data; "
                               "--R sets the model curves",
@@ -1605,7 +1538,9 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             | _keys("navier_stokes", "R", "solve"),
             lambda user: {"swimmer": _solver_swimmer(user),
                           "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
-            phrase="with {solve_flag}",
+            phrase="with {solve_flag}", when=_on("navier_stokes", "solve"),
+            single=("the solver computes v2(R) of one swimmer a run", "xi", "delta", "sigma_a",
+                    "sigma_b"), check=_check_navier_stokes,
             reasons={("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
                      ("swimmer", "skip_invalid"): "the solver computes one swimmer, whose "
                                                   "spheres must not overlap",

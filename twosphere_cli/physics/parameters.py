@@ -30,6 +30,7 @@ __all__ = [
     "Swimmer",
     "as_float_array",
     "overlapping",
+    "scale_number",
     "distinct_digits",
     "speed_from_velocity_function",
     "table1_groups",
@@ -78,6 +79,11 @@ def overlapping(f, d, a, b):
     groups: ``overlapping(eps, delta, 1, xi)``.
     """
     return np.asarray(f) > np.asarray(d) - a - b + _CONTACT_SLACK * np.asarray(d)
+
+
+def scale_number(a, omega, rho, eta):
+    """The scale number ``R = a^2 omega rho / eta`` (Sec. I), elementwise."""
+    return np.asarray(a) ** 2 * omega * rho / eta
 
 
 def distinct_digits(x: float, y: float) -> tuple[str, str]:
@@ -233,7 +239,7 @@ class Swimmer:
     @property
     def R(self) -> np.ndarray:
         """Scale number ``a^2 omega rho / eta`` (Sec. I)."""
-        return self.a**2 * self.omega * self.rho / self.eta
+        return scale_number(self.a, self.omega, self.rho, self.eta)
 
     @property
     def sigma_a(self) -> np.ndarray:
