@@ -18,6 +18,7 @@ import difflib
 import math
 import os
 import pathlib
+import re
 import stat
 import tomllib
 from typing import Any, Callable, Optional
@@ -619,11 +620,9 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
     """Refuse every given key the command and mode do not use, saying why."""
     spec = COMMANDS[command].modes[mode]
     uses, reasons = spec.uses, spec.reasons
-    phrase = spec.phrase.format(
-        command=command, over=document.get("sweep", {}).get("over", ""),
-        over_flag=name.label("sweep", "over"), table1_flag=name.label("power", "table1"),
-        small_flag=name.label("optimize", "small_amplitude"),
-        solve_flag=name.label("navier_stokes", "solve"))
+    # "[section.key]" in a phrase is the flag (or key) of that switch, "{over}" its value
+    phrase = re.sub(r"\[(\w+)\.(\w+)\]", lambda m: name.label(*m.groups()), spec.phrase)
+    phrase = phrase.format(command=command, over=document.get("sweep", {}).get("over", ""))
     for section, key in sorted(given):
         if (section, key) in uses:
             continue
@@ -948,32 +947,14 @@ def _settings(command: str, document: dict) -> dict:
 
 def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: bool = False,
             version: str = "", labels: Optional[dict] = None) -> Case:
-    """Resolve a case file and flags into one :class:`Case` for ``command``.
+    """Resolve a case file and flags into one :class:`Case` for ``command`` (or an alias).
 
-    Parameters
-    ----------
-    command : str
-        A subcommand or alias (``sweep``, ``optimize``).
-    path : path-like, optional
-        The TOML case file.
-    flags : dict, optional
-        Values from the command line, shaped like a case document (``{"swimmer": {"xi":
-        0.5}}``), numeric values already parsed by :func:`parse_flag_value`.
-    force : bool
-        Allow more than :data:`MAX_POINTS` points.
-    version : str
-        Recorded as ``twosphere_version``.
-    labels : dict, optional
-        How messages name the values of ``flags``: ``(section, key) -> name``; default the
-        command-line flags (:data:`FLAG_NAMES`); the Python API passes its argument names.
-
-    Raises
-    ------
-    CaseError
-        For anything the user can correct, naming the key or flag: unknown or misspelled
-        keys, wrong types, values out of range, overlapping spheres, mutually exclusive
-        alternatives, missing values, a key or flag the command or its mode does not use
-        (with the reason), too many points.
+    ``flags`` are values from the command line shaped like a case document (``{"swimmer":
+    {"xi": 0.5}}``, numbers parsed by :func:`parse_flag_value`); ``labels`` names them in
+    messages (``(section, key) -> name``; default the flags, :data:`FLAG_NAMES`; the Python
+    API passes its argument names).  ``force`` allows more than :data:`MAX_POINTS` points;
+    ``version`` is recorded as ``twosphere_version``.  Anything the user can correct raises
+    :class:`CaseError` naming the key or flag (a key the mode does not use: with the reason).
     """
     command = canonical_command(command)
     if command not in COMMANDS:
@@ -997,7 +978,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     stem = pathlib.Path(path).stem if path is not None else command
     output = document.setdefault("output", {})
     draws = ("output", "figure") in uses
-    if command != "velocity":
+    prints_only = ("output", "figure") not in COMMANDS[command].uses()  # velocity
+    if not prints_only:
         output.setdefault("dir", "outputs")
     if output.get("dir") is not None:  # velocity without --out writes nothing: no name
         output.setdefault("name", stem)
@@ -1021,8 +1003,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
             # --no-figure over a case file that draws: its figure settings go with it
             document.pop("figure", None)
             output.pop("figure_formats", None)
-    if command == "velocity" and output.get("dir") is None and ("output", "name") in given:
-        raise CaseError(f"{name('output', 'name')} needs --out: velocity prints only, unless "
+    if prints_only and output.get("dir") is None and ("output", "name") in given:
+        raise CaseError(f"{name('output', 'name')} needs --out: {command} prints only, unless "
                         "--out (output.dir) says where to write")
     if "name" in output:
         _check_name(output, name)
@@ -1381,7 +1363,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 # --over sigma sets sigma_b = sigma_a itself
                 lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
                     "over") == "sigma" else dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
-                phrase="with {over_flag} {over}", grid=True, needs=("xi", "delta", "eps"),
+                phrase="with [sweep.over] {over}", grid=True, needs=("xi", "delta", "eps"),
                 check=_check_sweep_over,
                 when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
                 drawn=lambda d: ("R_rev",) if d.get("sweep", {}).get("find") == "reversal"
@@ -1423,7 +1405,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 | _DRAWN | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
-                phrase="with {small_flag}", drawn=lambda d: ("xi_x", "V_2xx_per_eps2"),
+                phrase="with [optimize.small_amplitude]", drawn=lambda d: ("xi_x", "V_2xx_per_eps2"),
                 also=("R_2xx",), when=_on("optimize", "small_amplitude"), needs=("delta",),
                 single=_ONE_PAIR, check=_check_optimize,
                 reasons={("swimmer", "xi"): _NO_XI,
@@ -1489,7 +1471,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                              "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
                              "units": "power takes the swimmer as groups (xi, delta, eps)"}),
             "table1": Mode(_FILES | _keys("power", "table1"),
-                           lambda user: {"power": {"table1": True}}, phrase="with {table1_flag}",
+                           lambda user: {"power": {"table1": True}}, phrase="with [power.table1]",
                            when=_on("power", "table1"),
                            reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
                                     ("output", "figure_formats"): _TABLE, "figure": _TABLE})},
@@ -1538,7 +1520,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             | _keys("navier_stokes", "R", "solve"),
             lambda user: {"swimmer": _solver_swimmer(user),
                           "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
-            phrase="with {solve_flag}", when=_on("navier_stokes", "solve"),
+            phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
             single=("the solver computes v2(R) of one swimmer a run", "xi", "delta", "sigma_a",
                     "sigma_b"), check=_check_navier_stokes,
             reasons={("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,

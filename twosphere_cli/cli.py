@@ -27,9 +27,6 @@ from .errors import UserError
 from .signals import interruptible
 from .options import BadInput, Command, apply, command_options, flags_of, option
 
-# ----------------------------------------------------------------------------- errors
-
-
 class Failed(click.ClickException):
     """A computation that failed: exit code 1."""
 
@@ -74,9 +71,6 @@ class Group(click.Group):
 OUTCOME = "earlier outputs are unchanged"
 
 
-# ----------------------------------------------------------------------------- a run
-
-
 def evaluator(options):
     """Velocity-table evaluation in chunks (bounded memory, a progress bar on a terminal),
     over ``--jobs`` local processes or a Dask ``--scheduler``; the method says what a point
@@ -109,18 +103,13 @@ def evaluator(options):
     return evaluate
 
 
-def batch_backend() -> None:
-    """Draw without a window (the library itself leaves matplotlib's backend alone)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-
-
 @contextlib.contextmanager
 def batch_run():
-    """Around a run: no window, signals turned into a clean stop (:func:`signals.interruptible`),
-    and numpy's warnings silenced (the table's notes say what is wrong)."""
-    batch_backend()
+    """Around a run: draw without a window (the library leaves matplotlib's backend alone),
+    signals turned into a clean stop, numpy's warnings silenced (the notes say what is wrong)."""
+    import matplotlib  # here, not at import: start-up time
+
+    matplotlib.use("Agg")
     with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore", RuntimeWarning)
         yield
@@ -154,9 +143,6 @@ def execute(command: str, ctx: click.Context, **options) -> None:
             click.echo(f"wrote {', '.join(str(p) for p in paths)}", err=True)
         for note, count in output.note_counts(result.table).items():
             click.echo(f"warning: {count} row(s): {note}", err=True)
-
-
-# ----------------------------------------------------------------------------- commands
 
 
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"],

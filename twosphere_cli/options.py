@@ -1,10 +1,9 @@
 """The options of the ``twosphere`` commands, derived from the command specs.
 
-A command takes the flag of every case key its modes read (:data:`twosphere_cli.cases.FLAGS`
-gives the flag, its ``--help`` heading and text; the key's kind in the schema gives its
-type), and the options of no key: ``--format``, ``--quiet``, ``--force``, ``--jobs`` and
-``--scheduler`` where the spec says.  :func:`flags_of` turns the parsed command line into a
-case document for :func:`twosphere_cli.cases.resolve`.
+A command takes the flag of every case key its modes read (:data:`twosphere_cli.cases.FLAGS`:
+the flag, its ``--help`` heading and text; the schema gives its type), and the options of no
+key: ``--format``, ``--quiet``, and ``--force``, ``--jobs``, ``--scheduler`` where the spec
+says.  :func:`flags_of` turns the parsed command line into a case document.
 """
 
 from __future__ import annotations
@@ -12,8 +11,6 @@ from __future__ import annotations
 import click
 
 from . import cases
-from .physics.models import model_names
-from .solvers import METHODS
 
 
 class BadInput(click.ClickException):
@@ -95,43 +92,29 @@ class Command(click.Command):
 def refuse_repeated(command: click.Command, ctx: click.Context, args) -> None:
     """A flag that takes one value, given twice (``--xi 0.5 --xi 0.6``, ``--figure
     --no-figure``), is refused: click would silently keep the last."""
-    single = {}
-    for param in command.get_params(ctx):
-        if isinstance(param, click.Option) and not param.multiple and param.expose_value:
-            for opt in param.opts + param.secondary_opts:
-                single[opt] = param
-    takes_value = {opt for opt, param in single.items() if not param.is_flag}
+    params = {opt: param for param in command.get_params(ctx) if isinstance(param, click.Option)
+              for opt in param.opts + param.secondary_opts}
     seen: dict = {}
-    args = list(args)
-    index = 0
-    while index < len(args):
-        token = args[index]
+    tokens = iter(args)
+    for token in tokens:
         if token == "--":
             break
         opt = token.split("=", 1)[0] if token.startswith("--") else token
-        param = single.get(opt)
-        if param is not None:
+        param = params.get(opt)
+        if param is None:
+            continue
+        if not param.multiple and param.expose_value:
             if param.name in seen:
                 given = "" if seen[param.name] == opt else f" ({seen[param.name]}, then {opt})"
                 raise BadInput(f"{'/'.join(param.opts + param.secondary_opts)} is given twice"
                                f"{given}; give it once")
             seen[param.name] = opt
-            if opt in takes_value and "=" not in token:
-                index += 1  # its value, even one that looks like a flag (--name --xi)
-        elif token.startswith("--") and "=" not in token:
-            other = next((p for p in command.get_params(ctx)
-                          if isinstance(p, click.Option) and token in p.opts), None)
-            if other is not None and not other.is_flag:
-                index += 1
-        index += 1
+        if not param.is_flag and "=" not in token:
+            next(tokens, None)  # its value, even one that looks like a flag (--name --xi)
 
 
 def option(*decls, group, key=None, to_case=None, **kwargs):
     return click.option(*decls, cls=Option, group=group, key=key, to_case=to_case, **kwargs)
-
-
-def _names(values):
-    return list(values) if values else None
 
 
 def _formats(text):
@@ -145,40 +128,36 @@ def _formats(text):
     return formats
 
 
-#: Live choices for the kinds whose names a registry holds.
-_CHOICES = {("solver", "model"): model_names, ("solver", "method"): lambda: list(METHODS)}
-
-
 def key_option(spec: cases.CommandSpec, section: str, key: str):
     """The click option of one case key, typed by its kind in the schema (hidden in
-    ``--help`` where the command refuses it in every mode, :attr:`cases.CommandSpec.refused`)."""
+    ``--help`` where every mode refuses it, :attr:`cases.CommandSpec.refused`)."""
     flag, group, text = cases.FLAGS[(section, key)]
     kind = cases.SCHEMA[section][key]
-    settings = dict(group=group, key=(section, key), help=text,
-                    hidden=(section, key) in spec.hidden())
     if (section, key) == ("solver", "model"):  # its default depends on the command
         default = next(iter(spec.modes.values())).defaults({})["solver"]["model"]
-        settings["help"] = f"{text[:-1]}; default {', '.join(default)})"
-    if (section, key) == ("output", "dir") and ("output", "figure") not in spec.uses():
-        settings["help"] = f"{text} (default: print only)"
+        text = f"{text[:-1]}; default {', '.join(default)})"
     elif (section, key) == ("output", "dir"):
-        settings["help"] = f"{text} (default outputs/)"
-    if (section, key) == ("output", "figure_formats"):
-        return option(flag, "fig_formats", to_case=_formats, **settings)
+        draws = ("output", "figure") in spec.uses()
+        text += " (default outputs/)" if draws else " (default: print only)"
+    settings = dict(group=group, key=(section, key), help=text,
+                    hidden=(section, key) in spec.hidden())
+    decls = (flag, f"opt_{section}_{key}")
+    if key == "figure_formats":
+        return option(*decls, to_case=_formats, **settings)
     if kind.kind == "bool":
-        return option(flag, default=None, **settings)
+        return option(*decls, default=None, **settings)
     if kind.kind == "number":
-        return option(flag, f"opt_{section}_{key}", type=VALUE, metavar="VALUE", **settings)
+        return option(*decls, type=VALUE, metavar="VALUE", **settings)
     if kind.kind == "int":
-        return option(flag, type=click.IntRange(kind.minimum, kind.maximum), **settings)
+        return option(*decls, type=click.IntRange(kind.minimum, kind.maximum), **settings)
     if kind.kind == "names":
-        choice = LiveChoice(_CHOICES[(section, key)]) if (section, key) in _CHOICES \
-            else click.Choice(kind.choices)
-        return option(flag, f"opt_{section}_{key}", multiple=True, type=choice,
-                      to_case=_names, **settings)
+        choice = (LiveChoice(kind.choices) if callable(kind.choices)
+                  else click.Choice(kind.choices))
+        return option(*decls, multiple=True, type=choice,
+                      to_case=lambda names: list(names) or None, **settings)
     if kind.kind == "choice":
-        return option(flag, type=click.Choice(kind.choices), **settings)
-    return option(flag, f"opt_{section}_{key}", metavar=None if key != "style" else "NAME|PATH",
+        return option(*decls, type=click.Choice(kind.choices), **settings)
+    return option(*decls, metavar="NAME|PATH" if key == "style" else None,
                   type=click.Path() if key == "dir" else None, **settings)
 
 
