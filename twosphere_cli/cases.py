@@ -33,7 +33,8 @@ from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
 from .report import MEASURED_MODELS
 from .errors import ParameterError
-from .physics.parameters import Swimmer, distinct_digits, overlapping, scale_number
+from .physics.parameters import (GROUPS, Swimmer, distinct_digits, overlapping,
+                                 scale_number)
 from .physics.models import Model, model_names, plugin_problem
 from . import chunks
 from .solvers import METHODS, Method, resolve_method
@@ -102,7 +103,7 @@ class Kind:
 
 
 NUMBER = Kind("number")
-GROUP_KEYS = ("xi", "delta", "eps", "sigma_a", "sigma_b")
+GROUP_KEYS = tuple(g for g in GROUPS if g != "R")  # the swimmer's; R is the fluid's
 UNIT_KEYS = ("a", "b", "d", "f", "rho_a", "rho_b")
 FLUID_UNIT_KEYS = ("eta", "rho", "omega")
 QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2",
@@ -235,31 +236,14 @@ class FigureOptions:
 class Case:
     """One resolved case: what a command computes, exactly, and where it writes.
 
-    Attributes
-    ----------
-    command, mode : str
-        The canonical subcommand and its mode (a key of its spec's ``modes``).
-    document : dict
-        The resolved case document (defaults filled in, version recorded): written beside
-        the outputs as ``NAME.case.toml``; re-running it reproduces the run.
-    source : str
-        The case file's path, or ``"flags"``.
-    values : dict
-        The swimmer's dimensionless groups ``xi, delta, eps, sigma_a, sigma_b, R`` as 0-d or
-        1-d float arrays (not yet combined), converted from units where units were given;
-        ``None`` where the mode does not use a group (or a stroke rule stands in for eps).
-    speed : tuple or None
-        With units: ``("constant", a omega)`` or ``("per_R", eta/(a rho))``, the factor that
-        turns ``V`` into the mean speed in the user's units.
-    models, methods : tuple of str
-    harmonics : int or None
-        The order of the ``harmonics`` method (``None`` when it is not used).
-    settings : dict
-        The command's own section (``sweep``, ``optimize``, ``power``, ``relaxation``,
-        ``navier_stokes``) with value specs turned into arrays.
-    output : Output
-    figure : FigureOptions
-    title : str or None
+    ``command`` is canonical, ``mode`` a key of its spec's modes; ``document`` the resolved
+    case (defaults filled in, version recorded), written beside the outputs as
+    ``NAME.case.toml``; ``source`` the case file or ``"flags"``.  ``values``: the groups
+    (:data:`GROUPS`) as 0-d or 1-d arrays, not yet combined, converted from units where
+    given (``None`` where unused); ``speed``: with units ``("constant", a omega)`` or
+    ``("per_R", eta/(a rho))``, turning ``V`` into the mean speed.  ``harmonics``: the order
+    of the ``harmonics`` method, if used; ``settings``: the command's own section, value
+    specs as arrays.
     """
 
     command: str
@@ -643,16 +627,12 @@ def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
     """Ranges and the no-overlap rule of the groups, worst combination of the lists
     (``overlap_allowed``: the points that overlap are skipped, see ``--skip-invalid``;
     ``grid``: the command could skip them, say so)."""
-    positive = {"xi": "> 0", "delta": "> 0"}
-    for key, array in values.items():
-        if array is None or key in ("speed",):
-            continue
-        section = "fluid" if key == "R" else "swimmer"
-        low = float(np.min(array)) if np.size(array) else 0.0
-        if key in positive and low <= 0:
-            raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be > 0")
-        if key not in positive and low < 0:
-            raise CaseError(f"{key} = {low:g} is not allowed; {name(section, key)} must be >= 0")
+    least = {k: float(np.min(v)) for k, v in values.items() if k in GROUPS and v is not None}
+    try:  # the ranges, in their one place (overflow and overlap are looked at below)
+        Swimmer.from_groups(**{**dict.fromkeys(GROUPS, 1.0), **least})
+    except ParameterError as error:
+        if "is not allowed" in str(error):
+            raise _named(error, name) from None
     R = values.get("R")
     for key in ("sigma_a", "sigma_b"):  # the solvers work with rho_a = R sigma_a
         if R is not None and values.get(key) is not None and "R_a" not in values:
@@ -689,7 +669,7 @@ def _named(error: ParameterError, name: "_Names") -> CaseError:
     the user typed."""
     text = str(error)
     key = text.split(" ", 1)[0]
-    section = "fluid" if key in FLUID_UNIT_KEYS else "swimmer"
+    section = "fluid" if key in ("R", *FLUID_UNIT_KEYS) else "swimmer"
     return CaseError(text.replace(f"; {key} must", f"; {name(section, key)} must", 1))
 
 
@@ -820,10 +800,10 @@ def solver_method(method, harmonics: Optional[int] = None) -> Method:
     return resolve_method(method, **({"harmonics": harmonics} if takes else {}))
 
 
-def check_point_memory(method: Method, name: "_Names", budget: Optional[int] = None) -> None:
+def check_point_memory(method: Method, name: "_Names") -> None:
     """Refuse a method whose one point needs more than the memory budget, naming the
     option that sets it (:attr:`Method.memory_option`) and its largest value that fits."""
-    budget = chunks.memory_budget() if budget is None else budget
+    budget = chunks.memory_budget()
     option = method.memory_option
     label = (name("solver", option) if (("solver", option) in name.from_flags
                                         or option == "harmonics") else option)

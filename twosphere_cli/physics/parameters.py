@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import ParameterError
 
 __all__ = [
+    "GROUPS",
     "Swimmer",
     "as_float_array",
     "overlapping",
@@ -35,6 +36,9 @@ __all__ = [
     "speed_from_velocity_function",
     "table1_groups",
 ]
+
+#: The dimensionless groups of Eq. 4.4 (the arguments of :meth:`Swimmer.from_groups`).
+GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
 
 # Touching at closest approach (f = d - a - b) is allowed; a relative slack of a few ulps
 # lets ``eps = delta - 1 - xi`` computed in floating point count as touching.

@@ -15,7 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from ..physics.parameters import Swimmer
+from ..physics.parameters import GROUPS, Swimmer
 from ..physics.models import get_model
 from ..solvers import Status, combine_notes, solve, status_notes
 from .optimize import maximize_over_R, method_for, optimize_radius_ratios, reversal_over_R
@@ -32,7 +32,6 @@ __all__ = [
     "model_label",
 ]
 
-GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
 #: |V^(1) - V_exact| / |V_exact| above which both rows get a note (the approximation is off).
 APPROXIMATION_WARNING = 0.10
 
