@@ -41,29 +41,10 @@ from .solvers import METHODS, Method, resolve_method
 from .solvers.harmonic_balance import MAX_ORDER
 
 __all__ = [
-    "CaseError",
-    "Case",
-    "Output",
-    "FigureOptions",
-    "SCHEMA",
-    "COMMANDS",
-    "CommandSpec",
-    "FLAGS",
-    "ALIASES",
-    "CURVES",
-    "SWEEP_VARIABLES",
-    "FLAG_NAMES",
-    "resolve",
-    "command_of",
-    "check_style",
-    "locate_style",
-    "load_case",
-    "parse_case",
-    "parse_flag_value",
-    "values_of",
-    "dump_case",
-    "MAX_POINTS",
-    "MAX_CASE_BYTES",
+    "CaseError", "Case", "Output", "FigureOptions", "SCHEMA", "COMMANDS", "CommandSpec",
+    "FLAGS", "ALIASES", "CURVES", "SWEEP_VARIABLES", "FLAG_NAMES", "resolve", "command_of",
+    "check_style", "locate_style", "load_case", "parse_case", "parse_flag_value", "values_of",
+    "dump_case", "MAX_POINTS", "MAX_CASE_BYTES",
 ]
 
 #: Curves ``sweep-R`` can draw: the three methods and the two small-amplitude laws.
