@@ -28,11 +28,10 @@ import tomli_w
 
 from . import published
 from .data import navier_stokes_document
-from .errors import UserError
+from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
-from .report import MEASURED_MODELS
-from .errors import ParameterError
+from .studies.reproduction import MEASURED_MODELS
 from .physics.parameters import (GROUPS, Swimmer, distinct_digits, overlapping,
                                  scale_number)
 from .physics.models import Model, model_names, plugin_problem
