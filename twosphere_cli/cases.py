@@ -993,10 +993,13 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     values = _groups_of(document, name) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
         else {}
     settings = _settings(command, document)
-    if "R_a" in values and command != "velocity":
-        raise CaseError(f"{name('fluid', 'rho')} = 0 (no fluid inertia) is taken by velocity "
-                        f"only; {command} works with R = a^2 omega rho/eta > 0")
-    _check_mode(COMMANDS[command].modes[mode], _Checking(document, values, settings, name, given))
+    if "R_a" in values and not COMMANDS[command].modes[mode].inertialess:
+        takers = [c for c, spec in COMMANDS.items()
+                  if any(m.inertialess for m in spec.modes.values())]
+        raise CaseError(f"{name('fluid', 'rho')} = 0 (no fluid inertia) is taken by "
+                        f"{', '.join(takers)} only; {command} works with R = a^2 omega rho/eta > 0")
+    _check_mode(COMMANDS[command].modes[mode],
+                _Checking(document, values, settings, name, given))
     figure = document.get("figure", {})
     return Case(
         command=command,
@@ -1084,7 +1087,8 @@ class Mode:
     (the first mode of a command whose ``when`` holds; the one without, otherwise).
     ``needs``: the groups it requires; ``single``: ``(why, *groups)`` that must be one
     number; ``grid``: a grid of points (``--skip-invalid`` may skip overlapping ones);
-    ``check(c)``: its own checks.  ``drawn(doc)``: the quantities drawn by default (a
+    ``check(c)``: its own checks; ``inertialess``: its recipe takes ``rho = 0`` (the spheres'
+    inertia as ``R_a, R_b``).  ``drawn(doc)``: the quantities drawn by default (a
     figure each), ``also`` those ``figure.quantity`` may choose instead.
     """
 
@@ -1097,6 +1101,7 @@ class Mode:
     single: tuple = ()
     grid: bool = False
     check: Optional[Callable[["_Checking"], None]] = None
+    inertialess: bool = False
     drawn: Callable[[dict], tuple] = lambda document: ()
     also: tuple = ()
 
@@ -1290,7 +1295,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
         "velocity", parallel=True,
         modes={"grid": Mode(_SWIMMER_ALL | _SOLVER | _FILES, lambda user: {
             "swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)}, grid=True,
-            needs=("xi", "delta", "eps", "R"), reasons={
+            needs=("xi", "delta", "eps", "R"), inertialess=True, reasons={
                 "figure": "velocity draws no figure",
                 ("output", "figure"): "velocity draws no figure",
                 ("output", "figure_formats"): "velocity draws no figure"})},
@@ -1365,9 +1370,10 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 | _DRAWN | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
-                phrase="with [optimize.small_amplitude]", drawn=lambda d: ("xi_x", "V_2xx_per_eps2"),
-                also=("R_2xx",), when=_on("optimize", "small_amplitude"), needs=("delta",),
-                single=_ONE_PAIR, check=_check_optimize,
+                phrase="with [optimize.small_amplitude]",
+                drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx",),
+                when=_on("optimize", "small_amplitude"), needs=("delta",), single=_ONE_PAIR,
+                check=_check_optimize,
                 reasons={("swimmer", "xi"): _NO_XI,
                          ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 "
                                              "(Eq. 6.10)",
@@ -1467,7 +1473,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R", "solve"),
             lambda user: {"solver": {"model": list(MEASURED_MODELS)},
                           "navier_stokes": {"R": _log_range(0.05, 1000.0, 121)}},
-            check=_check_navier_stokes, reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
+            check=_check_navier_stokes,
+            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
                                 "(--solve computes any swimmer)",
                      "fluid": "the R values are those of the shipped Navier-Stokes data; "
                               "--R sets the model curves",
