@@ -684,8 +684,14 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
         Swimmer.from_units(**{k: [least.get(k, 0.0), closest.get(k, 0.0)]
                               for k in (*UNIT_KEYS, *FLUID_UNIT_KEYS)})
     except ParameterError as error:  # overlapping points of --skip-invalid are rows with a note
-        if "f" in units and not swimmer.get("skip_invalid") or "overlap" not in str(error):
+        if "overlap" not in str(error):
             raise _named(error, name) from None
+        if "f" in units and not swimmer.get("skip_invalid"):  # said in the user's units
+            a, b, d = closest["a"], closest["b"], closest["d"]
+            shown_f, shown_gap = distinct_digits(closest["f"], d - a - b)
+            raise CaseError(f"the spheres overlap: f = {shown_f} > d - a - b = {shown_gap} "
+                            f"(a = {a:g}, b = {b:g}, d = {d:g}); the stroke amplitude must "
+                            "satisfy f <= d - a - b") from None
     if densities_missing:  # no silent massless spheres
         raise CaseError("a swimmer in units needs the sphere densities: missing "
                         + ", ".join("swimmer." + k for k in densities_missing)
