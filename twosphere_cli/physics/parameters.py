@@ -27,13 +27,18 @@ import numpy as np
 from ..errors import ParameterError
 
 __all__ = [
+    "GROUPS",
     "Swimmer",
     "as_float_array",
     "overlapping",
+    "scale_number",
     "distinct_digits",
     "speed_from_velocity_function",
     "table1_groups",
 ]
+
+#: The dimensionless groups of Eq. 4.4 (the arguments of :meth:`Swimmer.from_groups`).
+GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
 
 # Touching at closest approach (f = d - a - b) is allowed; a relative slack of a few ulps
 # lets ``eps = delta - 1 - xi`` computed in floating point count as touching.
@@ -78,6 +83,11 @@ def overlapping(f, d, a, b):
     groups: ``overlapping(eps, delta, 1, xi)``.
     """
     return np.asarray(f) > np.asarray(d) - a - b + _CONTACT_SLACK * np.asarray(d)
+
+
+def scale_number(a, omega, rho, eta):
+    """The scale number ``R = a^2 omega rho / eta`` (Sec. I), elementwise."""
+    return np.asarray(a) ** 2 * omega * rho / eta
 
 
 def distinct_digits(x: float, y: float) -> tuple[str, str]:
@@ -233,7 +243,7 @@ class Swimmer:
     @property
     def R(self) -> np.ndarray:
         """Scale number ``a^2 omega rho / eta`` (Sec. I)."""
-        return self.a**2 * self.omega * self.rho / self.eta
+        return scale_number(self.a, self.omega, self.rho, self.eta)
 
     @property
     def sigma_a(self) -> np.ndarray:

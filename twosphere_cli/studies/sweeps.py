@@ -15,7 +15,7 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from ..physics.parameters import Swimmer
+from ..physics.parameters import GROUPS, Swimmer
 from ..physics.models import get_model
 from ..solvers import Status, combine_notes, flag_non_finite, solve, status_notes
 from .asymptotics import asymptotic_velocity
@@ -35,7 +35,6 @@ __all__ = [
     "model_label",
 ]
 
-GROUPS = ("xi", "delta", "eps", "R", "sigma_a", "sigma_b")
 #: |V^(1) - V_exact| / |V_exact| above which both rows get a note (the approximation is off).
 APPROXIMATION_WARNING = 0.10
 
