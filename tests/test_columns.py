@@ -92,3 +92,19 @@ def test_empty_scaling_columns_say_why(tmp_path):
     assert (paper.A != "").all() and (paper.note == "").all()
     assert (extension.A == "").all()
     assert extension.note.str.contains("no scaling form A, B, C").all()
+
+
+def test_twosphere_columns_lists_a_commands_columns_with_unit_and_meaning(written):
+    result = invoke("columns", "sweep")  # an alias names its command
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert lines[0] == "sweep-R:"
+    listed = {line.split()[0] for line in lines[1:]}
+    assert written["sweep-R"] <= listed
+    assert "  half_width [1]: the full width in R of V^(1)(R) at half its maximum" in result.output
+
+
+def test_twosphere_columns_refuses_an_unknown_command():
+    from tests.conftest import refused
+
+    refused(invoke("columns", "sweeps"), "'sweeps'", "known: expand")

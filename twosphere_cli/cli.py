@@ -23,6 +23,7 @@ import numpy as np
 from . import __version__, cases, chunks, output, reproduce, runs
 from .solvers import resolve_method
 from .studies.sweeps import velocity_chunk
+from .data import column_docs
 from .errors import UserError
 from .signals import interruptible
 from .options import BadInput, Command, apply, command_options, flags_of, option
@@ -214,6 +215,32 @@ def cases_show(name):
     if name not in found:
         raise BadInput(f"no shipped case {name!r}; known: {', '.join(found)}")
     click.echo(found[name].read_text(encoding="utf-8"), nl=False)
+
+
+@main.command("columns")
+@click.argument("command", required=False)
+def columns_command(command):
+    """The columns the commands write: name, unit and meaning (of one COMMAND, or all).
+
+    Units: "1" is dimensionless; V and its kin are in units of a*omega; with the swimmer
+    in units, the dimensional columns are in the units of the input.
+
+    \b
+    Examples:
+      twosphere columns sweep-R
+      twosphere columns
+    """
+    docs = column_docs()
+    known = sorted({c for doc in docs.values() for c in doc["commands"]})
+    wanted = cases.canonical_command(command) if command else None
+    if wanted is not None and wanted not in known:
+        raise BadInput(f"no command {command!r} writes columns; known: {', '.join(known)}")
+    for name in (wanted,) if wanted else known:
+        click.echo(f"{name}:")
+        for column, doc in docs.items():
+            if name in doc["commands"]:
+                unit = f" [{doc['unit']}]" if doc["unit"] else ""
+                click.echo(f"  {column}{unit}: {doc['meaning']}")
 
 
 @main.command("reproduce", cls=Command)
