@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import math
 import os
 import pathlib
@@ -222,14 +223,30 @@ def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
     size or resolution out of range, or a trial figure failing to draw (``text.usetex``
     without LaTeX, an empty ``axes.prop_cycle``, a negative ``savefig.pad_inches``, ...).
     Checked before anything is computed, so such a style is bad input, not a failure after
-    the computation."""
+    the computation.  The answer is kept per style file content (:func:`_draw_problem`):
+    every case of ``twosphere reproduce`` checks its style, and the trial figure costs
+    about 0.3 s (its text layout, not its pixels), more than most cases' computation."""
+    import hashlib
+
+    path = style_path(style)
+    try:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError as error:  # removed or made unreadable since style_path looked
+        return f"cannot be read ({error.strerror or error})"
+    return _draw_problem(str(path), digest)
+
+
+@functools.lru_cache(maxsize=64)
+def _draw_problem(path: str, digest: str) -> Optional[str]:
+    """:func:`style_draw_problem` of the style file ``path`` whose content has SHA-256
+    ``digest`` (the key: an edited file is checked again)."""
     import io
 
     import matplotlib
     import matplotlib.figure
     import matplotlib.style
 
-    with matplotlib.style.context(["default", str(style_path(style))]):
+    with matplotlib.style.context(["default", path]):
         rc = matplotlib.rcParams
         width, height = rc["figure.figsize"]
         dpi = rc["figure.dpi"]
