@@ -223,3 +223,84 @@ def test_installed_package_reproduces_from_any_directory(tmp_path):
                                cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
     assert completed.returncode == 0, completed.stderr
     assert (tmp_path / "out" / "fig01.png").exists() and (tmp_path / "out" / "table1.md").exists()
+
+
+#: Cheap cases for --jobs: three studies, one drawing no figure.
+JOB_CASES = "fig01,fig07,table1"
+
+
+def test_jobs_write_the_same_bytes_as_one_job(tmp_path, monkeypatch):
+    """reproduce --jobs 2 (cases on worker processes, each writing its own) and one job
+    write the same files, byte for byte (relative --out: the case files record it)."""
+    written = {}
+    for jobs in (1, 2):
+        (tmp_path / str(jobs)).mkdir()
+        monkeypatch.chdir(tmp_path / str(jobs))
+        result = CliRunner().invoke(main, ["reproduce", "--only", JOB_CASES, "--out", "out",
+                                           "--jobs", str(jobs)])
+        assert result.exit_code == 0, result.output
+        out = tmp_path / str(jobs) / "out"
+        written[jobs] = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+        for name in JOB_CASES.split(","):  # every case said it finished
+            assert f"{name}: " in result.output
+    assert sorted(written[1]) == sorted(written[2])
+    assert "fig01.png" in written[2] and "reproduction.md" in written[2]
+    assert not [n for n in written[2] if n.startswith(".")]  # no stage left behind
+    for name, content in written[1].items():
+        assert written[2][name] == content, name
+
+
+def test_jobs_keep_one_study_in_one_worker():
+    """Cases of one study (Figs. 8-10 share the optimum curves) go to one worker, so the
+    study is computed once, as in one job."""
+    from twosphere_cli import cases
+    from twosphere_cli.reproduce import case_paths
+
+    keys = [cases.resolve(cases.command_of(p), p).study_key()
+            for p in case_paths("fig08,fig09,fig10")]
+    assert len(set(keys)) == 1
+
+
+@pytest.mark.slow
+def test_jobs_interrupted_stop_the_workers_and_keep_whole_cases(tmp_path):
+    """SIGINT to reproduce --jobs 2: exit 130, no report, every case written is whole (its
+    manifest's files all there), no stage left, and no worker outlives the run."""
+    import json
+    import signal
+    import time
+
+    from tests.conftest import default_signals_in_child
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "twosphere_cli", "reproduce", "--jobs", "2", "--out", "out"],
+        cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        preexec_fn=default_signals_in_child)
+    out = tmp_path / "out"
+    deadline = time.monotonic() + 120
+    while process.poll() is None and time.monotonic() < deadline and not (
+            out.is_dir() and any(p.suffix == ".toml" for p in out.iterdir())):
+        time.sleep(0.05)  # until a worker has written its first case
+    children = pathlib.Path(f"/proc/{process.pid}/task/{process.pid}/children")
+    workers = [int(pid) for pid in children.read_text().split()] if children.exists() else []
+    process.send_signal(signal.SIGINT)
+    stderr = process.communicate(timeout=120)[1]
+    assert process.returncode == 130, stderr
+    assert "no report was written" in stderr and "Traceback" not in stderr
+    assert not (out / "reproduction.md").exists()
+    assert not [p for p in out.iterdir() if p.name.startswith(".twosphere-")]
+    for case_file in out.glob("*.case.toml"):
+        listed = json.loads(case_file.read_text().splitlines()[0].split(": ", 1)[1])
+        assert all((out / name).exists() for name in listed), case_file.name
+    assert workers  # the workers (and multiprocessing's resource tracker) had started
+
+    def alive(pid):
+        try:
+            return "zombie" not in pathlib.Path(f"/proc/{pid}/status").read_text()
+        except OSError:
+            return False
+
+    deadline = time.monotonic() + 10  # the resource tracker ends once it sees its pipe close
+    while any(map(alive, workers)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [pid for pid in workers if alive(pid)]

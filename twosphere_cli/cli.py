@@ -175,6 +175,7 @@ def main() -> None:
       twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --method exact --method first-harmonic
       twosphere optimize --delta 3.5 --format json
       twosphere reproduce --check
+      twosphere reproduce --jobs 2
     """
 
 
@@ -240,8 +241,11 @@ def cases_show(name):
         option("--check", is_flag=True, group="Output",
                help="exit 1 if a published value differs beyond its printed digits without a "
                "documented note (a CI gate)"),
-        option("--quiet", "-q", is_flag=True, group="Output", help="no messages on stderr")])
-def reproduce_command(out_dir, only, style, check, quiet):
+        option("--quiet", "-q", is_flag=True, group="Output", help="no messages on stderr"),
+        option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
+               group="Parallel", help="worker processes, one study (case) at a time each; "
+               "the outputs are the same")])
+def reproduce_command(out_dir, only, style, check, quiet, jobs):
     """Every figure (1-13), Table I and the published-values report, from the case files.
 
     Writes figNN.png + figNN.csv, table1.csv + table1.md, the Navier-Stokes comparison and
@@ -254,11 +258,12 @@ def reproduce_command(out_dir, only, style, check, quiet):
       twosphere reproduce
       twosphere reproduce --only fig05,table1 --out /tmp/check
       twosphere reproduce --check
+      twosphere reproduce --jobs 2
     """
     log = None if quiet else (lambda line: click.echo(line, err=True))
     try:
         with batch_run():
-            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style)
+            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs)
             click.echo(outcome.summary)
     except KeyboardInterrupt as error:
         written = getattr(error, "written", ())

@@ -12,17 +12,33 @@ are computed once, through a cache local to one call of :func:`reproduce`.
 
 An interrupt (Ctrl-C, SIGTERM) stops the whole run: the cases already written stay, the
 report is not written.
+
+``jobs > 1`` runs the cases in worker processes (:class:`concurrent.futures.
+ProcessPoolExecutor`, public API only), the cases of one study (same
+:meth:`~twosphere_cli.cases.Case.study_key`) together in one worker, each written by its
+worker exactly as one job writes it (the same bytes: each case's result depends only on its
+case file).  Every case is still written all or nothing; the report is written last, by
+this process, once every case is.  An interrupt stops the workers with SIGTERM: a case
+being written is then discarded (its stage removed, earlier outputs unchanged), and this
+process returns only once every worker has ended.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
+import multiprocessing
+import os
 import pathlib
+import signal
+import sys
 import time
+import warnings
 from importlib import resources
 from typing import Callable, Optional
 
-from . import __version__, cases, runs
+from . import __version__, cases, chunks, runs
 from .cases import CaseError
+from .errors import ComputationError
 from .output import staged_output, write_result
 from .report import (navier_stokes_summary, reproduction_markdown, reproduction_table,
                      summary_line)
@@ -95,7 +111,7 @@ class Reproduction:
 
 def reproduce(out_dir, *, only: Optional[str] = None,
               log: Optional[Callable[[str], None]] = None,
-              style: Optional[str] = None) -> Reproduction:
+              style: Optional[str] = None, jobs: int = 1) -> Reproduction:
     """Run the shipped cases into ``out_dir`` and write the published-values report.
 
     Parameters
@@ -107,23 +123,33 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         Called with one line per finished case.
     style : str, optional
         The figure style of every case that draws, instead of its ``figure.style``.
+    jobs : int
+        Worker processes for the cases (1: all in this process); capped by
+        :func:`twosphere_cli.chunks.plan_workers` at the usable cores and the studies.
     """
     start = time.perf_counter()
     paths = case_paths(only)
     if style is not None:  # refused before anything is computed; a file found from anywhere
         style = cases.locate_style(style)
         cases.check_style(style)
-    cache: dict = {}
+    studies: dict[str, list] = {}  # every case resolved (checked) before any is computed
     for path in paths:
-        began = time.perf_counter()
         command = cases.command_of(path)
         case = cases.resolve(command, path, {"output": {"dir": str(out_dir)}},
                              version=__version__)
         if style is not None and case.output.figure:
             case = case.restyled(style)
-        write_result(case, runs.run(case, cache=cache))
-        if log:
-            log(f"{path.stem}: {command} ({time.perf_counter() - began:.1f} s)")
+        studies.setdefault(case.study_key(), []).append((path.stem, command, case))
+    groups = list(studies.values())
+    workers, note = chunks.plan_workers(jobs, len(groups)) if jobs > 1 else (1, None)
+    if note and log:
+        log(note)
+    finished = (lambda lines: [log(line) for line in lines]) if log else (lambda lines: None)
+    if workers > 1:
+        _run_in_workers(groups, workers, finished)
+    else:
+        for group in groups:
+            finished(run_cases(group))
     report = reproduction_table()
     measured = navier_stokes_summary()
     with staged_output(out_dir) as out:
@@ -132,3 +158,95 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     if log:
         log(f"reproduce: done in {time.perf_counter() - start:.1f} s, outputs in {out_dir}")
     return Reproduction(report)
+
+
+def run_cases(group) -> list[str]:
+    """Run and write ``[(name, command, case), ...]`` in order, sharing one study cache;
+    returns one log line per case."""
+    cache: dict = {}
+    lines = []
+    for name, command, case in group:
+        began = time.perf_counter()
+        write_result(case, runs.run(case, cache=cache))
+        lines.append(f"{name}: {command} ({time.perf_counter() - began:.1f} s)")
+    return lines
+
+
+def _run_in_workers(groups, workers: int, finished: Callable[[list[str]], None]) -> None:
+    """:func:`run_cases` of each group on ``workers`` processes, the lines of each group
+    passed to ``finished`` as it ends.  Any error or signal here stops the workers.
+
+    Spawned workers (a fresh interpreter: a forked one would inherit this process's signal
+    handlers and its active :func:`~twosphere_cli.signals.interruptible` guard, under which
+    a worker's own writes would not stop cleanly).  Each reports its process id from its
+    initializer, so that they can be stopped by SIGTERM, which a worker turns into a clean
+    stop while it writes (the executor's ``shutdown`` waits for running work)."""
+    context = multiprocessing.get_context("spawn")
+    started = context.SimpleQueue()
+    pool = concurrent.futures.ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=_worker_init,
+        initargs=(os.getpid(), started))
+    try:
+        pending = {pool.submit(_worker_run, group) for group in groups}
+        while pending:
+            done, pending = concurrent.futures.wait(
+                pending, return_when=concurrent.futures.FIRST_COMPLETED)
+            for future in done:
+                finished(future.result())
+    except concurrent.futures.process.BrokenProcessPool:
+        _stop_workers(pool, started)
+        raise ComputationError("a worker process of reproduce --jobs ended abruptly (killed, "
+                               "e.g. by the out-of-memory killer); the cases it had written "
+                               "are kept; try fewer --jobs") from None
+    except BaseException:
+        _stop_workers(pool, started)
+        raise
+    pool.shutdown(wait=True)
+
+
+def _stop_workers(pool, started) -> None:
+    """SIGTERM to every worker, then wait until they have all ended."""
+    while not started.empty():
+        try:
+            os.kill(started.get(), signal.SIGTERM)
+        except OSError:  # already gone
+            pass
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _worker_init(parent: int, started) -> None:
+    """In each worker: say its process id, leave Ctrl-C to the parent (it stops the
+    workers), take SIGTERM and SIGHUP as a clean stop (:func:`write_result` turns them into
+    one while it writes; elsewhere nothing is staged and the default action ends the
+    worker), get SIGTERM when the parent dies (Linux), and use one BLAS thread."""
+    import matplotlib  # lazy: only workers select the backend here (the CLI does it else)
+    from threadpoolctl import threadpool_limits  # lazy: only workers limit their threads
+
+    started.put(os.getpid())
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes  # lazy: Linux workers only
+
+            ctypes.CDLL(None).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before the death signal was set
+        os._exit(1)
+    threadpool_limits(limits=1, user_api="blas")
+    matplotlib.use("Agg")
+
+
+def _worker_run(group) -> list[str]:
+    """:func:`run_cases` in a worker, numpy's warnings silenced as in the parent's run."""
+    import numpy as np  # lazy: the numeric layers are imported by the worker's first case
+
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return run_cases(group)
+    except KeyboardInterrupt as stop:  # SIGTERM while writing: the case was discarded; the
+        os._exit(getattr(stop, "exit_code", 1))  # worker ends, it takes no further work
