@@ -100,7 +100,10 @@ def periodic_velocity(friction, mass, drive, omega, modes: int, mean_drive=None)
     phi_coefficients = np.where(k > 0, rate_coefficients / np.where(k > 0, 1j * k, 1), 0)
     phi_tilde = np.fft.irfft(phi_coefficients * samples, n=samples, axis=-1)
     theta = phase_grid(samples) + phi_tilde / g0
-    base = np.exp(1j * theta)
+    # e^{i theta} from the real cosine and sine (numpy's SIMD loops; a complex exp is ~2x slower)
+    base = np.empty(theta.shape, dtype=complex)
+    np.cos(theta, out=base.real)
+    np.sin(theta, out=base.imag)
     # P_k = J_k / (g0 + ik) with J_k = mean_j F_j e^{-ik theta_j}, k = 1..K; P_0 = J_0 / g0.
     weights = 1 / (samples * (g0 + 1j * np.arange(1, modes + 1)))
     mean_force = (np.mean(force, axis=-1, keepdims=True) if mean_drive is None
