@@ -137,8 +137,10 @@ def _scalar_if_constant(values: np.ndarray):
 
 #: Points per block of :func:`closed_form_moments` and of the first-harmonic solver: long
 #: numpy calls (each of its ~150 operations costs a call's overhead; blocks of 4096, in
-#: cache, ran at 0.7x the points/s of 65536 on one core beside other work).
-BLOCK = 65536
+#: cache, ran at 0.7x the points/s of 65536 on one core beside other work), yet each array
+#: (256 KiB) within the 1 MiB L2 cache: 16384 and 32768 ran the first-harmonic solve at
+#: 1.07x the points/s of 65536, 8192 at 0.92x (alternating processes, one core).
+BLOCK = 32768
 
 _MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "omega")
 
