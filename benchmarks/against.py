@@ -2,6 +2,7 @@
 
     python benchmarks/against.py --against /tmp/base          # about 3 minutes
     python benchmarks/against.py --against /tmp/base --quick  # smaller, about 40 s
+    python benchmarks/against.py --against /tmp/base --only reproduce --rounds 3
 
 Each measurement runs in a fresh child process per checkout (``PYTHONPATH`` set to the
 checkout's root, so each imports its own package), pinned to one core (``--cpu``, default
@@ -18,8 +19,13 @@ counted, though a neighbour still slows the caches).  Rows:
   x the two models, the cases that dominate ``twosphere reproduce``), and
   ``fig08 first-harmonic optima`` (241 ``delta`` x 2), in milliseconds per optimum.
 
+* ``reproduce``: the whole command ``python -m twosphere_cli reproduce --out DIR -q`` (start-up
+  and imports included), in seconds; CPU time is the child's user + system time.
+
 The optima of the two checkouts are compared too: the largest relative difference of
-``xi_x``, ``R_xx``, ``V_xx`` and whether the statuses are equal.
+``xi_x``, ``R_xx``, ``V_xx`` and whether the statuses are equal; for ``reproduce`` the
+largest relative difference of any number in any CSV both wrote (relative to the column's
+largest magnitude), the text columns, and which PNG files differ in bytes.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ import argparse
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import time
@@ -41,6 +48,7 @@ MEASUREMENTS = {
     "fig08 exact optima": "ms/optimum",
     "fig11 exact optima": "ms/optimum",
     "fig08 first-harmonic optima": "ms/optimum",
+    "reproduce": "s",
 }
 
 
@@ -101,12 +109,68 @@ def _run(checkout: pathlib.Path, name: str, quick: bool, repeats: int, cpu: int)
     env = dict(os.environ, PYTHONPATH=str(checkout))
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
         env[var] = "1"  # one core; must precede the child's numpy import
+    if name == "reproduce":
+        return _reproduce(checkout, env, cpu)
     command = [sys.executable, __file__, "--child", name, "--repeats", str(repeats)]
     if quick:
         command.append("--quick")
     done = subprocess.run(command, env=env, capture_output=True, text=True, check=True,
                           preexec_fn=lambda: os.sched_setaffinity(0, {cpu}))
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _reproduce(checkout: pathlib.Path, env: dict, cpu: int) -> dict:
+    """``twosphere reproduce`` of ``checkout`` in a child on core ``cpu``: wall and CPU
+    seconds, and the directory it wrote (kept for the comparison)."""
+    import resource
+    import tempfile
+
+    out = pathlib.Path(tempfile.mkdtemp(prefix=f"against-{checkout.name}-"))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "twosphere_cli", "reproduce", "--out", str(out), "-q"],
+                   env=env, cwd=out, check=True, capture_output=True,
+                   preexec_fn=lambda: os.sched_setaffinity(0, {cpu}))
+    wall = time.perf_counter() - wall
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu_seconds = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return dict(wall=wall, cpu=cpu_seconds, table=str(out))
+
+
+def _output_differences(ours: str, theirs: str) -> str:
+    """What differs between two reproduce output directories: the largest relative
+    difference of a number in a CSV both wrote (to its column's largest magnitude), text
+    columns that differ, and the PNGs whose bytes differ."""
+    import numpy as np
+    import pandas as pd
+
+    ours, theirs = pathlib.Path(ours), pathlib.Path(theirs)
+    worst, where, text, pngs = 0.0, "", [], []
+    for path in sorted(ours.glob("*.csv")):
+        other = theirs / path.name
+        if not other.exists():
+            continue
+        new, old = pd.read_csv(path), pd.read_csv(other)
+        for column in new.columns.intersection(old.columns):
+            a, b = new[column], old[column]
+            if len(a) != len(b):
+                text.append(f"{path.name}:{column} (rows)")
+            elif pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
+                x, y = a.to_numpy(float), b.to_numpy(float)
+                scale = np.nanmax(np.abs(y), initial=0.0) or 1.0
+                both = np.isfinite(x) & np.isfinite(y)
+                found = float(np.max(np.abs(x - y)[both], initial=0.0)) / scale
+                if found > worst:
+                    worst, where = found, f"{path.name}:{column}"
+            elif not a.fillna("").astype(str).equals(b.fillna("").astype(str)):
+                text.append(f"{path.name}:{column}")
+    for path in sorted(ours.glob("*.png")):
+        other = theirs / path.name
+        if other.exists() and other.read_bytes() != path.read_bytes():
+            pngs.append(path.name)
+    return (f"largest difference {worst:.1e} of the column's scale ({where or 'none'}); text "
+            f"columns differing: {', '.join(text) or 'none'}; PNGs differing in bytes: "
+            f"{len(pngs)} of {len(list(ours.glob('*.png')))}")
 
 
 def _differences(ours: dict, theirs: dict) -> str:
@@ -137,7 +201,8 @@ def main() -> None:
     names = args.only or list(MEASUREMENTS)
     print(f"this checkout {ROOT} against {other}; one core (cpu {args.cpu}), BLAS threads 1; "
           f"best of {args.rounds} alternating rounds x {args.repeats} calls"
-          f"{' (quick: smaller sizes)' if args.quick else ''}\n")
+          f"{' (quick: smaller sizes)' if args.quick else ''}; load average "
+          f"{os.getloadavg()[0]:.2f} (1 min) at the start\n")
     header = (f"{'measurement':<30}{'unit':>11}{'this (wall)':>13}{'other (wall)':>14}"
               f"{'this (cpu)':>12}{'other (cpu)':>13}{'speed-up (cpu)':>16}")
     print(header)
@@ -145,10 +210,12 @@ def main() -> None:
     for name in names:
         best = {"this": {}, "other": {}}
         tables = {}
-        repeats = 1 if "exact optima" in name else args.repeats
+        repeats = 1 if "exact optima" in name or name == "reproduce" else args.repeats
         for _ in range(args.rounds):
             for label, checkout in (("this", ROOT), ("other", other)):
                 found = _run(checkout, name, args.quick, repeats, args.cpu)
+                if name == "reproduce" and tables.get(label):  # the last round's outputs kept
+                    shutil.rmtree(tables[label])
                 tables[label] = found.get("table")
                 for kind in ("wall", "cpu"):
                     better = max if MEASUREMENTS[name] == "points/s" else min
@@ -159,8 +226,14 @@ def main() -> None:
         print(f"{name:<30}{unit:>11}{best['this']['wall']:>13.3g}{best['other']['wall']:>14.3g}"
               f"{best['this']['cpu']:>12.3g}{best['other']['cpu']:>13.3g}{speedup:>15.2f}x",
               flush=True)
-        if tables["this"] is not None:
+        if name == "reproduce":
+            print(f"{'':<4}outputs this vs other: "
+                  f"{_output_differences(tables['this'], tables['other'])}")
+            for directory in tables.values():
+                shutil.rmtree(directory)
+        elif tables["this"] is not None:
             print(f"{'':<4}optima this vs other: {_differences(tables['this'], tables['other'])}")
+    print(f"\nload average {os.getloadavg()[0]:.2f} (1 min) at the end")
 
 
 if __name__ == "__main__":

@@ -135,9 +135,36 @@ def test_a_search_does_not_evaluate_its_scan_again():
     found = optimize.search_extremum(magnitude, np.zeros(2), np.ones(2), grid=9, xtol=1e-10)
     np.testing.assert_allclose(found.x, centre, atol=1e-8)
     np.testing.assert_array_equal(found.status, 0)
-    scan = {tuple(pair) for pair in np.concatenate(evaluated[:9])}  # the 9 scan calls
-    later = {tuple(pair) for pair in np.concatenate(evaluated[9:])}
+    assert len(evaluated[0]) == 2 * 9  # the scan: one vectorized call of every node
+    scan = {tuple(pair) for pair in evaluated[0]}
+    later = {tuple(pair) for pair in np.concatenate(evaluated[1:])}
     assert not scan & later, "a point of the scan was evaluated again"
+
+
+def test_a_vectorized_scan_finds_what_one_call_a_node_finds():
+    """The scan evaluates every node in one call (each point's value is its own): the
+    optimum, its value and the best point recorded are those of one call per node, also for
+    :func:`~twosphere_cli.studies.optimize.maximize`, whose function takes one abscissa a
+    point (called once per repetition of a point)."""
+    centre = np.array([0.78, 0.8, 0.82])  # the larger of two maxima (the other at 0.1)
+
+    def func(x):
+        return 0.5 * np.exp(-((x - 0.1) / 0.1) ** 2) + np.exp(-((x - centre) / 0.1) ** 2)
+
+    x, value = optimize.maximize(func, np.zeros(3), np.ones(3), grid=9, xtol=1e-12)
+    np.testing.assert_array_equal(value, func(x))
+    dense = np.linspace(0, 1, 200001)[:, None]
+    np.testing.assert_allclose(x, dense[np.argmax(func(dense), axis=0), 0], atol=1e-5)
+    for k in range(3):  # each point alone: the same bits
+        alone_x, alone_value = optimize.maximize(
+            lambda t, k=k: 0.5 * np.exp(-((t - 0.1) / 0.1) ** 2) + np.exp(
+                -((t - centre[k]) / 0.1) ** 2), 0.0, 1.0, grid=9, xtol=1e-12)
+        assert x[k] == alone_x and value[k] == alone_value
+    best = optimize._BestSeen(2)  # rows repeated: the largest value, the first of equals
+    best.record(np.array([1.0, 2.0, 3.0, 4.0]), np.array([0, 0, 1, 1]),
+                np.array([5.0, 5.0, np.nan, 2.0]), V=np.array([10.0, 20.0, 30.0, 40.0]))
+    np.testing.assert_array_equal(best.x, [1.0, 4.0])
+    np.testing.assert_array_equal(best.payload["V"], [10.0, 40.0])
 
 
 def test_known_start_evaluates_what_it_does_not_know():

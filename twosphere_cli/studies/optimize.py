@@ -84,6 +84,19 @@ def method_for(method, harmonics: Optional[int] = None):
     return resolve_method(method)
 
 
+def _distinct_rounds(index):
+    """Positions of ``index`` in rounds within which no value repeats: the first occurrence
+    of each value, then the second, ... (in the order given)."""
+    index = np.asarray(index)
+    order = np.argsort(index, kind="stable")
+    sorted_index = index[order]
+    starts = np.r_[0, np.flatnonzero(np.diff(sorted_index)) + 1]
+    occurrence = np.empty(index.size, dtype=np.int64)
+    occurrence[order] = np.arange(index.size) - np.repeat(starts, np.diff(np.r_[starts,
+                                                                                index.size]))
+    return [np.flatnonzero(occurrence == k) for k in range(int(occurrence.max(initial=-1)) + 1)]
+
+
 def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 9,
              xtol: float = XTOL):
     """Maximize ``func`` on ``[lo, hi]`` elementwise (:func:`search_extremum` without the
@@ -100,9 +113,15 @@ def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 9,
     lo, hi = np.broadcast_to(lo, shape), np.broadcast_to(hi, shape)
 
     def magnitude(x, index):
-        full = np.full(lo.size, np.nan)
-        full[index] = x
-        return np.asarray(func(full.reshape(shape)), dtype=float).reshape(-1)[index]
+        # func takes one abscissa per point: one call per repetition of a point in index
+        # (a vectorized scan passes each point once per node)
+        out = np.empty(len(index))
+        for rows in _distinct_rounds(index):
+            full = np.full(lo.size, np.nan)
+            full[index[rows]] = x[rows]
+            out[rows] = np.asarray(func(full.reshape(shape)), dtype=float).reshape(-1)[
+                index[rows]]
+        return out
 
     found = search_extremum(magnitude, lo, hi, grid=grid, xtol=xtol, signed=True)
     return found.x.reshape(shape), found.magnitude.reshape(shape)
@@ -111,6 +130,19 @@ def maximize(func: Callable[[np.ndarray], np.ndarray], lo, hi, *, grid: int = 9,
 def _scan_grid(lo, hi, grid: int):
     """``grid`` equally spaced abscissae over each ``[lo, hi]`` (trailing axis)."""
     return lo[..., None] + (hi - lo)[..., None] * np.linspace(0.0, 1.0, grid)
+
+
+def _scan_values(func, abscissae):
+    """``func(x, index)`` at every node of the scan (``abscissae``: points x nodes), in one
+    vectorized call: the value of a point depends on that point alone (each solver's
+    contract), so one call of ``points x nodes`` gives what ``nodes`` calls would, bit for
+    bit, at a fraction of the calls."""
+    count, nodes = abscissae.shape
+    values = np.asarray(func(abscissae.ravel(), np.repeat(np.arange(count), nodes)),
+                        dtype=float)
+    if values.shape != (count * nodes,):  # a constant
+        values = np.broadcast_to(values, (count * nodes,)).copy()
+    return values.reshape(count, nodes)
 
 
 def _best(values):
@@ -262,7 +294,7 @@ def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], l
                         for v in limits)
     everyone = np.arange(count)
     abscissae = _scan_grid(lo, hi, grid)
-    values = np.stack([magnitude(abscissae[:, i], everyone) for i in range(grid)], axis=-1)
+    values = _scan_values(magnitude, abscissae)
     finite = np.isfinite(values)
     largest = np.max(np.where(finite, values, -np.inf), axis=-1)
     none_finite = ~finite.any(axis=-1)
@@ -395,15 +427,24 @@ class _BestSeen:
         self.payload: dict[str, np.ndarray] = {}
 
     def record(self, x, rows, value, **payload):
-        """Keep ``x`` and ``payload`` of ``rows`` (distinct) where ``value`` is the largest
-        so far (NaN never is)."""
-        rows = np.asarray(rows)
-        better = np.asarray(value) > self.value[rows]
+        """Keep ``x`` and ``payload`` of ``rows`` where ``value`` is the largest so far
+        (NaN never is).  A row given more than once (a vectorized scan: once per node)
+        counts with its largest value, the first of equal ones, as if given one at a time."""
+        rows, value = np.asarray(rows), np.asarray(value, dtype=float)
+        x = np.broadcast_to(x, rows.shape)
+        payload = {k: np.broadcast_to(np.asarray(v), rows.shape) for k, v in payload.items()}
+        if np.unique(rows).size < rows.size:
+            key = np.where(np.isnan(value), -np.inf, value)
+            position = np.arange(rows.size)
+            order = np.lexsort((-position, key, rows))  # per row: largest, then first, last
+            last = order[np.r_[rows[order][1:] != rows[order][:-1], True]]
+            rows, value, x = rows[last], value[last], x[last]
+            payload = {k: v[last] for k, v in payload.items()}
+        better = value > self.value[rows]
         chosen = rows[better]
-        self.x[chosen] = np.broadcast_to(x, rows.shape)[better]
-        self.value[chosen] = np.asarray(value)[better]
+        self.x[chosen] = x[better]
+        self.value[chosen] = value[better]
         for name, values in payload.items():
-            values = np.broadcast_to(np.asarray(values), rows.shape)
             if name not in self.payload:
                 self.payload[name] = np.zeros(self.x.size, dtype=values.dtype)
             self.payload[name][chosen] = values[better]
@@ -581,7 +622,7 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
     count = lo.size
     everyone = np.arange(count)
     abscissae = _scan_grid(lo, hi, grid)
-    values = np.stack([value(abscissae[:, i], everyone) for i in range(grid)], axis=-1)
+    values = _scan_values(value, abscissae)
     finite = np.isfinite(values)
     top = _best(values)
     index = np.arange(grid)
