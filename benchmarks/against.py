@@ -25,7 +25,8 @@ counted, though a neighbour still slows the caches).  Rows:
 The optima of the two checkouts are compared too: the largest relative difference of
 ``xi_x``, ``R_xx``, ``V_xx`` and whether the statuses are equal; for ``reproduce`` the
 largest relative difference of any number in any CSV both wrote (relative to the column's
-largest magnitude), the text columns, and which PNG files differ in bytes.
+largest magnitude), the text and integer (status) columns that differ, and which PNG files
+differ in bytes.
 """
 
 from __future__ import annotations
@@ -155,6 +156,9 @@ def _output_differences(ours: str, theirs: str) -> str:
             a, b = new[column], old[column]
             if len(a) != len(b):
                 text.append(f"{path.name}:{column} (rows)")
+            elif pd.api.types.is_integer_dtype(a) or pd.api.types.is_integer_dtype(b):
+                if not a.equals(b):  # status flags: exactly
+                    text.append(f"{path.name}:{column}")
             elif pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
                 x, y = a.to_numpy(float), b.to_numpy(float)
                 scale = np.nanmax(np.abs(y), initial=0.0) or 1.0
@@ -162,7 +166,7 @@ def _output_differences(ours: str, theirs: str) -> str:
                 found = float(np.max(np.abs(x - y)[both], initial=0.0)) / scale
                 if found > worst:
                     worst, where = found, f"{path.name}:{column}"
-            elif not a.fillna("").astype(str).equals(b.fillna("").astype(str)):
+            elif not a.astype(str).equals(b.astype(str)):
                 text.append(f"{path.name}:{column}")
     for path in sorted(ours.glob("*.png")):
         other = theirs / path.name
