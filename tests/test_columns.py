@@ -99,7 +99,7 @@ def test_twosphere_columns_lists_a_commands_columns_with_unit_and_meaning(writte
     assert result.exit_code == 0, result.output
     lines = result.output.splitlines()
     assert lines[0] == "sweep-R:"
-    listed = {line.split()[0] for line in lines[1:]}
+    listed = {line.strip().split(":")[0].split(" [")[0] for line in lines[1:]}
     assert written["sweep-R"] <= listed
     assert "  half_width [1]: the full width in R of V^(1)(R) at half its maximum" in result.output
 
