@@ -53,7 +53,22 @@ __all__ = [
     "navier_stokes_v2_table",
     "NavierStokesOptimum",
     "navier_stokes_optimum",
+    "model_small_amplitude_optimum",
+    "optimum_table",
+    "PAPER_MODELS",
+    "default_xi_bounds",
 ]
+
+def default_xi_bounds(delta):
+    """The default ``xi`` range of the optimum searches, ``(0.1, min(0.95, delta - 1.05))``:
+    the paper's ``0 < xi < 1`` (a swimmer with ``xi > 1`` is the mirror image of one with
+    ``1/xi``, its forward peak the other's backward branch, which beyond the reversal grows
+    without a peak), spheres not touching."""
+    return (0.1, min(0.95, float(delta) - 1.05))
+
+
+#: The paper's models, whose small-amplitude optimum is Sec. VI's (Figs. 3-4).
+PAPER_MODELS = ("oseen", "oseen-star", "oseen-dipole")
 
 #: The range of ``R`` of the headline error (``R <= 20``: below the reversal, where the
 #: Navier-Stokes values are resolved).
@@ -357,7 +372,7 @@ class NavierStokesOptimum:
 
 def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
                           R_bounds=(0.3, 100.0), start=(0.5, 5.0), search_mesh="coarse",
-                          xatol=0.01, maxiter=80) -> NavierStokesOptimum:
+                          xatol=0.01, maxiter=80, max_solves=60) -> NavierStokesOptimum:
     """The radius ratio and ``R`` that maximize the small-amplitude Navier-Stokes ``v2``.
 
     The small-amplitude analogue of the paper's Sec. VII optimum (Figs. 8-12: ``xi_x`` and
@@ -372,7 +387,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     delta, sigma_a, sigma_b : float
         The fixed geometry and densities.
     xi_bounds : (float, float), optional
-        Default ``(0.1, min(2, delta - 1.05))``: the spheres may not touch.
+        Default :func:`default_xi_bounds`: ``(0.1, min(0.95, delta - 1.05))``.
     R_bounds : (float, float)
         The range of ``R``.
     start : (float, float)
@@ -383,6 +398,10 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     xatol : float
         Tolerance of the simplex in ``xi`` and ``log10 R``.
     maxiter : int
+    max_solves : int
+        At most this many solver calls in the search (scipy's ``maxfev``); the optimum
+        costs at most ``max_solves + 2`` solves on the search mesh plus one point
+        (two levels) on the default mesh.
 
     Notes
     -----
@@ -399,7 +418,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
 
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
     if xi_bounds is None:
-        xi_bounds = (0.1, min(2.0, delta - 1.05))
+        xi_bounds = default_xi_bounds(delta)
     spec = search_mesh if isinstance(search_mesh, MeshSpec) else MESH_LEVELS[search_mesh]
     box = [tuple(map(float, xi_bounds)), tuple(np.log10(np.asarray(R_bounds, dtype=float)))]
     calls = 0
@@ -415,6 +434,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
 
     found = minimize(objective, x0, method="Nelder-Mead", bounds=box,
                      options={"xatol": xatol, "fatol": 1e-3, "maxiter": maxiter,
+                              "maxfev": max_solves,
                               "initial_simplex": [x0, x0 + [0.15, 0.0], x0 + [0.0, 0.3]]})
     xi, R = float(found.x[0]), float(10.0 ** found.x[1])
     solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, [R])
@@ -434,3 +454,100 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
                                v2=float(solution.v2[0]),
                                error_estimate=float(solution.error_estimate[0]),
                                status=status, evaluations=calls, note="; ".join(notes))
+
+
+def model_small_amplitude_optimum(model, delta, sigma_a=1.0, sigma_b=1.0, *,
+                                  xi_bounds=None, R_bounds=(0.03, 300.0)) -> dict:
+    """A model's own small-amplitude optimum: ``xi_x``, ``R_2xx`` and ``V_2xx/eps^2``.
+
+    The paper's models (:data:`PAPER_MODELS`): Sec. VI's optimum
+    (:func:`~twosphere_cli.studies.asymptotics.optimize_small_amplitude`, Eq. 6.10; the
+    ``optimize --small-amplitude`` values, on ``0 < xi < min(1, delta - 1)``).  Any other
+    model (the extension): the maximum of its exact small-amplitude ``v2``
+    (:func:`small_amplitude_v2`) over ``xi`` and ``log10 R`` in the box, by bounded
+    L-BFGS-B (``scipy.optimize.minimize``) from the best point of a 9 x 9 scan; ``status``
+    ``AT_EDGE`` where it ends on the box's edge.
+
+    Returns
+    -------
+    dict
+        ``xi_x, R_2xx, V_2xx_per_eps2, status``.
+    """
+    from scipy.optimize import minimize
+
+    from .asymptotics import optimize_small_amplitude
+
+    name = get_model(model).name
+    delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
+    if name in PAPER_MODELS:
+        best = optimize_small_amplitude(delta, sigma_a=sigma_a, sigma_b=sigma_b, model=name)
+        return {"xi_x": float(best.xi_x), "R_2xx": float(best.R_2xx),
+                "V_2xx_per_eps2": float(best.V_2xx), "status": int(best.status)}
+    if xi_bounds is None:
+        xi_bounds = default_xi_bounds(delta)
+    box = np.array([xi_bounds, np.log10(np.asarray(R_bounds, dtype=float))], dtype=float)
+
+    def v2(x):
+        return small_amplitude_v2(name, xi=x[0], delta=delta, R=10.0 ** x[1],
+                                  sigma_a=sigma_a, sigma_b=sigma_b)
+
+    grid = np.meshgrid(np.linspace(*box[0], 9), np.linspace(*box[1], 9), indexing="ij")
+    scan = v2(grid)
+    start = np.unravel_index(np.nanargmax(scan), scan.shape)
+    found = minimize(lambda x: -float(v2(x)), [grid[0][start], grid[1][start]],
+                     method="L-BFGS-B", bounds=box)
+    edge = np.any(np.isclose(found.x, box[:, 0], atol=1e-6)
+                  | np.isclose(found.x, box[:, 1], atol=1e-6))
+    status = (int(Status.AT_EDGE) if edge else 0) | (0 if found.success
+                                                      else int(Status.NOT_CONVERGED))
+    return {"xi_x": float(found.x[0]), "R_2xx": float(10.0 ** found.x[1]),
+            "V_2xx_per_eps2": float(-found.fun), "status": status}
+
+
+def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
+                  models=PAPER_MODELS + ("oseen-dipole-streaming",), ns_optimum=None,
+                  **search) -> pd.DataFrame:
+    """The Navier-Stokes small-amplitude optimum beside each model's (issue 22).
+
+    Parameters
+    ----------
+    delta, sigma_a, sigma_b : float
+        The fixed geometry and densities.
+    models : sequence of str
+    ns_optimum : NavierStokesOptimum, optional
+        The Navier-Stokes optimum if already found (:func:`navier_stokes_optimum`, which
+        is called with ``search`` otherwise).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row for ``navier-stokes`` and one per model: ``delta, sigma_a, sigma_b, model,
+        xi_x, R_2xx, V_2xx_per_eps2`` (the row's own optimum: the solver's or the model's),
+        ``v2_ns`` (the Navier-Stokes ``v2`` at that ``xi_x, R_2xx``, default mesh),
+        ``v2_ns_error`` (its estimate), ``v2_ns_ratio`` (``v2_ns`` over the Navier-Stokes
+        optimum's: what following the model's optimum costs), ``status``, ``note``,
+        ``solves`` (solver calls of the row).  Each model row costs one solver point (two
+        mesh levels); the Navier-Stokes row the search's solves (at most ``max_solves +
+        2``, :func:`navier_stokes_optimum`) and one point.
+    """
+    delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
+    best = (navier_stokes_optimum(delta, sigma_a, sigma_b, **search) if ns_optimum is None
+            else ns_optimum)
+    rows = [{"model": NAVIER_STOKES, "xi_x": best.xi, "R_2xx": best.R,
+             "V_2xx_per_eps2": best.v2, "v2_ns": best.v2, "v2_ns_error": best.error_estimate,
+             "status": best.status, "note": best.note, "solves": best.evaluations + 2}]
+    for model in models:
+        own = model_small_amplitude_optimum(model, delta, sigma_a, sigma_b)
+        at = solve_small_amplitude(own["xi_x"], delta, sigma_a, sigma_b, [own["R_2xx"]])
+        status = own["status"] | int(at.status[0])
+        note = str(np.asarray(combine_notes(status_notes(own["status"]), at.notes[0])).ravel()[0])
+        rows.append({"model": get_model(model).name, **own, "v2_ns": float(at.v2[0]),
+                     "v2_ns_error": float(at.error_estimate[0]), "status": status,
+                     "note": note, "solves": 2})
+    table = pd.DataFrame(rows)
+    table.insert(0, "sigma_b", sigma_b)
+    table.insert(0, "sigma_a", sigma_a)
+    table.insert(0, "delta", delta)
+    table.insert(table.columns.get_loc("v2_ns_error") + 1, "v2_ns_ratio",
+                 table["v2_ns"] / best.v2)
+    return table

@@ -13,8 +13,9 @@ replace the API function ``twosphere_cli.navier_stokes``.)
 """
 
 from .mesh import MESH_LEVELS, MeshSpec, pair_mesh
-from .solver import (COARSENING, R_VALIDATED, RTOL, NavierStokesSolution,
-                     solve_small_amplitude)
+from .solver import (COARSENING, ORDER, R_VALIDATED, RTOL, SAFETY, NavierStokesSolution,
+                     error_estimate, solve_small_amplitude)
 
 __all__ = ["solve_small_amplitude", "NavierStokesSolution", "MeshSpec", "MESH_LEVELS",
-           "pair_mesh", "RTOL", "R_VALIDATED", "COARSENING"]
+           "pair_mesh", "RTOL", "R_VALIDATED", "COARSENING", "ORDER", "SAFETY",
+           "error_estimate"]

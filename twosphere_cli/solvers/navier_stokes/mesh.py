@@ -51,8 +51,11 @@ class MeshSpec:
 
 
 #: The mesh levels (``coarse`` is ``default`` coarsened 1.5 times, the level of its error
-#: estimate; ``fine`` is ``default`` refined 1/0.7 times).
+#: estimate; ``fine`` is ``default`` refined 1/0.7 times; ``reference`` halves every size,
+#: about 4 times the unknowns and 10-20 times the cost: the converged values the tests
+#: compare with, benchmarks/navier_stokes_reference.py).
 MESH_LEVELS = {
+    "reference": MeshSpec(surface=0.025, layer=0.125, growth=0.09),
     "fine": MeshSpec(surface=0.035, layer=0.175, growth=0.125),
     "default": MeshSpec(surface=0.05, layer=0.25, growth=0.18),
     "coarse": MeshSpec(surface=0.075, layer=0.375, growth=0.27),

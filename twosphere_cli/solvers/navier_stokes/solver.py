@@ -2,7 +2,7 @@
 
 :func:`solve_small_amplitude` is the API: for a swimmer ``(xi, delta, sigma_a, sigma_b)``
 and an array of ``R`` it returns ``v2 = V/eps^2`` on the requested mesh level, the same on
-a level 1.5 times coarser, their difference as the error estimate, and a
+a level 1.5 times coarser, a grid-convergence error estimate from the two, and a
 :class:`~twosphere_cli.solvers.Status` per point.  The physics and the method are in
 :mod:`.small_amplitude`; docs/navier-stokes.md gives the measured accuracy and timing.
 """
@@ -20,7 +20,7 @@ from .small_amplitude import first_order_response, mean_velocity
 from .stokes import discretize
 
 __all__ = ["NavierStokesSolution", "solve_small_amplitude", "RTOL", "R_VALIDATED",
-           "COARSENING"]
+           "COARSENING", "ORDER", "SAFETY", "error_estimate"]
 
 #: A point is flagged ``NOT_CONVERGED`` when its error estimate exceeds ``RTOL |v2|``.
 RTOL = 0.05
@@ -29,6 +29,22 @@ RTOL = 0.05
 R_VALIDATED = (1e-3, 500.0)
 #: The error-estimate level is the requested one with every size times this factor.
 COARSENING = 1.5
+#: The order of convergence the estimate assumes: the lowest measured over the
+#: checked points (three levels, sizes 1.5, 1 and 0.5 times the default's;
+#: docs/navier-stokes.md, benchmarks/navier_stokes_reference.py), which is also the
+#: energy-norm order of P2-P1 elements.
+ORDER = 2.0
+#: Roache's safety factor of a two-level grid-convergence index (GCI): 3 when only two
+#: levels are computed (P. J. Roache, J. Fluids Eng. 116, 405 (1994)).
+SAFETY = 3.0
+
+
+def error_estimate(v2, v2_coarse):
+    """The grid-convergence index of ``v2``: ``SAFETY |v2 - v2_coarse| / (COARSENING**ORDER
+    - 1)`` (Roache 1994), i.e. 2.4 times the two-level difference: the Richardson estimate
+    of ``v2``'s own discretization error for order :data:`ORDER`, times the safety factor
+    of a two-level study."""
+    return SAFETY * np.abs(np.asarray(v2) - np.asarray(v2_coarse)) / (COARSENING**ORDER - 1.0)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,9 +63,9 @@ class NavierStokesSolution:
     v2_coarse : ndarray
         The same on the level :data:`COARSENING` times coarser.
     error_estimate : ndarray
-        ``|v2 - v2_coarse|``: for the second-order convergence measured, about 1.3 times
-        the error of the coarser level's better neighbour, i.e. a bound of ``v2``'s own
-        discretization error.
+        :func:`error_estimate`: ``2.4 |v2 - v2_coarse|``, the grid-convergence index of
+        ``v2`` (its measured distance to the converged ``reference`` level was below it at
+        every point checked; docs/navier-stokes.md).
     status : ndarray of int64
         :class:`~twosphere_cli.solvers.Status` flags: ``NOT_CONVERGED`` where
         ``error_estimate > RTOL |v2|``, ``OUTSIDE_MODEL_RANGE`` outside
@@ -169,7 +185,7 @@ def solve_small_amplitude(xi, delta, sigma_a=1.0, sigma_b=1.0, R=(1.0,), *,
             row[i] = level.v2(R[i], sigma_a, sigma_b)
         seconds[i] = time.perf_counter() - start
     v2, v2_coarse = values
-    estimate = np.abs(v2 - v2_coarse)
+    estimate = error_estimate(v2, v2_coarse)
     status = np.zeros(R.size, dtype=np.int64)
     status[~(estimate <= RTOL * np.abs(v2))] |= int(Status.NOT_CONVERGED)
     status[(R < R_VALIDATED[0]) | (R > R_VALIDATED[1])] |= int(Status.OUTSIDE_MODEL_RANGE)
