@@ -35,27 +35,32 @@ from twosphere_cli.solvers.navier_stokes import MESH_LEVELS  # noqa: E402
 from twosphere_cli.solvers.navier_stokes.solver import _Level  # noqa: E402
 
 #: The shipped Derr et al. points with R <= 100 (xi = 0.5, neutrally buoyant).
-DERR = [((0.5, 3.0, 1.0, 1.0), [0.1, 0.3, 1, 2, 3, 5, 10, 20, 30, 50, 70, 100]),
-        ((0.5, 3.5, 1.0, 1.0), [2, 3, 10, 30, 50, 100])]
+DERR = [((0.5, 3.0, 1.0, 1.0), [0.1, 0.3, 1, 2, 3, 5, 10, 30, 70, 100]),
+        ((0.5, 3.5, 1.0, 1.0), [30, 100])]
 #: Swimmers the data do not hold: heavy spheres, other radius ratios and distances.
 GEOMETRIES = [((0.5, 3.0, 5.0, 5.0), [3, 30, 100]),
-              ((0.5, 4.0, 10.0, 10.0), [3, 30, 100]),
-              ((0.3, 3.0, 1.0, 1.0), [3, 30, 100]),
-              ((0.8, 3.0, 1.0, 1.0), [3, 30, 100]),
-              ((1.5, 4.0, 1.0, 1.0), [3, 30, 100]),
-              ((0.5, 2.5, 1.0, 1.0), [3, 30, 100]),
-              ((0.5, 5.0, 1.0, 1.0), [3, 30, 100])]
+              ((0.5, 4.0, 10.0, 10.0), [3, 30]),
+              ((0.3, 3.0, 1.0, 1.0), [30, 100]),
+              ((0.8, 3.0, 1.0, 1.0), [30]),
+              ((1.5, 4.0, 1.0, 1.0), [30]),
+              ((0.5, 2.5, 1.0, 1.0), [30, 100]),
+              ((0.5, 5.0, 1.0, 1.0), [30])]
 SETS = {"derr": DERR, "geometries": GEOMETRIES}
 LEVELS = ("coarse", "default", "reference")
 
 
-def solve(points):
+def solve(points, done=()):
+    """Every point (``done``: rows already computed, kept and not solved again)."""
     rows = []
     for (xi, delta, sigma_a, sigma_b), Rs in points:
         levels = {name: _Level(xi, delta, MESH_LEVELS[name]) for name in LEVELS}
         for R in sorted(Rs):
             row = {"xi": xi, "delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b,
                    "R": float(R)}
+            kept = [d for d in done if all(d[k] == v for k, v in row.items())]
+            if kept:
+                rows.append(kept[0])
+                continue
             for name, level in levels.items():
                 start = time.perf_counter()
                 row[name] = level.v2(float(R), sigma_a, sigma_b)
@@ -98,12 +103,16 @@ def main() -> int:
     parser.add_argument("--set", choices=sorted(SETS))
     parser.add_argument("--json", type=pathlib.Path)
     parser.add_argument("--toml", type=pathlib.Path)
+    parser.add_argument("--resume", type=pathlib.Path,
+                        help="a log of this script (one JSON row a line): keep its points")
     parser.add_argument("inputs", nargs="*", type=pathlib.Path)
     args = parser.parse_args()
     if args.toml:
         write_toml(args.toml, args.inputs)
         return 0
-    rows = solve(SETS[args.set])
+    done = ([json.loads(line) for line in args.resume.read_text().splitlines() if line]
+            if args.resume else [])
+    rows = solve(SETS[args.set], done)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     return 0

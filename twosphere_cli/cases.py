@@ -192,7 +192,7 @@ SCHEMA: dict[str, Any] = {
     "optimize": {"small_amplitude": Kind("bool"), "exact_delta": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
     "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
-    "navier_stokes": {"R": NUMBER, "solve": Kind("bool")},
+    "navier_stokes": {"R": NUMBER, "solve": Kind("bool"), "optimum": Kind("bool")},
     "figure": {"quantity": Kind("choice", QUANTITIES),
                "xscale": Kind("choice", ("linear", "log")),
                "yscale": Kind("choice", ("linear", "log", "symlog")),
@@ -258,6 +258,10 @@ FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
                                  "small-amplitude Navier-Stokes equations (finite elements) "
                                  "for the swimmer of --xi --delta --sigma-a --sigma-b instead "
                                  "of comparing the models with the shipped data"),
+    ("navier_stokes", "optimum"): ("--optimum/--no-optimum", "Navier-Stokes", "the "
+                                   "Navier-Stokes optimum xi and R of v2 at --delta "
+                                   "--sigma-a --sigma-b (solver: about 35 solves), beside "
+                                   "each model's own small-amplitude optimum"),
     ("output", "dir"): ("--out", "Output", "output directory"),
     ("output", "name"): ("--name", "Output", "base name of the output files"),
     ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
@@ -687,7 +691,8 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
         command=command, over=document.get("sweep", {}).get("over", ""),
         over_flag=name.label("sweep", "over"), table1_flag=name.label("power", "table1"),
         small_flag=name.label("optimize", "small_amplitude"),
-        solve_flag=name.label("navier_stokes", "solve"))
+        solve_flag=name.label("navier_stokes", "solve"),
+        optimum_flag=name.label("navier_stokes", "optimum"))
     for section, key in sorted(given):
         if (section, key) in uses:
             continue
@@ -1378,6 +1383,19 @@ def _check_navier_stokes(c: _Checking) -> None:
     if np.any(R <= 0):
         raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
                         f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
+    if c.mode == "optimum":
+        _single(c.values, ("delta", "sigma_a", "sigma_b"), c.name,
+                "the optimum is of one delta and pair of densities a run")
+        for key in ("sigma_a", "sigma_b"):
+            if float(c.values[key]) <= 0:
+                raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
+                                f"{c.name('swimmer', key)} must be > 0 (the solver takes "
+                                "spheres with mass)")
+        if float(c.values["delta"]) <= 1.2:
+            raise CaseError(f"delta = {float(c.values['delta']):g} is not allowed; "
+                            f"{c.name('swimmer', 'delta')} must exceed 1.2 (the search "
+                            "spans xi = 0.1 .. min(0.95, delta - 1.05))")
+        return
     if c.mode != "solve":
         return
     values, name = c.values, c.name
@@ -1407,6 +1425,7 @@ _EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
 _SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
 _NO_XI = "optimize-xi chooses xi itself"
 _TABLE = "Table I is a table (no figure)"
+_NS_OPTIMUM_TABLE = "the Navier-Stokes optimum is a table (no figure)"
 _EPS_LIMIT = "the solver is the eps -> 0 limit: v2 = V/eps^2"
 _NO_METHOD = ("the solver solves the small-amplitude Navier-Stokes equations (finite "
               "elements), not Eq. 2.5 by a method")
@@ -1584,7 +1603,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     """),
     CommandSpec(
         "navier-stokes", section="navier_stokes", force=False, check=_check_navier_stokes,
-        mode_of=lambda d: "solve" if d.get("navier_stokes", {}).get("solve") else "comparison",
+        mode_of=lambda d: ("optimum" if d.get("navier_stokes", {}).get("optimum") else
+                           "solve" if d.get("navier_stokes", {}).get("solve") else "comparison"),
         # typed by users who expect them (--eps 1, --method exact): refused with the reason
         refused=(_keys("swimmer", "eps", "stroke", *UNIT_KEYS) | _keys("fluid", *FLUID_UNIT_KEYS)
                  | _keys("solver", "method", "harmonics")),
@@ -1615,6 +1635,24 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                      ("solver", "model"): "the solver computes Navier-Stokes itself, no model "
                                           "(without --solve the models are compared with the "
                                           "shipped data)",
+                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD}),
+               "optimum": Mode(
+            _keys("swimmer", "delta", "sigma_a", "sigma_b") | _keys("solver", "model")
+            | _keys("navier_stokes", "optimum") | _FILES,
+            lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
+                                      if k != "xi"},
+                          "solver": {"model": list(MEASURED_MODELS)},
+                          "navier_stokes": {"optimum": True}},
+            phrase="with {optimum_flag}",
+            reasons={("swimmer", "xi"): "the optimum chooses xi itself",
+                     ("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
+                     ("navier_stokes", "R"): "the optimum chooses R itself",
+                     ("navier_stokes", "solve"): "--solve and --optimum are two modes",
+                     "units": "the optimum takes the swimmer as groups: --delta, --sigma-a, "
+                              "--sigma-b",
+                     "fluid": "the optimum chooses R itself",
+                     "figure": _NS_OPTIMUM_TABLE, ("output", "figure"): _NS_OPTIMUM_TABLE,
+                     ("output", "figure_formats"): _NS_OPTIMUM_TABLE,
                      ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD})},
         help="""The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
 
@@ -1630,11 +1668,18 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     Felderhof's sign, v2_error (two mesh levels), status and note; a figure of v2(R) for
     two or more R.
 
+    With --optimum: the Navier-Stokes optimum (xi, R) of v2 at --delta --sigma-a --sigma-b
+    (default delta = 3, neutrally buoyant; about 35 solver calls, minutes), beside each
+    model's own small-amplitude optimum (xi_x, R_2xx, V_2xx/eps^2, as optimize
+    --small-amplitude) and the Navier-Stokes v2 at it.  Results of the shipped cases are
+    cached as package data (with their provenance) and used when the inputs match exactly.
+
     \b
     Examples:
       twosphere navier-stokes --out results
       twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
       twosphere navier-stokes --solve --xi 0.7 --delta 3 --sigma-a 2 --R 1,10,50 --out results
+      twosphere navier-stokes --optimum --delta 3 --out results
     """),
 )}
 #: Aliases of the commands.

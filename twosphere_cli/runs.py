@@ -547,6 +547,13 @@ def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
                             f"'twosphere[navier-stokes]'): {error}") from None
         # the timings differ from run to run: the table is what the case determines
         return table.drop(columns="seconds")
+    if case.mode == "optimum":
+        groups = {k: float(case.values[k]) for k in ("delta", "sigma_a", "sigma_b")}
+        try:
+            return navier_stokes.optimum_table(**groups, models=case.model_names)
+        except ImportError as error:  # the optional extra is not installed
+            raise CaseError(f"--optimum needs the optional extra navier-stokes (pip install "
+                            f"'twosphere[navier-stokes]'): {error}") from None
     return navier_stokes.comparison_table(case.models, case.settings["R"])
 
 
@@ -556,6 +563,8 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     table on stdout and ``v2(R)`` for two or more ``R``."""
     if case.mode == "solve":
         return _solved_result(case, table)
+    if case.mode == "optimum":
+        return RunResult(table)
     summary = navier_stokes.summary_table(table)
     series = table.drop_duplicates("series")
     varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]

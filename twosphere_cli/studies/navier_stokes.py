@@ -27,8 +27,10 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from ..data import navier_stokes_document
+from ..data import navier_stokes_document, solver_cache_document
 from ..solvers.navier_stokes import MESH_LEVELS, MeshSpec, solve_small_amplitude
+from ..solvers.navier_stokes.solver import error_estimate as grid_error_estimate
+from ..solvers.navier_stokes.solver import solution_from_levels
 from ..solvers.navier_stokes.small_amplitude import point_v2
 from ..physics.parameters import Swimmer
 from ..physics.extension import EXTENSION_VALID_FROM_R
@@ -316,8 +318,32 @@ def summary_markdown(summary: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _same(a, b) -> bool:
+    """Inputs match a cache entry exactly (floats as written to and read from TOML)."""
+    a, b = np.atleast_1d(np.asarray(a, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
+    return a.shape == b.shape and bool(np.all(a == b))
+
+
+def cache_source() -> str:
+    """``"cache: twosphere VERSION, commit C, DATE, mesh M"``: where cached values come from."""
+    p = solver_cache_document()["provenance"]
+    return (f"cache: twosphere {p.get('package', '?')}, commit {p.get('commit', '?')}, "
+            f"{p.get('date', '?')}, mesh {p.get('mesh', '?')}")
+
+
+def cached_solution(xi, delta, R, sigma_a=1.0, sigma_b=1.0):
+    """The solver's default-mesh solution of exactly these inputs from the package cache
+    (``data/navier-stokes-solver-cache.toml``), or ``None`` where it holds none."""
+    for entry in solver_cache_document()["solve"]:
+        if all(_same(entry[k], v) for k, v in (("xi", xi), ("delta", delta), ("R", R),
+                                                 ("sigma_a", sigma_a), ("sigma_b", sigma_b))):
+            return solution_from_levels(xi, delta, sigma_a, sigma_b, entry["R"],
+                                        entry["v2"], entry["v2_coarse"])
+    return None
+
+
 def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
-                           mesh="default") -> pd.DataFrame:
+                           mesh="default", cache=True) -> pd.DataFrame:
     """Small-amplitude Navier-Stokes ``v2(R)`` of any swimmer from the finite-element solver.
 
     A table around :func:`twosphere_cli.solvers.navier_stokes.solve_small_amplitude` (needs the
@@ -329,30 +355,41 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
         The swimmer.
     R : array_like
         The values of ``R``.
-    mesh : {"default", "fine", "coarse"} or MeshSpec
+    mesh : {"default", "fine", "coarse", "reference"} or MeshSpec
+    cache : bool
+        Use the package cache of solver results where it holds exactly these inputs (on
+        the default mesh; :func:`cached_solution`).
 
     Returns
     -------
     pandas.DataFrame
         One row per ``R``: ``xi, delta, sigma_a, sigma_b, R, v2`` (Felderhof's sign, as the
-        shipped data), ``v2_coarse``, ``v2_error`` (the two-level estimate), ``status``
-        (:class:`~twosphere_cli.solvers.Status`), ``note``, ``seconds``.
+        shipped data), ``v2_coarse``, ``v2_error`` (the grid-convergence estimate),
+        ``status`` (:class:`~twosphere_cli.solvers.Status`), ``note``, ``source``
+        (``"solver"`` or the cache's provenance, :func:`cache_source`), ``seconds`` (NaN
+        when cached).
     """
 
-    solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
+    solution, source = None, "solver"
+    if cache and mesh == "default":
+        solution = cached_solution(xi, delta, R, sigma_a, sigma_b)
+        source = cache_source() if solution is not None else source
+    if solution is None:
+        solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
     return pd.DataFrame({"xi": solution.xi, "delta": solution.delta,
                          "sigma_a": solution.sigma_a, "sigma_b": solution.sigma_b,
                          "R": solution.R, "v2": solution.v2, "v2_coarse": solution.v2_coarse,
                          "v2_error": solution.error_estimate, "status": solution.status,
-                         "note": solution.notes, "seconds": solution.seconds})
+                         "note": solution.notes, "source": source,
+                         "seconds": solution.seconds})
 
 
 @dataclasses.dataclass(frozen=True)
 class NavierStokesOptimum:
     """The forward optimum of the small-amplitude Navier-Stokes ``v2`` over ``xi`` and ``R``.
 
-    ``xi, R, v2`` at the optimum (``v2`` and ``error_estimate`` re-solved there on the
-    default mesh), ``status`` (:class:`~twosphere_cli.solvers.Status`: the solver's flags
+    ``xi, R, v2`` at the optimum (``v2``, ``v2_coarse`` and ``error_estimate`` re-solved
+    there on the default mesh), ``status`` (:class:`~twosphere_cli.solvers.Status`: the solver's flags
     there, ``AT_EDGE`` where the optimum lies on an edge of the search box,
     ``NOT_CONVERGED`` where the optimizer did not meet its tolerance), ``evaluations``
     (solver calls of the search) and ``note``.
@@ -364,6 +401,7 @@ class NavierStokesOptimum:
     xi: float
     R: float
     v2: float
+    v2_coarse: float
     error_estimate: float
     status: int
     evaluations: int
@@ -452,8 +490,17 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
         notes.append(f"optimizer: {found.message}")
     return NavierStokesOptimum(delta=delta, sigma_a=sigma_a, sigma_b=sigma_b, xi=xi, R=R,
                                v2=float(solution.v2[0]),
+                               v2_coarse=float(solution.v2_coarse[0]),
                                error_estimate=float(solution.error_estimate[0]),
                                status=status, evaluations=calls, note="; ".join(notes))
+
+
+def _cached_optimum(delta, sigma_a, sigma_b):
+    for entry in solver_cache_document()["optimum"]:
+        if all(_same(entry[k], v) for k, v in (("delta", delta), ("sigma_a", sigma_a),
+                                                 ("sigma_b", sigma_b))):
+            return entry
+    return None
 
 
 def model_small_amplitude_optimum(model, delta, sigma_a=1.0, sigma_b=1.0, *,
@@ -506,7 +553,7 @@ def model_small_amplitude_optimum(model, delta, sigma_a=1.0, sigma_b=1.0, *,
 
 def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
                   models=PAPER_MODELS + ("oseen-dipole-streaming",), ns_optimum=None,
-                  **search) -> pd.DataFrame:
+                  cache=True, **search) -> pd.DataFrame:
     """The Navier-Stokes small-amplitude optimum beside each model's (issue 22).
 
     Parameters
@@ -517,6 +564,11 @@ def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
     ns_optimum : NavierStokesOptimum, optional
         The Navier-Stokes optimum if already found (:func:`navier_stokes_optimum`, which
         is called with ``search`` otherwise).
+    cache : bool
+        Use the package cache (``data/navier-stokes-solver-cache.toml``) where it holds
+        this ``delta, sigma_a, sigma_b`` (and no ``search`` options are given): the
+        optimum, and the solver's ``v2`` at each model's optimum where that optimum is the
+        cached one to 1e-9.
 
     Returns
     -------
@@ -524,26 +576,49 @@ def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
         One row for ``navier-stokes`` and one per model: ``delta, sigma_a, sigma_b, model,
         xi_x, R_2xx, V_2xx_per_eps2`` (the row's own optimum: the solver's or the model's),
         ``v2_ns`` (the Navier-Stokes ``v2`` at that ``xi_x, R_2xx``, default mesh),
-        ``v2_ns_error`` (its estimate), ``v2_ns_ratio`` (``v2_ns`` over the Navier-Stokes
+        ``v2_ns_coarse`` (the same on the estimate's coarser level), ``v2_ns_error`` (its
+        estimate), ``v2_ns_ratio`` (``v2_ns`` over the Navier-Stokes
         optimum's: what following the model's optimum costs), ``status``, ``note``,
-        ``solves`` (solver calls of the row).  Each model row costs one solver point (two
+        ``solves`` (solver calls of the row), ``source`` (``"solver"`` or the cache's
+        provenance).  Each model row costs one solver point (two
         mesh levels); the Navier-Stokes row the search's solves (at most ``max_solves +
         2``, :func:`navier_stokes_optimum`) and one point.
     """
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
-    best = (navier_stokes_optimum(delta, sigma_a, sigma_b, **search) if ns_optimum is None
-            else ns_optimum)
+    entry = _cached_optimum(delta, sigma_a, sigma_b) if cache and not search else None
+    source = cache_source() if entry is not None else "solver"
+    if ns_optimum is not None:
+        best = ns_optimum
+    elif entry is not None:
+        best = NavierStokesOptimum(
+            **{k: entry[k] for k in ("delta", "sigma_a", "sigma_b", "xi", "R", "v2",
+                                     "v2_coarse", "status", "evaluations", "note")},
+            error_estimate=float(grid_error_estimate(entry["v2"], entry["v2_coarse"])))
+    else:
+        best = navier_stokes_optimum(delta, sigma_a, sigma_b, **search)
     rows = [{"model": NAVIER_STOKES, "xi_x": best.xi, "R_2xx": best.R,
-             "V_2xx_per_eps2": best.v2, "v2_ns": best.v2, "v2_ns_error": best.error_estimate,
-             "status": best.status, "note": best.note, "solves": best.evaluations + 2}]
+             "V_2xx_per_eps2": best.v2, "v2_ns": best.v2, "v2_ns_coarse": best.v2_coarse,
+             "v2_ns_error": best.error_estimate, "status": best.status, "note": best.note, "solves": best.evaluations + 2,
+             "source": source}]
+    cached_at = {m["model"]: m for m in (entry or {}).get("models", [])}
     for model in models:
         own = model_small_amplitude_optimum(model, delta, sigma_a, sigma_b)
-        at = solve_small_amplitude(own["xi_x"], delta, sigma_a, sigma_b, [own["R_2xx"]])
+        hit = cached_at.get(get_model(model).name)
+        if hit is not None and np.allclose([hit["xi_x"], hit["R_2xx"]],
+                                           [own["xi_x"], own["R_2xx"]], rtol=1e-9, atol=0):
+            # the model's optimum as cached (to the optimizer's tolerance): its solve too
+            at = solution_from_levels(hit["xi_x"], delta, sigma_a, sigma_b, hit["R_2xx"],
+                                      hit["v2"], hit["v2_coarse"])
+            row_source = source
+        else:
+            at = solve_small_amplitude(own["xi_x"], delta, sigma_a, sigma_b, [own["R_2xx"]])
+            row_source = "solver"
         status = own["status"] | int(at.status[0])
         note = str(np.asarray(combine_notes(status_notes(own["status"]), at.notes[0])).ravel()[0])
         rows.append({"model": get_model(model).name, **own, "v2_ns": float(at.v2[0]),
+                     "v2_ns_coarse": float(at.v2_coarse[0]),
                      "v2_ns_error": float(at.error_estimate[0]), "status": status,
-                     "note": note, "solves": 2})
+                     "note": note, "solves": 2, "source": row_source})
     table = pd.DataFrame(rows)
     table.insert(0, "sigma_b", sigma_b)
     table.insert(0, "sigma_a", sigma_a)

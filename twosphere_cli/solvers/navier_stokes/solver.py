@@ -20,7 +20,7 @@ from .small_amplitude import first_order_response, mean_velocity
 from .stokes import discretize
 
 __all__ = ["NavierStokesSolution", "solve_small_amplitude", "RTOL", "R_VALIDATED",
-           "COARSENING", "ORDER", "SAFETY", "error_estimate"]
+           "COARSENING", "ORDER", "SAFETY", "error_estimate", "solution_from_levels"]
 
 #: A point is flagged ``NOT_CONVERGED`` when its error estimate exceeds ``RTOL |v2|``.
 RTOL = 0.05
@@ -184,12 +184,23 @@ def solve_small_amplitude(xi, delta, sigma_a=1.0, sigma_b=1.0, R=(1.0,), *,
         for level, row in zip(levels, values):
             row[i] = level.v2(R[i], sigma_a, sigma_b)
         seconds[i] = time.perf_counter() - start
-    v2, v2_coarse = values
+    return solution_from_levels(xi, delta, sigma_a, sigma_b, R, *values, mesh=mesh,
+                                seconds=seconds)
+
+
+def solution_from_levels(xi, delta, sigma_a, sigma_b, R, v2, v2_coarse, *, mesh="default",
+                         seconds=None) -> NavierStokesSolution:
+    """The :class:`NavierStokesSolution` of ``v2`` on the requested level and on the level
+    :data:`COARSENING` times coarser (solved, or read back from a cache of such values):
+    the error estimate (:func:`error_estimate`) and the status of each point."""
+    R, v2, v2_coarse = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (R, v2, v2_coarse))
     estimate = error_estimate(v2, v2_coarse)
     status = np.zeros(R.size, dtype=np.int64)
     status[~(estimate <= RTOL * np.abs(v2))] |= int(Status.NOT_CONVERGED)
     status[(R < R_VALIDATED[0]) | (R > R_VALIDATED[1])] |= int(Status.OUTSIDE_MODEL_RANGE)
     status[~np.isfinite(v2)] |= int(Status.NON_FINITE_OUTPUT)
-    return NavierStokesSolution(xi=xi, delta=delta, sigma_a=sigma_a, sigma_b=sigma_b, R=R,
-                                v2=v2, v2_coarse=v2_coarse, error_estimate=estimate,
-                                status=status, seconds=seconds, mesh=mesh)
+    return NavierStokesSolution(xi=float(xi), delta=float(delta), sigma_a=float(sigma_a),
+                                sigma_b=float(sigma_b), R=R, v2=v2, v2_coarse=v2_coarse,
+                                error_estimate=estimate, status=status,
+                                seconds=np.full(R.size, np.nan) if seconds is None
+                                else seconds, mesh=mesh)
