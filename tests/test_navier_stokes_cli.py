@@ -136,3 +136,43 @@ def test_solve_without_the_extra_says_how_to_install(tmp_path, monkeypatch):
     refused(invoke("navier-stokes", "--solve", "--out", tmp_path / "o"),
             "twosphere[navier-stokes]", "skfem")
     assert not (tmp_path / "o").exists()
+
+
+# --------------------------------------------------------------------- --optimum
+@pytest.mark.parametrize("args, needles", [
+    (["--optimum", "--xi", 0.5], ["--xi does not apply with --optimum", "chooses xi"]),
+    (["--optimum", "--R", 10], ["--R does not apply with --optimum", "chooses R"]),
+    (["--optimum", "--eps", 1], ["--eps does not apply with --optimum", "eps -> 0 limit"]),
+    (["--optimum", "--method", "exact"], ["--method does not apply with --optimum"]),
+    (["--optimum", "--delta", "3,4"], ["--delta must be a single number"]),
+    (["--optimum", "--delta", 1.1], ["--delta must exceed 1.2"]),
+    (["--optimum", "--sigma-a", 0], ["--sigma-a must be > 0"]),
+    (["--optimum", "--no-figure"], ["does not apply with --optimum", "a table"]),
+])
+def test_optimum_refusals(tmp_path, args, needles):
+    refused(invoke("navier-stokes", *args, "--out", tmp_path / "o"), *needles)
+    assert not (tmp_path / "o").exists()
+
+
+def test_optimum_from_the_cache_beside_each_model(tmp_path):
+    """The shipped optimum case's inputs (delta = 3, neutrally buoyant) are cached: the
+    run takes the solver's values from the package cache, with its provenance, and the
+    models' own optima afresh (they agree with optimize --small-amplitude: the study's
+    tests)."""
+    result = invoke("navier-stokes", "--optimum", "--delta", 3, "--out", tmp_path,
+                    "--format", "json", "-q")
+    assert result.exit_code == 0, result.output
+    rows = {row["model"]: row for row in json.loads(result.stdout)}
+    assert list(rows) == ["navier-stokes", "oseen", "oseen-star", "oseen-dipole",
+                          "oseen-dipole-streaming"]
+    assert all(row["source"].startswith("cache: twosphere") for row in rows.values())
+    best = rows["navier-stokes"]
+    assert 0.3 < best["xi_x"] < 0.9 and 1 < best["R_2xx"] < 30
+    assert all(row["v2_ns"] <= best["v2_ns"] + best["v2_ns_error"] for row in rows.values())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["navier-stokes.case.toml",
+                                                          "navier-stokes.csv"]
+
+
+def test_help_shows_the_optimum_example():
+    result = invoke("navier-stokes", "--help")
+    assert "twosphere navier-stokes --optimum --delta 3" in result.stdout

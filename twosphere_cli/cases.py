@@ -1379,10 +1379,6 @@ def _check_relaxation(c: _Checking) -> None:
 
 
 def _check_navier_stokes(c: _Checking) -> None:
-    R = c.settings["R"]
-    if np.any(R <= 0):
-        raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
-                        f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
     if c.mode == "optimum":
         _single(c.values, ("delta", "sigma_a", "sigma_b"), c.name,
                 "the optimum is of one delta and pair of densities a run")
@@ -1396,6 +1392,10 @@ def _check_navier_stokes(c: _Checking) -> None:
                             f"{c.name('swimmer', 'delta')} must exceed 1.2 (the search "
                             "spans xi = 0.1 .. min(0.95, delta - 1.05))")
         return
+    R = c.settings["R"]
+    if np.any(R <= 0):
+        raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
+                        f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
     if c.mode != "solve":
         return
     values, name = c.values, c.name
