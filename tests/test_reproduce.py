@@ -32,7 +32,10 @@ def reproduced(tmp_path_factory):
 
 
 #: The cases beside the paper's (issue 16: the Navier-Stokes anchor and the extension model).
-EXTENSION_CASES = ["extension-fig05", "extension-reversal", "navier-stokes"]
+EXTENSION_CASES = ["extension-fig05", "extension-reversal", "navier-stokes",
+                   "navier-stokes-optimum", "navier-stokes-solve"]
+#: Cases that write a table and no figure.
+TABLE_CASES = ("table1", "navier-stokes-optimum")
 
 
 def test_every_figure_and_table1_has_a_case():
@@ -44,7 +47,7 @@ def test_reproduce_writes_every_figure_with_its_data(reproduced):
     for name in CASES:
         assert (reproduced / f"{name}.csv").stat().st_size > 0
         assert (reproduced / f"{name}.case.toml").exists()
-        if name != "table1":  # navier-stokes draws one figure per series
+        if name not in TABLE_CASES:  # navier-stokes draws one figure per series
             figures = [reproduced / f"{name}.png"] if name != "navier-stokes" else [
                 reproduced / f"{name}-delta{delta}.png" for delta in ("3", "3.5")]
             assert all(figure.stat().st_size > 10_000 for figure in figures), name

@@ -438,8 +438,8 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     maxiter : int
     max_solves : int
         At most this many solver calls in the search (scipy's ``maxfev``); the optimum
-        costs at most ``max_solves + 2`` solves on the search mesh plus one point
-        (two levels) on the default mesh.
+        costs at most ``max_solves + 1`` solves on the search mesh (one for the scale)
+        plus one point (two levels) on the default mesh.
 
     Notes
     -----
@@ -581,8 +581,8 @@ def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
         optimum's: what following the model's optimum costs), ``status``, ``note``,
         ``solves`` (solver calls of the row), ``source`` (``"solver"`` or the cache's
         provenance).  Each model row costs one solver point (two
-        mesh levels); the Navier-Stokes row the search's solves (at most ``max_solves +
-        2``, :func:`navier_stokes_optimum`) and one point.
+        mesh levels); the Navier-Stokes row the search's solves (at most ``max_solves``,
+        :func:`navier_stokes_optimum`), one for its scale and the optimum's two levels.
     """
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
     entry = _cached_optimum(delta, sigma_a, sigma_b) if cache and not search else None
@@ -598,8 +598,8 @@ def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
         best = navier_stokes_optimum(delta, sigma_a, sigma_b, **search)
     rows = [{"model": NAVIER_STOKES, "xi_x": best.xi, "R_2xx": best.R,
              "V_2xx_per_eps2": best.v2, "v2_ns": best.v2, "v2_ns_coarse": best.v2_coarse,
-             "v2_ns_error": best.error_estimate, "status": best.status, "note": best.note, "solves": best.evaluations + 2,
-             "source": source}]
+             "v2_ns_error": best.error_estimate, "status": best.status, "note": best.note,
+             "solves": best.evaluations + 3, "source": source}]
     cached_at = {m["model"]: m for m in (entry or {}).get("models", [])}
     for model in models:
         own = model_small_amplitude_optimum(model, delta, sigma_a, sigma_b)
