@@ -11,7 +11,7 @@ On one core (BLAS threads set to 1 before numpy is imported) it solves every poi
 shipped series (xi = 0.5, neutrally buoyant, delta = 3 and 3.5) with R <= 100 on the
 default mesh (and the coarse level of its error estimate), one call per series so the
 meshes are shared as in use, and prints per point: the shipped v2, ours, the relative
-difference, the two-level error estimate, the status, and the seconds of the point (both
+difference, the error estimate (grid-convergence index of two levels), the status, and the seconds of the point (both
 levels, mesh generation and assembly included).  ``--fine`` adds the fine mesh and asks
 whether the default's error estimate bounds its distance to it.  At the end: the reversal
 R of both, the checks of issue 22 (every point with |v2| above 10 % of the series' largest
@@ -123,8 +123,10 @@ def main() -> int:
         print(f"error estimate >= |v2 - v2_fine|: "
               f"{sum(r['estimate_bounds_fine'] for r in rows)} of {len(rows)} points")
     seconds = np.array([r["seconds"] for r in rows])
-    print(f"seconds per point (default + coarse level): mean {seconds.mean():.1f}, "
-          f"max {seconds.max():.1f}")
+    print(f"seconds per point (default + coarse level, one core): mean {seconds.mean():.1f}, "
+          f"max {seconds.max():.1f} (Derr et al.'s code: 30-60 s a point; target <= 10 s)")
+    print(f"machine load (1-min average) at the end: {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores")
     if args.json:
         args.json.write_text(json.dumps({"points": rows, "reversals": summaries}, indent=1))
     return 0

@@ -6,7 +6,7 @@ the free pair with the prescribed stroke ``U_2 - U_1 = 1`` (amplitudes of ``e^{-
 model's are ``conj(w -+ 1/2)`` (amplitudes of ``e^{+i omega t}``,
 :meth:`~twosphere_cli.physics.models.Model.first_order_response`).  Term 5 of the extension
 (``retarded_pair``: the pair coupling by the unsteady Stokeslet, as the streaming's ambient
-flow has it) is measured closer to Navier-Stokes than the steady Oseen coupling at 22 of
+flow has it) is measured closer to Navier-Stokes than the steady Oseen coupling at 23 of
 30 points (docs/navier-stokes.md, Sec. 7): everywhere at ``delta >= 4`` and for
 ``R = 3-30``; at ``R = 0.3`` and ``R = 100`` with ``delta = 3`` it is slightly worse.  The
 test holds the claim at four points of the part where it was measured to hold.

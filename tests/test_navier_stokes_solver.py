@@ -150,18 +150,22 @@ def derr_delta_3():
 
 def test_derr_series_points(derr_delta_3):
     """delta = 3 at R = 20, 70, 100 (the whole series: the benchmark).  Measured on the
-    default mesh: -0.5 %, -2.0 %, +2.2 % against the shipped values, while the solver's
-    fine mesh moves its values by 0.1 % or less (docs/navier-stokes.md): the rest is
-    taken to be the error of the shipped values (their mesh changes from point to point,
-    m = 64-128).  Asserted: 1 % up to R = 20, and 1 % of the series' largest |v2| beyond,
-    where |v2| is small (measured 0.5 % and 0.3 % of it)."""
+    default mesh: -0.5 %, -2.0 %, +2.2 % against the shipped values, while the converged
+    reference level (half the mesh size) moves them further from the data (-0.5 %, -2.2 %,
+    +2.4 %): the differences follow the data's own mesh error, ~ -0.004 R/m^2
+    (docs/navier-stokes.md, Sec. 7).  Asserted: 1 % up to R = 20, and 1 % of the series'
+    largest |v2| beyond, where |v2| is small (measured 0.5 % and 0.3 % of it).  Next to
+    the reversal (R = 100, |v2| a seventh of the peak) the grid-convergence estimate,
+    5e-5, is above 5 % of |v2|: that point may carry NOT_CONVERGED (its error against the
+    reference is 1.9e-6)."""
     series, solution, keep = derr_delta_3
     reference = series.v2[keep]
     low = solution.R <= 20
     assert np.all(np.abs(solution.v2[low] / reference[low] - 1) < 0.01)
     scale = np.abs(series.v2[series.R <= 100]).max()
     assert np.all(np.abs(solution.v2 - reference) < 0.01 * scale)
-    assert np.all(solution.status == 0)
+    assert np.all(solution.status[solution.R < 100] == 0)
+    assert np.all((solution.status == 0) | (solution.status == Status.NOT_CONVERGED))
 
 
 def test_derr_series_reversal(derr_delta_3):
