@@ -37,6 +37,7 @@ from ..physics.extension import EXTENSION_VALID_FROM_R
 from ..physics.models import get_model
 from ..physics.moments import mean_of_impetus, phase_grid
 from ..solvers import Status, combine_notes, status_notes
+from .asymptotics import optimize_small_amplitude
 from .optimize import REVERSAL_R_RANGE, reversal_over_R
 
 __all__ = [
@@ -521,8 +522,6 @@ def model_small_amplitude_optimum(model, delta, sigma_a=1.0, sigma_b=1.0, *,
         ``xi_x, R_2xx, V_2xx_per_eps2, status``.
     """
     from scipy.optimize import minimize
-
-    from .asymptotics import optimize_small_amplitude
 
     name = get_model(model).name
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
