@@ -33,6 +33,7 @@ import json  # noqa: E402
 import pathlib  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
+import time  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -56,8 +57,12 @@ def run(quick: bool, fine: bool):
                 continue
             keep &= np.isin(series.R, [10.0, 70.0, 100.0])
         R, reference = series.R[keep], series.v2[keep]
+        cpu = time.process_time()
         solution = solve_small_amplitude(series.xi, series.delta, series.sigma_a,
                                          series.sigma_b, R)
+        # CPU seconds of this one-threaded process: the one-core cost even when other
+        # processes share the machine (its wall time then grows, not this)
+        cpu_per_point = (time.process_time() - cpu) / R.size
         finer = (solve_small_amplitude(series.xi, series.delta, series.sigma_a,
                                        series.sigma_b, R, mesh="fine") if fine else None)
         large = np.abs(reference) > 0.1 * np.abs(series.v2[series.R <= R_MAX]).max()
@@ -70,7 +75,7 @@ def run(quick: bool, fine: bool):
                 "estimate_bounds_diff": bool(abs(solution.v2[i] - reference[i])
                                              <= solution.error_estimate[i]),
                 "checked": bool(large[i]), "status": int(solution.status[i]),
-                "seconds": float(solution.seconds[i]),
+                "seconds": float(solution.seconds[i]), "cpu_seconds_mean": cpu_per_point,
                 **({"v2_fine": float(finer.v2[i]),
                     "estimate_bounds_fine": bool(abs(solution.v2[i] - finer.v2[i])
                                                  <= solution.error_estimate[i])}
@@ -122,6 +127,9 @@ def main() -> int:
     if args.fine:
         print(f"error estimate >= |v2 - v2_fine|: "
               f"{sum(r['estimate_bounds_fine'] for r in rows)} of {len(rows)} points")
+    cpu = np.array([r["cpu_seconds_mean"] for r in rows])
+    print(f"CPU seconds per point (the series' mean, one thread): "
+          + ", ".join(f"{c:.1f}" for c in np.unique(cpu)))
     seconds = np.array([r["seconds"] for r in rows])
     print(f"seconds per point (default + coarse level, one core): mean {seconds.mean():.1f}, "
           f"max {seconds.max():.1f} (Derr et al.'s code: 30-60 s a point; target <= 10 s)")
