@@ -193,7 +193,8 @@ def test_error_estimate_bounds_the_fine_mesh_difference(derr_delta_3):
 def test_solution_status_and_table():
     table = navier_stokes_v2_table(0.5, 3.0, [0.0, 1e-4], mesh="coarse")
     assert list(table.columns) == ["xi", "delta", "sigma_a", "sigma_b", "R", "v2",
-                                   "v2_coarse", "v2_error", "status", "note", "seconds"]
+                                   "v2_coarse", "v2_error", "status", "note", "source",
+                                   "seconds"]
     # R = 0: no inertia, no swimming (Purcell) - and R = 0 is outside the checked range
     assert abs(table["v2"].iloc[0]) < 1e-12
     assert table["status"].iloc[1] & Status.OUTSIDE_MODEL_RANGE
