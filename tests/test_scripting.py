@@ -80,7 +80,7 @@ def test_shipped_case_by_name_from_an_empty_directory(tmp_path):
     names = [line.split()[0] for line in listing.stdout.splitlines()]
     assert names == sorted([f"fig{n:02d}" for n in range(1, 14)] + [
         "table1", "navier-stokes", "navier-stokes-optimum", "navier-stokes-solve",
-        "extension-fig05", "extension-reversal"])
+        "extension-fig05", "extension-reversal"], key=lambda name: name + ".toml")  # file order
     assert "sweep-R" in listing.stdout and "Fig. 5" in listing.stdout
     shown = shell("twosphere cases show fig05", tmp_path)
     assert shown.stdout.startswith("# Fig. 5") and 'command = "sweep-R"' in shown.stdout
