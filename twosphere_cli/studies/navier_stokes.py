@@ -27,14 +27,17 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from ..data import navier_stokes_document
+from ..data import navier_stokes_document, solver_cache_document
 from ..solvers.navier_stokes import MESH_LEVELS, MeshSpec, solve_small_amplitude
+from ..solvers.navier_stokes.solver import error_estimate as grid_error_estimate
+from ..solvers.navier_stokes.solver import solution_from_levels
 from ..solvers.navier_stokes.small_amplitude import point_v2
 from ..physics.parameters import Swimmer
 from ..physics.extension import EXTENSION_VALID_FROM_R
 from ..physics.models import get_model
 from ..physics.moments import mean_of_impetus, phase_grid
 from ..solvers import Status, combine_notes, status_notes
+from .asymptotics import optimize_small_amplitude
 from .optimize import REVERSAL_R_RANGE, reversal_over_R
 
 __all__ = [
@@ -53,7 +56,22 @@ __all__ = [
     "navier_stokes_v2_table",
     "NavierStokesOptimum",
     "navier_stokes_optimum",
+    "model_small_amplitude_optimum",
+    "optimum_table",
+    "PAPER_MODELS",
+    "default_xi_bounds",
 ]
+
+def default_xi_bounds(delta):
+    """The default ``xi`` range of the optimum searches, ``(0.1, min(0.95, delta - 1.05))``:
+    the paper's ``0 < xi < 1`` (a swimmer with ``xi > 1`` is the mirror image of one with
+    ``1/xi``, its forward peak the other's backward branch, which beyond the reversal grows
+    without a peak), spheres not touching."""
+    return (0.1, min(0.95, float(delta) - 1.05))
+
+
+#: The paper's models, whose small-amplitude optimum is Sec. VI's (Figs. 3-4).
+PAPER_MODELS = ("oseen", "oseen-star", "oseen-dipole")
 
 #: The range of ``R`` of the headline error (``R <= 20``: below the reversal, where the
 #: Navier-Stokes values are resolved).
@@ -301,8 +319,32 @@ def summary_markdown(summary: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _same(a, b) -> bool:
+    """Inputs match a cache entry exactly (floats as written to and read from TOML)."""
+    a, b = np.atleast_1d(np.asarray(a, dtype=float)), np.atleast_1d(np.asarray(b, dtype=float))
+    return a.shape == b.shape and bool(np.all(a == b))
+
+
+def cache_source() -> str:
+    """``"cache: twosphere VERSION, commit C, DATE, mesh M"``: where cached values come from."""
+    p = solver_cache_document()["provenance"]
+    return (f"cache: twosphere {p.get('package', '?')}, commit {p.get('commit', '?')}, "
+            f"{p.get('date', '?')}, mesh {p.get('mesh', '?')}")
+
+
+def cached_solution(xi, delta, R, sigma_a=1.0, sigma_b=1.0):
+    """The solver's default-mesh solution of exactly these inputs from the package cache
+    (``data/navier-stokes-solver-cache.toml``), or ``None`` where it holds none."""
+    for entry in solver_cache_document()["solve"]:
+        if all(_same(entry[k], v) for k, v in (("xi", xi), ("delta", delta), ("R", R),
+                                                 ("sigma_a", sigma_a), ("sigma_b", sigma_b))):
+            return solution_from_levels(xi, delta, sigma_a, sigma_b, entry["R"],
+                                        entry["v2"], entry["v2_coarse"])
+    return None
+
+
 def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
-                           mesh="default") -> pd.DataFrame:
+                           mesh="default", cache=True) -> pd.DataFrame:
     """Small-amplitude Navier-Stokes ``v2(R)`` of any swimmer from the finite-element solver.
 
     A table around :func:`twosphere_cli.solvers.navier_stokes.solve_small_amplitude` (needs the
@@ -314,30 +356,41 @@ def navier_stokes_v2_table(xi, delta, R, sigma_a=1.0, sigma_b=1.0, *,
         The swimmer.
     R : array_like
         The values of ``R``.
-    mesh : {"default", "fine", "coarse"} or MeshSpec
+    mesh : {"default", "fine", "coarse", "reference"} or MeshSpec
+    cache : bool
+        Use the package cache of solver results where it holds exactly these inputs (on
+        the default mesh; :func:`cached_solution`).
 
     Returns
     -------
     pandas.DataFrame
         One row per ``R``: ``xi, delta, sigma_a, sigma_b, R, v2`` (Felderhof's sign, as the
-        shipped data), ``v2_coarse``, ``v2_error`` (the two-level estimate), ``status``
-        (:class:`~twosphere_cli.solvers.Status`), ``note``, ``seconds``.
+        shipped data), ``v2_coarse``, ``v2_error`` (the grid-convergence estimate),
+        ``status`` (:class:`~twosphere_cli.solvers.Status`), ``note``, ``source``
+        (``"solver"`` or the cache's provenance, :func:`cache_source`), ``seconds`` (NaN
+        when cached).
     """
 
-    solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
+    solution, source = None, "solver"
+    if cache and mesh == "default":
+        solution = cached_solution(xi, delta, R, sigma_a, sigma_b)
+        source = cache_source() if solution is not None else source
+    if solution is None:
+        solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, R, mesh=mesh)
     return pd.DataFrame({"xi": solution.xi, "delta": solution.delta,
                          "sigma_a": solution.sigma_a, "sigma_b": solution.sigma_b,
                          "R": solution.R, "v2": solution.v2, "v2_coarse": solution.v2_coarse,
                          "v2_error": solution.error_estimate, "status": solution.status,
-                         "note": solution.notes, "seconds": solution.seconds})
+                         "note": solution.notes, "source": source,
+                         "seconds": solution.seconds})
 
 
 @dataclasses.dataclass(frozen=True)
 class NavierStokesOptimum:
     """The forward optimum of the small-amplitude Navier-Stokes ``v2`` over ``xi`` and ``R``.
 
-    ``xi, R, v2`` at the optimum (``v2`` and ``error_estimate`` re-solved there on the
-    default mesh), ``status`` (:class:`~twosphere_cli.solvers.Status`: the solver's flags
+    ``xi, R, v2`` at the optimum (``v2``, ``v2_coarse`` and ``error_estimate`` re-solved
+    there on the default mesh), ``status`` (:class:`~twosphere_cli.solvers.Status`: the solver's flags
     there, ``AT_EDGE`` where the optimum lies on an edge of the search box,
     ``NOT_CONVERGED`` where the optimizer did not meet its tolerance), ``evaluations``
     (solver calls of the search) and ``note``.
@@ -349,6 +402,7 @@ class NavierStokesOptimum:
     xi: float
     R: float
     v2: float
+    v2_coarse: float
     error_estimate: float
     status: int
     evaluations: int
@@ -357,7 +411,7 @@ class NavierStokesOptimum:
 
 def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
                           R_bounds=(0.3, 100.0), start=(0.5, 5.0), search_mesh="coarse",
-                          xatol=0.01, maxiter=80) -> NavierStokesOptimum:
+                          xatol=0.01, maxiter=80, max_solves=60) -> NavierStokesOptimum:
     """The radius ratio and ``R`` that maximize the small-amplitude Navier-Stokes ``v2``.
 
     The small-amplitude analogue of the paper's Sec. VII optimum (Figs. 8-12: ``xi_x`` and
@@ -372,7 +426,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     delta, sigma_a, sigma_b : float
         The fixed geometry and densities.
     xi_bounds : (float, float), optional
-        Default ``(0.1, min(2, delta - 1.05))``: the spheres may not touch.
+        Default :func:`default_xi_bounds`: ``(0.1, min(0.95, delta - 1.05))``.
     R_bounds : (float, float)
         The range of ``R``.
     start : (float, float)
@@ -383,6 +437,10 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
     xatol : float
         Tolerance of the simplex in ``xi`` and ``log10 R``.
     maxiter : int
+    max_solves : int
+        At most this many solver calls in the search (scipy's ``maxfev``); the optimum
+        costs at most ``max_solves + 1`` solves on the search mesh (one for the scale)
+        plus one point (two levels) on the default mesh.
 
     Notes
     -----
@@ -399,7 +457,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
 
     delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
     if xi_bounds is None:
-        xi_bounds = (0.1, min(2.0, delta - 1.05))
+        xi_bounds = default_xi_bounds(delta)
     spec = search_mesh if isinstance(search_mesh, MeshSpec) else MESH_LEVELS[search_mesh]
     box = [tuple(map(float, xi_bounds)), tuple(np.log10(np.asarray(R_bounds, dtype=float)))]
     calls = 0
@@ -415,6 +473,7 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
 
     found = minimize(objective, x0, method="Nelder-Mead", bounds=box,
                      options={"xatol": xatol, "fatol": 1e-3, "maxiter": maxiter,
+                              "maxfev": max_solves,
                               "initial_simplex": [x0, x0 + [0.15, 0.0], x0 + [0.0, 0.3]]})
     xi, R = float(found.x[0]), float(10.0 ** found.x[1])
     solution = solve_small_amplitude(xi, delta, sigma_a, sigma_b, [R])
@@ -432,5 +491,137 @@ def navier_stokes_optimum(delta, sigma_a=1.0, sigma_b=1.0, *, xi_bounds=None,
         notes.append(f"optimizer: {found.message}")
     return NavierStokesOptimum(delta=delta, sigma_a=sigma_a, sigma_b=sigma_b, xi=xi, R=R,
                                v2=float(solution.v2[0]),
+                               v2_coarse=float(solution.v2_coarse[0]),
                                error_estimate=float(solution.error_estimate[0]),
                                status=status, evaluations=calls, note="; ".join(notes))
+
+
+def _cached_optimum(delta, sigma_a, sigma_b):
+    for entry in solver_cache_document()["optimum"]:
+        if all(_same(entry[k], v) for k, v in (("delta", delta), ("sigma_a", sigma_a),
+                                                 ("sigma_b", sigma_b))):
+            return entry
+    return None
+
+
+def model_small_amplitude_optimum(model, delta, sigma_a=1.0, sigma_b=1.0, *,
+                                  xi_bounds=None, R_bounds=(0.03, 300.0)) -> dict:
+    """A model's own small-amplitude optimum: ``xi_x``, ``R_2xx`` and ``V_2xx/eps^2``.
+
+    The paper's models (:data:`PAPER_MODELS`): Sec. VI's optimum
+    (:func:`~twosphere_cli.studies.asymptotics.optimize_small_amplitude`, Eq. 6.10; the
+    ``optimize --small-amplitude`` values, on ``0 < xi < min(1, delta - 1)``).  Any other
+    model (the extension): the maximum of its exact small-amplitude ``v2``
+    (:func:`small_amplitude_v2`) over ``xi`` and ``log10 R`` in the box, by bounded
+    L-BFGS-B (``scipy.optimize.minimize``) from the best point of a 9 x 9 scan; ``status``
+    ``AT_EDGE`` where it ends on the box's edge.
+
+    Returns
+    -------
+    dict
+        ``xi_x, R_2xx, V_2xx_per_eps2, status``.
+    """
+    from scipy.optimize import minimize
+
+    name = get_model(model).name
+    delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
+    if name in PAPER_MODELS:
+        best = optimize_small_amplitude(delta, sigma_a=sigma_a, sigma_b=sigma_b, model=name)
+        return {"xi_x": float(best.xi_x), "R_2xx": float(best.R_2xx),
+                "V_2xx_per_eps2": float(best.V_2xx), "status": int(best.status)}
+    if xi_bounds is None:
+        xi_bounds = default_xi_bounds(delta)
+    box = np.array([xi_bounds, np.log10(np.asarray(R_bounds, dtype=float))], dtype=float)
+
+    def v2(x):
+        return small_amplitude_v2(name, xi=x[0], delta=delta, R=10.0 ** x[1],
+                                  sigma_a=sigma_a, sigma_b=sigma_b)
+
+    grid = np.meshgrid(np.linspace(*box[0], 9), np.linspace(*box[1], 9), indexing="ij")
+    scan = v2(grid)
+    start = np.unravel_index(np.nanargmax(scan), scan.shape)
+    found = minimize(lambda x: -float(v2(x)), [grid[0][start], grid[1][start]],
+                     method="L-BFGS-B", bounds=box)
+    edge = np.any(np.isclose(found.x, box[:, 0], atol=1e-6)
+                  | np.isclose(found.x, box[:, 1], atol=1e-6))
+    status = (int(Status.AT_EDGE) if edge else 0) | (0 if found.success
+                                                      else int(Status.NOT_CONVERGED))
+    return {"xi_x": float(found.x[0]), "R_2xx": float(10.0 ** found.x[1]),
+            "V_2xx_per_eps2": float(-found.fun), "status": status}
+
+
+def optimum_table(delta, sigma_a=1.0, sigma_b=1.0, *,
+                  models=PAPER_MODELS + ("oseen-dipole-streaming",), ns_optimum=None,
+                  cache=True, **search) -> pd.DataFrame:
+    """The Navier-Stokes small-amplitude optimum beside each model's (issue 22).
+
+    Parameters
+    ----------
+    delta, sigma_a, sigma_b : float
+        The fixed geometry and densities.
+    models : sequence of str
+    ns_optimum : NavierStokesOptimum, optional
+        The Navier-Stokes optimum if already found (:func:`navier_stokes_optimum`, which
+        is called with ``search`` otherwise).
+    cache : bool
+        Use the package cache (``data/navier-stokes-solver-cache.toml``) where it holds
+        this ``delta, sigma_a, sigma_b`` (and no ``search`` options are given): the
+        optimum, and the solver's ``v2`` at each model's optimum where that optimum is the
+        cached one to 1e-9.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row for ``navier-stokes`` and one per model: ``delta, sigma_a, sigma_b, model,
+        xi_x, R_2xx, V_2xx_per_eps2`` (the row's own optimum: the solver's or the model's),
+        ``v2_ns`` (the Navier-Stokes ``v2`` at that ``xi_x, R_2xx``, default mesh),
+        ``v2_ns_coarse`` (the same on the estimate's coarser level), ``v2_ns_error`` (its
+        estimate), ``v2_ns_ratio`` (``v2_ns`` over the Navier-Stokes
+        optimum's: what following the model's optimum costs), ``status``, ``note``,
+        ``solves`` (solver calls of the row), ``source`` (``"solver"`` or the cache's
+        provenance).  Each model row costs one solver point (two
+        mesh levels); the Navier-Stokes row the search's solves (at most ``max_solves``,
+        :func:`navier_stokes_optimum`), one for its scale and the optimum's two levels.
+    """
+    delta, sigma_a, sigma_b = float(delta), float(sigma_a), float(sigma_b)
+    entry = _cached_optimum(delta, sigma_a, sigma_b) if cache and not search else None
+    source = cache_source() if entry is not None else "solver"
+    if ns_optimum is not None:
+        best = ns_optimum
+    elif entry is not None:
+        best = NavierStokesOptimum(
+            **{k: entry[k] for k in ("delta", "sigma_a", "sigma_b", "xi", "R", "v2",
+                                     "v2_coarse", "status", "evaluations", "note")},
+            error_estimate=float(grid_error_estimate(entry["v2"], entry["v2_coarse"])))
+    else:
+        best = navier_stokes_optimum(delta, sigma_a, sigma_b, **search)
+    rows = [{"model": NAVIER_STOKES, "xi_x": best.xi, "R_2xx": best.R,
+             "V_2xx_per_eps2": best.v2, "v2_ns": best.v2, "v2_ns_coarse": best.v2_coarse,
+             "v2_ns_error": best.error_estimate, "status": best.status, "note": best.note,
+             "solves": best.evaluations + 3, "source": source}]
+    cached_at = {m["model"]: m for m in (entry or {}).get("models", [])}
+    for model in models:
+        own = model_small_amplitude_optimum(model, delta, sigma_a, sigma_b)
+        hit = cached_at.get(get_model(model).name)
+        if hit is not None and np.allclose([hit["xi_x"], hit["R_2xx"]],
+                                           [own["xi_x"], own["R_2xx"]], rtol=1e-9, atol=0):
+            # the model's optimum as cached (to the optimizer's tolerance): its solve too
+            at = solution_from_levels(hit["xi_x"], delta, sigma_a, sigma_b, hit["R_2xx"],
+                                      hit["v2"], hit["v2_coarse"])
+            row_source = source
+        else:
+            at = solve_small_amplitude(own["xi_x"], delta, sigma_a, sigma_b, [own["R_2xx"]])
+            row_source = "solver"
+        status = own["status"] | int(at.status[0])
+        note = str(np.asarray(combine_notes(status_notes(own["status"]), at.notes[0])).ravel()[0])
+        rows.append({"model": get_model(model).name, **own, "v2_ns": float(at.v2[0]),
+                     "v2_ns_coarse": float(at.v2_coarse[0]),
+                     "v2_ns_error": float(at.error_estimate[0]), "status": status,
+                     "note": note, "solves": 2, "source": row_source})
+    table = pd.DataFrame(rows)
+    table.insert(0, "sigma_b", sigma_b)
+    table.insert(0, "sigma_a", sigma_a)
+    table.insert(0, "delta", delta)
+    table.insert(table.columns.get_loc("v2_ns_error") + 1, "v2_ns_ratio",
+                 table["v2_ns"] / best.v2)
+    return table
