@@ -39,6 +39,7 @@ RUNS = [
     ("relaxation", ["relaxation"]),
     ("navier-stokes", ["navier-stokes"]),
     ("navier-stokes", ["navier-stokes", "--solve", "--R", 1]),
+    ("navier-stokes", ["navier-stokes", "navier-stokes-optimum"]),  # the shipped case: cached
     ("reproduce", ["reproduce", "--only", "fig01"]),
 ]
 

@@ -1264,18 +1264,19 @@ def _check_relaxation(c: _Checking) -> None:
                             "overflows double precision)")
 
 
+def _check_navier_stokes_optimum(c: _Checking) -> None:
+    for key in ("sigma_a", "sigma_b"):
+        if float(c.values[key]) <= 0:
+            raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
+                            f"{c.name('swimmer', key)} must be > 0 (the solver takes "
+                            "spheres with mass)")
+    if float(c.values["delta"]) <= 1.2:
+        raise CaseError(f"delta = {float(c.values['delta']):g} is not allowed; "
+                        f"{c.name('swimmer', 'delta')} must exceed 1.2 (the search "
+                        "spans xi = 0.1 .. min(0.95, delta - 1.05))")
+
+
 def _check_navier_stokes(c: _Checking) -> None:
-    if c.mode == "optimum":
-        for key in ("sigma_a", "sigma_b"):
-            if float(c.values[key]) <= 0:
-                raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
-                                f"{c.name('swimmer', key)} must be > 0 (the solver takes "
-                                "spheres with mass)")
-        if float(c.values["delta"]) <= 1.2:
-            raise CaseError(f"delta = {float(c.values['delta']):g} is not allowed; "
-                            f"{c.name('swimmer', 'delta')} must exceed 1.2 (the search "
-                            "spans xi = 0.1 .. min(0.95, delta - 1.05))")
-        return
     R = c.settings["R"]
     if np.any(R <= 0):
         raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
@@ -1532,7 +1533,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                           "navier_stokes": {"optimum": True}},
             phrase="with [navier_stokes.optimum]", when=_on("navier_stokes", "optimum"),
             single=("the optimum is of one delta and pair of densities a run", "delta",
-                    "sigma_a", "sigma_b"), check=_check_navier_stokes,
+                    "sigma_a", "sigma_b"), check=_check_navier_stokes_optimum,
             reasons={("swimmer", "xi"): "the optimum chooses xi itself",
                      ("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
                      ("navier_stokes", "R"): "the optimum chooses R itself",
