@@ -311,7 +311,7 @@ def test_interrupt_exits_130_and_keeps_outputs(workdir, monkeypatch):
 # ----------------------------------------------------------------------------- 2. nothing lost
 
 LONG_SWEEP = ["sweep-R", "--xi", "0.5", "--delta", "3.5", "--eps", "2",
-              "--R", "0.01:100:30000:log", "--method", "exact", "--out", "out", "--name", "run"]
+              "--R", "0.01:100:300000:log", "--method", "exact", "--out", "out", "--name", "run"]
 
 
 #: Run the CLI with every staged file's write followed by a pause, so that a signal sent

@@ -23,6 +23,7 @@ import pathlib
 import re
 import signal
 import subprocess
+import textwrap
 import sys
 import threading
 import time
@@ -436,10 +437,34 @@ def test_a_signal_whose_exception_python_swallowed_still_stops_the_run(tmp_path)
             out.write_text("run.csv", "x\n")
             thing = Thing()
             reference = weakref.ref(thing, deliver)
-            del thing  # the callback's Interrupted is printed and ignored by Python
+            del thing  # the callback's Interrupted is ignored by Python (and not printed)
             assert reference() is None
     assert caught.value.exit_code == 129
     assert not directory.exists()  # the run made it, and leaves nothing: not even it
+
+
+def test_a_swallowed_signal_prints_no_traceback():
+    """Outside pytest (which hooks unraisable exceptions itself): the swallowed Interrupted
+    is not printed as 'Exception ignored ... Traceback'; the run still ends with its code."""
+    code = textwrap.dedent("""
+        import signal, sys, weakref
+        from twosphere_cli import signals
+        class Thing:
+            pass
+        def deliver(_):
+            signal.getsignal(signal.SIGHUP)(signal.SIGHUP, None)
+        try:
+            with signals.interruptible():
+                thing = Thing()
+                reference = weakref.ref(thing, deliver)
+                del thing
+        except signals.Interrupted as error:
+            sys.exit(error.exit_code)
+        """)
+    completed = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                               cwd=ROOT, preexec_fn=default_signals_in_child, timeout=60)
+    assert completed.returncode == 129, completed.stderr
+    assert "Traceback" not in completed.stderr and "Exception ignored" not in completed.stderr
 
 
 def test_a_commit_that_fails_half_way_puts_the_earlier_files_back(earlier, monkeypatch):

@@ -11,6 +11,7 @@ ignored: that is what the parent asked for.
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 from typing import Iterator, Optional
@@ -69,11 +70,19 @@ def interruptible() -> Iterator[None]:
 
     previous = {signum: signal.signal(signum, handler) for signum in SIGNALS
                 if signal.getsignal(signum) in (signal.SIG_DFL, signal.default_int_handler)}
+    hook = sys.unraisablehook
+
+    def quiet(unraisable):  # swallowed (a weakref callback): kept above, raised again later
+        if not isinstance(unraisable.exc_value, Interrupted):
+            hook(unraisable)
+
+    sys.unraisablehook = quiet
     try:
         yield
         raise_pending()  # a signal that arrived must end the run, even if swallowed
     finally:
         _ACTIVE = None
+        sys.unraisablehook = hook
         for signum, old in previous.items():
             signal.signal(signum, old)
 
