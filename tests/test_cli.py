@@ -406,3 +406,12 @@ def test_console_script_in_a_subprocess(tmp_path):
     where = subprocess.run([sys.executable, "-c", "import twosphere_cli; print(twosphere_cli.__file__)"],
                            capture_output=True, text=True, cwd=tmp_path, env=env, timeout=60)
     assert where.stdout.strip().startswith(str(ROOT))
+
+
+def test_help_lists_each_command_with_its_aliases():
+    """The names the README teaches (sweep, optimize) are the names --help shows."""
+    result = CliRunner().invoke(main, ["--help"])
+    assert result.exit_code == 0
+    assert "sweep-R, sweep " in result.output and "optimize-xi, optimize " in result.output
+    assert "columns                The columns the commands write: name, unit and meaning" \
+        in result.output

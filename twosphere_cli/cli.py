@@ -44,6 +44,18 @@ class Group(click.Group):
         name, command, rest = super().resolve_command(ctx, args)
         return (command.name if command else name), command, rest
 
+    def format_commands(self, ctx, formatter):
+        """The command list with each command's aliases (``sweep-R, sweep``): the names the
+        README teaches are the names ``--help`` shows."""
+        names = [(name, self.get_command(ctx, name)) for name in self.list_commands(ctx)]
+        labels = [(", ".join((name, *getattr(cases.COMMANDS.get(name), "aliases", ()))),
+                   command) for name, command in names if command and not command.hidden]
+        if labels:
+            limit = formatter.width - 6 - max(len(label) for label, _ in labels)
+            with formatter.section("Commands"):
+                formatter.write_dl([(label, command.get_short_help_str(limit))
+                                    for label, command in labels])
+
     def invoke(self, ctx):
         try:
             # the whole command, to its last line on stdout: a signal after the commit is
@@ -218,7 +230,7 @@ def cases_show(name):
     click.echo(found[name].read_text(encoding="utf-8"), nl=False)
 
 
-@main.command("columns")
+@main.command("columns", cls=Command)
 @click.argument("command", required=False)
 def columns_command(command):
     """The columns the commands write: name, unit and meaning (of one COMMAND, or all).
