@@ -32,6 +32,8 @@ from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
 from .studies.reproduction import MEASURED_MODELS
+from .studies.tables import (CURVE_R_RANGE, LAWS, POWER_R_A_RANGE, POWER_S_A_RANGE, SWEPT,
+                             expansion_eps_range)
 from .physics.parameters import (GROUPS, Swimmer, distinct_digits, overlapping,
                                  scale_number)
 from .physics.models import Model, model_names, plugin_problem
@@ -47,10 +49,9 @@ __all__ = [
 ]
 
 #: Curves ``sweep-R`` can draw: the three methods and the two small-amplitude laws.
-CURVES = ("exact", "first-harmonic", "harmonics", "asymptotic", "hubert")
-LAWS = ("asymptotic", "hubert")
+CURVES = ("exact", "first-harmonic", "harmonics", *LAWS)
 #: Groups ``sweep --over`` can sweep (R_x, V_x at each value).
-SWEEP_VARIABLES = ("R", "eps", "xi", "delta", "sigma_a", "sigma_b", "sigma")
+SWEEP_VARIABLES = SWEPT
 STROKES = ("d-2a", "d-a-b")
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Larger evaluations need ``--force`` (10^7 first-harmonic points take a few seconds).
@@ -1229,7 +1230,8 @@ def _check_expand(c: _Checking) -> None:
         if gap <= 0:
             raise CaseError(f"the spheres overlap at rest: delta = {float(values['delta']):g} "
                             f"<= 1 + xi = {1 + float(values['xi']):g}")
-        spec = {"start": 0.0, "stop": 0.9 * gap, "num": 61, "spacing": "linear"}
+        start, stop, num = expansion_eps_range(values["xi"], values["delta"])
+        spec = {"start": start, "stop": stop, "num": num, "spacing": "linear"}
         c.document["swimmer"]["eps"] = spec
         values["eps"] = values_of(spec)
     elif np.ndim(values["eps"]) == 0:
@@ -1448,8 +1450,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                              "swimmer": published.table1().parameters(),
                              "solver": {"model": ["oseen-dipole"],
                                         "method": ["first-harmonic", "exact"]},
-                             "power": {"R_a": _log_range(0.05, 100.0, 25),
-                                       "S_a": _log_range(0.5, 2.0, 13), "grid": True}},
+                             "power": {"R_a": _log_range(*POWER_R_A_RANGE),
+                                       "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
                          drawn=lambda d: ("D_hat",), also=("V", "L"), check=_check_power,
                          single=("the power study is over (R_a, S_a)", "xi", "delta", "eps"),
                          reasons={
@@ -1495,7 +1497,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
         modes={"comparison": Mode(
             _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R", "solve"),
             lambda user: {"solver": {"model": list(MEASURED_MODELS)},
-                          "navier_stokes": {"R": _log_range(0.05, 1000.0, 121)}},
+                          "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
             check=_check_navier_stokes,
             reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
                                 "(--solve computes any swimmer)",

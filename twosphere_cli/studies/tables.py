@@ -189,6 +189,12 @@ def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str]
                       for values, group in grids], ignore_index=True)
 
 
+def expansion_eps_range(xi, delta) -> tuple[float, float, int]:
+    """The default ``eps`` of ``expand``: 61 values from 0 to nine tenths of contact,
+    ``(start, stop, num)`` of a linear range."""
+    return 0.0, 0.9 * (float(delta) - 1 - float(xi)), 61
+
+
 def expand(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0, eps=None,
            model="oseen-dipole") -> pd.DataFrame:
     """Sec. V for one swimmer: ``V^(1)(eps)``, its expansion and the exact ``V``
@@ -204,15 +210,16 @@ def expand(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0, eps=None,
     if len(models) > 1:
         raise UserError(f"model names {len(models)} models; expand expands one at a time")
     if eps is None:
-        eps = np.linspace(0.0, 0.9 * (float(delta) - 1 - float(xi)), 61)
+        eps = np.linspace(*expansion_eps_range(xi, delta))
     table = expansion.expansion_table(**scalars, model=models[0], eps=eps)
     summary = expansion.velocity_expansion(**scalars, model=models[0])
     return table.assign(v2=float(summary.v2), v4=float(summary.v4))
 
 
-#: The default grid of the power study (Sec. VIII; Figs. 13, 14).
-POWER_R_A = np.geomspace(0.05, 100.0, 25)
-POWER_S_A = np.geomspace(0.5, 2.0, 13)
+#: The default grid of the power study (Sec. VIII; Figs. 13, 14), as ``(start, stop, num)``
+#: of log ranges (the case files' defaults too).
+POWER_R_A_RANGE, POWER_S_A_RANGE = (0.05, 100.0, 25), (0.5, 2.0, 13)
+POWER_R_A, POWER_S_A = np.geomspace(*POWER_R_A_RANGE), np.geomspace(*POWER_S_A_RANGE)
 
 
 def power(*, R_a=None, S_a=None, grid: Optional[bool] = None, xi=None, delta=None, eps=None,
@@ -258,8 +265,9 @@ def power(*, R_a=None, S_a=None, grid: Optional[bool] = None, xi=None, delta=Non
         ignore_index=True)
 
 
-#: The ``R`` of the dense model curves beside the Navier-Stokes data.
-CURVE_R = np.geomspace(0.05, 1000.0, 121)
+#: The ``R`` of the dense model curves beside the Navier-Stokes data (a log range).
+CURVE_R_RANGE = (0.05, 1000.0, 121)
+CURVE_R = np.geomspace(*CURVE_R_RANGE)
 
 
 def comparison(models, R=None) -> pd.DataFrame:
