@@ -30,7 +30,7 @@ import threadpoolctl
 from .errors import ComputationError, UserError
 from .signals import SIGNALS, signals_held
 
-__all__ = ["evaluate", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
+__all__ = ["evaluate", "worker_init", "stop_workers", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
            "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
            "DaskNotInstalled", "MemoryLimitError", "SchedulerAddressError",
            "SchedulerUnavailable", "ResourceNote"]
@@ -280,7 +280,7 @@ def _run_processes(chunk, finished, count, jobs) -> None:
     parent = None if context.get_start_method() == "forkserver" else os.getpid()
     started = context.SimpleQueue()
     with signals_held() as stopped:
-        pool = concurrent.futures.ProcessPoolExecutor(jobs, context, _worker_init,
+        pool = concurrent.futures.ProcessPoolExecutor(jobs, context, worker_init,
                                                       (parent, started))
         ended = False
         try:
@@ -292,15 +292,25 @@ def _run_processes(chunk, finished, count, jobs) -> None:
             raise ComputationError("a worker process ended abruptly (killed, e.g. by the "
                                    "out-of-memory killer); try fewer --jobs") from None
         finally:
-            while not ended and not started.empty():  # an error or a signal: end them now
-                try:
-                    os.kill(started.get(), signal.SIGKILL)
-                except OSError:  # already gone
-                    pass
-            pool.shutdown(wait=True, cancel_futures=True)
+            if ended:
+                pool.shutdown(wait=True, cancel_futures=True)
+            else:  # an error or a signal: end them now
+                stop_workers(pool, started, signal.SIGKILL)
 
 
-def _worker_init(parent: Optional[int], started) -> None:
+def stop_workers(pool, started, signum: int) -> None:
+    """Send ``signum`` to every worker that said its process id (:func:`worker_init`), then
+    shut the pool down, its queued work cancelled (``shutdown`` alone waits for running
+    work)."""
+    while not started.empty():
+        try:
+            os.kill(started.get(), signum)
+        except OSError:  # already gone
+            pass
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+def worker_init(parent: Optional[int], started) -> None:
     """In each worker: say its process id, leave Ctrl-C to the parent (it stops the pool),
     take the default action on SIGTERM/SIGHUP, use one BLAS thread (the workers are one
     process per core already) and die with the parent."""

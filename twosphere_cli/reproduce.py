@@ -30,7 +30,6 @@ import multiprocessing
 import os
 import pathlib
 import signal
-import sys
 import time
 import warnings
 from importlib import resources
@@ -194,49 +193,25 @@ def _run_in_workers(groups, workers: int, finished: Callable[[list[str]], None])
             for future in done:
                 finished(future.result())
     except concurrent.futures.process.BrokenProcessPool:
-        _stop_workers(pool, started)
+        chunks.stop_workers(pool, started, signal.SIGTERM)
         raise ComputationError("a worker process of reproduce --jobs ended abruptly (killed, "
                                "e.g. by the out-of-memory killer); the cases it had written "
                                "are kept; try fewer --jobs") from None
     except BaseException:
-        _stop_workers(pool, started)
+        chunks.stop_workers(pool, started, signal.SIGTERM)
         raise
     pool.shutdown(wait=True)
 
 
-def _stop_workers(pool, started) -> None:
-    """SIGTERM to every worker, then wait until they have all ended."""
-    while not started.empty():
-        try:
-            os.kill(started.get(), signal.SIGTERM)
-        except OSError:  # already gone
-            pass
-    pool.shutdown(wait=True, cancel_futures=True)
-
-
 def _worker_init(parent: int, started) -> None:
-    """In each worker: say its process id, leave Ctrl-C to the parent (it stops the
-    workers), take SIGTERM and SIGHUP as a clean stop (:func:`write_result` turns them into
-    one while it writes; elsewhere nothing is staged and the default action ends the
-    worker), get SIGTERM when the parent dies (Linux), and use one BLAS thread."""
+    """In each worker: the chunked evaluation's worker set-up (its process id said, Ctrl-C
+    left to the parent, SIGTERM and SIGHUP at their default action, one BLAS thread, death
+    with the parent: :func:`twosphere_cli.chunks.worker_init`), and no window for figures.
+    :func:`write_result` turns a SIGTERM into a clean stop while it writes; elsewhere
+    nothing is staged and the default action ends the worker."""
     import matplotlib  # lazy: only workers select the backend here (the CLI does it else)
-    from threadpoolctl import threadpool_limits  # lazy: only workers limit their threads
 
-    started.put(os.getpid())
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for name in ("SIGTERM", "SIGHUP"):
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), signal.SIG_DFL)
-    if sys.platform.startswith("linux"):
-        try:
-            import ctypes  # lazy: Linux workers only
-
-            ctypes.CDLL(None).prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent:  # the parent died before the death signal was set
-        os._exit(1)
-    threadpool_limits(limits=1, user_api="blas")
+    chunks.worker_init(parent, started)
     matplotlib.use("Agg")
 
 
