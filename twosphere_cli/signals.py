@@ -80,6 +80,9 @@ def interruptible() -> Iterator[None]:
     try:
         yield
         raise_pending()  # a signal that arrived must end the run, even if swallowed
+    except Exception:  # ... or wrapped (a RuntimeError of a class's __set_name__): it wins
+        raise_pending()
+        raise
     finally:
         _ACTIVE = None
         sys.unraisablehook = hook
