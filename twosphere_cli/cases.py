@@ -89,6 +89,8 @@ UNIT_KEYS = ("a", "b", "d", "f", "rho_a", "rho_b")
 FLUID_UNIT_KEYS = ("eta", "rho", "omega")
 QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2",
               "R_2xx", "R_rev")
+#: The scales of a figure's axes (``symlog``: signed, log-like on either side of zero).
+AXIS_SCALES = ("linear", "log", "symlog")
 #: What ``sweep --over`` finds at each value: the peak over R (R_x, V_x) or the reversal.
 FINDS = ("peak", "reversal")
 
@@ -113,8 +115,9 @@ SCHEMA: dict[str, Any] = {
     "relaxation": {key: NUMBER for key in ("omega", "chi0", "gamma", "chi02", "gamma2")},
     "navier_stokes": {"R": NUMBER, "solve": Kind("bool"), "optimum": Kind("bool")},
     "figure": {"quantity": Kind("choice", QUANTITIES),
-               "xscale": Kind("choice", ("linear", "log")),
-               "yscale": Kind("choice", ("linear", "log", "symlog")),
+               "xscale": Kind("choice", AXIS_SCALES), "yscale": Kind("choice", AXIS_SCALES),
+               "xlim": Kind("limits"), "ylim": Kind("limits"),
+               "markevery": Kind("int", minimum=1),
                "style": Kind("text"), "annotation": Kind("text")},
     "output": {"dir": Kind("text"), "name": Kind("text"), "figure": Kind("bool"),
                "figure_formats": Kind("names", FIGURE_FORMATS)},
@@ -188,6 +191,16 @@ FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
                            "not"),
     ("figure", "style"): ("--style", "Output", "figure style: paper (default; one journal "
                           "column, no title), talk, or a matplotlib .mplstyle file"),
+    # the axes of every figure a command draws (options.figure_options)
+    ("figure", "xscale"): ("--xscale", "Figure", "x axis: linear, log or symlog (signed log); "
+                           "default: the command's"),
+    ("figure", "yscale"): ("--yscale", "Figure", "y axis: linear, log or symlog (signed log); "
+                           "default: the command's"),
+    ("figure", "xlim"): ("--xlim", "Figure", "x axis range LOW,HIGH (default: the data's)"),
+    ("figure", "ylim"): ("--ylim", "Figure", "y axis range LOW,HIGH (default: the data's)"),
+    ("figure", "markevery"): ("--markevery", "Figure", "a marker on every N-th point of a "
+                              "curve of markers, a thin line through all (default: a marker "
+                              "on every point)"),
 }
 #: The flag that sets each case key (for messages that name what the user typed).
 FLAG_NAMES = {key: flag for key, (flag, _, _) in FLAGS.items()}
@@ -208,13 +221,17 @@ class Output:
 class FigureOptions:
     """``figure.quantity`` (``None``: the command's default figures), the axis scales
     (``None``: the command's default), the style (a shipped style's name or a style file:
-    :func:`twosphere_cli.figures.style_path`) and a line of annotation (math text)."""
+    :func:`twosphere_cli.figures.style_path`), a line of annotation (math text), the axis
+    limits ``(low, high)`` and the thinning of markers (``None``: the data's, every point)."""
 
     quantity: Optional[str] = None
     xscale: Optional[str] = None
     yscale: Optional[str] = None
     style: Optional[str] = None
     annotation: Optional[str] = None
+    xlim: Optional[tuple[float, float]] = None
+    ylim: Optional[tuple[float, float]] = None
+    markevery: Optional[int] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -389,6 +406,15 @@ def _check(where: str, kind: Kind, value: Any):
                        else f">= {kind.minimum:g}")
             raise CaseError(f"{where} = {value!r} must be a whole number {allowed}")
         return value
+    if kind.kind == "limits":  # an axis range: [low, high]
+        if not (isinstance(value, list) and len(value) == 2):
+            raise CaseError(f"{where} = {value!r} must be two numbers LOW,HIGH (a list of "
+                            "two in a case file)")
+        low, high = (_number(f"{where}[{i}]", item) for i, item in enumerate(value))
+        if not low < high:
+            raise CaseError(f"{where} = {low:g},{high:g} is empty or reversed: LOW must be "
+                            "< HIGH")
+        return [low, high]
     if kind.kind == "choice":
         choices = kind.choices() if callable(kind.choices) else kind.choices
         if value not in choices:
@@ -907,6 +933,11 @@ def _math_error(text: str):
     return None
 
 
+def _limits(value) -> Optional[tuple[float, float]]:
+    """A validated ``figure.xlim``/``ylim`` as a pair (``None`` if not given)."""
+    return None if value is None else (float(value[0]), float(value[1]))
+
+
 def _settings(command: str, document: dict) -> dict:
     section = COMMANDS[command].section
     settings = dict(document.get(section, {})) if section else {}
@@ -935,7 +966,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     if "command" in from_file and canonical_command(from_file["command"]) != command:
         raise CaseError(f"{path}: command = {from_file['command']!r} but this is "
                         f"'twosphere {command}'")
-    from_flags = parse_case(flags or {}, "flags", labels)
+    from_flags = parse_case(flags or {}, "flags", FLAG_NAMES if labels is None else labels)
     name = _Names(source if path is not None else None, from_flags, labels)
     _check_units_replaced(from_file, from_flags, name)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
@@ -1028,7 +1059,9 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                       figure_formats=tuple(output.get("figure_formats", ()))),
         figure=FigureOptions(quantity=figure.get("quantity"), xscale=figure.get("xscale"),
                              yscale=figure.get("yscale"), style=figure.get("style"),
-                             annotation=figure.get("annotation")),
+                             annotation=figure.get("annotation"),
+                             xlim=_limits(figure.get("xlim")), ylim=_limits(figure.get("ylim")),
+                             markevery=figure.get("markevery")),
         title=document.get("title"),
     )
 
@@ -1065,7 +1098,10 @@ _SWIMMER_ALL = (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid")
 _SOLVER = _keys("solver", "model", "method", "harmonics")
 _FILES = _keys("output", "dir", "name")
 _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
-    "figure", "xscale", "yscale", "style", "annotation")
+    "figure", "xscale", "yscale", "xlim", "ylim", "style", "annotation")
+#: What figures of curves drawn as markers read besides (not surfaces, not Fig. 1's lines).
+_MARKERS = _keys("figure", "markevery")
+_NO_MARKERS = {("figure", "markevery"): "its figure has no curve of markers to thin"}
 _SOLVER_DEFAULTS = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
 _DENSITIES = {"sigma_a": 1.0, "sigma_b": 1.0}
 
@@ -1336,7 +1372,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     """),
     CommandSpec(
         "sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
-            "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _keys("sweep", "over", "curves"),
+            "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS
+                           | _keys("sweep", "over", "curves"),
                            lambda user: {"swimmer": dict(_DENSITIES),
                                          "solver": dict(_SOLVER_DEFAULTS),
                                          "sweep": {"over": "R"},
@@ -1348,7 +1385,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                                   "finds over R at each value (peak or "
                                                   "reversal)"}),
             "over-group": Mode(
-                _keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER | _DRAWN
+                _keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER | _DRAWN | _MARKERS
                 | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
                 # --over sigma sets sigma_b = sigma_a itself
                 lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
@@ -1380,7 +1417,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
         "optimize-xi", aliases=("optimize",), section="optimize", modes={
             "large-amplitude": Mode(
                 _keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke") | _SOLVER
-                | _DRAWN | _keys("optimize", "small_amplitude", "exact_delta")
+                | _DRAWN | _MARKERS | _keys("optimize", "small_amplitude", "exact_delta")
                 | _keys("figure", "quantity"),
                 lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
                               "solver": dict(_SOLVER_DEFAULTS),
@@ -1392,7 +1429,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                   "sigma_b, eps)"}),
             "small-amplitude": Mode(
                 _keys("swimmer", "delta", "sigma_a", "sigma_b") | _keys("solver", "model")
-                | _DRAWN | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
+                | _DRAWN | _MARKERS | _keys("optimize", "small_amplitude")
+                | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
                 phrase="with [optimize.small_amplitude]",
@@ -1424,7 +1462,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec(
         "expand", force=False, modes={"expansion": Mode(
             _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
-            | _keys("solver", "model") | _DRAWN,
+            | _keys("solver", "model") | _DRAWN | _MARKERS,
             lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
             needs=("xi", "delta", "R"), check=_check_expand,
             single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
@@ -1460,7 +1498,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                              ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = "
                                                      "rho/rho_a (--S-a)",
                              "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
-                             "units": "power takes the swimmer as groups (xi, delta, eps)"}),
+                             "units": "power takes the swimmer as groups (xi, delta, eps)",
+                             **_NO_MARKERS}),
             "table1": Mode(_FILES | _keys("power", "table1"),
                            lambda user: {"power": {"table1": True}}, phrase="with [power.table1]",
                            when=_on("power", "table1"),
@@ -1478,7 +1517,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
             lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
                                          "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
-            check=_check_relaxation)},
+            check=_check_relaxation, reasons=_NO_MARKERS)},
         help="""chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
 
     The single pole has the frequency dependence of V^(1)(R); a second pole of negative
@@ -1495,7 +1534,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
         refused=(_keys("swimmer", "eps", "stroke", *UNIT_KEYS) | _keys("fluid", *FLUID_UNIT_KEYS)
                  | _keys("solver", "method", "harmonics")),
         modes={"comparison": Mode(
-            _keys("solver", "model") | _DRAWN | _keys("navier_stokes", "R", "solve"),
+            _keys("solver", "model") | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
             lambda user: {"solver": {"model": list(MEASURED_MODELS)},
                           "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
             check=_check_navier_stokes,
@@ -1508,7 +1547,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                      ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = "
                                               "V/eps^2"}),
                "solve": Mode(
-            _keys("swimmer", "xi", "delta", "sigma_a", "sigma_b") | _DRAWN
+            _keys("swimmer", "xi", "delta", "sigma_a", "sigma_b") | _DRAWN | _MARKERS
             | _keys("navier_stokes", "R", "solve"),
             lambda user: {"swimmer": _solver_swimmer(user),
                           "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},

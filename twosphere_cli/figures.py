@@ -36,11 +36,13 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from .solvers import trusted as trusted_status
+from .solvers import UNTRUSTED, Status, trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
            "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
            "DEFAULT_STYLE", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
+           "model_color", "NEUTRAL_COLOR", "SWIMMER_COLORS", "signed_log_thresholds",
+           "signed_log_functions",
            "METHOD_NAMES", "CURVE_STYLES", "OURS", "symlog_threshold", "UNTRUSTED_LABEL"]
 
 #: Line styles by name: keyword arguments of ``Axes.plot`` (dash lengths in units of the
@@ -51,9 +53,9 @@ LINESTYLES = {
     "short-dash": {"linestyle": (0, (2.5, 2))},
     "dot-dash": {"linestyle": (0, (5, 2, 1, 2))},
     "dotted": {"linestyle": (0, (1, 1.6))},
-    # markers only, about 22 along the diagonal of the axes (for curves of ours)
-    "circles": {"linestyle": "none", "marker": "o", "markerfacecolor": "none",
-                "markevery": 0.045},
+    # open circles at every computed point (curves of ours; LineFigure.markevery thins them
+    # and joins every point by a thin line instead)
+    "circles": {"linestyle": "none", "marker": "o", "markerfacecolor": "none"},
     # filled squares at every point (data: the Navier-Stokes values)
     "points": {"linestyle": "none", "marker": "s"},
 }
@@ -91,14 +93,35 @@ LABELS = {
 }
 
 #: The paper's names, colours and line styles of the models (Figs. 3, 4, 6-12), then the
-#: extension model (not the paper's) and the Navier-Stokes data beside them ...
+#: extension model (not the paper's) and the Navier-Stokes data beside them.  A colour
+#: means one model in every figure (a curve of no model is drawn in :data:`NEUTRAL_COLOR`,
+#: several swimmers in :data:`SWIMMER_COLORS`, neither a model's) ...
 MODEL_NAMES = {"oseen-dipole": "Oseen-Dipole", "oseen-star": "Oseen*", "oseen": "Oseen",
                "oseen-dipole-streaming": "Oseen-Dipole + streaming",
                "navier-stokes": "Navier-Stokes (Derr et al.)"}
 MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red",
                 "oseen-dipole-streaming": "tab:green", "navier-stokes": "tab:orange"}
+#: Curves of no model: the laws of Fig. 5 (Eq. 6.1 and its Oseen-model analogue), reference
+#: functions (``V_asxx``); and the colours of several swimmers on one V(R) figure.
+NEUTRAL_COLOR = "0.4"
+SWIMMER_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "teal",
+                  "indigo", "darkgoldenrod")
 MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash",
                 "oseen-dipole-streaming": "solid", "navier-stokes": "points"}
+#: The colours of models not in :data:`MODEL_COLORS` (a plugin's), by name.
+OTHER_MODEL_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
+
+
+def model_color(name: str) -> str:
+    """The colour of a model in every figure: :data:`MODEL_COLORS`, or for another model
+    one of :data:`OTHER_MODEL_COLORS` chosen by its name (the same in every run)."""
+    import zlib
+
+    if name in MODEL_COLORS:
+        return MODEL_COLORS[name]
+    return OTHER_MODEL_COLORS[zlib.crc32(str(name).encode()) % len(OTHER_MODEL_COLORS)]
+
+
 #: ... the methods in the paper's words ...
 METHOD_NAMES = {"first-harmonic": "first harmonics", "exact": "exact",
                 "harmonics": "harmonic balance", "small-amplitude": "small amplitude"}
@@ -318,7 +341,10 @@ class LineFigure:
     where ``legend`` says (a matplotlib ``loc``; ``"outside lower center"``: below the axes,
     in two columns, for curves that leave no corner free).  ``ratio_to`` adds a lower panel
     with every curve divided by that curve at equal ``x`` (``ratio_label`` says so in the
-    panel).  ``title`` is drawn only where the style shows titles.
+    panel).  ``title`` is drawn only where the style shows titles.  ``xlim``, ``ylim``:
+    ``(low, high)`` of the axes (``None``: fitted to the data).  ``markevery``: a marker on
+    every n-th point of a curve drawn as markers, and a thin line through all of them
+    (``None``: a marker on every point).
     """
 
     suffix: str
@@ -329,6 +355,9 @@ class LineFigure:
     hlines: list = dataclasses.field(default_factory=list)
     xscale: str = "linear"
     yscale: str = "linear"
+    xlim: Optional[tuple] = None
+    ylim: Optional[tuple] = None
+    markevery: Optional[int] = None
     xlabel: Optional[str] = None
     ylabel: Optional[str] = None
     annotation: str = ""
@@ -350,6 +379,8 @@ class SurfaceFigure:
     title: str = ""
     xscale: str = "log"
     yscale: str = "log"
+    xlim: Optional[tuple] = None
+    ylim: Optional[tuple] = None
     annotation: str = ""
     kind: str = "contour"
 
@@ -370,12 +401,32 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
     if rows.empty or y not in rows:
         return None
     rows = rows.drop_duplicates(x) if curve.y else rows
-    if "status" in rows:
-        status = pd.to_numeric(rows["status"], errors="coerce").fillna(0).astype(np.int64)
-        trusted = trusted_status(status.to_numpy())
-    else:
-        trusted = np.ones(len(rows), dtype=bool)
-    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(), "trusted": trusted})
+    trusted = (trusted_status(_status_codes(rows["status"])) if "status" in rows
+               else np.ones(len(rows), dtype=bool))
+    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float),
+                         "trusted": trusted})
+
+
+def _status_codes(status: pd.Series) -> np.ndarray:
+    """A ``status`` column as integers: numbers as they are, flag names (``NOT_CONVERGED|
+    AT_EDGE``, as a CSV may spell them) as their sum, a name this version does not know as
+    untrusted; empty is OK."""
+    numbers = pd.to_numeric(status, errors="coerce")
+    if numbers.notna().all() or status.isna().all():
+        return numbers.fillna(0).to_numpy(dtype=np.int64)
+
+    def code(value) -> int:
+        if pd.isna(value) or str(value).strip() in ("", "OK"):
+            return 0
+        try:
+            return int(value)
+        except (TypeError, ValueError):
+            flags = 0
+            for name in str(value).split("|"):
+                flags |= int(Status.__members__.get(name.strip(), UNTRUSTED))
+            return flags
+
+    return np.array([code(value) for value in status], dtype=np.int64)
 
 
 def draw(spec, table: pd.DataFrame):
@@ -457,6 +508,104 @@ def symlog_threshold(columns) -> float:
     return 10.0 ** math.floor(math.log10(threshold))
 
 
+#: The linear band of a signed-log axis around zero, in decades of its log parts: a thin
+#: band (matplotlib's symlog gives it two decades), so the decades hold the curves.
+SIGNED_LOG_BAND = 0.3
+
+
+def signed_log_thresholds(columns) -> tuple[float, float]:
+    """``(positive, negative)``: where a signed-log axis turns from log to linear above and
+    below zero, each side's :func:`symlog_threshold` of its own values (a side with none
+    takes the other's), so that neither side spends decades on values it does not have."""
+    values = np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in columns]
+                            or [np.zeros(0)])
+    values = values[np.isfinite(values)]
+    above, below = values[values > 0], -values[values < 0]
+    positive = symlog_threshold([above]) if above.size else None
+    negative = symlog_threshold([below]) if below.size else None
+    if positive is None and negative is None:
+        return 1.0, 1.0
+    return positive or negative, negative or positive
+
+
+def signed_log_functions(positive: float, negative: float, band: float = SIGNED_LOG_BAND):
+    """``(forward, inverse)`` of a signed-log axis: ``log10`` of ``y/positive`` above
+    ``positive``, ``-log10(-y/negative)`` below ``-negative``, linear between them in a band
+    ``band`` decades wide (continuous and increasing, so a curve crossing zero crosses it
+    there and nowhere else)."""
+    half = band / 2
+
+    def forward(y):
+        y = np.asarray(y, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            up = half + np.log10(np.maximum(y, positive) / positive)
+            down = -half - np.log10(np.maximum(-y, negative) / negative)
+        inside = np.where(y >= 0, half * y / positive, half * y / negative)
+        return np.where(y >= positive, up, np.where(y <= -negative, down, inside))
+
+    def inverse(t):
+        t = np.asarray(t, dtype=float)
+        with np.errstate(over="ignore", invalid="ignore"):
+            up = positive * 10.0 ** np.maximum(t - half, 0.0)
+            down = -negative * 10.0 ** np.maximum(-t - half, 0.0)
+        inside = np.where(t >= 0, t / half * positive, t / half * negative)
+        return np.where(t >= half, up, np.where(t <= -half, down, inside))
+
+    return forward, inverse
+
+
+def _signed_log_ticks(positive: float, negative: float, above: float, below: float):
+    """Major ticks ``0, +-10^k`` from each side's threshold up to the largest value on that
+    side, ``above`` and ``below`` (``0``: no ticks on that side; every second decade on a
+    long side), their label (a function of the value), and minor ticks ``m 10^k``.  With
+    values on both sides the thresholds, next to the thin band around ``0``, are minor ticks
+    (a label there would overlap the ``0``)."""
+    major, minor = [0.0], []
+    for sign, low, largest in ((1, positive, above), (-1, negative, below)):
+        if largest <= 0:
+            continue
+        first = round(math.log10(low))
+        last = max(first, math.ceil(math.log10(max(largest, low))))
+        step = 2 if last - first > 6 else 1
+        for exponent in range(first, last + 1):
+            crowded = exponent == first and above > 0 and below > 0
+            if (exponent - first) % step == 0 and not crowded:
+                major.append(sign * 10.0**exponent)
+            minor += [sign * m * 10.0**exponent for m in range(1 if crowded else 2, 10)]
+
+    def label(value, position=None):
+        if value == 0:
+            return "$0$"
+        exponent = round(math.log10(abs(value)))
+        return f"${'-' if value < 0 else ''}10^{{{exponent}}}$"
+
+    return sorted(major), label, sorted(minor)
+
+
+def _set_scale(axes, which: str, scale: str, values, limits=None) -> None:
+    """Set the ``x`` or ``y`` scale of ``axes``: ``linear``, ``log`` or ``symlog`` (a signed
+    log, :func:`signed_log_functions`, fitted to ``values`` and the ``limits`` asked)."""
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
+
+    setter = getattr(axes, f"set_{which}scale")
+    if scale != "symlog":
+        setter(scale)
+        return
+    positive, negative = signed_log_thresholds(values)
+    setter("function", functions=signed_log_functions(positive, negative))
+    finite = np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in values]
+                            + [np.asarray(limits or (), dtype=float)])
+    finite = finite[np.isfinite(finite)]
+    major, label, minor = _signed_log_ticks(positive, negative,
+                                            max(finite.max(initial=0.0), 0.0),
+                                            max(-finite.min(initial=0.0), 0.0))
+    axis = getattr(axes, f"{which}axis")
+    axis.set_major_locator(FixedLocator(major))
+    axis.set_major_formatter(FuncFormatter(label))
+    axis.set_minor_locator(FixedLocator(minor))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def _round_log_axis(axis) -> None:
     """Round ticks and plain labels on a log axis (no labelled minor ticks)."""
     from matplotlib.ticker import NullFormatter
@@ -480,19 +629,32 @@ UNTRUSTED_LABEL = "not trusted (note in the CSV)"
 _UNTRUSTED_STYLE = {"alpha": 0.45}
 
 
-def _plot_curve(axes, x, y, trusted, curve: Curve) -> str:
-    """Draw a curve, its untrusted points apart (:data:`UNTRUSTED_LABEL`); returns how
-    they were drawn (``"line"``, ``"markers"``; ``""`` if there are none)."""
+def _thinned(markevery: Optional[int]) -> dict:
+    """A curve of markers thinned to every ``markevery``-th point: the markers, and a thin
+    line through every point (so every computed point is still drawn)."""
+    import matplotlib
+
+    if not markevery or markevery <= 1:
+        return {}
+    return {"markevery": markevery, "linestyle": "-",
+            "linewidth": 0.5 * matplotlib.rcParams["lines.linewidth"]}
+
+
+def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = None) -> str:
+    """Draw a curve, every point of it, its untrusted points apart (:data:`UNTRUSTED_LABEL`);
+    a curve of markers has one on every point unless ``markevery`` thins them (then a thin
+    line joins every point).  Returns how untrusted points were drawn (``"line"``,
+    ``"markers"``; ``""`` if there are none)."""
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
-    if trusted.all():
-        _plot(axes, x, y, curve)
-        return ""
     markers = LINESTYLES[curve.style].get("linestyle") == "none"
-    if markers:  # no line to break: the trusted points alone (markevery needs a point)
-        _plot(axes, x[trusted], y[trusted], curve,
-              **({} if trusted.any() else {"markevery": None}))
-        axes.plot(x[~trusted], y[~trusted], color=curve.color, label=None,
-                  **{**_UNTRUSTED_STYLE, "linestyle": "none", "marker": "x"})
+    thin = _thinned(markevery) if markers else {}
+    if trusted.all():
+        _plot(axes, x, y, curve, **thin)
+        return ""
+    if markers:  # no line to break: the trusted points, and the others crossed
+        _plot(axes, x, np.where(trusted, y, np.nan), curve, **thin)
+        axes.plot(x, np.where(trusted, np.nan, y), color=curve.color, label=None,
+                  **{"linestyle": "none", **thin, **_UNTRUSTED_STYLE, "marker": "x"})
         return "markers"
     _plot(axes, x, np.where(trusted, y, np.nan), curve)
     # the untrusted stretches, joined to their trusted neighbours so the line is unbroken
@@ -524,10 +686,10 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
     import matplotlib.pyplot as plt
 
     width, height = matplotlib.rcParams["figure.figsize"]
-    height *= 1.2 if spec.legend.startswith("outside") else 1.0  # room for the legend
     if spec.ratio_to is not None:
+        height *= 1.4
         figure, (axes, lower) = plt.subplots(
-            2, 1, sharex=True, figsize=(width, 1.4 * height), layout="constrained",
+            2, 1, sharex=True, figsize=(width, height), layout="constrained",
             gridspec_kw={"height_ratios": (3, 1.3)})
     else:
         figure, axes = plt.subplots(figsize=(width, height), layout="constrained")
@@ -538,7 +700,8 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
     for curve in spec.curves:
         data = _curve_data(table, curve, spec.x, spec.y)
         if data is not None:
-            untrusted.add(_plot_curve(axes, data[spec.x], data["y"], data["trusted"], curve))
+            untrusted.add(_plot_curve(axes, data[spec.x], data["y"], data["trusted"], curve,
+                                      spec.markevery))
             drawn.append((curve, data))
     untrusted.discard("")
     if untrusted:  # one legend entry for every faint stretch (and crossed marker)
@@ -554,28 +717,77 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         values = [line.value for line in spec.hlines]
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
-    axes.set_xscale(spec.xscale)
-    if spec.yscale == "symlog":  # signed: linear near zero only (symlog_threshold), log beyond
-        axes.set_yscale("symlog", linthresh=symlog_threshold([d["y"] for _, d in drawn]))
-    else:
-        axes.set_yscale(spec.yscale)
+    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim)
+    _set_scale(axes, "y", spec.yscale, [d["y"] for _, d in drawn]
+               + [[line.value for line in spec.hlines]], spec.ylim)
+    if spec.xlim is not None:
+        axes.set_xlim(*spec.xlim)
+    if spec.ylim is not None:
+        axes.set_ylim(*spec.ylim)
+    for text in _points_not_drawn(spec, drawn):  # said in the legend, never silently left out
+        axes.plot([], [], linestyle="none", label=text)
     axes.set_ylabel(spec.ylabel or label_of(spec.y))
     if lower is not None:
         _ratios(lower, spec, table, drawn)
     (lower if lower is not None else axes).set_xlabel(spec.xlabel or label_of(spec.x))
-    outside = spec.legend.startswith("outside")
     if spec.title and _titles_shown():
         axes.set_title(spec.title)
     if axes.get_legend_handles_labels()[0] or spec.annotation:
-        if outside:
-            figure.legend(*axes.get_legend_handles_labels(), loc=spec.legend, ncols=2,
-                          title=spec.annotation or None)
+        if spec.legend.startswith("outside"):
+            _outside_legend(figure, axes, spec, width, height)
         else:
             axes.legend(loc=spec.legend, title=spec.annotation or None, alignment="left")
     for axis in figure.axes:
         _round_log_axis(axis.xaxis)
         _round_log_axis(axis.yaxis)
     return figure
+
+
+def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
+    """Legend lines for the computed rows a curve could not show: a value that is not
+    finite (its row's ``note`` says why), a value <= 0 on a log axis."""
+    missing = off_log = 0
+    for _, data in drawn:
+        x = data[spec.x].to_numpy(dtype=float)
+        y = data["y"].to_numpy(dtype=float)
+        missing += int(np.sum(~np.isfinite(y)))
+        shown = np.isfinite(x) & np.isfinite(y)
+        off = np.zeros(len(y), dtype=bool)
+        if spec.xscale == "log":
+            off |= shown & (x <= 0)
+        if spec.yscale == "log":
+            off |= shown & (y <= 0)
+        off_log += int(np.sum(off))
+    lines = []
+    if missing:
+        lines.append(f"{missing} point{'s' if missing > 1 else ''} not computed (note in "
+                     "the CSV)")
+    if off_log:
+        lines.append(f"{off_log} point{'s' if off_log > 1 else ''} $\\leq 0$, not on the "
+                     "log axis (in the CSV)")
+    return lines
+
+
+def _outside_legend(figure, axes, spec: LineFigure, width: float, height: float) -> None:
+    """The legend outside the axes, which keep their size (the figure grows by the legend):
+    below them in two columns if they fit the figure's width, else in one; on a wide
+    figure (a slide, :func:`_wide`) to their right in one column, so it stays landscape."""
+    handles, labels = axes.get_legend_handles_labels()
+    renderer = figure.canvas.get_renderer()
+    if _wide():
+        legend = figure.legend(handles, labels, loc="outside right upper", ncols=1,
+                               title=spec.annotation or None, alignment="left")
+        box = legend.get_window_extent(renderer)
+        figure.set_size_inches(width + box.width / figure.dpi + 0.05, height)
+        return
+    for columns in (2, 1):
+        legend = figure.legend(handles, labels, loc=spec.legend, ncols=columns,
+                               title=spec.annotation or None)
+        box = legend.get_window_extent(renderer)
+        if columns == 1 or box.width <= 0.98 * figure.bbox.width:
+            break
+        legend.remove()
+    figure.set_size_inches(width, height + box.height / figure.dpi + 0.05)
 
 
 def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
@@ -589,7 +801,8 @@ def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
             ratio = joined["y"] / joined["y_reference"]
         keep = np.isfinite(ratio).to_numpy()
         trusted = (joined["trusted"] & joined["trusted_reference"]).to_numpy()
-        _plot_curve(lower, joined[spec.x][keep], ratio[keep], trusted[keep], curve)
+        _plot_curve(lower, joined[spec.x][keep], ratio[keep], trusted[keep], curve,
+                    spec.markevery)
     lower.set_ylabel("ratio")
     lower.margins(y=0.15)
     if spec.ratio_label:  # a legend of no lines: placed where no curve is
@@ -677,8 +890,10 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
     for axis in axes[:, 0]:
         axis.set_ylabel(label_of(spec.y))
     if filled is not None:
-        colorbar = figure.colorbar(filled, ax=panels.tolist(), label=label_of(spec.z),
-                                   ticks=levels)
+        colorbar = figure.colorbar(filled, ax=panels.tolist(), ticks=levels)
+        # upright, as the symbol of a 3-D axis: mathtext draws an accent (the hat of
+        # D_hat) in the wrong place on rotated text
+        colorbar.set_label(label_of(spec.z), rotation=0, va="center", ha="left")
         colorbar.ax.yaxis.set_major_formatter(
             matplotlib.ticker.FormatStrFormatter(_decimals(levels)))
         colorbar.ax.minorticks_off()
@@ -712,9 +927,11 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
     width, height = matplotlib.rcParams["figure.figsize"]
     wide = _wide()
     side = 0.85 * width if wide else width  # a square panel: 3-D axes need the room
+    # placed by _fit_3d: constrained layout leaves a 3-D axes' labels off its box
     figure = plt.figure(figsize=(side * count, side) if wide else (side, side * count),
-                        layout="constrained")
+                        layout="none")
     linewidth = matplotlib.rcParams["lines.linewidth"]
+    placed = []
     for index, (panel, x, y, z) in enumerate(grids):
         axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
                                   projection="3d")
@@ -726,8 +943,11 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
                           linewidth=0, antialiased=True)
         axis.plot_wireframe(X, Y, z, rstride=stride, cstride=stride, color="black",
                             linewidth=0.2 * linewidth, alpha=0.5)
+        for name, limits, scale in (("x", spec.xlim, spec.xscale), ("y", spec.ylim, spec.yscale)):
+            if limits is not None:  # a log axis of a 3-D plot is drawn in log10
+                getattr(axis, f"set_{name}lim")(*(np.log10(limits) if scale == "log"
+                                                  else limits))
         axis.view_init(elev=28, azim=-135)
-        axis.set_box_aspect(None, zoom=0.8)  # room for the axis labels
         axis.minorticks_off()
         pad = 0.6 * FontProperties(size=matplotlib.rcParams["axes.labelsize"]).get_size()
         axis.set_xlabel(label_of(spec.x), labelpad=pad)
@@ -735,7 +955,45 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
         axis.zaxis.set_rotate_label(False)  # an upright symbol
         axis.set_zlabel(label_of(spec.z), rotation=0, labelpad=1.5 * pad)
         axis.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
-        axis.text2D(0.02, 0.98, panel.label, transform=axis.transAxes, ha="left", va="top",
-                    fontsize=_small_font())
+        axis.tick_params(axis="z", pad=0.5 * pad)  # the numbers clear of the axis line
+        placed.append((axis, panel.label))
     _header(figure, spec)
+    _fit_3d(figure, placed, wide)
     return figure
+
+
+def _fit_3d(figure, placed, wide: bool, margin: float = 0.012) -> None:
+    """Place each 3-D axes so that what it draws (box, ticks, labels) fills its share of the
+    figure below the header, centred, with ``margin`` (a fraction of the figure) around; its
+    panel label at the top left of what it draws.  The drawn extent of a 3-D axes is known
+    only once drawn, and its text does not scale with it: three rounds converge."""
+    if not placed:
+        return
+    renderer = figure.canvas.get_renderer()
+    to_figure = figure.transFigure.inverted()
+    top = 1.0 - margin
+    title = figure._suptitle  # the header (matplotlib keeps no public handle)
+    if title is not None and title.get_text():
+        top = title.get_window_extent(renderer).transformed(to_figure).y0 - margin
+    count = len(placed)
+    labels = []
+    for index, (axis, label) in enumerate(placed):
+        if wide:
+            cell = (index / count, 0.0, (index + 1) / count, top)
+        else:
+            cell = (0.0, top * (count - 1 - index) / count, 1.0, top * (count - index) / count)
+        text = figure.text(cell[0] + margin, cell[3] - margin, label, ha="left", va="top",
+                           fontsize=_small_font())
+        room = text.get_window_extent(renderer).transformed(to_figure).height + margin
+        x0, y0, x1, y1 = cell[0] + margin, cell[1] + margin, cell[2] - margin, cell[3] - room
+        for _ in range(3):
+            drawn = axis.get_tightbbox(renderer).transformed(to_figure)
+            box = axis.get_position()
+            scale = min((x1 - x0) / drawn.width, (y1 - y0) / drawn.height)
+            left = x0 + ((x1 - x0) - drawn.width * scale) / 2 - (drawn.x0 - box.x0) * scale
+            bottom = y0 + ((y1 - y0) - drawn.height * scale) / 2 - (drawn.y0 - box.y0) * scale
+            axis.set_position([left, bottom, box.width * scale, box.height * scale])
+        labels.append((text, axis))
+    for text, axis in labels:  # the label over the top left of what its axes draws
+        drawn = axis.get_tightbbox(renderer).transformed(to_figure)
+        text.set_x(max(drawn.x0, margin))

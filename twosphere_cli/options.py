@@ -38,6 +38,26 @@ class ValueSpec(click.ParamType):
 VALUE = ValueSpec()
 
 
+class Limits(click.ParamType):
+    """An axis range ``LOW,HIGH`` (checked further as the case key ``figure.xlim``)."""
+
+    name = "LOW,HIGH"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, (list, tuple)):
+            return list(value)
+        parts = str(value).split(",")
+        try:
+            if len(parts) != 2:
+                raise ValueError
+            return [float(part) for part in parts]
+        except ValueError:
+            self.fail(f"{value!r} is not two numbers LOW,HIGH (e.g. 0,0.05)", param, ctx)
+
+
+LIMITS = Limits()
+
+
 class LiveChoice(click.Choice):
     """A choice among the names a registry holds when the command line is read (a model
     from another installed package included), never a list frozen at import."""
@@ -148,6 +168,8 @@ def key_option(spec: cases.CommandSpec, section: str, key: str):
         return option(*decls, default=None, **settings)
     if kind.kind == "number":
         return option(*decls, type=VALUE, metavar="VALUE", **settings)
+    if kind.kind == "limits":
+        return option(*decls, type=LIMITS, metavar="LOW,HIGH", **settings)
     if kind.kind == "int":
         return option(*decls, type=click.IntRange(kind.minimum, kind.maximum), **settings)
     if kind.kind == "names":
@@ -161,12 +183,28 @@ def key_option(spec: cases.CommandSpec, section: str, key: str):
                   type=click.Path() if key == "dir" else None, **settings)
 
 
+#: The keys of a figure's axes: their options are the same on every command that draws
+#: (:func:`figure_options`).
+AXIS_KEYS = tuple(("figure", key) for key in ("xscale", "yscale", "xlim", "ylim", "markevery"))
+
+
+def figure_options(spec: cases.CommandSpec):
+    """One decorator: the options of the figure's axes (``--xscale``, ``--yscale``,
+    ``--xlim``, ``--ylim``, ``--markevery``), each where the command draws a figure it
+    applies to (:attr:`cases.Mode.uses`)."""
+    uses = spec.uses() | spec.refused
+    return apply([key_option(spec, *key) for key in AXIS_KEYS if key in uses])
+
+
 def command_options(spec: cases.CommandSpec) -> list:
-    """Every option of a command: its keys' flags (in the order of :data:`cases.FLAGS`), what
-    goes to stdout, and the parallel and ``--force`` options where the spec says."""
+    """Every option of a command: its keys' flags (in the order of :data:`cases.FLAGS`, the
+    figure's axes by :func:`figure_options`), what goes to stdout, and the parallel and
+    ``--force`` options where the spec says."""
     uses = spec.uses() | spec.refused
     options = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
-    options += [key_option(spec, *key) for key in cases.FLAGS if key in uses]
+    options += [key_option(spec, *key) for key in cases.FLAGS
+                if key in uses and key not in AXIS_KEYS]
+    options.append(figure_options(spec))
     options += [
         option("--format", "fmt", type=click.Choice(["table", "csv", "json", "ndjson"]),
                default="table", show_default=True, group="Output",

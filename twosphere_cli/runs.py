@@ -15,10 +15,11 @@ from typing import Callable, Optional
 import numpy as np
 import pandas as pd
 
-from .cases import GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
+from .cases import FLAG_NAMES, GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
 from .studies import asymptotics, navier_stokes, power, relaxation, tables
-from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_COLORS, MODEL_NAMES, MODEL_STYLES,
-                      OURS, Curve, HLine, LineFigure, Panel, SurfaceFigure, label_of)
+from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_NAMES, MODEL_STYLES, NEUTRAL_COLOR,
+                      OURS, SWIMMER_COLORS, model_color, Curve, HLine, LineFigure, Panel,
+                      SurfaceFigure, label_of)
 
 __all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
 
@@ -76,6 +77,7 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
         reproduce`` passes one dict for all of its cases.
     """
     recipe = RECIPES[case.command]
+    check_figure(case)  # before the computation: a bad axis is bad input
     key = case.study_key() if cache is not None else None
     if key is not None and key in cache:
         table = cache[key].copy()
@@ -97,8 +99,40 @@ def _no_figure(case: Case, why: str) -> list[str]:
     return [f"no figure: {why}; the CSV has the table"] if case.output.figure else []
 
 
-def _scales(case: Case, x="linear", y="linear") -> dict:
-    return {"xscale": case.figure.xscale or x, "yscale": case.figure.yscale or y}
+#: The axis scales of each command's (and mode's) figures, ``(x, y)``, where the case does
+#: not set them (``figure.xscale``, ``figure.yscale``); linear otherwise.
+FIGURE_SCALES = {("sweep-R", "over-R"): ("log", "linear"), ("power", "grid"): ("log", "log"),
+                 ("relaxation", "relaxation"): ("log", "linear"),
+                 ("navier-stokes", "comparison"): ("log", "symlog"),
+                 ("navier-stokes", "solve"): ("log", "symlog")}
+
+
+def _scales(case: Case) -> tuple[str, str]:
+    x, y = FIGURE_SCALES.get((case.command, case.mode), ("linear", "linear"))
+    return case.figure.xscale or x, case.figure.yscale or y
+
+
+def _axes(case: Case, markers: bool = True) -> dict:
+    """The axes of the case's figures: scales, limits, and (line figures, ``markers``) the
+    thinning of markers the case asks for."""
+    xscale, yscale = _scales(case)
+    axes = {"xscale": xscale, "yscale": yscale, "xlim": case.figure.xlim,
+            "ylim": case.figure.ylim}
+    return {**axes, "markevery": case.figure.markevery} if markers else axes
+
+
+def check_figure(case: Case) -> None:
+    """Refuse axis limits its axis cannot show (raises :class:`CaseError`): on a log axis
+    (the case's or the command's default) both limits must be > 0."""
+    if not case.output.figure:
+        return
+    for axis, scale in zip("xy", _scales(case)):
+        limits = getattr(case.figure, f"{axis}lim")
+        if limits is not None and scale == "log" and min(limits) <= 0:
+            flag = FLAG_NAMES[("figure", f"{axis}lim")]
+            raise CaseError(f"{flag} (figure.{axis}lim) = {limits[0]:g},{limits[1]:g}: the "
+                            f"{axis} axis is log here, its limits must be > 0 (or set "
+                            f"{FLAG_NAMES[('figure', f'{axis}scale')]} linear or symlog)")
 
 
 def _quantities(case: Case) -> list[tuple[str, str]]:
@@ -130,7 +164,7 @@ def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
             curves.append(Curve(where={"model": model, "method": method},
                                 label=label + (" (ours)" if ours else ""),
                                 style=OURS if ours else MODEL_STYLES.get(model, "solid"),
-                                color=MODEL_COLORS.get(model, "black")))
+                                color=model_color(model)))
     return curves
 
 
@@ -229,7 +263,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
             suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
             title=case.title or f"{label_of(quantity)} against {label_of(x)}",
             ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
-            legend="upper left" if quantity == "R_rev" else "best", **_scales(case)))
+            legend="best", **_axes(case)))
     return RunResult(table, figures)
 
 
@@ -245,8 +279,6 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
         return RunResult(table, messages=_no_figure(
             case, f"V(R) of {len(swimmers)} swimmers (at most {MOST_SWIMMERS_DRAWN} are drawn)"))
     varying = [k for k in GROUP_KEYS if swimmers[k].nunique() > 1]
-    palette = ["black", "tab:blue", "tab:red", "tab:green", "tab:orange", "tab:purple",
-               "tab:brown", "tab:gray"]
     curves = []
     for index, (_, swimmer) in enumerate(swimmers.iterrows()):
         where = {k: swimmer[k] for k in varying}
@@ -257,8 +289,9 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
                 text = ", ".join(part for part in (
                     label, MODEL_NAMES.get(model, model) if model and len(case.model_names) > 1
                     else "", named) if part)
-                color = (palette[index] if varying else
-                         "black" if model is None else MODEL_COLORS.get(model, "black"))
+                # a colour per swimmer, else the model's (a law is of no model)
+                color = (SWIMMER_COLORS[index] if varying else
+                         NEUTRAL_COLOR if model is None else model_color(model))
                 selection = {**where, "method": curve, **({"model": model} if model else {})}
                 curves.append(Curve(where=selection, label=text, style=style, color=color))
     p = swimmers.iloc[0]
@@ -273,7 +306,7 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
     return RunResult(table, [LineFigure(
         suffix="", x="R", y="V", curves=curves, annotation=annotation,
         legend="outside lower center", title=case.title or r"$V(R)$",
-        **_scales(case, x="log"))])
+        **_axes(case))])
 
 
 # ----------------------------------------------------------------------------- optimize-xi
@@ -312,12 +345,12 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
             # the caption compares with this function; the paper does not draw it
             curves.append(Curve(where={"model": case.model_names[0]}, y="V_asxx_per_eps2",
                                 label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
-                                style="short-dash", color="0.35"))
+                                style="short-dash", color=NEUTRAL_COLOR))
         figures.append(LineFigure(
             suffix=suffix, x="delta", y=quantity, curves=curves, hlines=hlines,
             annotation=annotation, title=case.title or (f"{label_of(quantity)} against "
                                                       f"{label_of('delta')}"),
-            **_scales(case)))
+            **_axes(case)))
     return RunResult(table, figures)
 
 
@@ -334,18 +367,19 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
     summary = table.iloc[0]
     stdout = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
                             "v4": float(summary.v4)}])
-    exact = Curve(where={}, label=r"$V^{(1)}$", style="solid")
+    color = model_color(model)  # every curve is of the one model
+    exact = Curve(where={}, label=r"$V^{(1)}$", style="solid", color=color)
     curves = [exact,
-              Curve(where={}, y="V1_expanded", style="long-dash",
+              Curve(where={}, y="V1_expanded", style="long-dash", color=color,
                     label=r"coefficients expanded in $\varepsilon$ (Sec. V)"),
               # the caption: indistinguishable from the dashed curve; the paper does not draw it
-              Curve(where={}, y="V_eps4", style=OURS, color="tab:blue",
+              Curve(where={}, y="V_eps4", style=OURS, color=color,
                     label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$, Eq. (5.1) (ours)")]
     pairs = _groups(case, ("xi", "delta", "R", "sigma_a", "sigma_b"))
     figure = LineFigure(suffix="", x="eps", y="V1", curves=curves, ylabel=r"$V$",
                         annotation=_annotation(case, _model_note(case), _equalities(pairs)),
                         title=case.title or "amplitude expansion (Sec. V)", ratio_to=exact,
-                        ratio_label=r"ratio to $V^{(1)}$", **_scales(case))
+                        ratio_label=r"ratio to $V^{(1)}$", **_axes(case))
     return RunResult(table, [figure], stdout=stdout)
 
 
@@ -381,7 +415,7 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     title = case.title or f"{names[quantity]} {label_of(quantity)}$(R_a, S_a)$"
     options = dict(x="R_a", y="S_a", z=quantity, title=title, annotation=_annotation(
         case, _model_note(case), _equalities(pairs), r"$\rho_a = \rho_b$"),
-        **_scales(case, x="log", y="log"))
+        **_axes(case, markers=False))
     # labelled contour maps of every panel, and the paper's 3-D surface of the first
     figures = [SurfaceFigure(suffix="", panels=panels, **options),
                SurfaceFigure(suffix="-surface", panels=panels[:1], kind="surface3d", **options)]
@@ -411,7 +445,7 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
                         hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
                         annotation=_annotation(case, _equalities(pairs)),
                         title=case.title or "relaxation analogy (Sec. IV)",
-                        **_scales(case, x="log"))
+                        **_axes(case))
     return RunResult(table, [figure])
 
 
@@ -456,11 +490,11 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     for row in series.itertuples():
         name = navier_stokes.NAVIER_STOKES
         data = Curve(where={"series": row.series, "model": name, "method": "data"},
-                     label=MODEL_NAMES[name], style=MODEL_STYLES[name], color=MODEL_COLORS[name])
+                     label=MODEL_NAMES[name], style=MODEL_STYLES[name], color=model_color(name))
         curves = [data] + [
             Curve(where={"series": row.series, "model": model, "method": "curve"},
                   label=MODEL_NAMES.get(model, model), style=MODEL_STYLES.get(model, "solid"),
-                  color=MODEL_COLORS.get(model, "black")) for model in case.model_names]
+                  color=model_color(model)) for model in case.model_names]
         pairs = _swimmer_pairs(row._asdict(), ("xi", "delta"))
         suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
         figures.append(LineFigure(
@@ -469,7 +503,7 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
             legend="outside lower center", ratio_to=data,
             ratio_label="ratio to Navier-Stokes",
             title=case.title or r"$v_2(R)$ against Navier-Stokes",
-            **_scales(case, x="log", y="symlog")))
+            **_axes(case)))
     text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
             + navier_stokes.summary_markdown(summary))
     return RunResult(table, figures, files={".md": text}, stdout=summary)
@@ -482,12 +516,12 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
                                                           "of R draws v2 against R)"))
     name = navier_stokes.NAVIER_STOKES
     curve = Curve(where={}, label="Navier-Stokes, finite elements (ours)",
-                  style=MODEL_STYLES[name], color=MODEL_COLORS[name])
+                  style=MODEL_STYLES[name], color=model_color(name))
     pairs = _swimmer_pairs(table.iloc[0], ("xi", "delta"))
     return RunResult(table, [LineFigure(
         suffix="", x="R", y="v2", curves=[curve], hlines=[HLine(0.0, None, "solid")],
         annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-        title=case.title or r"$v_2(R)$, Navier-Stokes", **_scales(case, x="log", y="symlog"))])
+        title=case.title or r"$v_2(R)$, Navier-Stokes", **_axes(case))])
 
 
 # ----------------------------------------------------------------------------- registry
