@@ -237,8 +237,8 @@ def test_every_shipped_figure_draws_with_every_shipped_style(name, tmp_path):
                 try:
                     figure.savefig(tmp_path / f"{name}{spec.suffix}-{style}.png")
                     titles = [a.get_title() for a in figure.axes] + [figure.get_suptitle()]
-                    shown = any(spec.title in title for title in titles)
-                    assert shown == (style != "paper")  # paper: the caption carries it
+                    # a caption (paper) or the slide (talk) carries the title
+                    assert not any(spec.title in title for title in titles), style
                 finally:
                     figures.close(figure)
 

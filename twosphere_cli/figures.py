@@ -582,9 +582,11 @@ def _signed_log_ticks(positive: float, negative: float, above: float, below: flo
     return sorted(major), label, sorted(minor)
 
 
-def _set_scale(axes, which: str, scale: str, values, limits=None) -> None:
+def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) -> None:
     """Set the ``x`` or ``y`` scale of ``axes``: ``linear``, ``log`` or ``symlog`` (a signed
-    log, :func:`signed_log_functions`, fitted to ``values`` and the ``limits`` asked)."""
+    log, :func:`signed_log_functions`, fitted to ``values`` and the ``limits`` asked; without
+    limits, the values' range with ``margin`` of it beyond each end, on the axis as drawn:
+    matplotlib would add its margins to the values, which a log-like axis does not show)."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
     setter = getattr(axes, f"set_{which}scale")
@@ -592,10 +594,15 @@ def _set_scale(axes, which: str, scale: str, values, limits=None) -> None:
         setter(scale)
         return
     positive, negative = signed_log_thresholds(values)
-    setter("function", functions=signed_log_functions(positive, negative))
+    forward, inverse = signed_log_functions(positive, negative)
+    setter("function", functions=(forward, inverse))
     finite = np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in values]
                             + [np.asarray(limits or (), dtype=float)])
     finite = finite[np.isfinite(finite)]
+    if limits is None and finite.size:
+        low, high = forward(np.array([finite.min(), finite.max()]))
+        pad = margin * (high - low)
+        getattr(axes, f"set_{which}lim")(*inverse(np.array([low - pad, high + pad])))
     major, label, minor = _signed_log_ticks(positive, negative,
                                             max(finite.max(initial=0.0), 0.0),
                                             max(-finite.min(initial=0.0), 0.0))
@@ -717,9 +724,10 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         values = [line.value for line in spec.hlines]
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
-    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim)
+    margins = matplotlib.rcParams["axes.xmargin"], matplotlib.rcParams["axes.ymargin"]
+    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim, margins[0])
     _set_scale(axes, "y", spec.yscale, [d["y"] for _, d in drawn]
-               + [[line.value for line in spec.hlines]], spec.ylim)
+               + [[line.value for line in spec.hlines]], spec.ylim, margins[1])
     if spec.xlim is not None:
         axes.set_xlim(*spec.xlim)
     if spec.ylim is not None:
@@ -874,8 +882,8 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
     linewidth = matplotlib.rcParams["lines.linewidth"]
     filled = None
     for axis, (panel, x, y, z) in zip(panels, grids):
-        axis.set_xscale(spec.xscale)
-        axis.set_yscale(spec.yscale)
+        _set_scale(axis, "x", spec.xscale, [x], spec.xlim)
+        _set_scale(axis, "y", spec.yscale, [y], spec.ylim)
         filled = axis.contourf(x, y, z, levels=levels, cmap="viridis")
         lines = axis.contour(x, y, z, levels=levels, colors="black",
                              linewidths=0.45 * linewidth)
@@ -885,6 +893,11 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
         for text in labels:
             text.set_bbox({"facecolor": "white", "alpha": 0.7, "edgecolor": "none", "pad": 0.3})
         _text_box(axis, panel.label)
+    for axis in panels:
+        if spec.xlim is not None:
+            axis.set_xlim(*spec.xlim)
+        if spec.ylim is not None:
+            axis.set_ylim(*spec.ylim)
     for axis in axes[-1, :]:
         axis.set_xlabel(label_of(spec.x))
     for axis in axes[:, 0]:
@@ -904,16 +917,26 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
     return figure
 
 
-def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str) -> np.ndarray:
-    """Coordinates of a 3-D axis (log10 of the values on a log axis, since 3-D axes have no
-    log scale) with round ticks labelled by the values."""
-    if scale != "log":
-        return values
-    ticks = log_ticks(float(values.min()), float(values.max()))
-    if ticks is not None:
-        set_ticks(np.log10(ticks[0]))
-        set_labels(ticks[1])
-    return np.log10(values)
+def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=None):
+    """Coordinates of a 3-D axis, which has no scales of its own: log10 of the values on a
+    log axis, the signed log (:func:`signed_log_functions`) on a symlog one, with round ticks
+    labelled by the values; and the ``limits`` in those coordinates (``None`` if none)."""
+    if scale == "log":
+        ticks = log_ticks(float(values.min()), float(values.max()))
+        if ticks is not None:
+            set_ticks(np.log10(ticks[0]))
+            set_labels(ticks[1])
+        return np.log10(values), None if limits is None else np.log10(limits)
+    if scale == "symlog":
+        positive, negative = signed_log_thresholds([values])
+        forward, _ = signed_log_functions(positive, negative)
+        major, label, _ = _signed_log_ticks(positive, negative, max(values.max(), 0.0),
+                                            max(-values.min(), 0.0))
+        shown = [v for v in major if values.min() <= v <= values.max()]
+        set_ticks(forward(np.array(shown)))
+        set_labels([label(v) for v in shown])
+        return forward(values), None if limits is None else forward(np.asarray(limits))
+    return values, limits
 
 
 def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
@@ -935,18 +958,20 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
     for index, (panel, x, y, z) in enumerate(grids):
         axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
                                   projection="3d")
-        X = _surface_axis(axis.set_xticks, axis.set_xticklabels, x, spec.xscale)
-        Y = _surface_axis(axis.set_yticks, axis.set_yticklabels, y, spec.yscale)
+        X, xlim = _surface_axis(axis.set_xticks, axis.set_xticklabels, x, spec.xscale,
+                                spec.xlim)
+        Y, ylim = _surface_axis(axis.set_yticks, axis.set_yticklabels, y, spec.yscale,
+                                spec.ylim)
         X, Y = np.meshgrid(X, Y)
         stride = max(1, round(max(z.shape) / 24))  # a mesh of about 24 lines a side
         axis.plot_surface(X, Y, z, cmap="viridis", rcount=z.shape[0], ccount=z.shape[1],
                           linewidth=0, antialiased=True)
         axis.plot_wireframe(X, Y, z, rstride=stride, cstride=stride, color="black",
                             linewidth=0.2 * linewidth, alpha=0.5)
-        for name, limits, scale in (("x", spec.xlim, spec.xscale), ("y", spec.ylim, spec.yscale)):
-            if limits is not None:  # a log axis of a 3-D plot is drawn in log10
-                getattr(axis, f"set_{name}lim")(*(np.log10(limits) if scale == "log"
-                                                  else limits))
+        if xlim is not None:
+            axis.set_xlim(*xlim)
+        if ylim is not None:
+            axis.set_ylim(*ylim)
         axis.view_init(elev=28, azim=-135)
         axis.minorticks_off()
         pad = 0.6 * FontProperties(size=matplotlib.rcParams["axes.labelsize"]).get_size()

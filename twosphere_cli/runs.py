@@ -343,7 +343,7 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
                             "short-dash")]
         if quantity == "V_2xx_per_eps2" and "V_asxx_per_eps2" in table:
             # the caption compares with this function; the paper does not draw it
-            curves.append(Curve(where={"model": case.model_names[0]}, y="V_asxx_per_eps2",
+            curves.append(Curve(where={}, y="V_asxx_per_eps2",  # of no model
                                 label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
                                 style="short-dash", color=NEUTRAL_COLOR))
         figures.append(LineFigure(
