@@ -131,6 +131,23 @@ def test_a_value_not_computed_is_said_in_the_legend():
     assert any(label.startswith("1 point $\\leq 0$, not on the log axis") for label in labels)
 
 
+def test_a_trusted_point_with_no_neighbour_on_its_line_is_a_dot():
+    """A line needs two points: one trusted point between untrusted (or missing) ones would
+    be on no line (extension-reversal's first-harmonic R_rev at eps = 0.1)."""
+    table = pd.DataFrame({"eps": [0.1, 0.2, 0.3, 0.4], "R_rev": [77.9, 77.91, np.nan, 77.93],
+                          "status": [0, int(Status.OUTSIDE_MODEL_RANGE), 0, 0]})
+    spec = figures.LineFigure(suffix="", x="eps", y="R_rev", curves=[
+        figures.Curve({}, "first harmonics")])
+    with figures.styled("paper"):
+        figure = figures.draw(spec, table)
+        try:
+            dots = [line for line in figure.axes[0].get_lines() if line.get_marker() == "."]
+        finally:
+            figures.close(figure)
+    (dot,) = dots  # 0.1 beside an untrusted point, 0.4 beside a missing one
+    assert dot.get_xdata().tolist() == [0.1, 0.4] and dot.get_color() == "black"
+
+
 def test_status_names_are_read_as_flags():
     """A table whose status holds flag names (as a CSV may) is drawn as one of integers."""
     codes = figures._status_codes(pd.Series(["OK", "NOT_CONVERGED|AT_EDGE", "", None,

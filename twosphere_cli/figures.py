@@ -655,6 +655,12 @@ def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = No
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
     markers = LINESTYLES[curve.style].get("linestyle") == "none"
     thin = _thinned(markevery) if markers else {}
+    if not markers:  # a point with no neighbour on its line is no line: a dot shows it
+        shown = trusted & np.isfinite(y)
+        alone = shown & ~np.r_[False, shown[:-1]] & ~np.r_[shown[1:], False]
+        if alone.any():
+            axes.plot(x[alone], y[alone], color=curve.color, label=None, linestyle="none",
+                      marker=".")
     if trusted.all():
         _plot(axes, x, y, curve, **thin)
         return ""
