@@ -677,13 +677,14 @@ def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = No
     return "line"
 
 
-def _header(figure, spec) -> None:
+def _header(figure, spec):
     """Above the panels of a surface figure: the title (where the style shows titles) and
-    the annotation."""
+    the annotation; returns the text drawn (``None`` if none)."""
     title = spec.title if spec.title and _titles_shown() else ""
     text = "\n".join(line for line in (title, spec.annotation) if line)
     if text:
-        figure.suptitle(text, fontsize=None if title else _small_font())
+        return figure.suptitle(text, fontsize=None if title else _small_font())
+    return None
 
 
 def _text_box(axes, text: str, x: float = 0.03, y: float = 0.96) -> None:
@@ -984,16 +985,15 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
         axis.set_xlabel(label_of(spec.x), labelpad=pad)
         axis.set_ylabel(label_of(spec.y), labelpad=pad)
         axis.zaxis.set_rotate_label(False)  # an upright symbol
-        axis.set_zlabel(label_of(spec.z), rotation=0, labelpad=1.5 * pad)
+        axis.set_zlabel(label_of(spec.z), rotation=0, labelpad=2.2 * pad)
         axis.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
-        axis.tick_params(axis="z", pad=0.5 * pad)  # the numbers clear of the axis line
+        axis.tick_params(axis="z", pad=pad)  # the numbers clear of the axis line
         placed.append((axis, panel.label))
-    _header(figure, spec)
-    _fit_3d(figure, placed, wide)
+    _fit_3d(figure, placed, wide, _header(figure, spec))
     return figure
 
 
-def _fit_3d(figure, placed, wide: bool, margin: float = 0.012) -> None:
+def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> None:
     """Place each 3-D axes so that what it draws (box, ticks, labels) fills its share of the
     figure below the header, centred, with ``margin`` (a fraction of the figure) around; its
     panel label at the top left of what it draws.  The drawn extent of a 3-D axes is known
@@ -1003,9 +1003,8 @@ def _fit_3d(figure, placed, wide: bool, margin: float = 0.012) -> None:
     renderer = figure.canvas.get_renderer()
     to_figure = figure.transFigure.inverted()
     top = 1.0 - margin
-    title = figure._suptitle  # the header (matplotlib keeps no public handle)
-    if title is not None and title.get_text():
-        top = title.get_window_extent(renderer).transformed(to_figure).y0 - margin
+    if header is not None:  # below the header
+        top = header.get_window_extent(renderer).transformed(to_figure).y0 - margin
     count = len(placed)
     labels = []
     for index, (axis, label) in enumerate(placed):
