@@ -33,7 +33,7 @@ from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
 from .studies.reproduction import MEASURED_MODELS
 from .studies.tables import (CURVE_R_RANGE, LAWS, POWER_R_A_RANGE, POWER_S_A_RANGE, SWEPT,
-                             expansion_eps_range)
+                             UNIT_COLUMNS, Units, expansion_eps_range)
 from .physics.parameters import (GROUPS, Swimmer, distinct_digits, overlapping,
                                  scale_number)
 from .physics.models import Model, model_names, plugin_problem
@@ -88,7 +88,8 @@ GROUP_KEYS = tuple(g for g in GROUPS if g != "R")  # the swimmer's; R is the flu
 UNIT_KEYS = ("a", "b", "d", "f", "rho_a", "rho_b")
 FLUID_UNIT_KEYS = ("eta", "rho", "omega")
 QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_per_eps2",
-              "R_2xx", "R_rev")
+              "R_2xx", "R_rev", "mean_speed", "omega_x", "mean_speed_x", "omega_xx",
+              "mean_speed_xx", "omega_2xx", "omega_rev")
 #: What ``sweep --over`` finds at each value: the peak over R (R_x, V_x) or the reversal.
 FINDS = ("peak", "reversal")
 
@@ -225,8 +226,9 @@ class Case:
     case (defaults filled in, version recorded), written beside the outputs as
     ``NAME.case.toml``; ``source`` the case file or ``"flags"``.  ``values``: the groups
     (:data:`GROUPS`) as 0-d or 1-d arrays, not yet combined, converted from units where
-    given (``None`` where unused); ``speed``: with units ``("constant", a omega)`` or
-    ``("per_R", eta/(a rho))``, turning ``V`` into the mean speed.  ``harmonics``: the order
+    given (``None`` where unused); ``units``: a swimmer given in units, from which the
+    tables' dimensional columns follow (:func:`~twosphere_cli.studies.tables.in_units`;
+    ``None`` for groups).  ``harmonics``: the order
     of the ``harmonics`` method, if used; ``settings``: the command's own section, value
     specs as arrays.
     """
@@ -236,7 +238,7 @@ class Case:
     document: dict
     source: str
     values: dict
-    speed: Optional[tuple]
+    units: Optional[Units]
     models: tuple
     methods: tuple
     harmonics: Optional[int]
@@ -658,10 +660,21 @@ def _named(error: ParameterError, name: "_Names") -> CaseError:
     return CaseError(text.replace(f"; {key} must", f"; {name(section, key)} must", 1))
 
 
-def _groups_from_units(document: dict, name: _Names) -> dict:
+def _groups_from_units(document: dict, name: _Names, uses: frozenset) -> dict:
     """The groups of a swimmer given in units (with the fluid in units), validated by
-    :class:`Swimmer` (the one place of the ranges and the no-overlap rule)."""
+    :class:`Swimmer` (the one place of the ranges and the no-overlap rule).  A mode that
+    searches ``R`` itself (``uses`` no ``fluid.R``) may leave ``omega`` out (then ``R`` is
+    ``None``), one that chooses ``xi`` (no ``swimmer.xi``) takes no ``b``; ``sweep --over
+    sigma`` sets ``rho_b = rho_a``."""
     swimmer, fluid = document.get("swimmer", {}), document.get("fluid", {})
+    frequency, chosen = "omega" in fluid, ("swimmer", "xi") not in uses
+    # what the mode finds itself stands in the checks as a value that cannot fail them
+    if ("fluid", "R") not in uses and not frequency:
+        fluid = {**fluid, "omega": 1.0}
+    if chosen:
+        swimmer = {**swimmer, "b": 1e-9 * float(np.min(values_of(swimmer.get("a", 1.0))))}
+    if document.get("sweep", {}).get("over") == "sigma" and "rho_a" in swimmer:
+        swimmer = {**swimmer, "rho_b": swimmer["rho_a"]}
     missing = [k for k in ("a", "b", "d") if k not in swimmer]
     if missing:
         raise CaseError(f"a swimmer in units needs {', '.join('swimmer.' + k for k in missing)}"
@@ -722,12 +735,15 @@ def _groups_from_units(document: dict, name: _Names) -> dict:
                               for k in keys)
             raise CaseError(f"{group} overflows double precision ({flags}): the units are too "
                             "far apart; rescale them")
-    # mean speed = V a omega; with omega swept, a omega = R eta / (a rho) follows R
-    speed = (("per_R", float(eta / (a * rho))) if omega.ndim else ("constant", float(a * omega)))
-    return {**out, "speed": speed}
+    if not frequency:
+        out["R"] = None
+    if chosen:
+        out["xi"] = None
+    return {**out, "units": Units(a=float(a), rho=float(rho), eta=eta,
+                                  omega=omega if frequency else None)}
 
 
-def _groups_of(document: dict, name: _Names) -> dict:
+def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
     """The dimensionless groups the document gives (arrays, or None where absent)."""
     swimmer, fluid = document.get("swimmer", {}), document.get("fluid", {})
     units = [k for k in UNIT_KEYS if k in swimmer]
@@ -741,13 +757,27 @@ def _groups_of(document: dict, name: _Names) -> dict:
         given = next(k for k in FLUID_UNIT_KEYS if k in fluid)
         raise CaseError(f"{name('fluid', 'R')} and {name('fluid', given)} are mutually "
                         "exclusive (fluid.R, or fluid.eta, rho and omega)")
-    if units and groups:
-        raise CaseError(f"give the swimmer as groups or in units, not both: got "
-                        f"{', '.join('swimmer.' + k for k in groups + units)}")
+    if units and groups:  # the pair that gives one quantity twice, if there is one
+        group, unit = next(((g, u) for g, u in _UNIT_OF.items() if g in groups and u in units),
+                           (groups[0], units[0]))
+        same = (f"both give {group} = {'/'.join(_UNITS_OF_GROUP[group])}"
+                if _UNIT_OF.get(group) == unit else f"is a group, {name('swimmer', unit)} a unit")
+        raise CaseError(f"{name('swimmer', group)} and {name('swimmer', unit)}: "
+                        f"{name('swimmer', group)} {same}; give the swimmer as groups (--xi "
+                        "--delta --eps --sigma-a --sigma-b) or in units (--a --b --d --f "
+                        "--rho-a --rho-b), not both")
+    if units and "R" in fluid:
+        raise CaseError(f"{name('fluid', 'R')} and {name('swimmer', units[0])}: a swimmer in "
+                        "units takes the fluid in units (--eta --rho --omega), not the group R")
     if units:
-        return _groups_from_units(document, name)
+        return _groups_from_units(document, name, uses)
     out: dict[str, Any] = {key: values_of(swimmer[key]) if key in swimmer else None
                            for key in GROUP_KEYS}
+    if any(k in fluid for k in FLUID_UNIT_KEYS) and ("fluid", "R") not in uses:
+        given = next(k for k in FLUID_UNIT_KEYS if k in fluid)
+        raise CaseError(f"{name('fluid', given)} applies here with the swimmer in units (--a "
+                        "--b --d --f --rho-a --rho-b): with the swimmer as groups the search "
+                        "is over R itself")
     if any(k in fluid for k in FLUID_UNIT_KEYS):
         missing = [k for k in FLUID_UNIT_KEYS if k not in fluid]
         if missing:
@@ -764,20 +794,25 @@ def _groups_of(document: dict, name: _Names) -> dict:
         out["R"] = scale_number(1.0, omega, rho, eta)  # a = 1 in the groups
     else:
         out["R"] = values_of(fluid["R"]) if "R" in fluid else None
-    out["speed"] = None
+    out["units"] = None
     return out
 
 
 #: The unit key that stands for a group when the swimmer is given in units.
-_UNIT_OF = {"xi": "b", "delta": "d", "eps": "f"}
+_UNIT_OF = {"xi": "b", "delta": "d", "eps": "f", "sigma_a": "rho_a", "sigma_b": "rho_b",
+            "R": "omega"}
+
+
+def _key_of(values: dict, group: str) -> tuple[str, str]:
+    """``(section, key)`` that gives ``group``: its unit for a swimmer in units."""
+    key = _UNIT_OF.get(group, group) if values.get("units") is not None else group
+    return ("fluid" if key in ("R", *FLUID_UNIT_KEYS) else "swimmer"), key
 
 
 def _require(values: dict, keys) -> None:
     for key in keys:
         if values.get(key) is None:
-            if values.get("speed") is not None and key in _UNIT_OF:  # a swimmer in units
-                key = _UNIT_OF[key]
-            section = "fluid" if key == "R" else "swimmer"
+            section, key = _key_of(values, key)
             flag = FLAG_NAMES[(section, key)]
             raise CaseError(f"missing {key}: give {flag} or {section}.{key} in the case file")
 
@@ -1001,7 +1036,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
         check_point_memory(solver_method(method, solver.get("harmonics")), name)
     _check_points(document, force, name)
-    values = _groups_of(document, name) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
+    values = _groups_of(document, name, uses) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
         else {}
     settings = _settings(command, document)
     if "R_a" in values and not COMMANDS[command].modes[mode].inertialess:
@@ -1017,8 +1052,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         mode=mode,
         document=document,
         source=source,
-        values={k: v for k, v in values.items() if k != "speed"},
-        speed=values.get("speed"),
+        values={k: v for k, v in values.items() if k != "units"},
+        units=values.get("units"),
         models=tuple(solver.get("model", ())),
         methods=methods,
         harmonics=solver.get("harmonics"),
@@ -1045,8 +1080,7 @@ def _check_mode(mode: "Mode", c: "_Checking") -> None:
     _require(c.values, mode.needs)
     for key in mode.single[1:]:
         if c.values.get(key) is not None and np.ndim(c.values[key]):
-            section = "fluid" if key == "R" else "swimmer"
-            raise CaseError(f"{c.name(section, key)} must be a single number "
+            raise CaseError(f"{c.name(*_key_of(c.values, key))} must be a single number "
                             f"({np.size(c.values[key])} given): {mode.single[0]}")
     if c.values:
         skip = mode.grid and c.document.get("swimmer", {}).get("skip_invalid", False)
@@ -1182,17 +1216,32 @@ def _check_sweep_R(c: _Checking) -> None:
 def _check_sweep_over(c: _Checking) -> None:
     over, name = c.document["sweep"]["over"], c.name
     key = "sigma_a" if over == "sigma" else over
-    if over == "sigma" and ("swimmer", "sigma_b") in c.given:
-        raise CaseError(f"{name('swimmer', 'sigma_b')} does not apply with "
-                        f"{name.label('sweep', 'over')} sigma: sigma_b = sigma_a there")
+    for density in ("sigma_b", "rho_b"):
+        if over == "sigma" and ("swimmer", density) in c.given:
+            raise CaseError(f"{name('swimmer', density)} does not apply with "
+                            f"{name.label('sweep', 'over')} sigma: sigma_b = sigma_a there")
     if np.ndim(c.values[key]) == 0:
-        raise CaseError(f"sweep --over {over} needs a range or list of {key} "
-                        f"({name('swimmer', key)})")
+        section, unit = _key_of(c.values, key)
+        raise CaseError(f"sweep --over {over} needs a range or list of {unit} "
+                        f"({name(section, unit)})")
+    units = c.values.get("units")
+    if units is not None and np.ndim(units.eta):
+        raise CaseError(f"{name('fluid', 'eta')} must be a single number: the peak is searched "
+                        "over the frequency at one viscosity")
 
 
 def _check_optimize(c: _Checking) -> None:
     name, methods = c.name, c.methods
     delta_low = float(np.min(c.values["delta"]))
+    units = c.values.get("units")
+    if units is not None and units.omega is None and np.ndim(units.eta):
+        raise CaseError(f"{name('fluid', 'eta')} must be a single number without "
+                        f"{name.label('fluid', 'omega')}: the best frequency is searched at "
+                        "one viscosity")
+    if c.values.get("R") is not None and "exact_delta" in c.settings:
+        raise CaseError(f"{name('optimize', 'exact_delta')} does not apply with "
+                        f"{name('fluid', 'omega')}: the optimum at a given frequency takes the "
+                        f"delta values of {name.label('swimmer', 'd')} for every method")
     method = name.label("solver", "method")
     if "exact_delta" in c.settings:
         if not [m for m in methods if m != "first-harmonic"]:
@@ -1309,6 +1358,18 @@ _ONE_PAIR = ("optimize-xi draws xi_x(delta) for one pair of densities", "sigma_a
 _EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
 _SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
 _NO_XI = "optimize-xi chooses xi itself"
+_NO_B = "optimize-xi chooses b = xi a itself (b_x in the table)"
+_FREQUENCY_FOUND = ("the peak R_x is searched over R, that is over the frequency (omega_x, "
+                    "the frequency of the peak, is in the table)")
+
+
+def _dimensional(document: dict, quantities: tuple) -> tuple:
+    """The quantities drawn: for a swimmer in units (``swimmer.a``) the dimensional column of
+    each that has one (``R_x -> omega_x``, :data:`UNIT_COLUMNS`)."""
+    if "a" not in document.get("swimmer", {}):
+        return quantities
+    return tuple(q if q == "xi_x" else UNIT_COLUMNS.get(q, q) for q in quantities)
+
 _TABLE = "Table I is a table (no figure)"
 _NS_OPTIMUM_TABLE = "the Navier-Stokes optimum is a table (no figure)"
 _EPS_LIMIT = "the solver is the eps -> 0 limit: v2 = V/eps^2"
@@ -1348,7 +1409,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                                   "finds over R at each value (peak or "
                                                   "reversal)"}),
             "over-group": Mode(
-                _keys("swimmer", *GROUP_KEYS, "skip_invalid") | _SOLVER | _DRAWN
+                _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid") | _SOLVER | _DRAWN
+                | _keys("fluid", "eta", "rho")
                 | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
                 # --over sigma sets sigma_b = sigma_a itself
                 lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
@@ -1356,11 +1418,10 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 phrase="with [sweep.over] {over}", grid=True, needs=("xi", "delta", "eps"),
                 check=_check_sweep_over,
                 when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
-                drawn=lambda d: ("R_rev",) if d.get("sweep", {}).get("find") == "reversal"
-                else ("R_x", "V_x"),
+                drawn=lambda d: _dimensional(d, ("R_rev",) if d.get("sweep", {}).get(
+                    "find") == "reversal" else ("R_x", "V_x")),
                 reasons={"fluid": "the peak R_x is searched over R",
-                         "units": "sweep --over takes the swimmer as groups (xi, delta, eps, "
-                                  "sigma_a, sigma_b)",
+                         ("fluid", "omega"): _FREQUENCY_FOUND,
                          ("sweep", "curves"): "curves are V(R) curves (sweep over R)"})},
         help="""V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
 
@@ -1379,34 +1440,39 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec(
         "optimize-xi", aliases=("optimize",), section="optimize", modes={
             "large-amplitude": Mode(
-                _keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke") | _SOLVER
+                _keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke", "a", "d", "f",
+                      "rho_a", "rho_b") | _keys("fluid", *FLUID_UNIT_KEYS) | _SOLVER
                 | _DRAWN | _keys("optimize", "small_amplitude", "exact_delta")
                 | _keys("figure", "quantity"),
                 lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
                               "solver": dict(_SOLVER_DEFAULTS),
                               "optimize": {"small_amplitude": False}},
-                drawn=lambda d: ("xi_x", "R_xx", "V_xx"), needs=("delta",), single=_ONE_PAIR,
+                drawn=lambda d: ("xi_x", "mean_speed") if "omega" in d.get("fluid", {}) else
+                _dimensional(d, ("xi_x", "R_xx", "V_xx")), needs=("delta",), single=_ONE_PAIR,
                 check=_check_optimize,
-                reasons={("swimmer", "xi"): _NO_XI, "fluid": "optimize-xi chooses R itself",
-                         "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, "
-                                  "sigma_b, eps)"}),
+                reasons={("swimmer", "xi"): _NO_XI, ("swimmer", "b"): _NO_B,
+                         "fluid": "optimize-xi chooses R itself (in units: at a given "
+                                  "frequency --omega, or the best frequency without it)"}),
             "small-amplitude": Mode(
-                _keys("swimmer", "delta", "sigma_a", "sigma_b") | _keys("solver", "model")
+                _keys("swimmer", "delta", "sigma_a", "sigma_b", "a", "d", "rho_a", "rho_b")
+                | _keys("fluid", "eta", "rho") | _keys("solver", "model")
                 | _DRAWN | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
                 phrase="with [optimize.small_amplitude]",
-                drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx",),
+                drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx", "omega_2xx"),
                 when=_on("optimize", "small_amplitude"), needs=("delta",), single=_ONE_PAIR,
                 check=_check_optimize,
-                reasons={("swimmer", "xi"): _NO_XI,
+                reasons={("swimmer", "xi"): _NO_XI, ("swimmer", "b"): _NO_B,
                          ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 "
                                              "(Eq. 6.10)",
+                         ("swimmer", "f"): "the small-amplitude optimum is per eps^2 "
+                                           "(Eq. 6.10)",
+                         ("fluid", "omega"): "the small-amplitude optimum chooses R itself "
+                                             "(its frequency: omega_2xx)",
                          ("swimmer", "stroke"): "the small-amplitude optimum is per eps^2 "
                                                 "(Eq. 6.10)",
                          "fluid": "optimize-xi chooses R itself",
-                         "units": "optimize-xi takes the swimmer as groups (delta, sigma_a, "
-                                  "sigma_b)",
                          ("solver", "method"): _SMALL_IS, ("solver", "harmonics"): _SMALL_IS,
                          ("optimize", "exact_delta"): _SMALL_IS})},
         help="""The radius ratio xi_x and scale number R_xx that maximize V at given delta.

@@ -101,6 +101,36 @@ def _scales(case: Case, x="linear", y="linear") -> dict:
     return {"xscale": case.figure.xscale or x, "yscale": case.figure.yscale or y}
 
 
+#: The axis labels of the dimensional columns (a swimmer in units; the user's own units).
+UNIT_LABELS = {"omega": r"frequency $\omega$ (1/time)", "mean_speed": "mean speed (length/time)",
+               "omega_x": r"frequency of the peak $\omega_x$ (1/time)",
+               "mean_speed_x": "mean speed at the peak (length/time)",
+               "omega_xx": r"best frequency $\omega_{xx}$ (1/time)",
+               "mean_speed_xx": "mean speed at the optimum (length/time)",
+               "omega_rev": r"reversal frequency $\omega_{rev}$ (1/time)",
+               "omega_2xx": r"best frequency $\omega_{2xx}$ (1/time)",
+               "b": "radius $b$ (length)", "d": "mean distance $d$ (length)",
+               "f": "stroke amplitude $f$ (length)", "rho_a": r"density $\rho_a$",
+               "rho_b": r"density $\rho_b$"}
+#: Data spanning at least this ratio (all positive) are drawn on a log axis (in units).
+DECADES = 100.0
+
+
+def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str, default_x="linear") -> dict:
+    """The axes of a figure of a swimmer in units: the dimensional columns' labels, and a
+    log scale where the data span :data:`DECADES` or more and are all positive (unless the
+    case sets the scale); for groups just :func:`_scales`."""
+    if case.units is None:
+        return _scales(case, x=default_x)
+    scales = []
+    for column in (x, y):
+        values = pd.to_numeric(table[column], errors="coerce").to_numpy(dtype=float)
+        values = values[np.isfinite(values)]
+        spans = values.size > 1 and values.min() > 0 and values.max() >= DECADES * values.min()
+        scales.append("log" if spans else "linear")
+    return dict(_scales(case, *scales), xlabel=UNIT_LABELS.get(x), ylabel=UNIT_LABELS.get(y))
+
+
 def _quantities(case: Case) -> list[tuple[str, str]]:
     """``(file suffix, quantity)``: the case's ``figure.quantity`` alone (no suffix), or one
     figure per quantity the mode draws by default (:func:`cases.figure_quantities`)."""
@@ -190,8 +220,9 @@ def _solver(case: Case) -> dict:
 
 def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V`` at every point of the grid, for each model and method."""
-    return tables.velocity(case.values, **_solver(case), skip_invalid=case.skip_invalid,
-                           speed=case.speed, evaluate=evaluate)
+    return tables.in_units(tables.velocity(case.values, **_solver(case),
+                                           skip_invalid=case.skip_invalid, evaluate=evaluate),
+                           case.units)
 
 
 # ----------------------------------------------------------------------------- sweep-R
@@ -203,10 +234,10 @@ def _sweep_curves(case: Case) -> list[str]:
 def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V(R)`` (over R) or the peak ``R_x, V_x`` at every value of another group."""
     settings = case.settings
-    return tables.sweep(case.values, over=settings.get("over", "R"),
-                        curves=settings.get("curves"), find=settings.get("find") or "peak",
-                        **_solver(case), skip_invalid=case.skip_invalid, speed=case.speed,
-                        evaluate=evaluate)
+    return tables.in_units(tables.sweep(
+        case.values, over=settings.get("over", "R"), curves=settings.get("curves"),
+        find=settings.get("find") or "peak", **_solver(case), skip_invalid=case.skip_invalid,
+        evaluate=evaluate), case.units)
 
 
 def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -214,6 +245,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
         return _v_of_R_result(case, table)
     over = case.settings["over"]
     x = "sigma_a" if over == "sigma" else over
+    drawn_x = tables.UNIT_COLUMNS[x] if case.units is not None else x  # f for eps in units
     fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
              if k != x and not (over == "sigma" and k == "sigma_b")]
     reversal = case.settings.get("find") == "reversal"
@@ -224,12 +256,14 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
-        reference = curves[0] if quantity == "V_x" and len(curves) > 1 else None
+        reference = curves[0] if quantity in ("V_x", "mean_speed_x") and len(curves) > 1 \
+            else None
         figures.append(LineFigure(
-            suffix=suffix, x=x, y=quantity, curves=curves, annotation=annotation,
+            suffix=suffix, x=drawn_x, y=quantity, curves=curves, annotation=annotation,
             title=case.title or f"{label_of(quantity)} against {label_of(x)}",
             ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
-            legend="upper left" if quantity == "R_rev" else "best", **_scales(case)))
+            legend="upper left" if quantity in ("R_rev", "omega_rev") else "best",
+            **_unit_axes(case, table, drawn_x, quantity)))
     return RunResult(table, figures)
 
 
@@ -269,27 +303,39 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
         pairs = [(SYMBOLS[k], float(p[k])) for k in
                  (*fixed, *(k for k in ("sigma_a", "sigma_b") if k not in varying))]
     annotation = _annotation(case, _model_note(case), _equalities(pairs))
+    # in units: the mean speed against the frequency (each row's, swept or given)
+    x, y = ("omega", "mean_speed") if case.units is not None else ("R", "V")
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
     return RunResult(table, [LineFigure(
-        suffix="", x="R", y="V", curves=curves, annotation=annotation,
+        suffix="", x=x, y=y, curves=curves, annotation=annotation,
         legend="outside lower center", title=case.title or r"$V(R)$",
-        **_scales(case, x="log"))])
+        **_unit_axes(case, table, x, y, default_x="log"))])
 
 
 # ----------------------------------------------------------------------------- optimize-xi
 def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
     """The optimum ``xi_x`` (and ``R_xx``, ``V_xx``) at each ``delta``."""
     values = case.values
-    return tables.optimize(values["delta"], sigma_a=float(values["sigma_a"]),
-                           sigma_b=float(values["sigma_b"]), eps=values.get("eps"),
-                           stroke=case.document["swimmer"].get("stroke"),
-                           small_amplitude=case.mode == "small-amplitude",
-                           exact_delta=case.settings.get("exact_delta"), **_solver(case))
+    swimmer = dict(sigma_a=float(values["sigma_a"]), sigma_b=float(values["sigma_b"]),
+                   eps=values.get("eps"), stroke=case.document["swimmer"].get("stroke"))
+    if values.get("R") is not None:  # in units at a given frequency: R held, xi optimized
+        table = tables.optimize_at_R(values["delta"], values["R"], **swimmer, **_solver(case))
+    else:
+        table = tables.optimize(values["delta"], **swimmer,
+                                small_amplitude=case.mode == "small-amplitude",
+                                exact_delta=case.settings.get("exact_delta"), **_solver(case))
+    return tables.in_units(table, case.units)
 
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
-
-    if table["delta"].nunique() < 2:
+    # in units against d, or at given frequencies (one d) against the frequency
+    x = "delta" if case.units is None else "d"
+    if "omega" in table and table["omega"].nunique() > 1 and table["delta"].nunique() < 2:
+        x = "omega"
+    elif "omega" in table and table["omega"].nunique() > 1:
+        return RunResult(table, messages=_no_figure(case, "a grid of d and omega (a range of "
+                                                          "one of them draws the optimum)"))
+    if table[x].nunique() < 2:
         return RunResult(table, messages=_no_figure(case, "one value of delta (a range of "
                                                           "delta draws the optimum against it)"))
     small = case.mode == "small-amplitude"
@@ -314,10 +360,10 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
                                 label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
                                 style="short-dash", color="0.35"))
         figures.append(LineFigure(
-            suffix=suffix, x="delta", y=quantity, curves=curves, hlines=hlines,
+            suffix=suffix, x=x, y=quantity, curves=curves, hlines=hlines,
             annotation=annotation, title=case.title or (f"{label_of(quantity)} against "
-                                                      f"{label_of('delta')}"),
-            **_scales(case)))
+                                                      f"{label_of(x)}"),
+            **_unit_axes(case, table, x, quantity)))
     return RunResult(table, figures)
 
 

@@ -11,16 +11,21 @@ as objects, a :class:`pandas.DataFrame` out.  A value the numerics cannot take r
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 from typing import Optional
 
 import numpy as np
 import pandas as pd
 
 from ..errors import UserError
-from ..physics.parameters import overlapping
-from . import asymptotics, expansion, navier_stokes, power as power_study, sweeps
+from ..physics.parameters import Swimmer, overlapping, scale_number
+from ..solvers import flag_non_finite, solve
+from . import asymptotics, expansion, navier_stokes, optimize as searches, power as power_study
+from . import sweeps
 
-__all__ = ["velocity", "sweep", "optimize", "expand", "power", "comparison", "LAWS", "SWEPT"]
+__all__ = ["velocity", "sweep", "optimize", "optimize_at_R", "expand", "power", "comparison",
+           "Units", "in_units", "UNIT_COLUMNS", "LAWS", "SWEPT"]
 
 #: The small-amplitude laws a V(R) sweep draws beside the methods (Eq. 6.1).
 LAWS = ("asymptotic", "hubert")
@@ -65,9 +70,95 @@ def _methods(methods, harmonics) -> list:
     return methods
 
 
+@dataclasses.dataclass(frozen=True)
+class Units:
+    """A swimmer given in units (any consistent system): the radius ``a`` and fluid density
+    ``rho`` (numbers), the viscosity ``eta`` and frequency ``omega`` (a number, or the 1-d
+    array the groups' ``R`` was made of; at most one of them); ``omega`` is ``None`` where
+    the run searches the frequency itself (a peak or optimum over ``R``)."""
+
+    a: float
+    rho: float
+    eta: np.ndarray
+    omega: Optional[np.ndarray] = None
+
+    def frequency(self, R):
+        """The frequency of scale number ``R`` at the given viscosity (a number): ``R`` is
+        linear in ``omega``, so ``R`` over :func:`scale_number` at unit frequency (Sec. I)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.asarray(R, dtype=float) / scale_number(self.a, 1.0, self.rho, self.eta)
+
+
+#: The dimensional column beside each group column of a swimmer given in units: lengths in
+#: units of ``a``, densities of ``rho``, frequencies through :meth:`Units.frequency`.
+UNIT_COLUMNS = {"xi": "b", "delta": "d", "eps": "f", "xi_x": "b_x", "sigma_a": "rho_a",
+                "sigma_b": "rho_b", "R": "omega", "R_x": "omega_x", "R_xx": "omega_xx",
+                "R_2xx": "omega_2xx", "R_rev": "omega_rev", "R_peak": "omega_peak",
+                "V": "mean_speed", "V_x": "mean_speed_x", "V_xx": "mean_speed_xx",
+                "V_peak": "mean_speed_peak"}
+#: The speed columns and the frequency column each is in units of ``a`` times.
+_SPEED_OF = {"V": "omega", "V_x": "omega_x", "V_xx": "omega_xx", "V_peak": "omega_peak"}
+
+
+def in_units(table: pd.DataFrame, units: Optional[Units]) -> pd.DataFrame:
+    """The table with the dimensional column beside each group column it has
+    (:data:`UNIT_COLUMNS`), for a swimmer given in ``units`` (``None``: as it is).
+
+    Lengths are ``a`` times their ratios, densities ``rho`` times theirs; a row's ``omega``
+    is the given frequency, or where the frequency was swept the one of the row's ``R``;
+    every other ``R`` column (an optimum, a reversal) becomes the frequency that gives it at
+    the row's viscosity (:meth:`Units.frequency`); a speed ``V`` becomes the mean speed
+    ``V a omega`` at its own frequency (Eq. 1.2).  Without fluid inertia (``rho = 0``,
+    ``R = 0``) no ``R`` is a frequency: only the given ``omega``, ``mean_speed`` are added.
+    """
+    if units is None:
+        return table
+    table = table.copy()
+    inertial = units.rho > 0
+    if units.omega is not None and np.ndim(units.omega) == 0:  # the given frequency
+        rows = pd.Series(float(units.omega), index=table.index)
+    elif units.omega is not None and "R" in table:  # swept: the frequency of the row's R
+        rows = pd.Series(units.frequency(table["R"]), index=table.index)
+    else:  # searched: only the optima have a frequency
+        rows = None
+    columns = {}
+    for group, column in UNIT_COLUMNS.items():
+        if group not in table:
+            continue
+        values = table[group]
+        if column in ("b", "d", "f", "b_x"):
+            columns[column] = values * units.a
+        elif column in ("rho_a", "rho_b"):
+            if inertial:
+                columns[column] = values * units.rho
+        elif column == "omega":
+            if rows is not None:
+                columns[column] = rows
+        elif column.startswith("omega"):
+            if inertial:
+                columns[column] = _frequency(units, values, table.get("R"), rows)
+    for speed, frequency in _SPEED_OF.items():
+        if speed in table and frequency in columns:
+            columns[UNIT_COLUMNS[speed]] = table[speed] * units.a * columns[frequency]
+    for group, column in UNIT_COLUMNS.items():  # each beside its group
+        if column in columns:
+            table.insert(table.columns.get_loc(group) + 1, column, columns[column])
+    return table
+
+
+def _frequency(units: Units, R, row_R, rows):
+    """The frequency of the scale numbers ``R`` at each row's viscosity: the given one, or
+    where ``eta`` is a list (the frequency then given) the one that gives the row's
+    ``row_R`` at the row's frequency ``rows`` (``R`` is linear in ``omega``)."""
+    if np.ndim(units.eta) == 0:
+        return units.frequency(R)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return R * rows / row_R
+
+
 def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic",),
              harmonics: Optional[int] = None, skip_invalid: bool = False, laws=(),
-             speed: Optional[tuple] = None, evaluate=None,
+             evaluate=None,
              order=sweeps.GROUPS) -> pd.DataFrame:
     """``V`` at every point of the grid, for each model and method (``twosphere velocity``).
 
@@ -83,9 +174,6 @@ def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic
         Points whose spheres overlap stay as rows with status ``SKIPPED`` (else refused).
     laws : sequence of str
         :data:`LAWS` to add as rows (a V(R) sweep).
-    speed : tuple, optional
-        ``("constant", a omega)`` or ``("per_R", eta/(a rho))``: adds ``mean_speed``, ``V``
-        in the units of a swimmer given in units.
     evaluate : callable, optional
         The chunked evaluator (:func:`~twosphere_cli.studies.sweeps.velocity_table`).
     order : sequence of str
@@ -100,16 +188,12 @@ def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic
                                   valid=_valid(points, skip_invalid), laws=laws)
     if inertialess:
         table["note"] = (table["note"] + "; " + INERTIALESS).str.removeprefix("; ")
-    if speed is not None:
-        kind, factor = speed
-        table["mean_speed"] = table["V"] * (factor * table["R"] if kind == "per_R" else factor)
     return table
 
 
 def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
           models=("oseen-dipole",), methods=None, harmonics: Optional[int] = None,
-          skip_invalid: bool = False, speed: Optional[tuple] = None,
-          evaluate=None) -> pd.DataFrame:
+          skip_invalid: bool = False, evaluate=None) -> pd.DataFrame:
     """``V(R)`` with the laws among ``curves`` (``over="R"``, Fig. 5), or at every value of
     another group the peak ``R_x, V_x`` over ``R`` (Figs. 6, 7) or with ``find="reversal"``
     the reversal ``R_rev`` (``twosphere sweep-R``).
@@ -128,7 +212,7 @@ def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
         if missing:
             raise UserError(f"curves = {', '.join(missing)} needs method to include them")
         return velocity(groups, models=models, methods=methods, harmonics=harmonics,
-                        skip_invalid=skip_invalid, laws=laws, speed=speed, evaluate=evaluate,
+                        skip_invalid=skip_invalid, laws=laws, evaluate=evaluate,
                         order=V_OF_R)  # V(R) curves: R varies fastest
     if curves:
         raise UserError(f"curves do not apply with over = {over!r}: they are V(R) curves")
@@ -187,6 +271,58 @@ def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str]
                                            models=models, methods=group, stroke=stroke,
                                            eps=eps, harmonics=harmonics or 8)
                       for values, group in grids], ignore_index=True)
+
+
+def optimize_at_R(delta, R, *, sigma_a=1.0, sigma_b=1.0, eps=None,
+                  stroke: Optional[str] = None, models=("oseen-dipole",), methods=None,
+                  harmonics: Optional[int] = None) -> pd.DataFrame:
+    """The radius ratio ``xi_x`` that maximizes the speed ``|V|`` at a fixed scale number
+    ``R`` (a fixed fluid and frequency), with ``V`` there, at every ``(delta, R)`` (outer
+    product): Sec. VII's optimum over ``xi`` alone, ``R`` held (``optimize`` in units with
+    a frequency).
+
+    The stroke is ``eps`` (a number) or the rule ``stroke`` (default ``"d-2a"``); ``xi``
+    ranges over the radius ratios without overlap
+    (:func:`~twosphere_cli.studies.optimize.radius_ratio_bounds`), scanned and refined by
+    :func:`~twosphere_cli.studies.optimize.search_extremum` (first harmonic: 24 points, xi_x
+    to 1e-9; a numerical method: 12 points, xi_x to 1e-6).  Columns ``delta, sigma_a,
+    sigma_b, R, model, method, stroke, eps, xi_x, V, status, note`` (``AT_EDGE`` where
+    ``xi_x`` is an end of the range).
+    """
+    if eps is not None and stroke is not None:
+        raise UserError("eps and stroke are mutually exclusive: give one")
+    if eps is not None and np.ndim(eps):
+        raise UserError("eps must be a single number for the optimum at a fixed R")
+    stroke = stroke or "d-2a"
+    points = sweeps.combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b, "R": R})
+    low, high = searches.radius_ratio_bounds(points["delta"], stroke, eps)
+    blocks = []
+    for model, method in itertools.product(_one(models, "model"), _methods(
+            ["first-harmonic"] if methods is None else methods, harmonics)):
+        solver = searches.method_for(method, harmonics or 8)
+
+        def at(xi, index, model=model, solver=solver):
+            swimmer = Swimmer.from_groups(
+                xi=xi, delta=points["delta"][index], R=points["R"][index],
+                eps=searches.stroke_amplitude(points["delta"][index], xi, stroke, eps),
+                sigma_a=points["sigma_a"][index], sigma_b=points["sigma_b"][index])
+            return solve(swimmer, model, solver)
+
+        search = dict(grid=24) if solver.name == "first-harmonic" else dict(grid=12, xtol=1e-6)
+        found = searches.search_extremum(lambda xi, index: np.abs(at(xi, index).V), low, high,
+                                         limits=(low, high), **search)
+        xi_x, status = found.x, found.status.copy()
+        V = np.full(xi_x.shape, np.nan)
+        solvable = np.flatnonzero(np.isfinite(xi_x))
+        if solvable.size:  # V (signed) and the solver's flags at the optimum
+            there = at(xi_x[solvable], solvable)
+            V[solvable], status[solvable] = there.V, status[solvable] | there.status
+        amplitude = searches.stroke_amplitude(points["delta"], xi_x, stroke, eps)
+        blocks.append((model, {"model": sweeps.model_label(model), "method": solver.name,
+                               "stroke": stroke if eps is None else "fixed eps",
+                               "eps": amplitude, "xi_x": xi_x, "V": V,
+                               "status": flag_non_finite(status, xi_x, V)}))
+    return sweeps.frame(points, blocks)
 
 
 def expansion_eps_range(xi, delta) -> tuple[float, float, int]:
