@@ -760,12 +760,11 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
     if units and groups:  # the pair that gives one quantity twice, if there is one
         group, unit = next(((g, u) for g, u in _UNIT_OF.items() if g in groups and u in units),
                            (groups[0], units[0]))
-        same = (f"both give {group} = {'/'.join(_UNITS_OF_GROUP[group])}"
-                if _UNIT_OF.get(group) == unit else f"is a group, {name('swimmer', unit)} a unit")
-        raise CaseError(f"{name('swimmer', group)} and {name('swimmer', unit)}: "
-                        f"{name('swimmer', group)} {same}; give the swimmer as groups (--xi "
-                        "--delta --eps --sigma-a --sigma-b) or in units (--a --b --d --f "
-                        "--rho-a --rho-b), not both")
+        both = (f"both give {group} = {'/'.join(_UNITS_OF_GROUP[group])}"
+                if _UNIT_OF.get(group) == unit else "are a group and a unit")
+        raise CaseError(f"{name('swimmer', group)} and {name('swimmer', unit)} {both}: give "
+                        "the swimmer as groups (--xi --delta --eps --sigma-a --sigma-b) or in "
+                        "units (--a --b --d --f --rho-a --rho-b), not both")
     if units and "R" in fluid:
         raise CaseError(f"{name('fluid', 'R')} and {name('swimmer', units[0])}: a swimmer in "
                         "units takes the fluid in units (--eta --rho --omega), not the group R")
@@ -1094,6 +1093,16 @@ def _keys(section: str, *keys: str) -> frozenset:
     return frozenset((section, key) for key in keys)
 
 
+def _with_units(keys: frozenset, frequency: bool = False) -> frozenset:
+    """``keys`` and, for the swimmer in units, the unit of each group among them
+    (:data:`_UNIT_OF`), the radius ``a`` and the fluid's ``eta``, ``rho`` (and ``omega``
+    where ``frequency`` may be given: a mode that otherwise searches ``R`` itself)."""
+    units = {("fluid" if _UNIT_OF[k] == "omega" else "swimmer", _UNIT_OF[k])
+             for _, k in keys if k in _UNIT_OF}
+    return keys | units | _keys("swimmer", "a") | _keys(
+        "fluid", "eta", "rho", *(("omega",) if frequency else ()))
+
+
 _SWIMMER_ALL = (_keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid")
                 | _keys("fluid", "R", *FLUID_UNIT_KEYS))
 _SOLVER = _keys("solver", "model", "method", "harmonics")
@@ -1409,8 +1418,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                                   "finds over R at each value (peak or "
                                                   "reversal)"}),
             "over-group": Mode(
-                _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS, "skip_invalid") | _SOLVER | _DRAWN
-                | _keys("fluid", "eta", "rho")
+                _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _DRAWN
                 | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
                 # --over sigma sets sigma_b = sigma_a itself
                 lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
@@ -1426,7 +1434,9 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
         help="""V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
 
     Curves: exact, first-harmonic, harmonics, asymptotic (Eq. 6.1) and hubert (Eq. 6.1 with
-    bare densities).  Alias: sweep.
+    bare densities).  Alias: sweep.  In units (--a --b --d --f --rho-a --rho-b --eta --rho,
+    and --omega over R) the table adds omega, mean_speed (omega_x, mean_speed_x at the peak)
+    and the figures draw them.
 
     \b
     Examples:
@@ -1436,12 +1446,15 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
           --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
       twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
           --model oseen-dipole-streaming --method exact
+      twosphere sweep --a 1e-4 --b 5e-5 --d 3.5e-4 --f 1e-4 --rho-a 1050 --rho-b 1050 \\
+          --eta 1e-3 --rho 1000 --omega 10:100000:9:log
     """),
     CommandSpec(
-        "optimize-xi", aliases=("optimize",), section="optimize", modes={
+        "optimize-xi", aliases=("optimize",), section="optimize",
+        refused=_keys("swimmer", "xi", "b"), modes={  # typed by users: refused with the reason
             "large-amplitude": Mode(
-                _keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke", "a", "d", "f",
-                      "rho_a", "rho_b") | _keys("fluid", *FLUID_UNIT_KEYS) | _SOLVER
+                _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke"),
+                            frequency=True) | _SOLVER
                 | _DRAWN | _keys("optimize", "small_amplitude", "exact_delta")
                 | _keys("figure", "quantity"),
                 lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
@@ -1454,8 +1467,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                          "fluid": "optimize-xi chooses R itself (in units: at a given "
                                   "frequency --omega, or the best frequency without it)"}),
             "small-amplitude": Mode(
-                _keys("swimmer", "delta", "sigma_a", "sigma_b", "a", "d", "rho_a", "rho_b")
-                | _keys("fluid", "eta", "rho") | _keys("solver", "model")
+                _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
+                | _keys("solver", "model")
                 | _DRAWN | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
@@ -1481,11 +1494,19 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     --method exact optimizes the exact V.  A range of delta gives curves (Figs. 8-12).
     Alias: optimize.
 
+    In units (--a --d, --f or the stroke rule, --rho-a --rho-b, --eta --rho) a, d, f, the
+    sphere densities and the fluid are held and b = xi a is varied.  With --omega (a number
+    or a range) xi_x is the fastest at that frequency (R held; b_x, mean_speed); without it
+    the frequency is optimized too: omega_xx, mean_speed_xx at the largest V, the distance
+    per stroke cycle (the speed itself grows on with frequency).
+
     \b
     Examples:
       twosphere optimize --delta 3.5 --format json
       twosphere optimize --delta 2.5:10:40 --model oseen-dipole --model oseen-star
       twosphere optimize --delta 2:20:40 --small-amplitude
+      twosphere optimize --a 1e-4 --d 3.5e-4 --f 1e-4 --rho-a 1050 --rho-b 1050 \\
+          --eta 1e-3 --rho 1000 --omega 628.3
     """),
     CommandSpec(
         "expand", force=False, modes={"expansion": Mode(

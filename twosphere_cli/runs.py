@@ -103,12 +103,12 @@ def _scales(case: Case, x="linear", y="linear") -> dict:
 
 #: The axis labels of the dimensional columns (a swimmer in units; the user's own units).
 UNIT_LABELS = {"omega": r"frequency $\omega$ (1/time)", "mean_speed": "mean speed (length/time)",
-               "omega_x": r"frequency of the peak $\omega_x$ (1/time)",
-               "mean_speed_x": "mean speed at the peak (length/time)",
-               "omega_xx": r"best frequency $\omega_{xx}$ (1/time)",
-               "mean_speed_xx": "mean speed at the optimum (length/time)",
+               "omega_x": r"frequency $\omega_x$ of the peak of $V$ (1/time)",
+               "mean_speed_x": r"mean speed at $\omega_x$ (length/time)",
+               "omega_xx": r"frequency $\omega_{xx}$ of the optimum (1/time)",
+               "mean_speed_xx": r"mean speed at $\omega_{xx}$ (length/time)",
                "omega_rev": r"reversal frequency $\omega_{rev}$ (1/time)",
-               "omega_2xx": r"best frequency $\omega_{2xx}$ (1/time)",
+               "omega_2xx": r"frequency $\omega_{2xx}$ of the optimum (1/time)",
                "b": "radius $b$ (length)", "d": "mean distance $d$ (length)",
                "f": "stroke amplitude $f$ (length)", "rho_a": r"density $\rho_a$",
                "rho_b": r"density $\rho_b$"}
@@ -303,8 +303,9 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
         pairs = [(SYMBOLS[k], float(p[k])) for k in
                  (*fixed, *(k for k in ("sigma_a", "sigma_b") if k not in varying))]
     annotation = _annotation(case, _model_note(case), _equalities(pairs))
-    # in units: the mean speed against the frequency (each row's, swept or given)
-    x, y = ("omega", "mean_speed") if case.units is not None else ("R", "V")
+    # in units: the mean speed against the frequency swept (against R where eta is swept)
+    x, y = ("R", "V") if case.units is None else (
+        "omega" if table["omega"].nunique() > 1 else "R", "mean_speed")
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
     return RunResult(table, [LineFigure(
         suffix="", x=x, y=y, curves=curves, annotation=annotation,
