@@ -57,5 +57,6 @@ def test_skip_invalid_lets_overlapping_points_in_units_through():
     result = invoke("velocity", *units(f="1,3"), "--skip-invalid", "--format", "csv")
     assert result.exit_code == 0, result.output
     rows = result.output.strip().splitlines()  # the CSV, then the warning (stderr)
-    assert rows[1].startswith("0.5,3.5,1,") and "overlap" not in rows[1]
-    assert rows[2].startswith("0.5,3.5,3,") and "overlap" in rows[2]
+    # the groups, each with its unit beside it (xi, b, delta, d, eps, f)
+    assert rows[1].startswith("0.5,0.5,3.5,3.5,1,1,") and "overlap" not in rows[1]
+    assert rows[2].startswith("0.5,0.5,3.5,3.5,3,3,") and "overlap" in rows[2]

@@ -117,8 +117,11 @@ BAD_INPUTS = [
     ("stroke-and-eps", None, ["optimize", "--delta", 3.5, "--eps", 1, "--stroke", "d-2a"],
      ["--stroke", "--eps", "mutually exclusive"]),
     ("groups-and-units", None, [*GOOD[:-2], "--a", 1, "--b", 0.5, "--d", 3.5, "--eta", 1,
-                                "--rho", 1, "--omega", 1], ["groups or in units", "swimmer.xi",
-                                                            "swimmer.a"]),
+                                "--rho", 1, "--omega", 1], ["--xi and --b both give xi",
+                                                            "as groups", "in units", "not both"]),
+    ("group-and-unit", None, ["--xi", 0.5, "--eps", 1, "--a", 1, "--d", 3.5, "--eta", 1,
+                              "--rho", 1, "--omega", 1], ["--xi and --a are a group and a unit",
+                                                          "not both"]),
     # NaN and inf
     ("toml-nan", BASE.replace("xi = 0.5", "xi = nan"), [], ["swimmer.xi", "nan", "finite"]),
     ("toml-inf", BASE.replace("R = 1.0", "R = inf"), [], ["fluid.R", "inf", "finite"]),
