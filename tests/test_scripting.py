@@ -115,7 +115,9 @@ def test_main_help_does_not_cut_descriptions():
 @pytest.mark.parametrize("command,absent,present", [
     ("power", ["--stroke", "--R ", "--sigma-a", "--jobs", "--over"], ["--table1", "--R-a"]),
     ("velocity", ["--fig-format", "--no-figure", "--stroke", "--over"], ["--jobs", "--R "]),
-    ("optimize", ["--xi", "--R ", "--a ", "--jobs"], ["--stroke", "--small-amplitude"]),
+    # in units it takes a, d, f, the densities and the fluid, not b (it chooses xi = b/a)
+    ("optimize", ["--xi", "--R ", "--b ", "--jobs"], ["--stroke", "--small-amplitude", "--a ",
+                                                     "--omega"]),
     ("expand", ["--method", "--harmonics", "--jobs"], ["--model", "--eps"]),
     ("relaxation", ["--xi", "--model"], ["--out", "--fig-format"]),
 ])
