@@ -9,6 +9,8 @@ row's own lengths and frequency, and for an optimum the speed a per cent either 
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -121,3 +123,17 @@ def test_groups_and_units_of_one_quantity_are_refused_naming_both(empty):
     refused(invoke("optimize", *flags(**SWIMMER, **FLUID)), "--b", "chooses b")
     refused(invoke("optimize", "--delta", 3.5, *flags(**FLUID)), "--eta", "units")
     assert not list(empty.iterdir())  # nothing written
+
+
+def test_a_list_of_viscosities_gives_each_row_its_own_peak_frequency(empty):
+    """With eta a list (omega given), a row's R_x is a frequency at that row's viscosity."""
+    viscosities = (1e-3, 2e-3, 8e-3)
+    result = invoke("velocity", *flags(**SWIMMER, rho=FLUID["rho"]),
+                    "--eta", ",".join(map(str, viscosities)), "--omega", 628.3,
+                    "--format", "csv")
+    assert result.exit_code == 0, result.output
+    table = pd.read_csv(io.StringIO(result.stdout))
+    assert len(table) == len(viscosities) and (table["omega"] == 628.3).all()
+    for row, eta in zip(table.itertuples(), viscosities):
+        assert row.mean_speed == pytest.approx(speed(eta=eta, omega=628.3), rel=1e-10)
+        assert row.mean_speed_x == pytest.approx(speed(eta=eta, omega=row.omega_x), rel=1e-10)
