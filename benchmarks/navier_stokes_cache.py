@@ -34,6 +34,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from twosphere_cli import __version__  # noqa: E402
+from twosphere_cli.solvers import parse_status  # noqa: E402  (the search JSON writes names)
 from twosphere_cli.solvers.navier_stokes import solve_small_amplitude  # noqa: E402
 from twosphere_cli.studies.navier_stokes import (NavierStokesOptimum,  # noqa: E402
                                                  navier_stokes_v2_table, optimum_table)
@@ -76,7 +77,8 @@ def optimum_entry(search_json):
         found = NavierStokesOptimum(**groups, xi=row["xi_x"], R=row["R_2xx"],
                                     v2=float(at.v2[0]), v2_coarse=float(at.v2_coarse[0]),
                                     error_estimate=float(at.error_estimate[0]),
-                                    status=int(row["status"]), evaluations=int(row["solves"]) - 2,
+                                    status=int(parse_status([row["status"]])[0]),
+                                    evaluations=int(row["solves"]) - 2,
                                     note=str(row["note"] or ""))
     table = optimum_table(**groups, models=models, ns_optimum=found, cache=False)
     ns = table[table["model"] == "navier-stokes"].iloc[0]

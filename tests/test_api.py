@@ -7,6 +7,7 @@ import pytest
 
 import twosphere_cli as ts
 from twosphere_cli.physics.parameters import Swimmer, table1_groups
+from twosphere_cli.solvers import parse_status
 
 
 def test_scalar_in_float_out():
@@ -142,6 +143,8 @@ def _same_table(csv_path, frame):
         ours = frame[column].reset_index(drop=True)
         if column in ("model", "method", "note", "stroke"):
             assert list(text[column]) == list(ours.astype(str)), column
+        elif column == "status":  # names in the file, the integers in Python
+            assert list(parse_status(text[column].to_numpy(object))) == list(ours), column
         else:
             np.testing.assert_allclose(written[column].to_numpy(dtype=float),
                                        ours.to_numpy(dtype=float), rtol=1e-11, atol=0,
@@ -164,8 +167,9 @@ def test_ts_sweep_and_the_command_line_build_one_table(tmp_path, monkeypatch):
                      method=["first-harmonic", "exact"], skip_invalid=True,
                      model="oseen-dipole-streaming")
     notes = " ".join(frame["note"])
-    for needle in ("skipped", "differs from exact", "validated for"):
+    for needle in ("skipped", "validated for"):
         assert needle in notes, needle
+    assert (frame["V1_vs_exact"].abs() > 0.1).any()  # V^(1) far from exact: a column
     _same_table(tmp_path / "v" / "velocity.csv", frame)
 
     result = invoke("sweep-R", "--over", "eps", "--xi", 0.625, "--delta", 3.5,

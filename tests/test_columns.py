@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import pathlib
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from tests.conftest import invoke
 from twosphere_cli.data import column_docs
+from twosphere_cli.solvers import Status, parse_status, status_names
 
 UNITS = ["--a", 1e-4, "--b", 5e-5, "--d", 3.5e-4, "--f", 1e-4, "--eta", 1e-3, "--rho-a", 1050,
          "--rho-b", 1050]
@@ -45,9 +47,9 @@ RUNS = [
 
 
 @pytest.fixture(scope="module")
-def written(tmp_path_factory) -> dict[str, set[str]]:
-    """Columns written, by command (every CSV of every run)."""
-    columns: dict[str, set[str]] = {}
+def outputs(tmp_path_factory) -> dict[str, list[pd.DataFrame]]:
+    """The tables written, by command (every CSV of every run)."""
+    tables: dict[str, list[pd.DataFrame]] = {}
     for index, (command, args) in enumerate(RUNS):
         out = tmp_path_factory.mktemp(f"run{index}")
         result = invoke(*args, "--out", out)
@@ -55,8 +57,44 @@ def written(tmp_path_factory) -> dict[str, set[str]]:
         # reproduce's own table is the report; its cases' tables are their commands'
         pattern = "reproduction.csv" if command == "reproduce" else "*.csv"
         for csv in pathlib.Path(out).glob(pattern):
-            columns.setdefault(command, set()).update(pd.read_csv(csv, nrows=0).columns)
-    return columns
+            tables.setdefault(command, []).append(pd.read_csv(csv, keep_default_na=False))
+    return tables
+
+
+@pytest.fixture(scope="module")
+def written(outputs) -> dict[str, set[str]]:
+    """Columns written, by command."""
+    return {command: {c for table in tables for c in table.columns}
+            for command, tables in outputs.items()}
+
+
+def test_status_holds_flag_names(outputs):
+    """Issue 23: the status column of every CSV holds names (OK, NOT_CONVERGED|AT_EDGE),
+    never the integer; read back, they are the solver's flags."""
+    seen = set()
+    for command, tables in outputs.items():
+        for table in tables:
+            if "status" not in table or command == "reproduce":
+                continue
+            texts = table["status"].astype(str)
+            assert not texts.str.fullmatch(r"-?\d+").any(), (command, sorted(set(texts)))
+            flags = {flag for text in texts if text for flag in text.split("|")}
+            assert flags <= {"OK"} | set(Status.__members__), (command, flags)
+            parse_status(texts.to_numpy(object))  # every name known
+            seen |= set(texts)
+    # the runs above include flagged rows: an untrusted one, and a combination
+    assert "OK" in seen and any("|" in text or text not in ("OK", "") for text in seen)
+
+
+def test_status_names_round_trip():
+    every = np.arange(2 * int(max(Status)))
+    names = status_names(every)
+    assert names[0] == "OK" and names[int(Status.NOT_CONVERGED | Status.AT_EDGE)] == \
+        "NOT_CONVERGED|AT_EDGE"
+    np.testing.assert_array_equal(parse_status(names), every)
+    np.testing.assert_array_equal(parse_status(["", "OK", 36, "SKIPPED"]), [0, 0, 36, 512])
+    with pytest.raises(ValueError, match="unknown flag 'SKIPED'"):
+        parse_status(["SKIPED"])
 
 
 def test_every_written_column_is_documented_for_its_command(written):

@@ -613,29 +613,22 @@ def test_contact_and_zero_amplitude_are_finite():
         assert float(still.V) == 0.0
 
 
-# ----------------------------------------------------------------------------- 5. V^(1) warning
+# ----------------------------------------------------------------------------- 5. V^(1) against exact
 
 
-def test_first_harmonic_far_from_exact_is_warned(tmp_path, monkeypatch):
+def test_first_harmonic_far_from_exact_is_a_column_not_a_warning(tmp_path, monkeypatch):
+    """Issue 23: V^(1) 12 % from exact at eps = 2 is the physics, not a fault: the
+    first-harmonic row carries V1_vs_exact = V^(1)/V - 1; no note, no warning on stderr."""
     monkeypatch.chdir(tmp_path)
     point = ["--xi", 0.5, "--delta", 3.5, "--eps", 2, "--R", 0.1,
              "--method", "first-harmonic", "--method", "exact"]
     result = invoke(["velocity", *point, "--format", "json", "--out", "o"])
     assert result.exit_code == 0, result.output
-    rows = json.loads(result.stdout)
-    gap = abs(rows[0]["V"] - rows[1]["V"]) / abs(rows[1]["V"])
-    assert gap > 0.10
-    for row in rows:
-        assert "V^(1) differs from exact by 12 %" in row["note"]
-    warnings = [line for line in result.stderr.splitlines() if line.startswith("warning")]
-    assert warnings and "V^(1) differs from exact by 12 %" in warnings[0]
+    first, exact = json.loads(result.stdout)
+    assert (first["method"], exact["method"]) == ("first-harmonic", "exact")
+    assert first["V1_vs_exact"] == pytest.approx(first["V"] / exact["V"] - 1, rel=1e-12)
+    assert first["V1_vs_exact"] > 0.10 and exact["V1_vs_exact"] is None
+    assert first["note"] == exact["note"] == ""
+    assert "warning" not in result.stderr
     table = pd.read_csv(tmp_path / "o" / "velocity.csv")
-    assert table["note"].str.contains("differs from exact").all()
-    # near the peak they agree within 10 %: no note, no warning
-    quiet = invoke(["velocity", *point[:6], "--R", 3.117, *point[8:], "--format", "json"])
-    assert all(row["note"] == "" for row in json.loads(quiet.stdout))
-    assert "warning" not in quiet.stderr
-    # --quiet silences the warning line but keeps the note in the CSV
-    silent = invoke(["velocity", *point, "--out", "q", "-q"])
-    assert silent.stderr == ""
-    assert pd.read_csv(tmp_path / "q" / "velocity.csv")["note"].str.contains("12 %").all()
+    assert table["V1_vs_exact"].notna().sum() == 1 and table["note"].isna().all()

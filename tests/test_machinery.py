@@ -131,7 +131,7 @@ TABLE = pd.DataFrame({"R": [1.0, 1e308], "C": [2.5, np.inf], "V": [-0.0, np.nan]
 
 def test_json_and_ndjson_degrade_cell_by_cell():
     rows = json.loads(format_rows(TABLE, "json"))
-    assert rows[1] == {"R": 1e308, "C": None, "V": None, "harmonics": None, "status": 32,
+    assert rows[1] == {"R": 1e308, "C": None, "V": None, "harmonics": None, "status": "NO_MAXIMUM",
                        "note": "double precision overflowed"}
     assert rows[0]["C"] == 2.5 and rows[0]["harmonics"] == 3 and isinstance(
         rows[0]["harmonics"], int)

@@ -17,7 +17,7 @@ from tests.conftest import REPO
 from twosphere_cli.cli import main
 from twosphere_cli.published import published_values, rounds_to_printed, table1
 from twosphere_cli.studies.reproduction import NOTES
-from twosphere_cli.solvers import ExactPeriodic, HarmonicBalance
+from twosphere_cli.solvers import ExactPeriodic, HarmonicBalance, parse_status
 
 COMMITTED = REPO / "outputs"
 CASES = sorted(p.stem for p in (REPO / "cases").glob("*.toml"))
@@ -132,7 +132,11 @@ def test_committed_outputs_are_current(reproduced):
         assert list(old.columns) == list(new.columns), path.name
         for column in old.columns:
             where = f"{path.name}:{column}"
-            if pd.api.types.is_integer_dtype(old[column]):
+            if column == "status" and path.name != "reproduction.csv":
+                # the flags, written as names (integers in files from before the names)
+                assert np.array_equal(parse_status(old[column].to_numpy(object)),
+                                      parse_status(new[column].to_numpy(object))), where
+            elif pd.api.types.is_integer_dtype(old[column]):
                 assert old[column].equals(new[column]), where
             elif pd.api.types.is_numeric_dtype(old[column]):
                 measured, committed = new[column].to_numpy(float), old[column].to_numpy(float)

@@ -225,10 +225,10 @@ def test_skip_invalid_with_the_small_amplitude_laws(tmp_path, monkeypatch):
     rows = json.loads(result.stdout)
     assert len(rows) == 4 * 2 * 3  # exact, first-harmonic, asymptotic, hubert x delta x R
     for row in rows:
-        assert (row["status"] == int(Status.SKIPPED)) == (row["delta"] == 1.2)
+        assert (row["status"] == "SKIPPED") == (row["delta"] == 1.2)
         assert (row["V"] is None) == (row["delta"] == 1.2)
     laws = [row for row in rows if row["model"] == "asymptotic" and row["delta"] == 3.5]
-    assert len(laws) == 6 and all(row["status"] == 0 and row["V"] > 0 for row in laws)
+    assert len(laws) == 6 and all(row["status"] == "OK" and row["V"] > 0 for row in laws)
 
 
 def test_solution_has_a_short_repr_and_a_frame():
@@ -261,7 +261,7 @@ def test_a_skipped_point_in_the_middle_of_each_block_keeps_its_place(tmp_path, m
                                                  *solver]).stdout)
     assert [row["eps"] for row in rows] == [1, 3, 1.5] * 4
     skipped = rows[1::3]
-    assert all(row["status"] == int(Status.SKIPPED) and row["V"] is None for row in skipped)
+    assert all(row["status"] == "SKIPPED" and row["V"] is None for row in skipped)
     kept = [row for row in rows if row["eps"] != 3]
     assert [(r["model"], r["method"], r["eps"]) for r in kept] == [
         (r["model"], r["method"], r["eps"]) for r in valid]

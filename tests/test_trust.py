@@ -89,7 +89,7 @@ def test_every_cell_is_finite_or_noted(name, build, flag):
 def _comparison_noted(table):
     """Notes a study adds beside the solvers': the cross-method comparison, and an
     efficiency that 0/0 leaves undefined."""
-    return (table["note"].str.contains("differs from exact", regex=False)
+    return (table["note"].str.contains("V1_vs_exact empty", regex=False)
             | table["note"].str.contains("L = V/D_hat is undefined", regex=False))
 
 

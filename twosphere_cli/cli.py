@@ -230,6 +230,50 @@ def cases_show(name):
     click.echo(found[name].read_text(encoding="utf-8"), nl=False)
 
 
+def shipped_docs() -> dict:
+    """The documents notes and messages point to, by name (``errata``, ``navier-stokes``,
+    ``case-files``): the installed package's (``twosphere_cli.docs``), else the
+    repository's ``docs/``."""
+    from importlib import resources
+
+    try:
+        directory = resources.files("twosphere_cli.docs")
+        found = {entry.name[:-3]: entry for entry in directory.iterdir()
+                 if entry.name.endswith(".md")}
+    except (ModuleNotFoundError, TypeError):  # a source tree, or an editable install
+        found = {}
+    if not found:
+        directory = pathlib.Path(__file__).resolve().parents[1] / "docs"
+        found = {p.stem: p for p in directory.glob("*.md")}
+    return dict(sorted(found.items()))
+
+
+@main.command("docs", cls=Command)
+@click.argument("name", required=False)
+def docs_command(name):
+    """The documents the notes point to: list them, or print one (Markdown).
+
+    'see twosphere docs errata' in a note: the paper's misprints, each with its id.
+
+    \b
+    Examples:
+      twosphere docs
+      twosphere docs errata
+      twosphere docs navier-stokes > navier-stokes.md
+    """
+    found = shipped_docs()
+    if name is None:
+        width = max(map(len, found))
+        for key, entry in found.items():
+            title = entry.read_text(encoding="utf-8").partition("\n")[0].lstrip("# ")
+            click.echo(f"{key:<{width}}  {title}")
+        return
+    key = pathlib.PurePath(name).name.removesuffix(".md")  # docs/errata.md names it too
+    if key not in found:
+        raise BadInput(f"no document {name!r}; known: {', '.join(found)}")
+    click.echo(found[key].read_text(encoding="utf-8"), nl=False)
+
+
 @main.command("columns", cls=Command)
 @click.argument("command", required=False)
 def columns_command(command):

@@ -36,7 +36,7 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from .solvers import trusted as trusted_status
+from .solvers import parse_status, trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
            "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
@@ -371,8 +371,8 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
         return None
     rows = rows.drop_duplicates(x) if curve.y else rows
     if "status" in rows:
-        status = pd.to_numeric(rows["status"], errors="coerce").fillna(0).astype(np.int64)
-        trusted = trusted_status(status.to_numpy())
+        # the integers of a computed table, or the names of a CSV read back
+        trusted = trusted_status(parse_status(rows["status"].to_numpy(object)))
     else:
         trusted = np.ones(len(rows), dtype=bool)
     return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(), "trusted": trusted})

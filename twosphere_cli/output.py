@@ -27,6 +27,7 @@ import pandas as pd
 
 from . import figures
 from .errors import ComputationError, UserError
+from .solvers import status_names
 from .signals import committed, interruptible, raise_pending, signals_held
 
 __all__ = ["OutputError", "OutputBusy", "StagedOutput", "staged_output", "check_output_dir",
@@ -362,16 +363,25 @@ def records(table: pd.DataFrame) -> list[dict]:
 
 #: Columns of whole numbers, NaN where they do not apply (``harmonics`` of a first-harmonic
 #: row): written as integers, never ``12.0`` in one output and ``12`` in another.
-INTEGER_COLUMNS = ("harmonics", "status", "mesh")
+INTEGER_COLUMNS = ("harmonics", "mesh")
 
 
 def tidy(table: pd.DataFrame) -> pd.DataFrame:
-    """The table as every writer shows it: whole-number columns as integers (empty where
-    they do not apply), ``-0.0`` as ``0``."""
+    """The table as every writer shows it: the :class:`~twosphere_cli.solvers.Status`
+    integers of ``status`` as their flag names (``NOT_CONVERGED|AT_EDGE``, ``OK`` for none,
+    empty where a row has no status: :func:`~twosphere_cli.solvers.status_names`),
+    whole-number columns as integers (empty where they do not apply), ``-0.0`` as ``0``.
+    The tables in Python keep the integers."""
     table = table.copy()
     for column in table.columns:
         values = table[column]
-        if column in INTEGER_COLUMNS and pd.api.types.is_float_dtype(values):
+        if column == "status" and pd.api.types.is_numeric_dtype(values) \
+                and not pd.api.types.is_bool_dtype(values):
+            known = values.notna().to_numpy()
+            names = np.full(len(values), "", dtype=object)
+            names[known] = status_names(values[known].to_numpy(np.int64))
+            table[column] = names
+        elif column in INTEGER_COLUMNS and pd.api.types.is_float_dtype(values):
             finite = values.dropna()
             if np.all(np.isfinite(finite)) and np.all(finite == np.round(finite)):
                 table[column] = values.astype("Int64")

@@ -261,7 +261,7 @@ class StreamingModel(Model):
     @property
     def validity(self) -> str:
         return (f"R >= {EXTENSION_VALID_FROM_R:g} (or R = 0), against small-amplitude "
-                "Navier-Stokes (docs/navier-stokes.md, limitation 1), and streaming "
+                "Navier-Stokes (twosphere docs navier-stokes, limitation 1), and streaming "
                 f"Reynolds number eps^2 R <= {STREAMING_REYNOLDS_MAX:g} (its streaming is "
                 "O(eps^2) by construction; limitation 5)")
 
@@ -521,6 +521,6 @@ class StreamingModel(Model):
 OSEEN_DIPOLE_STREAMING = StreamingModel(
     "oseen-dipole-streaming",
     "Oseen-Dipole plus the unsteady-Stokes friction and Basset mass of each sphere and the "
-    "steady-streaming force between them (not the paper's; docs/navier-stokes.md)")
+    "steady-streaming force between them (not the paper's; twosphere docs navier-stokes)")
 
 register_model(OSEEN_DIPOLE_STREAMING)

@@ -21,7 +21,7 @@ from .first_harmonic import FirstHarmonic
 from .harmonic_balance import HarmonicBalance
 from .periodic import ExactPeriodic
 from .result import (UNTRUSTED, ScalingForm, Solution, Status, combine_notes, flag_non_finite,
-                     rounding_floor, status_notes, trusted)
+                     parse_status, rounding_floor, status_names, status_notes, trusted)
 
 __all__ = [
     "METHODS",
@@ -39,6 +39,8 @@ __all__ = [
     "trusted",
     "flag_non_finite",
     "status_notes",
+    "status_names",
+    "parse_status",
     "combine_notes",
     "rounding_floor",
 ]

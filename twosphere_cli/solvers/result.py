@@ -19,6 +19,8 @@ __all__ = [
     "trusted",
     "flag_non_finite",
     "status_notes",
+    "status_names",
+    "parse_status",
     "combine_notes",
     "ScalingForm",
     "Solution",
@@ -101,6 +103,68 @@ def flag_non_finite(status, *values) -> np.ndarray:
     bad = np.logical_or.reduce([~np.isfinite(v) for v in values])
     status[bad & ((status & explained) == 0)] |= int(Status.NON_FINITE_OUTPUT)
     return status
+
+
+#: The text of ``Status.OK`` in a file (a row without flags); the flags of other rows are
+#: their names joined by ``|`` (``NOT_CONVERGED|AT_EDGE``).
+OK_TEXT = "OK"
+
+
+def status_names(status) -> np.ndarray:
+    """The status as written in a file: the names of the flags set, joined by ``|`` in the
+    order of :class:`Status` (``"NOT_CONVERGED|AT_EDGE"``), ``"OK"`` where none is.
+
+    The inverse of :func:`parse_status`.  One text per distinct value (a large table has
+    few): returns an object array of the shape of ``status``.
+    """
+    status = np.asarray(status, dtype=np.int64)
+    values, inverse = np.unique(status.ravel(), return_inverse=True)
+    texts = np.empty(values.size, dtype=object)
+    texts[:] = [_names_of(value) for value in values.tolist()]
+    return texts[inverse].reshape(status.shape)
+
+
+def _names_of(value: int) -> str:
+    """``"A|B"`` of one status value; a bit no flag names stays a number (never lost)."""
+    names = [flag.name for flag in Status if flag and value & int(flag)]
+    unknown = value & ~_ALL_FLAGS
+    return "|".join(names + ([str(unknown)] if unknown else [])) or OK_TEXT
+
+
+def parse_status(texts) -> np.ndarray:
+    """The :class:`Status` integers of statuses as read from a file: flag names joined by
+    ``|`` (``"NOT_CONVERGED|AT_EDGE"``), ``"OK"`` or empty for none, or integers (files
+    written before the names).  ``ValueError`` names an unknown flag."""
+    array = np.asarray(texts)
+    if array.dtype.kind in "iu":  # integers already
+        return array.astype(np.int64)
+    array = array.astype(object)
+    known: dict = {}  # one parse per distinct text (a large table has few)
+    out = np.array([known[text] if text in known else known.setdefault(text, _parse_one(text))
+                    for text in array.reshape(-1).tolist()], dtype=np.int64)
+    return out.reshape(array.shape)
+
+
+def _parse_one(text) -> int:
+    """The integer of one status as read from a file (:func:`parse_status`)."""
+    if isinstance(text, (int, np.integer)) or (isinstance(text, float) and text.is_integer()):
+        return int(text)
+    if text is None or (isinstance(text, float) and np.isnan(text)):
+        return 0
+    value = 0
+    for name in str(text).split("|"):
+        name = name.strip()
+        if name.lstrip("-").isdigit():
+            value |= int(name)
+        elif name in Status.__members__:
+            value |= int(Status[name])
+        elif name not in ("", OK_TEXT):
+            raise ValueError(f"status {text!r}: unknown flag {name!r}; known: "
+                             f"{', '.join(Status.__members__)}")
+    return value
+
+
+_ALL_FLAGS = int(np.bitwise_or.reduce([int(flag) for flag in Status]))
 
 
 _NOTES = {

@@ -448,7 +448,7 @@ def table1() -> pd.DataFrame:
                   if not published.rounds_to_printed(ours, printed))
         for v, l, pv, pl in zip(df.V1, df.L1, data.column("V1"), data.column("L1"))]
     errata = ", ".join(data.errata)
-    printed_notes = [f"printed {names} not reproduced: see docs/errata.md {errata}" if names
+    printed_notes = [f"printed {names} not reproduced: see twosphere docs errata, {errata}" if names
                      else "" for names in differs]
     df["note"] = combine_notes(first.note.to_numpy(), exact.note.to_numpy(), printed_notes)
     return df

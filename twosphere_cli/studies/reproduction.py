@@ -212,8 +212,8 @@ def reproduction_markdown(report: pd.DataFrame, measured: pd.DataFrame | None = 
     ``measured``, a :func:`navier_stokes_summary`) the Navier-Stokes section."""
     lines = ["# Published values against ours", "", summary_line(report), "",
              "A value is *reproduced* when ours rounds to the printed digits; deviation = "
-             "ours/published - 1. Notes name entries of the errata (docs/errata.md in the "
-             "repository).", "",
+             "ours/published - 1. Notes name entries of the errata (twosphere docs errata; "
+             "docs/errata.md in the repository).", "",
              "| id | where | quantity | model | published | ours | deviation | status | note |",
              "|---|---|---|---|---:|---:|---:|---|---|"]
     for row in report.itertuples():
@@ -227,7 +227,7 @@ def reproduction_markdown(report: pd.DataFrame, measured: pd.DataFrame | None = 
                   "Navier-Stokes", "",
                   "Not numbers of the paper (they are not in the count above): the "
                   "small-amplitude v2 = V/eps^2 of each model against the shipped "
-                  "Navier-Stokes data (Derr et al.'s public code; docs/navier-stokes.md). "
+                  "Navier-Stokes data (Derr et al.'s public code; twosphere docs navier-stokes). "
                   "rms relative error over the data points (R <= 20: below the reversal, "
                   "where the data are resolved); reversal R where v2 turns negative (the "
                   "data's interpolated linearly in log R; the data file states 87 +- 3 and "

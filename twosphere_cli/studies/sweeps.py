@@ -4,7 +4,7 @@ A study returns a :class:`pandas.DataFrame` with one row per (point, model, meth
 the CSV writer and the figure functions consume it; nothing here draws or writes files.
 Each table has a ``status`` column (the :class:`~twosphere_cli.solvers.Status` flags the
 solver or optimizer set) and a ``note`` column built only from those statuses, plus the
-cross-method comparison "V^(1) differs from exact by N %" in :func:`velocity_table`.
+cross-method comparison ``V1_vs_exact`` (a column, not a note) in :func:`velocity_table`.
 """
 
 from __future__ import annotations
@@ -31,12 +31,8 @@ __all__ = [
     "peak_table",
     "reversal_table",
     "optimum_table",
-    "APPROXIMATION_WARNING",
     "model_label",
 ]
-
-#: |V^(1) - V_exact| / |V_exact| above which both rows get a note (the approximation is off).
-APPROXIMATION_WARNING = 0.10
 
 Evaluator = Callable[..., dict]
 
@@ -159,7 +155,8 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
     pandas.DataFrame
         Columns ``xi, delta, eps, R, sigma_a, sigma_b, model, method, harmonics, V``,
         ``error_estimate`` (where a method other than first-harmonic is present), ``status``,
-        the first-harmonic scaling columns (where first-harmonic is present), and ``note``
+        the first-harmonic scaling columns (where first-harmonic is present),
+        ``V1_vs_exact`` on the first-harmonic rows where exact is computed too, and ``note``
         (why a value is missing or should not be trusted; empty when fine).
     """
     flat = _flat(points)
@@ -178,7 +175,7 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
             values.pop("error_estimate", None)  # an approximation: no error to estimate
         blocks.append((registered, {"model": registered.name, "method": solver.name,
                                     "harmonics": _harmonics_column(solver), **values}))
-    extra = _approximation_notes(blocks, len(points["xi"]), valid)
+    extra = _approximation_gaps(blocks, len(points["xi"]), valid)
     extra += _no_scaling_notes(blocks, len(points["xi"]), valid)
     for law in laws:
         V = np.reshape(asymptotic_velocity(**computed, variant="oseen-star" if law ==
@@ -201,9 +198,14 @@ def _no_scaling_notes(blocks, size: int, valid) -> list:
             if b["method"] == "first-harmonic" and "A" not in b]
 
 
-def _approximation_notes(blocks, size: int, valid) -> list:
-    """"V^(1) differs from exact by N %" on both rows where both were computed: ``(rows,
-    texts)`` for :func:`frame`."""
+def _approximation_gaps(blocks, size: int, valid) -> list:
+    """``V1_vs_exact = V^(1)/V - 1`` (the first-harmonic approximation, Eq. 3.5, against the
+    exact periodic solution of Eq. 2.5 at the same point) as a column of each first-harmonic
+    block whose model has an exact block too, and ``(rows, texts)`` for :func:`frame`: a
+    note where it is empty on a computed point (the exact ``V`` is rounding noise or not
+    finite).  A column, not a note: a large gap is the physics (Sec. IV: ``V^(1)`` is the
+    small-amplitude limit), not a fault of the run.
+    """
     found = {(b["model"], b["method"]): (i, b) for i, (_, b) in enumerate(blocks)}
     where = np.arange(size) if valid is None else np.flatnonzero(valid)
     extra = []
@@ -211,16 +213,17 @@ def _approximation_notes(blocks, size: int, valid) -> list:
         first, exact = found.get((model, "first-harmonic")), found.get((model, "exact"))
         if first is None or exact is None:
             continue
-        V = np.asarray(exact[1]["V"], dtype=float)
+        V, V1 = (np.asarray(b[1]["V"], dtype=float) for b in (exact, first))
         with np.errstate(divide="ignore", invalid="ignore"):
-            gap = np.abs(np.asarray(first[1]["V"], dtype=float) - V) / np.abs(V)
-        # no meaningful gap where the exact V is rounding noise (the solver says so)
-        gap[(np.asarray(exact[1]["status"]) & int(Status.ROUNDING_FLOOR)) != 0] = 0.0
-        far = np.flatnonzero(gap > APPROXIMATION_WARNING)
-        if far.size:
-            texts = np.array([f"V^(1) differs from exact by {100 * g:.0f} %" for g in gap[far]],
-                             dtype=object)
-            extra += [(index * size + where[far], texts) for index in (first[0], exact[0])]
+            gap = np.where((V == 0) & (V1 == 0), 0.0, V1 / V - 1)  # eps = 0: both vanish
+        noise = (np.asarray(exact[1]["status"]) & int(Status.ROUNDING_FLOOR)) != 0
+        gap = np.where(noise | ~np.isfinite(gap), np.nan, gap)
+        first[1]["V1_vs_exact"] = gap
+        empty = np.flatnonzero(np.isnan(gap))
+        if empty.size:
+            extra.append((first[0] * size + where[empty], np.full(
+                empty.size, "V1_vs_exact empty: the exact V here is rounding noise or not "
+                "finite", dtype=object)))
     return extra
 
 
