@@ -84,13 +84,57 @@ class Group(click.Group):
 OUTCOME = "earlier outputs are unchanged"
 
 
-def evaluator(options):
+class Progress:
+    """Progress bars on stderr, on a terminal only (``click.progressbar``: the fraction
+    done and an estimate of the time left); nothing at all when stderr is not a terminal
+    or with ``--quiet``.  The one mechanism of every long step: ``progress(label,
+    fraction)`` (a search, a large write; a new label starts a new bar) and
+    :meth:`counter` (chunks of points, :func:`twosphere_cli.chunks.evaluate`)."""
+
+    #: Resolution of a bar driven by fractions.
+    STEPS = 1000
+
+    def __init__(self, quiet: bool = False) -> None:
+        self.shown = not quiet and sys.stderr.isatty()
+        self._bar, self._label = None, None
+
+    def __call__(self, label: str, fraction: float) -> None:
+        if not self.shown:
+            return
+        if label != self._label:
+            self.close()
+            self._bar = click.progressbar(length=self.STEPS, label=label, file=sys.stderr)
+            self._bar.__enter__()  # drawn at 0 % at once
+            self._label = label
+        done = int(round(min(max(float(fraction), 0.0), 1.0) * self.STEPS))
+        if done > self._bar.pos:
+            self._bar.update(done - self._bar.pos)
+        if done >= self.STEPS:
+            self.close()
+
+    def counter(self, label: str, total: int):
+        """``update(n)``: ``n`` more of ``total`` done (a :func:`chunks.evaluate` hook)."""
+        count = [0]
+
+        def update(n: int) -> None:
+            count[0] += n
+            self(label, count[0] / max(total, 1))
+
+        return update
+
+    def close(self) -> None:
+        """End the current bar (its line stays, at what it reached)."""
+        if self._bar is not None:
+            self._bar.__exit__(None, None, None)
+        self._bar, self._label = None, None
+
+
+def evaluator(options, progress: Progress):
     """Velocity-table evaluation in chunks (bounded memory, a progress bar on a terminal),
     over ``--jobs`` local processes or a Dask ``--scheduler``; the method says what a point
     costs."""
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
     quiet = options.get("quiet", False)
-    show = not quiet and sys.stderr.isatty()
     said: set = set()
 
     def notify(note: str) -> None:  # e.g. the --jobs cap, once a run
@@ -102,16 +146,16 @@ def evaluator(options):
         solver = resolve_method(method, **(method_options or {}))
         size = int(np.size(next(iter(points.values()))))
         chunk_size = chunks.chunk_size_for(solver.bytes_per_point(), solver.max_chunk_points)
-        label = getattr(model, "name", model)
-        bar = (click.progressbar(length=size, label=f"{label} {solver.name}", file=sys.stderr)
-               if show and size > chunk_size else contextlib.nullcontext())
-        with bar:
+        label = f"{getattr(model, 'name', model)} {solver.name}"
+        try:
             return chunks.evaluate(
                 velocity_chunk, points,
                 options={"model": model, "method": method, "method_options": method_options},
                 point_bytes=solver.bytes_per_point(), chunk_size=chunk_size, jobs=jobs,
-                scheduler=scheduler, progress=getattr(bar, "update", None), notify=notify,
-                what=f"--method {solver.name}")
+                scheduler=scheduler, notify=notify, what=f"--method {solver.name}",
+                progress=progress.counter(label, size) if size > chunk_size else None)
+        finally:
+            progress.close()
 
     return evaluate
 
@@ -144,9 +188,15 @@ def execute(command: str, ctx: click.Context, **options) -> None:
                        "cluster runs on its own workers (--jobs sets the workers of "
                        "--scheduler local)")
     quiet = options.get("quiet", False)
-    with batch_run():
-        result = runs.run(case, evaluate=evaluator(options) if parallel else None)
-        paths = output.write_result(case, result) if case.output.dir is not None else []
+    progress = Progress(quiet)
+    try:
+        with batch_run():
+            result = runs.run(case, evaluate=evaluator(options, progress) if parallel else None,
+                              progress=progress)
+            paths = output.write_result(case, result, progress=progress) \
+                if case.output.dir is not None else []
+    finally:
+        progress.close()
     click.echo(output.format_rows(result.stdout if result.stdout is not None else result.table,
                                   options.get("fmt", "table"), terminal=sys.stdout.isatty()))
     if not quiet:
@@ -330,9 +380,12 @@ def reproduce_command(out_dir, only, style, check, quiet, jobs):
       twosphere reproduce --jobs 2
     """
     log = None if quiet else (lambda line: click.echo(line, err=True))
+    progress = Progress(quiet)  # on a terminal: each case as it starts, and its long steps
+    announce = (lambda line: click.echo(line, err=True)) if progress.shown else None
     try:
         with batch_run():
-            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs)
+            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs,
+                                          progress=progress, announce=announce)
             click.echo(outcome.summary)
     except KeyboardInterrupt as error:
         written = getattr(error, "written", ())
@@ -340,6 +393,8 @@ def reproduce_command(out_dir, only, style, check, quiet, jobs):
             pathlib.Path(p).name == "reproduction.md" for p in written) else
             "cases written before the interrupt are kept; no report was written")
         raise
+    finally:
+        progress.close()
     if check and outcome.failures:
         raise Failed(f"{outcome.failures} published value(s) differ without a documented "
                      "note (see reproduction.md)")

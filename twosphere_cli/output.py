@@ -129,10 +129,25 @@ class StagedOutput:
     def write_text(self, name: str, text: str) -> pathlib.Path:
         return self.write(name, lambda p: p.write_text(text, encoding="utf-8"))
 
-    def write_csv(self, name: str, table: pd.DataFrame) -> pathlib.Path:
+    def write_csv(self, name: str, table: pd.DataFrame,
+                  progress: Optional[Callable[[str, float], None]] = None) -> pathlib.Path:
+        """Stage ``NAME.csv``; a table of more than :data:`WRITE_CHUNK_ROWS` rows is written
+        in chunks of rows, ``progress(label, fraction)`` after each (the same bytes)."""
         _refuse_silent_nan(name, table)
-        return self.write(name, lambda p: tidy(table).to_csv(p, index=False,
-                                                             float_format="%.12g"))
+        if progress is None or len(table) <= WRITE_CHUNK_ROWS:
+            return self.write(name, lambda p: tidy(table).to_csv(p, index=False,
+                                                                 float_format="%.12g"))
+
+        def chunked(path: pathlib.Path) -> None:
+            shown = tidy(table)
+            with open(path, "w", encoding="utf-8", newline="") as handle:
+                for start in range(0, len(shown), WRITE_CHUNK_ROWS):
+                    shown.iloc[start:start + WRITE_CHUNK_ROWS].to_csv(
+                        handle, index=False, header=start == 0, float_format="%.12g")
+                    progress(f"writing {name}", min(start + WRITE_CHUNK_ROWS, len(shown))
+                             / len(shown))
+
+        return self.write(name, chunked)
 
     def write_figure(self, name: str, figure) -> pathlib.Path:
         fmt = name.rsplit(".", 1)[-1]
@@ -233,6 +248,8 @@ def _listed(case_file: pathlib.Path) -> list[str]:
             and name not in ("", ".", "..")] if isinstance(names, list) else []
 
 
+#: Rows of a CSV written at a time when a table is large (a progress step each).
+WRITE_CHUNK_ROWS = 100_000
 #: How long a commit waits for another run's commit into the same directory.
 LOCK_TIMEOUT = 60.0
 
@@ -285,15 +302,16 @@ def staged_output(directory) -> Iterator[StagedOutput]:
     staged.commit()
 
 
-def write_result(case, result) -> list[pathlib.Path]:
+def write_result(case, result, progress=None) -> list[pathlib.Path]:
     """Write a run (a resolved :class:`~twosphere_cli.cases.Case` and its
     :class:`~twosphere_cli.runs.RunResult`): ``NAME.csv``, its figures in the case's style,
-    extra files and ``NAME.case.toml``, all or none.  Returns the paths written."""
+    extra files and ``NAME.case.toml``, all or none.  Returns the paths written.
+    ``progress(label, fraction)``: the writing of a large CSV (:meth:`StagedOutput.write_csv`)."""
     output = case.output
     case_file = f"{output.name}.case.toml"
     with interruptible(), staged_output(output.dir) as out:
         out.replaces_run(output.name, case_file)
-        out.write_csv(f"{output.name}.csv", result.table)
+        out.write_csv(f"{output.name}.csv", result.table, progress)
         drawn = result.figures if output.figure else ()
         with figures.styled(case.figure.style) if drawn else nullcontext():
             for spec in drawn:  # the style (a file: read and checked) entered once

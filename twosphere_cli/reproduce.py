@@ -110,7 +110,9 @@ class Reproduction:
 
 def reproduce(out_dir, *, only: Optional[str] = None,
               log: Optional[Callable[[str], None]] = None,
-              style: Optional[str] = None, jobs: int = 1) -> Reproduction:
+              style: Optional[str] = None, jobs: int = 1,
+              progress: Optional[Callable[[str, float], None]] = None,
+              announce: Optional[Callable[[str], None]] = None) -> Reproduction:
     """Run the shipped cases into ``out_dir`` and write the published-values report.
 
     Parameters
@@ -125,6 +127,12 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     jobs : int
         Worker processes for the cases (1: all in this process); capped by
         :func:`twosphere_cli.chunks.plan_workers` at the usable cores and the studies.
+    progress : callable, optional
+        ``progress(label, fraction)`` of a case's long searches and writes (in this
+        process only).
+    announce : callable, optional
+        Called with ``"[3/21] fig05: sweep-R ..."`` as each case starts (with ``jobs > 1``:
+        ``"[3/21] cases done"`` as each study ends in its worker).
     """
     start = time.perf_counter()
     paths = case_paths(only)
@@ -143,12 +151,25 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     workers, note = chunks.plan_workers(jobs, len(groups)) if jobs > 1 else (1, None)
     if note and log:
         log(note)
-    finished = (lambda lines: [log(line) for line in lines]) if log else (lambda lines: None)
+    total, done, started = len(paths), [0], [0]
+
+    def finished(lines):
+        for line in lines if log else ():
+            log(line)
+        done[0] += len(lines)
+        if announce and workers > 1:
+            announce(f"[{done[0]}/{total}] cases done")
+
+    def starting(name, command):
+        started[0] += 1
+        if announce:
+            announce(f"[{started[0]}/{total}] {name}: {command} ...")
+
     if workers > 1:
         _run_in_workers(groups, workers, finished)
     else:
         for group in groups:
-            finished(run_cases(group))
+            finished(run_cases(group, starting=starting, progress=progress))
     report = reproduction_table()
     measured = navier_stokes_summary()
     with staged_output(out_dir) as out:
@@ -159,14 +180,17 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     return Reproduction(report)
 
 
-def run_cases(group) -> list[str]:
+def run_cases(group, starting=None, progress=None) -> list[str]:
     """Run and write ``[(name, command, case), ...]`` in order, sharing one study cache;
-    returns one log line per case."""
+    returns one log line per case.  ``starting(name, command)`` before each case;
+    ``progress`` goes to :func:`runs.run` and :func:`write_result`."""
     cache: dict = {}
     lines = []
     for name, command, case in group:
+        if starting is not None:
+            starting(name, command)
         began = time.perf_counter()
-        write_result(case, runs.run(case, cache=cache))
+        write_result(case, runs.run(case, cache=cache, progress=progress), progress=progress)
         lines.append(f"{name}: {command} ({time.perf_counter() - began:.1f} s)")
     return lines
 

@@ -58,10 +58,12 @@ class Recipe:
     table: Callable[[Case, Optional[Evaluator]], pd.DataFrame]
     present: Callable[[Case, pd.DataFrame], RunResult]
     parallel: Callable[[Case], bool] = lambda case: False
+    #: ``table`` takes ``progress=`` (a long search that says how far it is).
+    reports_progress: bool = False
 
 
 def run(case: Case, *, evaluate: Optional[Evaluator] = None,
-        cache: Optional[dict] = None) -> RunResult:
+        cache: Optional[dict] = None, progress=None) -> RunResult:
     """Compute ``case`` by its command's recipe.
 
     Parameters
@@ -74,13 +76,16 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
         Tables by :meth:`Case.study_key`: a case whose computation equals an earlier one
         (same case but for output, figure and title) reuses its table.  ``twosphere
         reproduce`` passes one dict for all of its cases.
+    progress : callable, optional
+        ``progress(label, fraction)`` of a long search (optimize-xi), for a progress bar.
     """
     recipe = RECIPES[case.command]
     key = case.study_key() if cache is not None else None
     if key is not None and key in cache:
         table = cache[key].copy()
     else:
-        table = recipe.table(case, evaluate)
+        table = (recipe.table(case, evaluate, progress=progress) if recipe.reports_progress
+                 and progress is not None else recipe.table(case, evaluate))
         if key is not None:
             cache[key] = table.copy()
     return recipe.present(case, table)
@@ -277,14 +282,15 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
 
 
 # ----------------------------------------------------------------------------- optimize-xi
-def optimize_table(case: Case, evaluate=None) -> pd.DataFrame:
+def optimize_table(case: Case, evaluate=None, progress=None) -> pd.DataFrame:
     """The optimum ``xi_x`` (and ``R_xx``, ``V_xx``) at each ``delta``."""
     values = case.values
     return tables.optimize(values["delta"], sigma_a=float(values["sigma_a"]),
                            sigma_b=float(values["sigma_b"]), eps=values.get("eps"),
                            stroke=case.document["swimmer"].get("stroke"),
                            small_amplitude=case.mode == "small-amplitude",
-                           exact_delta=case.settings.get("exact_delta"), **_solver(case))
+                           exact_delta=case.settings.get("exact_delta"), progress=progress,
+                           **_solver(case))
 
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -494,7 +500,7 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
 RECIPES: dict[str, Recipe] = {
     "velocity": Recipe(velocity_table, lambda case, table: RunResult(table), lambda case: True),
     "sweep-R": Recipe(sweep_table, sweep_result, lambda case: case.mode == "over-R"),
-    "optimize-xi": Recipe(optimize_table, optimize_result),
+    "optimize-xi": Recipe(optimize_table, optimize_result, reports_progress=True),
     "expand": Recipe(expand_table, expand_result),
     "power": Recipe(power_table, power_result),
     "relaxation": Recipe(relaxation_table, relaxation_result),

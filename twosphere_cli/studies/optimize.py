@@ -837,10 +837,36 @@ WARM_XI_WIDTH = 0.03
 WARM_R_BRACKET = 1.1
 
 
+#: Steps (evaluations of every point's peak over ``R``, all points together) a search over
+#: ``xi`` takes: the scan, the bracket search and scipy's ``find_minimum``, as measured on
+#: the paper's optimizations (delta 2.5-10, 1-60 values, three models: 16-18 steps from a
+#: full scan to ``xtol = 1e-9``, 6-7 from the warm start's 3-point scan to 1e-6): what
+#: :class:`_Steps` expects before it has seen a search end.
+EXPECTED_STEPS = {"full": 17, "warm": 7}
+
+
+class _Steps:
+    """``progress(label, fraction)`` after each step of a search: the fraction of the
+    expected steps done (held below 1 while the search goes on beyond them; 1 at
+    :meth:`done`).  ``progress`` ``None``: nothing."""
+
+    def __init__(self, progress, label: str, expected: int):
+        self.progress, self.label, self.count, self.expected = progress, label, 0, expected
+
+    def step(self) -> None:
+        self.count += 1
+        if self.progress is not None:
+            self.progress(self.label, self.count / max(self.expected, self.count + 1))
+
+    def done(self) -> None:
+        if self.progress is not None:
+            self.progress(self.label, 1.0)
+
+
 def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-dipole",),
                            method="first-harmonic", stroke="d-2a", eps=None, harmonics=None,
                            grid=24, xtol=XTOL, inner_grid=5, inner_xtol=None,
-                           warm_start=True) -> list[RadiusRatioOptimum]:
+                           warm_start=True, progress=None) -> list[RadiusRatioOptimum]:
     """:func:`optimize_radius_ratio` for several models in one vectorized search: every
     ``delta`` of every model advances together (one :func:`solve` per model and step).
 
@@ -855,6 +881,11 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
     The warm start assumes that the numerical optimum is the continuation of the
     first-harmonic one (no second, higher maximum far from it): for the paper's models the
     two differ by < 1 %.
+
+    ``progress(label, fraction)``, if given, is called after each step of the search over
+    ``xi`` (every point's peak over ``R`` once, all points together: one vectorized search
+    has no per-point progress) with the estimated fraction done (:class:`_Steps`); the
+    first-harmonic warm start, a few per cent of the cost, is not counted.
 
     Returns
     -------
@@ -890,14 +921,18 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
         return at
 
     everyone = np.arange(which.size)
+    steps = _Steps(progress, f"optimum xi, {solver.name}", EXPECTED_STEPS["full"])
     if solver.name == "first-harmonic" or not warm_start or \
             not all(m.paper_model for m in models):
         found = _optimize_xi(solvers_for(solver), everyone, bounds, bounds, grid=grid,
-                             xtol=xtol, inner=inner)
+                             xtol=xtol, inner=inner, step=steps.step)
     else:
         start = _optimize_xi(solvers_for(method_for("first-harmonic")), everyone, bounds,
                              bounds, grid=24, xtol=XTOL, inner=inner)
         warm = np.isfinite(start["xi_x"]) & (start["status"] == 0)
+        # the warm search, and the full one of the points without a warm start after it
+        steps.expected = EXPECTED_STEPS["warm"] * bool(warm.any()) + EXPECTED_STEPS[
+            "full"] * bool((~warm).any())
         found = {k: np.empty_like(v) for k, v in start.items()}
         for rows, scan, search in (
                 (everyone[warm], "warm", dict(grid=3, xtol=xtol, inner=dict(
@@ -912,9 +947,11 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
                               np.minimum(centre * (1 + WARM_XI_WIDTH), limits[1]))
             else:
                 scan_range = limits
-            part = _optimize_xi(solvers_for(solver), rows, scan_range, limits, **search)
+            part = _optimize_xi(solvers_for(solver), rows, scan_range, limits, **search,
+                                step=steps.step)
             for k in found:
                 found[k][rows] = part[k]
+    steps.done()
     amplitude = stroke_amplitude(tiled["delta"], np.where(np.isfinite(found["xi_x"]),
                                                           found["xi_x"], np.nan), stroke,
                                  tiled_eps)
@@ -924,11 +961,12 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
             for k_model in range(len(models))]
 
 
-def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner) -> dict:
+def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner,
+                 step=None) -> dict:
     """The search of :func:`optimize_radius_ratios` over ``xi`` for the points ``index``
     (scan over ``scan_range``, followed up to ``limits``); ``solvers_at(xi, index)`` gives
-    the :class:`_Solvers` of those points at those radius ratios.  Returns flat ``xi_x,
-    R_xx, V_xx, status`` (a dict)."""
+    the :class:`_Solvers` of those points at those radius ratios; ``step()`` is called after
+    each step.  Returns flat ``xi_x, R_xx, V_xx, status`` (a dict)."""
     index = np.asarray(index)
 
     def peak(xi, rows):
@@ -941,6 +979,8 @@ def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner) ->
         found = peak(xi, rows)
         magnitude = np.where(found.status & int(Status.NO_EXTREMUM), 0.0, np.abs(found.V_x))
         best.record(xi, rows, magnitude, R_x=found.R_x, V_x=found.V_x, status=found.status)
+        if step is not None:
+            step()
         return magnitude
 
     found = search_extremum(speed, scan_range[0], scan_range[1], grid=grid, xtol=xtol,

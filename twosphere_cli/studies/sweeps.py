@@ -352,7 +352,7 @@ def _searched(points, models, methods, harmonics, search, valid) -> pd.DataFrame
 
 
 def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", eps=None,
-                  harmonics: int = 8) -> pd.DataFrame:
+                  harmonics: int = 8, progress=None) -> pd.DataFrame:
     """``xi_x, R_xx, V_xx`` over ``delta`` for each model and method (Figs. 8-12; Sec. VII).
 
     ``xi_x`` maximizes the speed ``|V_x(xi)|``.  ``method="exact"`` optimizes the exact
@@ -360,7 +360,8 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
     harmonic's optimum; the first harmonic scans 24 in ``xi`` to 1e-9 and takes the closed
     form in ``R``).  All models of a method are searched together, in one vectorized search
     (:func:`~twosphere_cli.studies.optimize.optimize_radius_ratios`).  Columns
-    ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``.
+    ``delta, sigma_a, sigma_b, model, method, stroke, eps, xi_x, R_xx, V_xx, status, note``;
+    ``progress(label, fraction)``: each search's progress (``optimize_radius_ratios``).
     """
     points = combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b})
     found = {}
@@ -371,7 +372,8 @@ def optimum_table(delta, *, sigma_a, sigma_b, models, methods, stroke="d-2a", ep
         search = dict(grid=24) if solver.name == "first-harmonic" else dict(grid=12, xtol=1e-6)
         optima = optimize_radius_ratios(points["delta"], sigma_a=points["sigma_a"],
                                         sigma_b=points["sigma_b"], models=models,
-                                        method=solver, stroke=stroke, eps=eps, **search)
+                                        method=solver, stroke=stroke, eps=eps, **search,
+                                        progress=progress)
         for model, best in zip(models, optima):
             found[model_label(model), solver.name] = (model, {
                 "model": model_label(model), "method": solver.name,

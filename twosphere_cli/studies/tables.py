@@ -145,13 +145,15 @@ def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
 
 def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str] = None,
              models=("oseen-dipole",), methods=None, harmonics: Optional[int] = None,
-             small_amplitude: bool = False, exact_delta=None) -> pd.DataFrame:
+             small_amplitude: bool = False, exact_delta=None, progress=None) -> pd.DataFrame:
     """The optimum radius ratio ``xi_x`` with ``R_xx``, ``V_xx`` at each ``delta`` (Sec. VII;
     ``small_amplitude``: Sec. VI, Figs. 3, 4), as ``twosphere optimize-xi``.
 
     The stroke is ``eps`` (fixed) or the rule ``stroke`` (``"d-2a"``, the default, or
     ``"d-a-b"``); ``exact_delta``: the delta values of the methods other than the first
-    harmonic (their searches cost ~1000 solves a point), which keeps ``delta``.
+    harmonic (their searches cost ~1000 solves a point), which keeps ``delta``;
+    ``progress(label, fraction)``: each search's progress
+    (:func:`~twosphere_cli.studies.optimize.optimize_radius_ratios`).
     """
     delta = np.atleast_1d(np.asarray(delta, dtype=float))
     models = _one(models, "model")
@@ -185,7 +187,8 @@ def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str]
                         f"must be > {bound:g}")
     return pd.concat([sweeps.optimum_table(values, sigma_a=sigma_a, sigma_b=sigma_b,
                                            models=models, methods=group, stroke=stroke,
-                                           eps=eps, harmonics=harmonics or 8)
+                                           eps=eps, harmonics=harmonics or 8,
+                                           progress=progress)
                       for values, group in grids], ignore_index=True)
 
 
