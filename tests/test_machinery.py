@@ -333,7 +333,7 @@ def test_rho_0_is_no_fluid_inertia_and_is_computed():
 
     row = exact(0)
     assert row["R"] == 0 and row["R_a"] == 1 and row["sigma_a"] is None
-    assert "no fluid inertia" in row["note"] and row["status"] == 0
+    assert "no fluid inertia" in row["note"] and row["status"] == "OK"
     assert row["V"] == pytest.approx(exact(1e-9)["V"], rel=1e-7)
     assert row["mean_speed"] == pytest.approx(
         ts.mean_swimming_speed(**UNITS, rho=0, method="exact"), rel=1e-12)

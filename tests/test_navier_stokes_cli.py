@@ -46,7 +46,7 @@ def test_solve_at_R_1_matches_the_shipped_data_in_csv_and_json(solved):
     assert list(csv["R"]) == [1.0]
     assert {"R", "v2", "v2_error", "status", "note"} <= set(csv.columns)
     assert csv["v2"][0] == pytest.approx(shipped, rel=0.01)
-    assert csv["status"][0] == 0 and csv["note"][0] == ""
+    assert csv["status"][0] == "OK" and csv["note"][0] == ""
     # the error estimate (two mesh levels) is small and positive, not a placeholder
     assert 0 < csv["v2_error"][0] < 0.01 * abs(csv["v2"][0])
     row, = json.loads(result.stdout)

@@ -102,7 +102,7 @@ def test_the_command_line_takes_a_plugin_model(plugin_path, tmp_path):
                        "oseen-star", "--method", "exact", "--format", "json"))
     assert [r["model"] for r in plugin] == ["mobility-star"] * 2
     assert [r["V"] for r in plugin] == pytest.approx([r["V"] for r in builtin], rel=1e-9)
-    assert all(r["status"] == 0 for r in plugin)
+    assert all(r["status"] == "OK" for r in plugin)
     heavy = rows(run(plugin_path, tmp_path, "velocity", *POINT, "--R", "3", "--model",
                      "mobility-heavy", "--method", "exact", "--format", "json"))
     assert abs(heavy[0]["V"] / plugin[1]["V"] - 1) > 1e-3  # its own masses were used

@@ -182,7 +182,9 @@ FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
                                    "--sigma-a --sigma-b (solver: about 35 solves), beside "
                                    "each model's own small-amplitude optimum"),
     ("output", "dir"): ("--out", "Output", "output directory"),
-    ("output", "name"): ("--name", "Output", "base name of the output files"),
+    ("output", "name"): ("--name", "Output", "base name of the output files (default: the "
+                         "case file's name, else the command's own name, also when typed "
+                         "by an alias: sweep writes sweep-R.*)"),
     ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
     ("output", "figure"): ("--figure/--no-figure", "Output", "write the figures (default) or "
                            "not"),
