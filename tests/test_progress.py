@@ -28,33 +28,36 @@ def _command(args, out) -> list[str]:
 
 
 def _on_a_terminal(args, out, timeout: float = 300.0) -> tuple[str, str, int]:
-    """Run with stderr on a pseudo-terminal: ``(stderr as drawn, stdout, exit code)``."""
+    """Run with stderr on a pseudo-terminal: ``(stderr as drawn, stdout, exit code)``; both
+    are read as they come (a full stdout pipe would stall the child)."""
     master, slave = os.openpty()
     process = subprocess.Popen(_command(args, out), stdin=subprocess.DEVNULL,
                                stdout=subprocess.PIPE, stderr=slave, close_fds=True)
     os.close(slave)
-    drawn, deadline = b"", time.monotonic() + timeout
+    stdout = process.stdout.fileno()
+    read = {master: b"", stdout: b""}
+    still_open = {master, stdout}
+    deadline = time.monotonic() + timeout
     try:
-        while time.monotonic() < deadline:
-            ready, _, _ = select.select([master], [], [], 1.0)
-            if not ready:
-                if process.poll() is not None:
-                    break
-                continue
-            try:
-                data = os.read(master, 65536)
-            except OSError:  # EIO: the child closed its end
-                break
-            if not data:
-                break
-            drawn += data
-        stdout = process.communicate(timeout=timeout)[0]
+        while still_open and time.monotonic() < deadline:
+            ready, _, _ = select.select(sorted(still_open), [], [], 1.0)
+            for fd in ready:
+                try:
+                    data = os.read(fd, 65536)
+                except OSError:  # EIO: the child closed its end of the terminal
+                    data = b""
+                if data:
+                    read[fd] += data
+                else:
+                    still_open.discard(fd)
+        process.wait(timeout=max(1.0, deadline - time.monotonic()))
     finally:
         os.close(master)
         if process.poll() is None:
             process.kill()
             process.wait()
-    return drawn.decode("utf-8", "replace"), stdout.decode(), process.returncode
+        process.stdout.close()
+    return read[master].decode("utf-8", "replace"), read[stdout].decode(), process.returncode
 
 
 def _piped(args, out) -> subprocess.CompletedProcess:

@@ -16,6 +16,7 @@ import pathlib
 import signal
 import sys
 import warnings
+from typing import Optional
 
 import click
 import numpy as np
@@ -23,7 +24,7 @@ import numpy as np
 from . import __version__, cases, chunks, output, reproduce, runs
 from .solvers import resolve_method
 from .studies.sweeps import velocity_chunk
-from .data import column_docs
+from .data import column_docs, shipped_docs
 from .errors import UserError
 from .signals import interruptible
 from .options import BadInput, Command, apply, command_options, flags_of, option
@@ -129,12 +130,13 @@ class Progress:
         self._bar, self._label = None, None
 
 
-def evaluator(options, progress: Progress):
+def evaluator(options, progress: Optional[Progress] = None):
     """Velocity-table evaluation in chunks (bounded memory, a progress bar on a terminal),
     over ``--jobs`` local processes or a Dask ``--scheduler``; the method says what a point
     costs."""
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
     quiet = options.get("quiet", False)
+    progress = Progress(quiet) if progress is None else progress
     said: set = set()
 
     def notify(note: str) -> None:  # e.g. the --jobs cap, once a run
@@ -278,24 +280,6 @@ def cases_show(name):
     if name not in found:
         raise BadInput(f"no shipped case {name!r}; known: {', '.join(found)}")
     click.echo(found[name].read_text(encoding="utf-8"), nl=False)
-
-
-def shipped_docs() -> dict:
-    """The documents notes and messages point to, by name (``errata``, ``navier-stokes``,
-    ``case-files``): the installed package's (``twosphere_cli.docs``), else the
-    repository's ``docs/``."""
-    from importlib import resources
-
-    try:
-        directory = resources.files("twosphere_cli.docs")
-        found = {entry.name[:-3]: entry for entry in directory.iterdir()
-                 if entry.name.endswith(".md")}
-    except (ModuleNotFoundError, TypeError):  # a source tree, or an editable install
-        found = {}
-    if not found:
-        directory = pathlib.Path(__file__).resolve().parents[1] / "docs"
-        found = {p.stem: p for p in directory.glob("*.md")}
-    return dict(sorted(found.items()))
 
 
 @main.command("docs", cls=Command)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import io
+import pathlib
 import tomllib
 from importlib import resources
 
@@ -33,7 +34,7 @@ import numpy as np
 __all__ = ["NAVIER_STOKES_FILE", "STREAMING_TABLE_FILE", "SOLVER_CACHE_FILE",
            "MESH_REFERENCE_FILE", "COLUMNS_FILE", "navier_stokes_document",
            "solver_cache_document", "mesh_reference_document", "streaming_table_arrays",
-           "column_docs"]
+           "column_docs", "shipped_docs"]
 
 NAVIER_STOKES_FILE = "navier-stokes-small-amplitude.toml"
 SOLVER_CACHE_FILE = "navier-stokes-solver-cache.toml"
@@ -83,3 +84,19 @@ def streaming_table_arrays() -> dict[str, np.ndarray]:
 def column_docs() -> dict[str, dict]:
     """Every column the commands write: ``{name: {"unit", "meaning", "commands"}}``."""
     return tomllib.loads(_bytes(COLUMNS_FILE).decode("utf-8"))["column"]
+
+
+def shipped_docs() -> dict:
+    """The documents notes and messages point to, by name (``errata``, ``navier-stokes``,
+    ``case-files``): the installed package's (``twosphere_cli.docs``), else the
+    repository's ``docs/``."""
+    try:
+        directory = resources.files("twosphere_cli.docs")
+        found = {entry.name[:-3]: entry for entry in directory.iterdir()
+                 if entry.name.endswith(".md")}
+    except (ModuleNotFoundError, TypeError):  # a source tree, or an editable install
+        found = {}
+    if not found:
+        directory = pathlib.Path(__file__).resolve().parents[2] / "docs"
+        found = {p.stem: p for p in directory.glob("*.md")}
+    return dict(sorted(found.items()))

@@ -203,8 +203,8 @@ def _approximation_gaps(blocks, size: int, valid) -> list:
     exact periodic solution of Eq. 2.5 at the same point) as a column of each first-harmonic
     block whose model has an exact block too, and ``(rows, texts)`` for :func:`frame`: a
     note where it is empty on a computed point (the exact ``V`` is rounding noise or not
-    finite).  A column, not a note: a large gap is the physics (Sec. IV: ``V^(1)`` is the
-    small-amplitude limit), not a fault of the run.
+    finite) whose row has no note of its own (no flag).  A column, not a note: a large gap
+    is the physics (Sec. IV: ``V^(1)`` is the small-amplitude limit), not a fault of the run.
     """
     found = {(b["model"], b["method"]): (i, b) for i, (_, b) in enumerate(blocks)}
     where = np.arange(size) if valid is None else np.flatnonzero(valid)
@@ -219,7 +219,7 @@ def _approximation_gaps(blocks, size: int, valid) -> list:
         noise = (np.asarray(exact[1]["status"]) & int(Status.ROUNDING_FLOOR)) != 0
         gap = np.where(noise | ~np.isfinite(gap), np.nan, gap)
         first[1]["V1_vs_exact"] = gap
-        empty = np.flatnonzero(np.isnan(gap))
+        empty = np.flatnonzero(np.isnan(gap) & (np.asarray(first[1]["status"]) == 0))
         if empty.size:
             extra.append((first[0] * size + where[empty], np.full(
                 empty.size, "V1_vs_exact empty: the exact V here is rounding noise or not "
