@@ -131,7 +131,7 @@ TABLE = pd.DataFrame({"R": [1.0, 1e308], "C": [2.5, np.inf], "V": [-0.0, np.nan]
 
 def test_json_and_ndjson_degrade_cell_by_cell():
     rows = json.loads(format_rows(TABLE, "json"))
-    assert rows[1] == {"R": 1e308, "C": None, "V": None, "harmonics": None, "status": 32,
+    assert rows[1] == {"R": 1e308, "C": None, "V": None, "harmonics": None, "status": "NO_MAXIMUM",
                        "note": "double precision overflowed"}
     assert rows[0]["C"] == 2.5 and rows[0]["harmonics"] == 3 and isinstance(
         rows[0]["harmonics"], int)
@@ -333,7 +333,7 @@ def test_rho_0_is_no_fluid_inertia_and_is_computed():
 
     row = exact(0)
     assert row["R"] == 0 and row["R_a"] == 1 and row["sigma_a"] is None
-    assert "no fluid inertia" in row["note"] and row["status"] == 0
+    assert "no fluid inertia" in row["note"] and row["status"] == "OK"
     assert row["V"] == pytest.approx(exact(1e-9)["V"], rel=1e-7)
     assert row["mean_speed"] == pytest.approx(
         ts.mean_swimming_speed(**UNITS, rho=0, method="exact"), rel=1e-12)

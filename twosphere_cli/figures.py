@@ -36,7 +36,7 @@ from typing import Optional
 import numpy as np
 import pandas as pd
 
-from .solvers import UNTRUSTED, Status, trusted as trusted_status
+from .solvers import parse_status, trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
            "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
@@ -401,32 +401,12 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
     if rows.empty or y not in rows:
         return None
     rows = rows.drop_duplicates(x) if curve.y else rows
-    trusted = (trusted_status(_status_codes(rows["status"])) if "status" in rows
-               else np.ones(len(rows), dtype=bool))
-    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float),
-                         "trusted": trusted})
-
-
-def _status_codes(status: pd.Series) -> np.ndarray:
-    """A ``status`` column as integers: numbers as they are, flag names (``NOT_CONVERGED|
-    AT_EDGE``, as a CSV may spell them) as their sum, a name this version does not know as
-    untrusted; empty is OK."""
-    numbers = pd.to_numeric(status, errors="coerce")
-    if numbers.notna().all() or status.isna().all():
-        return numbers.fillna(0).to_numpy(dtype=np.int64)
-
-    def code(value) -> int:
-        if pd.isna(value) or str(value).strip() in ("", "OK"):
-            return 0
-        try:
-            return int(value)
-        except (TypeError, ValueError):
-            flags = 0
-            for name in str(value).split("|"):
-                flags |= int(Status.__members__.get(name.strip(), UNTRUSTED))
-            return flags
-
-    return np.array([code(value) for value in status], dtype=np.int64)
+    if "status" in rows:
+        # the integers of a computed table, or the names of a CSV read back
+        trusted = trusted_status(parse_status(rows["status"].to_numpy(object)))
+    else:
+        trusted = np.ones(len(rows), dtype=bool)
+    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float), "trusted": trusted})
 
 
 def draw(spec, table: pd.DataFrame):
