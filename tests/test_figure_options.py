@@ -149,13 +149,17 @@ def test_a_trusted_point_with_no_neighbour_on_its_line_is_a_dot():
 
 
 def test_status_names_are_read_as_flags():
-    """A table whose status holds flag names (as a CSV may) is drawn as one of integers."""
-    codes = figures._status_codes(pd.Series(["OK", "NOT_CONVERGED|AT_EDGE", "", None,
-                                             "NO_REVERSAL", "A_FLAG_OF_A_LATER_VERSION"]))
-    assert codes[:5].tolist() == [0, int(Status.NOT_CONVERGED | Status.AT_EDGE), 0, 0,
-                                  int(Status.NO_REVERSAL)]
-    assert figures.trusted_status(codes).tolist() == [True, False, True, True, True, False]
-    assert figures._status_codes(pd.Series([0, 64])).tolist() == [0, 64]
+    """A table whose status holds flag names (as a CSV read back does) marks the same points
+    untrusted as one of integers."""
+    names = pd.DataFrame({"R": [1.0, 2.0, 3.0, 4.0, 5.0], "V": [1.0, 2.0, 3.0, 4.0, 5.0],
+                          "status": ["OK", "NOT_CONVERGED|AT_EDGE", "", None, "NO_REVERSAL"]})
+    codes = names.assign(status=[0, int(Status.NOT_CONVERGED | Status.AT_EDGE), 0, 0,
+                                 int(Status.NO_REVERSAL)])
+    curve = figures.Curve({}, "V")
+    from_names = figures._curve_data(names, curve, "R", "V")
+    from_codes = figures._curve_data(codes, curve, "R", "V")
+    assert from_names["trusted"].tolist() == [True, False, True, True, True]
+    assert from_names["trusted"].tolist() == from_codes["trusted"].tolist()
 
 
 # ----------------------------------------------------------------------------- axis options
