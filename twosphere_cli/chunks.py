@@ -30,7 +30,7 @@ import threadpoolctl
 from .errors import ComputationError, UserError
 from .signals import SIGNALS, signals_held
 
-__all__ = ["evaluate", "worker_init", "stop_workers", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
+__all__ = ["evaluate", "worker_init", "keep_freed_memory", "stop_workers", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
            "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
            "DaskNotInstalled", "MemoryLimitError", "SchedulerAddressError",
            "SchedulerUnavailable", "ResourceNote"]
@@ -238,11 +238,31 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     if scheduler is not None and size:
         _run_dask(chunk, finished, len(bounds), scheduler, jobs)
     elif jobs == 1 or len(bounds) == 1:
+        keep_freed_memory()
         for i in range(len(bounds)):
             finished(i, _call(*chunk(i)))
     else:
         _run_processes(chunk, finished, len(bounds), jobs)
     return {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
+
+
+#: Size of the block :func:`keep_freed_memory` allocates and frees (at most glibc's 32 MiB
+#: ceiling of its dynamic mmap threshold, less its header).
+KEEP_FREED_BYTES = 16 * 2**20
+
+
+def keep_freed_memory() -> None:
+    """Let the allocator keep the memory a chunk frees for the next chunk.
+
+    glibc's ``malloc`` serves a block above its mmap threshold (128 KiB at start) by a fresh
+    mapping and gives the top of its heap back to the system beyond twice that threshold;
+    freeing a mapped block raises the threshold to the block's size (up to 32 MiB).  A fresh
+    process evaluating chunks (a chunk's arrays are 0.5-2 MiB, its temporaries more) then
+    page-faults every chunk's memory anew: a 1e7-point first-harmonic sweep took 400 000
+    page faults, 2.3 s of system time for 3.3 s of its own.  One block of
+    :data:`KEEP_FREED_BYTES` allocated and freed raises the threshold once (no page is
+    touched); elsewhere it costs nothing."""
+    np.empty(KEEP_FREED_BYTES, dtype=np.uint8)
 
 
 def _warn(note: str) -> None:
@@ -315,6 +335,7 @@ def worker_init(parent: Optional[int], started) -> None:
     take the default action on SIGTERM/SIGHUP, use one BLAS thread (the workers are one
     process per core already) and die with the parent."""
     started.put(os.getpid())
+    keep_freed_memory()
     threadpoolctl.threadpool_limits(limits=1, user_api="blas")
     for signum in SIGNALS:  # not the parent's handlers (forked)
         signal.signal(signum, signal.SIG_IGN if signum == signal.SIGINT else signal.SIG_DFL)

@@ -48,6 +48,7 @@ __all__ = [
     "fourier_coefficients",
     "sample_coefficients",
     "mean_of_impetus",
+    "constant_or_array",
 ]
 
 @dataclasses.dataclass(frozen=True)
@@ -112,10 +113,10 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
         # a field constant over the block (a broadcast scalar: a = eta = omega = 1 of
         # Swimmer.from_groups) enters as a scalar, so that the operations on it alone (a^3,
         # sqrt(a), pi eta) cost nothing; the same values, the same arithmetic
-        fields = [_scalar_if_constant(np.broadcast_to(getattr(part, name), (count,)))
+        fields = [constant_or_array(np.broadcast_to(getattr(part, name), (count,)))
                   for name in _MOMENT_FIELDS]
-        values = _fused_moments(*fields, m1=_scalar_if_constant(m1[where]),
-                                m2=_scalar_if_constant(m2[where]), dipole=dipole)
+        values = _fused_moments(*fields, m1=constant_or_array(m1[where]),
+                                m2=constant_or_array(m2[where]), dipole=dipole)
         return tuple(v if np.shape(v) == (count,) else np.full(count, v) for v in values)
 
     if size <= BLOCK:
@@ -128,7 +129,7 @@ def oseen_closed_form_moments(swimmer: Swimmer, masses, dipole: bool) -> Moments
     return Moments(*(v.reshape(shape) for v in out))
 
 
-def _scalar_if_constant(values: np.ndarray):
+def constant_or_array(values: np.ndarray):
     """``values`` (1-D), or its one value where it is a broadcast scalar (stride 0)."""
     if values.size and values.strides == (0,):
         return values[0]
@@ -144,9 +145,7 @@ BLOCK = 32768
 
 _MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "omega")
 
-# Real and imaginary parts of the complex sixth roots w_1 = e^{i pi/3}, w_2 = e^{2i pi/3}.
-_W1 = (0.5, np.sqrt(3) / 2)
-_W2 = (-0.5, np.sqrt(3) / 2)
+_SQRT3 = np.sqrt(3)
 
 
 def _fused_moments(a, b, d, f, eta, rho, omega, *, m1, m2, dipole):
@@ -177,66 +176,80 @@ def _fused_moments(a, b, d, f, eta, rho, omega, *, m1, m2, dipole):
     cancellation; ``1/(x + W) = (u - iv)/(u^2 + v^2)`` with ``u + iv = x + W``.  The mass sine
     sum is divided by ``f`` analytically (``M_1s = 0`` exactly at ``f = 0``).
     """
-    s = np.sqrt(a * b)
+    root_a, root_b = np.sqrt(a), np.sqrt(b)  # sqrt(a) a scalar in the units a = 1
+    s = root_a * root_b
     ab = a + b
     f2 = f * f
     four_f2 = 4 * f2
-    x_plus = 2 * d + 3 * s
-    x_minus = 2 * d - 3 * s
+    two_d = 2 * d
+    three_s = 3 * s
+    x_plus = two_d + three_s
+    x_minus = two_d - three_s
     q_plus = np.sqrt(x_plus * x_plus - four_f2)
     q_minus = np.sqrt(x_minus * x_minus - four_f2)
     e_plus = 1 / (x_plus + q_plus)
     e_minus = 1 / (x_minus + q_minus)
-    c_plus = (ab + 2 * s) / q_plus
-    c_minus = (ab - 2 * s) / q_minus
+    two_s = 2 * s
+    c_plus = (ab + two_s) / q_plus
+    c_minus = (ab - two_s) / q_minus
     pi_eta = np.pi * eta
-    Z0 = 3 * pi_eta * (2 * ab - 3 * s * (c_plus - c_minus))
-    Z1s = 36 * pi_eta * s * f * (c_plus * e_plus - c_minus * e_minus)
-    I1c = 3 * pi_eta * omega * f * (a - b) * (1 - 3 * s * (e_plus - e_minus))
-    a3, b3 = a * a * a, b * b * b
+    Z0 = 3 * pi_eta * (2 * ab - three_s * (c_plus - c_minus))
+    Z1s = (36 * pi_eta) * (s * f) * (c_plus * e_plus - c_minus * e_minus)
+    I1c = (3 * pi_eta * omega) * (f * (a - b)) * (1 - three_s * (e_plus - e_minus))
     M0 = m1 + m2
-    I1s = -0.5 * (m1 - m2) * omega * omega * f
+    omega2 = omega * omega
+    I1s = (-0.5 * omega2) * ((m1 - m2) * f)
     if not dipole:
         return Z0, Z1s, M0, np.zeros_like(M0), I1c, I1s
-    a15, b15 = a * np.sqrt(a), b * np.sqrt(b)
+    a15, b15 = a * root_a, b * root_b
     c_odd = (a15 - b15) ** 2
     c_even = (a15 + b15) ** 2
-    # Real roots w_3 = -1 (c_odd) and w_6 = 1 (c_even): x = d -+ s.
-    x = d - s
-    W = np.sqrt((x - f) * (x + f))
-    r = 1 / (x + W)
-    iW = 1 / W
-    impetus_sum = f * (-r)
-    mass_sum = -c_odd * iW
-    sine_sum = -c_odd * f * r * iW
-    x = d + s
-    W = np.sqrt((x - f) * (x + f))
-    r = 1 / (x + W)
-    iW = 1 / W
-    impetus_sum += f * r
-    mass_sum += c_even * iW
-    sine_sum += c_even * f * r * iW
-    # Complex roots w_1 (c_odd) and w_2 (c_even), each with its conjugate (weight 2).
-    for (wr, wi), c in ((_W1, c_odd), (_W2, c_even)):
-        xr = d + wr * s
-        xi = wi * s
-        p = xr * xr - xi * xi - f2
-        q = 2 * xr * xi
-        modulus = np.sqrt(p * p + q * q)  # |W|^2
-        Wr = np.sqrt(0.5 * (modulus + p))
-        Wi = 0.5 * q / Wr
-        u = xr + Wr
-        v = xi + Wi
-        inv_D = 1 / (u * u + v * v)
-        inv_mod = 1 / modulus
-        impetus_sum += 2 * f * (wr * u + wi * v) * inv_D
-        mass_sum += 2 * c * (wr * Wr + wi * Wi) * inv_mod
-        sine_sum += 2 * c * f * (wr * (u * Wr - v * Wi) + wi * (u * Wi + v * Wr)) * (inv_D * inv_mod)
-    rho_s = np.pi / 3 * rho * s
-    M0 = M0 - rho_s * mass_sum
-    M1s = 2 * rho_s * sine_sum
-    I1s = I1s + rho_s * omega * omega * (a3 - b3) * impetus_sum
+    # Real roots w_3 = -1 (c_odd) and w_6 = 1 (c_even): x = d -+ s, W = sqrt(x^2 - f^2);
+    # the terms Re(w/(x + W)), Re(w/W), Re(w/((x + W) W)) of each sum.
+    r3, iW3 = _real_root_terms(d - s, f)
+    r6, iW6 = _real_root_terms(d + s, f)
+    # Complex roots w_1 = (1 + i sqrt3)/2 (c_odd) and w_2 = (-1 + i sqrt3)/2 (c_even), each
+    # with its conjugate (weight 2, folded into 2 w = +-1 + i sqrt3): x = d +- s/2 + i x_i,
+    # x_i = sqrt3 s/2 shared.  With 1/(x + W) = R - iI and 1/W = G - iH the three terms
+    # are +-R + sqrt3 I,  +-G + sqrt3 H,  +-(RG - IH) + sqrt3 (RH + IG).
+    half_s = 0.5 * s
+    xi = _SQRT3 * half_s
+    xi2_f2 = xi * xi + f2
+    R1, I1, G1, H1 = _complex_root_terms(d + half_s, xi, xi2_f2)
+    R2, I2, G2, H2 = _complex_root_terms(d - half_s, xi, xi2_f2)
+    # the sums without their common factors f (impetus and sine sums) and rho_s
+    impetus_sum = (r6 - r3) + (R1 - R2) + _SQRT3 * (I1 + I2)
+    odd_mass = (G1 - iW3) + _SQRT3 * H1
+    even_mass = (iW6 - G2) + _SQRT3 * H2
+    odd_sine = (R1 * G1 - I1 * H1) - r3 * iW3 + _SQRT3 * (R1 * H1 + I1 * G1)
+    even_sine = r6 * iW6 - (R2 * G2 - I2 * H2) + _SQRT3 * (R2 * H2 + I2 * G2)
+    rho_s = (np.pi / 3) * rho * s
+    M0 = M0 - rho_s * (c_odd * odd_mass + c_even * even_mass)
+    M1s = (2 * rho_s) * f * (c_odd * odd_sine + c_even * even_sine)
+    I1s = I1s + (rho_s * omega2) * (a * a * a - b * b * b) * (f * impetus_sum)
     return Z0, Z1s, M0, M1s, I1c, I1s
+
+
+def _real_root_terms(x, f):
+    """``1/(x + W)`` and ``1/W``, ``W = sqrt(x^2 - f^2)``, for a real root of the dipole sums
+    (``x > f`` for non-overlapping spheres)."""
+    W = np.sqrt((x - f) * (x + f))
+    return 1 / (x + W), 1 / W
+
+
+def _complex_root_terms(xr, xi, xi2_f2):
+    """``R, I, G, H`` with ``1/(x + W) = R - iI`` and ``1/W = G - iH`` for the complex root
+    ``x = xr + i xi`` of the dipole sums, ``W = sqrt(x^2 - f^2)`` the principal root
+    (``xi2_f2 = xi^2 + f^2``; see :func:`_fused_moments`)."""
+    p = xr * xr - xi2_f2  # Re(x^2 - f^2) > 0 for non-overlapping spheres
+    half_q = xr * xi  # Im(x^2 - f^2) / 2
+    modulus = np.sqrt(p * p + 4 * (half_q * half_q))  # |W|^2
+    Wr = np.sqrt(0.5 * (modulus + p))
+    Wi = half_q / Wr
+    u = xr + Wr
+    v = xi + Wi
+    D = u * u + v * v
+    return u / D, v / D, Wr / modulus, Wi / modulus
 
 
 def phase_grid(samples: int) -> np.ndarray:

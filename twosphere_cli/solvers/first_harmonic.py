@@ -10,9 +10,10 @@ import numpy as np
 from ..errors import ParameterError
 from ..physics.parameters import Swimmer
 from ..physics.models import Model
-from ..physics.moments import BLOCK, Moments, closed_form_moments, quadrature_moments
+from ..physics.moments import (BLOCK, Moments, closed_form_moments, constant_or_array,
+                                quadrature_moments)
 from .base import Method, register_method
-from .result import ScalingForm, Solution, Status, scaling_form
+from .result import ScalingForm, Solution, Status, scaling_form, scaling_terms
 
 __all__ = ["FirstHarmonic", "first_harmonic_coefficients", "MOMENT_ROUTES"]
 
@@ -64,13 +65,27 @@ def first_harmonic_coefficients(moments, omega):
     # by s^2, s = max(|Z_0|, |omega M_0|), with the ratios z = Z/s, m = omega M/s and
     # i = I/s formed first, so that nothing overflows or underflows for R up to ~1e300.
     s = np.maximum(np.abs(Z0), np.abs(wM0))
-    inverse = 1 / np.where(s > 0, s, 1.0)
+    inverse = 1 / s
+    if np.ndim(inverse):
+        inverse[s == 0] = 1.0
+    elif s == 0:
+        inverse = 1.0
     z, zs, m, ms, i1c, i1s = (v * inverse for v in (Z0, Z1s, wM0, wM1s, I1c, I1s))
-    determinant = Z0 * (2 * z * z - zs * zs + 2 * m * m) - m * ms * Z1s
-    U0 = (-Z1s * (z * i1s + m * i1c) + 2 * I0 * (z * z + m * m)) / determinant
-    U1c = (2 * Z0 * (z * i1c - m * i1s) + Z1s * (ms * i1s - zs * i1c)
-           + 2 * I0 * (zs * m - z * ms)) / determinant
-    U1s = (2 * Z0 * (z * i1s + m * i1c) - 2 * I0 * (z * zs + m * ms)) / determinant
+    zz_mm = z * z + m * m
+    inverse_determinant = 1 / (Z0 * (2 * zz_mm - zs * zs) - (m * ms) * Z1s)
+    in_phase = z * i1s + m * i1c
+    quadrature = z * i1c - m * i1s
+    two_Z0 = 2 * Z0
+    if np.ndim(I0) == 0 and I0 == 0:  # the paper's models (Eq. 3.4): no I_0 terms
+        U0 = (-Z1s * in_phase) * inverse_determinant
+        U1c = (two_Z0 * quadrature + Z1s * (ms * i1s - zs * i1c)) * inverse_determinant
+        U1s = (two_Z0 * in_phase) * inverse_determinant
+        return U0, U1c, U1s
+    two_I0 = 2 * I0
+    U0 = (-Z1s * in_phase + two_I0 * zz_mm) * inverse_determinant
+    U1c = (two_Z0 * quadrature + Z1s * (ms * i1s - zs * i1c)
+           + two_I0 * (zs * m - z * ms)) * inverse_determinant
+    U1s = (two_Z0 * in_phase - two_I0 * (z * zs + m * ms)) * inverse_determinant
     return U0, U1c, U1s
 
 
@@ -189,44 +204,54 @@ class FirstHarmonic(Method):
         for start in range(0, size, block):
             part = flat[start:start + block]
             values = moment_function(part)
-            U0, U1c, U1s = first_harmonic_coefficients(values, part.omega)
-            unit = part.a * part.omega
+            # a field constant over the block (a = eta = omega = 1 of Swimmer.from_groups)
+            # enters as a scalar: the operations on it alone cost nothing
+            omega, a, eta = (constant_or_array(x) for x in (part.omega, part.a, part.eta))
+            U0, U1c, U1s = first_harmonic_coefficients(values, omega)
+            unit = a * omega
             where = slice(start, start + block)
-            out["V"][where] = U0 / unit + 0.0  # + 0.0: no -0 in a table (eps = 0)
+            V = out["V"][where]
+            np.divide(U0, unit, out=V)
+            V += 0.0  # no -0 in a table (eps = 0)
             c1 = coefficients[where, 1]
-            c1.real = U1c / 2 / unit
-            c1.imag = -U1s / 2 / unit
+            np.divide(U1c, 2 * unit, out=c1.real)
+            np.divide(U1s, -2 * unit, out=c1.imag)
             code = status[where]
             # no inertia: omega M_0 below rounding of Z_0 (quasi-static)
-            code[np.abs(part.omega * values.M0) <= _EPS * np.abs(values.Z0)] |= _NO_INERTIA
+            code[np.abs(omega * values.M0) <= _EPS * np.abs(values.Z0)] |= _NO_INERTIA
             if scaled:
-                scaling = scaling_form(values, part)
+                R = part.R if np.ndim(a) + np.ndim(eta) + np.ndim(omega) else part.rho * (
+                    a * a * omega / eta)
+                scaling = scaling_terms(values, omega, a, eta, R)
+                finite = np.isfinite(scaling.A) & np.isfinite(scaling.B) & np.isfinite(scaling.C)
                 subnormal = _subnormal_density(part)
                 if subnormal is not None:  # A, B, C and V from densities that carry their digits
                     lifted = _lifted(part[subnormal])
                     exact = scaling_form(moment_function(lifted), lifted)
                     for name in ("A", "B", "C", "root_C"):
                         getattr(scaling, name)[subnormal] = getattr(exact, name)
-                    out["V"][start:start + block][subnormal] = exact.velocity(
-                        part.R[subnormal])
+                    V[subnormal] = exact.velocity(part.R[subnormal])
+                    finite = (np.isfinite(scaling.A) & np.isfinite(scaling.B)
+                              & np.isfinite(scaling.C))
                 # A, B, C do not depend on R: where the given units put them out of range
                 # (R = 1e308 from a tiny eta: (eta a)^3 underflows) they come from the same
                 # groups at R = 1, and V from them (Eq. 4.5 holds for the paper's models)
-                lost = ~(np.isfinite(scaling.A) & np.isfinite(scaling.B)
-                         & np.isfinite(scaling.C)) & (part.rho > 0) & np.isfinite(part.R)
-                if lost.any():
-                    groups = _at_unit_R(part[lost])
-                    exact = scaling_form(moment_function(groups), groups)
-                    for name in ("A", "B", "C", "root_C"):
-                        getattr(scaling, name)[lost] = getattr(exact, name)
-                    out["V"][start:start + block][lost] = exact.velocity(part.R[lost]) + 0.0
+                if not finite.all():
+                    lost = ~finite & (part.rho > 0) & np.isfinite(R)
+                    if lost.any():
+                        groups = _at_unit_R(part[lost])
+                        exact = scaling_form(moment_function(groups), groups)
+                        for name in ("A", "B", "C", "root_C"):
+                            getattr(scaling, name)[lost] = getattr(exact, name)
+                        V[lost] = exact.velocity(part.R[lost]) + 0.0
+                        finite = (np.isfinite(scaling.A) & np.isfinite(scaling.B)
+                                  & np.isfinite(scaling.C))
                 for name in ("A", "B", "C", "root_C"):
                     out[name][where] = getattr(scaling, name)
                 # no maximum over R where C <= 0; A and C are NaN at R = 0 (no fluid inertia)
                 no_maximum = (scaling.C <= 0) | (part.rho == 0)
                 code[no_maximum] |= _NO_MAXIMUM
-                finite = np.isfinite(scaling.A) & np.isfinite(scaling.B) & np.isfinite(scaling.C)
-                code[~finite & ~no_maximum] |= _NON_FINITE
+                code[~(finite | no_maximum)] |= _NON_FINITE
             for name in MOMENT_NAMES:
                 out[name][where] = getattr(values, name)  # I0 may be a scalar 0
         full = {name: value.reshape(shape) for name, value in out.items()}

@@ -88,24 +88,28 @@ def periodic_velocity(friction, mass, drive, omega, modes: int, mean_drive=None)
     samples = friction.shape[-1]
     w = np.asarray(omega)[..., None]
     # No inertia (or so little that omega M/Z is below rounding, where Z/(omega M) would
-    # overflow): U = I/Z is the periodic solution to double precision.
-    massless = np.all(w * mass <= np.finfo(float).eps * friction, axis=-1, keepdims=True)
-    mass_safe = np.where(massless, 1.0, mass)
-    rate = friction / (w * mass_safe)
+    # overflow): U = I/Z is the periodic solution to double precision.  omega M <= eps Z
+    # is Z/(omega M) >= 1/eps (inf where M = 0): read off the rate, which is needed anyway.
+    rate = friction / (w * mass)
+    massless = np.all(rate >= 1 / np.finfo(float).eps, axis=-1, keepdims=True)
+    any_massless = massless.any()
+    if any_massless:
+        mass = np.where(massless, 1.0, mass)
+        rate = np.where(massless, friction, rate)  # any finite rate: these rows are replaced
     force = drive / w
     rate_coefficients = fourier_coefficients(rate)
     g0 = rate_coefficients[..., :1].real
-    k = np.arange(rate_coefficients.shape[-1])
-    # phi~ = antiderivative of g - g0 (zero mean); theta = tau + phi~/g0.
-    phi_coefficients = np.where(k > 0, rate_coefficients / np.where(k > 0, 1j * k, 1), 0)
-    phi_tilde = np.fft.irfft(phi_coefficients * samples, n=samples, axis=-1)
+    # phi~ = antiderivative of g - g0 (zero mean), its samples from the coefficients
+    # c_k / (ik) times n (irfft divides by n); theta = tau + phi~/g0.
+    phi_tilde = np.fft.irfft(rate_coefficients * _antiderivative(samples), n=samples, axis=-1)
     theta = phase_grid(samples) + phi_tilde / g0
     # e^{i theta} from the real cosine and sine (numpy's SIMD loops; a complex exp is ~2x slower)
     base = np.empty(theta.shape, dtype=complex)
     np.cos(theta, out=base.real)
     np.sin(theta, out=base.imag)
     # P_k = J_k / (g0 + ik) with J_k = mean_j F_j e^{-ik theta_j}, k = 1..K; P_0 = J_0 / g0.
-    weights = 1 / (samples * (g0 + 1j * np.arange(1, modes + 1)))
+    # The weights carry the 2 of P = P_0 + 2 Re sum_k P_k e^{ik theta}.
+    weights = 2 / (samples * (g0 + 1j * np.arange(1, modes + 1)))
     mean_force = (np.mean(force, axis=-1, keepdims=True) if mean_drive is None
                   else np.asarray(mean_drive)[..., None] / w)
     points = base.shape[0]
@@ -131,14 +135,28 @@ def periodic_velocity(friction, mass, drive, omega, modes: int, mean_drive=None)
         J = np.matmul(powers, complex_force[part, :, None])[..., 0].conj()
         Pk = (J * weights[part])[:, None, :]
         low = np.matmul(Pk[..., :half], powers[:, :half]).real[:, 0]
-        high = np.matmul(Pk[..., half:], powers[:, half:]).real[:, 0]
-        P_half[part] = 2 * low
-        P[part] = 2 * (low + high)
+        P_half[part] = low
+        np.add(low, np.matmul(Pk[..., half:], powers[:, half:]).real[:, 0], out=P[part])
     steady = mean_force / g0
-    static = force * w / np.where(massless, friction, 1.0)  # U = I/Z without inertia
-    U = np.where(massless, static, (P + steady) / mass_safe)
-    V_half = np.where(massless[..., 0], static.mean(-1), ((P_half + steady) / mass_safe).mean(-1))
+    inverse_mass = 1 / mass
+    P += steady
+    P_half += steady
+    U = P * inverse_mass
+    V_half = np.mean(P_half * inverse_mass, axis=-1)
+    if any_massless:  # U = I/Z without inertia
+        rows = massless[..., 0]
+        U[rows] = drive[rows] / friction[rows]
+        V_half[rows] = U[rows].mean(-1)
     return U, V_half, massless[..., 0]
+
+
+def _antiderivative(samples: int) -> np.ndarray:
+    """``n / (ik)`` for ``k = 0..n/2`` (0 at ``k = 0``): the coefficients of the zero-mean
+    antiderivative, for ``irfft`` (which divides by ``n``)."""
+    k = np.arange(samples // 2 + 1)
+    out = np.zeros(k.size, dtype=complex)
+    out[1:] = samples / (1j * k[1:])
+    return out
 
 
 def _padded(count: int) -> int:

@@ -23,6 +23,7 @@ __all__ = [
     "ScalingForm",
     "Solution",
     "scaling_form",
+    "scaling_terms",
     "rounding_floor",
     "rational_peak",
     "ROUNDING_FACTOR",
@@ -284,28 +285,41 @@ def scaling_form(moments: Moments, swimmer: Swimmer) -> ScalingForm:
     ``R = 0`` (a fluid of zero density).  Valid for models whose moments scale as Eq. 4.1
     (``Z ~ eta a``, ``M ~ rho a^3``, no mean impetus): the paper's models.
     """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return scaling_terms(moments, swimmer.omega, swimmer.a, swimmer.eta, swimmer.R)
+
+
+def scaling_terms(moments: Moments, omega, a, eta, R) -> ScalingForm:
+    """:func:`scaling_form` from the fields ``omega, a, eta`` (arrays or, where constant,
+    scalars: their products then cost nothing) and ``R``; floating-point warnings are the
+    caller's (the first-harmonic solver runs with them off)."""
     Z0, Z1s, M0, M1s = moments.Z0, moments.Z1s, moments.M0, moments.M1s
-    omega, a, eta = swimmer.omega, swimmer.a, swimmer.eta
     eta_a = eta * a
     friction_unit = eta_a * eta_a * eta_a  # not ** 3: np.power is a slow general pow
-    R = swimmer.R
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        R_safe = np.where(R > 0, R, np.nan)
-        # M and I_1s grow like R: divide them by R first (no overflow at R ~ 1e300)
-        m0, m1s = M0 / R_safe, M1s / R_safe
-        B = Z0 * (2 * Z0**2 - Z1s**2) / friction_unit
-        inertia = 2 * m0 * Z0 - m1s * Z1s
-        C = omega**2 * m0 * inertia / friction_unit
-        root_C = np.sqrt(np.where(C > 0, C, np.nan))
-        # where C overflowed (sigma > ~1e152) sqrt(C) from the square roots of its factors
-        overflowed = np.isinf(C)
-        if overflowed.any():
-            root_C = np.where(overflowed, omega * np.sqrt(np.abs(m0)) * np.sqrt(np.abs(
-                inertia)) / np.sqrt(friction_unit), root_C)
-        A = -Z1s * (Z0 * (moments.I1s / R_safe) + omega * m0 * moments.I1c) / (
-            friction_unit * a * omega
-        )
-    return ScalingForm(A=A + 0.0, B=B, C=C, root_C=root_C)  # + 0.0: A = -0 at eps = 0
+    # M and I_1s grow like R: divide them by R first (no overflow at R ~ 1e300)
+    m0, m1s, i1s = M0 / R, M1s / R, moments.I1s / R
+    B = Z0 * (2 * (Z0 * Z0) - Z1s * Z1s) / friction_unit
+    inertia = 2 * m0 * Z0 - m1s * Z1s
+    C = (omega * omega) * m0 * inertia / friction_unit
+    root_C = np.sqrt(C)
+    # where C overflowed (sigma > ~1e152) sqrt(C) from the square roots of its factors
+    overflowed = np.isinf(C)
+    if overflowed.any():
+        root_C = np.where(overflowed, omega * np.sqrt(np.abs(m0)) * np.sqrt(np.abs(
+            inertia)) / np.sqrt(friction_unit), root_C)
+    A = -Z1s * (Z0 * i1s + omega * m0 * moments.I1c) / (friction_unit * a * omega)
+    A = A + 0.0  # A = -0 at eps = 0
+    # sqrt(C) only where C > 0; A and C undefined at R = 0 (no fluid inertia)
+    undefined = np.asarray(R == 0)
+    no_root = undefined | (C <= 0)
+    if np.ndim(root_C) and no_root.any():
+        root_C[no_root] = np.nan
+        A[undefined] = np.nan
+        C[undefined] = np.nan
+    elif not np.ndim(root_C):
+        root_C, A, C = (np.where(no_root, np.nan, root_C), np.where(undefined, np.nan, A),
+                        np.where(undefined, np.nan, C))
+    return ScalingForm(A=A, B=B, C=C, root_C=root_C)
 
 
 @dataclasses.dataclass(frozen=True)
