@@ -21,8 +21,10 @@ parameter point:
   transient has died (``time_stepping_velocity(..., strategy="transient")``) on 10 points,
   with ``rtol`` tightened per point (from 1e-9, by factors of 10) until its relative error
   against ``exact`` is at most 1e-8; only the final, matched-accuracy run is timed;
-* a 10^7-point first-harmonic sweep through :func:`twosphere_cli.chunks.evaluate`, in a
-  child process so that its peak resident memory is its own.
+* a 10^7-point first-harmonic sweep through :func:`twosphere_cli.chunks.evaluate` (with the
+  scaling-form columns and the statuses' notes), in a child process so that its peak
+  resident memory is its own, against one bare ``solve()`` on 10^6 points of the same grid
+  in that process, in CPU time (per point) as well as wall time.
 
 It prints points/s, the speed-up over the baseline and the relative error against ``exact``
 for each method, and the peak memory.
@@ -60,6 +62,7 @@ except ImportError:
 from twosphere_cli import chunks  # noqa: E402
 from twosphere_cli.physics.parameters import Swimmer  # noqa: E402
 from twosphere_cli.solvers import FirstHarmonic, solve  # noqa: E402
+from twosphere_cli.solvers.result import status_notes  # noqa: E402
 from twosphere_cli.solvers.time_stepping import time_stepping_velocity  # noqa: E402
 from twosphere_cli.studies.sweeps import velocity_chunk  # noqa: E402
 
@@ -109,11 +112,16 @@ def relative_error(V, reference):
 
 # --------------------------------------------------------------------------- memory demo
 def memory_demo(points: int) -> dict:
-    """A first-harmonic sweep of ``points`` points through chunks.evaluate (child process).
+    """A first-harmonic sweep of ``points`` points through chunks.evaluate (child process),
+    and one bare vectorized ``solve()`` on 10^6 points of the same grid after it.
 
     The grid is 100 radius ratios times ``points/100`` scale numbers, given as open-grid
-    columns, so the inputs cost nothing; the outputs (V, its NaN error estimate and the
-    status, 24 bytes a point) are the only full-size arrays.
+    columns, so the inputs cost nothing; the outputs (``V``, its NaN error estimate, the
+    status and the scaling-form columns ``A, B, C, R_x, V_x, half_width``, 72 bytes a
+    point) are the only full-size arrays.  The sweep's time includes the notes of the
+    statuses (:func:`~twosphere_cli.solvers.result.status_notes`, as a table has them);
+    wall and CPU time (the process's own: on a shared machine the steadier) and the page
+    faults are reported.  The bare call is timed after the sweep's peak memory is read.
     """
     rows = 100
     xi = np.linspace(0.2, 4.0, rows)[:, None]
@@ -121,18 +129,35 @@ def memory_demo(points: int) -> dict:
     columns = dict(xi=xi, delta=1.5 * (1 + xi) + 1.0, eps=0.25 * (1 + xi), R=R)
     calls = []
     before = peak_rss_bytes()
-    start = time.perf_counter()
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    start, start_cpu = time.perf_counter(), time.process_time()
     method = FirstHarmonic()
     out = chunks.evaluate(velocity_chunk, columns, progress=calls.append,
                           options=dict(model=MODEL, method=method),
                           point_bytes=method.bytes_per_point(),
                           max_chunk_points=method.max_chunk_points)
-    seconds = time.perf_counter() - start
-    assert sum(calls) == out["V"].size == points and np.all(np.isfinite(out["V"]))
-    return dict(points=points, seconds=seconds, chunks=len(calls),
-                chunk_size=chunks.chunk_size_for(method.bytes_per_point(),
-                                                 method.max_chunk_points),
-                peak_rss=peak_rss_bytes(), rss_before=before)
+    notes = status_notes(out["status"], out["error_estimate"], MODEL)
+    seconds, cpu = time.perf_counter() - start, time.process_time() - start_cpu
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
+    assert sum(calls) == out["V"].size == notes.size == points
+    assert np.all(np.isfinite(out["V"]))
+    peak = peak_rss_bytes()
+    del out, notes
+    # the bare call: the first 10^6 points of the same grid, the swimmer built beforehand
+    bare_rows = max(1, min(rows, 10**6 // (points // rows)))
+    swimmer = Swimmer.from_groups(**{name: np.broadcast_to(value, (rows, points // rows))[
+        :bare_rows].ravel() for name, value in columns.items()})
+    bare_wall = bare_cpu = np.inf
+    for _ in range(3):
+        wall, cpu_start = time.perf_counter(), time.process_time()
+        solve(swimmer, MODEL, method)
+        bare_wall = min(bare_wall, time.perf_counter() - wall)
+        bare_cpu = min(bare_cpu, time.process_time() - cpu_start)
+    return dict(points=points, seconds=seconds, cpu=cpu, page_faults=faults,
+                chunks=len(calls), chunk_size=chunks.chunk_size_for(
+                    method.bytes_per_point(), method.max_chunk_points),
+                peak_rss=peak, rss_before=before, bare_points=swimmer.a.size,
+                bare_seconds=bare_wall, bare_cpu=bare_cpu)
 
 
 def run_memory_demo(points: int) -> dict:
@@ -253,7 +278,8 @@ def main() -> None:
         ("exact rtol=1e-8", n_spectral, t_ex8, err(exact8.V)),
         ("solve_ivp transient", len(base), t_base * len(base),
          f"{np.median([r['error'] for r in base]):.1e} / {max(r['error'] for r in base):.1e}"),
-        ("first-harmonic sweep", demo["points"], demo["seconds"], "(chunks.evaluate)"),
+        ("first-harmonic sweep", demo["points"], demo["seconds"],
+         "(chunks.evaluate + notes, wall time)"),
     ]
     header = (f"{'method':<22}{'points':>12}{'seconds':>10}{'points/s':>12}"
               f"{'x baseline':>12}   rel. error vs exact (median / max)")
@@ -285,6 +311,12 @@ def main() -> None:
         print(f"  {name:<16} relative error median {a['median']:.1e}, max {a['max']:.1e}; "
               f"residues |dV|/|U| max {a['residue_max']:.1e}; error within its estimate "
               f"everywhere: {'yes' if a['bounded'] else 'NO'}")
+    sweep_rate, bare_rate = demo["points"] / demo["cpu"], demo["bare_points"] / demo["bare_cpu"]
+    print(f"first-harmonic sweep in CPU time: {sweep_rate:.3g} points/s "
+          f"({demo['page_faults']} page faults); one bare solve() on {demo['bare_points']:,} "
+          f"points of the same grid: {bare_rate:.3g} points/s; the sweep takes "
+          f"{bare_rate / sweep_rate:.2f}x the time a point (wall: "
+          f"{(demo['bare_points'] / demo['bare_seconds']) / (demo['points'] / demo['seconds']):.2f}x)")
     print(f"peak memory: benchmark process {peak_main / GiB:.2f} GiB; "
           f"{demo['points']:.0e}-point first-harmonic sweep through chunks.evaluate "
           f"({demo['chunks']} chunks of {demo['chunk_size']}) {demo['peak_rss'] / GiB:.3f} GiB "

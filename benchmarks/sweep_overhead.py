@@ -17,6 +17,14 @@ it times, in alternating rounds and as the best of ``--rounds``:
 
 The load (``os.getloadavg``) is printed before and after: on a shared machine the rounds
 vary, so the best of several is the number to compare.
+
+Before issue 24's third round this script and ``bench.py`` disagreed (chunked at 1.26x the
+bare call here, 2.2-2.7x there): here the bare ``solve()`` on 10^6 points ran first in the
+same process, and freeing its 8 MB arrays raised glibc's mmap and trim thresholds, so that
+the chunks that followed reused the heap; ``bench.py``'s sweep ran alone in a fresh child,
+where every chunk's arrays were page-faulted anew (400 000 faults, 2.3 s of system time in
+3.3 s of user time).  :func:`twosphere_cli.chunks.keep_freed_memory` now raises the
+thresholds at the start of every evaluation, so both measure the same thing.
 """
 
 from __future__ import annotations

@@ -145,8 +145,12 @@ def test_committed_outputs_are_current(reproduced):
                 rtol = committed_tolerance(path.name, old, column)
                 # near a zero of the column (a reversal, eps = 0) its scale is what counts
                 scale = np.nanmax(np.abs(committed), initial=0.0)
+                # both are printed to 12 significant digits (%.12g): a change far below
+                # rtol can still move the last digit by one (at most 1e-11 relative)
+                printed = 1e-11 * np.abs(committed)
                 ok = np.isnan(committed) | (np.abs(measured - committed)
-                                            <= rtol * np.abs(committed) + 1e-3 * rtol * scale)
+                                            <= rtol * np.abs(committed) + 1e-3 * rtol * scale
+                                            + printed)
                 assert ok.all(), (where, measured[~ok], committed[~ok], rtol[~ok])
             else:
                 assert old[column].fillna("").equals(new[column].fillna("")), where

@@ -137,11 +137,11 @@ def constant_or_array(values: np.ndarray):
 
 
 #: Points per block of :func:`closed_form_moments` and of the first-harmonic solver: long
-#: numpy calls (each of its ~150 operations costs a call's overhead; blocks of 4096, in
-#: cache, ran at 0.7x the points/s of 65536 on one core beside other work), yet each array
-#: (256 KiB) within the 1 MiB L2 cache: 16384 and 32768 ran the first-harmonic solve at
-#: 1.07x the points/s of 65536, 8192 at 0.92x (alternating processes, one core).
-BLOCK = 32768
+#: numpy calls (each of its ~130 operations costs a call's overhead; blocks of 4096 ran at
+#: 0.8x the points/s of 16384), yet the arrays of one operation (128 KiB each) within the
+#: 512 KiB L2 cache: 16384 ran the first-harmonic solve at 1.03-1.07x the points/s of 32768
+#: and 8192 at 0.97x (issue 24, alternating in one process, one core).
+BLOCK = 16384
 
 _MOMENT_FIELDS = ("a", "b", "d", "f", "eta", "rho", "omega")
 

@@ -97,10 +97,12 @@ _LIFT = 2.0**600
 
 def _subnormal_density(swimmer: Swimmer):
     """Where a density of the (flat) swimmer is subnormal; ``None`` where none is (found
-    from the smallest positive density, a cheaper test than the full mask)."""
+    from the smallest density, then the smallest positive one: cheaper tests than the full
+    mask)."""
     tiny = np.finfo(float).tiny
     densities = (swimmer.rho, swimmer.rho_a, swimmer.rho_b)
-    if all(np.min(x, where=x > 0, initial=np.inf) >= tiny for x in densities):
+    if all(x.min(initial=np.inf) >= tiny or np.min(x, where=x > 0, initial=np.inf) >= tiny
+           for x in densities):
         return None
     return np.logical_or.reduce([(x > 0) & (x < tiny) for x in densities])
 

@@ -235,8 +235,12 @@ class ScalingForm:
     @functools.cached_property  # V_x and half_width use it too (frozen: no __setattr__)
     def R_x(self) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.C > 0, np.sqrt(self.B) / np.where(self.C > 0, self._root_C,
-                                                                     1.0), np.nan)
+            value = np.sqrt(self.B) / self._root_C
+            no_maximum = ~(np.asarray(self.C) > 0)
+            if np.ndim(value) and np.shape(no_maximum) == np.shape(value):
+                value[no_maximum] = np.nan  # a mask, not np.where: a table's column
+                return value
+            return np.where(no_maximum, np.nan, value)
 
     @property
     def V_x(self) -> np.ndarray:
