@@ -534,3 +534,22 @@ def test_fourier_coefficients_of_the_solution_solve_eq_2_5():
     galerkin = ts.solution(**CASE_1, method="harmonics", harmonics=24).coefficients
     np.testing.assert_allclose(result.coefficients[:galerkin.size], galerkin,
                                atol=1e-10 * np.max(np.abs(galerkin)))
+
+
+def test_exact_massless_rows_beside_massive_ones():
+    """A point without inertia solved with others keeps U = I/Z, and the others are what
+    they are alone (periodic_velocity replaces the massless rows only)."""
+    swimmer = Swimmer.from_groups(xi=0.5, delta=3.5, eps=1.5, R=2.0,
+                                  sigma_a=np.array([0.0, 1.0, 0.0, 2.5]),
+                                  sigma_b=np.array([0.0, 0.3, 0.0, 0.0]))
+    together = solve(swimmer, "oseen", "exact")
+    for i in range(4):
+        alone = solve(swimmer[i:i + 1], "oseen", "exact")
+        np.testing.assert_array_equal(together.V[i:i + 1], alone.V)
+        assert together.status[i] == alone.status[0]
+    assert np.all(together.status[[0, 2]] & Status.NO_INERTIA)
+    assert not np.any(together.status[[1, 3]] & Status.NO_INERTIA)
+    assert np.all(np.abs(together.V[[0, 2]]) < 1e-15)
+    # the massive rows against harmonic balance of high order (an independent route)
+    reference = solve(swimmer[[1, 3]], "oseen", "harmonics", harmonics=40)
+    np.testing.assert_allclose(together.V[[1, 3]], reference.V, rtol=1e-9)
