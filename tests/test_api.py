@@ -178,7 +178,7 @@ def test_ts_sweep_and_the_command_line_build_one_table(tmp_path, monkeypatch):
     assert result.exit_code == 0, result.output
     peaks = ts.sweep(over="eps", xi=0.625, delta=3.5, eps=[0.5, 1], sigma_a=8, sigma_b=8,
                      model=["oseen", "oseen-dipole"])
-    _same_table(tmp_path / "p" / "sweep-R.csv", peaks)
+    _same_table(tmp_path / "p" / "sweep-eps.csv", peaks)
 
     result = invoke("sweep-R", "--xi", 0.5, "--delta", "3.5,4", "--eps", 2, "--R", "0.5:5:3",
                     "--curve", "exact", "--curve", "asymptotic", "--curve", "hubert",

@@ -155,10 +155,12 @@ def test_sweep_over_eps(in_tmp):
         "--sigma-a", 8, "--sigma-b", 8, "--model", "oseen-dipole", "--model", "oseen-star",
         "--out", "o", "-q")
     out = in_tmp / "o"
-    table = pd.read_csv(out / "sweep-R.csv")
+    # named by what ran, a sweep over eps (the case file records command = "sweep-R")
+    assert sorted(p.name for p in out.iterdir()) == [
+        "sweep-eps-R_x.png", "sweep-eps-V_x.png", "sweep-eps.case.toml", "sweep-eps.csv"]
+    table = pd.read_csv(out / "sweep-eps.csv")
     assert len(table) == 8 and {"R_x", "V_x", "eps"} <= set(table)
     assert table["R_x"].notna().all() and (table["V_x"] > 0).all()
-    assert (out / "sweep-R-R_x.png").exists() and (out / "sweep-R-V_x.png").exists()
 
 
 def test_sweep_curves_asymptotic_and_hubert(in_tmp):

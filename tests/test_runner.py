@@ -83,7 +83,8 @@ SWIMMER = ["--xi", 0.5, "--delta", 3.5]
         "expand"])
 def test_rows_of_every_sweep_shape(args, count, distinct):
     printed = rows(*args, "--out", "o")
-    table = pd.read_csv(pathlib.Path("o") / f"{cases.canonical_command(args[0])}.csv")
+    (written,) = pathlib.Path("o").glob("*.csv")  # one table, named by what ran
+    table = pd.read_csv(written)
     assert len(table) == count
     if args[0] != "expand":  # expand prints v2, v4; its table is the CSV
         assert len(printed) == count
@@ -95,7 +96,7 @@ def test_over_sigma_ties_the_densities():
     table = pd.DataFrame(rows("sweep", "--over", "sigma", *SWIMMER, "--eps", 1,
                               "--sigma-a", "0.5,1,2", "--no-figure", "--out", "o"))
     assert list(table["sigma_a"]) == [0.5, 1, 2] and list(table["sigma_b"]) == [0.5, 1, 2]
-    written = cases.load_case("o/sweep-R.case.toml")
+    written = cases.load_case("o/sweep-sigma.case.toml")
     assert "sigma_b" not in written["swimmer"]  # what ran: sigma_b follows sigma_a
 
 

@@ -103,15 +103,15 @@ def test_sweep_over_eps_in_units_gives_the_peak_frequency_at_each_f(empty):
     result = invoke("sweep", "--over", "eps", *flags(**held, **FLUID), "--f", "2e-5:2e-4:4")
     assert result.exit_code == 0, result.output
     out = empty / "outputs"
-    table = pd.read_csv(out / "sweep-R.csv")
+    table = pd.read_csv(out / "sweep-eps.csv")
     np.testing.assert_allclose(table["f"], np.linspace(2e-5, 2e-4, 4), rtol=1e-12)
     for row in table.itertuples():
         assert row.mean_speed_x == pytest.approx(speed(f=row.f, omega=row.omega_x), rel=1e-10)
         for factor in (0.99, 1.01):  # the peak of the distance per cycle
             omega = factor * row.omega_x
             assert speed(f=row.f, omega=omega) / omega < row.mean_speed_x / row.omega_x
-    assert {p.name for p in out.glob("*.png")} == {"sweep-R-omega_x.png",
-                                                  "sweep-R-mean_speed_x.png"}
+    assert {p.name for p in out.glob("*.png")} == {"sweep-eps-omega_x.png",
+                                                  "sweep-eps-mean_speed_x.png"}
 
 
 def test_groups_and_units_of_one_quantity_are_refused_naming_both(empty):

@@ -187,8 +187,9 @@ FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
                                    "each model's own small-amplitude optimum"),
     ("output", "dir"): ("--out", "Output", "output directory"),
     ("output", "name"): ("--name", "Output", "base name of the output files (default: the "
-                         "case file's name, else the command's own name, also when typed "
-                         "by an alias: sweep writes sweep-R.*)"),
+                         "case file's name, else what ran: sweep-R.* for a sweep over R "
+                         "(also typed as sweep), sweep-eps.* for a sweep over eps, "
+                         "optimize-xi.*, ...)"),
     ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
     ("output", "figure"): ("--figure/--no-figure", "Output", "write the figures (default) or "
                            "not"),
@@ -1013,7 +1014,9 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                                            user), user)
     _check_applies(command, mode, document, given, name)
     document["command"] = command
-    stem = pathlib.Path(path).stem if path is not None else command
+    named = COMMANDS[command].modes[mode].name
+    stem = (pathlib.Path(path).stem if path is not None
+            else named(document) if named else command)
     output = document.setdefault("output", {})
     draws = ("output", "figure") in uses
     prints_only = ("output", "figure") not in COMMANDS[command].uses()  # velocity
@@ -1181,7 +1184,8 @@ class Mode:
     number; ``grid``: a grid of points (``--skip-invalid`` may skip overlapping ones);
     ``check(c)``: its own checks; ``inertialess``: its recipe takes ``rho = 0`` (the spheres'
     inertia as ``R_a, R_b``).  ``drawn(doc)``: the quantities drawn by default (a
-    figure each), ``also`` those ``figure.quantity`` may choose instead.
+    figure each), ``also`` those ``figure.quantity`` may choose instead.  ``name(doc)``: the
+    files' base name without a case file (default the command's), so it says what ran.
     """
 
     uses: frozenset
@@ -1196,6 +1200,7 @@ class Mode:
     inertialess: bool = False
     drawn: Callable[[dict], tuple] = lambda document: ()
     also: tuple = ()
+    name: Optional[Callable[[dict], str]] = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -1463,7 +1468,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
                     "over") == "sigma" else dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
                 phrase="with [sweep.over] {over}", grid=True, needs=("xi", "delta", "eps"),
-                check=_check_sweep_over,
+                check=_check_sweep_over, name=lambda d: f"sweep-{d['sweep']['over']}",
                 when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
                 drawn=lambda d: _dimensional(d, ("R_rev",) if d.get("sweep", {}).get(
                     "find") == "reversal" else ("R_x", "V_x")),
