@@ -39,7 +39,7 @@ import pandas as pd
 from .solvers import trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
-           "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
+           "draw", "close", "save", "styled", "style_names", "style_path", "style_file_problem",
            "DEFAULT_STYLE", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
            "METHOD_NAMES", "CURVE_STYLES", "OURS", "symlog_threshold", "UNTRUSTED_LABEL"]
 
@@ -391,6 +391,49 @@ def close(figure) -> None:
     import matplotlib.pyplot as plt
 
     plt.close(figure)
+
+
+#: What :func:`save` passes to ``savefig`` per format: no creation date in a PDF or SVG (the
+#: same figure is the same file: ``reproduce --jobs`` writes what one job writes); PNG at
+#: zlib level 3 (a third faster to encode than the default 6, files about 6 % larger).
+SAVE_OPTIONS = {"png": {"pil_kwargs": {"compress_level": 3}},
+                "pdf": {"metadata": {"CreationDate": None}},
+                "svg": {"metadata": {"Date": None}}}
+
+
+def save(figure, path, fmt: str) -> None:
+    """Write a drawn ``figure`` to ``path`` as ``fmt`` (``png``, ``pdf``, ``svg``) in the
+    current style (call inside :func:`styled`: its ``savefig.dpi``, ``svg.fonttype``, ...).
+
+    The figure's layout (constrained layout) is computed once, on the first save, at the
+    resolution saved, and kept for every further format (:func:`_fix_layout`); matplotlib
+    would otherwise lay the figure out on every ``savefig``, in a draw of its own before
+    the draw it writes."""
+    _fix_layout(figure)
+    figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
+
+
+def _fix_layout(figure) -> None:
+    """Run the figure's layout engine once, with the figure at the style's ``savefig.dpi``
+    (the text extents it places are those of the pixels written), then detach it: the axes
+    keep their places, and ``savefig`` draws the figure once instead of twice."""
+    import matplotlib
+
+    engine = figure.get_layout_engine()
+    if engine is None:
+        return
+    dpi = matplotlib.rcParams["savefig.dpi"]
+    shown = figure.dpi
+    figure.dpi = shown if dpi == "figure" else dpi
+    try:
+        engine.execute(figure)
+    finally:
+        figure.dpi = shown
+    # no engine at all (set_layout_engine("none") would leave a placeholder that still makes
+    # savefig draw twice): with neither rcParam set, None means none
+    with matplotlib.rc_context({"figure.autolayout": False,
+                                "figure.constrained_layout.use": False}):
+        figure.set_layout_engine(None)
 
 
 # --------------------------------------------------------------------------- helpers

@@ -135,7 +135,7 @@ class StagedOutput:
 
     def write_figure(self, name: str, figure) -> pathlib.Path:
         fmt = name.rsplit(".", 1)[-1]
-        return self.write(name, lambda p: figure.savefig(p, format=fmt))  # dpi: the style's
+        return self.write(name, lambda p: figures.save(figure, p, fmt))  # in the style
 
     @property
     def paths(self) -> list[pathlib.Path]:
