@@ -330,6 +330,18 @@ def test_fig_format_pdf_svg(in_tmp):
     assert not (out / "sweep-R.png").exists()
 
 
+def test_reproduce_fig_format_writes_every_figure_in_each_format(in_tmp):
+    run("reproduce", "--only", "fig01,fig13,table1", "--fig-format", "pdf,svg", "--out", "o",
+        "-q")
+    out = in_tmp / "o"
+    for name in ("fig01", "fig13", "fig13-surface"):
+        assert (out / f"{name}.pdf").read_bytes().startswith(b"%PDF")
+        assert "<text" in (out / f"{name}.svg").read_text()  # svg.fonttype: none
+    assert not list(out.glob("*.png"))
+    assert "figure_formats" in (out / "fig01.case.toml").read_text()  # the case file says so
+    assert (out / "table1.md").exists()  # a case without figures takes no formats
+
+
 def test_no_figure(in_tmp):
     run("sweep-R", "--xi", 0.5, "--delta", 3.5, "--eps", 2, "--R", "0.1:10:5:log",
         "--no-figure", "--out", "o", "-q")

@@ -457,3 +457,45 @@ def test_untrusted_points_are_drawn_faint_with_one_legend_entry():
             assert figures.UNTRUSTED_LABEL not in labels and len(figure.axes[0].get_lines()) == 2
         finally:
             figures.close(figure)
+
+
+# ----------------------------------------------------------------------------- saving
+@pytest.mark.parametrize("name", ["fig07", "fig13"])  # a ratio panel; contours, colourbar
+def test_save_lays_out_once_and_writes_what_savefig_writes(name, tmp_path):
+    """figures.save computes the constrained layout once (then none is left to run again)
+    and writes the pixels matplotlib's own savefig writes of the same figure, with the
+    axes where savefig's layout puts them; a second format keeps that layout."""
+    from matplotlib.image import imread
+
+    case, table, specs = specs_of(name)
+    with figures.styled("paper"):
+        ours, theirs = (figures.draw(specs[0], table) for _ in range(2))
+        try:
+            figures.save(ours, tmp_path / "ours.png", "png")
+            assert ours.get_layout_engine() is None
+            placed = [a.get_position().bounds for a in ours.axes]
+            figures.save(ours, tmp_path / "ours.pdf", "pdf")
+            assert [a.get_position().bounds for a in ours.axes] == placed
+            theirs.savefig(tmp_path / "theirs.png")
+            np.testing.assert_allclose(placed, [a.get_position().bounds for a in theirs.axes],
+                                       atol=1e-6)
+        finally:
+            figures.close(ours)
+            figures.close(theirs)
+    a, b = imread(tmp_path / "ours.png"), imread(tmp_path / "theirs.png")
+    assert a.shape == b.shape
+    assert np.mean(np.any(a != b, axis=-1)) < 1e-3  # the same figure, pixel for pixel
+
+
+@pytest.mark.parametrize("style", ["paper", "talk"])
+def test_svg_text_is_text(style, tmp_path):
+    case, table, specs = specs_of("fig05")
+    with figures.styled(style):
+        figure = figures.draw(specs[0], table)
+        try:
+            figures.save(figure, tmp_path / "f.svg", "svg")
+        finally:
+            figures.close(figure)
+    svg = (tmp_path / "f.svg").read_text()
+    assert "<text" in svg and "font-family" in svg
+    assert "<dc:date>" not in svg  # the same figure is the same file

@@ -26,7 +26,7 @@ from .studies.sweeps import velocity_chunk
 from .data import column_docs
 from .errors import UserError
 from .signals import interruptible
-from .options import BadInput, Command, apply, command_options, flags_of, option
+from .options import BadInput, Command, _formats, apply, command_options, flags_of, option
 
 class Failed(click.ClickException):
     """A computation that failed: exit code 1."""
@@ -174,6 +174,7 @@ def main() -> None:
       twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --method exact --method first-harmonic
       twosphere optimize --delta 3.5 --format json
       twosphere reproduce --check
+      twosphere reproduce --fig-format pdf,svg
       twosphere reproduce --jobs 2
     """
 
@@ -263,6 +264,10 @@ def columns_command(command):
         option("--style", metavar="NAME|PATH", group="Output",
                help="figure style of every figure instead of the cases' (paper, talk, or a "
                ".mplstyle file)"),
+        option("--fig-format", "fig_formats", group="Output", metavar="FORMATS",
+               callback=lambda ctx, param, value: value and _formats(value),
+               help="figure formats of every figure, e.g. pdf,svg (png, pdf, svg; default "
+               "png)"),
         option("--check", is_flag=True, group="Output",
                help="exit 1 if a published value differs beyond its printed digits without a "
                "documented note (a CI gate)"),
@@ -270,7 +275,7 @@ def columns_command(command):
         option("--jobs", type=click.IntRange(min=1), default=1, show_default=True,
                group="Parallel", help="worker processes, one study (case) at a time each; "
                "the outputs are the same")])
-def reproduce_command(out_dir, only, style, check, quiet, jobs):
+def reproduce_command(out_dir, only, style, fig_formats, check, quiet, jobs):
     """Every figure (1-13), Table I and the published-values report, from the case files.
 
     Writes figNN.png + figNN.csv, table1.csv + table1.md, the Navier-Stokes comparison and
@@ -283,12 +288,14 @@ def reproduce_command(out_dir, only, style, check, quiet, jobs):
       twosphere reproduce
       twosphere reproduce --only fig05,table1 --out /tmp/check
       twosphere reproduce --check
+      twosphere reproduce --fig-format pdf,svg
       twosphere reproduce --jobs 2
     """
     log = None if quiet else (lambda line: click.echo(line, err=True))
     try:
         with batch_run():
-            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs)
+            outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs,
+                                          figure_formats=fig_formats)
             click.echo(outcome.summary)
     except KeyboardInterrupt as error:
         written = getattr(error, "written", ())

@@ -272,12 +272,17 @@ def _draw_problem(path: str, digest: str) -> Optional[str]:
     return None
 
 
+#: Under every style (which may set them otherwise): SVG text as text, not paths.
+BASE_STYLE = {"svg.fonttype": "none"}
+
+
 @contextlib.contextmanager
 def styled(style: Optional[str] = None):
-    """Draw (and save) inside this context: matplotlib's defaults with ``style`` on top."""
+    """Draw (and save) inside this context: matplotlib's defaults and :data:`BASE_STYLE`
+    with ``style`` on top."""
     import matplotlib.style
 
-    with matplotlib.style.context(["default", str(style_path(style))]):
+    with matplotlib.style.context(["default", BASE_STYLE, str(style_path(style))]):
         yield
 
 
@@ -409,14 +414,25 @@ def save(figure, path, fmt: str) -> None:
     resolution saved, and kept for every further format (:func:`_fix_layout`); matplotlib
     would otherwise lay the figure out on every ``savefig``, in a draw of its own before
     the draw it writes."""
-    _fix_layout(figure)
-    figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
+    import matplotlib
+
+    # a figure without a layout engine stays without one: savefig restores "none" as None,
+    # which would mean the style's engine
+    with matplotlib.rc_context(_NO_LAYOUT_ENGINE):
+        _fix_layout(figure)
+        figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
+
+
+#: With neither rcParam set, ``set_layout_engine(None)`` leaves a figure without an engine
+#: (``"none"`` would leave a placeholder that still makes ``savefig`` draw twice).
+_NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use": False}
 
 
 def _fix_layout(figure) -> None:
     """Run the figure's layout engine once, with the figure at the style's ``savefig.dpi``
-    (the text extents it places are those of the pixels written), then detach it: the axes
-    keep their places, and ``savefig`` draws the figure once instead of twice."""
+    (the text extents it places are those of the pixels written), then detach it (inside
+    :data:`_NO_LAYOUT_ENGINE`): the axes keep their places, and ``savefig`` draws the
+    figure once instead of twice."""
     import matplotlib
 
     engine = figure.get_layout_engine()
@@ -429,11 +445,7 @@ def _fix_layout(figure) -> None:
         engine.execute(figure)
     finally:
         figure.dpi = shown
-    # no engine at all (set_layout_engine("none") would leave a placeholder that still makes
-    # savefig draw twice): with neither rcParam set, None means none
-    with matplotlib.rc_context({"figure.autolayout": False,
-                                "figure.constrained_layout.use": False}):
-        figure.set_layout_engine(None)
+    figure.set_layout_engine(None)
 
 
 # --------------------------------------------------------------------------- helpers

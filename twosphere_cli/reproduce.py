@@ -33,7 +33,7 @@ import signal
 import time
 import warnings
 from importlib import resources
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from . import __version__, cases, chunks, runs
 from .cases import CaseError
@@ -110,7 +110,8 @@ class Reproduction:
 
 def reproduce(out_dir, *, only: Optional[str] = None,
               log: Optional[Callable[[str], None]] = None,
-              style: Optional[str] = None, jobs: int = 1) -> Reproduction:
+              style: Optional[str] = None, jobs: int = 1,
+              figure_formats: Optional[Sequence[str]] = None) -> Reproduction:
     """Run the shipped cases into ``out_dir`` and write the published-values report.
 
     Parameters
@@ -125,6 +126,9 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     jobs : int
         Worker processes for the cases (1: all in this process); capped by
         :func:`twosphere_cli.chunks.plan_workers` at the usable cores and the studies.
+    figure_formats : sequence of str, optional
+        The formats of every figure (``png``, ``pdf``, ``svg``), instead of each case's
+        ``output.figure_formats``; the case files written record them.
     """
     start = time.perf_counter()
     paths = case_paths(only)
@@ -134,8 +138,11 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     studies: dict[str, list] = {}  # every case resolved (checked) before any is computed
     for path in paths:
         command = cases.command_of(path)
-        case = cases.resolve(command, path, {"output": {"dir": str(out_dir)}},
-                             version=__version__)
+        given = {"output": {"dir": str(out_dir)}}
+        case = cases.resolve(command, path, given, version=__version__)
+        if figure_formats and case.output.figure:  # a case without figures takes no formats
+            given["output"]["figure_formats"] = list(figure_formats)
+            case = cases.resolve(command, path, given, version=__version__)
         if style is not None and case.output.figure:
             case = case.restyled(style)
         studies.setdefault(case.study_key(), []).append((path.stem, command, case))
