@@ -423,6 +423,39 @@ def save(figure, path, fmt: str) -> None:
         figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
 
 
+def _plain_tick_labels(figure) -> None:
+    """Linear axes' tick labels as plain text in the style's font, their offset (``x 10^k``)
+    still in math text: matplotlib's formatter (with ``axes.formatter.use_mathtext``) writes
+    each number as ``$\\mathdefault{0.5}$``, the same glyphs, whose math-text layout is
+    about half the cost of laying out a figure.  Only matplotlib's default formatters are
+    replaced (a formatter a figure chose stays)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    for axes in figure.axes:
+        for axis in (axes.xaxis, axes.yaxis):
+            if type(axis.get_major_formatter()) is ScalarFormatter:
+                axis.set_major_formatter(_plain_scalar_formatter()())
+
+
+@functools.lru_cache(maxsize=None)
+def _plain_scalar_formatter():
+    """The formatter class of :func:`_plain_tick_labels` (made on first use: importing this
+    module imports no matplotlib)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    class PlainScalarFormatter(ScalarFormatter):
+        """:class:`matplotlib.ticker.ScalarFormatter` with tick labels out of math text."""
+
+        def __call__(self, x, pos=None):
+            label = super().__call__(x, pos)
+            head, tail = "$\\mathdefault{", "}$"
+            if label.startswith(head) and label.endswith(tail) and "$" not in label[1:-1]:
+                return label[len(head):-len(tail)]
+            return label
+
+    return PlainScalarFormatter
+
+
 #: With neither rcParam set, ``set_layout_engine(None)`` leaves a figure without an engine
 #: (``"none"`` would leave a placeholder that still makes ``savefig`` draw twice).
 _NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use": False}
@@ -438,6 +471,7 @@ def _fix_layout(figure) -> None:
     engine = figure.get_layout_engine()
     if engine is None:
         return
+    _plain_tick_labels(figure)
     dpi = matplotlib.rcParams["savefig.dpi"]
     shown = figure.dpi
     figure.dpi = shown if dpi == "figure" else dpi
