@@ -1,8 +1,16 @@
 """Where ``twosphere reproduce`` spends its time, case by case and phase by phase.
 
     python benchmarks/reproduce_cases.py                       # this checkout, one job
-    python benchmarks/reproduce_cases.py --against /work/wt-base --rounds 3
+    python benchmarks/reproduce_cases.py --against /tmp/base --rounds 3     # per case
+    python benchmarks/reproduce_cases.py --against /tmp/base --command --rounds 3 --keep /tmp/k
     python benchmarks/reproduce_cases.py --optima               # the solver's cost per optimum
+
+(``/tmp/base``: a checkout of another version, e.g. ``git worktree add /tmp/base 1715a27``.)
+``--command`` times the whole command ``python -m twosphere_cli reproduce --out DIR -q``
+(start-up included; CPU = the child's user + system time); ``--keep`` keeps the last round's
+outputs (``KEEP/this``, ``KEEP/other``) to compare.  Every child first drops an editable
+install's import finder (:data:`_BOOT`), so that the checkout on ``PYTHONPATH`` and its own
+``cases/`` are what runs.
 
 Each measurement runs ``twosphere_cli.reproduce.reproduce`` (one job, as the command does:
 Agg, numpy's warnings silenced) in a fresh child process per checkout (``PYTHONPATH`` = that
