@@ -39,7 +39,7 @@ import pandas as pd
 from .solvers import parse_status, trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
-           "draw", "close", "styled", "style_names", "style_path", "style_file_problem",
+           "draw", "close", "save", "styled", "style_names", "style_path", "style_file_problem",
            "DEFAULT_STYLE", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
            "model_color", "NEUTRAL_COLOR", "SWIMMER_COLORS", "signed_log_thresholds",
            "signed_log_functions",
@@ -295,12 +295,17 @@ def _draw_problem(path: str, digest: str) -> Optional[str]:
     return None
 
 
+#: Under every style (which may set them otherwise): SVG text as text, not paths.
+BASE_STYLE = {"svg.fonttype": "none"}
+
+
 @contextlib.contextmanager
 def styled(style: Optional[str] = None):
-    """Draw (and save) inside this context: matplotlib's defaults with ``style`` on top."""
+    """Draw (and save) inside this context: matplotlib's defaults and :data:`BASE_STYLE`
+    with ``style`` on top."""
     import matplotlib.style
 
-    with matplotlib.style.context(["default", str(style_path(style))]):
+    with matplotlib.style.context(["default", BASE_STYLE, str(style_path(style))]):
         yield
 
 
@@ -422,6 +427,90 @@ def close(figure) -> None:
     import matplotlib.pyplot as plt
 
     plt.close(figure)
+
+
+#: What :func:`save` passes to ``savefig`` per format: no creation date in a PDF or SVG (the
+#: same figure is the same file: ``reproduce --jobs`` writes what one job writes); PNG at
+#: zlib level 3 (a third faster to encode than the default 6, files about 6 % larger).
+SAVE_OPTIONS = {"png": {"pil_kwargs": {"compress_level": 3}},
+                "pdf": {"metadata": {"CreationDate": None}},
+                "svg": {"metadata": {"Date": None}}}
+
+
+def save(figure, path, fmt: str) -> None:
+    """Write a drawn ``figure`` to ``path`` as ``fmt`` (``png``, ``pdf``, ``svg``) in the
+    current style (call inside :func:`styled`: its ``savefig.dpi``, ``svg.fonttype``, ...).
+
+    The figure's layout (constrained layout) is computed once, on the first save, at the
+    resolution saved, and kept for every further format (:func:`_fix_layout`); matplotlib
+    would otherwise lay the figure out on every ``savefig``, in a draw of its own before
+    the draw it writes."""
+    import matplotlib
+
+    # a figure without a layout engine stays without one: savefig restores "none" as None,
+    # which would mean the style's engine
+    with matplotlib.rc_context(_NO_LAYOUT_ENGINE):
+        _fix_layout(figure)
+        figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
+
+
+def _plain_tick_labels(figure) -> None:
+    """Linear axes' tick labels as plain text in the style's font, their offset (``x 10^k``)
+    still in math text: matplotlib's formatter (with ``axes.formatter.use_mathtext``) writes
+    each number as ``$\\mathdefault{0.5}$``, the same glyphs, whose math-text layout is
+    about half the cost of laying out a figure.  Only matplotlib's default formatters are
+    replaced (a formatter a figure chose stays)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    for axes in figure.axes:
+        for axis in (axes.xaxis, axes.yaxis):
+            if type(axis.get_major_formatter()) is ScalarFormatter:
+                axis.set_major_formatter(_plain_scalar_formatter()())
+
+
+@functools.lru_cache(maxsize=None)
+def _plain_scalar_formatter():
+    """The formatter class of :func:`_plain_tick_labels` (made on first use: importing this
+    module imports no matplotlib)."""
+    from matplotlib.ticker import ScalarFormatter
+
+    class PlainScalarFormatter(ScalarFormatter):
+        """:class:`matplotlib.ticker.ScalarFormatter` with tick labels out of math text."""
+
+        def __call__(self, x, pos=None):
+            label = super().__call__(x, pos)
+            head, tail = "$\\mathdefault{", "}$"
+            if label.startswith(head) and label.endswith(tail) and "$" not in label[1:-1]:
+                return label[len(head):-len(tail)]
+            return label
+
+    return PlainScalarFormatter
+
+
+#: With neither rcParam set, ``set_layout_engine(None)`` leaves a figure without an engine
+#: (``"none"`` would leave a placeholder that still makes ``savefig`` draw twice).
+_NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use": False}
+
+
+def _fix_layout(figure) -> None:
+    """Run the figure's layout engine once, with the figure at the style's ``savefig.dpi``
+    (the text extents it places are those of the pixels written), then detach it (inside
+    :data:`_NO_LAYOUT_ENGINE`): the axes keep their places, and ``savefig`` draws the
+    figure once instead of twice."""
+    import matplotlib
+
+    engine = figure.get_layout_engine()
+    if engine is None:
+        return
+    _plain_tick_labels(figure)
+    dpi = matplotlib.rcParams["savefig.dpi"]
+    shown = figure.dpi
+    figure.dpi = shown if dpi == "figure" else dpi
+    try:
+        engine.execute(figure)
+    finally:
+        figure.dpi = shown
+    figure.set_layout_engine(None)
 
 
 # --------------------------------------------------------------------------- helpers

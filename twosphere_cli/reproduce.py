@@ -33,7 +33,7 @@ import signal
 import time
 import warnings
 from importlib import resources
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 from . import __version__, cases, chunks, runs
 from .cases import CaseError
@@ -112,7 +112,8 @@ def reproduce(out_dir, *, only: Optional[str] = None,
               log: Optional[Callable[[str], None]] = None,
               style: Optional[str] = None, jobs: int = 1,
               progress: Optional[Callable[[str, float], None]] = None,
-              announce: Optional[Callable[[str], None]] = None) -> Reproduction:
+              announce: Optional[Callable[[str], None]] = None,
+              figure_formats: Optional[Sequence[str]] = None) -> Reproduction:
     """Run the shipped cases into ``out_dir`` and write the published-values report.
 
     Parameters
@@ -133,6 +134,9 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     announce : callable, optional
         Called with ``"[3/21] fig05: sweep-R ..."`` as each case starts (with ``jobs > 1``:
         ``"[3/21] cases done"`` as each study ends in its worker).
+    figure_formats : sequence of str, optional
+        The formats of every figure (``png``, ``pdf``, ``svg``), instead of each case's
+        ``output.figure_formats``; the case files written record them.
     """
     start = time.perf_counter()
     paths = case_paths(only)
@@ -142,8 +146,11 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     studies: dict[str, list] = {}  # every case resolved (checked) before any is computed
     for path in paths:
         command = cases.command_of(path)
-        case = cases.resolve(command, path, {"output": {"dir": str(out_dir)}},
-                             version=__version__)
+        given = {"output": {"dir": str(out_dir)}}
+        case = cases.resolve(command, path, given, version=__version__)
+        if figure_formats and case.output.figure:  # a case without figures takes no formats
+            given["output"]["figure_formats"] = list(figure_formats)
+            case = cases.resolve(command, path, given, version=__version__)
         if style is not None and case.output.figure:
             case = case.restyled(style)
         studies.setdefault(case.study_key(), []).append((path.stem, command, case))
