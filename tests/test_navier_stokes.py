@@ -166,7 +166,7 @@ def test_sweep_find_reversal_and_its_refusals(tmp_path):
                                  "--format", "csv", "-q", "--no-figure", "--out",
                                  str(tmp_path)])
     assert found.exit_code == 0, found.output
-    rows = pd.read_csv(tmp_path / "sweep-R.csv", keep_default_na=False)
+    rows = pd.read_csv(tmp_path / "sweep-eps.csv", keep_default_na=False)
     assert list(rows["R_rev"][:2]) == ["", ""] and rows["note"][0].startswith("no reversal")
     assert rows["R_rev"][2:].astype(float).between(77, 79).all()
     over_R = runner.invoke(main, ["sweep-R", "--xi", "0.5", "--delta", "3.5", "--eps", "1",

@@ -229,7 +229,9 @@ def test_skip_invalid_with_the_small_amplitude_laws(tmp_path, monkeypatch):
     for row in rows:
         assert (row["status"] == "SKIPPED") == (row["delta"] == 1.2)
         assert (row["V"] is None) == (row["delta"] == 1.2)
-    laws = [row for row in rows if row["model"] == "asymptotic" and row["delta"] == 3.5]
+    laws = [row for row in rows if row["method"] in ("asymptotic", "hubert")
+            and row["delta"] == 3.5]
+    assert all(row["model"] is None for row in laws)  # a law of the swimmer, of no model
     assert len(laws) == 6 and all(row["status"] == "OK" and row["V"] > 0 for row in laws)
 
 

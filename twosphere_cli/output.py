@@ -349,7 +349,8 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
               else [table.index])
     produced_by_all = set(RESULT_COLUMNS) - ({"R_x", "V_x"} if "A" in table else set())
     for column in table.columns:
-        if column == "note" or not pd.api.types.is_numeric_dtype(table[column]) \
+        # harmonics labels the method (its order N), empty for one without an order (exact)
+        if column in ("note", "harmonics") or not pd.api.types.is_numeric_dtype(table[column]) \
                 or pd.api.types.is_bool_dtype(table[column]):
             continue
         values = table[column].astype(float)
@@ -422,7 +423,10 @@ def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
     if fmt != "table":
         raise ValueError(f"format = {fmt!r} is not known; allowed: table, csv, json, ndjson")
     cut = terminal and len(table) > max_rows
-    text = tidy(table.head(max_rows) if cut else table).to_string(
+    shown = tidy(table.head(max_rows) if cut else table)
+    for column in shown.columns[shown.dtypes == "Int64"]:  # to_string shows <NA> there
+        shown[column] = shown[column].astype(object).where(shown[column].notna(), "")
+    text = shown.to_string(
         index=False, na_rep="", float_format=lambda v: f"{v:.6g}" if math.isfinite(v) else "")
     return text + (f"\n... ({len(table) - max_rows} more rows; pipe the output, or use "
                    "--format csv or --out, for all rows)" if cut else "")

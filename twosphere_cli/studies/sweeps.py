@@ -66,10 +66,11 @@ def model_label(model) -> str:
     return get_model(model).name
 
 
-def _harmonics_column(method) -> int:
-    """The ``harmonics`` column: ``N`` for harmonic balance, 1 for the first harmonic, 0 for
-    exact."""
-    return {"harmonics": getattr(method, "harmonics", 0), "first-harmonic": 1}.get(method.name, 0)
+def _harmonics_column(method):
+    """The ``harmonics`` column: ``N`` for harmonic balance, 1 for the first harmonic, empty
+    (``None``: NaN in the table) for a method that has no order (exact)."""
+    return {"harmonics": getattr(method, "harmonics", None),
+            "first-harmonic": 1}.get(method.name)
 
 
 #: Columns :func:`velocity_chunk` accepts as dimensional parameters (Sec. I).
@@ -180,7 +181,8 @@ def velocity_table(points: dict[str, np.ndarray], *, models, methods, harmonics:
     for law in laws:
         V = np.reshape(asymptotic_velocity(**computed, variant="oseen-star" if law ==
                                            "asymptotic" else "hubert"), -1)
-        blocks.append((None, {"model": "asymptotic", "method": law, "V": V,
+        # a law of the swimmer, not of a hydrodynamic model: no model on its rows
+        blocks.append((None, {"model": None, "method": law, "V": V,
                               "status": flag_non_finite(np.zeros(np.shape(V)), V)}))
     return frame(points, blocks, valid, extra)
 
