@@ -554,6 +554,8 @@ ALTERNATIVES = [
     (("swimmer", UNIT_KEYS), ("swimmer", GROUP_KEYS)),
     (("fluid", ("R",)), ("fluid", FLUID_UNIT_KEYS)),
     (("fluid", FLUID_UNIT_KEYS), ("fluid", ("R",))),
+    (("fluid", FLUID_UNIT_KEYS), ("power", ("R_a", "S_a"))),  # R_a, S_a of the units
+    (("fluid", FLUID_UNIT_KEYS), ("navier_stokes", ("R",))),
     (("swimmer", ("delta",)), ("optimize", ("exact_delta",))),
 ]
 
@@ -571,9 +573,10 @@ def _without_alternatives(lower: dict, higher: dict) -> dict:
     return lower
 
 
-def _check_units_replaced(lower: dict, higher: dict, name: "_Names") -> None:
+def _check_units_replaced(lower: dict, higher: dict, name: "_Names", command: str) -> None:
     """A swimmer in units replaced by groups leaves its fluid units without their length
-    (``R = a^2 omega rho / eta`` needs ``a``): refuse, unless ``R`` is given too."""
+    (``R = a^2 omega rho / eta`` needs ``a``): refuse, unless ``R`` is given too; the advice
+    is the group's unit, and ``--R`` only where the command takes it."""
     swimmer, fluid = lower.get("swimmer", {}), lower.get("fluid", {})
     given = [k for k in GROUP_KEYS if k in higher.get("swimmer", {})]
     if (given and any(k in swimmer for k in UNIT_KEYS) and "R" not in higher.get("fluid", {})
@@ -581,8 +584,10 @@ def _check_units_replaced(lower: dict, higher: dict, name: "_Names") -> None:
         units = ", ".join(f"swimmer.{k}" for k in UNIT_KEYS if k in swimmer)
         raise CaseError(f"{name('swimmer', given[0])} gives the swimmer as groups, but the case "
                         f"file gives it in units ({units}, with the fluid in units): override "
-                        "it in units (--a, --b, --d, --f, --rho-a, --rho-b) or give the groups "
-                        "and --R")
+                        f"it in units ({name.label('swimmer', _UNIT_OF[given[0]])}: "
+                        f"{given[0]} = {'/'.join(_UNITS_OF_GROUP[given[0]])})"
+                        + (" or give the groups and --R" if ("fluid", "R") in
+                           COMMANDS[command].uses() else ""))
 
 
 class _Names:
@@ -699,7 +704,8 @@ def _groups_from_units(document: dict, name: _Names, uses: frozenset) -> dict:
         fluid = {**fluid, "omega": 1.0}
     if chosen:
         swimmer = {**swimmer, "b": 1e-9 * float(np.min(values_of(swimmer.get("a", 1.0))))}
-    if document.get("sweep", {}).get("over") == "sigma" and "rho_a" in swimmer:
+    if "rho_a" in swimmer and (document.get("sweep", {}).get("over") == "sigma"
+                               or ("swimmer", "rho_b") not in uses):
         swimmer = {**swimmer, "rho_b": swimmer["rho_a"]}
     missing = [k for k in ("a", "b", "d") if k not in swimmer]
     if missing:
@@ -800,9 +806,8 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
                            for key in GROUP_KEYS}
     if any(k in fluid for k in FLUID_UNIT_KEYS) and ("fluid", "R") not in uses:
         given = next(k for k in FLUID_UNIT_KEYS if k in fluid)
-        raise CaseError(f"{name('fluid', given)} applies here with the swimmer in units (--a "
-                        "--b --d --f --rho-a --rho-b): with the swimmer as groups the search "
-                        "is over R itself")
+        raise CaseError(f"{name('fluid', given)} applies here only with the swimmer in units "
+                        "(--a --b --d --f --rho-a --rho-b), not as groups")
     if any(k in fluid for k in FLUID_UNIT_KEYS):
         missing = [k for k in FLUID_UNIT_KEYS if k not in fluid]
         if missing:
@@ -1002,7 +1007,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                         f"'twosphere {command}'")
     from_flags = parse_case(flags or {}, "flags", FLAG_NAMES if labels is None else labels)
     name = _Names(source if path is not None else None, from_flags, labels)
-    _check_units_replaced(from_file, from_flags, name)
+    _check_units_replaced(from_file, from_flags, name, command)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
     mode = COMMANDS[command].mode_of(user)
     uses = COMMANDS[command].modes[mode].uses
@@ -1337,6 +1342,11 @@ def _check_expand(c: _Checking) -> None:
 
 
 def _check_power(c: _Checking) -> None:
+    if c.values.get("units") is not None:  # R_a = a^2 omega rho_a/eta, S_a = rho/rho_a
+        _require(c.values, ("R",))
+        _given_with_units(c, ("power", "R_a"), ("power", "S_a"))
+        c.settings.update(R_a=c.values["R"] * c.values["sigma_a"],
+                          S_a=np.atleast_1d(1 / c.values["sigma_a"]))
     R_a, S_a = c.settings["R_a"], c.settings["S_a"]
     for key, array, allowed in (("R_a", R_a, ">= 0"), ("S_a", S_a, "> 0")):
         if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
@@ -1360,19 +1370,35 @@ def _check_relaxation(c: _Checking) -> None:
                             "overflows double precision)")
 
 
+def _given_with_units(c: _Checking, *keys) -> None:
+    """Refuse the groups' own settings ``keys`` beside a swimmer in units."""
+    for section, key in keys:
+        if (section, key) in c.given:
+            raise CaseError(f"{c.name(section, key)} does not apply with the swimmer in units: "
+                            f"{key} follows from the units (--a --rho-a --eta --rho --omega)")
+
+
 def _check_navier_stokes_optimum(c: _Checking) -> None:
+    units, name = c.values.get("units"), c.name
+    if units is not None and np.ndim(units.eta):
+        raise CaseError(f"{name('fluid', 'eta')} must be a single number: the optimum "
+                        "searches the frequency at one viscosity")
     for key in ("sigma_a", "sigma_b"):
         if float(c.values[key]) <= 0:
             raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
-                            f"{c.name('swimmer', key)} must be > 0 (the solver takes "
+                            f"{name(*_key_of(c.values, key))} must be > 0 (the solver takes "
                             "spheres with mass)")
     if float(c.values["delta"]) <= 1.2:
         raise CaseError(f"delta = {float(c.values['delta']):g} is not allowed; "
-                        f"{c.name('swimmer', 'delta')} must exceed 1.2 (the search "
+                        f"{name(*_key_of(c.values, 'delta'))} must exceed 1.2 (the search "
                         "spans xi = 0.1 .. min(0.95, delta - 1.05))")
 
 
 def _check_navier_stokes(c: _Checking) -> None:
+    if c.values.get("units") is not None:  # R of the units (scale_number)
+        _require(c.values, ("R",))
+        _given_with_units(c, ("navier_stokes", "R"))
+        c.settings["R"] = np.atleast_1d(c.values["R"])
     R = c.settings["R"]
     if np.any(R <= 0):
         raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
@@ -1383,13 +1409,13 @@ def _check_navier_stokes(c: _Checking) -> None:
     for key in ("sigma_a", "sigma_b"):
         if float(values[key]) <= 0:
             raise CaseError(f"{key} = {float(values[key]):g} is not allowed; "
-                            f"{name('swimmer', key)} must be > 0 (the solver takes spheres "
-                            "with mass)")
+                            f"{name(*_key_of(values, key))} must be > 0 (the solver takes "
+                            "spheres with mass)")
     xi, delta = float(values["xi"]), float(values["delta"])
     if delta <= 1 + xi:
         raise CaseError(f"the spheres overlap at rest: delta = {delta:g} <= 1 + xi = "
-                        f"{1 + xi:g} ({name('swimmer', 'delta')}, {name('swimmer', 'xi')}); "
-                        "the solver needs delta > 1 + xi")
+                        f"{1 + xi:g} ({name(*_key_of(values, 'delta'))}, "
+                        f"{name(*_key_of(values, 'xi'))}); the solver needs delta > 1 + xi")
 
 
 def _solver_swimmer(user: dict) -> dict:
@@ -1567,7 +1593,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec(
         "power", section="power", modes={
             # by default Table I's swimmer (Sec. VIII)
-            "grid": Mode(_keys("swimmer", "xi", "delta", "eps") | _SOLVER | _DRAWN
+            "grid": Mode(_with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
+                         | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
                          | _keys("power", "R_a", "S_a", "grid", "table1")
                          | _keys("figure", "quantity"),
                          lambda user: {
@@ -1576,15 +1603,16 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                         "method": ["first-harmonic", "exact"]},
                              "power": {"R_a": _log_range(*POWER_R_A_RANGE),
                                        "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
-                         drawn=lambda d: ("D_hat",), also=("V", "L"), check=_check_power,
-                         single=("the power study is over (R_a, S_a)", "xi", "delta", "eps"),
+                         drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"),
+                         check=_check_power, single=("the power study is over (R_a, S_a)",
+                                                     "xi", "delta", "eps", "sigma_a"),
                          reasons={
                              ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = "
                                                      "rho/rho_a (--S-a)",
                              ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = "
                                                      "rho/rho_a (--S-a)",
+                             ("swimmer", "rho_b"): "rho_b = rho_a here (--rho-a)",
                              "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
-                             "units": "power takes the swimmer as groups (xi, delta, eps)",
                              **_NO_MARKERS}),
             "table1": Mode(_FILES | _keys("power", "table1"),
                            lambda user: {"power": {"table1": True}}, phrase="with [power.table1]",
@@ -1633,18 +1661,17 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                      ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = "
                                               "V/eps^2"}),
                "solve": Mode(
-            _keys("swimmer", "xi", "delta", "sigma_a", "sigma_b") | _DRAWN | _MARKERS
-            | _keys("navier_stokes", "R", "solve"),
+            _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
+            | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
             lambda user: {"swimmer": _solver_swimmer(user),
                           "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
             phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
             single=("the solver computes v2(R) of one swimmer a run", "xi", "delta", "sigma_a",
                     "sigma_b"), check=_check_navier_stokes,
             reasons={("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
+                     ("swimmer", "f"): _EPS_LIMIT,
                      ("swimmer", "skip_invalid"): "the solver computes one swimmer, whose "
                                                   "spheres must not overlap",
-                     "units": "the solver takes the swimmer as groups: give the groups "
-                              "(--xi, --delta, --sigma-a, --sigma-b) and --R",
                      "fluid": "the solver's R values are navier_stokes.R (--R)",
                      ("solver", "model"): "the solver computes Navier-Stokes itself, no model "
                                           "(without --solve the models are compared with the "
@@ -1652,8 +1679,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                      ("navier_stokes", "optimum"): "--solve and --optimum are two modes",
                      ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD}),
                "optimum": Mode(
-            _keys("swimmer", "delta", "sigma_a", "sigma_b") | _keys("solver", "model")
-            | _keys("navier_stokes", "optimum") | _FILES,
+            _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
+            | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
             lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
                                       if k != "xi"},
                           "solver": {"model": list(MEASURED_MODELS)},
@@ -1662,11 +1689,13 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             single=("the optimum is of one delta and pair of densities a run", "delta",
                     "sigma_a", "sigma_b"), check=_check_navier_stokes_optimum,
             reasons={("swimmer", "xi"): "the optimum chooses xi itself",
+                     ("swimmer", "b"): "the optimum chooses b = xi a itself (b_x)",
                      ("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
+                     ("swimmer", "f"): _EPS_LIMIT,
                      ("navier_stokes", "R"): "the optimum chooses R itself",
+                     ("fluid", "omega"): "the optimum chooses R itself (its frequency: "
+                                         "omega_2xx)",
                      ("navier_stokes", "solve"): "--solve and --optimum are two modes",
-                     "units": "the optimum takes the swimmer as groups: --delta, --sigma-a, "
-                              "--sigma-b",
                      "fluid": "the optimum chooses R itself",
                      "figure": _NS_OPTIMUM_TABLE, ("output", "figure"): _NS_OPTIMUM_TABLE,
                      ("output", "figure_formats"): _NS_OPTIMUM_TABLE,

@@ -145,7 +145,9 @@ UNIT_LABELS = {"omega": r"frequency $\omega$ (1/time)", "mean_speed": "mean spee
                "omega_2xx": r"frequency $\omega_{2xx}$ of the optimum (1/time)",
                "b": "radius $b$ (length)", "d": "mean distance $d$ (length)",
                "f": "stroke amplitude $f$ (length)", "rho_a": r"density $\rho_a$",
-               "rho_b": r"density $\rho_b$"}
+               "rho_b": r"density $\rho_b$", "mean_speed1": "mean speed (length/time)",
+               "P": "power $P$ (energy/time)",
+               "mean_speed_per_f2": r"mean speed / $f^2$ (1/(length time))"}
 #: Data spanning at least this ratio (all positive) are drawn on a log axis (in units).
 DECADES = 100.0
 
@@ -164,6 +166,11 @@ def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str) -> dict:
         scales.append("log" if spans else "linear")
     return dict(_axes(case, defaults=scales), xlabel=UNIT_LABELS.get(x),
                 ylabel=UNIT_LABELS.get(y))
+
+
+def _in_units(case: Case, column: str) -> str:
+    """The column drawn for ``column``: its dimensional one for a swimmer in units."""
+    return tables.UNIT_COLUMNS.get(column, column) if case.units is not None else column
 
 
 def _quantities(case: Case) -> list[tuple[str, str]]:
@@ -280,7 +287,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
         return _v_of_R_result(case, table)
     over = case.settings["over"]
     x = "sigma_a" if over == "sigma" else over
-    drawn_x = tables.UNIT_COLUMNS[x] if case.units is not None else x  # f for eps in units
+    drawn_x = _in_units(case, x)  # f for eps in units
     fixed = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b")
              if k != x and not (over == "sigma" and k == "sigma_b")]
     reversal = case.settings.get("find") == "reversal"
@@ -406,28 +413,31 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
 def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. V: ``V^(1)(eps)``, its expansion and the exact ``V``; ``v2, v4`` on stdout."""
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    return tables.expand(**scalars, eps=case.values["eps"], model=case.models[0])
+    return tables.in_units(tables.expand(**scalars, eps=case.values["eps"],
+                                         model=case.models[0]), case.units)
 
 
 def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
     scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
     model = case.model_names[0]
     summary = table.iloc[0]
-    stdout = pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
-                            "v4": float(summary.v4)}])
+    stdout = tables.in_units(pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
+                                            "v4": float(summary.v4)}]), case.units)
     color = model_color(model)  # every curve is of the one model
     exact = Curve(where={}, label=r"$V^{(1)}$", style="solid", color=color)
     curves = [exact,
-              Curve(where={}, y="V1_expanded", style="long-dash", color=color,
+              Curve(where={}, y=_in_units(case, "V1_expanded"), style="long-dash", color=color,
                     label=r"coefficients expanded in $\varepsilon$ (Sec. V)"),
               # the caption: indistinguishable from the dashed curve; the paper does not draw it
-              Curve(where={}, y="V_eps4", style=OURS, color=color,
+              Curve(where={}, y=_in_units(case, "V_eps4"), style=OURS, color=color,
                     label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$, Eq. (5.1) (ours)")]
     pairs = _groups(case, ("xi", "delta", "R", "sigma_a", "sigma_b"))
-    figure = LineFigure(suffix="", x="eps", y="V1", curves=curves, ylabel=r"$V$",
+    x, y = _in_units(case, "eps"), _in_units(case, "V1")  # f, mean_speed1 in units
+    figure = LineFigure(suffix="", x=x, y=y, curves=curves,
                         annotation=_annotation(case, _model_note(case), _equalities(pairs)),
                         title=case.title or "amplitude expansion (Sec. V)", ratio_to=exact,
-                        ratio_label=r"ratio to $V^{(1)}$", **_axes(case))
+                        ratio_label=r"ratio to $V^{(1)}$",
+                        **{"ylabel": r"$V$", **_unit_axes(case, table, x, y)})
     return RunResult(table, [figure], stdout=stdout)
 
 
@@ -437,14 +447,17 @@ def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     if case.mode == "table1":
         return tables.power(table1=True)
     swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "eps")}
-    return tables.power(R_a=case.settings["R_a"], S_a=case.settings["S_a"],
-                        grid=case.settings["grid"], **swimmer, **_solver(case))
+    return tables.in_units(tables.power(R_a=case.settings["R_a"], S_a=case.settings["S_a"],
+                                        grid=case.settings["grid"], **swimmer, **_solver(case)),
+                           case.units)
 
 
 def power_result(case: Case, table: pd.DataFrame) -> RunResult:
 
     if case.mode == "table1":
         return RunResult(table, files={".md": power.table1_markdown(table)})
+    if case.units is not None:
+        return _power_in_units(case, table)
     if not (case.settings["grid"] and table["R_a"].nunique() > 1 and table["S_a"].nunique() > 1):
         why = ("pairs of (R_a, S_a) (the surface needs --grid)" if not case.settings["grid"]
                else "one value of R_a or S_a (the surface needs a range of each)")
@@ -468,6 +481,25 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     figures = [SurfaceFigure(suffix="", panels=panels, **options),
                SurfaceFigure(suffix="-surface", panels=panels[:1], kind="surface3d", **options)]
     return RunResult(table, figures)
+
+
+def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
+    """``power`` in units: one S_a (rho and rho_a are numbers), the quantity's dimensional
+    column (P, mean_speed, L) against the frequency (against R_a where eta is a list)."""
+    x = "omega" if table["omega"].nunique() > 1 else "R_a"
+    if table[x].nunique() < 2:
+        return RunResult(table, messages=_no_figure(case, "one frequency and viscosity (a "
+                                                          "range of either draws it)"))
+    (_, quantity), = _quantities(case)
+    y = _in_units(case, quantity)
+    curves = _model_curves(case.model_names, case.methods,
+                           name_model=len(case.model_names) > 1)
+    annotation = _annotation(case, _model_note(case), _equalities(
+        _groups(case, ("xi", "delta", "eps", "sigma_a"))), r"$\rho_a = \rho_b$")
+    return RunResult(table, [LineFigure(
+        suffix="", x=x, y=y, curves=curves, annotation=annotation,
+        title=case.title or f"{label_of(quantity)} against {label_of(x)}",
+        **_unit_axes(case, table, x, y))])
 
 
 # ----------------------------------------------------------------------------- relaxation
@@ -512,11 +544,13 @@ def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
             raise CaseError(f"--solve needs the optional extra navier-stokes (pip install "
                             f"'twosphere[navier-stokes]'): {error}") from None
         # the timings differ from run to run: the table is what the case determines
-        return table.drop(columns="seconds")
+        return tables.in_units(table.drop(columns="seconds"), case.units)
     if case.mode == "optimum":
         groups = {k: float(case.values[k]) for k in ("delta", "sigma_a", "sigma_b")}
         try:
-            return navier_stokes.optimum_table(**groups, models=case.model_names)
+            return tables.in_units(navier_stokes.optimum_table(**groups,
+                                                               models=case.model_names),
+                                   case.units)
         except ImportError as error:  # the optional extra is not installed
             raise CaseError(f"--optimum needs the optional extra navier-stokes (pip install "
                             f"'twosphere[navier-stokes]'): {error}") from None
@@ -566,10 +600,11 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
     curve = Curve(where={}, label="Navier-Stokes, finite elements (ours)",
                   style=MODEL_STYLES[name], color=model_color(name))
     pairs = _swimmer_pairs(table.iloc[0], ("xi", "delta"))
+    x, y = _in_units(case, "R"), _in_units(case, "v2")  # omega, mean_speed_per_f2 in units
     return RunResult(table, [LineFigure(
-        suffix="", x="R", y="v2", curves=[curve], hlines=[HLine(0.0, None, "solid")],
+        suffix="", x=x, y=y, curves=[curve], hlines=[HLine(0.0, None, "solid")],
         annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-        title=case.title or r"$v_2(R)$, Navier-Stokes", **_axes(case))])
+        title=case.title or r"$v_2(R)$, Navier-Stokes", **_unit_axes(case, table, x, y))])
 
 
 # ----------------------------------------------------------------------------- registry

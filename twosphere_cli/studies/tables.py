@@ -90,14 +90,21 @@ class Units:
 
 
 #: The dimensional column beside each group column of a swimmer given in units: lengths in
-#: units of ``a``, densities of ``rho``, frequencies through :meth:`Units.frequency`.
+#: units of ``a``, densities of ``rho``, frequencies through :meth:`Units.frequency`, speeds
+#: and powers at their frequency (:data:`_SPEED_OF`, :func:`in_units`).
 UNIT_COLUMNS = {"xi": "b", "delta": "d", "eps": "f", "xi_x": "b_x", "sigma_a": "rho_a",
                 "sigma_b": "rho_b", "R": "omega", "R_x": "omega_x", "R_xx": "omega_xx",
                 "R_2xx": "omega_2xx", "R_rev": "omega_rev", "R_peak": "omega_peak",
                 "V": "mean_speed", "V_x": "mean_speed_x", "V_xx": "mean_speed_xx",
-                "V_peak": "mean_speed_peak"}
-#: The speed columns and the frequency column each is in units of ``a`` times.
-_SPEED_OF = {"V": "omega", "V_x": "omega_x", "V_xx": "omega_xx", "V_peak": "omega_peak"}
+                "V_peak": "mean_speed_peak", "V1": "mean_speed1",
+                "V1_expanded": "mean_speed1_expanded", "V_eps2": "mean_speed_eps2",
+                "V_eps4": "mean_speed_eps4", "V_exact": "mean_speed_exact",
+                "v2": "mean_speed_per_f2", "D_hat": "P"}
+#: Each speed column: the frequency column it is at and the power of ``a`` it is in units
+#: of times that frequency (``V a omega``; ``v2 = V/eps^2`` gives ``v2 omega/a = speed/f^2``).
+_SPEED_OF = {"V": ("omega", 1), "V_x": ("omega_x", 1), "V_xx": ("omega_xx", 1),
+             "V_peak": ("omega_peak", 1), "v2": ("omega", -1),
+             **dict.fromkeys(("V1", "V1_expanded", "V_eps2", "V_eps4", "V_exact"), ("omega", 1))}
 
 
 def in_units(table: pd.DataFrame, units: Optional[Units]) -> pd.DataFrame:
@@ -108,8 +115,11 @@ def in_units(table: pd.DataFrame, units: Optional[Units]) -> pd.DataFrame:
     is the given frequency, or where the frequency was swept the one of the row's ``R``;
     every other ``R`` column (an optimum, a reversal) becomes the frequency that gives it at
     the row's viscosity (:meth:`Units.frequency`); a speed ``V`` becomes the mean speed
-    ``V a omega`` at its own frequency (Eq. 1.2).  Without fluid inertia (``rho = 0``,
-    ``R = 0``) no ``R`` is a frequency: only the given ``omega``, ``mean_speed`` are added.
+    ``V a omega`` at its own frequency (Eq. 1.2; the row's frequency where the table has no
+    ``R``), the small-amplitude ``v2`` the mean speed per squared amplitude ``v2 omega/a``,
+    the dissipation ``D_hat`` the power ``P = 8 pi eta omega^2 a^3 D_hat`` (Eq. 8.4).
+    Without fluid inertia (``rho = 0``, ``R = 0``) no ``R`` is a frequency: only the given
+    ``omega``, ``mean_speed`` are added.
     """
     if units is None:
         return table
@@ -137,9 +147,13 @@ def in_units(table: pd.DataFrame, units: Optional[Units]) -> pd.DataFrame:
         elif column.startswith("omega"):
             if inertial:
                 columns[column] = _frequency(units, values, table.get("R"), rows)
-    for speed, frequency in _SPEED_OF.items():
-        if speed in table and frequency in columns:
-            columns[UNIT_COLUMNS[speed]] = table[speed] * units.a * columns[frequency]
+    frequencies = {"omega": rows, **columns}
+    for speed, (frequency, power) in _SPEED_OF.items():
+        if speed in table and frequencies.get(frequency) is not None:
+            columns[UNIT_COLUMNS[speed]] = table[speed] * units.a**power * frequencies[frequency]
+    if "D_hat" in table and rows is not None:  # eta of the row: R = a^2 omega rho/eta
+        eta = units.eta if np.ndim(units.eta) == 0 else units.a**2 * rows * units.rho / table["R"]
+        columns["P"] = 8 * np.pi * eta * rows**2 * units.a**3 * table["D_hat"]
     for group, column in UNIT_COLUMNS.items():  # each beside its group
         if column in columns:
             table.insert(table.columns.get_loc(group) + 1, column, columns[column])
