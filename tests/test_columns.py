@@ -17,6 +17,8 @@ from twosphere_cli.data import column_docs
 
 UNITS = ["--a", 1e-4, "--b", 5e-5, "--d", 3.5e-4, "--f", 1e-4, "--eta", 1e-3, "--rho-a", 1050,
          "--rho-b", 1050]
+NS_UNITS = ["--a", 0.5, "--b", 0.35, "--d", 1.5, "--rho-a", 2, "--rho-b", 2, "--rho", 2,
+            "--eta", 0.125]
 #: (command as documented, arguments): every mode of every command, and the swimmer in units.
 RUNS = [
     ("velocity", ["velocity", "--xi", 0.5, "--delta", 3.5, "--eps", 1, "--R", "1,2",
@@ -42,12 +44,20 @@ RUNS = [
     ("optimize-xi", ["optimize", "--delta", 3.5, "--eps", 1, "--method", "exact"]),
     ("optimize-xi", ["optimize", "--delta", "3.5,4", "--small-amplitude"]),
     ("expand", ["expand", "--xi", 0.5, "--delta", 3.5, "--R", 2, "--eps", "0:1:3"]),
+    ("expand", ["expand", *UNITS[:6], "--f", "0:1e-4:3", *UNITS[8:], "--rho", 1000,
+                "--omega", 628.3]),
     ("power", ["power", "--R-a", "1,10", "--S-a", 1]),
+    ("power", ["power", *UNITS[:12], "--rho", 1000, "--omega", "100,1000",
+               "--method", "first-harmonic"]),
     ("power", ["power", "--table1"]),
     ("relaxation", ["relaxation"]),
     ("navier-stokes", ["navier-stokes"]),
     ("navier-stokes", ["navier-stokes", "--solve", "--R", 1]),
     ("navier-stokes", ["navier-stokes", "navier-stokes-optimum"]),  # the shipped case: cached
+    # in units whose groups are the cache's (xi = 0.7, delta = 3, R = 4 omega = 0.3 .. 100)
+    ("navier-stokes", ["navier-stokes", "--solve", *NS_UNITS, "--omega",
+                       "0.075,0.25,0.75,2.5,7.5,15,25"]),
+    ("navier-stokes", ["navier-stokes", "--optimum", *NS_UNITS[:2], *NS_UNITS[4:]]),
     ("reproduce", ["reproduce", "--only", "fig01"]),
 ]
 

@@ -67,8 +67,9 @@ def test_solve_at_R_1_matches_the_shipped_data_in_csv_and_json(solved):
     (["--solve", "--harmonics", 4], ["--harmonics does not apply with --solve"]),
     (["--solve", "--model", "oseen-dipole"], ["--model does not apply with --solve",
                                               "no model"]),
-    (["--solve", "--a", 1], ["--a does not apply with --solve", "give the groups"]),
-    (["--solve", "--eta", 1], ["--eta", "give the groups"]),
+    # the swimmer in units (issue 23): whole, and the fluid in units only with it
+    (["--solve", "--a", 1], ["a swimmer in units needs", "--b", "--d"]),
+    (["--solve", "--eta", 1], ["--eta", "only with the swimmer in units"]),
     # a key of the solve mode without --solve: the comparison's swimmers are the data's
     (["--xi", 0.7], ["--xi does not apply to navier-stokes", "shipped Navier-Stokes data",
                      "--solve"]),
@@ -100,8 +101,9 @@ def test_help_shows_solve_with_an_example_and_hides_the_refused_flags():
                if line.strip().startswith("twosphere navier-stokes --solve")]
     assert example, result.stdout
     # refused in every mode: accepted on the command line (to say why), not offered
-    for flag in ("--eps", "--method", "--harmonics", "--eta"):
+    for flag in ("--eps", "--method", "--harmonics"):
         assert flag not in result.stdout
+    assert "--omega" in result.stdout  # --solve and --optimum take the swimmer in units
 
 
 def test_solve_draws_v2_of_R_for_several_R(tmp_path, monkeypatch):

@@ -1591,7 +1591,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
       twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
     """),
     CommandSpec(
-        "power", section="power", modes={
+        "power", section="power", refused=_keys("swimmer", "rho_b"), modes={
             # by default Table I's swimmer (Sec. VIII)
             "grid": Mode(_with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
                          | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
@@ -1620,6 +1620,9 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                            reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
                                     ("output", "figure_formats"): _TABLE, "figure": _TABLE})},
         help="""Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
+
+    In units (--a --b --d --f --rho-a --eta --rho --omega; --omega or --eta a range) the
+    table adds omega, mean_speed and the power P = 8 pi eta omega^2 a^3 D_hat, drawn.
 
     \b
     Examples:
@@ -1712,7 +1715,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     small-amplitude Navier-Stokes finite-element solver (1.5-4 s a value on an idle core,
     much more on a loaded one): per R, v2 in
     Felderhof's sign, v2_error (two mesh levels), status and note; a figure of v2(R) for
-    two or more R.
+    two or more R.  In units (--a --b --d --rho-a --rho-b --eta --rho --omega, for --R) the
+    table adds omega and mean_speed_per_f2 = v2 omega/a (speed of a small stroke f over f^2).
 
     With --optimum: the Navier-Stokes optimum (xi, R) of v2 at --delta --sigma-a --sigma-b
     (default delta = 3, neutrally buoyant; about 35 solver calls, minutes), beside each
