@@ -1696,8 +1696,6 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                      ("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
                      ("swimmer", "f"): _EPS_LIMIT,
                      ("navier_stokes", "R"): "the optimum chooses R itself",
-                     ("fluid", "omega"): "the optimum chooses R itself (its frequency: "
-                                         "omega_2xx)",
                      ("navier_stokes", "solve"): "--solve and --optimum are two modes",
                      "fluid": "the optimum chooses R itself",
                      "figure": _NS_OPTIMUM_TABLE, ("output", "figure"): _NS_OPTIMUM_TABLE,
