@@ -305,3 +305,16 @@ def test_a_units_file_overridden_by_a_group_names_the_group_s_unit(empty):
     (empty / "v.toml").write_text("\n".join(lines).replace("optimize", "velocity")
                                   .replace("[fluid]", "b = 5e-05\n[fluid]") + "\n")
     refused(invoke("velocity", "v.toml", "--sigma-a", 2), "--rho-a", "or give the groups and --R")
+
+
+def test_expand_in_units_writes_its_default_amplitudes_as_f_and_runs_again(empty):
+    held = {k: v for k, v in SWIMMER.items() if k != "f"}
+    first = invoke("expand", *flags(**held, **FLUID), "--omega", 628.3, "--out", "one")
+    assert first.exit_code == 0, first.output
+    again = invoke("expand", empty / "one" / "expand.case.toml", "--out", "two")
+    assert again.exit_code == 0, again.output
+    one, two = csv(empty / "one" / "expand.csv"), csv(empty / "two" / "expand.csv")
+    pd.testing.assert_frame_equal(one, two)
+    # nine tenths of contact: f up to 0.9 (d - a - b)
+    gap = SWIMMER["d"] - SWIMMER["a"] - SWIMMER["b"]
+    assert one["f"].iloc[-1] == pytest.approx(0.9 * gap, rel=1e-10) and len(one) == 61

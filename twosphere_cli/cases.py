@@ -1330,12 +1330,14 @@ def _check_expand(c: _Checking) -> None:
             raise CaseError(f"the spheres overlap at rest: delta = {float(values['delta']):g} "
                             f"<= 1 + xi = {1 + float(values['xi']):g}")
         start, stop, num = expansion_eps_range(values["xi"], values["delta"])
-        spec = {"start": start, "stop": stop, "num": num, "spacing": "linear"}
-        c.document["swimmer"]["eps"] = spec
-        values["eps"] = values_of(spec)
+        # written as given (f = eps a for a swimmer in units): NAME.case.toml runs again
+        length = 1.0 if values.get("units") is None else values["units"].a
+        spec = {"start": start * length, "stop": stop * length, "num": num, "spacing": "linear"}
+        c.document["swimmer"][_key_of(values, "eps")[1]] = spec
+        values["eps"] = values_of(spec) / length
     elif np.ndim(values["eps"]) == 0:
-        raise CaseError(f"expand needs a range or list of eps ({name('swimmer', 'eps')}): it "
-                        "draws V^(1)(eps)")
+        raise CaseError(f"expand needs a range or list of eps "
+                        f"({name(*_key_of(values, 'eps'))}): it draws V^(1)(eps)")
     if len(c.models) > 1:
         raise CaseError(f"{name('solver', 'model')} names {len(c.models)} models; expand "
                         "expands one model at a time")
