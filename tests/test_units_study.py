@@ -265,7 +265,8 @@ def test_navier_stokes_solve_in_units_is_the_solve_in_groups_with_speed_per_f2(e
     (figure,) = runs.run(cases.resolve("navier-stokes", flags={
         "swimmer": NS_SWIMMER, "fluid": {**NS_FLUID, "omega": list(omega)},
         "navier_stokes": {"solve": True}})).figures
-    assert (figure.x, figure.y) == ("omega", "mean_speed_per_f2")
+    # v2 changes sign (reversal near omega = 15): a signed-log axis, as in groups
+    assert (figure.x, figure.y, figure.yscale) == ("omega", "mean_speed_per_f2", "symlog")
 
 
 def test_navier_stokes_optimum_in_units_gives_b_x_and_the_optimal_frequency(empty):

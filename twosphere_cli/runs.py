@@ -604,7 +604,9 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
     return RunResult(table, [LineFigure(
         suffix="", x=x, y=y, curves=[curve], hlines=[HLine(0.0, None, "solid")],
         annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-        title=case.title or r"$v_2(R)$, Navier-Stokes", **_unit_axes(case, table, x, y))])
+        title=case.title or r"$v_2(R)$, Navier-Stokes",
+        # v2 changes sign: its signed-log axis in units too
+        **{**_unit_axes(case, table, x, y), "yscale": _scales(case)[1]})])
 
 
 # ----------------------------------------------------------------------------- registry
