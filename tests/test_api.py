@@ -142,7 +142,7 @@ def _same_table(csv_path, frame):
     for column in frame.columns:
         ours = frame[column].reset_index(drop=True)
         if column in ("model", "method", "note", "stroke"):
-            assert list(text[column]) == list(ours.astype(str)), column
+            assert list(text[column]) == list(ours.fillna("").astype(str)), column  # NaN: empty
         elif column == "status":  # names in the file, the integers in Python
             assert list(parse_status(text[column].to_numpy(object))) == list(ours), column
         else:
