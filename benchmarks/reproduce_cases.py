@@ -116,8 +116,8 @@ def _child_reproduce(out: str) -> dict:
         clock.wrap(engine, "execute", "layout")
     write_result = reproduce.write_result
 
-    def case_ends(case, result):
-        written = write_result(case, result)
+    def case_ends(case, result, **options):
+        written = write_result(case, result, **options)
         phases = clock.take()
         total = [time.perf_counter() - marks["case"][0], time.process_time() - marks["case"][1]]
         if "layout" in phases and "save" in phases:  # layout runs inside savefig
