@@ -239,6 +239,35 @@ def test_power_in_units_is_power_in_groups_with_mean_speed_and_power(empty):
     assert (figure.x, figure.y, figure.xscale, figure.yscale) == ("omega", "P", "linear", "log")
 
 
+def test_power_in_units_over_frequency_and_sphere_density_is_each_pair_in_groups(empty):
+    """A range of omega and a list of rho_a: every (omega, rho_a), the pair (R_a, S_a) of
+    each computed as in groups (R_a = a^2 omega rho_a/eta, S_a = rho/rho_a), a curve per
+    density in the figure."""
+    held = {k: v for k, v in SWIMMER.items() if k not in ("rho_a", "rho_b")}
+    omega, rho_a = np.array([100.0, 1000.0]), np.array([900.0, 1100.0])
+    units = invoke("power", *flags(**held, **FLUID), "--omega", listed(omega),
+                   "--rho-a", listed(rho_a), "--method", "first-harmonic", "--out", "u")
+    assert units.exit_code == 0, units.output
+    u = csv(empty / "u" / "power.csv")
+    R_a = (SWIMMER["a"] ** 2 * omega[None, :] * rho_a[:, None] / FLUID["eta"]).ravel()
+    S_a = np.repeat(FLUID["rho"] / rho_a, omega.size)
+    np.testing.assert_allclose(u["R_a"], R_a, rtol=1e-10)
+    np.testing.assert_allclose(u["S_a"], S_a, rtol=1e-10)
+    np.testing.assert_allclose(u["rho_a"], np.repeat(rho_a, omega.size), rtol=1e-10)
+    g = groups_of(**SWIMMER, **FLUID, omega=omega)
+    groups = invoke("power", "--xi", g["xi"], "--delta", g["delta"], "--eps", g["eps"],
+                    "--R-a", listed(R_a), "--S-a", listed(S_a), "--pairs",
+                    "--method", "first-harmonic", "--out", "g")
+    assert groups.exit_code == 0, groups.output
+    gr = csv(empty / "g" / "power.csv")
+    for column in ("V", "D_hat", "L"):
+        np.testing.assert_allclose(u[column], gr[column], rtol=1e-9, err_msg=column)
+    case = cases.resolve("power", flags={"swimmer": {**held, "rho_a": list(rho_a)}, "fluid": {
+        **FLUID, "omega": list(omega)}, "solver": {"method": ["first-harmonic"]}})
+    (figure,) = runs.run(case).figures
+    assert sorted(curve.where["rho_a"] for curve in figure.curves) == pytest.approx(rho_a)
+
+
 #: A swimmer in units whose groups are exactly those of the package's Navier-Stokes cache
 #: (xi = 0.7, delta = 3, neutrally buoyant; R = 4 omega, powers of two): computed once.
 NS_SWIMMER = dict(a=0.5, b=0.35, d=1.5, rho_a=2.0, rho_b=2.0)

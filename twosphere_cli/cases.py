@@ -1354,8 +1354,10 @@ def _check_power(c: _Checking) -> None:
     if c.values.get("units") is not None:  # R_a = a^2 omega rho_a/eta, S_a = rho/rho_a
         _require(c.values, ("R",))
         _given_with_units(c, ("power", "R_a"), ("power", "S_a"))
-        c.settings.update(R_a=c.values["R"] * c.values["sigma_a"],
-                          S_a=np.atleast_1d(1 / c.values["sigma_a"]))
+        # every (omega or eta, rho_a): R_a depends on both, so the points are pairs
+        R, sigma_a = np.meshgrid(np.atleast_1d(c.values["R"]),
+                                 np.atleast_1d(c.values["sigma_a"]))
+        c.settings.update(R_a=(R * sigma_a).ravel(), S_a=(1 / sigma_a).ravel(), grid=False)
     R_a, S_a = c.settings["R_a"], c.settings["S_a"]
     for key, array, allowed in (("R_a", R_a, ">= 0"), ("S_a", S_a, "> 0")):
         if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
@@ -1614,7 +1616,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                        "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
                          drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"),
                          check=_check_power, single=("the power study is over (R_a, S_a)",
-                                                     "xi", "delta", "eps", "sigma_a"),
+                                                     "xi", "delta", "eps"),
                          reasons={
                              ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = "
                                                      "rho/rho_a (--S-a)",

@@ -490,8 +490,8 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
 
 
 def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
-    """``power`` in units: one S_a (rho and rho_a are numbers), the quantity's dimensional
-    column (P, mean_speed, L) against the frequency (against R_a where eta is a list)."""
+    """``power`` in units: the quantity's dimensional column (P, mean_speed, L) against the
+    frequency (against R_a where eta is a list), a curve per sphere density ``rho_a``."""
     x = "omega" if table["omega"].nunique() > 1 else "R_a"
     if table[x].nunique() < 2:
         return RunResult(table, messages=_no_figure(case, "one frequency and viscosity (a "
@@ -500,8 +500,16 @@ def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
     y = _in_units(case, quantity)
     curves = _model_curves(case.model_names, case.methods,
                            name_model=len(case.model_names) > 1)
+    densities = table["rho_a"].unique()
+    held = ("xi", "delta", "eps") + (("sigma_a",) if len(densities) == 1 else ())
+    if len(densities) > 1:  # a colour per density, the method's line style
+        curves = [dataclasses.replace(
+            curve, where={**curve.where, "rho_a": rho_a}, color=SWIMMER_COLORS[
+                index % len(SWIMMER_COLORS)], label=", ".join(filter(None, (
+                    curve.label, rf"$\rho_a = {rho_a:g}$"))))
+            for index, rho_a in enumerate(densities) for curve in curves]
     annotation = _annotation(case, _model_note(case), _equalities(
-        _groups(case, ("xi", "delta", "eps", "sigma_a"))), r"$\rho_a = \rho_b$")
+        _groups(case, held)), r"$\rho_a = \rho_b$")
     return RunResult(table, [LineFigure(
         suffix="", x=x, y=y, curves=curves, annotation=annotation,
         title=case.title or f"{label_of(quantity)} against {label_of(x)}",
