@@ -348,3 +348,16 @@ def test_expand_in_units_writes_its_default_amplitudes_as_f_and_runs_again(empty
     # nine tenths of contact: f up to 0.9 (d - a - b)
     gap = SWIMMER["d"] - SWIMMER["a"] - SWIMMER["b"]
     assert one["f"].iloc[-1] == pytest.approx(0.9 * gap, rel=1e-10) and len(one) == 61
+
+
+def test_power_in_units_refuses_pairs_and_reruns_its_own_case_file(empty):
+    """--pairs has no meaning in units (every (omega, rho_a) is computed) and is refused; the
+    case file a run in units writes runs again to the same table."""
+    held = {k: v for k, v in SWIMMER.items() if k not in ("rho_a", "rho_b")}
+    args = ["power", *flags(**held, **FLUID), "--omega", "100,1000", "--rho-a", "900,1100",
+            "--method", "first-harmonic", "--no-figure"]
+    refused(invoke(*args, "--pairs"), "--pairs")
+    assert invoke(*args, "--out", "one", "-q").exit_code == 0
+    again = invoke("power", str(empty / "one" / "power.case.toml"), "--out", "two", "-q")
+    assert again.exit_code == 0, again.output
+    assert (empty / "one" / "power.csv").read_bytes() == (empty / "two" / "power.csv").read_bytes()

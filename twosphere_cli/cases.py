@@ -1354,6 +1354,9 @@ def _check_power(c: _Checking) -> None:
     if c.values.get("units") is not None:  # R_a = a^2 omega rho_a/eta, S_a = rho/rho_a
         _require(c.values, ("R",))
         _given_with_units(c, ("power", "R_a"), ("power", "S_a"))
+        if ("power", "grid") in c.given and not c.settings["grid"]:
+            raise CaseError(f"{c.name('power', 'grid')} does not apply with the swimmer in "
+                            "units: every (omega or eta, rho_a) given is computed (--grid)")
         # every (omega or eta, rho_a): R_a depends on both, so the points are pairs
         R, sigma_a = np.meshgrid(np.atleast_1d(c.values["R"]),
                                  np.atleast_1d(c.values["sigma_a"]))
