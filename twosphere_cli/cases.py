@@ -832,8 +832,8 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
 
 
 #: The unit key that stands for a group when the swimmer is given in units.
-_UNIT_OF = {"xi": "b", "delta": "d", "eps": "f", "sigma_a": "rho_a", "sigma_b": "rho_b",
-            "R": "omega"}
+_UNIT_OF = {group: UNIT_COLUMNS[group] for group in ("xi", "delta", "eps", "sigma_a", "sigma_b",
+                                                   "R")}
 
 
 def _key_of(values: dict, group: str) -> tuple[str, str]:

@@ -277,10 +277,7 @@ def cases_show(name):
     Example:
       twosphere cases show fig05
     """
-    found = reproduce.shipped_cases()
-    if name not in found:
-        raise BadInput(f"no shipped case {name!r}; known: {', '.join(found)}")
-    click.echo(found[name].read_text(encoding="utf-8"), nl=False)
+    _print_shipped(reproduce.shipped_cases(), name, name, "shipped case")
 
 
 @main.command("docs", cls=Command)
@@ -304,8 +301,13 @@ def docs_command(name):
             click.echo(f"{key:<{width}}  {title}")
         return
     key = pathlib.PurePath(name).name.removesuffix(".md")  # docs/errata.md names it too
+    _print_shipped(found, key, name, "document")
+
+
+def _print_shipped(found: dict, key: str, typed: str, what: str) -> None:
+    """Print the shipped file ``found[key]`` as it is, or refuse ``typed``, listing them."""
     if key not in found:
-        raise BadInput(f"no document {name!r}; known: {', '.join(found)}")
+        raise BadInput(f"no {what} {typed!r}; known: {', '.join(found)}")
     click.echo(found[key].read_text(encoding="utf-8"), nl=False)
 
 

@@ -151,8 +151,9 @@ def in_units(table: pd.DataFrame, units: Optional[Units]) -> pd.DataFrame:
     for speed, (frequency, power) in _SPEED_OF.items():
         if speed in table and frequencies.get(frequency) is not None:
             columns[UNIT_COLUMNS[speed]] = table[speed] * units.a**power * frequencies[frequency]
-    if "D_hat" in table and rows is not None:  # eta of the row: R = a^2 omega rho/eta
-        eta = units.eta if np.ndim(units.eta) == 0 else units.a**2 * rows * units.rho / table["R"]
+    if "D_hat" in table and rows is not None:  # eta of the row: R is linear in 1/eta
+        eta = (units.eta if np.ndim(units.eta) == 0
+               else scale_number(units.a, rows, units.rho, 1.0) / table["R"])
         columns["P"] = 8 * np.pi * eta * rows**2 * units.a**3 * table["D_hat"]
     for group, column in UNIT_COLUMNS.items():  # each beside its group
         if column in columns:
