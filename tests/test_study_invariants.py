@@ -78,13 +78,38 @@ def test_warm_started_batched_exact_optimum_is_the_full_search_s():
         np.testing.assert_array_equal(warm.eps, full.eps)
 
 
+def test_the_newton_search_ends_every_warm_start_of_the_paper(monkeypatch):
+    """On the paper's optimizations the joint Newton search settles every point (no nested
+    search after the first-harmonic start), in at most 4 iterations of 6 solves."""
+    delta = np.geomspace(2.25, 10.0, 12)
+    calls, iterations = [], []
+    original = optimize._optimize_xi
+
+    def counted(*args, **kwargs):
+        calls.append(kwargs["grid"])
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(optimize, "_optimize_xi", counted)
+    for sigma in (1.0, 0.5):
+        optimize.optimize_radius_ratios(delta, sigma_a=sigma, sigma_b=sigma,
+                                        models=["oseen-dipole", "oseen-star"], method="exact",
+                                        grid=12, xtol=1e-6,
+                                        progress=lambda label, done: iterations.append(done))
+    assert calls == [24, 24]  # the first-harmonic starts only
+    steps = [done for done in iterations if done < 1]  # not the end of each search
+    assert 2 * 3 <= len(steps) <= 2 * 4
+
+
 def test_a_warm_scan_that_misses_the_optimum_follows_it(monkeypatch):
-    """With a scan of +-1e-4 around ``xi_x^(1)`` (the exact ``xi_x`` is 0.1-0.4 % away) and
-    1.001 around ``R_x^(1)`` (the exact ``R_xx`` is 0.3-2 % above), scipy's bracket search
-    carries the search out of the scan to the same optimum."""
+    """Where the Newton search gives a point up (here: every step beyond its trust), the
+    nested search takes it from the warm scan.  With a scan of +-1e-4 around ``xi_x^(1)``
+    (the exact ``xi_x`` is 0.1-0.4 % away) and 1.001 around ``R_x^(1)`` (the exact ``R_xx``
+    is 0.3-2 % above), scipy's bracket search carries that search out of the scan to the
+    optimum the Newton search finds."""
     delta = np.array([2.3, 3.5])
     search = dict(method="exact", grid=12, xtol=1e-6)
     wide = optimize.optimize_radius_ratio(delta, **search)
+    monkeypatch.setattr(optimize, "NEWTON_TRUST", 1e-12)
     monkeypatch.setattr(optimize, "WARM_XI_WIDTH", 1e-4)
     monkeypatch.setattr(optimize, "WARM_R_BRACKET", 1.001)
     narrow = optimize.optimize_radius_ratio(delta, **search)

@@ -840,9 +840,24 @@ WARM_R_BRACKET = 1.1
 #: Steps (evaluations of every point's peak over ``R``, all points together) a search over
 #: ``xi`` takes: the scan, the bracket search and scipy's ``find_minimum``, as measured on
 #: the paper's optimizations (delta 2.5-10, 1-60 values, three models: 16-18 steps from a
-#: full scan to ``xtol = 1e-9``, 6-7 from the warm start's 3-point scan to 1e-6): what
-#: :class:`_Steps` expects before it has seen a search end.
-EXPECTED_STEPS = {"full": 17, "warm": 7}
+#: full scan to ``xtol = 1e-9``, 6-7 from the warm start's 3-point scan to 1e-6); and the
+#: Newton iterations of a warm start (3-4): what :class:`_Steps` expects before it has seen
+#: a search end.
+EXPECTED_STEPS = {"full": 17, "warm": 7, "newton": 4}
+
+#: The joint Newton search of a warm start (:func:`_newton_optimum`): the first stencil's
+#: steps in ``xi`` and ``log R`` (about the distance of the exact optimum from the
+#: first-harmonic one, < 1 % on the paper's optimizations), the smallest step (where the
+#: central differences' truncation, ~ step^2, and the solver's rounding, ~ rtol/step, are
+#: both ~1e-7 at rtol 1e-10), the largest Newton step trusted (a longer one gives the point
+#: to the nested search) and the iterations at most.
+NEWTON_FIRST_STEP = 3e-3
+NEWTON_SMALLEST_STEP = 1e-3
+NEWTON_TRUST = 0.05
+NEWTON_ITERATIONS = 6
+#: A point is done when its Newton step is within this fraction of ``xtol``: its optimum is
+#: the stencil's centre, a step from the true one (within the differences' error).
+NEWTON_SETTLED = 0.1
 
 
 class _Steps:
@@ -930,14 +945,22 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
         start = _optimize_xi(solvers_for(method_for("first-harmonic")), everyone, bounds,
                              bounds, grid=24, xtol=XTOL, inner=inner)
         warm = np.isfinite(start["xi_x"]) & (start["status"] == 0)
-        # the warm search, and the full one of the points without a warm start after it
-        steps.expected = EXPECTED_STEPS["warm"] * bool(warm.any()) + EXPECTED_STEPS[
+        # the Newton search, and the full one of the points without a warm start after it
+        steps.expected = EXPECTED_STEPS["newton"] * bool(warm.any()) + EXPECTED_STEPS[
             "full"] * bool((~warm).any())
         found = {k: np.empty_like(v) for k, v in start.items()}
+        # the joint Newton search first; the points it gives up go to the nested searches
+        newton = _newton_optimum(solvers_for(solver), everyone[warm], start, bounds,
+                                 xtol=xtol, step=steps.step)
+        done = np.zeros(warm.shape, dtype=bool)
+        done[everyone[warm][newton["converged"]]] = True
+        for k in found:
+            found[k][everyone[warm]] = newton[k]
+        warm &= ~done
         for rows, scan, search in (
                 (everyone[warm], "warm", dict(grid=3, xtol=xtol, inner=dict(
                     inner, grid=3, bracket=WARM_R_BRACKET))),
-                (everyone[~warm], "full", dict(grid=grid, xtol=xtol, inner=inner))):
+                (everyone[~warm & ~done], "full", dict(grid=grid, xtol=xtol, inner=inner))):
             if not rows.size:
                 continue
             limits = tuple(b[rows] for b in bounds)
@@ -959,6 +982,88 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
     return [RadiusRatioOptimum(**{k: v[which == k_model].reshape(shape)
                                   for k, v in dict(found, eps=amplitude).items()})
             for k_model in range(len(models))]
+
+
+#: The stencil of :func:`_newton_optimum`, in steps of ``(xi, log R)``: the centre, the four
+#: neighbours of the central differences and one corner for the mixed derivative.
+_STENCIL = np.array([(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1)], dtype=float)
+
+
+def _newton_optimum(solvers_at, index, start, limits, *, xtol, step=None) -> dict:
+    """The optimum ``(xi_x, R_xx)`` of ``|V|`` for the points ``index`` by Newton's method in
+    ``(xi, log R)`` from the first-harmonic optimum ``start`` (all points together).
+
+    Each iteration solves a 6-point stencil per point (:data:`_STENCIL`): the gradient and
+    the diagonal of the Hessian by central differences, the mixed derivative from one
+    corner; the step ``-H^-1 g`` follows, and the stencil shrinks with it (to
+    :data:`NEWTON_SMALLEST_STEP`).  A point is done when its Newton step is within
+    ``NEWTON_SETTLED xtol`` in both; its optimum is then the stencil's centre (a point
+    solved: ``V_xx`` and its status are the solver's there).  A point is given up
+    (``converged`` False) where a value is not finite or not trusted (a status), the
+    Hessian is not that of a maximum, the step exceeds :data:`NEWTON_TRUST` or leaves
+    ``limits`` of ``xi``, or after :data:`NEWTON_ITERATIONS`; the nested search then takes
+    it.  Quadratic convergence from within ~1 % takes 3-4 iterations: about 20 solves an
+    optimum, where the nested search takes about 70.  ``step()`` is called after each
+    iteration.
+
+    Returns flat ``xi_x, R_xx, V_xx, status`` and ``converged`` (a dict).
+    """
+    index = np.asarray(index)
+    count = index.size
+    out = dict(xi_x=np.full(count, np.nan), R_xx=np.full(count, np.nan),
+               V_xx=np.full(count, np.nan), status=np.zeros(count, dtype=np.int64),
+               converged=np.zeros(count, dtype=bool))
+    if not count:
+        return out
+    centre = np.stack([start["xi_x"][index], np.log(start["R_xx"][index])], axis=1)
+    sign = np.sign(start["V_xx"][index])
+    lower, upper = limits[0][index], limits[1][index]
+    steps = np.full((count, 2), NEWTON_FIRST_STEP)
+    active = np.arange(count)
+    for _ in range(NEWTON_ITERATIONS):
+        if not active.size:
+            break
+        points = centre[active, None, :] + _STENCIL[None, :, :] * steps[active, None, :]
+        rows = np.repeat(active, len(_STENCIL))
+        xi, log_R = points[..., 0].ravel(), points[..., 1].ravel()
+        inside = (xi > lower[rows]) & (xi < upper[rows])
+        V = np.full(xi.size, np.nan)
+        status = np.zeros(xi.size, dtype=np.int64)
+        if inside.any():
+            solvers = solvers_at(xi[inside], index[rows[inside]])
+            V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
+                                                         np.arange(int(inside.sum())))
+        if step is not None:
+            step()
+        f = (sign[rows] * V).reshape(-1, len(_STENCIL))
+        trusted = np.isfinite(f).all(axis=1) & (status.reshape(f.shape) == 0).all(axis=1)
+        h = steps[active]
+        gradient = np.stack([(f[:, 1] - f[:, 2]) / (2 * h[:, 0]),
+                             (f[:, 3] - f[:, 4]) / (2 * h[:, 1])], axis=1)
+        f_xx = (f[:, 1] - 2 * f[:, 0] + f[:, 2]) / h[:, 0] ** 2
+        f_yy = (f[:, 3] - 2 * f[:, 0] + f[:, 4]) / h[:, 1] ** 2
+        f_xy = (f[:, 5] - f[:, 1] - f[:, 3] + f[:, 0]) / (h[:, 0] * h[:, 1])
+        determinant = f_xx * f_yy - f_xy ** 2
+        maximum = trusted & (f_xx < 0) & (determinant > 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            move = np.stack([-(f_yy * gradient[:, 0] - f_xy * gradient[:, 1]),
+                             -(f_xx * gradient[:, 1] - f_xy * gradient[:, 0])],
+                            axis=1) / determinant[:, None]
+        length = np.abs(move)
+        ok = maximum & np.isfinite(move).all(axis=1) & (length.max(axis=1) <= NEWTON_TRUST)
+        done = ok & (length <= NEWTON_SETTLED * xtol).all(axis=1)
+        finished = active[done]
+        out["xi_x"][finished], out["R_xx"][finished] = (centre[finished, 0],
+                                                        np.exp(centre[finished, 1]))
+        first = len(_STENCIL) * np.flatnonzero(done)
+        out["V_xx"][finished], out["status"][finished] = V[first], status[first]
+        out["converged"][finished] = True
+        going = ok & ~done
+        moving = active[going]
+        centre[moving] += move[going]
+        steps[moving] = np.clip(2 * length[going], NEWTON_SMALLEST_STEP, steps[moving])
+        active = moving
+    return out
 
 
 def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner,
