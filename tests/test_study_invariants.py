@@ -100,6 +100,31 @@ def test_the_newton_search_ends_every_warm_start_of_the_paper(monkeypatch):
     assert 2 * 3 <= len(steps) <= 2 * 4
 
 
+def test_the_newton_search_ends_every_peak_over_R_of_the_paper(monkeypatch):
+    """The exact peak over ``R`` of Figs. 6-7 (the Hubert swimmer, eps up to touching):
+    Newton in ``log R`` from ``R_x^(1)`` settles every point (the search takes none), at
+    the peak the search finds: ``V_x`` to 1e-10, ``R_x`` to 1e-6."""
+    eps = np.linspace(0.025, 1.875, 25)
+    groups = dict(xi=0.625, delta=3.5, eps=eps, sigma_a=8.0, sigma_b=8.0, method="exact")
+    searched = []
+    original = optimize._searched_peak
+
+    def counted(solvers, index, *args, **kwargs):
+        searched.append(len(index))
+        return original(solvers, index, *args, **kwargs)
+
+    monkeypatch.setattr(optimize, "_searched_peak", counted)
+    newton = optimize.maximize_over_R(**groups)
+    assert searched == []
+    monkeypatch.setattr(optimize, "NEWTON_TRUST", 0.0)  # Newton gives every point up
+    search = optimize.maximize_over_R(**groups)
+    assert searched == [eps.size]
+    np.testing.assert_array_equal(newton.status, 0)
+    np.testing.assert_array_equal(search.status, 0)
+    np.testing.assert_allclose(newton.V_x, search.V_x, rtol=1e-10)
+    np.testing.assert_allclose(newton.R_x, search.R_x, rtol=1e-6)
+
+
 def test_a_warm_scan_that_misses_the_optimum_follows_it(monkeypatch):
     """Where the Newton search gives a point up (here: every step beyond its trust), the
     nested search takes it from the warm scan.  With a scan of +-1e-4 around ``xi_x^(1)``

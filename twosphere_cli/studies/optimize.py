@@ -317,6 +317,104 @@ def search_extremum(magnitude: Callable[[np.ndarray, np.ndarray], np.ndarray], l
                     status=status.reshape(shape))
 
 
+#: :func:`newton_maximum`: the first stencil's step (about the distance of the exact
+#: optimum from the first-harmonic one, < 1 % on the paper's optimizations), the smallest
+#: step (where the central differences' truncation, ~ step^2, and the solver's rounding,
+#: ~ rtol/step, are both ~1e-7 at rtol 1e-10), the largest Newton step trusted, the
+#: iterations at most; a point is done when its step is within ``NEWTON_SETTLED xtol``, or
+#: ``NEWTON_FLOOR`` (below it a step is the differences' rounding: the maximum is then
+#: located to their truncation error, 3e-8 to 1e-7 relative in ``R_x`` at the smallest step,
+#: where a search to ``xtol = 1e-9`` of the same values gets 1e-8).
+NEWTON_FIRST_STEP = 3e-3
+NEWTON_SMALLEST_STEP = 1e-3
+NEWTON_TRUST = 0.05
+NEWTON_ITERATIONS = 6
+NEWTON_SETTLED = 0.1
+NEWTON_FLOOR = 1e-8
+
+#: Stencils of :func:`newton_maximum` in steps per coordinate: the centre, the neighbours of
+#: the central differences, and in 2-D one corner for the mixed derivative.
+_STENCILS = {1: np.array([(0,), (1,), (-1,)], dtype=float),
+             2: np.array([(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1)], dtype=float)}
+
+
+@dataclasses.dataclass(frozen=True)
+class NewtonMaximum:
+    """Result of :func:`newton_maximum`: per point, the last centre ``x`` (the maximum where
+    ``converged``), the payload ``V`` and ``status`` solved there."""
+
+    x: np.ndarray
+    V: np.ndarray
+    status: np.ndarray
+    converged: np.ndarray
+
+
+def newton_maximum(value, centre, *, xtol: float, step=None) -> NewtonMaximum:
+    """Maximize ``f`` from ``centre`` (points x 1 or 2 coordinates) by Newton's method on
+    central differences, all points together.
+
+    Each iteration evaluates a stencil per point (:data:`_STENCILS`): the gradient and the
+    Hessian's diagonal by central differences, in 2-D the mixed derivative from one corner;
+    the step ``-H^-1 g`` follows, and the stencil shrinks with it (to
+    :data:`NEWTON_SMALLEST_STEP`).  A point is done when its step is within ``max(
+    NEWTON_SETTLED xtol, NEWTON_FLOOR)`` in every coordinate: its maximum is the centre, a
+    point evaluated (its payload is the solver's there).  A point is given up (``converged``
+    False) where a value is not finite or carries a status, the Hessian is not that of a
+    maximum, the step exceeds :data:`NEWTON_TRUST`, or after :data:`NEWTON_ITERATIONS`.
+    From within ~1 % quadratic convergence takes 3-4 iterations.
+
+    ``value(points, rows) -> (f, V, status)`` for ``points`` (m x n) of the points ``rows``
+    (m); ``step()`` is called after each iteration.
+    """
+    centre = np.array(centre, dtype=float)
+    count, dimension = centre.shape
+    stencil = _STENCILS[dimension]
+    settled = max(NEWTON_SETTLED * xtol, NEWTON_FLOOR)
+    out = NewtonMaximum(x=centre, V=np.full(count, np.nan),
+                        status=np.zeros(count, dtype=np.int64),
+                        converged=np.zeros(count, dtype=bool))
+    steps = np.full((count, dimension), NEWTON_FIRST_STEP)
+    active = np.arange(count)
+    for _ in range(NEWTON_ITERATIONS):
+        if not active.size:
+            break
+        h = steps[active]
+        points = centre[active, None, :] + stencil[None, :, :] * h[:, None, :]
+        f, V, status = value(points.reshape(-1, dimension), np.repeat(active, len(stencil)))
+        if step is not None:
+            step()
+        f = np.asarray(f, dtype=float).reshape(-1, len(stencil))
+        trusted = np.isfinite(f).all(axis=1) & (status.reshape(f.shape) == 0).all(axis=1)
+        ups, downs = f[:, 1:2 * dimension:2], f[:, 2:2 * dimension + 1:2]
+        gradient = (ups - downs) / (2 * h)
+        diagonal = (ups - 2 * f[:, :1] + downs) / h ** 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if dimension == 1:
+                maximum = diagonal[:, 0] < 0
+                move = -gradient / diagonal
+            else:
+                mixed = (f[:, 5] - f[:, 1] - f[:, 3] + f[:, 0]) / (h[:, 0] * h[:, 1])
+                determinant = diagonal[:, 0] * diagonal[:, 1] - mixed ** 2
+                maximum = (diagonal[:, 0] < 0) & (determinant > 0)
+                move = -np.column_stack([
+                    diagonal[:, 1] * gradient[:, 0] - mixed * gradient[:, 1],
+                    diagonal[:, 0] * gradient[:, 1] - mixed * gradient[:, 0],
+                ]) / determinant[:, None]
+        length = np.abs(move)
+        ok = (trusted & maximum & np.isfinite(move).all(axis=1)
+              & (length.max(axis=1) <= NEWTON_TRUST))
+        done = ok & (length <= settled).all(axis=1)
+        finished, first = active[done], len(stencil) * np.flatnonzero(done)
+        out.V[finished], out.status[finished] = V[first], status[first]
+        out.converged[finished] = True
+        going = ok & ~done
+        moving = active[going]
+        centre[moving] += move[going]
+        steps[moving] = np.clip(2 * length[going], NEWTON_SMALLEST_STEP, steps[moving])
+        active = moving
+    return out
+
+
 @dataclasses.dataclass(frozen=True)
 class RMaximum:
     """Extremum of ``V`` over the scale number: ``R_x`` and ``V_x = V(R_x)`` (Eq. 4.6).
@@ -519,8 +617,9 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
                      R_bounds=(1e-12, 1e12)) -> RMaximum:
     """:func:`maximize_over_R` of the points ``index`` of ``solvers`` (flat results).
 
-    The closed form where every pair is the first harmonic of a paper model; the search
-    (with ``R_0 = R_x^(1)``) where every model is a paper model; the search from ``R_0 = 1``
+    The closed form where every pair is the first harmonic of a paper model; where every
+    model is a paper model, :func:`newton_maximum` in ``log R`` from ``R_x^(1)``, and the
+    search (with ``R_0 = R_x^(1)``) for the points it gives up; the search from ``R_0 = 1``
     and on the branch of ``V`` at the scan's low end where none is.
     """
     index = np.asarray(index)
@@ -541,7 +640,42 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
         V, status, _ = solvers.solve(np.exp(guess - width), index)
         branch = np.where(status & int(Status.ROUNDING_FLOOR), 0.0, np.sign(V))
 
-    best = _BestSeen(count)
+    R_x, V_x = np.full(count, np.nan), np.full(count, np.nan)
+    status = np.zeros(count, dtype=np.int64)
+    todo = np.arange(count)
+    if first is not None:  # Newton from R_x^(1); the search takes the points it gives up
+        started = np.flatnonzero(np.isfinite(first.R_x) & (np.asarray(first.C) > 0))
+        sign = np.sign(np.asarray(first.A)[started])
+        # as the search: within R_bounds, or within its scan without them
+        low, high = ((guess[started] - width, guess[started] + width) if R_bounds is None
+                     else np.log(R_bounds))
+
+        def signed_speed(points, rows):
+            log_R = points[:, 0]
+            inside = (log_R > np.broadcast_to(low, started.shape)[rows]) & (
+                log_R < np.broadcast_to(high, started.shape)[rows])
+            V, status = np.full(log_R.size, np.nan), np.zeros(log_R.size, dtype=np.int64)
+            V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
+                                                         index[started[rows[inside]]])
+            return sign[rows] * V, V, status
+
+        newton = newton_maximum(signed_speed, guess[started, None], xtol=xtol)
+        done = started[newton.converged]
+        R_x[done] = np.exp(newton.x[newton.converged, 0])
+        V_x[done], status[done] = newton.V[newton.converged], newton.status[newton.converged]
+        todo = np.setdiff1d(todo, done)
+    if todo.size:
+        R_x[todo], V_x[todo], status[todo] = _searched_peak(
+            solvers, index[todo], guess[todo], branch[todo], xtol=xtol, width=width,
+            grid=grid, R_bounds=R_bounds)
+    return RMaximum(R_x=R_x, V_x=V_x, status=status)
+
+
+def _searched_peak(solvers, index, guess, branch, *, xtol, width, grid, R_bounds):
+    """The peak over ``R`` of :func:`_maximize_over_R` by :func:`search_extremum` over
+    ``log R`` within ``guess +- width`` (followed to ``R_bounds``), on the ``branch`` of
+    ``V`` (its sign; 0 any): flat ``R_x, V_x, status``."""
+    best = _BestSeen(index.size)
 
     def speed(log_R, rows):
         V, status, _ = solvers.solve(np.exp(log_R), index[rows])
@@ -567,8 +701,7 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
             V_x[solvable[fresh]], at_peak[fresh], _ = solvers.solve(R_x[solvable[fresh]],
                                                                     index[solvable[fresh]])
         status[solvable] |= at_peak & ~int(Status.NO_INERTIA)
-    status = flag_non_finite(status, R_x, V_x)
-    return RMaximum(R_x=R_x, V_x=V_x, status=status)
+    return R_x, V_x, flag_non_finite(status, R_x, V_x)
 
 
 #: The range of ``R`` a reversal is searched in (:func:`reversal_over_R`).
@@ -845,19 +978,6 @@ WARM_R_BRACKET = 1.1
 #: a search end.
 EXPECTED_STEPS = {"full": 17, "warm": 7, "newton": 4}
 
-#: The joint Newton search of a warm start (:func:`_newton_optimum`): the first stencil's
-#: steps in ``xi`` and ``log R`` (about the distance of the exact optimum from the
-#: first-harmonic one, < 1 % on the paper's optimizations), the smallest step (where the
-#: central differences' truncation, ~ step^2, and the solver's rounding, ~ rtol/step, are
-#: both ~1e-7 at rtol 1e-10), the largest Newton step trusted (a longer one gives the point
-#: to the nested search) and the iterations at most.
-NEWTON_FIRST_STEP = 3e-3
-NEWTON_SMALLEST_STEP = 1e-3
-NEWTON_TRUST = 0.05
-NEWTON_ITERATIONS = 6
-#: A point is done when its Newton step is within this fraction of ``xtol``: its optimum is
-#: the stencil's centre, a step from the true one (within the differences' error).
-NEWTON_SETTLED = 0.1
 
 
 class _Steps:
@@ -984,86 +1104,29 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
             for k_model in range(len(models))]
 
 
-#: The stencil of :func:`_newton_optimum`, in steps of ``(xi, log R)``: the centre, the four
-#: neighbours of the central differences and one corner for the mixed derivative.
-_STENCIL = np.array([(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1)], dtype=float)
-
-
 def _newton_optimum(solvers_at, index, start, limits, *, xtol, step=None) -> dict:
-    """The optimum ``(xi_x, R_xx)`` of ``|V|`` for the points ``index`` by Newton's method in
-    ``(xi, log R)`` from the first-harmonic optimum ``start`` (all points together).
-
-    Each iteration solves a 6-point stencil per point (:data:`_STENCIL`): the gradient and
-    the diagonal of the Hessian by central differences, the mixed derivative from one
-    corner; the step ``-H^-1 g`` follows, and the stencil shrinks with it (to
-    :data:`NEWTON_SMALLEST_STEP`).  A point is done when its Newton step is within
-    ``NEWTON_SETTLED xtol`` in both; its optimum is then the stencil's centre (a point
-    solved: ``V_xx`` and its status are the solver's there).  A point is given up
-    (``converged`` False) where a value is not finite or not trusted (a status), the
-    Hessian is not that of a maximum, the step exceeds :data:`NEWTON_TRUST` or leaves
-    ``limits`` of ``xi``, or after :data:`NEWTON_ITERATIONS`; the nested search then takes
-    it.  Quadratic convergence from within ~1 % takes 3-4 iterations: about 20 solves an
-    optimum, where the nested search takes about 70.  ``step()`` is called after each
-    iteration.
-
-    Returns flat ``xi_x, R_xx, V_xx, status`` and ``converged`` (a dict).
-    """
+    """The optimum ``(xi_x, R_xx)`` of ``|V|`` for the points ``index`` by
+    :func:`newton_maximum` in ``(xi, log R)`` from the first-harmonic optimum ``start``,
+    within the ``limits`` of ``xi``.  Returns flat ``xi_x, R_xx, V_xx, status`` and
+    ``converged`` (a dict): the points not converged are left to the nested search."""
     index = np.asarray(index)
-    count = index.size
-    out = dict(xi_x=np.full(count, np.nan), R_xx=np.full(count, np.nan),
-               V_xx=np.full(count, np.nan), status=np.zeros(count, dtype=np.int64),
-               converged=np.zeros(count, dtype=bool))
-    if not count:
-        return out
-    centre = np.stack([start["xi_x"][index], np.log(start["R_xx"][index])], axis=1)
     sign = np.sign(start["V_xx"][index])
-    lower, upper = limits[0][index], limits[1][index]
-    steps = np.full((count, 2), NEWTON_FIRST_STEP)
-    active = np.arange(count)
-    for _ in range(NEWTON_ITERATIONS):
-        if not active.size:
-            break
-        points = centre[active, None, :] + _STENCIL[None, :, :] * steps[active, None, :]
-        rows = np.repeat(active, len(_STENCIL))
-        xi, log_R = points[..., 0].ravel(), points[..., 1].ravel()
-        inside = (xi > lower[rows]) & (xi < upper[rows])
+
+    def speed(points, rows):
+        xi, log_R = points[:, 0], points[:, 1]
+        inside = (xi > limits[0][index[rows]]) & (xi < limits[1][index[rows]])
         V = np.full(xi.size, np.nan)
         status = np.zeros(xi.size, dtype=np.int64)
         if inside.any():
             solvers = solvers_at(xi[inside], index[rows[inside]])
             V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
                                                          np.arange(int(inside.sum())))
-        if step is not None:
-            step()
-        f = (sign[rows] * V).reshape(-1, len(_STENCIL))
-        trusted = np.isfinite(f).all(axis=1) & (status.reshape(f.shape) == 0).all(axis=1)
-        h = steps[active]
-        gradient = np.stack([(f[:, 1] - f[:, 2]) / (2 * h[:, 0]),
-                             (f[:, 3] - f[:, 4]) / (2 * h[:, 1])], axis=1)
-        f_xx = (f[:, 1] - 2 * f[:, 0] + f[:, 2]) / h[:, 0] ** 2
-        f_yy = (f[:, 3] - 2 * f[:, 0] + f[:, 4]) / h[:, 1] ** 2
-        f_xy = (f[:, 5] - f[:, 1] - f[:, 3] + f[:, 0]) / (h[:, 0] * h[:, 1])
-        determinant = f_xx * f_yy - f_xy ** 2
-        maximum = trusted & (f_xx < 0) & (determinant > 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            move = np.stack([-(f_yy * gradient[:, 0] - f_xy * gradient[:, 1]),
-                             -(f_xx * gradient[:, 1] - f_xy * gradient[:, 0])],
-                            axis=1) / determinant[:, None]
-        length = np.abs(move)
-        ok = maximum & np.isfinite(move).all(axis=1) & (length.max(axis=1) <= NEWTON_TRUST)
-        done = ok & (length <= NEWTON_SETTLED * xtol).all(axis=1)
-        finished = active[done]
-        out["xi_x"][finished], out["R_xx"][finished] = (centre[finished, 0],
-                                                        np.exp(centre[finished, 1]))
-        first = len(_STENCIL) * np.flatnonzero(done)
-        out["V_xx"][finished], out["status"][finished] = V[first], status[first]
-        out["converged"][finished] = True
-        going = ok & ~done
-        moving = active[going]
-        centre[moving] += move[going]
-        steps[moving] = np.clip(2 * length[going], NEWTON_SMALLEST_STEP, steps[moving])
-        active = moving
-    return out
+        return sign[rows] * V, V, status
+
+    centre = np.column_stack([start["xi_x"][index], np.log(start["R_xx"][index])])
+    found = newton_maximum(speed, centre, xtol=xtol, step=step)
+    return dict(xi_x=found.x[:, 0], R_xx=np.exp(found.x[:, 1]), V_xx=found.V,
+                status=found.status, converged=found.converged)
 
 
 def _optimize_xi(solvers_at, index, scan_range, limits, *, grid, xtol, inner,
