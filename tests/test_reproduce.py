@@ -276,6 +276,8 @@ def test_jobs_keep_one_study_in_one_worker():
 def test_jobs_interrupted_stop_the_workers_and_keep_whole_cases(tmp_path):
     """SIGINT to reproduce --jobs 2: exit 130, no report, every case written is whole (its
     manifest's files all there), no stage left, and no worker outlives the run."""
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("one usable core: --jobs 2 runs in one process")
     import json
     import signal
     import time
