@@ -21,12 +21,13 @@ import pathlib
 import re
 import stat
 import tomllib
+from importlib import resources
 from typing import Any, Callable, Optional
 
 import numpy as np
 import tomli_w
 
-from . import published
+from . import data, published
 from .data import navier_stokes_document
 from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
@@ -126,86 +127,13 @@ SCHEMA: dict[str, Any] = {
 }
 
 #: The command line of the case keys that have one: ``(section, key) -> (flag, --help group,
-#: help)``; a command takes the flags of the keys its modes read (:class:`CommandSpec`).
-#: ``--x/--no-x`` is a switch.  Messages name a key given as a flag by its flag.
-_GROUPS, _UNITS, _SOLVER_GROUP = "Swimmer (groups)", "Swimmer in units (any consistent system)", \
-    "Solver"
+#: help)``, from data/commands.toml; a command takes the flags of the keys its modes read
+#: (:class:`CommandSpec`).  ``--x/--no-x`` is a switch.  Messages name a key given as a flag
+#: by its flag.
+_TEXTS = tomllib.loads(resources.files(data).joinpath("commands.toml").read_text("utf-8"))
 FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
-    ("swimmer", "xi"): ("--xi", _GROUPS, "radius ratio b/a"),
-    ("swimmer", "delta"): ("--delta", _GROUPS, "distance ratio d/a"),
-    ("swimmer", "eps"): ("--eps", _GROUPS, "amplitude ratio f/a"),
-    ("swimmer", "sigma_a"): ("--sigma-a", _GROUPS, "density ratio rho_a/rho (default 1)"),
-    ("swimmer", "sigma_b"): ("--sigma-b", _GROUPS, "density ratio rho_b/rho (default 1)"),
-    ("fluid", "R"): ("--R", _GROUPS, "scale number a^2 omega rho/eta"),
-    ("swimmer", "skip_invalid"): ("--skip-invalid/--no-skip-invalid", _GROUPS,
-                                  "keep going past points whose spheres overlap (their row "
-                                  "stays, V empty, note says why)"),
-    ("swimmer", "stroke"): ("--stroke", _GROUPS, "stroke rule instead of --eps: f = d-2a "
-                            "(default) or f = d-a-b"),
-    ("swimmer", "a"): ("--a", _UNITS, "radius a"), ("swimmer", "b"): ("--b", _UNITS, "radius b"),
-    ("swimmer", "d"): ("--d", _UNITS, "mean distance d"),
-    ("swimmer", "f"): ("--f", _UNITS, "stroke amplitude f"),
-    ("swimmer", "rho_a"): ("--rho-a", _UNITS, "density of sphere a"),
-    ("swimmer", "rho_b"): ("--rho-b", _UNITS, "density of sphere b"),
-    ("fluid", "eta"): ("--eta", _UNITS, "fluid viscosity (with the swimmer as groups: a = 1, "
-                       "R = omega rho/eta)"),
-    ("fluid", "rho"): ("--rho", _UNITS, "fluid density"),
-    ("fluid", "omega"): ("--omega", _UNITS, "angular frequency"),
-    ("solver", "model"): ("--model", _SOLVER_GROUP, "model (repeatable)"),
-    ("solver", "method"): ("--method", _SOLVER_GROUP, "solution method (repeatable; default "
-                           "first-harmonic)"),
-    ("solver", "harmonics"): ("--harmonics", _SOLVER_GROUP, "order N of --method harmonics "
-                              "(default 8)"),
-    ("optimize", "small_amplitude"): ("--small-amplitude/--no-small-amplitude", _SOLVER_GROUP,
-                                      "optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) "
-                                      "instead"),
-    ("optimize", "exact_delta"): ("--exact-delta", _SOLVER_GROUP, "delta values of the exact "
-                                  "and harmonics optima, if not --delta (they cost ~1000 "
-                                  "solves a point)"),
-    ("sweep", "over"): ("--over", "Sweep", "sweep this group instead of R: R_x, V_x at each "
-                        "value (Figs. 6-7)"),
-    ("sweep", "curves"): ("--curve", "Sweep", "V(R) curves to draw (repeatable; default: the "
-                          "--method values)"),
-    ("sweep", "find"): ("--find", "Sweep", "with --over: the peak R_x, V_x over R (default) or "
-                        "the reversal R_rev, where V(R) turns negative beyond its peak"),
-    ("power", "R_a"): ("--R-a", "Power", "R_a = a^2 omega rho_a/eta"),
-    ("power", "S_a"): ("--S-a", "Power", "S_a = rho/rho_a"),
-    ("power", "grid"): ("--grid/--pairs", "Power", "outer product of R_a and S_a (default) or "
-                        "pairs in order"),
-    ("power", "table1"): ("--table1/--no-table1", "Power", "the 12 points of Table I, with the "
-                          "paper's values beside ours"),
-    ("navier_stokes", "R"): ("--R", "Navier-Stokes", "R of the model curves (default "
-                             "0.05:1000:121:log); with --solve the R of the solver (default "
-                             "1,10,100; seconds each on an idle core, a minute under load)"),
-    ("navier_stokes", "solve"): ("--solve/--no-solve", "Navier-Stokes", "solve the "
-                                 "small-amplitude Navier-Stokes equations (finite elements) "
-                                 "for the swimmer of --xi --delta --sigma-a --sigma-b instead "
-                                 "of comparing the models with the shipped data"),
-    ("navier_stokes", "optimum"): ("--optimum/--no-optimum", "Navier-Stokes", "the "
-                                   "Navier-Stokes optimum xi and R of v2 at --delta "
-                                   "--sigma-a --sigma-b (solver: about 35 solves), beside "
-                                   "each model's own small-amplitude optimum"),
-    ("output", "dir"): ("--out", "Output", "output directory"),
-    ("output", "name"): ("--name", "Output", "base name of the output files (default: the "
-                         "case file's name, else what ran: sweep-R.* for a sweep over R "
-                         "(also typed as sweep), sweep-eps.* for a sweep over eps, "
-                         "optimize-xi.*, ...)"),
-    ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
-    ("output", "figure"): ("--figure/--no-figure", "Output", "write the figures (default) or "
-                           "not"),
-    ("figure", "style"): ("--style", "Output", "figure style: paper (default; one journal "
-                          "column, no title), talk, or a matplotlib .mplstyle file"),
-    # the axes of every figure a command draws (options.figure_options)
-    ("figure", "xscale"): ("--xscale", "Figure", "x axis: linear, log or symlog (signed log); "
-                           "default: the command's"),
-    ("figure", "yscale"): ("--yscale", "Figure", "y axis: linear, log or symlog (signed log); "
-                           "default: the command's"),
-    ("figure", "xlim"): ("--xlim", "Figure", "x axis range LOW,HIGH (default: the data's)"),
-    ("figure", "ylim"): ("--ylim", "Figure", "y axis range LOW,HIGH (default: the data's)"),
-    ("figure", "markevery"): ("--markevery", "Figure", "a marker on every N-th point of a "
-                              "curve of markers, a thin line through all (default: a marker "
-                              "on every point)"),
-}
+    tuple(key.split(".")): (flag, group, text)
+    for group, flags in _TEXTS["flags"].items() for key, (flag, text) in flags.items()}
 #: The flag that sets each case key (for messages that name what the user typed).
 FLAG_NAMES = {key: flag for key, (flag, _, _) in FLAGS.items()}
 
@@ -1218,13 +1146,17 @@ class CommandSpec:
     recipe is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
 
     name: str
-    help: str
     modes: dict
     section: Optional[str] = None
     aliases: tuple = ()
     parallel: bool = False
     force: bool = True
     refused: frozenset = frozenset()
+
+    @property
+    def help(self) -> str:
+        """Its ``--help`` text (data/commands.toml)."""
+        return _TEXTS["help"][self.name]
 
     def mode_of(self, document: dict) -> str:
         fallback = next(name for name, mode in self.modes.items() if mode.when is None)
@@ -1469,17 +1401,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             needs=("xi", "delta", "eps", "R"), inertialess=True, reasons={
                 "figure": "velocity draws no figure",
                 ("output", "figure"): "velocity draws no figure",
-                ("output", "figure_formats"): "velocity draws no figure"})},
-        help="""V at one point or a grid of points, for each model and method.
-
-    For first-harmonic also A, B, C (V = A R/(B + C R^2)), R_x, V_x and the half width.
-    Prints only, unless --out is given (then the CSV and the resolved case are written).
-
-    \b
-    Example:
-      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 \\
-          --method first-harmonic --method exact --format json
-    """),
+                ("output", "figure_formats"): "velocity draws no figure"})}),
     CommandSpec(
         "sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
             "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS
@@ -1507,25 +1429,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                     "find") == "reversal" else ("R_x", "V_x")),
                 reasons={"fluid": "the peak R_x is searched over R",
                          ("fluid", "omega"): _FREQUENCY_FOUND,
-                         ("sweep", "curves"): "curves are V(R) curves (sweep over R)"})},
-        help="""V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
-
-    Curves: exact, first-harmonic, harmonics, asymptotic (Eq. 6.1) and hubert (Eq. 6.1 with
-    bare densities).  Alias: sweep.  In units (--a --b --d --f --rho-a --rho-b --eta --rho,
-    and --omega over R) the table adds omega, mean_speed (omega_x, mean_speed_x at the peak)
-    and the figures draw them.
-
-    \b
-    Examples:
-      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
-          --method exact --method first-harmonic --curve asymptotic --curve hubert
-      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
-          --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
-      twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
-          --model oseen-dipole-streaming --method exact
-      twosphere sweep --a 1e-4 --b 5e-5 --d 3.5e-4 --f 1e-4 --rho-a 1050 --rho-b 1050 \\
-          --eta 1e-3 --rho 1000 --omega 10:100000:9:log
-    """),
+                         ("sweep", "curves"): "curves are V(R) curves (sweep over R)"})}),
     CommandSpec(
         "optimize-xi", aliases=("optimize",), section="optimize",
         refused=_keys("swimmer", "xi", "b"), modes={  # typed by users: refused with the reason
@@ -1564,27 +1468,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                                                 "(Eq. 6.10)",
                          "fluid": "optimize-xi chooses R itself",
                          ("solver", "method"): _SMALL_IS, ("solver", "harmonics"): _SMALL_IS,
-                         ("optimize", "exact_delta"): _SMALL_IS})},
-        help="""The radius ratio xi_x and scale number R_xx that maximize V at given delta.
-
-    Defaults: oseen-dipole, sigma_a = sigma_b = 1, stroke f = d - 2a, first harmonic;
-    --method exact optimizes the exact V.  A range of delta gives curves (Figs. 8-12).
-    Alias: optimize.
-
-    In units (--a --d, --f or the stroke rule, --rho-a --rho-b, --eta --rho) a, d, f, the
-    sphere densities and the fluid are held and b = xi a is varied.  With --omega (a number
-    or a range) xi_x is the fastest at that frequency (R held; b_x, mean_speed); without it
-    the frequency is optimized too: omega_xx, mean_speed_xx at the largest V, the distance
-    per stroke cycle (the speed itself grows on with frequency).
-
-    \b
-    Examples:
-      twosphere optimize --delta 3.5 --format json
-      twosphere optimize --delta 2.5:10:40 --model oseen-dipole --model oseen-star
-      twosphere optimize --delta 2:20:40 --small-amplitude
-      twosphere optimize --a 1e-4 --d 3.5e-4 --f 1e-4 --rho-a 1050 --rho-b 1050 \\
-          --eta 1e-3 --rho 1000 --omega 628.3
-    """),
+                         ("optimize", "exact_delta"): _SMALL_IS})}),
     CommandSpec(
         "expand", force=False, modes={"expansion": Mode(
             _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
@@ -1594,16 +1478,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
                     "sigma_b"),
             reasons={("solver", "method"): _EXPAND_IS, ("solver", "harmonics"): _EXPAND_IS,
-                     ("swimmer", "stroke"): "expand sweeps eps"})},
-        help="""The amplitude expansion of Sec. V: v_2, v_4, and V^(1)(eps) beside its expansion.
-
-    Compares the first-harmonic V^(1), its expansion in eps and the exact V for one
-    swimmer; prints v_2, v_4 (V^(1) = v_2 eps^2 + v_4 eps^4 + ...).
-
-    \b
-    Example:
-      twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
-    """),
+                     ("swimmer", "stroke"): "expand sweeps eps"})}),
     CommandSpec(
         "power", section="power", refused=_keys("swimmer", "rho_b"), modes={
             # by default Table I's swimmer (Sec. VIII)
@@ -1632,33 +1507,13 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                            lambda user: {"power": {"table1": True}}, phrase="with [power.table1]",
                            when=_on("power", "table1"),
                            reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
-                                    ("output", "figure_formats"): _TABLE, "figure": _TABLE})},
-        help="""Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
-
-    In units (--a --b --d --f --rho-a --eta --rho --omega; --omega or --eta a range) the
-    table adds omega, mean_speed and the power P = 8 pi eta omega^2 a^3 D_hat, drawn.
-
-    \b
-    Examples:
-      twosphere power --table1
-      twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method exact
-    """),
+                                    ("output", "figure_formats"): _TABLE, "figure": _TABLE})}),
     CommandSpec(
         "relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
             _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
             lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
                                          "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
-            check=_check_relaxation, reasons=_NO_MARKERS)},
-        help="""chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
-
-    The single pole has the frequency dependence of V^(1)(R); a second pole of negative
-    residue reverses the sign at high frequency, like the swimming reversal of Dombrowski
-    and Klotsa.  The parameters come from the case file ([relaxation]).
-
-    \b
-    Example:
-      twosphere relaxation fig01 --out outputs
-    """),
+            check=_check_relaxation, reasons=_NO_MARKERS)}),
     CommandSpec(
         "navier-stokes", section="navier_stokes", force=False,
         # typed by users who expect them (--eps 1, --method exact): refused with the reason
@@ -1714,35 +1569,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                      "fluid": "the optimum chooses R itself",
                      "figure": _NS_OPTIMUM_TABLE, ("output", "figure"): _NS_OPTIMUM_TABLE,
                      ("output", "figure_formats"): _NS_OPTIMUM_TABLE,
-                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD})},
-        help="""The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
-
-    Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
-    Mech. 952, A8, 2022).  The CSV has each model's v2 at the data's R, the reversal R and
-    curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
-    three and oseen-dipole-streaming (an extension, not the paper's).
-
-    With --solve: v2 of any swimmer (--xi --delta --sigma-a --sigma-b; default the data's
-    xi = 0.5, delta = 3, neutrally buoyant) at each --R (default 1,10,100) from our
-    small-amplitude Navier-Stokes finite-element solver (1.5-4 s a value on an idle core,
-    much more on a loaded one): per R, v2 in
-    Felderhof's sign, v2_error (two mesh levels), status and note; a figure of v2(R) for
-    two or more R.  In units (--a --b --d --rho-a --rho-b --eta --rho --omega, for --R) the
-    table adds omega and mean_speed_per_f2 = v2 omega/a (speed of a small stroke f over f^2).
-
-    With --optimum: the Navier-Stokes optimum (xi, R) of v2 at --delta --sigma-a --sigma-b
-    (default delta = 3, neutrally buoyant; about 35 solver calls, minutes), beside each
-    model's own small-amplitude optimum (xi_x, R_2xx, V_2xx/eps^2, as optimize
-    --small-amplitude) and the Navier-Stokes v2 at it.  Results of the shipped cases are
-    cached as package data (with their provenance) and used when the inputs match exactly.
-
-    \b
-    Examples:
-      twosphere navier-stokes --out results
-      twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
-      twosphere navier-stokes --solve --xi 0.7 --delta 3 --sigma-a 2 --R 1,10,50 --out results
-      twosphere navier-stokes --optimum --delta 3 --out results
-    """),
+                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD})}),
 )}
 #: Aliases of the commands.
 ALIASES = {alias: spec.name for spec in COMMANDS.values() for alias in spec.aliases}
