@@ -1082,7 +1082,6 @@ _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
     "figure", "xscale", "yscale", "xlim", "ylim", "style", "annotation")
 #: What figures of curves drawn as markers read besides (not surfaces, not Fig. 1's lines).
 _MARKERS = _keys("figure", "markevery")
-_NO_MARKERS = {("figure", "markevery"): "its figure has no curve of markers to thin"}
 _SOLVER_DEFAULTS = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
 _DENSITIES = {"sigma_a": 1.0, "sigma_b": 1.0}
 
@@ -1162,6 +1161,13 @@ class CommandSpec:
         fallback = next(name for name, mode in self.modes.items() if mode.when is None)
         return next((name for name, mode in self.modes.items()
                      if mode.when is not None and mode.when(document)), fallback)
+
+    def __post_init__(self) -> None:  # the modes' reasons given as data (data/commands.toml)
+        texts = _TEXTS["reasons"].get(self.name, {})
+        for name, mode in self.modes.items():
+            reasons = {tuple(key.split(".")) if "." in key else key: text
+                       for keys, text in texts.get(name, {}).items() for key in keys.split()}
+            self.modes[name] = dataclasses.replace(mode, reasons={**reasons, **mode.reasons})
 
     def uses(self) -> frozenset:
         """Every key some mode reads: the command's flags (and those of :attr:`refused`)."""
@@ -1372,12 +1378,6 @@ def _solver_swimmer(user: dict) -> dict:
 
 
 _ONE_PAIR = ("optimize-xi draws xi_x(delta) for one pair of densities", "sigma_a", "sigma_b")
-_EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
-_SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
-_NO_XI = "optimize-xi chooses xi itself"
-_NO_B = "optimize-xi chooses b = xi a itself (b_x in the table)"
-_FREQUENCY_FOUND = ("the peak R_x is searched over R, that is over the frequency (omega_x, "
-                    "the frequency of the peak, is in the table)")
 
 
 def _dimensional(document: dict, quantities: tuple) -> tuple:
@@ -1387,189 +1387,117 @@ def _dimensional(document: dict, quantities: tuple) -> tuple:
         return quantities
     return tuple(q if q == "xi_x" else UNIT_COLUMNS.get(q, q) for q in quantities)
 
-_TABLE = "Table I is a table (no figure)"
-_NS_OPTIMUM_TABLE = "the Navier-Stokes optimum is a table (no figure)"
-_EPS_LIMIT = "the solver is the eps -> 0 limit: v2 = V/eps^2"
-_NO_METHOD = ("the solver solves the small-amplitude Navier-Stokes equations (finite "
-              "elements), not Eq. 2.5 by a method")
+
+def _groups_swimmer(user: dict) -> dict:
+    """The default densities; ``--over sigma`` sets sigma_b = sigma_a itself."""
+    over_sigma = user.get("sweep", {}).get("over") == "sigma"
+    return {"swimmer": {"sigma_a": 1.0} if over_sigma else dict(_DENSITIES),
+            "solver": dict(_SOLVER_DEFAULTS)}
+
 
 COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
-    CommandSpec(
-        "velocity", parallel=True,
-        modes={"grid": Mode(_SWIMMER_ALL | _SOLVER | _FILES, lambda user: {
-            "swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)}, grid=True,
-            needs=("xi", "delta", "eps", "R"), inertialess=True, reasons={
-                "figure": "velocity draws no figure",
-                ("output", "figure"): "velocity draws no figure",
-                ("output", "figure_formats"): "velocity draws no figure"})}),
-    CommandSpec(
-        "sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
-            "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS
-                           | _keys("sweep", "over", "curves"),
-                           lambda user: {"swimmer": dict(_DENSITIES),
-                                         "solver": dict(_SOLVER_DEFAULTS),
-                                         "sweep": {"over": "R"},
-                                         "fluid": {"R": _log_range(0.01, 100.0, 121)}},
-                           phrase="to sweep-R over R", grid=True,
-                           needs=("xi", "delta", "eps", "R"), check=_check_sweep_R, reasons={
-                               ("figure", "quantity"): "sweep over R draws V(R)",
-                               ("sweep", "find"): "find is what a sweep --over another group "
-                                                  "finds over R at each value (peak or "
-                                                  "reversal)"}),
-            "over-group": Mode(
-                _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _DRAWN | _MARKERS
-                | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
-                # --over sigma sets sigma_b = sigma_a itself
-                lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
-                    "over") == "sigma" else dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
-                phrase="with [sweep.over] {over}", grid=True, needs=("xi", "delta", "eps"),
-                check=_check_sweep_over, name=lambda d: f"sweep-{d['sweep']['over']}",
-                when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
-                drawn=lambda d: _dimensional(d, ("R_rev",) if d.get("sweep", {}).get(
-                    "find") == "reversal" else ("R_x", "V_x")),
-                reasons={"fluid": "the peak R_x is searched over R",
-                         ("fluid", "omega"): _FREQUENCY_FOUND,
-                         ("sweep", "curves"): "curves are V(R) curves (sweep over R)"})}),
+    CommandSpec("velocity", parallel=True, modes={"grid": Mode(
+        _SWIMMER_ALL | _SOLVER | _FILES,
+        lambda user: {"swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
+        grid=True, needs=("xi", "delta", "eps", "R"), inertialess=True)}),
+    CommandSpec("sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
+        "over-R": Mode(
+            _SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS | _keys("sweep", "over", "curves"),
+            lambda user: {"swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS),
+                          "sweep": {"over": "R"}, "fluid": {"R": _log_range(0.01, 100.0, 121)}},
+            phrase="to sweep-R over R", grid=True, needs=("xi", "delta", "eps", "R"),
+            check=_check_sweep_R),
+        "over-group": Mode(
+            _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _DRAWN
+            | _MARKERS | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
+            _groups_swimmer, phrase="with [sweep.over] {over}", grid=True,
+            needs=("xi", "delta", "eps"), check=_check_sweep_over,
+            name=lambda d: f"sweep-{d['sweep']['over']}",
+            when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
+            drawn=lambda d: _dimensional(d, ("R_rev",) if d.get("sweep", {}).get(
+                "find") == "reversal" else ("R_x", "V_x")))}),
     CommandSpec(
         "optimize-xi", aliases=("optimize",), section="optimize",
         refused=_keys("swimmer", "xi", "b"), modes={  # typed by users: refused with the reason
             "large-amplitude": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke"),
-                            frequency=True) | _SOLVER
-                | _DRAWN | _MARKERS | _keys("optimize", "small_amplitude", "exact_delta")
+                            frequency=True) | _SOLVER | _DRAWN | _MARKERS
+                | _keys("optimize", "small_amplitude", "exact_delta")
                 | _keys("figure", "quantity"),
                 lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
                               "solver": dict(_SOLVER_DEFAULTS),
                               "optimize": {"small_amplitude": False}},
                 drawn=lambda d: ("xi_x", "mean_speed") if "omega" in d.get("fluid", {}) else
                 _dimensional(d, ("xi_x", "R_xx", "V_xx")), needs=("delta",), single=_ONE_PAIR,
-                check=_check_optimize,
-                reasons={("swimmer", "xi"): _NO_XI, ("swimmer", "b"): _NO_B,
-                         "fluid": "optimize-xi chooses R itself (in units: at a given "
-                                  "frequency --omega, or the best frequency without it)"}),
+                check=_check_optimize),
             "small-amplitude": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
-                | _keys("solver", "model")
-                | _DRAWN | _MARKERS | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
+                | _keys("solver", "model") | _DRAWN | _MARKERS
+                | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
                 phrase="with [optimize.small_amplitude]",
                 drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx", "omega_2xx"),
                 when=_on("optimize", "small_amplitude"), needs=("delta",), single=_ONE_PAIR,
-                check=_check_optimize,
-                reasons={("swimmer", "xi"): _NO_XI, ("swimmer", "b"): _NO_B,
-                         ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 "
-                                             "(Eq. 6.10)",
-                         ("swimmer", "f"): "the small-amplitude optimum is per eps^2 "
-                                           "(Eq. 6.10)",
-                         ("fluid", "omega"): "the small-amplitude optimum chooses R itself "
-                                             "(its frequency: omega_2xx)",
-                         ("swimmer", "stroke"): "the small-amplitude optimum is per eps^2 "
-                                                "(Eq. 6.10)",
-                         "fluid": "optimize-xi chooses R itself",
-                         ("solver", "method"): _SMALL_IS, ("solver", "harmonics"): _SMALL_IS,
-                         ("optimize", "exact_delta"): _SMALL_IS})}),
-    CommandSpec(
-        "expand", force=False, modes={"expansion": Mode(
-            _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
-            | _keys("solver", "model") | _DRAWN | _MARKERS,
-            lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
-            needs=("xi", "delta", "R"), check=_check_expand,
-            single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
-                    "sigma_b"),
-            reasons={("solver", "method"): _EXPAND_IS, ("solver", "harmonics"): _EXPAND_IS,
-                     ("swimmer", "stroke"): "expand sweeps eps"})}),
-    CommandSpec(
-        "power", section="power", refused=_keys("swimmer", "rho_b"), modes={
-            # by default Table I's swimmer (Sec. VIII)
-            "grid": Mode(_with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
-                         | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
-                         | _keys("power", "R_a", "S_a", "grid", "table1")
-                         | _keys("figure", "quantity"),
-                         lambda user: {
-                             "swimmer": published.table1().parameters(),
-                             "solver": {"model": ["oseen-dipole"],
-                                        "method": ["first-harmonic", "exact"]},
-                             "power": {"R_a": _log_range(*POWER_R_A_RANGE),
-                                       "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
-                         drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"),
-                         check=_check_power, single=("the power study is over (R_a, S_a)",
-                                                     "xi", "delta", "eps"),
-                         reasons={
-                             ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = "
-                                                     "rho/rho_a (--S-a)",
-                             ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = "
-                                                     "rho/rho_a (--S-a)",
-                             ("swimmer", "rho_b"): "rho_b = rho_a here (--rho-a)",
-                             "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
-                             **_NO_MARKERS}),
-            "table1": Mode(_FILES | _keys("power", "table1"),
-                           lambda user: {"power": {"table1": True}}, phrase="with [power.table1]",
-                           when=_on("power", "table1"),
-                           reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
-                                    ("output", "figure_formats"): _TABLE, "figure": _TABLE})}),
-    CommandSpec(
-        "relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
-            _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
-            lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
-                                         "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
-            check=_check_relaxation, reasons=_NO_MARKERS)}),
+                check=_check_optimize)}),
+    CommandSpec("expand", force=False, modes={"expansion": Mode(
+        _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
+        | _keys("solver", "model") | _DRAWN | _MARKERS,
+        lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
+        needs=("xi", "delta", "R"), check=_check_expand,
+        single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
+                "sigma_b"))}),
+    CommandSpec("power", section="power", refused=_keys("swimmer", "rho_b"), modes={
+        "grid": Mode(  # by default Table I's swimmer (Sec. VIII)
+            _with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
+            | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
+            | _keys("power", "R_a", "S_a", "grid", "table1") | _keys("figure", "quantity"),
+            lambda user: {"swimmer": published.table1().parameters(),
+                          "solver": {"model": ["oseen-dipole"],
+                                     "method": ["first-harmonic", "exact"]},
+                          "power": {"R_a": _log_range(*POWER_R_A_RANGE),
+                                    "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
+            drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"), check=_check_power,
+            single=("the power study is over (R_a, S_a)", "xi", "delta", "eps")),
+        "table1": Mode(
+            _FILES | _keys("power", "table1"), lambda user: {"power": {"table1": True}},
+            phrase="with [power.table1]", when=_on("power", "table1"),
+            reasons={"*": _table1_fixes})}),
+    CommandSpec("relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
+        _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
+        lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
+                                     "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
+        check=_check_relaxation)}),
     CommandSpec(
         "navier-stokes", section="navier_stokes", force=False,
         # typed by users who expect them (--eps 1, --method exact): refused with the reason
         refused=(_keys("swimmer", "eps", "stroke", *UNIT_KEYS) | _keys("fluid", *FLUID_UNIT_KEYS)
                  | _keys("solver", "method", "harmonics")),
-        modes={"comparison": Mode(
-            _keys("solver", "model") | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
-            lambda user: {"solver": {"model": list(MEASURED_MODELS)},
-                          "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
-            check=_check_navier_stokes,
-            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
-                                "(--solve computes any swimmer)",
-                     "fluid": "the R values are those of the shipped Navier-Stokes data; "
-                              "--R sets the model curves",
-                     ("solver", "method"): "the comparison is of the small-amplitude v2 = "
-                                           "V/eps^2 (the exact O(eps^2) limit of each model)",
-                     ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = "
-                                              "V/eps^2"}),
-               "solve": Mode(
-            _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
-            | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
-            lambda user: {"swimmer": _solver_swimmer(user),
-                          "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
-            phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
-            single=("the solver computes v2(R) of one swimmer a run", "xi", "delta", "sigma_a",
-                    "sigma_b"), check=_check_navier_stokes,
-            reasons={("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
-                     ("swimmer", "f"): _EPS_LIMIT,
-                     ("swimmer", "skip_invalid"): "the solver computes one swimmer, whose "
-                                                  "spheres must not overlap",
-                     "fluid": "the solver's R values are navier_stokes.R (--R)",
-                     ("solver", "model"): "the solver computes Navier-Stokes itself, no model "
-                                          "(without --solve the models are compared with the "
-                                          "shipped data)",
-                     ("navier_stokes", "optimum"): "--solve and --optimum are two modes",
-                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD}),
-               "optimum": Mode(
-            _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
-            | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
-            lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
-                                      if k != "xi"},
-                          "solver": {"model": list(MEASURED_MODELS)},
-                          "navier_stokes": {"optimum": True}},
-            phrase="with [navier_stokes.optimum]", when=_on("navier_stokes", "optimum"),
-            single=("the optimum is of one delta and pair of densities a run", "delta",
-                    "sigma_a", "sigma_b"), check=_check_navier_stokes_optimum,
-            reasons={("swimmer", "xi"): "the optimum chooses xi itself",
-                     ("swimmer", "b"): "the optimum chooses b = xi a itself (b_x)",
-                     ("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
-                     ("swimmer", "f"): _EPS_LIMIT,
-                     ("navier_stokes", "R"): "the optimum chooses R itself",
-                     ("navier_stokes", "solve"): "--solve and --optimum are two modes",
-                     "fluid": "the optimum chooses R itself",
-                     "figure": _NS_OPTIMUM_TABLE, ("output", "figure"): _NS_OPTIMUM_TABLE,
-                     ("output", "figure_formats"): _NS_OPTIMUM_TABLE,
-                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD})}),
+        modes={
+            "comparison": Mode(
+                _keys("solver", "model") | _DRAWN | _MARKERS
+                | _keys("navier_stokes", "R", "solve"),
+                lambda user: {"solver": {"model": list(MEASURED_MODELS)},
+                              "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
+                check=_check_navier_stokes),
+            "solve": Mode(
+                _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
+                | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
+                lambda user: {"swimmer": _solver_swimmer(user),
+                              "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
+                phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
+                single=("the solver computes v2(R) of one swimmer a run", "xi", "delta",
+                        "sigma_a", "sigma_b"), check=_check_navier_stokes),
+            "optimum": Mode(
+                _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
+                | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
+                lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
+                                          if k != "xi"},
+                              "solver": {"model": list(MEASURED_MODELS)},
+                              "navier_stokes": {"optimum": True}},
+                phrase="with [navier_stokes.optimum]", when=_on("navier_stokes", "optimum"),
+                single=("the optimum is of one delta and pair of densities a run", "delta",
+                        "sigma_a", "sigma_b"), check=_check_navier_stokes_optimum)}),
 )}
 #: Aliases of the commands.
 ALIASES = {alias: spec.name for spec in COMMANDS.values() for alias in spec.aliases}
