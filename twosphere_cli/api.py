@@ -1,29 +1,19 @@
 """Studies as DataFrames, for notebooks and scripts: the commands without the command line.
 
-Each function calls the study-level table of its command
-(:mod:`twosphere_cli.studies.tables`, as ``twosphere COMMAND`` does) and returns the table
-the command writes as CSV.  Groups are numbers, lists, 1-d numpy arrays or pandas Series
-(several arrays combine as an outer product); models and methods are names or objects, one
-or a list::
+Each function calls the study-level table of its command (:mod:`twosphere_cli.studies.tables`)
+and returns the table the command writes as CSV.  Groups are numbers, lists, 1-d arrays or
+pandas Series (several combine as an outer product; a Series or Index passed for one group
+labels the rows by its index); models and methods are names or objects, one or a list::
 
-    import numpy as np
     import twosphere_cli as ts
 
-    ts.sweep(xi=0.5, delta=3.5, eps=2, R=np.geomspace(0.1, 10, 5),
-             method=["first-harmonic", "exact"])          # 10 rows: V, error_estimate, note
-    ts.sweep(over="eps", xi=0.625, delta=3.5, eps=np.linspace(0.1, 1.8, 5),
-             sigma_a=8, sigma_b=8)                         # R_x, V_x per eps
+    ts.sweep(xi=0.5, delta=3.5, eps=2, R=[0.1, 1, 10], method=["first-harmonic", "exact"])
+    ts.sweep(over="eps", xi=0.625, delta=3.5, eps=[0.5, 1], sigma_a=8, sigma_b=8)  # R_x, V_x
     ts.optimize(delta=[3.5, 4])                            # xi_x, R_xx, V_xx
-    ts.expand(xi=0.5, delta=3.5, R=2, eps=np.linspace(0, 1.5, 7))
     ts.power(R_a=[0.1, 1, 10], S_a=[1, 2])
-    ts.sweep(over="eps", xi=0.5, delta=3.5, eps=[0.5, 1, 2], find="reversal",
-             model="oseen-dipole-streaming", method="exact")   # R_rev per eps
-    ts.navier_stokes(model=["oseen-dipole", "oseen-dipole-streaming"])   # v2 beside the data
 
-A pandas Series (or Index) passed for one group keeps its index: the rows of the result are
-labelled by it (repeated for each model and method).  Bad input raises a ``ValueError``
-(:class:`twosphere_cli.errors.UserError`) with a one-line message naming the argument.  A
-swimmer in units: :func:`twosphere_cli.mean_swimming_speed`, or a case file
+Bad input raises a ``ValueError`` (:class:`twosphere_cli.errors.UserError`) naming the
+argument.  A swimmer in units: :func:`twosphere_cli.mean_swimming_speed`, or a case file
 (:func:`run_case`).
 """
 
@@ -82,30 +72,15 @@ def sweep(*, xi, delta, eps, R=None, sigma_a=1.0, sigma_b=None, model="oseen-dip
           find: Optional[str] = None, skip_invalid: bool = False) -> pd.DataFrame:
     """``V`` over a grid of swimmers (the ``velocity`` / ``sweep-R`` table).
 
-    Parameters
-    ----------
-    xi, delta, eps, R, sigma_a, sigma_b : number or 1-d array
-        The groups of Eq. 4.4 (``sigma_a = sigma_b = 1`` by default).
-    model, method : name or object, or a list of them
-        Default ``oseen-dipole`` and ``first-harmonic`` (or the methods among ``curves``).
-    harmonics : int, optional
-        The order of ``method="harmonics"`` (default 8).
-    over : str
-        ``"R"`` (default): ``V`` at every point, as ``twosphere velocity`` (with ``curves``
-        as ``twosphere sweep-R``).  A group (``"eps"``, ``"xi"``, ``"delta"``,
-        ``"sigma_a"``, ``"sigma_b"``, ``"sigma"``, no ``R``): the peak ``R_x, V_x`` over
-        ``R`` at each of its values (Figs. 6, 7), or with ``find="reversal"`` the reversal
-        ``R_rev`` where ``V(R)`` turns negative.
-    curves : sequence of str, optional
-        With ``over="R"``: methods and the laws ``"asymptotic"``, ``"hubert"`` (Eq. 6.1).
-    skip_invalid : bool
-        Keep the points whose spheres overlap as rows with a note instead of refusing them.
-
-    Returns
-    -------
-    pandas.DataFrame
-        The columns of the command's CSV, with ``note`` saying why a value is missing or
-        should not be trusted.
+    ``xi, delta, eps, R, sigma_a, sigma_b``: the groups of Eq. 4.4 (``sigma_a = sigma_b = 1``
+    by default); ``model``, ``method``: default ``oseen-dipole``, ``first-harmonic`` (or the
+    methods among ``curves``: methods and the laws ``"asymptotic"``, ``"hubert"``, Eq. 6.1);
+    ``harmonics``: the order of ``method="harmonics"`` (default 8).  ``over="R"`` gives ``V``
+    at every point; another group (``"eps"``, ``"xi"``, ``"delta"``, ``"sigma_a"``,
+    ``"sigma_b"``, ``"sigma"``; no ``R``) gives the peak ``R_x, V_x`` over ``R`` at each of
+    its values (Figs. 6, 7), or with ``find="reversal"`` the reversal ``R_rev``.
+    ``skip_invalid``: points whose spheres overlap stay as rows with a note.  The columns
+    are the command's CSV's, ``note`` saying why a value is missing or not to be trusted.
     """
     over = over or "R"
     if (R is None) == (over == "R"):

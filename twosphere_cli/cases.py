@@ -12,6 +12,7 @@ The schema, annotated: docs/case-files.md.
 
 from __future__ import annotations
 
+import bisect
 import copy
 import dataclasses
 import difflib
@@ -151,10 +152,8 @@ class Output:
 
 @dataclasses.dataclass(frozen=True)
 class FigureOptions:
-    """``figure.quantity`` (``None``: the command's default figures), the axis scales
-    (``None``: the command's default), the style (a shipped style's name or a style file:
-    :func:`twosphere_cli.figures.style_path`), a line of annotation (math text), the axis
-    limits ``(low, high)`` and the thinning of markers (``None``: the data's, every point)."""
+    """The ``[figure]`` keys (``None``: the command's default; ``style``: a shipped style's
+    name or a style file, :func:`twosphere_cli.figures.style_path`; limits ``(low, high)``)."""
 
     quantity: Optional[str] = None
     xscale: Optional[str] = None
@@ -171,14 +170,11 @@ class Case:
     """One resolved case: what a command computes, exactly, and where it writes.
 
     ``command`` is canonical, ``mode`` a key of its spec's modes; ``document`` the resolved
-    case (defaults filled in, version recorded), written beside the outputs as
-    ``NAME.case.toml``; ``source`` the case file or ``"flags"``.  ``values``: the groups
-    (:data:`GROUPS`) as 0-d or 1-d arrays, not yet combined, converted from units where
-    given (``None`` where unused); ``units``: a swimmer given in units, from which the
-    tables' dimensional columns follow (:func:`~twosphere_cli.studies.tables.in_units`;
-    ``None`` for groups).  ``harmonics``: the order
-    of the ``harmonics`` method, if used; ``settings``: the command's own section, value
-    specs as arrays.
+    case (defaults filled in, version recorded), written as ``NAME.case.toml``; ``source``
+    the case file or ``"flags"``.  ``values``: the groups (:data:`GROUPS`) as 0-d or 1-d
+    arrays, not yet combined, converted from units where given (``None`` where unused);
+    ``units``: a swimmer given in units (:class:`Units`; ``None`` for groups);
+    ``settings``: the command's own section, value specs as arrays.
     """
 
     command: str
@@ -187,13 +183,31 @@ class Case:
     source: str
     values: dict
     units: Optional[Units]
-    models: tuple
-    methods: tuple
-    harmonics: Optional[int]
     settings: dict
     output: Output
-    figure: FigureOptions
-    title: Optional[str] = None
+
+    @property
+    def models(self) -> tuple:
+        return tuple(self.document.get("solver", {}).get("model", ()))
+
+    @property
+    def methods(self) -> tuple:
+        return tuple(self.document.get("solver", {}).get("method", ()))
+
+    @property
+    def harmonics(self) -> Optional[int]:
+        """The order of the ``harmonics`` method, if used."""
+        return self.document.get("solver", {}).get("harmonics")
+
+    @property
+    def title(self) -> Optional[str]:
+        return self.document.get("title")
+
+    @property
+    def figure(self) -> FigureOptions:
+        figure = self.document.get("figure", {})
+        limits = {key: tuple(figure[key]) for key in ("xlim", "ylim") if key in figure}
+        return FigureOptions(**{**figure, **limits})
 
     @property
     def model_names(self) -> tuple[str, ...]:
@@ -225,8 +239,7 @@ class Case:
             return self
         document = copy.deepcopy(self.document)
         document.setdefault("figure", {})["style"] = style
-        return dataclasses.replace(self, document=document,
-                                   figure=dataclasses.replace(self.figure, style=style))
+        return dataclasses.replace(self, document=document)
 
 
 # --------------------------------------------------------------------------- values
@@ -802,11 +815,10 @@ def check_point_memory(method: Method, name: "_Names") -> None:
     except chunks.MemoryLimitError as error:
         if not option:
             raise
-        low, high = 0, int(getattr(method, option))  # the memory grows with the option
-        while high - low > 1:
-            middle = (low + high) // 2
-            fits = dataclasses.replace(method, **{option: middle}).bytes_per_point() <= budget
-            low, high = (middle, high) if fits else (low, middle)
+        # the largest value below the given one that fits (the memory grows with it)
+        low = bisect.bisect_right(range(1, int(getattr(method, option))), budget, key=lambda
+                                  value: dataclasses.replace(method, **{option: value})
+                                  .bytes_per_point())
         advice = f"use {label} {low} or less" if low else f"lower {label}"
         raise chunks.MemoryLimitError(f"{error}; {advice}") from None
 
@@ -901,11 +913,6 @@ def _math_error(text: str):
         where = " ".join(line.strip() for line in str(error).splitlines() if line.strip())
         return f"is not valid math text ({where})"
     return None
-
-
-def _limits(value) -> Optional[tuple[float, float]]:
-    """A validated ``figure.xlim``/``ylim`` as a pair (``None`` if not given)."""
-    return None if value is None else (float(value[0]), float(value[1]))
 
 
 def _settings(command: str, document: dict) -> dict:
@@ -1014,28 +1021,12 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                         f"{', '.join(takers)} only; {command} works with R = a^2 omega rho/eta > 0")
     _check_mode(COMMANDS[command].modes[mode],
                 _Checking(document, values, settings, name, given))
-    figure = document.get("figure", {})
-    return Case(
-        command=command,
-        mode=mode,
-        document=document,
-        source=source,
-        values={k: v for k, v in values.items() if k != "units"},
-        units=values.get("units"),
-        models=tuple(solver.get("model", ())),
-        methods=methods,
-        harmonics=solver.get("harmonics"),
-        settings=settings,
-        output=Output(dir=output.get("dir"), name=output.get("name", stem),
-                      figure=output.get("figure", False),
-                      figure_formats=tuple(output.get("figure_formats", ()))),
-        figure=FigureOptions(quantity=figure.get("quantity"), xscale=figure.get("xscale"),
-                             yscale=figure.get("yscale"), style=figure.get("style"),
-                             annotation=figure.get("annotation"),
-                             xlim=_limits(figure.get("xlim")), ylim=_limits(figure.get("ylim")),
-                             markevery=figure.get("markevery")),
-        title=document.get("title"),
-    )
+    return Case(command=command, mode=mode, document=document, source=source,
+                values={k: v for k, v in values.items() if k != "units"},
+                units=values.get("units"), settings=settings,
+                output=Output(dir=output.get("dir"), name=output.get("name", stem),
+                              figure=output.get("figure", False),
+                              figure_formats=tuple(output.get("figure_formats", ()))))
 
 
 def _check_mode(mode: "Mode", c: "_Checking") -> None:
@@ -1330,16 +1321,20 @@ def _given_with_units(c: _Checking, *keys) -> None:
                             f"{key} follows from the units (--a --rho-a --eta --rho --omega)")
 
 
+def _check_massive(c: _Checking) -> None:
+    for key in ("sigma_a", "sigma_b"):
+        if float(c.values[key]) <= 0:
+            raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
+                            f"{c.name(*_key_of(c.values, key))} must be > 0 (the solver takes "
+                            "spheres with mass)")
+
+
 def _check_navier_stokes_optimum(c: _Checking) -> None:
     units, name = c.values.get("units"), c.name
     if units is not None and np.ndim(units.eta):
         raise CaseError(f"{name('fluid', 'eta')} must be a single number: the optimum "
                         "searches the frequency at one viscosity")
-    for key in ("sigma_a", "sigma_b"):
-        if float(c.values[key]) <= 0:
-            raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
-                            f"{name(*_key_of(c.values, key))} must be > 0 (the solver takes "
-                            "spheres with mass)")
+    _check_massive(c)
     if float(c.values["delta"]) <= 1.2:
         raise CaseError(f"delta = {float(c.values['delta']):g} is not allowed; "
                         f"{name(*_key_of(c.values, 'delta'))} must exceed 1.2 (the search "
@@ -1358,11 +1353,7 @@ def _check_navier_stokes(c: _Checking) -> None:
     if not c.values:  # the comparison with the shipped data
         return
     values, name = c.values, c.name
-    for key in ("sigma_a", "sigma_b"):
-        if float(values[key]) <= 0:
-            raise CaseError(f"{key} = {float(values[key]):g} is not allowed; "
-                            f"{name(*_key_of(values, key))} must be > 0 (the solver takes "
-                            "spheres with mass)")
+    _check_massive(c)
     xi, delta = float(values["xi"]), float(values["delta"])
     if delta <= 1 + xi:
         raise CaseError(f"the spheres overlap at rest: delta = {delta:g} <= 1 + xi = "
