@@ -757,11 +757,8 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
         if missing:
             raise CaseError("fluid in units needs " + ", ".join("fluid." + k for k in missing))
         eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
-        for key, array in (("eta", eta), ("rho", rho), ("omega", omega)):
-            if np.any(array <= 0) if key != "rho" else np.any(array < 0):
-                allowed = ">= 0" if key == "rho" else "> 0"
-                raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                                f"{name('fluid', key)} must be {allowed}")
+        for key, array in zip(FLUID_UNIT_KEYS, (eta, rho, omega)):
+            _refuse_below(key, array, name("fluid", key), ">= 0" if key == "rho" else "> 0")
         if sum(np.ndim(v) > 0 for v in (eta, rho, omega)) > 1:
             raise CaseError("at most one of fluid.eta, rho and omega can be a list (all three "
                             "enter R)")
@@ -1291,10 +1288,8 @@ def _check_power(c: _Checking) -> None:
                                  np.atleast_1d(c.values["sigma_a"]))
         c.settings.update(R_a=(R * sigma_a).ravel(), S_a=(1 / sigma_a).ravel(), grid=False)
     R_a, S_a = c.settings["R_a"], c.settings["S_a"]
-    for key, array, allowed in (("R_a", R_a, ">= 0"), ("S_a", S_a, "> 0")):
-        if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
-            raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                            f"{c.name('power', key)} must be {allowed}")
+    _refuse_below("R_a", R_a, c.name("power", "R_a"))
+    _refuse_below("S_a", S_a, c.name("power", "S_a"), "> 0")
     if not c.settings["grid"] and np.size(R_a) != np.size(S_a):
         raise CaseError(f"{c.name.label('power', 'grid').replace('grid', 'pairs')} needs as "
                         f"many R_a as S_a values (got {np.size(R_a)} and {np.size(S_a)})")
@@ -1323,10 +1318,15 @@ def _given_with_units(c: _Checking, *keys) -> None:
 
 def _check_massive(c: _Checking) -> None:
     for key in ("sigma_a", "sigma_b"):
-        if float(c.values[key]) <= 0:
-            raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
-                            f"{c.name(*_key_of(c.values, key))} must be > 0 (the solver takes "
-                            "spheres with mass)")
+        _refuse_below(key, c.values[key], c.name(*_key_of(c.values, key)), "> 0",
+                      " (the solver takes spheres with mass)")
+
+
+def _refuse_below(key: str, array, label: str, allowed: str = ">= 0", why: str = "") -> None:
+    """Refuse values of ``key`` outside ``allowed`` (``>= 0`` or ``> 0``), naming the least."""
+    if np.any(array <= 0) if allowed == "> 0" else np.any(array < 0):
+        raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; {label} must be "
+                        f"{allowed}{why}")
 
 
 def _check_navier_stokes_optimum(c: _Checking) -> None:
@@ -1346,10 +1346,7 @@ def _check_navier_stokes(c: _Checking) -> None:
         _require(c.values, ("R",))
         _given_with_units(c, ("navier_stokes", "R"))
         c.settings["R"] = np.atleast_1d(c.values["R"])
-    R = c.settings["R"]
-    if np.any(R <= 0):
-        raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
-                        f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
+    _refuse_below("R", c.settings["R"], c.name("navier_stokes", "R"), "> 0", " (a log axis)")
     if not c.values:  # the comparison with the shipped data
         return
     values, name = c.values, c.name

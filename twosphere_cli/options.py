@@ -183,28 +183,17 @@ def key_option(spec: cases.CommandSpec, section: str, key: str):
                   type=click.Path() if key == "dir" else None, **settings)
 
 
-#: The keys of a figure's axes: their options are the same on every command that draws
-#: (:func:`figure_options`).
+#: The keys of a figure's axes: the same options on every command that draws a figure they
+#: apply to.
 AXIS_KEYS = tuple(("figure", key) for key in ("xscale", "yscale", "xlim", "ylim", "markevery"))
 
 
-def figure_options(spec: cases.CommandSpec):
-    """One decorator: the options of the figure's axes (``--xscale``, ``--yscale``,
-    ``--xlim``, ``--ylim``, ``--markevery``), each where the command draws a figure it
-    applies to (:attr:`cases.Mode.uses`)."""
-    uses = spec.uses() | spec.refused
-    return apply([key_option(spec, *key) for key in AXIS_KEYS if key in uses])
-
-
 def command_options(spec: cases.CommandSpec) -> list:
-    """Every option of a command: its keys' flags (in the order of :data:`cases.FLAGS`, the
-    figure's axes by :func:`figure_options`), what goes to stdout, and the parallel and
-    ``--force`` options where the spec says."""
+    """Every option of a command: its keys' flags (in the order of :data:`cases.FLAGS`),
+    what goes to stdout, and the parallel and ``--force`` options where the spec says."""
     uses = spec.uses() | spec.refused
     options = [click.argument("case", required=False, type=click.Path(dir_okay=False))]
-    options += [key_option(spec, *key) for key in cases.FLAGS
-                if key in uses and key not in AXIS_KEYS]
-    options.append(figure_options(spec))
+    options += [key_option(spec, *key) for key in cases.FLAGS if key in uses]
     options += [
         option("--format", "fmt", type=click.Choice(["table", "csv", "json", "ndjson"]),
                default="table", show_default=True, group="Output",
