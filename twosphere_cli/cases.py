@@ -33,6 +33,7 @@ from .data import navier_stokes_document
 from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
+from .studies.optimize import STROKES
 from .studies.reproduction import MEASURED_MODELS
 from .studies.tables import (CURVE_R_RANGE, LAWS, POWER_R_A_RANGE, POWER_S_A_RANGE, SWEPT,
                              UNIT_COLUMNS, Units, expansion_eps_range)
@@ -45,16 +46,13 @@ from .solvers.harmonic_balance import MAX_ORDER
 
 __all__ = [
     "CaseError", "Case", "Output", "FigureOptions", "SCHEMA", "COMMANDS", "CommandSpec",
-    "FLAGS", "ALIASES", "CURVES", "SWEEP_VARIABLES", "FLAG_NAMES", "resolve", "command_of",
+    "FLAGS", "ALIASES", "CURVES", "FLAG_NAMES", "resolve", "command_of",
     "check_style", "locate_style", "load_case", "parse_case", "parse_flag_value", "values_of",
     "dump_case", "MAX_POINTS", "MAX_CASE_BYTES",
 ]
 
 #: Curves ``sweep-R`` can draw: the three methods and the two small-amplitude laws.
 CURVES = ("exact", "first-harmonic", "harmonics", *LAWS)
-#: Groups ``sweep --over`` can sweep (R_x, V_x at each value).
-SWEEP_VARIABLES = SWEPT
-STROKES = ("d-2a", "d-a-b")
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Larger evaluations need ``--force`` (10^7 first-harmonic points take a few seconds).
 MAX_POINTS = 20_000_000
@@ -64,8 +62,6 @@ RELAXATION_MAX = 1e100
 NAME_MAX = 255
 #: A case file is a few hundred bytes; anything beyond this is not one.
 MAX_CASE_BYTES = 1 << 20
-#: Harmonic balance of order N solves a (2N+1)-square system per point (the solver's limit).
-MAX_HARMONICS = MAX_ORDER
 
 class CaseError(UserError):
     """Invalid or inconsistent case input; the message names the key or flag."""
@@ -109,9 +105,9 @@ SCHEMA: dict[str, Any] = {
     "solver": {
         "model": Kind("names", model_names, objects=True, explain=plugin_problem),
         "method": Kind("names", lambda: tuple(METHODS), objects=True),
-        "harmonics": Kind("int", minimum=1, maximum=MAX_HARMONICS),
+        "harmonics": Kind("int", minimum=1, maximum=MAX_ORDER),  # the solver's limit
     },
-    "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES),
+    "sweep": {"over": Kind("choice", SWEPT), "curves": Kind("names", CURVES),
               "find": Kind("choice", FINDS)},
     "optimize": {"small_amplitude": Kind("bool"), "exact_delta": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
@@ -912,8 +908,8 @@ def _math_error(text: str):
     return None
 
 
-def _settings(command: str, document: dict) -> dict:
-    section = COMMANDS[command].section
+def _settings(section: Optional[str], document: dict) -> dict:
+    """The command's own section, value specs as arrays."""
     settings = dict(document.get(section, {})) if section else {}
     for key, value in settings.items():
         if SCHEMA[section].get(key) is NUMBER:
@@ -944,19 +940,17 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     name = _Names(source if path is not None else None, from_flags, labels)
     _check_units_replaced(from_file, from_flags, name, command)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
-    mode = COMMANDS[command].mode_of(user)
-    uses = COMMANDS[command].modes[mode].uses
-    given = _keys_of(user)
-    document = merge(_without_alternatives(COMMANDS[command].modes[mode].defaults(user),
-                                           user), user)
+    spec = COMMANDS[command]
+    mode = spec.mode_of(user)
+    declared, given = spec.modes[mode], _keys_of(user)
+    document = merge(_without_alternatives(declared.defaults(user), user), user)
     _check_applies(command, mode, document, given, name)
     document["command"] = command
-    named = COMMANDS[command].modes[mode].name
     stem = (pathlib.Path(path).stem if path is not None
-            else named(document) if named else command)
+            else declared.name(document) if declared.name else command)
     output = document.setdefault("output", {})
-    draws = ("output", "figure") in uses
-    prints_only = ("output", "figure") not in COMMANDS[command].uses()  # velocity
+    draws = ("output", "figure") in declared.uses
+    prints_only = ("output", "figure") not in spec.uses()  # velocity
     if not prints_only:
         output.setdefault("dir", "outputs")
     if output.get("dir") is not None:  # velocity without --out writes nothing: no name
@@ -1008,16 +1002,16 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
         check_point_memory(solver_method(method, solver.get("harmonics")), name)
     _check_points(document, force, name)
-    values = _groups_of(document, name, uses) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
-        else {}
-    settings = _settings(command, document)
-    if "R_a" in values and not COMMANDS[command].modes[mode].inertialess:
-        takers = [c for c, spec in COMMANDS.items()
-                  if any(m.inertialess for m in spec.modes.values())]
+    swimmer = {("swimmer", "xi"), ("swimmer", "delta")} & declared.uses
+    values = _groups_of(document, name, declared.uses) if swimmer else {}
+    settings = _settings(spec.section, document)
+    if "R_a" in values and not declared.inertialess:
+        takers = [c for c, other in COMMANDS.items()
+                  if any(m.inertialess for m in other.modes.values())]
         raise CaseError(f"{name('fluid', 'rho')} = 0 (no fluid inertia) is taken by "
-                        f"{', '.join(takers)} only; {command} works with R = a^2 omega rho/eta > 0")
-    _check_mode(COMMANDS[command].modes[mode],
-                _Checking(document, values, settings, name, given))
+                        f"{', '.join(takers)} only; {command} works with "
+                        "R = a^2 omega rho/eta > 0")
+    _check_mode(declared, _Checking(document, values, settings, name, given))
     return Case(command=command, mode=mode, document=document, source=source,
                 values={k: v for k, v in values.items() if k != "units"},
                 units=values.get("units"), settings=settings,
@@ -1097,7 +1091,8 @@ class Mode:
 
     ``uses``: the case keys it reads; any other key given is refused, saying why:
     ``reasons`` by key, by ``"units"`` (a swimmer or fluid in units), by section, or ``"*"``
-    (a text or a function giving one); ``phrase`` names the mode in that message.
+    (texts from data/commands.toml, merged in by :class:`CommandSpec`; here only a function
+    giving one); ``phrase`` names the mode in that message.
     ``defaults(user)``: its defaults, given what the user set.  ``when(user)``: the mode runs
     (the first mode of a command whose ``when`` holds; the one without, otherwise).
     ``needs``: the groups it requires; ``single``: ``(why, *groups)`` that must be one
