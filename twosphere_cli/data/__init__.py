@@ -7,6 +7,8 @@
   accuracy; docs/navier-stokes.md);
 * ``columns.toml``: every column a command writes, with its unit and meaning
   (``twosphere columns``);
+* ``commands.toml``: the command line's texts, each command's ``--help``, each flag's help
+  and why a mode refuses a key (read by :mod:`twosphere_cli.cases`);
 * ``navier-stokes-solver-cache.toml``: results of our Navier-Stokes solver for the shipped
   cases (``navier-stokes-solve``, ``navier-stokes-optimum``), with their provenance, used
   when a run's inputs match exactly (``tools/navier_stokes_cache.py`` writes it;
