@@ -12,6 +12,7 @@ The schema, annotated: docs/case-files.md.
 
 from __future__ import annotations
 
+import bisect
 import copy
 import dataclasses
 import difflib
@@ -21,16 +22,18 @@ import pathlib
 import re
 import stat
 import tomllib
+from importlib import resources
 from typing import Any, Callable, Optional
 
 import numpy as np
 import tomli_w
 
-from . import published
+from . import data, published
 from .data import navier_stokes_document
 from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import OutputError, check_file_name
+from .studies.optimize import STROKES
 from .studies.reproduction import MEASURED_MODELS
 from .studies.tables import (CURVE_R_RANGE, LAWS, POWER_R_A_RANGE, POWER_S_A_RANGE, SWEPT,
                              UNIT_COLUMNS, Units, expansion_eps_range)
@@ -43,16 +46,13 @@ from .solvers.harmonic_balance import MAX_ORDER
 
 __all__ = [
     "CaseError", "Case", "Output", "FigureOptions", "SCHEMA", "COMMANDS", "CommandSpec",
-    "FLAGS", "ALIASES", "CURVES", "SWEEP_VARIABLES", "FLAG_NAMES", "resolve", "command_of",
+    "FLAGS", "ALIASES", "CURVES", "FLAG_NAMES", "resolve", "command_of",
     "check_style", "locate_style", "load_case", "parse_case", "parse_flag_value", "values_of",
     "dump_case", "MAX_POINTS", "MAX_CASE_BYTES",
 ]
 
 #: Curves ``sweep-R`` can draw: the three methods and the two small-amplitude laws.
 CURVES = ("exact", "first-harmonic", "harmonics", *LAWS)
-#: Groups ``sweep --over`` can sweep (R_x, V_x at each value).
-SWEEP_VARIABLES = SWEPT
-STROKES = ("d-2a", "d-a-b")
 FIGURE_FORMATS = ("png", "pdf", "svg")
 #: Larger evaluations need ``--force`` (10^7 first-harmonic points take a few seconds).
 MAX_POINTS = 20_000_000
@@ -62,8 +62,6 @@ RELAXATION_MAX = 1e100
 NAME_MAX = 255
 #: A case file is a few hundred bytes; anything beyond this is not one.
 MAX_CASE_BYTES = 1 << 20
-#: Harmonic balance of order N solves a (2N+1)-square system per point (the solver's limit).
-MAX_HARMONICS = MAX_ORDER
 
 class CaseError(UserError):
     """Invalid or inconsistent case input; the message names the key or flag."""
@@ -107,9 +105,9 @@ SCHEMA: dict[str, Any] = {
     "solver": {
         "model": Kind("names", model_names, objects=True, explain=plugin_problem),
         "method": Kind("names", lambda: tuple(METHODS), objects=True),
-        "harmonics": Kind("int", minimum=1, maximum=MAX_HARMONICS),
+        "harmonics": Kind("int", minimum=1, maximum=MAX_ORDER),  # the solver's limit
     },
-    "sweep": {"over": Kind("choice", SWEEP_VARIABLES), "curves": Kind("names", CURVES),
+    "sweep": {"over": Kind("choice", SWEPT), "curves": Kind("names", CURVES),
               "find": Kind("choice", FINDS)},
     "optimize": {"small_amplitude": Kind("bool"), "exact_delta": NUMBER},
     "power": {"R_a": NUMBER, "S_a": NUMBER, "grid": Kind("bool"), "table1": Kind("bool")},
@@ -126,86 +124,13 @@ SCHEMA: dict[str, Any] = {
 }
 
 #: The command line of the case keys that have one: ``(section, key) -> (flag, --help group,
-#: help)``; a command takes the flags of the keys its modes read (:class:`CommandSpec`).
-#: ``--x/--no-x`` is a switch.  Messages name a key given as a flag by its flag.
-_GROUPS, _UNITS, _SOLVER_GROUP = "Swimmer (groups)", "Swimmer in units (any consistent system)", \
-    "Solver"
+#: help)``, from data/commands.toml; a command takes the flags of the keys its modes read
+#: (:class:`CommandSpec`).  ``--x/--no-x`` is a switch.  Messages name a key given as a flag
+#: by its flag.
+_TEXTS = tomllib.loads(resources.files(data).joinpath("commands.toml").read_text("utf-8"))
 FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
-    ("swimmer", "xi"): ("--xi", _GROUPS, "radius ratio b/a"),
-    ("swimmer", "delta"): ("--delta", _GROUPS, "distance ratio d/a"),
-    ("swimmer", "eps"): ("--eps", _GROUPS, "amplitude ratio f/a"),
-    ("swimmer", "sigma_a"): ("--sigma-a", _GROUPS, "density ratio rho_a/rho (default 1)"),
-    ("swimmer", "sigma_b"): ("--sigma-b", _GROUPS, "density ratio rho_b/rho (default 1)"),
-    ("fluid", "R"): ("--R", _GROUPS, "scale number a^2 omega rho/eta"),
-    ("swimmer", "skip_invalid"): ("--skip-invalid/--no-skip-invalid", _GROUPS,
-                                  "keep going past points whose spheres overlap (their row "
-                                  "stays, V empty, note says why)"),
-    ("swimmer", "stroke"): ("--stroke", _GROUPS, "stroke rule instead of --eps: f = d-2a "
-                            "(default) or f = d-a-b"),
-    ("swimmer", "a"): ("--a", _UNITS, "radius a"), ("swimmer", "b"): ("--b", _UNITS, "radius b"),
-    ("swimmer", "d"): ("--d", _UNITS, "mean distance d"),
-    ("swimmer", "f"): ("--f", _UNITS, "stroke amplitude f"),
-    ("swimmer", "rho_a"): ("--rho-a", _UNITS, "density of sphere a"),
-    ("swimmer", "rho_b"): ("--rho-b", _UNITS, "density of sphere b"),
-    ("fluid", "eta"): ("--eta", _UNITS, "fluid viscosity (with the swimmer as groups: a = 1, "
-                       "R = omega rho/eta)"),
-    ("fluid", "rho"): ("--rho", _UNITS, "fluid density"),
-    ("fluid", "omega"): ("--omega", _UNITS, "angular frequency"),
-    ("solver", "model"): ("--model", _SOLVER_GROUP, "model (repeatable)"),
-    ("solver", "method"): ("--method", _SOLVER_GROUP, "solution method (repeatable; default "
-                           "first-harmonic)"),
-    ("solver", "harmonics"): ("--harmonics", _SOLVER_GROUP, "order N of --method harmonics "
-                              "(default 8)"),
-    ("optimize", "small_amplitude"): ("--small-amplitude/--no-small-amplitude", _SOLVER_GROUP,
-                                      "optimize the small-amplitude V_2 (Eq. 6.10; Figs. 3-4) "
-                                      "instead"),
-    ("optimize", "exact_delta"): ("--exact-delta", _SOLVER_GROUP, "delta values of the exact "
-                                  "and harmonics optima, if not --delta (they cost ~1000 "
-                                  "solves a point)"),
-    ("sweep", "over"): ("--over", "Sweep", "sweep this group instead of R: R_x, V_x at each "
-                        "value (Figs. 6-7)"),
-    ("sweep", "curves"): ("--curve", "Sweep", "V(R) curves to draw (repeatable; default: the "
-                          "--method values)"),
-    ("sweep", "find"): ("--find", "Sweep", "with --over: the peak R_x, V_x over R (default) or "
-                        "the reversal R_rev, where V(R) turns negative beyond its peak"),
-    ("power", "R_a"): ("--R-a", "Power", "R_a = a^2 omega rho_a/eta"),
-    ("power", "S_a"): ("--S-a", "Power", "S_a = rho/rho_a"),
-    ("power", "grid"): ("--grid/--pairs", "Power", "outer product of R_a and S_a (default) or "
-                        "pairs in order"),
-    ("power", "table1"): ("--table1/--no-table1", "Power", "the 12 points of Table I, with the "
-                          "paper's values beside ours"),
-    ("navier_stokes", "R"): ("--R", "Navier-Stokes", "R of the model curves (default "
-                             "0.05:1000:121:log); with --solve the R of the solver (default "
-                             "1,10,100; seconds each on an idle core, a minute under load)"),
-    ("navier_stokes", "solve"): ("--solve/--no-solve", "Navier-Stokes", "solve the "
-                                 "small-amplitude Navier-Stokes equations (finite elements) "
-                                 "for the swimmer of --xi --delta --sigma-a --sigma-b instead "
-                                 "of comparing the models with the shipped data"),
-    ("navier_stokes", "optimum"): ("--optimum/--no-optimum", "Navier-Stokes", "the "
-                                   "Navier-Stokes optimum xi and R of v2 at --delta "
-                                   "--sigma-a --sigma-b (solver: about 35 solves), beside "
-                                   "each model's own small-amplitude optimum"),
-    ("output", "dir"): ("--out", "Output", "output directory"),
-    ("output", "name"): ("--name", "Output", "base name of the output files (default: the "
-                         "case file's name, else what ran: sweep-R.* for a sweep over R "
-                         "(also typed as sweep), sweep-eps.* for a sweep over eps, "
-                         "optimize-xi.*, ...)"),
-    ("output", "figure_formats"): ("--fig-format", "Output", "figure formats, e.g. png,pdf,svg"),
-    ("output", "figure"): ("--figure/--no-figure", "Output", "write the figures (default) or "
-                           "not"),
-    ("figure", "style"): ("--style", "Output", "figure style: paper (default; one journal "
-                          "column, no title), talk, or a matplotlib .mplstyle file"),
-    # the axes of every figure a command draws (options.figure_options)
-    ("figure", "xscale"): ("--xscale", "Figure", "x axis: linear, log or symlog (signed log); "
-                           "default: the command's"),
-    ("figure", "yscale"): ("--yscale", "Figure", "y axis: linear, log or symlog (signed log); "
-                           "default: the command's"),
-    ("figure", "xlim"): ("--xlim", "Figure", "x axis range LOW,HIGH (default: the data's)"),
-    ("figure", "ylim"): ("--ylim", "Figure", "y axis range LOW,HIGH (default: the data's)"),
-    ("figure", "markevery"): ("--markevery", "Figure", "a marker on every N-th point of a "
-                              "curve of markers, a thin line through all (default: a marker "
-                              "on every point)"),
-}
+    tuple(key.split(".")): (flag, group, text)
+    for group, flags in _TEXTS["flags"].items() for key, (flag, text) in flags.items()}
 #: The flag that sets each case key (for messages that name what the user typed).
 FLAG_NAMES = {key: flag for key, (flag, _, _) in FLAGS.items()}
 
@@ -223,10 +148,8 @@ class Output:
 
 @dataclasses.dataclass(frozen=True)
 class FigureOptions:
-    """``figure.quantity`` (``None``: the command's default figures), the axis scales
-    (``None``: the command's default), the style (a shipped style's name or a style file:
-    :func:`twosphere_cli.figures.style_path`), a line of annotation (math text), the axis
-    limits ``(low, high)`` and the thinning of markers (``None``: the data's, every point)."""
+    """The ``[figure]`` keys (``None``: the command's default; ``style``: a shipped style's
+    name or a style file, :func:`twosphere_cli.figures.style_path`; limits ``(low, high)``)."""
 
     quantity: Optional[str] = None
     xscale: Optional[str] = None
@@ -243,14 +166,11 @@ class Case:
     """One resolved case: what a command computes, exactly, and where it writes.
 
     ``command`` is canonical, ``mode`` a key of its spec's modes; ``document`` the resolved
-    case (defaults filled in, version recorded), written beside the outputs as
-    ``NAME.case.toml``; ``source`` the case file or ``"flags"``.  ``values``: the groups
-    (:data:`GROUPS`) as 0-d or 1-d arrays, not yet combined, converted from units where
-    given (``None`` where unused); ``units``: a swimmer given in units, from which the
-    tables' dimensional columns follow (:func:`~twosphere_cli.studies.tables.in_units`;
-    ``None`` for groups).  ``harmonics``: the order
-    of the ``harmonics`` method, if used; ``settings``: the command's own section, value
-    specs as arrays.
+    case (defaults filled in, version recorded), written as ``NAME.case.toml``; ``source``
+    the case file or ``"flags"``.  ``values``: the groups (:data:`GROUPS`) as 0-d or 1-d
+    arrays, not yet combined, converted from units where given (``None`` where unused);
+    ``units``: a swimmer given in units (:class:`Units`; ``None`` for groups);
+    ``settings``: the command's own section, value specs as arrays.
     """
 
     command: str
@@ -259,13 +179,31 @@ class Case:
     source: str
     values: dict
     units: Optional[Units]
-    models: tuple
-    methods: tuple
-    harmonics: Optional[int]
     settings: dict
     output: Output
-    figure: FigureOptions
-    title: Optional[str] = None
+
+    @property
+    def models(self) -> tuple:
+        return tuple(self.document.get("solver", {}).get("model", ()))
+
+    @property
+    def methods(self) -> tuple:
+        return tuple(self.document.get("solver", {}).get("method", ()))
+
+    @property
+    def harmonics(self) -> Optional[int]:
+        """The order of the ``harmonics`` method, if used."""
+        return self.document.get("solver", {}).get("harmonics")
+
+    @property
+    def title(self) -> Optional[str]:
+        return self.document.get("title")
+
+    @property
+    def figure(self) -> FigureOptions:
+        figure = self.document.get("figure", {})
+        limits = {key: tuple(figure[key]) for key in ("xlim", "ylim") if key in figure}
+        return FigureOptions(**{**figure, **limits})
 
     @property
     def model_names(self) -> tuple[str, ...]:
@@ -297,8 +235,7 @@ class Case:
             return self
         document = copy.deepcopy(self.document)
         document.setdefault("figure", {})["style"] = style
-        return dataclasses.replace(self, document=document,
-                                   figure=dataclasses.replace(self.figure, style=style))
+        return dataclasses.replace(self, document=document)
 
 
 # --------------------------------------------------------------------------- values
@@ -816,11 +753,8 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
         if missing:
             raise CaseError("fluid in units needs " + ", ".join("fluid." + k for k in missing))
         eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
-        for key, array in (("eta", eta), ("rho", rho), ("omega", omega)):
-            if np.any(array <= 0) if key != "rho" else np.any(array < 0):
-                allowed = ">= 0" if key == "rho" else "> 0"
-                raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                                f"{name('fluid', key)} must be {allowed}")
+        for key, array in zip(FLUID_UNIT_KEYS, (eta, rho, omega)):
+            _refuse_below(key, array, name("fluid", key), ">= 0" if key == "rho" else "> 0")
         if sum(np.ndim(v) > 0 for v in (eta, rho, omega)) > 1:
             raise CaseError("at most one of fluid.eta, rho and omega can be a list (all three "
                             "enter R)")
@@ -874,11 +808,10 @@ def check_point_memory(method: Method, name: "_Names") -> None:
     except chunks.MemoryLimitError as error:
         if not option:
             raise
-        low, high = 0, int(getattr(method, option))  # the memory grows with the option
-        while high - low > 1:
-            middle = (low + high) // 2
-            fits = dataclasses.replace(method, **{option: middle}).bytes_per_point() <= budget
-            low, high = (middle, high) if fits else (low, middle)
+        # the largest value below the given one that fits (the memory grows with it)
+        low = bisect.bisect_right(range(1, int(getattr(method, option))), budget, key=lambda
+                                  value: dataclasses.replace(method, **{option: value})
+                                  .bytes_per_point())
         advice = f"use {label} {low} or less" if low else f"lower {label}"
         raise chunks.MemoryLimitError(f"{error}; {advice}") from None
 
@@ -975,13 +908,8 @@ def _math_error(text: str):
     return None
 
 
-def _limits(value) -> Optional[tuple[float, float]]:
-    """A validated ``figure.xlim``/``ylim`` as a pair (``None`` if not given)."""
-    return None if value is None else (float(value[0]), float(value[1]))
-
-
-def _settings(command: str, document: dict) -> dict:
-    section = COMMANDS[command].section
+def _settings(section: Optional[str], document: dict) -> dict:
+    """The command's own section, value specs as arrays."""
     settings = dict(document.get(section, {})) if section else {}
     for key, value in settings.items():
         if SCHEMA[section].get(key) is NUMBER:
@@ -1012,19 +940,17 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     name = _Names(source if path is not None else None, from_flags, labels)
     _check_units_replaced(from_file, from_flags, name, command)
     user = merge(_without_alternatives(from_file, from_flags), from_flags)
-    mode = COMMANDS[command].mode_of(user)
-    uses = COMMANDS[command].modes[mode].uses
-    given = _keys_of(user)
-    document = merge(_without_alternatives(COMMANDS[command].modes[mode].defaults(user),
-                                           user), user)
+    spec = COMMANDS[command]
+    mode = spec.mode_of(user)
+    declared, given = spec.modes[mode], _keys_of(user)
+    document = merge(_without_alternatives(declared.defaults(user), user), user)
     _check_applies(command, mode, document, given, name)
     document["command"] = command
-    named = COMMANDS[command].modes[mode].name
     stem = (pathlib.Path(path).stem if path is not None
-            else named(document) if named else command)
+            else declared.name(document) if declared.name else command)
     output = document.setdefault("output", {})
-    draws = ("output", "figure") in uses
-    prints_only = ("output", "figure") not in COMMANDS[command].uses()  # velocity
+    draws = ("output", "figure") in declared.uses
+    prints_only = ("output", "figure") not in spec.uses()  # velocity
     if not prints_only:
         output.setdefault("dir", "outputs")
     if output.get("dir") is not None:  # velocity without --out writes nothing: no name
@@ -1076,38 +1002,22 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
         check_point_memory(solver_method(method, solver.get("harmonics")), name)
     _check_points(document, force, name)
-    values = _groups_of(document, name, uses) if {("swimmer", "xi"), ("swimmer", "delta")} & uses \
-        else {}
-    settings = _settings(command, document)
-    if "R_a" in values and not COMMANDS[command].modes[mode].inertialess:
-        takers = [c for c, spec in COMMANDS.items()
-                  if any(m.inertialess for m in spec.modes.values())]
+    swimmer = {("swimmer", "xi"), ("swimmer", "delta")} & declared.uses
+    values = _groups_of(document, name, declared.uses) if swimmer else {}
+    settings = _settings(spec.section, document)
+    if "R_a" in values and not declared.inertialess:
+        takers = [c for c, other in COMMANDS.items()
+                  if any(m.inertialess for m in other.modes.values())]
         raise CaseError(f"{name('fluid', 'rho')} = 0 (no fluid inertia) is taken by "
-                        f"{', '.join(takers)} only; {command} works with R = a^2 omega rho/eta > 0")
-    _check_mode(COMMANDS[command].modes[mode],
-                _Checking(document, values, settings, name, given))
-    figure = document.get("figure", {})
-    return Case(
-        command=command,
-        mode=mode,
-        document=document,
-        source=source,
-        values={k: v for k, v in values.items() if k != "units"},
-        units=values.get("units"),
-        models=tuple(solver.get("model", ())),
-        methods=methods,
-        harmonics=solver.get("harmonics"),
-        settings=settings,
-        output=Output(dir=output.get("dir"), name=output.get("name", stem),
-                      figure=output.get("figure", False),
-                      figure_formats=tuple(output.get("figure_formats", ()))),
-        figure=FigureOptions(quantity=figure.get("quantity"), xscale=figure.get("xscale"),
-                             yscale=figure.get("yscale"), style=figure.get("style"),
-                             annotation=figure.get("annotation"),
-                             xlim=_limits(figure.get("xlim")), ylim=_limits(figure.get("ylim")),
-                             markevery=figure.get("markevery")),
-        title=document.get("title"),
-    )
+                        f"{', '.join(takers)} only; {command} works with "
+                        "R = a^2 omega rho/eta > 0")
+    _check_mode(declared, _Checking(document, values, settings, name, given))
+    return Case(command=command, mode=mode, document=document, source=source,
+                values={k: v for k, v in values.items() if k != "units"},
+                units=values.get("units"), settings=settings,
+                output=Output(dir=output.get("dir"), name=output.get("name", stem),
+                              figure=output.get("figure", False),
+                              figure_formats=tuple(output.get("figure_formats", ()))))
 
 
 def _check_mode(mode: "Mode", c: "_Checking") -> None:
@@ -1154,7 +1064,6 @@ _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
     "figure", "xscale", "yscale", "xlim", "ylim", "style", "annotation")
 #: What figures of curves drawn as markers read besides (not surfaces, not Fig. 1's lines).
 _MARKERS = _keys("figure", "markevery")
-_NO_MARKERS = {("figure", "markevery"): "its figure has no curve of markers to thin"}
 _SOLVER_DEFAULTS = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
 _DENSITIES = {"sigma_a": 1.0, "sigma_b": 1.0}
 
@@ -1182,7 +1091,8 @@ class Mode:
 
     ``uses``: the case keys it reads; any other key given is refused, saying why:
     ``reasons`` by key, by ``"units"`` (a swimmer or fluid in units), by section, or ``"*"``
-    (a text or a function giving one); ``phrase`` names the mode in that message.
+    (texts from data/commands.toml, merged in by :class:`CommandSpec`; here only a function
+    giving one); ``phrase`` names the mode in that message.
     ``defaults(user)``: its defaults, given what the user set.  ``when(user)``: the mode runs
     (the first mode of a command whose ``when`` holds; the one without, otherwise).
     ``needs``: the groups it requires; ``single``: ``(why, *groups)`` that must be one
@@ -1218,7 +1128,6 @@ class CommandSpec:
     recipe is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
 
     name: str
-    help: str
     modes: dict
     section: Optional[str] = None
     aliases: tuple = ()
@@ -1226,10 +1135,22 @@ class CommandSpec:
     force: bool = True
     refused: frozenset = frozenset()
 
+    @property
+    def help(self) -> str:
+        """Its ``--help`` text (data/commands.toml)."""
+        return _TEXTS["help"][self.name]
+
     def mode_of(self, document: dict) -> str:
         fallback = next(name for name, mode in self.modes.items() if mode.when is None)
         return next((name for name, mode in self.modes.items()
                      if mode.when is not None and mode.when(document)), fallback)
+
+    def __post_init__(self) -> None:  # the modes' reasons given as data (data/commands.toml)
+        texts = _TEXTS["reasons"].get(self.name, {})
+        for name, mode in self.modes.items():
+            reasons = {tuple(key.split(".")) if "." in key else key: text
+                       for keys, text in texts.get(name, {}).items() for key in keys.split()}
+            self.modes[name] = dataclasses.replace(mode, reasons={**reasons, **mode.reasons})
 
     def uses(self) -> frozenset:
         """Every key some mode reads: the command's flags (and those of :attr:`refused`)."""
@@ -1362,10 +1283,8 @@ def _check_power(c: _Checking) -> None:
                                  np.atleast_1d(c.values["sigma_a"]))
         c.settings.update(R_a=(R * sigma_a).ravel(), S_a=(1 / sigma_a).ravel(), grid=False)
     R_a, S_a = c.settings["R_a"], c.settings["S_a"]
-    for key, array, allowed in (("R_a", R_a, ">= 0"), ("S_a", S_a, "> 0")):
-        if np.any(array <= 0) if key == "S_a" else np.any(array < 0):
-            raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; "
-                            f"{c.name('power', key)} must be {allowed}")
+    _refuse_below("R_a", R_a, c.name("power", "R_a"))
+    _refuse_below("S_a", S_a, c.name("power", "S_a"), "> 0")
     if not c.settings["grid"] and np.size(R_a) != np.size(S_a):
         raise CaseError(f"{c.name.label('power', 'grid').replace('grid', 'pairs')} needs as "
                         f"many R_a as S_a values (got {np.size(R_a)} and {np.size(S_a)})")
@@ -1392,16 +1311,25 @@ def _given_with_units(c: _Checking, *keys) -> None:
                             f"{key} follows from the units (--a --rho-a --eta --rho --omega)")
 
 
+def _check_massive(c: _Checking) -> None:
+    for key in ("sigma_a", "sigma_b"):
+        _refuse_below(key, c.values[key], c.name(*_key_of(c.values, key)), "> 0",
+                      " (the solver takes spheres with mass)")
+
+
+def _refuse_below(key: str, array, label: str, allowed: str = ">= 0", why: str = "") -> None:
+    """Refuse values of ``key`` outside ``allowed`` (``>= 0`` or ``> 0``), naming the least."""
+    if np.any(array <= 0) if allowed == "> 0" else np.any(array < 0):
+        raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; {label} must be "
+                        f"{allowed}{why}")
+
+
 def _check_navier_stokes_optimum(c: _Checking) -> None:
     units, name = c.values.get("units"), c.name
     if units is not None and np.ndim(units.eta):
         raise CaseError(f"{name('fluid', 'eta')} must be a single number: the optimum "
                         "searches the frequency at one viscosity")
-    for key in ("sigma_a", "sigma_b"):
-        if float(c.values[key]) <= 0:
-            raise CaseError(f"{key} = {float(c.values[key]):g} is not allowed; "
-                            f"{name(*_key_of(c.values, key))} must be > 0 (the solver takes "
-                            "spheres with mass)")
+    _check_massive(c)
     if float(c.values["delta"]) <= 1.2:
         raise CaseError(f"delta = {float(c.values['delta']):g} is not allowed; "
                         f"{name(*_key_of(c.values, 'delta'))} must exceed 1.2 (the search "
@@ -1413,18 +1341,11 @@ def _check_navier_stokes(c: _Checking) -> None:
         _require(c.values, ("R",))
         _given_with_units(c, ("navier_stokes", "R"))
         c.settings["R"] = np.atleast_1d(c.values["R"])
-    R = c.settings["R"]
-    if np.any(R <= 0):
-        raise CaseError(f"R = {float(np.min(R)):g} is not allowed; "
-                        f"{c.name('navier_stokes', 'R')} must be > 0 (a log axis)")
+    _refuse_below("R", c.settings["R"], c.name("navier_stokes", "R"), "> 0", " (a log axis)")
     if not c.values:  # the comparison with the shipped data
         return
     values, name = c.values, c.name
-    for key in ("sigma_a", "sigma_b"):
-        if float(values[key]) <= 0:
-            raise CaseError(f"{key} = {float(values[key]):g} is not allowed; "
-                            f"{name(*_key_of(values, key))} must be > 0 (the solver takes "
-                            "spheres with mass)")
+    _check_massive(c)
     xi, delta = float(values["xi"]), float(values["delta"])
     if delta <= 1 + xi:
         raise CaseError(f"the spheres overlap at rest: delta = {delta:g} <= 1 + xi = "
@@ -1440,12 +1361,6 @@ def _solver_swimmer(user: dict) -> dict:
 
 
 _ONE_PAIR = ("optimize-xi draws xi_x(delta) for one pair of densities", "sigma_a", "sigma_b")
-_EXPAND_IS = "expand compares V^(1), its Sec. V expansion and the exact V"
-_SMALL_IS = "the small-amplitude theory (Sec. VI) is its own method"
-_NO_XI = "optimize-xi chooses xi itself"
-_NO_B = "optimize-xi chooses b = xi a itself (b_x in the table)"
-_FREQUENCY_FOUND = ("the peak R_x is searched over R, that is over the frequency (omega_x, "
-                    "the frequency of the peak, is in the table)")
 
 
 def _dimensional(document: dict, quantities: tuple) -> tuple:
@@ -1455,294 +1370,117 @@ def _dimensional(document: dict, quantities: tuple) -> tuple:
         return quantities
     return tuple(q if q == "xi_x" else UNIT_COLUMNS.get(q, q) for q in quantities)
 
-_TABLE = "Table I is a table (no figure)"
-_NS_OPTIMUM_TABLE = "the Navier-Stokes optimum is a table (no figure)"
-_EPS_LIMIT = "the solver is the eps -> 0 limit: v2 = V/eps^2"
-_NO_METHOD = ("the solver solves the small-amplitude Navier-Stokes equations (finite "
-              "elements), not Eq. 2.5 by a method")
+
+def _groups_swimmer(user: dict) -> dict:
+    """The default densities; ``--over sigma`` sets sigma_b = sigma_a itself."""
+    over_sigma = user.get("sweep", {}).get("over") == "sigma"
+    return {"swimmer": {"sigma_a": 1.0} if over_sigma else dict(_DENSITIES),
+            "solver": dict(_SOLVER_DEFAULTS)}
+
 
 COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
-    CommandSpec(
-        "velocity", parallel=True,
-        modes={"grid": Mode(_SWIMMER_ALL | _SOLVER | _FILES, lambda user: {
-            "swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)}, grid=True,
-            needs=("xi", "delta", "eps", "R"), inertialess=True, reasons={
-                "figure": "velocity draws no figure",
-                ("output", "figure"): "velocity draws no figure",
-                ("output", "figure_formats"): "velocity draws no figure"})},
-        help="""V at one point or a grid of points, for each model and method.
-
-    For first-harmonic also A, B, C (V = A R/(B + C R^2)), R_x, V_x and the half width.
-    Prints only, unless --out is given (then the CSV and the resolved case are written).
-
-    \b
-    Example:
-      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 \\
-          --method first-harmonic --method exact --format json
-    """),
-    CommandSpec(
-        "sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
-            "over-R": Mode(_SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS
-                           | _keys("sweep", "over", "curves"),
-                           lambda user: {"swimmer": dict(_DENSITIES),
-                                         "solver": dict(_SOLVER_DEFAULTS),
-                                         "sweep": {"over": "R"},
-                                         "fluid": {"R": _log_range(0.01, 100.0, 121)}},
-                           phrase="to sweep-R over R", grid=True,
-                           needs=("xi", "delta", "eps", "R"), check=_check_sweep_R, reasons={
-                               ("figure", "quantity"): "sweep over R draws V(R)",
-                               ("sweep", "find"): "find is what a sweep --over another group "
-                                                  "finds over R at each value (peak or "
-                                                  "reversal)"}),
-            "over-group": Mode(
-                _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _DRAWN | _MARKERS
-                | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
-                # --over sigma sets sigma_b = sigma_a itself
-                lambda user: {"swimmer": {"sigma_a": 1.0} if user.get("sweep", {}).get(
-                    "over") == "sigma" else dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
-                phrase="with [sweep.over] {over}", grid=True, needs=("xi", "delta", "eps"),
-                check=_check_sweep_over, name=lambda d: f"sweep-{d['sweep']['over']}",
-                when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
-                drawn=lambda d: _dimensional(d, ("R_rev",) if d.get("sweep", {}).get(
-                    "find") == "reversal" else ("R_x", "V_x")),
-                reasons={"fluid": "the peak R_x is searched over R",
-                         ("fluid", "omega"): _FREQUENCY_FOUND,
-                         ("sweep", "curves"): "curves are V(R) curves (sweep over R)"})},
-        help="""V over a range of R (Fig. 5), or R_x, V_x over another group (Figs. 6-7).
-
-    Curves: exact, first-harmonic, harmonics, asymptotic (Eq. 6.1) and hubert (Eq. 6.1 with
-    bare densities).  Alias: sweep.  In units (--a --b --d --f --rho-a --rho-b --eta --rho,
-    and --omega over R) the table adds omega, mean_speed (omega_x, mean_speed_x at the peak)
-    and the figures draw them.
-
-    \b
-    Examples:
-      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --R 0.01:100:121:log \\
-          --method exact --method first-harmonic --curve asymptotic --curve hubert
-      twosphere sweep --over eps --xi 0.625 --delta 3.5 --eps 0.05:1.875:50 \\
-          --sigma-a 8 --sigma-b 8 --model oseen-dipole --model oseen-star
-      twosphere sweep --over eps --xi 0.5 --delta 3.5 --eps 0.1:2:20 --find reversal \\
-          --model oseen-dipole-streaming --method exact
-      twosphere sweep --a 1e-4 --b 5e-5 --d 3.5e-4 --f 1e-4 --rho-a 1050 --rho-b 1050 \\
-          --eta 1e-3 --rho 1000 --omega 10:100000:9:log
-    """),
+    CommandSpec("velocity", parallel=True, modes={"grid": Mode(
+        _SWIMMER_ALL | _SOLVER | _FILES,
+        lambda user: {"swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
+        grid=True, needs=("xi", "delta", "eps", "R"), inertialess=True)}),
+    CommandSpec("sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
+        "over-R": Mode(
+            _SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS | _keys("sweep", "over", "curves"),
+            lambda user: {"swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS),
+                          "sweep": {"over": "R"}, "fluid": {"R": _log_range(0.01, 100.0, 121)}},
+            phrase="to sweep-R over R", grid=True, needs=("xi", "delta", "eps", "R"),
+            check=_check_sweep_R),
+        "over-group": Mode(
+            _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _DRAWN
+            | _MARKERS | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
+            _groups_swimmer, phrase="with [sweep.over] {over}", grid=True,
+            needs=("xi", "delta", "eps"), check=_check_sweep_over,
+            name=lambda d: f"sweep-{d['sweep']['over']}",
+            when=lambda d: d.get("sweep", {}).get("over", "R") != "R",
+            drawn=lambda d: _dimensional(d, ("R_rev",) if d.get("sweep", {}).get(
+                "find") == "reversal" else ("R_x", "V_x")))}),
     CommandSpec(
         "optimize-xi", aliases=("optimize",), section="optimize",
         refused=_keys("swimmer", "xi", "b"), modes={  # typed by users: refused with the reason
             "large-amplitude": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke"),
-                            frequency=True) | _SOLVER
-                | _DRAWN | _MARKERS | _keys("optimize", "small_amplitude", "exact_delta")
+                            frequency=True) | _SOLVER | _DRAWN | _MARKERS
+                | _keys("optimize", "small_amplitude", "exact_delta")
                 | _keys("figure", "quantity"),
                 lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
                               "solver": dict(_SOLVER_DEFAULTS),
                               "optimize": {"small_amplitude": False}},
                 drawn=lambda d: ("xi_x", "mean_speed") if "omega" in d.get("fluid", {}) else
                 _dimensional(d, ("xi_x", "R_xx", "V_xx")), needs=("delta",), single=_ONE_PAIR,
-                check=_check_optimize,
-                reasons={("swimmer", "xi"): _NO_XI, ("swimmer", "b"): _NO_B,
-                         "fluid": "optimize-xi chooses R itself (in units: at a given "
-                                  "frequency --omega, or the best frequency without it)"}),
+                check=_check_optimize),
             "small-amplitude": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
-                | _keys("solver", "model")
-                | _DRAWN | _MARKERS | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
+                | _keys("solver", "model") | _DRAWN | _MARKERS
+                | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
                 lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
                               "optimize": {"small_amplitude": True}},
                 phrase="with [optimize.small_amplitude]",
                 drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx", "omega_2xx"),
                 when=_on("optimize", "small_amplitude"), needs=("delta",), single=_ONE_PAIR,
-                check=_check_optimize,
-                reasons={("swimmer", "xi"): _NO_XI, ("swimmer", "b"): _NO_B,
-                         ("swimmer", "eps"): "the small-amplitude optimum is per eps^2 "
-                                             "(Eq. 6.10)",
-                         ("swimmer", "f"): "the small-amplitude optimum is per eps^2 "
-                                           "(Eq. 6.10)",
-                         ("fluid", "omega"): "the small-amplitude optimum chooses R itself "
-                                             "(its frequency: omega_2xx)",
-                         ("swimmer", "stroke"): "the small-amplitude optimum is per eps^2 "
-                                                "(Eq. 6.10)",
-                         "fluid": "optimize-xi chooses R itself",
-                         ("solver", "method"): _SMALL_IS, ("solver", "harmonics"): _SMALL_IS,
-                         ("optimize", "exact_delta"): _SMALL_IS})},
-        help="""The radius ratio xi_x and scale number R_xx that maximize V at given delta.
-
-    Defaults: oseen-dipole, sigma_a = sigma_b = 1, stroke f = d - 2a, first harmonic;
-    --method exact optimizes the exact V.  A range of delta gives curves (Figs. 8-12).
-    Alias: optimize.
-
-    In units (--a --d, --f or the stroke rule, --rho-a --rho-b, --eta --rho) a, d, f, the
-    sphere densities and the fluid are held and b = xi a is varied.  With --omega (a number
-    or a range) xi_x is the fastest at that frequency (R held; b_x, mean_speed); without it
-    the frequency is optimized too: omega_xx, mean_speed_xx at the largest V, the distance
-    per stroke cycle (the speed itself grows on with frequency).
-
-    \b
-    Examples:
-      twosphere optimize --delta 3.5 --format json
-      twosphere optimize --delta 2.5:10:40 --model oseen-dipole --model oseen-star
-      twosphere optimize --delta 2:20:40 --small-amplitude
-      twosphere optimize --a 1e-4 --d 3.5e-4 --f 1e-4 --rho-a 1050 --rho-b 1050 \\
-          --eta 1e-3 --rho 1000 --omega 628.3
-    """),
-    CommandSpec(
-        "expand", force=False, modes={"expansion": Mode(
-            _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
-            | _keys("solver", "model") | _DRAWN | _MARKERS,
-            lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
-            needs=("xi", "delta", "R"), check=_check_expand,
-            single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
-                    "sigma_b"),
-            reasons={("solver", "method"): _EXPAND_IS, ("solver", "harmonics"): _EXPAND_IS,
-                     ("swimmer", "stroke"): "expand sweeps eps"})},
-        help="""The amplitude expansion of Sec. V: v_2, v_4, and V^(1)(eps) beside its expansion.
-
-    Compares the first-harmonic V^(1), its expansion in eps and the exact V for one
-    swimmer; prints v_2, v_4 (V^(1) = v_2 eps^2 + v_4 eps^4 + ...).
-
-    \b
-    Example:
-      twosphere expand --xi 0.5 --delta 3.5 --R 2 --eps 0:1.5:61
-    """),
-    CommandSpec(
-        "power", section="power", refused=_keys("swimmer", "rho_b"), modes={
-            # by default Table I's swimmer (Sec. VIII)
-            "grid": Mode(_with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
-                         | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
-                         | _keys("power", "R_a", "S_a", "grid", "table1")
-                         | _keys("figure", "quantity"),
-                         lambda user: {
-                             "swimmer": published.table1().parameters(),
-                             "solver": {"model": ["oseen-dipole"],
-                                        "method": ["first-harmonic", "exact"]},
-                             "power": {"R_a": _log_range(*POWER_R_A_RANGE),
-                                       "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
-                         drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"),
-                         check=_check_power, single=("the power study is over (R_a, S_a)",
-                                                     "xi", "delta", "eps"),
-                         reasons={
-                             ("swimmer", "sigma_a"): "rho_a = rho_b here: give S_a = "
-                                                     "rho/rho_a (--S-a)",
-                             ("swimmer", "sigma_b"): "rho_a = rho_b here: give S_a = "
-                                                     "rho/rho_a (--S-a)",
-                             ("swimmer", "rho_b"): "rho_b = rho_a here (--rho-a)",
-                             "fluid": "R = R_a S_a: give R_a (--R-a) and S_a (--S-a)",
-                             **_NO_MARKERS}),
-            "table1": Mode(_FILES | _keys("power", "table1"),
-                           lambda user: {"power": {"table1": True}}, phrase="with [power.table1]",
-                           when=_on("power", "table1"),
-                           reasons={"*": _table1_fixes, ("output", "figure"): _TABLE,
-                                    ("output", "figure_formats"): _TABLE, "figure": _TABLE})},
-        help="""Dissipation, power and efficiency (Sec. VIII) over (R_a, S_a), rho_a = rho_b.
-
-    In units (--a --b --d --f --rho-a --eta --rho --omega; --omega or --eta a range) the
-    table adds omega, mean_speed and the power P = 8 pi eta omega^2 a^3 D_hat, drawn.
-
-    \b
-    Examples:
-      twosphere power --table1
-      twosphere power --R-a 0.05:100:40:log --S-a 0.5:2:20:log --method exact
-    """),
-    CommandSpec(
-        "relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
-            _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
-            lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
-                                         "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
-            check=_check_relaxation, reasons=_NO_MARKERS)},
-        help="""chi''(omega) of one and of two relaxation poles (Eqs. 4.12, 4.13 as printed; Fig. 1).
-
-    The single pole has the frequency dependence of V^(1)(R); a second pole of negative
-    residue reverses the sign at high frequency, like the swimming reversal of Dombrowski
-    and Klotsa.  The parameters come from the case file ([relaxation]).
-
-    \b
-    Example:
-      twosphere relaxation fig01 --out outputs
-    """),
+                check=_check_optimize)}),
+    CommandSpec("expand", force=False, modes={"expansion": Mode(
+        _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
+        | _keys("solver", "model") | _DRAWN | _MARKERS,
+        lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
+        needs=("xi", "delta", "R"), check=_check_expand,
+        single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
+                "sigma_b"))}),
+    CommandSpec("power", section="power", refused=_keys("swimmer", "rho_b"), modes={
+        "grid": Mode(  # by default Table I's swimmer (Sec. VIII)
+            _with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
+            | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
+            | _keys("power", "R_a", "S_a", "grid", "table1") | _keys("figure", "quantity"),
+            lambda user: {"swimmer": published.table1().parameters(),
+                          "solver": {"model": ["oseen-dipole"],
+                                     "method": ["first-harmonic", "exact"]},
+                          "power": {"R_a": _log_range(*POWER_R_A_RANGE),
+                                    "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
+            drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"), check=_check_power,
+            single=("the power study is over (R_a, S_a)", "xi", "delta", "eps")),
+        "table1": Mode(
+            _FILES | _keys("power", "table1"), lambda user: {"power": {"table1": True}},
+            phrase="with [power.table1]", when=_on("power", "table1"),
+            reasons={"*": _table1_fixes})}),
+    CommandSpec("relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
+        _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
+        lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
+                                     "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
+        check=_check_relaxation)}),
     CommandSpec(
         "navier-stokes", section="navier_stokes", force=False,
         # typed by users who expect them (--eps 1, --method exact): refused with the reason
         refused=(_keys("swimmer", "eps", "stroke", *UNIT_KEYS) | _keys("fluid", *FLUID_UNIT_KEYS)
                  | _keys("solver", "method", "harmonics")),
-        modes={"comparison": Mode(
-            _keys("solver", "model") | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
-            lambda user: {"solver": {"model": list(MEASURED_MODELS)},
-                          "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
-            check=_check_navier_stokes,
-            reasons={"swimmer": "the swimmers are those of the shipped Navier-Stokes data "
-                                "(--solve computes any swimmer)",
-                     "fluid": "the R values are those of the shipped Navier-Stokes data; "
-                              "--R sets the model curves",
-                     ("solver", "method"): "the comparison is of the small-amplitude v2 = "
-                                           "V/eps^2 (the exact O(eps^2) limit of each model)",
-                     ("solver", "harmonics"): "the comparison is of the small-amplitude v2 = "
-                                              "V/eps^2"}),
-               "solve": Mode(
-            _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
-            | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
-            lambda user: {"swimmer": _solver_swimmer(user),
-                          "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
-            phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
-            single=("the solver computes v2(R) of one swimmer a run", "xi", "delta", "sigma_a",
-                    "sigma_b"), check=_check_navier_stokes,
-            reasons={("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
-                     ("swimmer", "f"): _EPS_LIMIT,
-                     ("swimmer", "skip_invalid"): "the solver computes one swimmer, whose "
-                                                  "spheres must not overlap",
-                     "fluid": "the solver's R values are navier_stokes.R (--R)",
-                     ("solver", "model"): "the solver computes Navier-Stokes itself, no model "
-                                          "(without --solve the models are compared with the "
-                                          "shipped data)",
-                     ("navier_stokes", "optimum"): "--solve and --optimum are two modes",
-                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD}),
-               "optimum": Mode(
-            _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
-            | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
-            lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
-                                      if k != "xi"},
-                          "solver": {"model": list(MEASURED_MODELS)},
-                          "navier_stokes": {"optimum": True}},
-            phrase="with [navier_stokes.optimum]", when=_on("navier_stokes", "optimum"),
-            single=("the optimum is of one delta and pair of densities a run", "delta",
-                    "sigma_a", "sigma_b"), check=_check_navier_stokes_optimum,
-            reasons={("swimmer", "xi"): "the optimum chooses xi itself",
-                     ("swimmer", "b"): "the optimum chooses b = xi a itself (b_x)",
-                     ("swimmer", "eps"): _EPS_LIMIT, ("swimmer", "stroke"): _EPS_LIMIT,
-                     ("swimmer", "f"): _EPS_LIMIT,
-                     ("navier_stokes", "R"): "the optimum chooses R itself",
-                     ("navier_stokes", "solve"): "--solve and --optimum are two modes",
-                     "fluid": "the optimum chooses R itself",
-                     "figure": _NS_OPTIMUM_TABLE, ("output", "figure"): _NS_OPTIMUM_TABLE,
-                     ("output", "figure_formats"): _NS_OPTIMUM_TABLE,
-                     ("solver", "method"): _NO_METHOD, ("solver", "harmonics"): _NO_METHOD})},
-        help="""The models' small-amplitude v2 = V/eps^2 beside Navier-Stokes data, and the reversal.
-
-    Data: xi = 0.5, delta = 3 and 3.5, neutrally buoyant (Derr et al.'s public code, J. Fluid
-    Mech. 952, A8, 2022).  The CSV has each model's v2 at the data's R, the reversal R and
-    curves; stdout and NAME.md the rms errors and reversals.  Default models: the paper's
-    three and oseen-dipole-streaming (an extension, not the paper's).
-
-    With --solve: v2 of any swimmer (--xi --delta --sigma-a --sigma-b; default the data's
-    xi = 0.5, delta = 3, neutrally buoyant) at each --R (default 1,10,100) from our
-    small-amplitude Navier-Stokes finite-element solver (1.5-4 s a value on an idle core,
-    much more on a loaded one): per R, v2 in
-    Felderhof's sign, v2_error (two mesh levels), status and note; a figure of v2(R) for
-    two or more R.  In units (--a --b --d --rho-a --rho-b --eta --rho --omega, for --R) the
-    table adds omega and mean_speed_per_f2 = v2 omega/a (speed of a small stroke f over f^2).
-
-    With --optimum: the Navier-Stokes optimum (xi, R) of v2 at --delta --sigma-a --sigma-b
-    (default delta = 3, neutrally buoyant; about 35 solver calls, minutes), beside each
-    model's own small-amplitude optimum (xi_x, R_2xx, V_2xx/eps^2, as optimize
-    --small-amplitude) and the Navier-Stokes v2 at it.  Results of the shipped cases are
-    cached as package data (with their provenance) and used when the inputs match exactly.
-
-    \b
-    Examples:
-      twosphere navier-stokes --out results
-      twosphere navier-stokes --model oseen-dipole --model oseen-dipole-streaming --format json
-      twosphere navier-stokes --solve --xi 0.7 --delta 3 --sigma-a 2 --R 1,10,50 --out results
-      twosphere navier-stokes --optimum --delta 3 --out results
-    """),
+        modes={
+            "comparison": Mode(
+                _keys("solver", "model") | _DRAWN | _MARKERS
+                | _keys("navier_stokes", "R", "solve"),
+                lambda user: {"solver": {"model": list(MEASURED_MODELS)},
+                              "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
+                check=_check_navier_stokes),
+            "solve": Mode(
+                _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
+                | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
+                lambda user: {"swimmer": _solver_swimmer(user),
+                              "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
+                phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
+                single=("the solver computes v2(R) of one swimmer a run", "xi", "delta",
+                        "sigma_a", "sigma_b"), check=_check_navier_stokes),
+            "optimum": Mode(
+                _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
+                | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
+                lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
+                                          if k != "xi"},
+                              "solver": {"model": list(MEASURED_MODELS)},
+                              "navier_stokes": {"optimum": True}},
+                phrase="with [navier_stokes.optimum]", when=_on("navier_stokes", "optimum"),
+                single=("the optimum is of one delta and pair of densities a run", "delta",
+                        "sigma_a", "sigma_b"), check=_check_navier_stokes_optimum)}),
 )}
 #: Aliases of the commands.
 ALIASES = {alias: spec.name for spec in COMMANDS.values() for alias in spec.aliases}
