@@ -15,17 +15,11 @@ Quick start::
     >>> round(ts.velocity(xi=0.5, delta=3.5, eps=2, R=3.117, method="exact"), 7)
     0.0085855
 
-Models are registered in :data:`MODELS` (name -> :class:`Model`), methods in
-:data:`METHODS` (name -> class, options as in :func:`scipy.integrate.solve_ivp`): a model
-or a method is given by its name or as an object.  Every result carries a per-point
-:class:`Status`; :func:`velocity` warns (:class:`TrustWarning`) when a value is not to be
-trusted.
-
-Layers (each imports only those below it): ``data`` (package data and their loaders),
-``physics`` (the swimmer's groups, units and validity; models, Fourier moments, the
-single-sphere streaming), ``solvers`` (the three methods; the small-amplitude
-Navier-Stokes solver), ``studies``
-(sweeps, optimization, expansions, power), then the case files, figures and the CLI.
+A model (:data:`MODELS`) or a method (:data:`METHODS`) is given by its name or as an
+object.  Every result carries a per-point :class:`Status`; :func:`velocity` warns
+(:class:`TrustWarning`) when a value is not to be trusted.  Layers, each importing only
+those below it: ``data``, ``physics``, ``solvers``, ``studies``, then the case files,
+figures and the CLI.
 
 References
 ----------
@@ -65,8 +59,7 @@ __all__ = [
     "__version__",
 ]
 
-#: The DataFrame studies of :mod:`twosphere_cli.api`, imported on first use (they need
-#: pandas and the study tables; ``import twosphere_cli`` stays light).
+#: The DataFrame studies of :mod:`twosphere_cli.api`, imported on first use.
 _STUDIES = ("sweep", "optimize", "expand", "power", "navier_stokes", "run_case")
 
 
@@ -84,13 +77,8 @@ class TrustWarning(UserWarning):
 
 def solution(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole",
              method="first-harmonic", **options) -> Solution:
-    """The whole solution for the dimensionless groups (vectorized by broadcasting).
-
-    Parameters are those of :func:`velocity`.  The returned :class:`Solution` carries ``V``,
-    the Fourier coefficients of ``U_sw(t)``, an error estimate, the per-point ``status``,
-    ``converged`` and ``notes`` and, for ``first-harmonic``, the scaling form (``A, B, C,
-    R_x, V_x``, half width) and the moments.
-    """
+    """The whole :class:`Solution` (``V``, the Fourier coefficients of ``U_sw(t)``, the
+    per-point ``status`` and ``notes``, ...) for the parameters of :func:`velocity`."""
     swimmer = Swimmer.from_groups(xi=xi, delta=delta, eps=eps, R=R, sigma_a=sigma_a,
                                   sigma_b=sigma_b)
     return solve(swimmer, model, method, **options)
@@ -124,14 +112,11 @@ def velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole
         Scale number ``a^2 omega rho / eta``.
     sigma_a, sigma_b : array_like
         ``rho_a/rho`` and ``rho_b/rho``.
-    model : str or Model
-        A name in :data:`MODELS` (``"oseen"``, ``"oseen-star"``, ``"oseen-dipole"``, ...) or
-        a :class:`Model`.
-    method : str or Method
-        ``"first-harmonic"``, ``"harmonics"``, ``"exact"`` or a method object.
+    model, method : str, Model or Method
+        A name in :data:`MODELS` (``"oseen"``, ``"oseen-star"``, ``"oseen-dipole"``, ...)
+        or a :class:`Model`; ``"first-harmonic"``, ``"harmonics"``, ``"exact"`` or a method.
     **options
-        Options of the method, e.g. ``harmonics=12`` for ``"harmonics"`` or ``rtol=1e-12``
-        for ``"exact"``.
+        Options of the method, e.g. ``harmonics=12`` or ``rtol=1e-12``.
 
     Returns
     -------
@@ -141,15 +126,13 @@ def velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole
     Warns
     -----
     TrustWarning
-        When a point is not to be trusted (not converged, below the rounding floor, not
-        finite); :func:`solution` gives the status and notes of every point.
+        When a point is not to be trusted (:func:`solution` gives every point's notes).
 
     Raises
     ------
     ValueError
-        For a parameter outside its range or not a number (naming it and the range),
-        overlapping spheres, an unknown model or method, or an option the method does not
-        take.
+        For a parameter out of range (naming it and the range), overlapping spheres, an
+        unknown model or method, or an option the method does not take.
 
     Examples
     --------
@@ -164,13 +147,9 @@ def velocity(*, xi, delta, eps, R, sigma_a=1.0, sigma_b=1.0, model="oseen-dipole
 
 def mean_swimming_speed(*, a, b, d, f, eta, rho, rho_a, rho_b, omega, model="oseen-dipole",
                         method="first-harmonic", **options):
-    """Mean swimming speed ``V a omega`` in the units of the input (Eq. 1.2).
-
-    All arguments are dimensional, in one consistent system of units (e.g. SI: m, Pa s,
-    kg/m^3, rad/s).  Positive speed is along the axis from sphere 1 (radius ``a``) to
-    sphere 2.  ``model``, ``method`` and ``options`` as in :func:`velocity` (and the same
-    :class:`TrustWarning`).
-    """
+    """Mean swimming speed ``V a omega`` in the units of the input (Eq. 1.2): dimensional
+    arguments in one consistent system (e.g. SI), positive from sphere 1 (radius ``a``)
+    towards sphere 2; ``model``, ``method``, ``options`` as in :func:`velocity`."""
     swimmer = Swimmer.from_units(a=a, b=b, d=d, f=f, eta=eta, rho=rho, rho_a=rho_a, rho_b=rho_b,
                                  omega=omega)
     result = solve(swimmer, model, method, **options)

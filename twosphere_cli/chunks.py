@@ -3,9 +3,9 @@
 :func:`evaluate` calls a picklable module-level function on chunks of flat parameter
 columns and puts the results back in the order of the points.  A chunk's work depends only
 on its values, so every way of running the chunks gives bit-identical results: in this
-process, on local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`, public
-API only) or on a Dask cluster (the optional extra ``pip install 'twosphere[dask]'``).  The
-caller says what a point costs (``point_bytes``): this module knows no models or methods.
+process, on local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`) or on
+a Dask cluster (the optional extra ``twosphere[dask]``).  The caller says what a point
+costs (``point_bytes``): this module knows no models or methods.
 """
 
 from __future__ import annotations
@@ -30,10 +30,10 @@ import threadpoolctl
 from .errors import ComputationError, UserError
 from .signals import SIGNALS, signals_held
 
-__all__ = ["evaluate", "worker_init", "keep_freed_memory", "stop_workers", "chunk_size_for", "chunk_bounds", "available_memory", "memory_budget",
-           "check_memory", "usable_cores", "plan_workers", "check_scheduler_address",
-           "DaskNotInstalled", "MemoryLimitError", "SchedulerAddressError",
-           "SchedulerUnavailable", "ResourceNote"]
+__all__ = ["evaluate", "run_in_processes", "worker_init", "keep_freed_memory",
+           "chunk_size_for", "memory_budget", "check_memory", "usable_cores", "plan_workers",
+           "check_scheduler_address", "DaskNotInstalled", "MemoryLimitError",
+           "SchedulerAddressError", "SchedulerUnavailable", "ResourceNote"]
 
 
 class DaskNotInstalled(UserError, ImportError):
@@ -64,6 +64,8 @@ CHUNK_BYTES = 64 * 2**20
 MEMORY_FRACTION = 0.5
 #: What a worker process needs besides its chunk (interpreter, numpy, scipy, work arrays).
 WORKER_BYTES = 256 * 2**20
+#: The memory cgroup limits (v2, v1) a container sees as its own; psutil sees the host's.
+CGROUP_LIMITS = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes")
 
 
 def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
@@ -73,25 +75,18 @@ def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
     return 2 ** int(math.log2(size))
 
 
-def available_memory() -> int:
-    """Bytes of memory this process may use: what the system has available (psutil, on
-    every platform), lowered to the limit of the memory cgroup a container sees as its own
-    (v2 or v1).  No library reads that limit: psutil sees the host's memory (distributed
-    reads the same files, but is an optional extra)."""
+def memory_budget() -> int:
+    """Bytes one evaluation may use: :data:`MEMORY_FRACTION` of the available memory
+    (psutil), lowered to the container's memory cgroup limit."""
     found = [psutil.virtual_memory().available]
-    for path in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+    for path in CGROUP_LIMITS:
         try:
             with open(path, encoding="ascii") as limit:
                 value = limit.read().strip()
         except OSError:  # not Linux, or no such cgroup
             continue
         found += [int(value)] if value.isdigit() and int(value) < 2**60 else []  # or "max"
-    return min(found)
-
-
-def memory_budget() -> int:
-    """Bytes one evaluation may use: :data:`MEMORY_FRACTION` of :func:`available_memory`."""
-    return int(MEMORY_FRACTION * available_memory())
+    return int(MEMORY_FRACTION * min(found))
 
 
 def size_text(count: float) -> str:
@@ -120,6 +115,21 @@ def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None
                            f"point, {limit}")
 
 
+#: Size of the block :func:`keep_freed_memory` allocates and frees (at most glibc's 32 MiB
+#: ceiling of its dynamic mmap threshold, less its header).
+KEEP_FREED_BYTES = 16 * 2**20
+
+
+def keep_freed_memory() -> None:
+    """Let the allocator keep the memory a chunk frees for the next chunk.
+
+    glibc serves a block above its mmap threshold (128 KiB at start) by a fresh mapping, so
+    a fresh process page-faults every chunk's arrays anew (a 1e7-point first-harmonic sweep:
+    2.3 s of system time for 3.3 s of its own); freeing one large mapped block raises the
+    threshold once, without touching a page.  Elsewhere it costs nothing."""
+    np.empty(KEEP_FREED_BYTES, dtype=np.uint8)
+
+
 # --------------------------------------------------------------------------- workers
 def usable_cores() -> int:
     """Cores this process may use: its CPU affinity and cgroup quota (``loky.cpu_count``)."""
@@ -144,13 +154,6 @@ def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
         return jobs, None
     why = "; ".join(text.format(limit) for limit, text in limits if limit == workers)
     return workers, f"--jobs {jobs}: running {workers} worker process(es) ({why})"
-
-
-def chunk_bounds(size: int, chunk_size: int) -> list[tuple[int, int]]:
-    """``[(start, stop), ...]`` covering ``range(size)`` in chunks of ``chunk_size``."""
-    if chunk_size < 1:
-        raise ValueError(f"chunk_size = {chunk_size} is not allowed; it must be >= 1")
-    return [(start, min(start + chunk_size, size)) for start in range(0, size, chunk_size)]
 
 
 def _take(array: np.ndarray, shape: tuple[int, ...], start: int, stop: int) -> np.ndarray:
@@ -181,18 +184,15 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     """``func(**chunk_columns, **options)`` over the points of ``columns`` in chunks:
     ``{name: array of shape S + trailing}`` in the order of the points.
 
-    ``func`` is picklable (module-level, e.g. :func:`twosphere_cli.studies.sweeps.
-    velocity_chunk`) and returns arrays with the chunk's points on the first axis;
-    ``columns`` broadcast to one shape ``S`` (full columns, scalars, open-grid axes), taken
-    in C order and never materialized beyond one chunk.  ``point_bytes`` and
-    ``max_chunk_points`` set the chunk size (:func:`chunk_size_for`) unless ``chunk_size``
-    is given; ``memory`` is what the evaluation may use (default :func:`memory_budget`),
-    ``what`` how a refusal names a point's cost (``"--method harmonics with --harmonics
-    300"``).  ``jobs > 1``: local worker processes (or those of ``scheduler="local"``),
-    capped by :func:`plan_workers` and said through ``notify`` (default: a
-    :class:`ResourceNote` warning).  ``scheduler``: ``"local"`` (a Dask ``LocalCluster``
-    for this call), a scheduler's address, or a ``distributed.Client`` (or cluster) used as
-    it is and left open.  ``progress(n)`` is called when a chunk of ``n`` points is done.
+    ``func`` is picklable (module-level, e.g. ``studies.sweeps.velocity_chunk``) and returns
+    arrays with the chunk's points on the first axis; ``columns`` broadcast to one shape
+    ``S``, never materialized beyond one chunk.  ``point_bytes`` and ``max_chunk_points``
+    set the chunk size (:func:`chunk_size_for`) unless ``chunk_size`` is given; ``memory``
+    is what the evaluation may use (default :func:`memory_budget`), ``what`` how a refusal
+    names a point's cost.  ``jobs > 1``: local worker processes, capped by
+    :func:`plan_workers` and said through ``notify`` (default: a :class:`ResourceNote`).
+    ``scheduler``: ``"local"`` (a Dask ``LocalCluster`` for this call), an address, or a
+    ``distributed.Client`` (or cluster) used as it is.  ``progress(n)`` after each chunk.
     """
     arrays = {name: np.asarray(value) for name, value in columns.items()}
     if not arrays:
@@ -205,10 +205,13 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     size, options = math.prod(shape), dict(options or {})
     chunk_size = chunk_size_for(point_bytes, max_chunk_points) if chunk_size is None else int(
         chunk_size)
+    if chunk_size < 1:
+        raise ValueError(f"chunk_size = {chunk_size} is not allowed; it must be >= 1")
     if int(jobs) < 1:
         raise ValueError(f"jobs = {jobs} is not allowed; it must be >= 1")
     # no points: one empty call fixes the outputs' dtypes and trailing shapes
-    bounds = chunk_bounds(size, chunk_size) or [(0, 0)]
+    bounds = [(start, min(start + chunk_size, size))
+              for start in range(0, size, chunk_size)] or [(0, 0)]
     local = scheduler is None or (isinstance(scheduler, str) and scheduler.strip() == "local")
     if local and size:  # a point (or chunk) that cannot fit is refused here
         budget = memory_budget() if memory is None else memory  # memory read once
@@ -219,8 +222,9 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
                 (notify or _warn)(note)
     out: dict[str, np.ndarray] = {}
 
-    def chunk(i):  # made when submitted: broadcast columns are copied one chunk at a time
-        return func, {name: _take(a, shape, *bounds[i]) for name, a in arrays.items()}, options
+    def task(i):  # made when submitted: broadcast columns are copied one chunk at a time
+        return _call, func, {name: _take(a, shape, *bounds[i]) for name, a in arrays.items()}, \
+            options
 
     def finished(i, result):
         start, stop = bounds[i]
@@ -236,33 +240,15 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
             progress(stop - start)
 
     if scheduler is not None and size:
-        _run_dask(chunk, finished, len(bounds), scheduler, jobs)
+        _run_dask(task, finished, len(bounds), scheduler, jobs)
     elif jobs == 1 or len(bounds) == 1:
         keep_freed_memory()
         for i in range(len(bounds)):
-            finished(i, _call(*chunk(i)))
+            call, *args = task(i)
+            finished(i, call(*args))
     else:
-        _run_processes(chunk, finished, len(bounds), jobs)
+        run_in_processes(task, finished, len(bounds), jobs)
     return {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
-
-
-#: Size of the block :func:`keep_freed_memory` allocates and frees (at most glibc's 32 MiB
-#: ceiling of its dynamic mmap threshold, less its header).
-KEEP_FREED_BYTES = 16 * 2**20
-
-
-def keep_freed_memory() -> None:
-    """Let the allocator keep the memory a chunk frees for the next chunk.
-
-    glibc's ``malloc`` serves a block above its mmap threshold (128 KiB at start) by a fresh
-    mapping and gives the top of its heap back to the system beyond twice that threshold;
-    freeing a mapped block raises the threshold to the block's size (up to 32 MiB).  A fresh
-    process evaluating chunks (a chunk's arrays are 0.5-2 MiB, its temporaries more) then
-    page-faults every chunk's memory anew: a 1e7-point first-harmonic sweep took 400 000
-    page faults, 2.3 s of system time for 3.3 s of its own.  One block of
-    :data:`KEEP_FREED_BYTES` allocated and freed raises the threshold once (no page is
-    touched); elsewhere it costs nothing."""
-    np.empty(KEEP_FREED_BYTES, dtype=np.uint8)
 
 
 def _warn(note: str) -> None:
@@ -273,61 +259,54 @@ def _call(func, columns, options):
     return func(**columns, **options)
 
 
-def _feed(submit, first_done, chunk, finished, count, workers, stopped) -> None:
-    """Submit the chunks, at most ``2 workers + 2`` in flight (every worker busy, the inputs
-    of chunks not yet started bounded), until all are done or ``stopped`` (a signal)."""
+def _feed(submit, first_done, task, finished, count, workers, stopped) -> None:
+    """Submit ``task(i)`` (a function and its arguments) for every ``i``, at most ``2 workers
+    + 2`` in flight, ``finished(i, result)`` as each ends, until all are or ``stopped``."""
     running, submitted = {}, 0
     while (submitted < count or running) and not stopped:
         while submitted < count and len(running) < 2 * workers + 2:
-            running[submit(_call, *chunk(submitted))] = submitted
+            running[submit(*task(submitted))] = submitted
             submitted += 1
         for future in first_done(list(running)):
             finished(running.pop(future), future.result())
 
 
 # --------------------------------------------------------------------------- processes
-def _run_processes(chunk, finished, count, jobs) -> None:
-    """The chunks on ``jobs`` worker processes; an error or a signal ends them at once.
+def run_in_processes(task, finished, count: int, workers: int, *, context=None,
+                     initializer=None, stop_signal: int = signal.SIGKILL,
+                     broken: str = "a worker process ended abruptly (killed, e.g. by the "
+                     "out-of-memory killer); try fewer --jobs") -> None:
+    """:func:`_feed` on ``workers`` processes; an error or a signal ends them at once.
 
     The signals are held while the pool runs and the loop polls for them: an exception
     raised by a handler inside the pool's code (a ``submit``, a ``wait`` holding the
-    futures' locks) could leave a lock held and the stop hanging on it.  The workers say
-    their process ids from their initializer, so that the stop kills them (``shutdown``
-    would wait for their chunks); the pool then finds them dead and closes its queues.
-    """
-    context = multiprocessing.get_context()
+    futures' locks) could leave a lock held and the stop hanging on it.  Each worker says
+    its process id from ``initializer`` (default :func:`worker_init`, called with
+    ``(parent, queue)``), so that a stop sends it ``stop_signal`` (``shutdown`` alone would
+    wait for its work); :class:`ComputationError` ``broken`` if a worker died."""
+    context = context or multiprocessing.get_context()
     # a forkserver's workers are its children, not ours: they check their parent only
     parent = None if context.get_start_method() == "forkserver" else os.getpid()
     started = context.SimpleQueue()
     with signals_held() as stopped:
-        pool = concurrent.futures.ProcessPoolExecutor(jobs, context, worker_init,
+        pool = concurrent.futures.ProcessPoolExecutor(workers, context,
+                                                      initializer or worker_init,
                                                       (parent, started))
         ended = False
         try:
             _feed(pool.submit, lambda running: concurrent.futures.wait(
-                running, 0.1, concurrent.futures.FIRST_COMPLETED).done, chunk, finished,
-                count, jobs, stopped)
+                running, 0.1, concurrent.futures.FIRST_COMPLETED).done, task, finished,
+                count, workers, stopped)
             ended = not stopped
         except concurrent.futures.process.BrokenProcessPool:
-            raise ComputationError("a worker process ended abruptly (killed, e.g. by the "
-                                   "out-of-memory killer); try fewer --jobs") from None
+            raise ComputationError(broken) from None
         finally:
-            if ended:
-                pool.shutdown(wait=True, cancel_futures=True)
-            else:  # an error or a signal: end them now
-                stop_workers(pool, started, signal.SIGKILL)
-
-
-def stop_workers(pool, started, signum: int) -> None:
-    """Send ``signum`` to every worker that said its process id (:func:`worker_init`), then
-    shut the pool down, its queued work cancelled (``shutdown`` alone waits for running
-    work)."""
-    while not started.empty():
-        try:
-            os.kill(started.get(), signum)
-        except OSError:  # already gone
-            pass
-    pool.shutdown(wait=True, cancel_futures=True)
+            while not ended and not started.empty():  # an error or a signal: end them now
+                try:
+                    os.kill(started.get(), stop_signal)
+                except OSError:  # already gone
+                    pass
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 def worker_init(parent: Optional[int], started) -> None:
@@ -381,10 +360,9 @@ def check_scheduler_address(address: str) -> str:
 
 
 def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
-    """``distributed.Client(address, timeout=timeout)``, after a plain TCP connection (the
-    client retries a refused connection or an unknown host until its timeout), given up on
-    after ``timeout`` (which bounds the client's connection, not its wait for a server that
-    accepts but does not speak Dask, e.g. an HTTP server: minutes)."""
+    """``distributed.Client(address)`` after a plain TCP connection (the client retries a
+    refused connection until its timeout), given up on after ``timeout`` (the client's own
+    bounds its connection, not its wait for a server that does not speak Dask: minutes)."""
     scheme, _, location = address.partition("://")
     host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
     try:
@@ -410,7 +388,7 @@ def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
     return outcome["client"]
 
 
-def _run_dask(chunk, finished, count, scheduler, jobs) -> None:
+def _run_dask(task, finished, count, scheduler, jobs) -> None:
     """The chunks on a Dask cluster; a signal (held, polled) or an error closes what this
     call opened."""
     try:
@@ -442,7 +420,7 @@ def _run_dask(chunk, finished, count, scheduler, jobs) -> None:
                 except TimeoutError:
                     return ()
 
-            _feed(lambda *call: client.submit(*call, pure=False), first_done, chunk, finished,
+            _feed(lambda *call: client.submit(*call, pure=False), first_done, task, finished,
                   count, max(1, sum(client.nthreads().values()), jobs), stopped)
         finally:
             for thing in owned:

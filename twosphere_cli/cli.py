@@ -1,11 +1,7 @@
-"""The ``twosphere`` command line: parse, resolve, run, write.
-
-Each command turns its flags into a case document, :func:`twosphere_cli.cases.resolve`
-merges it with the case file and the defaults (refusing whatever the command does not use),
-:func:`twosphere_cli.runs.run` computes, and :func:`twosphere_cli.output.write_result`
-writes (all files or none).  Results go to stdout, messages to stderr.  Exit codes: 0
-success, 2 bad input (one line naming the key or flag), 1 a computation that failed, 128 +
-the signal number when interrupted (130 Ctrl-C, 143 SIGTERM).
+"""The ``twosphere`` command line: flags to a case (:func:`~twosphere_cli.cases.resolve`),
+run (:func:`~twosphere_cli.runs.run`), written all or nothing
+(:func:`~twosphere_cli.output.write_result`).  Results on stdout, messages on stderr; exit
+0, 2 bad input (one line), 1 a failed computation, 128 + signum when interrupted.
 """
 
 from __future__ import annotations
@@ -46,8 +42,7 @@ class Group(click.Group):
         return (command.name if command else name), command, rest
 
     def format_commands(self, ctx, formatter):
-        """The command list with each command's aliases (``sweep-R, sweep``): the names the
-        README teaches are the names ``--help`` shows."""
+        """The command list with each command's aliases (``sweep-R, sweep``)."""
         names = [(name, self.get_command(ctx, name)) for name in self.list_commands(ctx)]
         labels = [(", ".join((name, *getattr(cases.COMMANDS.get(name), "aliases", ()))),
                    command) for name, command in names if command and not command.hidden]
@@ -86,11 +81,9 @@ OUTCOME = "earlier outputs are unchanged"
 
 
 class Progress:
-    """Progress bars on stderr, on a terminal only (``click.progressbar``: the fraction
-    done and an estimate of the time left); nothing at all when stderr is not a terminal
-    or with ``--quiet``.  The one mechanism of every long step: ``progress(label,
-    fraction)`` (a search, a large write; a new label starts a new bar) and
-    :meth:`counter` (chunks of points, :func:`twosphere_cli.chunks.evaluate`)."""
+    """Progress bars on stderr (``click.progressbar``), on a terminal only and not with
+    ``--quiet``: ``progress(label, fraction)`` of every long step (a new label starts a new
+    bar), :meth:`counter` for chunks of points."""
 
     #: Resolution of a bar driven by fractions.
     STEPS = 1000
@@ -131,9 +124,8 @@ class Progress:
 
 
 def evaluator(options, progress: Optional[Progress] = None):
-    """Velocity-table evaluation in chunks (bounded memory, a progress bar on a terminal),
-    over ``--jobs`` local processes or a Dask ``--scheduler``; the method says what a point
-    costs."""
+    """Velocity-table evaluation in chunks (:func:`~twosphere_cli.chunks.evaluate`), over
+    ``--jobs`` or a Dask ``--scheduler``; the method says what a point costs."""
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
     quiet = options.get("quiet", False)
     progress = Progress(quiet) if progress is None else progress
@@ -164,8 +156,8 @@ def evaluator(options, progress: Optional[Progress] = None):
 
 @contextlib.contextmanager
 def batch_run():
-    """Around a run: draw without a window (the library leaves matplotlib's backend alone),
-    signals turned into a clean stop, numpy's warnings silenced (the notes say what is wrong)."""
+    """Around a run: figures without a window, signals a clean stop, numpy's warnings
+    silenced (the notes say what is wrong)."""
     import matplotlib  # here, not at import: start-up time
 
     matplotlib.use("Agg")

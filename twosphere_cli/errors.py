@@ -1,12 +1,8 @@
 """The exceptions of twosphere, by cause: what the user can fix, and what failed.
 
-The command line maps them to exit codes: a :class:`UserError` is bad input (exit 2: a
-value, a key, a flag, a file or a directory the user can correct); anything else that
-escapes a command is a computation that failed (exit 1).  Signals end a run with
-``128 + signal number`` (130 for Ctrl-C, 143 for SIGTERM).
-
-Both kinds subclass the builtin exception a Python caller expects (``ValueError`` for bad
-input, ``RuntimeError`` for a failed computation), so the numeric API stays idiomatic.
+The CLI exits 2 on a :class:`UserError` (bad input), 1 on anything else that escapes a
+command, ``128 + signal number`` on a signal.  Each subclasses the builtin a Python caller
+expects (``ValueError``, ``RuntimeError``).
 """
 
 from __future__ import annotations

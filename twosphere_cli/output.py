@@ -1,12 +1,11 @@
 """Writing results: CSV/JSON/table text, and all-or-nothing file output.
 
-A run's files are staged in a hidden directory inside the output directory and moved into
-place together once the whole run has succeeded (:meth:`StagedOutput.commit`): under a
-lock on the output directory (two runs never mix their files), with the signals held, each
-earlier file moved aside into the stage until the last new one is in place (and moved back
-if a rename fails).  A failed or interrupted run removes its stage and the directories it
-made.  The first line of a case file lists its run's files: the next run of the name
-removes those it no longer writes.
+A run's files are staged in a hidden directory inside the output directory and renamed into
+place together once the run has succeeded (:meth:`StagedOutput.commit`): under a lock on the
+directory, with the signals held, each earlier file moved aside into the stage (and back if
+a rename fails).  A failed run removes its stage and the directories it made.  The first
+line of a case file lists its run's files: the next run of the name removes those it no
+longer writes.
 """
 
 from __future__ import annotations
@@ -39,8 +38,7 @@ class OutputError(UserError, OSError):
 
 
 class OutputBusy(ComputationError):
-    """Another run has held the output directory for more than :data:`LOCK_TIMEOUT`: a run
-    that could not complete, not bad input (exit 1)."""
+    """Another run has held the output directory for more than :data:`LOCK_TIMEOUT`."""
 
 
 def check_output_dir(path) -> pathlib.Path:
@@ -67,9 +65,8 @@ MAX_NAME_BYTES = NAME_MAX - MAX_SUFFIX_BYTES
 
 
 def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
-    """``name`` if it is a plain file name: no directory part (it cannot leave the output
-    directory), no control character, at most ``limit`` bytes (:data:`MAX_NAME_BYTES` for
-    an output's name, :data:`NAME_MAX` for a file of the run)."""
+    """``name`` if it is a plain file name (no directory part, no control character) of at
+    most ``limit`` bytes (:data:`MAX_NAME_BYTES` for an output's name)."""
     if any(ord(c) < 32 for c in name):
         raise OutputError(f"output name {name!r} contains a control character (NUL, newline, "
                           "...); give a plain file name")
@@ -96,16 +93,20 @@ class StagedOutput:
 
     def __init__(self, directory) -> None:
         # the directories this run makes, removed again if it writes nothing
-        self._made = [p for p in (pathlib.Path(directory), *pathlib.Path(directory).parents)
-                      if not _exists(p)]
+        self._made = []
+        for path in (pathlib.Path(directory), *pathlib.Path(directory).parents):
+            try:
+                if not os.path.lexists(path):
+                    self._made.append(path)
+            except (OSError, ValueError):  # not ours to remove
+                pass
         self.directory = check_output_dir(directory)
         self._stage: Optional[pathlib.Path] = None
         self._finals: list[pathlib.Path] = []
         self._earlier: Optional[tuple[str, str]] = None
 
     def replaces_run(self, name: str, case_file: str) -> None:
-        """The commit removes the files the earlier run of ``name`` listed in ``case_file``
-        and this run does not write (:meth:`_stale`)."""
+        """The commit removes the files of the earlier run of ``name`` (:meth:`_stale`)."""
         self._earlier = (name, case_file)
 
     def write(self, name: str, writer: Callable[[pathlib.Path], None]) -> pathlib.Path:
@@ -131,21 +132,19 @@ class StagedOutput:
 
     def write_csv(self, name: str, table: pd.DataFrame,
                   progress: Optional[Callable[[str, float], None]] = None) -> pathlib.Path:
-        """Stage ``NAME.csv``; a table of more than :data:`WRITE_CHUNK_ROWS` rows is written
-        in chunks of rows, ``progress(label, fraction)`` after each (the same bytes)."""
+        """Stage ``NAME.csv``, in chunks of :data:`WRITE_CHUNK_ROWS` rows (the same bytes),
+        ``progress(label, fraction)`` after each if there are several."""
         _refuse_silent_nan(name, table)
-        if progress is None or len(table) <= WRITE_CHUNK_ROWS:
-            return self.write(name, lambda p: tidy(table).to_csv(p, index=False,
-                                                                 float_format="%.12g"))
+        shown = tidy(table)
 
         def chunked(path: pathlib.Path) -> None:
-            shown = tidy(table)
             with open(path, "w", encoding="utf-8", newline="") as handle:
-                for start in range(0, len(shown), WRITE_CHUNK_ROWS):
+                for start in range(0, max(len(shown), 1), WRITE_CHUNK_ROWS):
                     shown.iloc[start:start + WRITE_CHUNK_ROWS].to_csv(
-                        handle, index=False, header=start == 0, float_format="%.12g")
-                    progress(f"writing {name}", min(start + WRITE_CHUNK_ROWS, len(shown))
-                             / len(shown))
+                        handle, index=False, header=start == 0, float_format=FLOAT_FORMAT)
+                    if progress is not None and len(shown) > WRITE_CHUNK_ROWS:
+                        progress(f"writing {name}", min(start + WRITE_CHUNK_ROWS, len(shown))
+                                 / len(shown))
 
         return self.write(name, chunked)
 
@@ -159,9 +158,8 @@ class StagedOutput:
         return list(self._finals)
 
     def commit(self) -> list[pathlib.Path]:
-        """Move every staged file into place, all or none, under the directory's lock and
-        with the signals held; returns the final paths (:class:`OutputError` if one cannot
-        be put in place: the directory is then as it was)."""
+        """Move every staged file into place, all or none (:class:`OutputError`: the
+        directory is as it was); returns the final paths."""
         finals, done = list(self._finals), False
         try:
             raise_pending()  # nothing is committed after a signal (swallowed or not)
@@ -180,9 +178,8 @@ class StagedOutput:
         return finals
 
     def _stale(self, finals: list[pathlib.Path]) -> list[pathlib.Path]:
-        """The files the earlier run of this name listed, named ``NAME.*`` or ``NAME-*``, that
-        this run does not write and no other case file here lists (another run, e.g. one
-        named ``NAME-surface``, has written that file since)."""
+        """The files ``NAME.*``, ``NAME-*`` the earlier run of this name listed that this run
+        does not write and no other case file lists (a run named ``NAME-surface``)."""
         if self._earlier is None:
             return []
         name, case_file = self._earlier
@@ -213,8 +210,7 @@ class StagedOutput:
                               f"{error.strerror or error} ({UNCHANGED})") from None
 
     def discard(self, keep_directory: bool = False) -> None:
-        """Remove the stage (and, unless ``keep_directory``, the directories this run made,
-        if they are empty)."""
+        """Remove the stage and, unless ``keep_directory``, the empty directories it made."""
         with signals_held():  # a second Ctrl-C does not leave half the stage behind
             if self._stage is not None:
                 shutil.rmtree(self._stage, ignore_errors=True)
@@ -225,13 +221,6 @@ class StagedOutput:
                     made.rmdir()
                 except OSError:  # not empty: another run's, or in use
                     break
-
-
-def _exists(path: pathlib.Path) -> bool:
-    try:
-        return os.path.lexists(path)
-    except (OSError, ValueError):
-        return True  # not ours to remove
 
 
 def _listed(case_file: pathlib.Path) -> list[str]:
@@ -250,15 +239,17 @@ def _listed(case_file: pathlib.Path) -> list[str]:
 
 #: Rows of a CSV written at a time when a table is large (a progress step each).
 WRITE_CHUNK_ROWS = 100_000
+#: The numbers of every CSV: 12 significant digits.
+FLOAT_FORMAT = "%.12g"
 #: How long a commit waits for another run's commit into the same directory.
 LOCK_TIMEOUT = 60.0
 
 
 @contextmanager
 def _directory_lock(directory: pathlib.Path) -> Iterator[None]:
-    """An exclusive ``flock`` on the output directory itself (no lock file) for a commit;
-    where a file system cannot lock a directory (NFS), on a hidden ``.twosphere.lock`` in
-    it (left in place).  :class:`OutputBusy` after :data:`LOCK_TIMEOUT` seconds."""
+    """An exclusive ``flock`` on the directory itself, or where a file system cannot lock
+    one (NFS) on a hidden ``.twosphere.lock`` left in it; :class:`OutputBusy` after
+    :data:`LOCK_TIMEOUT` seconds."""
     try:
         import fcntl  # lazy: POSIX only
     except ImportError:  # no lock
@@ -303,10 +294,9 @@ def staged_output(directory) -> Iterator[StagedOutput]:
 
 
 def write_result(case, result, progress=None) -> list[pathlib.Path]:
-    """Write a run (a resolved :class:`~twosphere_cli.cases.Case` and its
-    :class:`~twosphere_cli.runs.RunResult`): ``NAME.csv``, its figures in the case's style,
-    extra files and ``NAME.case.toml``, all or none.  Returns the paths written.
-    ``progress(label, fraction)``: the writing of a large CSV (:meth:`StagedOutput.write_csv`)."""
+    """Write a run (a resolved case and its :class:`~twosphere_cli.runs.RunResult`):
+    ``NAME.csv``, its figures, extra files and ``NAME.case.toml``, all or none; returns the
+    paths.  ``progress``: of a large CSV (:meth:`StagedOutput.write_csv`)."""
     output = case.output
     case_file = f"{output.name}.case.toml"
     with interruptible(), staged_output(output.dir) as out:
@@ -336,11 +326,9 @@ RESULT_COLUMNS = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2x
 def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
     """No non-finite number is written without a ``note`` on its row.
 
-    An infinity always needs one; a NaN too, unless its column does not apply to the row's
-    method (NaN on every row of that method, finite on some row of another: ``A, B, C`` of
-    an exact row beside first-harmonic rows).  The results every method produces
-    (:data:`RESULT_COLUMNS`) never pass that way, except ``R_x, V_x`` beside ``A, B, C``
-    (the first-harmonic scaling form).  A table without ``method`` is one group.
+    A NaN passes without one only where its column does not apply to the row's method (NaN
+    on every row of it, finite on another's: ``A, B, C`` of an exact row), never in
+    :data:`RESULT_COLUMNS` (except ``R_x, V_x`` beside ``A, B, C``).
     """
     notes = table["note"].fillna("").astype(str) if "note" in table else pd.Series(
         "", index=table.index)
@@ -386,11 +374,9 @@ INTEGER_COLUMNS = ("harmonics", "mesh")
 
 
 def tidy(table: pd.DataFrame) -> pd.DataFrame:
-    """The table as every writer shows it: the :class:`~twosphere_cli.solvers.Status`
-    integers of ``status`` as their flag names (``NOT_CONVERGED|AT_EDGE``, ``OK`` for none,
-    empty where a row has no status: :func:`~twosphere_cli.solvers.status_names`),
-    whole-number columns as integers (empty where they do not apply), ``-0.0`` as ``0``.
-    The tables in Python keep the integers."""
+    """The table as every writer shows it: ``status`` as flag names
+    (:func:`~twosphere_cli.solvers.status_names`, empty where a row has none), whole-number
+    columns as integers, ``-0.0`` as ``0``.  The tables in Python keep the integers."""
     table = table.copy()
     for column in table.columns:
         values = table[column]
@@ -411,15 +397,14 @@ def tidy(table: pd.DataFrame) -> pd.DataFrame:
 
 def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
                 max_rows: int = 40) -> str:
-    """``table`` for stdout as ``table`` (aligned text), ``csv``, ``json`` (always an array
-    of row objects) or ``ndjson`` (an object a line); NaN is ``null``.  The aligned table is
-    cut at ``max_rows`` rows only on a terminal, saying how to get every row."""
+    """``table`` for stdout as ``table`` (aligned text, cut at ``max_rows`` rows on a
+    terminal), ``csv``, ``json`` (an array of row objects) or ``ndjson``; NaN is ``null``."""
     if fmt == "json":
         return json.dumps(records(table), indent=2, allow_nan=False)
     if fmt == "ndjson":
         return "\n".join(json.dumps(row, allow_nan=False) for row in records(table))
     if fmt == "csv":
-        return tidy(table).to_csv(index=False, float_format="%.12g").rstrip("\n")
+        return tidy(table).to_csv(index=False, float_format=FLOAT_FORMAT).rstrip("\n")
     if fmt != "table":
         raise ValueError(f"format = {fmt!r} is not known; allowed: table, csv, json, ndjson")
     cut = terminal and len(table) > max_rows

@@ -1,15 +1,13 @@
 """Models from other installed packages: the entry-point group ``twosphere.models``.
 
-A package adds a model by declaring, in its metadata, an entry point of this group whose
-object is a :class:`~twosphere_cli.physics.models.Model` instance or a callable returning
-one::
+A package adds a model by an entry point of this group whose object is a
+:class:`~twosphere_cli.physics.models.Model` or a callable returning one::
 
     [project.entry-points."twosphere.models"]
     my-model = "my_package.models:MY_MODEL"
 
-The group is read once, when a model name is first looked up that is not registered (or
-the list of names is asked for), never at import: ``import twosphere_cli`` stays quick and
-a broken plugin only matters to whoever names it.  A leaf module: standard library only.
+The group is read when a name not registered is first looked up, never at import: a broken
+plugin only matters to whoever names it.
 """
 
 from __future__ import annotations
@@ -31,8 +29,8 @@ class PluginError(UserError):
 @functools.lru_cache(maxsize=None)
 def entry_point_objects(group: str) -> tuple[tuple[str, object], ...]:
     """``(entry name, loaded object)`` of every entry point of ``group``, loaded once; an
-    entry that cannot be loaded gives its :class:`PluginError` instead of an object (raised
-    only for whoever asks for that name, see :func:`~twosphere_cli.physics.models.get_model`)."""
+    entry that cannot be loaded gives its :class:`PluginError` instead (raised by whoever
+    asks for that name)."""
     found = []
     for entry in sorted(metadata.entry_points(group=group), key=lambda e: e.name):
         try:

@@ -1,31 +1,13 @@
 """The numbers the paper prints, read from ``twosphere_cli/data/published-values.toml``.
 
-This is the one place the paper's data is read (the numeric layers may import it; it
-imports nothing of the project).  ``tomllib.loads(text, parse_float=decimal.Decimal)``
-keeps every value as printed, so ``3.270`` keeps its last zero and ``569e-6`` its three
-digits: a value is reproduced when ours rounds to the printed digits
-(:func:`rounds_to_printed`).
-
-Schema of the TOML file (``schema = 2``)::
-
-    [[value]]                      # one number stated in the text
-    id = "sec7-case1-Vx1"          # stable id, cited by tests and the report
-    where = "Sec. VII, first case"
-    quantity = "V_x^(1)"
-    model = "oseen-dipole"         # optional: the model it is stated for
-    params = { xi = 0.5, ... }     # the parameters of the computation
-    compute = "peak.V_x"           # a computation registered in twosphere_cli.studies.reproduction
-    method = "exact"               # optional: the solution method of that computation
-    value = 0.00885                # as printed
-    errata = ["rxx-3.5"]           # optional: docs/errata.md entries that concern it
-
-    [table1]                       # Table I
-    where = "Table I"
-    model = "oseen-dipole"
-    params = { xi = 0.5, delta = 3.5, eps = 2.0 }
-    errata = ["table1"]
-    columns = ["R_a", "S_a", "V1", "L1"]
-    rows = [[0.1, 1, 569e-6, 752e-6], ...]   # the headings' scale factors folded in
+The one place the paper's data is read (the numeric layers may import it; it imports
+nothing of the project).  Its schema (``schema = 2``): ``[[value]]`` entries (``id``,
+``where``, ``quantity``, optional ``model``, ``params``, ``compute`` (a computation of
+``studies.reproduction``), optional ``method``, ``value`` as printed, optional ``errata``
+ids of docs/errata.md) and Table I as ``[table1]`` (``where``, ``model``, ``params``,
+``errata``, ``columns``, ``rows``).  Numbers are read as ``decimal.Decimal``, so
+``3.270`` keeps its last zero and ``569e-6`` its three digits: a value is reproduced when
+ours rounds to the printed digits (:func:`rounds_to_printed`).
 
 References
 ----------
@@ -42,23 +24,11 @@ import tomllib
 from importlib import resources
 from typing import Optional
 
-__all__ = [
-    "PublishedValue",
-    "PublishedTable",
-    "published_values",
-    "published_value",
-    "table1",
-    "rounds_to_printed",
-    "DATA_FILE",
-]
+__all__ = ["PublishedValue", "PublishedTable", "published_values", "published_value",
+           "table1", "rounds_to_printed", "DATA_FILE"]
 
 #: The data file inside the package ``twosphere_cli.data``.
 DATA_FILE = "published-values.toml"
-
-
-def _number(value):
-    """A TOML number as a float (``Decimal`` and ``int`` alike)."""
-    return float(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -86,12 +56,13 @@ class PublishedValue:
 
     def parameters(self) -> dict[str, float]:
         """``params`` as floats."""
-        return {key: _number(value) for key, value in self.params.items()}
+        return {key: float(value) for key, value in self.params.items()}
 
 
 @dataclasses.dataclass(frozen=True)
 class PublishedTable:
-    """Table I: its fixed parameters and its rows ``(R_a, S_a, V1, L1)`` as printed."""
+    """Table I: its fixed parameters and its rows ``(R_a, S_a, V1, L1)`` as printed (the
+    headings' scale factors folded in)."""
 
     where: str
     model: str
@@ -102,7 +73,7 @@ class PublishedTable:
 
     def parameters(self) -> dict[str, float]:
         """The fixed parameters (``xi, delta, eps``) as floats."""
-        return {key: _number(value) for key, value in self.params.items()}
+        return {key: float(value) for key, value in self.params.items()}
 
     def column(self, name: str) -> list:
         """One column, as printed (``Decimal`` or ``int``)."""
@@ -111,7 +82,7 @@ class PublishedTable:
 
     def floats(self, name: str) -> list[float]:
         """One column as floats."""
-        return [_number(v) for v in self.column(name)]
+        return [float(v) for v in self.column(name)]
 
 
 @functools.lru_cache(maxsize=1)
@@ -153,10 +124,8 @@ def table1() -> PublishedTable:
 
 
 def rounds_to_printed(value: float, printed) -> bool:
-    """True when ``value`` rounded at the printed literal's last digit equals it.
-
-    ``printed`` is a ``Decimal`` (as read) or its text (``"0.570"``, ``"70e-5"``).
-    """
+    """True when ``value`` rounded at the last digit of ``printed`` (a ``Decimal`` as read,
+    or its text: ``"0.570"``, ``"70e-5"``) equals it."""
     literal = decimal.Decimal(printed) if not isinstance(printed, decimal.Decimal) else printed
     quantum = decimal.Decimal(1).scaleb(literal.as_tuple().exponent)
     ours = decimal.Decimal(repr(float(value))).quantize(quantum, rounding=decimal.ROUND_HALF_EVEN)

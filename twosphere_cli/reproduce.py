@@ -1,31 +1,20 @@
 """``twosphere reproduce``: run every shipped case, then report every published number.
 
-The report (``reproduction.md``) ends with the measured, unpublished comparison of the
-models with the shipped Navier-Stokes data (:func:`twosphere_cli.studies.reproduction.navier_stokes_summary`).
+Each case file (``cases/*.toml``, ``twosphere_cli.paper_cases`` once installed) is resolved,
+run and written exactly as ``twosphere COMMAND CASE --out DIR`` would, so a figure is always
+regenerated from its case file; studies shared by several figures (Figs. 8-10) are computed
+once per :func:`reproduce`.  The report (``reproduction.md``, ending with the measured
+comparison with the Navier-Stokes data) is written last, once every case is: an interrupt
+keeps the cases already written and writes no report.
 
-The case files (``cases/*.toml`` in the repository, ``twosphere_cli.paper_cases`` once
-installed) each name their subcommand; each is resolved, run and written exactly as
-``twosphere COMMAND CASE --out DIR`` would (:func:`twosphere_cli.cases.resolve`,
-:func:`twosphere_cli.runs.run`, :func:`twosphere_cli.output.write_result`), so a figure is
-always regenerated from its case file.  Studies shared by several figures (e.g. Figs. 8-10)
-are computed once, through a cache local to one call of :func:`reproduce`.
-
-An interrupt (Ctrl-C, SIGTERM) stops the whole run: the cases already written stay, the
-report is not written.
-
-``jobs > 1`` runs the cases in worker processes (:class:`concurrent.futures.
-ProcessPoolExecutor`, public API only), the cases of one study (same
-:meth:`~twosphere_cli.cases.Case.study_key`) together in one worker, each written by its
-worker exactly as one job writes it (the same bytes: each case's result depends only on its
-case file).  Every case is still written all or nothing; the report is written last, by
-this process, once every case is.  An interrupt stops the workers with SIGTERM: a case
-being written is then discarded (its stage removed, earlier outputs unchanged), and this
-process returns only once every worker has ended.
+``jobs > 1`` runs the studies (cases of one :meth:`~twosphere_cli.cases.Case.study_key`)
+on spawned worker processes, each case written by its worker all or nothing, the same bytes
+as one job writes.  A stop ends the workers by SIGTERM, which a worker that is writing
+turns into a clean discard of its stage.
 """
 
 from __future__ import annotations
 
-import concurrent.futures
 import multiprocessing
 import os
 import pathlib
@@ -33,41 +22,33 @@ import signal
 import time
 import warnings
 from importlib import resources
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, NamedTuple, Optional, Sequence
 
 from . import __version__, cases, chunks, runs
 from .cases import CaseError
-from .errors import ComputationError
 from .output import staged_output, write_result
-from .studies.reproduction import (navier_stokes_summary, reproduction_markdown, reproduction_table,
-                     summary_line)
+from .studies.reproduction import (navier_stokes_summary, reproduction_markdown,
+                                   reproduction_table, summary_line)
 
-__all__ = ["case_directory", "shipped_cases", "find_case", "case_paths", "reproduce",
-           "Reproduction"]
-
-
-def case_directory():
-    """The shipped case files (installed package), else the repository's ``cases/``."""
-    try:
-        directory = resources.files("twosphere_cli.paper_cases")
-        if any(entry.name.endswith(".toml") for entry in directory.iterdir()):
-            return directory
-    except (ModuleNotFoundError, TypeError):  # a source tree, or an editable install
-        pass
-    return pathlib.Path(__file__).resolve().parents[1] / "cases"
+__all__ = ["shipped_cases", "find_case", "case_paths", "reproduce", "Reproduction"]
 
 
 def shipped_cases() -> dict[str, pathlib.Path]:
-    """Every shipped case file by name: ``fig01`` ... ``fig13``, ``table1``, and the
-    Navier-Stokes and extension cases (``navier-stokes``, ``extension-fig05``, ...)."""
-    directory = case_directory()
+    """Every shipped case file by name (``fig01`` ... ``fig13``, ``table1``,
+    ``navier-stokes``, ...): the installed package's, else the repository's ``cases/``."""
+    try:
+        directory = resources.files("twosphere_cli.paper_cases")
+        if not any(entry.name.endswith(".toml") for entry in directory.iterdir()):
+            raise TypeError
+    except (ModuleNotFoundError, TypeError):  # a source tree, or an editable install
+        directory = pathlib.Path(__file__).resolve().parents[1] / "cases"
     return {entry.name[:-5]: pathlib.Path(str(entry)) for entry in sorted(
         directory.iterdir(), key=lambda e: e.name) if entry.name.endswith(".toml")}
 
 
 def find_case(argument):
-    """A case argument as a path: an existing file, else a shipped case of that name (``fig05``),
-    else the argument as given (its reading then says what is wrong)."""
+    """A case argument as a path: an existing file, else a shipped case of that name
+    (``fig05``), else the argument as given (its reading then says what is wrong)."""
     try:
         if argument is None or pathlib.Path(argument).exists():
             return argument
@@ -92,20 +73,13 @@ def case_paths(only: Optional[str] = None) -> list[pathlib.Path]:
     return [found[name] for name in wanted]
 
 
-class Reproduction:
-    """The outcome of :func:`reproduce`: the report table and its summary."""
+class Reproduction(NamedTuple):
+    """The outcome of :func:`reproduce`: the report table, its summary line and how many
+    published values differ without a documented note."""
 
-    def __init__(self, report):
-        self.report = report
-
-    @property
-    def failures(self) -> int:
-        """Published values that differ without a documented note."""
-        return int((self.report["status"] == "differs").sum())
-
-    @property
-    def summary(self) -> str:
-        return summary_line(self.report)
+    report: Any
+    summary: str
+    failures: int
 
 
 def reproduce(out_dir, *, only: Optional[str] = None,
@@ -114,29 +88,14 @@ def reproduce(out_dir, *, only: Optional[str] = None,
               progress: Optional[Callable[[str, float], None]] = None,
               announce: Optional[Callable[[str], None]] = None,
               figure_formats: Optional[Sequence[str]] = None) -> Reproduction:
-    """Run the shipped cases into ``out_dir`` and write the published-values report.
+    """Run the shipped cases (``only``: comma-separated names) into ``out_dir``, then write
+    the published-values report.
 
-    Parameters
-    ----------
-    out_dir : path-like
-    only : str, optional
-        Comma-separated case names.
-    log : callable, optional
-        Called with one line per finished case.
-    style : str, optional
-        The figure style of every case that draws, instead of its ``figure.style``.
-    jobs : int
-        Worker processes for the cases (1: all in this process); capped by
-        :func:`twosphere_cli.chunks.plan_workers` at the usable cores and the studies.
-    progress : callable, optional
-        ``progress(label, fraction)`` of a case's long searches and writes (in this
-        process only).
-    announce : callable, optional
-        Called with ``"[3/21] fig05: sweep-R ..."`` as each case starts (with ``jobs > 1``:
-        ``"[3/21] cases done"`` as each study ends in its worker).
-    figure_formats : sequence of str, optional
-        The formats of every figure (``png``, ``pdf``, ``svg``), instead of each case's
-        ``output.figure_formats``; the case files written record them.
+    ``log`` gets one line per finished case; ``style`` and ``figure_formats`` replace every
+    drawing case's own (the case files written record them); ``jobs`` worker processes,
+    capped by :func:`~twosphere_cli.chunks.plan_workers`; ``progress(label, fraction)`` of
+    the long steps (in this process only); ``announce`` gets ``"[3/21] fig05: sweep-R ..."``
+    as each case starts (with ``jobs > 1``: ``"[3/21] cases done"`` as each study ends).
     """
     start = time.perf_counter()
     paths = case_paths(only)
@@ -160,7 +119,7 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         log(note)
     total, done, started = len(paths), [0], [0]
 
-    def finished(lines):
+    def finished(_, lines):
         for line in lines if log else ():
             log(line)
         done[0] += len(lines)
@@ -173,24 +132,28 @@ def reproduce(out_dir, *, only: Optional[str] = None,
             announce(f"[{started[0]}/{total}] {name}: {command} ...")
 
     if workers > 1:
-        _run_in_workers(groups, workers, finished)
+        # spawned: a forked worker would inherit this process's signal guard
+        chunks.run_in_processes(
+            lambda i: (_worker_run, groups[i]), finished, len(groups), workers,
+            context=multiprocessing.get_context("spawn"), initializer=_worker_init,
+            stop_signal=signal.SIGTERM,
+            broken="a worker process of reproduce --jobs ended abruptly (killed, e.g. by the "
+            "out-of-memory killer); the cases it had written are kept; try fewer --jobs")
     else:
         for group in groups:
-            finished(run_cases(group, starting=starting, progress=progress))
+            finished(None, run_cases(group, starting=starting, progress=progress))
     report = reproduction_table()
-    measured = navier_stokes_summary()
     with staged_output(out_dir) as out:
         out.write_csv("reproduction.csv", report)
-        out.write_text("reproduction.md", reproduction_markdown(report, measured))
+        out.write_text("reproduction.md", reproduction_markdown(report, navier_stokes_summary()))
     if log:
         log(f"reproduce: done in {time.perf_counter() - start:.1f} s, outputs in {out_dir}")
-    return Reproduction(report)
+    return Reproduction(report, summary_line(report), int((report["status"] == "differs").sum()))
 
 
 def run_cases(group, starting=None, progress=None) -> list[str]:
     """Run and write ``[(name, command, case), ...]`` in order, sharing one study cache;
-    returns one log line per case.  ``starting(name, command)`` before each case;
-    ``progress`` goes to :func:`runs.run` and :func:`write_result`."""
+    returns one log line per case.  ``starting(name, command)`` before each case."""
     cache: dict = {}
     lines = []
     for name, command, case in group:
@@ -202,44 +165,8 @@ def run_cases(group, starting=None, progress=None) -> list[str]:
     return lines
 
 
-def _run_in_workers(groups, workers: int, finished: Callable[[list[str]], None]) -> None:
-    """:func:`run_cases` of each group on ``workers`` processes, the lines of each group
-    passed to ``finished`` as it ends.  Any error or signal here stops the workers.
-
-    Spawned workers (a fresh interpreter: a forked one would inherit this process's signal
-    handlers and its active :func:`~twosphere_cli.signals.interruptible` guard, under which
-    a worker's own writes would not stop cleanly).  Each reports its process id from its
-    initializer, so that they can be stopped by SIGTERM, which a worker turns into a clean
-    stop while it writes (the executor's ``shutdown`` waits for running work)."""
-    context = multiprocessing.get_context("spawn")
-    started = context.SimpleQueue()
-    pool = concurrent.futures.ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=_worker_init,
-        initargs=(os.getpid(), started))
-    try:
-        pending = {pool.submit(_worker_run, group) for group in groups}
-        while pending:
-            done, pending = concurrent.futures.wait(
-                pending, return_when=concurrent.futures.FIRST_COMPLETED)
-            for future in done:
-                finished(future.result())
-    except concurrent.futures.process.BrokenProcessPool:
-        chunks.stop_workers(pool, started, signal.SIGTERM)
-        raise ComputationError("a worker process of reproduce --jobs ended abruptly (killed, "
-                               "e.g. by the out-of-memory killer); the cases it had written "
-                               "are kept; try fewer --jobs") from None
-    except BaseException:
-        chunks.stop_workers(pool, started, signal.SIGTERM)
-        raise
-    pool.shutdown(wait=True)
-
-
 def _worker_init(parent: int, started) -> None:
-    """In each worker: the chunked evaluation's worker set-up (its process id said, Ctrl-C
-    left to the parent, SIGTERM and SIGHUP at their default action, one BLAS thread, death
-    with the parent: :func:`twosphere_cli.chunks.worker_init`), and no window for figures.
-    :func:`write_result` turns a SIGTERM into a clean stop while it writes; elsewhere
-    nothing is staged and the default action ends the worker."""
+    """:func:`~twosphere_cli.chunks.worker_init`, and no window for figures."""
     import matplotlib  # lazy: only workers select the backend here (the CLI does it else)
 
     chunks.worker_init(parent, started)

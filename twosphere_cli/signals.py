@@ -1,11 +1,9 @@
 """Signals: SIGINT, SIGTERM and SIGHUP turned into one clean stop of a run.
 
-A leaf module (standard library only), so that the command line can guard a whole command
-without importing the numeric layers.  Inside :func:`interruptible` the three signals raise
-:class:`Interrupted` (exit code ``128 + signum``), which says what is true of the outputs;
-:func:`signals_held` defers them while a commit renames files or a process pool runs.  A
-signal inherited as ignored (``nohup``, a background job of a non-interactive shell) stays
-ignored: that is what the parent asked for.
+Inside :func:`interruptible` they raise :class:`Interrupted` (exit code ``128 + signum``),
+saying what is true of the outputs; :func:`signals_held` defers them while a commit renames
+files or a process pool runs.  A signal inherited as ignored (``nohup``) stays ignored.  A
+leaf module, so that the CLI guards a command without importing the numeric layers.
 """
 
 from __future__ import annotations
@@ -53,11 +51,9 @@ def _main_thread() -> bool:
 
 @contextmanager
 def interruptible() -> Iterator[None]:
-    """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`.
-
-    A signal whose handler is not the default (ignored under ``nohup``, or the caller's) is
-    left alone.  Re-entrant (an inner context is a no-op); outside the main thread a no-op.
-    """
+    """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`; a
+    signal whose handler is not the default is left alone.  Re-entrant; outside the main
+    thread a no-op."""
     global _ACTIVE
     if _ACTIVE is not None or not _main_thread():
         yield
@@ -105,13 +101,9 @@ def committed(paths) -> None:
 
 @contextmanager
 def signals_held() -> Iterator[list[int]]:
-    """Hold SIGINT, SIGTERM and SIGHUP until the block has run, then deliver them.
-
-    Yields the signals that arrived (a loop may poll them to stop early); at the end the
-    previous handlers are back and the signals are raised again, taking effect as they would
-    have (an :class:`Interrupted`, or the default action).  Re-entrant; outside the main
-    thread it holds nothing.
-    """
+    """Hold SIGINT, SIGTERM and SIGHUP until the block has run, then raise them again
+    under the previous handlers.  Yields the signals that arrived (a loop may poll them).
+    Re-entrant; outside the main thread it holds nothing."""
     global _HELD
     if _HELD is not None or not _main_thread():
         yield [] if _HELD is None else _HELD

@@ -1,9 +1,6 @@
-"""One BLAS thread for the numeric kernels.
-
-The solvers make many small matrix products and solves; a multi-threaded BLAS spawns and
-spins its threads on each short call (on a busy machine ``twosphere optimize --delta
-2.5:10:4 --method exact`` took 25.8 s against 2.1 s with one thread).  Parallelism comes
-from ``--jobs`` and Dask, one process per core.
+"""One BLAS thread for the numeric kernels: their many small products and solves made a
+multi-threaded BLAS spin (``optimize --delta 2.5:10:4 --method exact``: 25.8 s against
+2.1 s).  Parallelism comes from ``--jobs`` and Dask, one process per core.
 """
 
 from __future__ import annotations
