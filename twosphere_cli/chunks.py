@@ -223,8 +223,8 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     out: dict[str, np.ndarray] = {}
 
     def task(i):  # made when submitted: broadcast columns are copied one chunk at a time
-        return _call, func, {name: _take(a, shape, *bounds[i]) for name, a in arrays.items()}, \
-            options
+        chunk = {name: _take(a, shape, *bounds[i]) for name, a in arrays.items()}
+        return _call, func, chunk, options
 
     def finished(i, result):
         start, stop = bounds[i]

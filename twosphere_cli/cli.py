@@ -6,12 +6,10 @@ run (:func:`~twosphere_cli.runs.run`), written all or nothing
 
 from __future__ import annotations
 
-import contextlib
 import os
 import pathlib
 import signal
 import sys
-import warnings
 from typing import Optional
 
 import click
@@ -22,6 +20,7 @@ from .solvers import resolve_method
 from .studies.sweeps import velocity_chunk
 from .data import column_docs, shipped_docs
 from .errors import UserError
+from .reproduce import batch_run
 from .signals import interruptible
 from .options import BadInput, Command, _formats, apply, command_options, flags_of, option
 
@@ -152,18 +151,6 @@ def evaluator(options, progress: Optional[Progress] = None):
             progress.close()
 
     return evaluate
-
-
-@contextlib.contextmanager
-def batch_run():
-    """Around a run: figures without a window, signals a clean stop, numpy's warnings
-    silenced (the notes say what is wrong)."""
-    import matplotlib  # here, not at import: start-up time
-
-    matplotlib.use("Agg")
-    with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)
-        yield
 
 
 def execute(command: str, ctx: click.Context, **options) -> None:

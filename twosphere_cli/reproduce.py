@@ -15,6 +15,7 @@ turns into a clean discard of its stage.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import pathlib
@@ -24,13 +25,29 @@ import warnings
 from importlib import resources
 from typing import Any, Callable, NamedTuple, Optional, Sequence
 
+import numpy as np
+
 from . import __version__, cases, chunks, runs
 from .cases import CaseError
 from .output import staged_output, write_result
+from .signals import interruptible
 from .studies.reproduction import (navier_stokes_summary, reproduction_markdown,
                                    reproduction_table, summary_line)
 
-__all__ = ["shipped_cases", "find_case", "case_paths", "reproduce", "Reproduction"]
+__all__ = ["shipped_cases", "find_case", "case_paths", "reproduce", "Reproduction",
+           "batch_run"]
+
+
+@contextlib.contextmanager
+def batch_run():
+    """Around a run (the CLI's, a worker's): figures without a window, signals a clean
+    stop, numpy's warnings silenced (the notes say what is wrong)."""
+    import matplotlib  # here, not at import: start-up time
+
+    matplotlib.use("Agg")
+    with interruptible(), warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
 
 
 def shipped_cases() -> dict[str, pathlib.Path]:
@@ -135,7 +152,7 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         # spawned: a forked worker would inherit this process's signal guard
         chunks.run_in_processes(
             lambda i: (_worker_run, groups[i]), finished, len(groups), workers,
-            context=multiprocessing.get_context("spawn"), initializer=_worker_init,
+            context=multiprocessing.get_context("spawn"),
             stop_signal=signal.SIGTERM,
             broken="a worker process of reproduce --jobs ended abruptly (killed, e.g. by the "
             "out-of-memory killer); the cases it had written are kept; try fewer --jobs")
@@ -165,21 +182,10 @@ def run_cases(group, starting=None, progress=None) -> list[str]:
     return lines
 
 
-def _worker_init(parent: int, started) -> None:
-    """:func:`~twosphere_cli.chunks.worker_init`, and no window for figures."""
-    import matplotlib  # lazy: only workers select the backend here (the CLI does it else)
-
-    chunks.worker_init(parent, started)
-    matplotlib.use("Agg")
-
-
 def _worker_run(group) -> list[str]:
-    """:func:`run_cases` in a worker, numpy's warnings silenced as in the parent's run."""
-    import numpy as np  # lazy: the numeric layers are imported by the worker's first case
-
+    """:func:`run_cases` in a worker, as the parent runs it (:func:`batch_run`)."""
     try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            warnings.simplefilter("ignore", RuntimeWarning)
+        with batch_run():
             return run_cases(group)
-    except KeyboardInterrupt as stop:  # SIGTERM while writing: the case was discarded; the
+    except KeyboardInterrupt as stop:  # SIGTERM (a case being written is discarded): the
         os._exit(getattr(stop, "exit_code", 1))  # worker ends, it takes no further work
