@@ -1,11 +1,9 @@
 """Chunked evaluation: bounded memory, a progress hook, local processes or Dask.
 
-:func:`evaluate` calls a picklable module-level function on chunks of flat parameter
-columns and puts the results back in the order of the points.  A chunk's work depends only
-on its values, so every way of running the chunks gives bit-identical results: in this
-process, on local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`) or on
-a Dask cluster (the optional extra ``twosphere[dask]``).  The caller says what a point
-costs (``point_bytes``): this module knows no models or methods.
+:func:`evaluate` calls a picklable function on chunks of parameter columns; a chunk's work
+depends only on its values, so this process, local workers
+(:class:`concurrent.futures.ProcessPoolExecutor`) and Dask give bit-identical results.  The
+caller says what a point costs (``point_bytes``): this module knows no models or methods.
 """
 
 from __future__ import annotations

@@ -1,16 +1,10 @@
 """``twosphere reproduce``: run every shipped case, then report every published number.
 
-Each case file (``cases/*.toml``, ``twosphere_cli.paper_cases`` once installed) is resolved,
-run and written exactly as ``twosphere COMMAND CASE --out DIR`` would, so a figure is always
-regenerated from its case file; studies shared by several figures (Figs. 8-10) are computed
-once per :func:`reproduce`.  The report (``reproduction.md``, ending with the measured
-comparison with the Navier-Stokes data) is written last, once every case is: an interrupt
-keeps the cases already written and writes no report.
-
-``jobs > 1`` runs the studies (cases of one :meth:`~twosphere_cli.cases.Case.study_key`)
-on spawned worker processes, each case written by its worker all or nothing, the same bytes
-as one job writes.  A stop ends the workers by SIGTERM, which a worker that is writing
-turns into a clean discard of its stage.
+Each case file is run and written exactly as ``twosphere COMMAND CASE --out DIR`` would;
+a study shared by several figures (Figs. 8-10) is computed once.  The report
+(``reproduction.md``) is written last: an interrupt keeps the cases written, and no report.
+``jobs > 1`` runs the studies on spawned workers, each writing its cases (the same bytes);
+a stop ends them by SIGTERM, which a writing worker turns into a clean discard.
 """
 
 from __future__ import annotations
