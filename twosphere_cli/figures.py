@@ -1,25 +1,17 @@
 """Figure specifications, styles, and the drawing of a spec from a run's table (no physics).
 
 A recipe (:mod:`twosphere_cli.runs`) describes each figure as a :class:`LineFigure` or
-:class:`SurfaceFigure`: which columns of the run's table to plot, which rows make each curve,
-and the paper's line style of each.  :func:`draw` turns a spec and the table into a
-matplotlib ``Figure``; the table is written beside it as CSV, so every figure can be
-re-plotted from its data.  The one derived quantity drawn, the lower panel of ratios
-(:attr:`LineFigure.ratio_to`), is computed here from two columns of the table at equal
-abscissae: the CSV holds both.
+:class:`SurfaceFigure`: the table's columns to plot, the rows of each curve and its line
+style; :func:`draw` draws it from the table, which is written beside it as CSV (the one
+derived quantity drawn, the lower panel of ratios, is computed from two of its columns).
 
-Styles are matplotlib style sheets: the shipped ones are in ``twosphere_cli/styles``
-(:func:`style_names`: ``paper``, the default, and ``talk``), and any ``.mplstyle`` file
-works too.  Draw and save inside :func:`styled`; a style that sets ``axes.titlecolor: none``
-(``paper``) gets no title, since a caption carries it.  Sizes come from the style's
-``figure.figsize`` (panels stack below each other when it is narrower than 5 in).
-
-Importing this module neither imports pyplot nor selects a backend (the command line selects
-Agg); drawing imports pyplot on first use.  Line styles follow the paper's captions (solid,
-long dashes, short dashes, dot-dash); curves the paper does not have (e.g. our exact values
-next to ``V^(1)``) are drawn as open circles and labelled "(ours)".  Points whose ``status``
-has a flag of :data:`~twosphere_cli.solvers.UNTRUSTED` (not converged, outside the model's
-range, ...) are drawn faint: lines dotted, markers crossed, with one legend entry saying so.
+Styles are matplotlib style sheets: the shipped ones in ``twosphere_cli/styles`` (``paper``,
+the default, and ``talk``) or any ``.mplstyle`` file; draw and save inside :func:`styled`.
+A style with ``axes.titlecolor: none`` gets no title (a caption carries it); panels stack
+when its ``figure.figsize`` is narrower than 5 in.  Importing this module imports no
+matplotlib (start-up time) and selects no backend.  Line styles follow the paper's captions;
+curves the paper does not have are open circles labelled "(ours)"; points whose ``status``
+has an :data:`~twosphere_cli.solvers.UNTRUSTED` flag are drawn faint, with one legend entry.
 """
 
 from __future__ import annotations
@@ -31,6 +23,7 @@ import math
 import os
 import pathlib
 import re
+import zlib
 from typing import Optional
 
 import numpy as np
@@ -42,8 +35,8 @@ __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "Sur
            "draw", "close", "save", "styled", "style_names", "style_path", "style_file_problem",
            "DEFAULT_STYLE", "label_of", "MODEL_NAMES", "MODEL_COLORS", "MODEL_STYLES",
            "model_color", "NEUTRAL_COLOR", "SWIMMER_COLORS", "signed_log_thresholds",
-           "signed_log_functions",
-           "METHOD_NAMES", "CURVE_STYLES", "OURS", "symlog_threshold", "UNTRUSTED_LABEL"]
+           "signed_log_functions", "METHOD_NAMES", "CURVE_STYLES", "OURS", "symlog_threshold",
+           "UNTRUSTED_LABEL"]
 
 #: Line styles by name: keyword arguments of ``Axes.plot`` (dash lengths in units of the
 #: line width, so they scale with the style's ``lines.linewidth``).
@@ -92,40 +85,37 @@ LABELS = {
     "V_peak": r"$V_{\mathrm{peak}}$",
 }
 
-#: The paper's names, colours and line styles of the models (Figs. 3, 4, 6-12), then the
-#: extension model (not the paper's) and the Navier-Stokes data beside them.  A colour
-#: means one model in every figure (a curve of no model is drawn in :data:`NEUTRAL_COLOR`,
-#: several swimmers in :data:`SWIMMER_COLORS`, neither a model's) ...
-MODEL_NAMES = {"oseen-dipole": "Oseen-Dipole", "oseen-star": "Oseen*", "oseen": "Oseen",
-               "oseen-dipole-streaming": "Oseen-Dipole + streaming",
-               "navier-stokes": "Navier-Stokes (Derr et al.)"}
-MODEL_COLORS = {"oseen-dipole": "black", "oseen-star": "tab:blue", "oseen": "tab:red",
-                "oseen-dipole-streaming": "tab:green", "navier-stokes": "tab:orange"}
+#: The models' names, colours and line styles in the paper (Figs. 3, 4, 6-12), then the
+#: extension model (not the paper's) and the Navier-Stokes data.  A colour means one model
+#: in every figure: no curve of another kind is drawn in one of these.
+MODELS = {"oseen-dipole": ("Oseen-Dipole", "black", "solid"),
+          "oseen-star": ("Oseen*", "tab:blue", "long-dash"),
+          "oseen": ("Oseen", "tab:red", "dot-dash"),
+          "oseen-dipole-streaming": ("Oseen-Dipole + streaming", "tab:green", "solid"),
+          "navier-stokes": ("Navier-Stokes (Derr et al.)", "tab:orange", "points")}
+MODEL_NAMES = {model: name for model, (name, _, _) in MODELS.items()}
+MODEL_COLORS = {model: color for model, (_, color, _) in MODELS.items()}
+MODEL_STYLES = {model: style for model, (_, _, style) in MODELS.items()}
+#: The colours of models not in :data:`MODELS` (a plugin's), by name.
+OTHER_MODEL_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 #: Curves of no model: the laws of Fig. 5 (Eq. 6.1 and its Oseen-model analogue), reference
 #: functions (``V_asxx``); and the colours of several swimmers on one V(R) figure.
 NEUTRAL_COLOR = "0.4"
 SWIMMER_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "teal",
                   "indigo", "darkgoldenrod")
-MODEL_STYLES = {"oseen-dipole": "solid", "oseen-star": "long-dash", "oseen": "dot-dash",
-                "oseen-dipole-streaming": "solid", "navier-stokes": "points"}
-#: The colours of models not in :data:`MODEL_COLORS` (a plugin's), by name.
-OTHER_MODEL_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
 
 
 def model_color(name: str) -> str:
-    """The colour of a model in every figure: :data:`MODEL_COLORS`, or for another model
-    one of :data:`OTHER_MODEL_COLORS` chosen by its name (the same in every run)."""
-    import zlib
-
+    """The colour of a model in every figure: its own in :data:`MODELS`, or one of
+    :data:`OTHER_MODEL_COLORS` chosen by its name (the same in every run)."""
     if name in MODEL_COLORS:
         return MODEL_COLORS[name]
     return OTHER_MODEL_COLORS[zlib.crc32(str(name).encode()) % len(OTHER_MODEL_COLORS)]
 
 
-#: ... the methods in the paper's words ...
+#: The methods in the paper's words, and the V(R) curves of Fig. 5: (style, label).
 METHOD_NAMES = {"first-harmonic": "first harmonics", "exact": "exact",
                 "harmonics": "harmonic balance", "small-amplitude": "small amplitude"}
-#: ... and the V(R) curves of Fig. 5: (style, label).
 CURVE_STYLES = {
     "exact": ("solid", "exact"),
     "harmonics": (OURS, "harmonic balance (ours)"),
@@ -143,6 +133,14 @@ def label_of(key: str) -> str:
     return LABELS.get(key, key)
 
 
+def _rc():
+    """matplotlib's current settings (imported on first use: start-up time)."""
+    import matplotlib
+
+    return matplotlib.rcParams
+
+
+# --------------------------------------------------------------------------- styles
 def style_names() -> list[str]:
     """The shipped styles (``paper``, ``talk``)."""
     return sorted(path.stem for path in STYLE_DIRECTORY.glob("*.mplstyle"))
@@ -150,10 +148,7 @@ def style_names() -> list[str]:
 
 def style_path(style: Optional[str] = None) -> pathlib.Path:
     """The style sheet of a shipped style's name, or ``style`` as a path to a readable file.
-
-    Raises ``ValueError`` for anything else (the case resolver turns it into a message
-    naming the styles there are).
-    """
+    Raises ``ValueError`` for anything else (the case resolver says what styles there are)."""
     style = style or DEFAULT_STYLE
     if style in style_names():
         return STYLE_DIRECTORY / f"{style}.mplstyle"
@@ -171,48 +166,42 @@ def style_file_problem(path) -> Optional[str]:
     """The first thing matplotlib would complain about in a style file (a bad key or value,
     a line without a colon), in one line; ``None`` if it reads cleanly.  matplotlib itself
     only logs such lines and goes on, which would draw in a style the user did not ask for."""
-    import logging
+    import logging.handlers
     import warnings
 
     import matplotlib
 
-    said: list[str] = []
-
-    class Collect(logging.Handler):
-        def emit(self, record):
-            said.append(record.getMessage())
-
     logger = logging.getLogger("matplotlib")
-    handler = Collect(level=logging.WARNING)
-    logger.addHandler(handler)
+    heard = logging.handlers.BufferingHandler(capacity=math.inf)  # keeps every record
+    heard.setLevel(logging.WARNING)
+    logger.addHandler(heard)
     propagate, logger.propagate = logger.propagate, False  # not on stderr
     level = logger.level
     logger.setLevel(logging.WARNING)  # heard even where a script quieted matplotlib
+    raised = []
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
                 matplotlib.rc_params_from_file(str(path), use_default_template=False)
             except (OSError, UnicodeDecodeError, ValueError) as error:
-                said.append(str(error))
-        said += [str(warning.message) for warning in caught]
+                raised.append(str(error))
     finally:
-        logger.removeHandler(handler)
+        logger.removeHandler(heard)
         logger.propagate = propagate
         logger.setLevel(level)
+    said = [record.getMessage() for record in heard.buffer] + raised + [
+        str(warning.message) for warning in caught]
     if not said:
         return None
     return _without_content(said[0]) + (f" (and {len(said) - 1} more)" if len(said) > 1 else "")
 
 
 def _without_content(message: str) -> str:
-    """matplotlib's complaint about a style file, without the file's lines: a path that is
-    not a style file (``/etc/shadow``) must not have its content echoed.  Only a key that
-    matplotlib knows (so the file is a style file) and the reason its value is refused are
-    kept."""
+    """matplotlib's complaint about a style file without the file's lines (a path that is
+    not a style file, ``/etc/shadow``, must not be echoed): only a key matplotlib knows and
+    why its value is refused are kept."""
     import difflib
-
-    import matplotlib
 
     text = message.strip()
     found = re.search(r"line (\d+)", text)
@@ -223,7 +212,7 @@ def _without_content(message: str) -> str:
         return f"Duplicate key at {where}"
     if text.startswith("Bad key"):
         key = text.split()[2]
-        close = difflib.get_close_matches(key, list(matplotlib.rcParams), n=1)
+        close = difflib.get_close_matches(key, list(_rc()), n=1)
         # a dotted name is a key of a style file gone wrong; anything else is not echoed
         shown = f" {key}" if re.fullmatch(r"[a-z0-9_]+(\.[a-z0-9_]+)+", key) else ""
         return f"Bad key{shown} at {where}, not a matplotlib setting" + (
@@ -231,7 +220,7 @@ def _without_content(message: str) -> str:
     if text.startswith("Bad value"):
         key = re.search(r"\(['\"]\s*([^:'\"]+?)\s*:", text)
         reason = text.rsplit("): ", 1)[-1].splitlines()[0]
-        known = key and key.group(1) in matplotlib.rcParams
+        known = key and key.group(1) in _rc()
         return f"Bad value at {where}" + (f" ({reason})" if known else "")
     return text.splitlines()[0]
 
@@ -242,13 +231,10 @@ MAX_FIGURE_PIXELS = 20000
 
 
 def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
-    """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a
-    size or resolution out of range, or a trial figure failing to draw (``text.usetex``
-    without LaTeX, an empty ``axes.prop_cycle``, a negative ``savefig.pad_inches``, ...).
-    Checked before anything is computed, so such a style is bad input, not a failure after
-    the computation.  The answer is kept per style file content (:func:`_draw_problem`):
-    every case of ``twosphere reproduce`` checks its style, and the trial figure costs
-    about 0.3 s (its text layout, not its pixels), more than most cases' computation."""
+    """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a size
+    or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX, an
+    empty ``axes.prop_cycle``, ...), checked before anything is computed.  Kept per file
+    content: every case of ``reproduce`` checks its style, and the trial costs about 0.3 s."""
     import hashlib
 
     path = style_path(style)
@@ -261,16 +247,15 @@ def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
 
 @functools.lru_cache(maxsize=64)
 def _draw_problem(path: str, digest: str) -> Optional[str]:
-    """:func:`style_draw_problem` of the style file ``path`` whose content has SHA-256
-    ``digest`` (the key: an edited file is checked again)."""
+    """:func:`style_draw_problem` of the file ``path`` whose content has SHA-256 ``digest``
+    (the key: an edited file is checked again)."""
     import io
 
-    import matplotlib
     import matplotlib.figure
     import matplotlib.style
 
     with matplotlib.style.context(["default", path]):
-        rc = matplotlib.rcParams
+        rc = _rc()
         width, height = rc["figure.figsize"]
         dpi = rc["figure.dpi"]
         saved = dpi if rc["savefig.dpi"] == "figure" else rc["savefig.dpi"]
@@ -309,6 +294,7 @@ def styled(style: Optional[str] = None):
         yield
 
 
+# --------------------------------------------------------------------------- specs
 @dataclasses.dataclass(frozen=True)
 class Curve:
     """One line: the rows of the table whose columns equal ``where``, column ``y`` (default:
@@ -342,14 +328,12 @@ class Panel:
 class LineFigure:
     """Curves of ``y`` against ``x``; written as ``NAME{suffix}.{format}``.
 
-    ``annotation`` (math text) states what is held fixed; it heads the legend, which goes
-    where ``legend`` says (a matplotlib ``loc``; ``"outside lower center"``: below the axes,
-    in two columns, for curves that leave no corner free).  ``ratio_to`` adds a lower panel
-    with every curve divided by that curve at equal ``x`` (``ratio_label`` says so in the
-    panel).  ``title`` is drawn only where the style shows titles.  ``xlim``, ``ylim``:
-    ``(low, high)`` of the axes (``None``: fitted to the data).  ``markevery``: a marker on
-    every n-th point of a curve drawn as markers, and a thin line through all of them
-    (``None``: a marker on every point).
+    ``annotation`` (math text: what is held fixed) heads the legend, placed at ``legend`` (a
+    matplotlib ``loc``; ``"outside lower center"``: below the axes, for curves that leave no
+    corner free).  ``ratio_to`` adds a lower panel of every curve over that one at equal
+    ``x`` (``ratio_label`` says so there).  ``title`` shows where the style shows titles;
+    ``xlim``, ``ylim``: ``(low, high)`` (``None``: fitted); ``markevery``: a marker on every
+    n-th point of a curve of markers, with a thin line through all of them.
     """
 
     suffix: str
@@ -398,9 +382,8 @@ def _select(table: pd.DataFrame, where: dict) -> pd.DataFrame:
 
 
 def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[pd.DataFrame]:
-    """The curve's ``(x, y)`` rows sorted by ``x`` (columns ``x``, ``"y"`` and ``"trusted"``:
-    no :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the row's ``status``), or ``None``
-    if the table has none."""
+    """The curve's rows sorted by ``x``, as columns ``x``, ``"y"`` and ``"trusted"`` (no
+    :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the ``status``); ``None`` if none."""
     rows = _select(table, curve.where).sort_values(x)
     y = curve.y or y
     if rows.empty or y not in rows:
@@ -411,7 +394,8 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
         trusted = trusted_status(parse_status(rows["status"].to_numpy(object)))
     else:
         trusted = np.ones(len(rows), dtype=bool)
-    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float), "trusted": trusted})
+    return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float),
+                         "trusted": trusted})
 
 
 def draw(spec, table: pd.DataFrame):
@@ -429,22 +413,23 @@ def close(figure) -> None:
     plt.close(figure)
 
 
+# --------------------------------------------------------------------------- saving
 #: What :func:`save` passes to ``savefig`` per format: no creation date in a PDF or SVG (the
 #: same figure is the same file: ``reproduce --jobs`` writes what one job writes); PNG at
 #: zlib level 3 (a third faster to encode than the default 6, files about 6 % larger).
 SAVE_OPTIONS = {"png": {"pil_kwargs": {"compress_level": 3}},
                 "pdf": {"metadata": {"CreationDate": None}},
                 "svg": {"metadata": {"Date": None}}}
+#: With neither rcParam set, ``set_layout_engine(None)`` leaves a figure without an engine
+#: (``"none"`` would leave a placeholder that still makes ``savefig`` draw twice).
+_NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use": False}
 
 
 def save(figure, path, fmt: str) -> None:
     """Write a drawn ``figure`` to ``path`` as ``fmt`` (``png``, ``pdf``, ``svg``) in the
-    current style (call inside :func:`styled`: its ``savefig.dpi``, ``svg.fonttype``, ...).
-
-    The figure's layout (constrained layout) is computed once, on the first save, at the
-    resolution saved, and kept for every further format (:func:`_fix_layout`); matplotlib
-    would otherwise lay the figure out on every ``savefig``, in a draw of its own before
-    the draw it writes."""
+    current style (inside :func:`styled`).  Its layout is computed once, on the first save
+    (:func:`_fix_layout`): matplotlib would lay it out again in a draw of its own before
+    every ``savefig``."""
     import matplotlib
 
     # a figure without a layout engine stays without one: savefig restores "none" as None,
@@ -454,12 +439,30 @@ def save(figure, path, fmt: str) -> None:
         figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
 
 
+def _fix_layout(figure) -> None:
+    """Run the figure's layout engine once at the style's ``savefig.dpi`` (the text extents
+    it places are those of the pixels written), then detach it (inside
+    :data:`_NO_LAYOUT_ENGINE`): the axes keep their places, and ``savefig`` draws once.
+    Linear tick labels become plain text first (:func:`_plain_tick_labels`)."""
+    engine = figure.get_layout_engine()
+    if engine is None:
+        return
+    _plain_tick_labels(figure)
+    dpi = _rc()["savefig.dpi"]
+    shown = figure.dpi
+    figure.dpi = shown if dpi == "figure" else dpi
+    try:
+        engine.execute(figure)
+    finally:
+        figure.dpi = shown
+    figure.set_layout_engine(None)
+
+
 def _plain_tick_labels(figure) -> None:
     """Linear axes' tick labels as plain text in the style's font, their offset (``x 10^k``)
-    still in math text: matplotlib's formatter (with ``axes.formatter.use_mathtext``) writes
-    each number as ``$\\mathdefault{0.5}$``, the same glyphs, whose math-text layout is
-    about half the cost of laying out a figure.  Only matplotlib's default formatters are
-    replaced (a formatter a figure chose stays)."""
+    still math text: matplotlib writes each as ``$\\mathdefault{0.5}$``, the same glyphs,
+    whose math-text layout is about half the cost of laying out a figure.  Only matplotlib's
+    default formatter is replaced (a formatter a figure chose stays)."""
     from matplotlib.ticker import ScalarFormatter
 
     for axes in figure.axes:
@@ -470,8 +473,8 @@ def _plain_tick_labels(figure) -> None:
 
 @functools.lru_cache(maxsize=None)
 def _plain_scalar_formatter():
-    """The formatter class of :func:`_plain_tick_labels` (made on first use: importing this
-    module imports no matplotlib)."""
+    """The formatter class of :func:`_plain_tick_labels` (made on first use, like every
+    use of matplotlib here)."""
     from matplotlib.ticker import ScalarFormatter
 
     class PlainScalarFormatter(ScalarFormatter):
@@ -487,53 +490,28 @@ def _plain_scalar_formatter():
     return PlainScalarFormatter
 
 
-#: With neither rcParam set, ``set_layout_engine(None)`` leaves a figure without an engine
-#: (``"none"`` would leave a placeholder that still makes ``savefig`` draw twice).
-_NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use": False}
-
-
-def _fix_layout(figure) -> None:
-    """Run the figure's layout engine once, with the figure at the style's ``savefig.dpi``
-    (the text extents it places are those of the pixels written), then detach it (inside
-    :data:`_NO_LAYOUT_ENGINE`): the axes keep their places, and ``savefig`` draws the
-    figure once instead of twice."""
-    import matplotlib
-
-    engine = figure.get_layout_engine()
-    if engine is None:
-        return
-    _plain_tick_labels(figure)
-    dpi = matplotlib.rcParams["savefig.dpi"]
-    shown = figure.dpi
-    figure.dpi = shown if dpi == "figure" else dpi
-    try:
-        engine.execute(figure)
-    finally:
-        figure.dpi = shown
-    figure.set_layout_engine(None)
-
-
-# --------------------------------------------------------------------------- helpers
+# --------------------------------------------------------------------------- axes
 def _titles_shown() -> bool:
     """Whether the current style shows titles (not with ``axes.titlecolor: none``)."""
-    import matplotlib
     from matplotlib.colors import to_rgba
 
-    color = matplotlib.rcParams["axes.titlecolor"]
+    color = _rc()["axes.titlecolor"]
     return color == "auto" or to_rgba(color)[3] > 0
 
 
 def _wide() -> bool:
     """Panels side by side (a slide or a screen) rather than stacked (a paper column)."""
-    import matplotlib
-
-    return matplotlib.rcParams["figure.figsize"][0] >= 5.0
+    return _rc()["figure.figsize"][0] >= 5.0
 
 
 def _small_font():
-    import matplotlib
+    return _rc()["legend.fontsize"]
 
-    return matplotlib.rcParams["legend.fontsize"]
+
+def _flat(columns) -> np.ndarray:
+    """The values of several columns (arrays of any shape) as one float array."""
+    return np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in columns]
+                          or [np.zeros(0)])
 
 
 def log_ticks(low: float, high: float):
@@ -564,12 +542,9 @@ def log_ticks(low: float, high: float):
 
 def symlog_threshold(columns) -> float:
     """The linear range of a symlog axis: a power of ten at or below 1 % of the largest
-    ``|y|`` drawn, and below all but the smallest 2 % of the non-zero ``|y|``, so that the
-    curves bend only where they pass through zero (the change from the linear to the log
-    range would show as a kink in a curve that stays on one side).  1 where nothing finite
-    and non-zero is drawn."""
-    values = np.abs(np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in columns]
-                                   or [np.zeros(0)]))
+    ``|y|`` drawn and below all but the smallest 2 % of the non-zero ``|y|``, so that the
+    curves bend only where they cross zero; 1 where nothing finite and non-zero is drawn."""
+    values = np.abs(_flat(columns))
     values = values[np.isfinite(values) & (values > 0)]
     if not values.size:
         return 1.0
@@ -586,8 +561,7 @@ def signed_log_thresholds(columns) -> tuple[float, float]:
     """``(positive, negative)``: where a signed-log axis turns from log to linear above and
     below zero, each side's :func:`symlog_threshold` of its own values (a side with none
     takes the other's), so that neither side spends decades on values it does not have."""
-    values = np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in columns]
-                            or [np.zeros(0)])
+    values = _flat(columns)
     values = values[np.isfinite(values)]
     above, below = values[values > 0], -values[values < 0]
     positive = symlog_threshold([above]) if above.size else None
@@ -600,8 +574,7 @@ def signed_log_thresholds(columns) -> tuple[float, float]:
 def signed_log_functions(positive: float, negative: float, band: float = SIGNED_LOG_BAND):
     """``(forward, inverse)`` of a signed-log axis: ``log10`` of ``y/positive`` above
     ``positive``, ``-log10(-y/negative)`` below ``-negative``, linear between them in a band
-    ``band`` decades wide (continuous and increasing, so a curve crossing zero crosses it
-    there and nowhere else)."""
+    ``band`` decades wide (continuous and increasing: a curve crosses zero only at zero)."""
     half = band / 2
 
     def forward(y):
@@ -624,11 +597,10 @@ def signed_log_functions(positive: float, negative: float, band: float = SIGNED_
 
 
 def _signed_log_ticks(positive: float, negative: float, above: float, below: float):
-    """Major ticks ``0, +-10^k`` from each side's threshold up to the largest value on that
-    side, ``above`` and ``below`` (``0``: no ticks on that side; every second decade on a
-    long side), their label (a function of the value), and minor ticks ``m 10^k``.  With
-    values on both sides the thresholds, next to the thin band around ``0``, are minor ticks
-    (a label there would overlap the ``0``)."""
+    """Major ticks ``0, +-10^k`` from each side's threshold up to its largest value, ``above``
+    and ``below`` (``0``: none on that side; every second decade on a long side), their
+    label (a function of the value), and minor ticks ``m 10^k``.  With values on both sides
+    the thresholds are minor ticks (a label there would overlap the ``0``)."""
     major, minor = [0.0], []
     for sign, low, largest in ((1, positive, above), (-1, negative, below)):
         if largest <= 0:
@@ -665,8 +637,7 @@ def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) ->
     positive, negative = signed_log_thresholds(values)
     forward, inverse = signed_log_functions(positive, negative)
     setter("function", functions=(forward, inverse))
-    finite = np.concatenate([np.ravel(np.asarray(c, dtype=float)) for c in values]
-                            + [np.asarray(limits or (), dtype=float)])
+    finite = _flat([*values, limits or ()])
     finite = finite[np.isfinite(finite)]
     if limits is None and finite.size:
         low, high = forward(np.array([finite.min(), finite.max()]))
@@ -682,16 +653,32 @@ def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) ->
     axis.set_minor_formatter(NullFormatter())
 
 
-def _round_log_axis(axis) -> None:
-    """Round ticks and plain labels on a log axis (no labelled minor ticks)."""
+def _set_limits(axes, spec) -> None:
+    """The limits the spec asks for (``None``: as fitted)."""
+    if spec.xlim is not None:
+        axes.set_xlim(*spec.xlim)
+    if spec.ylim is not None:
+        axes.set_ylim(*spec.ylim)
+
+
+def _round_log_axes(panels) -> None:
+    """Round ticks and plain labels on the panels' log axes (no labelled minor ticks)."""
     from matplotlib.ticker import NullFormatter
 
-    if axis.get_scale() != "log":
-        return
-    ticks = log_ticks(*sorted(axis.get_view_interval()))
-    if ticks is not None:
-        axis.set_ticks(*ticks)
-        axis.set_minor_formatter(NullFormatter())
+    for axes in panels:
+        for axis in (axes.xaxis, axes.yaxis):
+            ticks = log_ticks(*sorted(axis.get_view_interval())) if (
+                axis.get_scale() == "log") else None
+            if ticks is not None:
+                axis.set_ticks(*ticks)
+                axis.set_minor_formatter(NullFormatter())
+
+
+# --------------------------------------------------------------------------- curves
+#: How points that a solver or optimizer flags as not to be trusted are drawn: faint, lines
+#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why).
+UNTRUSTED_LABEL = "not trusted (note in the CSV)"
+_UNTRUSTED_STYLE = {"alpha": 0.45}
 
 
 def _plot(axes, x, y, curve: Curve, **extra):
@@ -699,28 +686,19 @@ def _plot(axes, x, y, curve: Curve, **extra):
                      **{**LINESTYLES[curve.style], **extra})
 
 
-#: How points that a solver or optimizer flags as not to be trusted are drawn: faint, lines
-#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why).
-UNTRUSTED_LABEL = "not trusted (note in the CSV)"
-_UNTRUSTED_STYLE = {"alpha": 0.45}
-
-
 def _thinned(markevery: Optional[int]) -> dict:
     """A curve of markers thinned to every ``markevery``-th point: the markers, and a thin
     line through every point (so every computed point is still drawn)."""
-    import matplotlib
-
     if not markevery or markevery <= 1:
         return {}
     return {"markevery": markevery, "linestyle": "-",
-            "linewidth": 0.5 * matplotlib.rcParams["lines.linewidth"]}
+            "linewidth": 0.5 * _rc()["lines.linewidth"]}
 
 
 def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = None) -> str:
-    """Draw a curve, every point of it, its untrusted points apart (:data:`UNTRUSTED_LABEL`);
-    a curve of markers has one on every point unless ``markevery`` thins them (then a thin
-    line joins every point).  Returns how untrusted points were drawn (``"line"``,
-    ``"markers"``; ``""`` if there are none)."""
+    """Draw every point of a curve, its untrusted ones apart (:data:`UNTRUSTED_LABEL`); a
+    curve of markers has one on every point unless ``markevery`` thins them.  Returns how
+    untrusted points were drawn (``"line"``, ``"markers"``; ``""`` if there are none)."""
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
     markers = LINESTYLES[curve.style].get("linestyle") == "none"
     thin = _thinned(markevery) if markers else {}
@@ -746,29 +724,10 @@ def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = No
     return "line"
 
 
-def _header(figure, spec):
-    """Above the panels of a surface figure: the title (where the style shows titles) and
-    the annotation; returns the text drawn (``None`` if none)."""
-    title = spec.title if spec.title and _titles_shown() else ""
-    text = "\n".join(line for line in (title, spec.annotation) if line)
-    if text:
-        return figure.suptitle(text, fontsize=None if title else _small_font())
-    return None
-
-
-def _text_box(axes, text: str, x: float = 0.03, y: float = 0.96) -> None:
-    """A label in the upper left of ``axes`` on a white box (readable over contours)."""
-    axes.text(x, y, text, transform=axes.transAxes, ha="left", va="top",
-              fontsize=_small_font(), bbox={"facecolor": "white", "alpha": 0.8,
-                                            "edgecolor": "none", "pad": 1.5})
-
-
-# --------------------------------------------------------------------------- curves
 def _lines(spec: LineFigure, table: pd.DataFrame):
-    import matplotlib
     import matplotlib.pyplot as plt
 
-    width, height = matplotlib.rcParams["figure.figsize"]
+    width, height = _rc()["figure.figsize"]
     if spec.ratio_to is not None:
         height *= 1.4
         figure, (axes, lower) = plt.subplots(
@@ -777,7 +736,7 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
     else:
         figure, axes = plt.subplots(figsize=(width, height), layout="constrained")
         lower = None
-    linewidth = matplotlib.rcParams["lines.linewidth"]
+    linewidth = _rc()["lines.linewidth"]
     drawn = []
     untrusted = set()
     for curve in spec.curves:
@@ -800,14 +759,11 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
         values = [line.value for line in spec.hlines]
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
-    margins = matplotlib.rcParams["axes.xmargin"], matplotlib.rcParams["axes.ymargin"]
+    margins = _rc()["axes.xmargin"], _rc()["axes.ymargin"]
     _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim, margins[0])
     _set_scale(axes, "y", spec.yscale, [d["y"] for _, d in drawn]
                + [[line.value for line in spec.hlines]], spec.ylim, margins[1])
-    if spec.xlim is not None:
-        axes.set_xlim(*spec.xlim)
-    if spec.ylim is not None:
-        axes.set_ylim(*spec.ylim)
+    _set_limits(axes, spec)
     for text in _points_not_drawn(spec, drawn):  # said in the legend, never silently left out
         axes.plot([], [], linestyle="none", label=text)
     axes.set_ylabel(spec.ylabel or label_of(spec.y))
@@ -821,9 +777,7 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
             _outside_legend(figure, axes, spec, width, height)
         else:
             axes.legend(loc=spec.legend, title=spec.annotation or None, alignment="left")
-    for axis in figure.axes:
-        _round_log_axis(axis.xaxis)
-        _round_log_axis(axis.yaxis)
+    _round_log_axes(figure.axes)
     return figure
 
 
@@ -842,14 +796,9 @@ def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
         if spec.yscale == "log":
             off |= shown & (y <= 0)
         off_log += int(np.sum(off))
-    lines = []
-    if missing:
-        lines.append(f"{missing} point{'s' if missing > 1 else ''} not computed (note in "
-                     "the CSV)")
-    if off_log:
-        lines.append(f"{off_log} point{'s' if off_log > 1 else ''} $\\leq 0$, not on the "
-                     "log axis (in the CSV)")
-    return lines
+    counted = ((missing, "not computed (note in the CSV)"),
+               (off_log, "$\\leq 0$, not on the log axis (in the CSV)"))
+    return [f"{count} point{'s' if count > 1 else ''} {what}" for count, what in counted if count]
 
 
 def _outside_legend(figure, axes, spec: LineFigure, width: float, height: float) -> None:
@@ -894,6 +843,16 @@ def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
 
 
 # --------------------------------------------------------------------------- surfaces
+def _header(figure, spec):
+    """Above the panels of a surface figure: the title (where the style shows titles) and
+    the annotation; returns the text drawn (``None`` if none)."""
+    title = spec.title if spec.title and _titles_shown() else ""
+    text = "\n".join(line for line in (title, spec.annotation) if line)
+    if text:
+        return figure.suptitle(text, fontsize=None if title else _small_font())
+    return None
+
+
 def _panel_grids(spec: SurfaceFigure, table: pd.DataFrame):
     """``(panel, x, y, Z)`` for each panel with rows (``Z[i, j]`` at ``y[i]``, ``x[j]``)."""
     grids = []
@@ -941,13 +900,12 @@ def _label_points(axis, lines, labelled) -> list:
 
 
 def _contours(spec: SurfaceFigure, table: pd.DataFrame):
-    import matplotlib
     import matplotlib.pyplot as plt
-    import matplotlib.ticker
+    from matplotlib.ticker import FormatStrFormatter
 
     grids = _panel_grids(spec, table)
     count = max(len(grids), 1)
-    width, height = matplotlib.rcParams["figure.figsize"]
+    width, height = _rc()["figure.figsize"]
     rows, columns = (1, count) if _wide() else (count, 1)
     size = (width * (1 + 0.75 * (count - 1)), height) if _wide() else (
         width, height * (0.2 + 0.8 * count))
@@ -955,7 +913,7 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
                                 squeeze=False, sharex=True, sharey=True)
     panels = axes.ravel()
     levels = _levels(min(np.nanmin(z) for *_, z in grids), max(np.nanmax(z) for *_, z in grids))
-    linewidth = matplotlib.rcParams["lines.linewidth"]
+    linewidth = _rc()["lines.linewidth"]
     filled = None
     for axis, (panel, x, y, z) in zip(panels, grids):
         _set_scale(axis, "x", spec.xscale, [x], spec.xlim)
@@ -968,12 +926,12 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
                              fontsize=_small_font(), manual=_label_points(axis, lines, labelled))
         for text in labels:
             text.set_bbox({"facecolor": "white", "alpha": 0.7, "edgecolor": "none", "pad": 0.3})
-        _text_box(axis, panel.label)
+        # the panel's label on a white box (readable over contours)
+        axis.text(0.03, 0.96, panel.label, transform=axis.transAxes, ha="left", va="top",
+                  fontsize=_small_font(), bbox={"facecolor": "white", "alpha": 0.8,
+                                                "edgecolor": "none", "pad": 1.5})
     for axis in panels:
-        if spec.xlim is not None:
-            axis.set_xlim(*spec.xlim)
-        if spec.ylim is not None:
-            axis.set_ylim(*spec.ylim)
+        _set_limits(axis, spec)
     for axis in axes[-1, :]:
         axis.set_xlabel(label_of(spec.x))
     for axis in axes[:, 0]:
@@ -983,13 +941,10 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
         # upright, as the symbol of a 3-D axis: mathtext draws an accent (the hat of
         # D_hat) in the wrong place on rotated text
         colorbar.set_label(label_of(spec.z), rotation=0, va="center", ha="left")
-        colorbar.ax.yaxis.set_major_formatter(
-            matplotlib.ticker.FormatStrFormatter(_decimals(levels)))
+        colorbar.ax.yaxis.set_major_formatter(FormatStrFormatter(_decimals(levels)))
         colorbar.ax.minorticks_off()
     _header(figure, spec)
-    for axis in panels:
-        _round_log_axis(axis.xaxis)
-        _round_log_axis(axis.yaxis)
+    _round_log_axes(panels)
     return figure
 
 
@@ -1016,20 +971,19 @@ def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=
 
 
 def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
-    import matplotlib
     import matplotlib.pyplot as plt
-    import matplotlib.ticker
     from matplotlib.font_manager import FontProperties
+    from matplotlib.ticker import MaxNLocator
 
     grids = _panel_grids(spec, table)
     count = max(len(grids), 1)
-    width, height = matplotlib.rcParams["figure.figsize"]
+    width, height = _rc()["figure.figsize"]
     wide = _wide()
     side = 0.85 * width if wide else width  # a square panel: 3-D axes need the room
     # placed by _fit_3d: constrained layout leaves a 3-D axes' labels off its box
     figure = plt.figure(figsize=(side * count, side) if wide else (side, side * count),
                         layout="none")
-    linewidth = matplotlib.rcParams["lines.linewidth"]
+    linewidth = _rc()["lines.linewidth"]
     placed = []
     for index, (panel, x, y, z) in enumerate(grids):
         axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
@@ -1050,12 +1004,12 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
             axis.set_ylim(*ylim)
         axis.view_init(elev=28, azim=-135)
         axis.minorticks_off()
-        pad = 0.6 * FontProperties(size=matplotlib.rcParams["axes.labelsize"]).get_size()
+        pad = 0.6 * FontProperties(size=_rc()["axes.labelsize"]).get_size()
         axis.set_xlabel(label_of(spec.x), labelpad=pad)
         axis.set_ylabel(label_of(spec.y), labelpad=pad)
         axis.zaxis.set_rotate_label(False)  # an upright symbol
         axis.set_zlabel(label_of(spec.z), rotation=0, labelpad=2.2 * pad)
-        axis.zaxis.set_major_locator(matplotlib.ticker.MaxNLocator(5))
+        axis.zaxis.set_major_locator(MaxNLocator(5))
         axis.tick_params(axis="z", pad=pad)  # the numbers clear of the axis line
         placed.append((axis, panel.label))
     _fit_3d(figure, placed, wide, _header(figure, spec))

@@ -1,14 +1,14 @@
-"""One recipe per command: a resolved :class:`~twosphere_cli.cases.Case` in, a table, figure
-specifications and extra files out.
+"""One recipe per command: a resolved :class:`~twosphere_cli.cases.Case` in, a
+:class:`RunResult` (a table, figure specifications, extra files) out.
 
 No click, no files, no drawing: :func:`run` is what ``twosphere COMMAND`` computes, callable
-from Python (``runs.run(cases.resolve("sweep-R", "cases/fig05.toml"))``) and by
-``twosphere reproduce``.  The CLI and :mod:`twosphere_cli.reproduce` write the result with
-:func:`twosphere_cli.output.write_result`.
+from Python (``runs.run(cases.resolve("sweep-R", "cases/fig05.toml"))``); the CLI and
+``twosphere reproduce`` write the result with :func:`twosphere_cli.output.write_result`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from typing import Callable, Optional
 
@@ -25,19 +25,15 @@ __all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
 
 #: ``evaluate(model=, method=, method_options=, **points) -> dict of arrays``: how a velocity
 #: table is evaluated (default: one call per model and method; the CLI passes a chunked,
-#: optionally parallel evaluator, see :func:`twosphere_cli.chunks.evaluate`).
+#: optionally parallel evaluator, :func:`twosphere_cli.chunks.evaluate`).
 Evaluator = Callable[..., dict]
 
 
 @dataclasses.dataclass
 class RunResult:
-    """What a command produced.
-
-    ``table`` is written as ``NAME.csv``; each figure spec is drawn from it and written as
-    ``NAME{suffix}.{format}``; ``files`` maps a file suffix (``".md"``) to its text;
-    ``stdout`` is what goes to standard output if not the table itself; ``messages`` are
-    for the user (the CLI prints them on stderr), e.g. why a figure was not drawn.
-    """
+    """What a command produced: ``table`` (written as ``NAME.csv``), the figure specs drawn
+    from it, ``files`` (a file suffix such as ``".md"`` to its text), ``stdout`` (if not the
+    table) and ``messages`` for stderr (e.g. why no figure was drawn)."""
 
     table: pd.DataFrame
     figures: list = dataclasses.field(default_factory=list)
@@ -48,13 +44,9 @@ class RunResult:
 
 @dataclasses.dataclass(frozen=True)
 class Recipe:
-    """How one command computes.
-
-    ``table(case, evaluate) -> DataFrame`` does the computation; ``present(case, table) ->
-    RunResult`` adds the figure specifications, extra files and stdout table (no physics);
-    ``parallel(case)`` says whether the table is evaluated through the chunked
-    (``--jobs``/``--scheduler``) evaluator.
-    """
+    """How one command computes: ``table(case, evaluate)`` the computation, ``present(case,
+    table)`` its :class:`RunResult` (no physics), ``parallel(case)`` whether the table goes
+    through the chunked (``--jobs``/``--scheduler``) evaluator."""
 
     table: Callable[[Case, Optional[Evaluator]], pd.DataFrame]
     present: Callable[[Case, pd.DataFrame], RunResult]
@@ -65,32 +57,23 @@ class Recipe:
 
 def run(case: Case, *, evaluate: Optional[Evaluator] = None,
         cache: Optional[dict] = None, progress=None) -> RunResult:
-    """Compute ``case`` by its command's recipe.
+    """Compute ``case`` (from :func:`twosphere_cli.cases.resolve`) by its command's recipe.
 
-    Parameters
-    ----------
-    case : Case
-        From :func:`twosphere_cli.cases.resolve`.
-    evaluate : callable, optional
-        Chunked evaluator for velocity tables (used where :func:`uses_parallel_evaluation`).
-    cache : dict, optional
-        Tables by :meth:`Case.study_key`: a case whose computation equals an earlier one
-        (same case but for output, figure and title) reuses its table.  ``twosphere
-        reproduce`` passes one dict for all of its cases.
-    progress : callable, optional
-        ``progress(label, fraction)`` of a long search (optimize-xi), for a progress bar.
+    ``evaluate`` evaluates velocity tables where :func:`uses_parallel_evaluation`; ``cache``
+    holds tables by :meth:`Case.study_key`, so that a case computing what an earlier one did
+    reuses its table (``twosphere reproduce`` passes one for all of its cases);
+    ``progress(label, fraction)`` hears how far a long search (optimize-xi) is.
     """
     recipe = RECIPES[case.command]
     check_figure(case)  # before the computation: a bad axis is bad input
     key = case.study_key() if cache is not None else None
-    if key is not None and key in cache:
-        table = cache[key].copy()
-    else:
-        table = (recipe.table(case, evaluate, progress=progress) if recipe.reports_progress
-                 and progress is not None else recipe.table(case, evaluate))
-        if key is not None:
-            cache[key] = table.copy()
-    return recipe.present(case, table)
+    if cache is None or key not in cache:
+        reported = recipe.reports_progress and progress is not None
+        table = recipe.table(case, evaluate, **({"progress": progress} if reported else {}))
+        if cache is None:
+            return recipe.present(case, table)
+        cache[key] = table
+    return recipe.present(case, cache[key].copy())
 
 
 def uses_parallel_evaluation(case: Case) -> bool:
@@ -99,9 +82,10 @@ def uses_parallel_evaluation(case: Case) -> bool:
 
 
 # ----------------------------------------------------------------------------- helpers
-def _no_figure(case: Case, why: str) -> list[str]:
-    """Why no figure is drawn, for stderr (nothing if none was asked for)."""
-    return [f"no figure: {why}; the CSV has the table"] if case.output.figure else []
+def _no_figure(case: Case, table: pd.DataFrame, why: str) -> RunResult:
+    """The table alone, and why no figure is drawn (for stderr, if one was asked for)."""
+    said = [f"no figure: {why}; the CSV has the table"] if case.output.figure else []
+    return RunResult(table, messages=said)
 
 
 #: The axis scales of each command's (and mode's) figures, ``(x, y)``, where the case does
@@ -187,8 +171,20 @@ def _quantities(case: Case) -> list[tuple[str, str]]:
     return [(f"-{quantity}", quantity) for quantity in drawn]
 
 
+def _against(y: str, x: str) -> str:
+    """The default title of a figure of ``y`` against ``x``."""
+    return f"{label_of(y)} against {label_of(x)}"
+
+
 #: The methods of the paper's model curves; the others' curves are ours.
 PAPER_METHODS = ("first-harmonic", "small-amplitude")
+
+
+def _model_curve(model: str, where: dict, **fields) -> Curve:
+    """A curve of ``model``: its name, line style and colour unless ``fields`` say else."""
+    return Curve(**{"where": where, "label": MODEL_NAMES.get(model, model),
+                    "style": MODEL_STYLES.get(model, "solid"), "color": model_color(model),
+                    **fields})
 
 
 def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
@@ -203,11 +199,9 @@ def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
             names = [MODEL_NAMES.get(model, model)] if name_model else []
             if len(methods) > 1 or not name_model:
                 names.append(METHOD_NAMES.get(method, method))
-            label = ", ".join(names)
-            curves.append(Curve(where={"model": model, "method": method},
-                                label=label + (" (ours)" if ours else ""),
-                                style=OURS if ours else MODEL_STYLES.get(model, "solid"),
-                                color=model_color(model)))
+            label = ", ".join(names) + (" (ours)" if ours else "")
+            curves.append(_model_curve(model, {"model": model, "method": method}, label=label,
+                                       **({"style": OURS} if ours else {})))
     return curves
 
 
@@ -222,24 +216,20 @@ def _equalities(pairs) -> str:
         pairs) else ""
 
 
-def _swimmer_pairs(values, keys) -> list[tuple[str, float]]:
-    """``(symbol, value)`` of ``keys`` and the densities of one swimmer (``values``: a row),
-    ``sigma_a = sigma_b`` once if equal."""
-    pairs = [(SYMBOLS[k], float(values[k])) for k in keys]
-    if values["sigma_a"] == values["sigma_b"]:
-        return pairs + [(r"\sigma_a = \sigma_b", float(values["sigma_a"]))]
-    return pairs + [(SYMBOLS[k], float(values[k])) for k in ("sigma_a", "sigma_b")]
-
-
-def _groups(case: Case, keys) -> list[tuple[str, float]]:
-    """The single-valued groups among ``keys`` (``sigma_a = sigma_b`` once if equal)."""
-    values = {k: float(case.values[k]) for k in keys
-              if case.values.get(k) is not None and np.ndim(case.values[k]) == 0}
-    if "sigma_b" in values and values.get("sigma_a") == values["sigma_b"]:
-        del values["sigma_b"]
+def _pairs(values, keys) -> list[tuple[str, float]]:
+    """``(symbol, value)`` of the single-valued groups among ``keys`` in ``values`` (a case's
+    values or a table's row); ``sigma_a = sigma_b`` once if equal."""
+    found = {k: float(values[k]) for k in keys
+             if values.get(k) is not None and np.ndim(values[k]) == 0}
+    if "sigma_b" in found and found.get("sigma_a") == found["sigma_b"]:
+        del found["sigma_b"]
         return [(r"\sigma_a = \sigma_b" if k == "sigma_a" else SYMBOLS[k], v)
-                for k, v in values.items()]
-    return [(SYMBOLS[k], v) for k, v in values.items()]
+                for k, v in found.items()]
+    return [(SYMBOLS[k], v) for k, v in found.items()]
+
+
+def _floats(case: Case, keys) -> dict:
+    return {k: float(case.values[k]) for k in keys}
 
 
 def _annotation(case: Case, *parts: str) -> str:
@@ -249,15 +239,10 @@ def _annotation(case: Case, *parts: str) -> str:
     return "\n".join(line for line in (first, case.figure.annotation or "") if line)
 
 
-def _method_note(methods) -> str:
-    """The method, when all curves share it (the legend then names only the models)."""
-    return METHOD_NAMES.get(methods[0], methods[0]) if len(methods) == 1 else ""
-
-
-def _model_note(case: Case) -> str:
-    """The model, for figures whose curves are not one per model."""
-    names = case.model_names
-    return MODEL_NAMES.get(names[0], names[0]) if len(names) == 1 else ""
+def _sole(names, words: dict) -> str:
+    """The one method or model of ``names`` in ``words``, for an annotation (the legend then
+    need not name it); ``""`` for several."""
+    return words.get(names[0], names[0]) if len(names) == 1 else ""
 
 
 # ----------------------------------------------------------------------------- velocity
@@ -273,11 +258,6 @@ def velocity_table(case: Case, evaluate=None) -> pd.DataFrame:
 
 
 # ----------------------------------------------------------------------------- sweep-R
-def _sweep_curves(case: Case) -> list[str]:
-    curves = case.settings.get("curves")
-    return list(curves) if curves else list(case.methods)
-
-
 def sweep_table(case: Case, evaluate=None) -> pd.DataFrame:
     """``V(R)`` (over R) or the peak ``R_x, V_x`` at every value of another group."""
     settings = case.settings
@@ -297,8 +277,9 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
              if k != x and not (over == "sigma" and k == "sigma_b")]
     reversal = case.settings.get("find") == "reversal"
     one_model = reversal and len(case.model_names) == 1  # its name in the annotation
-    annotation = _annotation(case, _model_note(case) if one_model else "",
-                             _method_note(case.methods), _equalities(_groups(case, fixed)))
+    annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES) if one_model else "",
+                             _sole(case.methods, METHOD_NAMES),
+                             _equalities(_pairs(case.values, fixed)))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, case.methods, name_model=not one_model)
@@ -307,9 +288,8 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
             else None
         figures.append(LineFigure(
             suffix=suffix, x=drawn_x, y=quantity, curves=curves, annotation=annotation,
-            title=case.title or f"{label_of(quantity)} against {label_of(x)}",
-            ratio_to=reference, ratio_label=f"ratio to {reference.label}" if reference else "",
-            legend="best",
+            title=case.title or _against(quantity, x), ratio_to=reference,
+            ratio_label=f"ratio to {reference.label}" if reference else "",
             **_unit_axes(case, table, drawn_x, quantity)))
     return RunResult(table, figures)
 
@@ -323,32 +303,28 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
     several swimmers (lists of groups) each in a colour of their own."""
     swimmers = table.drop_duplicates(list(GROUP_KEYS))[list(GROUP_KEYS)]
     if len(swimmers) > MOST_SWIMMERS_DRAWN:
-        return RunResult(table, messages=_no_figure(
-            case, f"V(R) of {len(swimmers)} swimmers (at most {MOST_SWIMMERS_DRAWN} are drawn)"))
+        return _no_figure(case, table, f"V(R) of {len(swimmers)} swimmers (at most "
+                                       f"{MOST_SWIMMERS_DRAWN} are drawn)")
     varying = [k for k in GROUP_KEYS if swimmers[k].nunique() > 1]
+    several_models = len(case.model_names) > 1
     curves = []
     for index, (_, swimmer) in enumerate(swimmers.iterrows()):
         where = {k: swimmer[k] for k in varying}
         named = _equalities([(SYMBOLS[k], float(swimmer[k])) for k in varying])
-        for curve in _sweep_curves(case):
+        for curve in case.settings.get("curves") or case.methods:
             style, label = CURVE_STYLES[curve]
             for model in ([None] if curve in LAWS else case.model_names):
                 text = ", ".join(part for part in (
-                    label, MODEL_NAMES.get(model, model) if model and len(case.model_names) > 1
-                    else "", named) if part)
+                    label, MODEL_NAMES.get(model, model) if model and several_models else "",
+                    named) if part)
                 # a colour per swimmer, else the model's (a law is of no model)
                 color = (SWIMMER_COLORS[index] if varying else
                          NEUTRAL_COLOR if model is None else model_color(model))
                 selection = {**where, "method": curve, **({"model": model} if model else {})}
                 curves.append(Curve(where=selection, label=text, style=style, color=color))
-    p = swimmers.iloc[0]
-    fixed = [k for k in ("xi", "delta", "eps") if k not in varying]
-    if not {"sigma_a", "sigma_b"} & set(varying):
-        pairs = _swimmer_pairs(p, fixed)
-    else:
-        pairs = [(SYMBOLS[k], float(p[k])) for k in
-                 (*fixed, *(k for k in ("sigma_a", "sigma_b") if k not in varying))]
-    annotation = _annotation(case, _model_note(case), _equalities(pairs))
+    held = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b") if k not in varying]
+    annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES),
+                             _equalities(_pairs(swimmers.iloc[0], held)))
     # in units: the mean speed against the frequency swept (against R where eta is swept)
     x, y = ("R", "V") if case.units is None else (
         "omega" if table["omega"].nunique() > 1 else "R", "mean_speed")
@@ -375,26 +351,28 @@ def optimize_table(case: Case, evaluate=None, progress=None) -> pd.DataFrame:
     return tables.in_units(table, case.units)
 
 
+#: The stroke rules of ``swimmer.stroke`` in the paper's symbols (annotations).
+STROKE_RULES = {"d-2a": "$f = d - 2a$", "d-a-b": "$f = d - a - b$"}
+
+
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     # in units against d, or at given frequencies (one d) against the frequency
     x = "delta" if case.units is None else "d"
     if "omega" in table and table["omega"].nunique() > 1 and table["delta"].nunique() < 2:
         x = "omega"
     elif "omega" in table and table["omega"].nunique() > 1:
-        return RunResult(table, messages=_no_figure(case, "a grid of d and omega (a range of "
-                                                          "one of them draws the optimum)"))
+        return _no_figure(case, table, "a grid of d and omega (a range of one of them draws "
+                                       "the optimum)")
     if table[x].nunique() < 2:
-        return RunResult(table, messages=_no_figure(case, "one value of delta (a range of "
-                                                          "delta draws the optimum against it)"))
+        return _no_figure(case, table, "one value of delta (a range of delta draws the "
+                                       "optimum against it)")
     small = case.mode == "small-amplitude"
     methods = ["small-amplitude"] if small else list(case.methods)
-    stroke = case.document["swimmer"].get("stroke")
-    eps = case.values.get("eps")
-    rule = "" if small else (f"$\\varepsilon = {float(eps):g}$" if eps is not None and np.ndim(eps)
-                             == 0 else {"d-2a": "$f = d - 2a$", "d-a-b": "$f = d - a - b$"}.get(
-                                 stroke, ""))
-    annotation = _annotation(case, _method_note(methods), rule,
-                             _equalities(_groups(case, ("sigma_a", "sigma_b"))))
+    # the amplitude where one is held, else the stroke rule
+    rule = "" if small else (_equalities(_pairs(case.values, ("eps",))) or STROKE_RULES.get(
+        case.document["swimmer"].get("stroke"), ""))
+    annotation = _annotation(case, _sole(methods, METHOD_NAMES), rule,
+                             _equalities(_pairs(case.values, ("sigma_a", "sigma_b"))))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, methods)
@@ -409,25 +387,26 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
                                 style="short-dash", color=NEUTRAL_COLOR))
         figures.append(LineFigure(
             suffix=suffix, x=x, y=quantity, curves=curves, hlines=hlines,
-            annotation=annotation, title=case.title or (f"{label_of(quantity)} against "
-                                                      f"{label_of(x)}"),
+            annotation=annotation, title=case.title or _against(quantity, x),
             **_unit_axes(case, table, x, quantity)))
     return RunResult(table, figures)
 
 
 # ----------------------------------------------------------------------------- expand
+EXPAND_GROUPS = ("xi", "delta", "R", "sigma_a", "sigma_b")
+
+
 def expand_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. V: ``V^(1)(eps)``, its expansion and the exact ``V``; ``v2, v4`` on stdout."""
-    scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
-    return tables.in_units(tables.expand(**scalars, eps=case.values["eps"],
+    return tables.in_units(tables.expand(**_floats(case, EXPAND_GROUPS), eps=case.values["eps"],
                                          model=case.models[0]), case.units)
 
 
 def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
-    scalars = {k: float(case.values[k]) for k in ("xi", "delta", "R", "sigma_a", "sigma_b")}
     model = case.model_names[0]
     summary = table.iloc[0]
-    stdout = tables.in_units(pd.DataFrame([{**scalars, "model": model, "v2": float(summary.v2),
+    stdout = tables.in_units(pd.DataFrame([{**_floats(case, EXPAND_GROUPS), "model": model,
+                                            "v2": float(summary.v2),
                                             "v4": float(summary.v4)}]), case.units)
     color = model_color(model)  # every curve is of the one model
     exact = Curve(where={}, label=r"$V^{(1)}$", style="solid", color=color)
@@ -437,10 +416,11 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
               # the caption: indistinguishable from the dashed curve; the paper does not draw it
               Curve(where={}, y=_in_units(case, "V_eps4"), style=OURS, color=color,
                     label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$, Eq. (5.1) (ours)")]
-    pairs = _groups(case, ("xi", "delta", "R", "sigma_a", "sigma_b"))
+    pairs = _pairs(case.values, EXPAND_GROUPS)
     x, y = _in_units(case, "eps"), _in_units(case, "V1")  # f, mean_speed1 in units
     figure = LineFigure(suffix="", x=x, y=y, curves=curves,
-                        annotation=_annotation(case, _model_note(case), _equalities(pairs)),
+                        annotation=_annotation(case, _sole(case.model_names, MODEL_NAMES),
+                                               _equalities(pairs)),
                         title=case.title or "amplitude expansion (Sec. V)", ratio_to=exact,
                         ratio_label=r"ratio to $V^{(1)}$",
                         **{"ylabel": r"$V$", **_unit_axes(case, table, x, y)})
@@ -452,22 +432,27 @@ def power_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Sec. VIII: ``V``, ``D_hat``, ``L`` over ``(R_a, S_a)``, or Table I."""
     if case.mode == "table1":
         return tables.power(table1=True)
-    swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "eps")}
-    return tables.in_units(tables.power(R_a=case.settings["R_a"], S_a=case.settings["S_a"],
-                                        grid=case.settings["grid"], **swimmer, **_solver(case)),
+    settings = case.settings
+    return tables.in_units(tables.power(R_a=settings["R_a"], S_a=settings["S_a"],
+                                        grid=settings["grid"],
+                                        **_floats(case, ("xi", "delta", "eps")), **_solver(case)),
                            case.units)
 
 
-def power_result(case: Case, table: pd.DataFrame) -> RunResult:
+#: The surface figures' names of their quantities (titles).
+POWER_WORDS = {"D_hat": "dissipation", "V": "velocity", "L": "efficiency"}
 
+
+def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     if case.mode == "table1":
         return RunResult(table, files={".md": power.table1_markdown(table)})
     if case.units is not None:
         return _power_in_units(case, table)
-    if not (case.settings["grid"] and table["R_a"].nunique() > 1 and table["S_a"].nunique() > 1):
-        why = ("pairs of (R_a, S_a) (the surface needs --grid)" if not case.settings["grid"]
-               else "one value of R_a or S_a (the surface needs a range of each)")
-        return RunResult(table, messages=_no_figure(case, why))
+    if not case.settings["grid"]:
+        return _no_figure(case, table, "pairs of (R_a, S_a) (the surface needs --grid)")
+    if table["R_a"].nunique() < 2 or table["S_a"].nunique() < 2:
+        return _no_figure(case, table, "one value of R_a or S_a (the surface needs a range "
+                                       "of each)")
     panels = []
     for model in case.model_names:
         for method in case.methods:
@@ -477,11 +462,10 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
                 label = f"{MODEL_NAMES.get(model, model)}, {label}"
             panels.append(Panel(where={"model": model, "method": method}, label=label))
     (_, quantity), = _quantities(case)
-    names = {"D_hat": "dissipation", "V": "velocity", "L": "efficiency"}
-    pairs = _groups(case, ("xi", "delta", "eps"))
-    title = case.title or f"{names[quantity]} {label_of(quantity)}$(R_a, S_a)$"
+    pairs = _pairs(case.values, ("xi", "delta", "eps"))
+    title = case.title or f"{POWER_WORDS[quantity]} {label_of(quantity)}$(R_a, S_a)$"
     options = dict(x="R_a", y="S_a", z=quantity, title=title, annotation=_annotation(
-        case, _model_note(case), _equalities(pairs), r"$\rho_a = \rho_b$"),
+        case, _sole(case.model_names, MODEL_NAMES), _equalities(pairs), r"$\rho_a = \rho_b$"),
         **_axes(case, markers=False))
     # labelled contour maps of every panel, and the paper's 3-D surface of the first
     figures = [SurfaceFigure(suffix="", panels=panels, **options),
@@ -494,8 +478,8 @@ def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
     frequency (against R_a where eta is a list), a curve per sphere density ``rho_a``."""
     x = "omega" if table["omega"].nunique() > 1 else "R_a"
     if table[x].nunique() < 2:
-        return RunResult(table, messages=_no_figure(case, "one frequency and viscosity (a "
-                                                          "range of either draws it)"))
+        return _no_figure(case, table, "one frequency and viscosity (a range of either "
+                                       "draws it)")
     (_, quantity), = _quantities(case)
     y = _in_units(case, quantity)
     curves = _model_curves(case.model_names, case.methods,
@@ -508,22 +492,25 @@ def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
                 index % len(SWIMMER_COLORS)], label=", ".join(filter(None, (
                     curve.label, rf"$\rho_a = {rho_a:g}$"))))
             for index, rho_a in enumerate(densities) for curve in curves]
-    annotation = _annotation(case, _model_note(case), _equalities(
-        _groups(case, held)), r"$\rho_a = \rho_b$")
+    annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES),
+                             _equalities(_pairs(case.values, held)), r"$\rho_a = \rho_b$")
     return RunResult(table, [LineFigure(
         suffix="", x=x, y=y, curves=curves, annotation=annotation,
-        title=case.title or f"{label_of(quantity)} against {label_of(x)}",
-        **_unit_axes(case, table, x, y))])
+        title=case.title or _against(quantity, x), **_unit_axes(case, table, x, y))])
 
 
 # ----------------------------------------------------------------------------- relaxation
 def relaxation_table(case: Case, evaluate=None) -> pd.DataFrame:
     """Fig. 1: ``chi''(omega)`` of one and of two relaxation poles (Eqs. 4.12, 4.13 as
     printed; see docs/errata.md)."""
-
     settings = dict(case.settings)
     omega = settings.pop("omega")
     return relaxation.relaxation_table(omega, **{k: float(v) for k, v in settings.items()})
+
+
+#: The relaxation parameters in the paper's symbols (annotations).
+RELAXATION_SYMBOLS = {"chi0": r"\chi_0", "gamma": r"\gamma", "chi02": r"\chi_{02}",
+                      "gamma2": r"\gamma_2"}
 
 
 def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -532,42 +519,42 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
     curves = [Curve(where={}, label=r"$\chi″(\omega)$, Eq. (4.12)", style="long-dash"),
               Curve(where={}, y="chi_two_poles", label=r"$\chi_2″(\omega)$, Eq. (4.13)",
                     style="solid")]
-    symbols = {"chi0": r"\chi_0", "gamma": r"\gamma", "chi02": r"\chi_{02}",
-               "gamma2": r"\gamma_2"}
-    pairs = [(symbol, float(case.settings[key])) for key, symbol in symbols.items()]
+    pairs = [(symbol, float(case.settings[key])) for key, symbol in RELAXATION_SYMBOLS.items()]
     figure = LineFigure(suffix="", x="omega", y="chi_single", curves=curves,
                         hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
                         annotation=_annotation(case, _equalities(pairs)),
-                        title=case.title or "relaxation analogy (Sec. IV)",
-                        **_axes(case))
+                        title=case.title or "relaxation analogy (Sec. IV)", **_axes(case))
     return RunResult(table, [figure])
 
 
 # ----------------------------------------------------------------------------- navier-stokes
+@contextlib.contextmanager
+def _needs_navier_stokes_extra(flag: str):
+    """An ImportError of the optional extra as bad input that says how to install it."""
+    try:
+        yield
+    except ImportError as error:
+        raise CaseError(f"{flag} needs the optional extra navier-stokes (pip install "
+                        f"'twosphere[navier-stokes]'): {error}") from None
+
+
 def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
     """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
     reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`);
-    with ``--solve`` the finite-element ``v2`` of the case's swimmer at each ``R``
-    (:func:`~twosphere_cli.studies.navier_stokes.navier_stokes_v2_table`)."""
+    with ``--solve`` the finite-element ``v2`` of the case's swimmer at each ``R``, with
+    ``--optimum`` the optimum swimmers (:mod:`twosphere_cli.studies.navier_stokes`)."""
     if case.mode == "solve":
-        swimmer = {k: float(case.values[k]) for k in ("xi", "delta", "sigma_a", "sigma_b")}
-        try:
+        with _needs_navier_stokes_extra("--solve"):
             table = navier_stokes.navier_stokes_v2_table(
-                **swimmer, R=np.atleast_1d(case.settings["R"]))
-        except ImportError as error:  # the optional extra is not installed
-            raise CaseError(f"--solve needs the optional extra navier-stokes (pip install "
-                            f"'twosphere[navier-stokes]'): {error}") from None
+                **_floats(case, ("xi", "delta", "sigma_a", "sigma_b")),
+                R=np.atleast_1d(case.settings["R"]))
         # the timings differ from run to run: the table is what the case determines
         return tables.in_units(table.drop(columns="seconds"), case.units)
     if case.mode == "optimum":
-        groups = {k: float(case.values[k]) for k in ("delta", "sigma_a", "sigma_b")}
-        try:
-            return tables.in_units(navier_stokes.optimum_table(**groups,
-                                                               models=case.model_names),
-                                   case.units)
-        except ImportError as error:  # the optional extra is not installed
-            raise CaseError(f"--optimum needs the optional extra navier-stokes (pip install "
-                            f"'twosphere[navier-stokes]'): {error}") from None
+        with _needs_navier_stokes_extra("--optimum"):
+            return tables.in_units(navier_stokes.optimum_table(
+                **_floats(case, ("delta", "sigma_a", "sigma_b")), models=case.model_names),
+                case.units)
     return tables.comparison(case.models, case.settings["R"])
 
 
@@ -584,14 +571,12 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
     varying = [k for k in ("xi", "delta", "sigma_a", "sigma_b") if series[k].nunique() > 1]
     figures = []
     for row in series.itertuples():
-        name = navier_stokes.NAVIER_STOKES
-        data = Curve(where={"series": row.series, "model": name, "method": "data"},
-                     label=MODEL_NAMES[name], style=MODEL_STYLES[name], color=model_color(name))
-        curves = [data] + [
-            Curve(where={"series": row.series, "model": model, "method": "curve"},
-                  label=MODEL_NAMES.get(model, model), style=MODEL_STYLES.get(model, "solid"),
-                  color=model_color(model)) for model in case.model_names]
-        pairs = _swimmer_pairs(row._asdict(), ("xi", "delta"))
+        data = _model_curve(navier_stokes.NAVIER_STOKES, {
+            "series": row.series, "model": navier_stokes.NAVIER_STOKES, "method": "data"})
+        curves = [data] + [_model_curve(model, {"series": row.series, "model": model,
+                                                "method": "curve"})
+                           for model in case.model_names]
+        pairs = _pairs(row._asdict(), ("xi", "delta", "sigma_a", "sigma_b"))
         suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
         figures.append(LineFigure(
             suffix=suffix, x="R", y="v2", curves=curves, hlines=[HLine(0.0, None, "solid")],
@@ -608,12 +593,11 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
 def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
     """``navier-stokes --solve``: the table (stdout and CSV), ``v2(R)`` on a signed axis."""
     if table["R"].nunique() < 2:
-        return RunResult(table, messages=_no_figure(case, "one value of R (a list or range "
-                                                          "of R draws v2 against R)"))
-    name = navier_stokes.NAVIER_STOKES
-    curve = Curve(where={}, label="Navier-Stokes, finite elements (ours)",
-                  style=MODEL_STYLES[name], color=model_color(name))
-    pairs = _swimmer_pairs(table.iloc[0], ("xi", "delta"))
+        return _no_figure(case, table, "one value of R (a list or range of R draws v2 "
+                                       "against R)")
+    curve = _model_curve(navier_stokes.NAVIER_STOKES, {},
+                         label="Navier-Stokes, finite elements (ours)")
+    pairs = _pairs(table.iloc[0], ("xi", "delta", "sigma_a", "sigma_b"))
     x, y = _in_units(case, "R"), _in_units(case, "v2")  # omega, mean_speed_per_f2 in units
     return RunResult(table, [LineFigure(
         suffix="", x=x, y=y, curves=[curve], hlines=[HLine(0.0, None, "solid")],
