@@ -465,21 +465,7 @@ def _plain_tick_labels(figure) -> None:
     default formatter is replaced (a formatter a figure chose stays)."""
     from matplotlib.ticker import ScalarFormatter
 
-    for axes in figure.axes:
-        for axis in (axes.xaxis, axes.yaxis):
-            if type(axis.get_major_formatter()) is ScalarFormatter:
-                axis.set_major_formatter(_plain_scalar_formatter()())
-
-
-@functools.lru_cache(maxsize=None)
-def _plain_scalar_formatter():
-    """The formatter class of :func:`_plain_tick_labels` (made on first use, like every
-    use of matplotlib here)."""
-    from matplotlib.ticker import ScalarFormatter
-
     class PlainScalarFormatter(ScalarFormatter):
-        """:class:`matplotlib.ticker.ScalarFormatter` with tick labels out of math text."""
-
         def __call__(self, x, pos=None):
             label = super().__call__(x, pos)
             head, tail = "$\\mathdefault{", "}$"
@@ -487,7 +473,10 @@ def _plain_scalar_formatter():
                 return label[len(head):-len(tail)]
             return label
 
-    return PlainScalarFormatter
+    for axes in figure.axes:
+        for axis in (axes.xaxis, axes.yaxis):
+            if type(axis.get_major_formatter()) is ScalarFormatter:
+                axis.set_major_formatter(PlainScalarFormatter())
 
 
 # --------------------------------------------------------------------------- axes

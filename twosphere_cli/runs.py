@@ -180,11 +180,11 @@ def _against(y: str, x: str) -> str:
 PAPER_METHODS = ("first-harmonic", "small-amplitude")
 
 
-def _model_curve(model: str, where: dict, **fields) -> Curve:
-    """A curve of ``model``: its name, line style and colour unless ``fields`` say else."""
-    return Curve(**{"where": where, "label": MODEL_NAMES.get(model, model),
-                    "style": MODEL_STYLES.get(model, "solid"), "color": model_color(model),
-                    **fields})
+def _model_curve(model: str, where: dict, label: Optional[str] = None,
+                 style: Optional[str] = None) -> Curve:
+    """A curve of ``model`` in its colour, with its name and line style unless given."""
+    return Curve(where=where, label=MODEL_NAMES.get(model, model) if label is None else label,
+                 style=style or MODEL_STYLES.get(model, "solid"), color=model_color(model))
 
 
 def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
@@ -200,8 +200,8 @@ def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
             if len(methods) > 1 or not name_model:
                 names.append(METHOD_NAMES.get(method, method))
             label = ", ".join(names) + (" (ours)" if ours else "")
-            curves.append(_model_curve(model, {"model": model, "method": method}, label=label,
-                                       **({"style": OURS} if ours else {})))
+            curves.append(_model_curve(model, {"model": model, "method": method}, label,
+                                       OURS if ours else None))
     return curves
 
 
@@ -229,6 +229,7 @@ def _pairs(values, keys) -> list[tuple[str, float]]:
 
 
 def _floats(case: Case, keys) -> dict:
+    """The case's values of ``keys`` (each a single number) as floats."""
     return {k: float(case.values[k]) for k in keys}
 
 
