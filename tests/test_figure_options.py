@@ -196,12 +196,13 @@ def test_the_axis_options_in_a_case_file(tmp_path, drawn):
     assert axes.get_yscale() == "log"
     np.testing.assert_allclose(axes.get_ylim(), [1e-3, 1e-1])
     np.testing.assert_allclose(axes.get_xlim(), [2.5, 4.5])
-    # a flag overrides the file
-    drawn.clear()
+    # a flag overrides the file; the figure seen stays in the fixture's list (it closes it)
+    seen = len(drawn)
     result = invoke("optimize", case, "--ylim", "0,0.1", "--yscale", "linear", "--out",
                     tmp_path / "p", "-q")
     assert result.exit_code == 0, result.output
-    np.testing.assert_allclose(drawn[0][1].axes[0].get_ylim(), [0, 0.1])
+    (_, overridden), = drawn[seen:]
+    np.testing.assert_allclose(overridden.axes[0].get_ylim(), [0, 0.1])
 
 
 @pytest.mark.parametrize("args, needles", [
