@@ -18,8 +18,10 @@ from twosphere_cli.solvers.navier_stokes.small_amplitude import (PairResponse, f
 from twosphere_cli.solvers.navier_stokes.stokes import discretize
 from twosphere_cli.physics.streaming import single_sphere_streaming
 from twosphere_cli.solvers import Status
-from twosphere_cli.studies.navier_stokes import (data_reversal, navier_stokes_series,
-                                                 navier_stokes_v2_table)
+from twosphere_cli.data import mesh_reference_document
+from twosphere_cli.solvers.navier_stokes import error_estimate
+from twosphere_cli.studies.navier_stokes import (data_mesh_refinement, data_reversal,
+                                                 navier_stokes_series, navier_stokes_v2_table)
 
 DEFAULT = MESH_LEVELS["default"]
 
@@ -152,9 +154,9 @@ def test_derr_series_points(derr_delta_3):
     """delta = 3 at R = 20, 70, 100 (the whole series: the benchmark).  Measured on the
     default mesh: -0.5 %, -2.0 %, +2.2 % against the shipped values, while the converged
     reference level (half the mesh size) moves them further from the data (-0.5 %, -2.2 %,
-    +2.4 %): the differences follow the data's own mesh error, ~ -0.004 R/m^2
-    (docs/navier-stokes.md, Sec. 7).  Asserted: 1 % up to R = 20, and 1 % of the series'
-    largest |v2| beyond, where |v2| is small (measured 0.5 % and 0.3 % of it).  Next to
+    +2.4 %): the differences are the data's own mesh error, which the same code on finer
+    meshes removes (next test; docs/navier-stokes.md, Sec. 7).  Asserted: 1 % up to
+    R = 20, and 1 % of the series' largest |v2| beyond, where |v2| is small (measured 0.5 % and 0.3 % of it).  Next to
     the reversal (R = 100, |v2| a seventh of the peak) the grid-convergence estimate,
     5e-5, is above 5 % of |v2|: that point may carry NOT_CONVERGED (its error against the
     reference is 1.9e-6)."""
@@ -174,6 +176,43 @@ def test_derr_series_reversal(derr_delta_3):
     ours = data_reversal(type(series)(**{**series.__dict__, "R": solution.R,
                                          "v2": solution.v2, "mesh": series.mesh[keep]}))
     assert abs(ours / data_reversal(series) - 1) < 0.03
+
+
+def _ours_on_refined_points(derr_delta_3):
+    """Per refined point of the data: our default-mesh ``v2``, its estimate, and our
+    converged reference level where the solver's cache has it (else ``None``).  The default
+    is solved here where the fixture has the point (delta = 3, R = 20, 70, 100), else taken
+    from the cache (tests/test_navier_stokes_reference.py re-solves part of it)."""
+    _, solution, _ = derr_delta_3
+    cached = {(p["delta"], p["R"]): p for p in mesh_reference_document()["point"]
+              if p["xi"] == 0.5 and p["sigma_a"] == p["sigma_b"] == 1.0}
+    ours = []
+    for point in data_mesh_refinement():
+        level = cached.get((point.delta, point.R))
+        reference = None if level is None else level["reference"]
+        if point.delta == 3.0 and point.R in solution.R:
+            i = np.flatnonzero(solution.R == point.R)[0]
+            ours.append((point, solution.v2[i], solution.error_estimate[i], reference))
+        elif level is not None:
+            ours.append((point, level["default"],
+                         error_estimate(level["default"], level["coarse"]), reference))
+    return ours
+
+
+def test_derr_refined_points_converge_to_the_solver(derr_delta_3):
+    """Derr's code re-run on finer meshes (``navier-stokes-derr-refined.toml``; docs
+    Sec. 7): at every refined point that we have, each finer mesh brings the data closer to
+    our converged reference level (to the default where the cache has no reference), and the
+    finest is within 1 % of our default mesh (measured 0.00-0.24 %, where the shipped values
+    are 0.06-5.9 % off) and within our error estimate of it.  So the shipped series'
+    differences at R = 30-100 are its own mesh error, not ours."""
+    ours = _ours_on_refined_points(derr_delta_3)
+    assert len(ours) >= 7
+    for point, default, estimate, reference in ours:
+        target = default if reference is None else reference
+        assert np.all(np.diff(np.abs(point.v2 - target)) < 0), (point, target)
+        assert abs(point.finest / default - 1) < 0.01, (point, default)
+        assert abs(point.finest - default) <= estimate, (point, default, estimate)
 
 
 @pytest.mark.slow

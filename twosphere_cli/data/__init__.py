@@ -5,6 +5,8 @@
 * ``navier-stokes-small-amplitude.toml``: the small-amplitude Navier-Stokes mean velocity of
   Derr, Dombrowski, Rycroft and Klotsa's public code (its header states the provenance and
   accuracy; docs/navier-stokes.md);
+* ``navier-stokes-derr-refined.toml``: points of those data re-run by us with the same code on
+  finer meshes, the measure of their own mesh error (its header: how; docs Sec. 7);
 * ``columns.toml``: every column a command writes, with its unit and meaning
   (``twosphere columns``);
 * ``commands.toml``: the command line's texts, each command's ``--help``, each flag's help
@@ -34,11 +36,13 @@ from importlib import resources
 import numpy as np
 
 __all__ = ["NAVIER_STOKES_FILE", "STREAMING_TABLE_FILE", "SOLVER_CACHE_FILE",
-           "MESH_REFERENCE_FILE", "COLUMNS_FILE", "navier_stokes_document",
+           "MESH_REFERENCE_FILE", "COLUMNS_FILE", "DERR_REFINED_FILE", "navier_stokes_document",
+           "derr_refined_document",
            "solver_cache_document", "mesh_reference_document", "streaming_table_arrays",
            "column_docs", "shipped_docs"]
 
 NAVIER_STOKES_FILE = "navier-stokes-small-amplitude.toml"
+DERR_REFINED_FILE = "navier-stokes-derr-refined.toml"
 SOLVER_CACHE_FILE = "navier-stokes-solver-cache.toml"
 MESH_REFERENCE_FILE = "navier-stokes-mesh-reference.toml"
 STREAMING_TABLE_FILE = "single-sphere-streaming.npz"
@@ -53,6 +57,12 @@ def _bytes(name: str) -> bytes:
 def navier_stokes_document() -> dict:
     """The Navier-Stokes data file as parsed TOML (``{"series": [...]}``)."""
     return tomllib.loads(_bytes(NAVIER_STOKES_FILE).decode("utf-8"))
+
+
+@functools.lru_cache(maxsize=1)
+def derr_refined_document() -> dict:
+    """The data re-run on finer meshes as parsed TOML (``{"refinement": [...]}``)."""
+    return tomllib.loads(_bytes(DERR_REFINED_FILE).decode("utf-8"))
 
 
 @functools.lru_cache(maxsize=1)

@@ -27,7 +27,7 @@ import dataclasses
 import numpy as np
 import pandas as pd
 
-from ..data import navier_stokes_document, solver_cache_document
+from ..data import derr_refined_document, navier_stokes_document, solver_cache_document
 from ..solvers.navier_stokes import MESH_LEVELS, MeshSpec, solve_small_amplitude
 from ..solvers.navier_stokes.solver import error_estimate as grid_error_estimate
 from ..solvers.navier_stokes.solver import solution_from_levels
@@ -43,6 +43,8 @@ from .optimize import REVERSAL_R_RANGE, reversal_over_R
 __all__ = [
     "NavierStokesSeries",
     "navier_stokes_series",
+    "MeshRefinement",
+    "data_mesh_refinement",
     "small_amplitude_v2",
     "data_reversal",
     "model_reversal",
@@ -109,6 +111,37 @@ def navier_stokes_series() -> tuple[NavierStokesSeries, ...]:
                            R=np.array(s["R"], dtype=float), v2=np.array(s["v2"], dtype=float),
                            mesh=np.array(s["mesh"], dtype=int))
         for s in navier_stokes_document()["series"])
+
+
+@dataclasses.dataclass(frozen=True)
+class MeshRefinement:
+    """A point of the data re-run by the same code on finer meshes
+    (``navier-stokes-derr-refined.toml``): the shipped value's mesh ``shipped_mesh``, and
+    ``v2`` at each ``mesh`` (increasing, from the shipped one; the last the finest)."""
+
+    xi: float
+    delta: float
+    sigma_a: float
+    sigma_b: float
+    R: float
+    shipped_mesh: int
+    mesh: np.ndarray
+    v2: np.ndarray
+
+    @property
+    def finest(self) -> float:
+        return float(self.v2[-1])
+
+
+def data_mesh_refinement() -> tuple[MeshRefinement, ...]:
+    """The refined points of the data, in the file's order (docs/navier-stokes.md, Sec. 7:
+    the data's differences from our solver at ``R >= 30`` are their own mesh error)."""
+    return tuple(
+        MeshRefinement(xi=float(r["xi"]), delta=float(r["delta"]), sigma_a=float(r["sigma_a"]),
+                       sigma_b=float(r["sigma_b"]), R=float(r["R"]),
+                       shipped_mesh=int(r["shipped_mesh"]),
+                       mesh=np.array(r["mesh"], dtype=int), v2=np.array(r["v2"], dtype=float))
+        for r in derr_refined_document()["refinement"])
 
 
 def small_amplitude_v2(model, *, xi, delta, R, sigma_a=1.0, sigma_b=1.0):
