@@ -7,9 +7,11 @@ Python loop over points; the optima of several models advance in one search too
 range guards against a second, lower maximum; scipy's elementwise solvers
 (:mod:`scipy.optimize.elementwise`: ``bracket_minimum``, ``find_minimum``, ``find_root``,
 scipy >= 1.15) do the rest, handed the values the scan already has.  The optimum of a
-numerical method (``exact``, ``harmonics``) of the paper's models starts from the
-first-harmonic one, with 3-point scans around it (about 70 solves an optimum, 1000 with the
-full scans).
+numerical method (``exact``, ``harmonics``) of the paper's models, and its peak over ``R``,
+start from the first-harmonic one and end by Newton's method on central differences
+(:func:`newton_maximum`: about 21 solves an optimum, where the nested searches take about
+70 from the same start and 1000 with the full scans); the searches take the points it
+gives up.
 
 The peak over ``R`` is the extremum of the speed ``|V|`` (as ``R_x = sqrt(B/C)`` is for
 ``V^(1)``), so a swimmer that swims backward (``V < 0``: ``xi > 1``, heavy small spheres)
@@ -41,6 +43,8 @@ __all__ = [
     "maximize",
     "Extremum",
     "search_extremum",
+    "NewtonMaximum",
+    "newton_maximum",
     "RMaximum",
     "maximize_over_R",
     "Reversal",
