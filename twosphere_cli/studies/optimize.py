@@ -659,8 +659,9 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
             inside = (log_R > np.broadcast_to(low, started.shape)[rows]) & (
                 log_R < np.broadcast_to(high, started.shape)[rows])
             V, status = np.full(log_R.size, np.nan), np.zeros(log_R.size, dtype=np.int64)
-            V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
-                                                         index[started[rows[inside]]])
+            if inside.any():
+                V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
+                                                             index[started[rows[inside]]])
             return sign[rows] * V, V, status
 
         newton = newton_maximum(signed_speed, guess[started, None], xtol=xtol)
