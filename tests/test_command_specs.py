@@ -5,11 +5,13 @@ place) while the message still names the flag or the case file's key."""
 from __future__ import annotations
 
 import re
+import tomllib
+from importlib import resources
 
 import pytest
 
 from tests.conftest import invoke, refused
-from twosphere_cli import cases
+from twosphere_cli import cases, data
 
 GOOD = ["--xi", "0.5", "--delta", "3.5", "--eps", "2", "--R", "1"]
 UNITS = {"a": 1, "b": 0.5, "d": 3.5, "f": 1, "eta": 1, "rho": 1, "omega": 1, "rho_a": 1,
@@ -60,3 +62,26 @@ def test_skip_invalid_lets_overlapping_points_in_units_through():
     # the groups, each with its unit beside it (xi, b, delta, d, eps, f)
     assert rows[1].startswith("0.5,0.5,3.5,3.5,1,1,") and "overlap" not in rows[1]
     assert rows[2].startswith("0.5,0.5,3.5,3.5,3,3,") and "overlap" in rows[2]
+
+
+def test_every_reason_in_the_data_names_a_mode_and_a_key_it_refuses():
+    """data/commands.toml's ``[reasons.COMMAND.MODE]``: each names a command and one of its
+    modes, and case keys (a section, ``section.key``, ``units`` or ``*``) that the mode does
+    not read.  A misspelt name would be dropped without a word, and the refusal fall back
+    to a generic reason."""
+    texts = tomllib.loads(resources.files(data).joinpath("commands.toml").read_text("utf-8"))
+    seen = 0
+    for command, modes in texts["reasons"].items():
+        spec = cases.COMMANDS[command]
+        for mode_name, reasons in modes.items():
+            mode = spec.modes[mode_name]
+            for keys in reasons:
+                for key in keys.split():
+                    seen += 1
+                    if "." in key:
+                        section, name = key.split(".")
+                        assert name in cases.SCHEMA[section], (command, mode_name, key)
+                        assert (section, name) not in mode.uses, (command, mode_name, key)
+                    else:
+                        assert key in cases.SCHEMA or key in ("units", "*"), key
+    assert seen > 30

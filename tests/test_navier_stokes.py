@@ -19,7 +19,8 @@ from twosphere_cli.figures import symlog_threshold
 from twosphere_cli.physics.parameters import Swimmer
 from twosphere_cli.solvers import Status, solve
 from twosphere_cli.studies.asymptotics import small_amplitude_velocity
-from twosphere_cli.studies.navier_stokes import (NAVIER_STOKES, comparison_table, data_reversal,
+from twosphere_cli.studies.navier_stokes import (NAVIER_STOKES, comparison_table,
+                                                 data_mesh_refinement, data_reversal,
                                                  navier_stokes_series, small_amplitude_v2,
                                                  summary_table)
 
@@ -36,6 +37,20 @@ def test_shipped_data_carry_their_provenance():
     shared = SHARED / "data" / NAVIER_STOKES_FILE
     if shared.exists():  # the copy is the file as delivered
         assert shared.read_bytes() == open(PACKAGE_DATA, "rb").read()
+
+
+def test_refined_points_start_from_the_shipped_values():
+    """navier-stokes-derr-refined.toml: each point's first mesh is the shipped one, its
+    first value the shipped value there, and its meshes increase."""
+    shipped = {(s.delta, R): (v2, mesh) for s in navier_stokes_series()
+               for R, v2, mesh in zip(s.R, s.v2, s.mesh)}
+    refined = data_mesh_refinement()
+    assert len(refined) == 10
+    for point in refined:
+        v2, mesh = shipped[(point.delta, point.R)]
+        assert point.shipped_mesh == point.mesh[0] == mesh
+        assert abs(point.v2[0] - v2) <= 5e-9  # the code prints v2 to 1e-8
+        assert np.all(np.diff(point.mesh) > 0)
 
 
 def test_series_as_read():

@@ -271,7 +271,7 @@ def _feed(submit, first_done, task, finished, count, workers, stopped) -> None:
 
 # --------------------------------------------------------------------------- processes
 def run_in_processes(task, finished, count: int, workers: int, *, context=None,
-                     initializer=None, stop_signal: int = signal.SIGKILL,
+                     stop_signal: int = signal.SIGKILL,
                      broken: str = "a worker process ended abruptly (killed, e.g. by the "
                      "out-of-memory killer); try fewer --jobs") -> None:
     """:func:`_feed` on ``workers`` processes; an error or a signal ends them at once.
@@ -279,16 +279,15 @@ def run_in_processes(task, finished, count: int, workers: int, *, context=None,
     The signals are held while the pool runs and the loop polls for them: an exception
     raised by a handler inside the pool's code (a ``submit``, a ``wait`` holding the
     futures' locks) could leave a lock held and the stop hanging on it.  Each worker says
-    its process id from ``initializer`` (default :func:`worker_init`, called with
-    ``(parent, queue)``), so that a stop sends it ``stop_signal`` (``shutdown`` alone would
-    wait for its work); :class:`ComputationError` ``broken`` if a worker died."""
+    its process id from :func:`worker_init`, so that a stop sends it ``stop_signal``
+    (``shutdown`` alone would wait for its work); :class:`ComputationError` ``broken`` if
+    a worker died."""
     context = context or multiprocessing.get_context()
     # a forkserver's workers are its children, not ours: they check their parent only
     parent = None if context.get_start_method() == "forkserver" else os.getpid()
     started = context.SimpleQueue()
     with signals_held() as stopped:
-        pool = concurrent.futures.ProcessPoolExecutor(workers, context,
-                                                      initializer or worker_init,
+        pool = concurrent.futures.ProcessPoolExecutor(workers, context, worker_init,
                                                       (parent, started))
         ended = False
         try:

@@ -4,7 +4,8 @@ Each case file is run and written exactly as ``twosphere COMMAND CASE --out DIR`
 a study shared by several figures (Figs. 8-10) is computed once.  The report
 (``reproduction.md``) is written last: an interrupt keeps the cases written, and no report.
 ``jobs > 1`` runs the studies on spawned workers, each writing its cases (the same bytes);
-a stop ends them by SIGTERM, which a writing worker turns into a clean discard.
+a stop ends them by SIGTERM, which a worker turns into a clean stop (as an interrupt of
+one job: a case being written is discarded), once a long C call in it returns.
 """
 
 from __future__ import annotations

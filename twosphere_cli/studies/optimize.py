@@ -570,11 +570,15 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     """``R_x`` and ``V_x``, the extremum of the speed ``|V|`` over ``R`` (Eq. 4.6, Sec. VII).
 
     For ``first-harmonic`` of a paper model this is the closed form ``R_x = sqrt(B/C)``,
-    ``V_x = A R_x/(2B)``.  Otherwise it is a search in ``log R``
-    (:func:`search_extremum`): a scan of ``grid`` points over ``[R_0/bracket, bracket R_0]``
-    (``R_0 = R_x^(1)`` where the closed form exists, else 1), followed by scipy's bracket
-    search up to ``R_bounds`` where the best point is an end of the scan, then refined to
-    ``xtol`` in ``log R`` (relative in ``R``) by scipy's ``find_minimum``.
+    ``V_x = A R_x/(2B)``.  For a numerical method of a paper model, Newton's method in
+    ``log R`` from ``R_0 = R_x^(1)`` (:func:`newton_maximum`; it locates ``R_x`` to its
+    differences' error, about 1e-7 relative, whatever smaller ``xtol`` is asked: the
+    exact solver's rounding limits any search there too).  Otherwise, and for the points
+    Newton gives up, a search in ``log R`` (:func:`search_extremum`): a scan of ``grid``
+    points over ``[R_0/bracket, bracket R_0]`` (``R_0 = 1`` without the closed form),
+    followed by scipy's bracket search up to ``R_bounds`` where the best point is an end
+    of the scan, then refined to ``xtol`` in ``log R`` (relative in ``R``) by scipy's
+    ``find_minimum``.
 
     The extremum is taken over the branch of ``V(R)`` that has the sign of ``V`` at
     ``R_0/bracket``, the low end of the first scan: for the paper's models, whose ``V``
@@ -593,7 +597,8 @@ def maximize_over_R(*, xi, delta, eps, sigma_a=1.0, sigma_b=1.0, model="oseen-di
     harmonics : int, optional
         Order of the ``harmonics`` method given by name.
     xtol, bracket, grid
-        The search (above).
+        The search (above); without ``R_bounds`` the Newton steps stay within the scan's
+        range too.
     R_bounds : (float, float) or None
         How far the search may follow the peak beyond its scan; ``None``: not beyond it.
 
@@ -984,7 +989,6 @@ WARM_R_BRACKET = 1.1
 EXPECTED_STEPS = {"full": 17, "warm": 7, "newton": 4}
 
 
-
 class _Steps:
     """``progress(label, fraction)`` after each step of a search: the fraction of the
     expected steps done (held below 1 while the search goes on beyond them; 1 at
@@ -1012,12 +1016,14 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
 
     With ``warm_start`` a numerical method (``exact``, ``harmonics``) of the paper's models
     first finds the first-harmonic optimum ``xi_x^(1), R_xx^(1)`` (closed form in ``R``,
-    cheap), then scans only 3 radius ratios ``xi_x^(1) (1 -+ WARM_XI_WIDTH)`` (followed
-    beyond by the bracket search up to the allowed range, as in :func:`search_extremum`)
-    and, at each ``xi``, 3 scale numbers around ``R_x^(1)(xi)`` within
-    ``WARM_R_BRACKET``; scipy's ``find_minimum`` refines both to their tolerances.  That
-    is about a fifth of the solves of the full scans (``grid x inner_grid``).  Points whose
-    first-harmonic optimum is not an interior maximum (any status) get the full scans.
+    cheap), then goes to the numerical one by Newton's method in ``(xi, log R)``
+    (:func:`newton_maximum`: about 21 solves an optimum).  The points Newton gives up are
+    searched from the same start by scans of only 3 radius ratios
+    ``xi_x^(1) (1 -+ WARM_XI_WIDTH)`` (followed beyond by the bracket search up to the
+    allowed range, as in :func:`search_extremum`) and, at each ``xi``, 3 scale numbers
+    around ``R_x^(1)(xi)`` within ``WARM_R_BRACKET``, refined by scipy's
+    ``find_minimum`` (about 70 solves an optimum).  Points whose first-harmonic optimum is
+    not an interior maximum (any status) get the full scans (``grid x inner_grid``).
     The warm start assumes that the numerical optimum is the continuation of the
     first-harmonic one (no second, higher maximum far from it): for the paper's models the
     two differ by < 1 %.
@@ -1082,6 +1088,7 @@ def optimize_radius_ratios(delta, *, sigma_a=1.0, sigma_b=1.0, models=("oseen-di
         for k in found:
             found[k][everyone[warm]] = newton[k]
         warm &= ~done
+        steps.expected += EXPECTED_STEPS["warm"] * bool(warm.any())
         for rows, scan, search in (
                 (everyone[warm], "warm", dict(grid=3, xtol=xtol, inner=dict(
                     inner, grid=3, bracket=WARM_R_BRACKET))),
