@@ -353,7 +353,7 @@ class NewtonMaximum:
     converged: np.ndarray
 
 
-def newton_maximum(value, centre, *, xtol: float, step=None) -> NewtonMaximum:
+def newton_maximum(value, centre, *, xtol: float, bounds=None, step=None) -> NewtonMaximum:
     """Maximize ``f`` from ``centre`` (points x 1 or 2 coordinates) by Newton's method on
     central differences, all points together.
 
@@ -363,9 +363,11 @@ def newton_maximum(value, centre, *, xtol: float, step=None) -> NewtonMaximum:
     :data:`NEWTON_SMALLEST_STEP`).  A point is done when its step is within ``max(
     NEWTON_SETTLED xtol, NEWTON_FLOOR)`` in every coordinate: its maximum is the centre, a
     point evaluated (its payload is the solver's there).  A point is given up (``converged``
-    False) where a value is not finite or carries a status, the Hessian is not that of a
-    maximum, the step exceeds :data:`NEWTON_TRUST`, or after :data:`NEWTON_ITERATIONS`.
-    From within ~1 % quadratic convergence takes 3-4 iterations.
+    False) where a value is not finite or carries a status, a stencil point leaves
+    ``bounds`` (open; ``(lower, upper)`` broadcast to ``centre``'s shape, ``None``: none;
+    such points are not evaluated), the Hessian is not that of a maximum, the step exceeds
+    :data:`NEWTON_TRUST`, or after :data:`NEWTON_ITERATIONS`.  From within ~1 % quadratic
+    convergence takes 3-4 iterations.
 
     ``value(points, rows) -> (f, V, status)`` for ``points`` (m x n) of the points ``rows``
     (m); ``step()`` is called after each iteration.
@@ -374,6 +376,8 @@ def newton_maximum(value, centre, *, xtol: float, step=None) -> NewtonMaximum:
     count, dimension = centre.shape
     stencil = _STENCILS[dimension]
     settled = max(NEWTON_SETTLED * xtol, NEWTON_FLOOR)
+    lower, upper = (np.broadcast_to(np.asarray(b, dtype=float), centre.shape)
+                    for b in ((-np.inf, np.inf) if bounds is None else bounds))
     out = NewtonMaximum(x=centre, V=np.full(count, np.nan),
                         status=np.zeros(count, dtype=np.int64),
                         converged=np.zeros(count, dtype=bool))
@@ -384,10 +388,16 @@ def newton_maximum(value, centre, *, xtol: float, step=None) -> NewtonMaximum:
             break
         h = steps[active]
         points = centre[active, None, :] + stencil[None, :, :] * h[:, None, :]
-        f, V, status = value(points.reshape(-1, dimension), np.repeat(active, len(stencil)))
+        rows = np.repeat(active, len(stencil))
+        points = points.reshape(-1, dimension)
+        inside = ((points > lower[rows]) & (points < upper[rows])).all(axis=1)
+        f, V = np.full(rows.size, np.nan), np.full(rows.size, np.nan)
+        status = np.zeros(rows.size, dtype=np.int64)
+        if inside.any():
+            f[inside], V[inside], status[inside] = value(points[inside], rows[inside])
         if step is not None:
             step()
-        f = np.asarray(f, dtype=float).reshape(-1, len(stencil))
+        f = f.reshape(-1, len(stencil))
         trusted = np.isfinite(f).all(axis=1) & (status.reshape(f.shape) == 0).all(axis=1)
         ups, downs = f[:, 1:2 * dimension:2], f[:, 2:2 * dimension + 1:2]
         gradient = (ups - downs) / (2 * h)
@@ -656,20 +666,14 @@ def _maximize_over_R(solvers: _Solvers, index, *, xtol=XTOL, bracket=20.0, grid=
         started = np.flatnonzero(np.isfinite(first.R_x) & (np.asarray(first.C) > 0))
         sign = np.sign(np.asarray(first.A)[started])
         # as the search: within R_bounds, or within its scan without them
-        low, high = ((guess[started] - width, guess[started] + width) if R_bounds is None
-                     else np.log(R_bounds))
+        bounds = ((guess[started, None] - width, guess[started, None] + width)
+                  if R_bounds is None else tuple(np.log(R_bounds)))
 
         def signed_speed(points, rows):
-            log_R = points[:, 0]
-            inside = (log_R > np.broadcast_to(low, started.shape)[rows]) & (
-                log_R < np.broadcast_to(high, started.shape)[rows])
-            V, status = np.full(log_R.size, np.nan), np.zeros(log_R.size, dtype=np.int64)
-            if inside.any():
-                V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
-                                                             index[started[rows[inside]]])
+            V, status, _ = solvers.solve(np.exp(points[:, 0]), index[started[rows]])
             return sign[rows] * V, V, status
 
-        newton = newton_maximum(signed_speed, guess[started, None], xtol=xtol)
+        newton = newton_maximum(signed_speed, guess[started, None], xtol=xtol, bounds=bounds)
         done = started[newton.converged]
         R_x[done] = np.exp(newton.x[newton.converged, 0])
         V_x[done], status[done] = newton.V[newton.converged], newton.status[newton.converged]
@@ -1125,18 +1129,14 @@ def _newton_optimum(solvers_at, index, start, limits, *, xtol, step=None) -> dic
     sign = np.sign(start["V_xx"][index])
 
     def speed(points, rows):
-        xi, log_R = points[:, 0], points[:, 1]
-        inside = (xi > limits[0][index[rows]]) & (xi < limits[1][index[rows]])
-        V = np.full(xi.size, np.nan)
-        status = np.zeros(xi.size, dtype=np.int64)
-        if inside.any():
-            solvers = solvers_at(xi[inside], index[rows[inside]])
-            V[inside], status[inside], _ = solvers.solve(np.exp(log_R[inside]),
-                                                         np.arange(int(inside.sum())))
+        solvers = solvers_at(points[:, 0], index[rows])
+        V, status, _ = solvers.solve(np.exp(points[:, 1]), np.arange(rows.size))
         return sign[rows] * V, V, status
 
     centre = np.column_stack([start["xi_x"][index], np.log(start["R_xx"][index])])
-    found = newton_maximum(speed, centre, xtol=xtol, step=step)
+    bounds = (np.column_stack([limits[0][index], np.full(index.size, -np.inf)]),
+              np.column_stack([limits[1][index], np.full(index.size, np.inf)]))
+    found = newton_maximum(speed, centre, xtol=xtol, bounds=bounds, step=step)
     return dict(xi_x=found.x[:, 0], R_xx=np.exp(found.x[:, 1]), V_xx=found.V,
                 status=found.status, converged=found.converged)
 
