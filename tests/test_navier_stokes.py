@@ -48,7 +48,7 @@ def test_refined_points_start_from_the_shipped_values():
     assert len(refined) == 10
     for point in refined:
         v2, mesh = shipped[(point.delta, point.R)]
-        assert point.shipped_mesh == point.mesh[0] == mesh
+        assert point.shipped_mesh == mesh
         assert abs(point.v2[0] - v2) <= 5e-9  # the code prints v2 to 1e-8
         assert np.all(np.diff(point.mesh) > 0)
 

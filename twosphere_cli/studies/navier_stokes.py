@@ -116,17 +116,20 @@ def navier_stokes_series() -> tuple[NavierStokesSeries, ...]:
 @dataclasses.dataclass(frozen=True)
 class MeshRefinement:
     """A point of the data re-run by the same code on finer meshes
-    (``navier-stokes-derr-refined.toml``): the shipped value's mesh ``shipped_mesh``, and
-    ``v2`` at each ``mesh`` (increasing, from the shipped one; the last the finest)."""
+    (``navier-stokes-derr-refined.toml``): ``v2`` at each ``mesh`` (increasing, from the
+    shipped value's; the last the finest)."""
 
     xi: float
     delta: float
     sigma_a: float
     sigma_b: float
     R: float
-    shipped_mesh: int
     mesh: np.ndarray
     v2: np.ndarray
+
+    @property
+    def shipped_mesh(self) -> int:
+        return int(self.mesh[0])
 
     @property
     def finest(self) -> float:
@@ -139,7 +142,6 @@ def data_mesh_refinement() -> tuple[MeshRefinement, ...]:
     return tuple(
         MeshRefinement(xi=float(r["xi"]), delta=float(r["delta"]), sigma_a=float(r["sigma_a"]),
                        sigma_b=float(r["sigma_b"]), R=float(r["R"]),
-                       shipped_mesh=int(r["shipped_mesh"]),
                        mesh=np.array(r["mesh"], dtype=int), v2=np.array(r["v2"], dtype=float))
         for r in derr_refined_document()["refinement"])
 
