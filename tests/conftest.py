@@ -123,3 +123,26 @@ def default_signals():
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+
+
+def _ignored_signals() -> "int | None":
+    """The kernel's set of ignored signals of this process (Linux), or None."""
+    try:
+        with open("/proc/self/status") as status:
+            return next(int(line.split()[1], 16) for line in status
+                        if line.startswith("SigIgn:"))
+    except (OSError, StopIteration):
+        return None
+
+
+@pytest.fixture(autouse=True)
+def ignored_signals_unchanged():
+    """No test (nor a library it calls) leaves this process's ignored signals changed: a
+    SIGPIPE set back to its default (gmsh did) made a later test's write to a stopped
+    worker's pipe kill pytest on CI, 30 tests further on."""
+    before = _ignored_signals()
+    yield
+    after = _ignored_signals()
+    if before is not None and after != before:
+        pytest.fail(f"the ignored signals changed: SigIgn {before:x} -> {after:x}",
+                    pytrace=False)

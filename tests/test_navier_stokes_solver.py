@@ -256,3 +256,29 @@ def test_bad_input_is_refused(kwargs, match):
     args = {"xi": 0.5, "delta": 3.0, "sigma_a": 1.0, "sigma_b": 1.0, "R": [1.0], **kwargs}
     with pytest.raises(ValueError, match=match):
         solve_small_amplitude(**args)
+
+
+# --------------------------------------------------------------------- the process it runs in
+def test_meshing_leaves_a_closed_pipe_an_error_not_a_kill():
+    """gmsh's initialization resets SIGPIPE to its default under Python: a run that made a
+    mesh and then wrote to a closed pipe (a stopped pool worker's, ``| head``) died of the
+    signal (CI: pytest killed, exit 141) instead of seeing BrokenPipeError."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent("""
+        import os
+        from twosphere_cli.solvers.navier_stokes import MESH_LEVELS
+        from twosphere_cli.solvers.navier_stokes.mesh import sphere_mesh
+        sphere_mesh(1.0, MESH_LEVELS["coarse"])
+        read, write = os.pipe()
+        os.close(read)
+        try:
+            os.write(write, b"x")
+        except BrokenPipeError:
+            print("BrokenPipeError")
+    """)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert (done.returncode, done.stdout.strip()) == (0, "BrokenPipeError"), done

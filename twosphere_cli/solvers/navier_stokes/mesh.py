@@ -11,7 +11,10 @@ whose edge midpoints on the spheres lie on the circles, so the geometry error is
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import signal
+import threading
 
 import numpy as np
 
@@ -99,7 +102,8 @@ def _triangulate(xi, delta, spec, R):
     h1, h2 = surface_sizes(spec, xi, R)
     far = spec.far
     # interruptible=False: gmsh must not install its own SIGINT handler in our process
-    gmsh.initialize(argv=["twosphere"], readConfigFiles=False, interruptible=False)
+    with _signal_dispositions_kept():
+        gmsh.initialize(argv=["twosphere"], readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.option.setNumber("General.Verbosity", 0)
@@ -159,6 +163,28 @@ def _triangulate(xi, delta, spec, R):
     index[np.asarray(tags, dtype=np.int64)] = np.arange(tags.size)
     points = np.asarray(coords).reshape(-1, 3)[:, :2].T
     return points, index[triangles].T
+
+
+#: Signals whose disposition gmsh's initialization may change under Python: it sets SIGPIPE
+#: back to its default (seen with gmsh 4.15), so a later write to a closed pipe, e.g. to a process
+#: pool's stopped worker, would kill this process instead of raising BrokenPipeError.
+_KEPT_SIGNALS = tuple(getattr(signal, name) for name in
+                      ("SIGPIPE", "SIGXFSZ", "SIGINT", "SIGTERM", "SIGHUP")
+                      if hasattr(signal, name))
+
+
+@contextlib.contextmanager
+def _signal_dispositions_kept():
+    """Put back, after the block, the dispositions Python has recorded for
+    :data:`_KEPT_SIGNALS` (only the main thread may set them; elsewhere nothing is done)."""
+    kept = {signum: signal.getsignal(signum) for signum in _KEPT_SIGNALS}
+    try:
+        yield
+    finally:
+        if threading.current_thread() is threading.main_thread():
+            for signum, handler in kept.items():
+                if handler is not None:  # None: not set from Python, nothing to restore
+                    signal.signal(signum, handler)
 
 
 def sphere_mesh(R: float, spec: MeshSpec) -> PairMesh:
