@@ -21,7 +21,7 @@ from .studies.sweeps import velocity_chunk
 from .data import column_docs, shipped_docs
 from .errors import UserError
 from .reproduce import batch_run
-from .signals import interruptible
+from .signals import SIGNALS, interruptible
 from .options import BadInput, Command, _formats, apply, command_options, flags_of, option
 
 class Failed(click.ClickException):
@@ -372,5 +372,23 @@ def reproduce_command(out_dir, only, style, fig_formats, check, quiet, jobs):
                      "note (see reproduction.md)")
 
 
+def run() -> None:
+    """The ``twosphere`` program: :func:`main`, except that a run a signal stopped (its
+    outputs settled, its message said) ends at once with ``128 + signum``, skipping the
+    interpreter's finalization as the signal's own action would: CI saw a native library
+    abort there (SIGABRT, "PyThreadState_Get ... finalizing") after SIGTERM."""
+    try:
+        main()
+    except SystemExit as stop:
+        if stop.code not in {128 + signum for signum in SIGNALS}:
+            raise
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # a closed pipe: nothing more to say
+                pass
+        os._exit(stop.code)
+
+
 if __name__ == "__main__":
-    main()
+    run()
