@@ -1,17 +1,17 @@
 """Chunked evaluation: bounded memory, a progress hook, local processes or Dask.
 
 :func:`evaluate` calls a picklable function on chunks of parameter columns; a chunk's work
-depends only on its values, so this process, local workers
-(:class:`concurrent.futures.ProcessPoolExecutor`) and Dask give bit-identical results.  The
-caller says what a point costs (``point_bytes``): this module knows no models or methods.
+depends only on its values, so this process, local workers and Dask give bit-identical
+results.  The caller says what a point costs: this module knows no models or methods.
 """
 
 from __future__ import annotations
 
-import concurrent.futures
+import contextlib
 import math
 import multiprocessing
 import os
+import pathlib
 import re
 import signal
 import socket
@@ -19,6 +19,8 @@ import threading
 import time
 import warnings
 from collections.abc import Callable, Mapping
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Optional
 
 import numpy as np
@@ -67,8 +69,8 @@ CGROUP_LIMITS = ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limi
 
 
 def chunk_size_for(point_bytes: int, max_chunk_points: int = 65536) -> int:
-    """Points per chunk: a power of two working in at most :data:`CHUNK_BYTES` (one point
-    if a point needs more), and at most ``max_chunk_points``."""
+    """Points per chunk: a power of two, at most ``max_chunk_points``, working in at most
+    :data:`CHUNK_BYTES` (one point if a point needs more)."""
     size = min(int(max_chunk_points), max(1, CHUNK_BYTES // max(1, int(point_bytes))))
     return 2 ** int(math.log2(size))
 
@@ -79,8 +81,7 @@ def memory_budget() -> int:
     found = [psutil.virtual_memory().available]
     for path in CGROUP_LIMITS:
         try:
-            with open(path, encoding="ascii") as limit:
-                value = limit.read().strip()
+            value = pathlib.Path(path).read_text(encoding="ascii").strip()
         except OSError:  # not Linux, or no such cgroup
             continue
         found += [int(value)] if value.isdigit() and int(value) < 2**60 else []  # or "max"
@@ -97,9 +98,8 @@ def size_text(count: float) -> str:
 
 def check_memory(point_bytes: int, points: int = 1, budget: Optional[int] = None,
                  what: str = "one point") -> int:
-    """The bytes ``points`` points of ``point_bytes`` need; :class:`MemoryLimitError` if
-    more than ``budget`` (default :func:`memory_budget`), the message starting with
-    ``what`` (the caller names the option that sets a point's memory)."""
+    """The bytes ``points`` points need; :class:`MemoryLimitError` if more than ``budget``
+    (default :func:`memory_budget`), naming ``what`` sets a point's memory."""
     share = ", half the available memory" if budget is None else ""
     budget = memory_budget() if budget is None else int(budget)
     need = int(point_bytes) * int(points)
@@ -121,10 +121,9 @@ KEEP_FREED_BYTES = 16 * 2**20
 def keep_freed_memory() -> None:
     """Let the allocator keep the memory a chunk frees for the next chunk.
 
-    glibc serves a block above its mmap threshold (128 KiB at start) by a fresh mapping, so
-    a fresh process page-faults every chunk's arrays anew (a 1e7-point first-harmonic sweep:
-    2.3 s of system time for 3.3 s of its own); freeing one large mapped block raises the
-    threshold once, without touching a page.  Elsewhere it costs nothing."""
+    glibc maps a fresh block above its mmap threshold, so every chunk's arrays page-fault
+    anew (a 1e7-point first-harmonic sweep: 2.3 s of system time for 3.3 s of its own);
+    freeing one large mapped block raises the threshold, without touching a page."""
     np.empty(KEEP_FREED_BYTES, dtype=np.uint8)
 
 
@@ -139,8 +138,7 @@ def usable_cores() -> int:
 def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
                  budget: Optional[int] = None) -> tuple[int, Optional[str]]:
     """``(workers, note)``: ``jobs`` capped at the usable cores, the chunks and the workers
-    whose chunks fit in the memory budget together; ``note`` says why fewer than ``jobs``
-    run (else ``None``)."""
+    that fit in the memory budget; ``note`` says why fewer than ``jobs`` run, or is None."""
     jobs, chunks = int(jobs), max(1, int(chunks))
     budget = memory_budget() if budget is None else int(budget)
     limits = [(usable_cores(), "{} usable core(s)"), (chunks, "the work is {} chunk(s)"),
@@ -156,7 +154,7 @@ def plan_workers(jobs: int, chunks: int, chunk_bytes: int = 0,
 
 def _take(array: np.ndarray, shape: tuple[int, ...], start: int, stop: int) -> np.ndarray:
     """Flat points ``start:stop`` of ``array`` broadcast to ``shape``, without materializing
-    the broadcast (a view for full contiguous columns and for scalars, else a chunk copy)."""
+    the broadcast."""
     if array.shape == shape and array.flags.c_contiguous:
         return array.reshape(-1)[start:stop]
     if array.size == 1:
@@ -180,17 +178,15 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
              notify: Optional[Callable[[str], Any]] = None, memory: Optional[int] = None,
              what: str = "one point") -> dict[str, np.ndarray]:
     """``func(**chunk_columns, **options)`` over the points of ``columns`` in chunks:
-    ``{name: array of shape S + trailing}`` in the order of the points.
+    ``{name: array of shape S + trailing}``, ``S`` the columns' broadcast shape.
 
-    ``func`` is picklable (module-level, e.g. ``studies.sweeps.velocity_chunk``) and returns
-    arrays with the chunk's points on the first axis; ``columns`` broadcast to one shape
-    ``S``, never materialized beyond one chunk.  ``point_bytes`` and ``max_chunk_points``
-    set the chunk size (:func:`chunk_size_for`) unless ``chunk_size`` is given; ``memory``
-    is what the evaluation may use (default :func:`memory_budget`), ``what`` how a refusal
-    names a point's cost.  ``jobs > 1``: local worker processes, capped by
+    ``func`` is picklable and returns arrays with the chunk's points on the first axis.
+    ``point_bytes`` and ``max_chunk_points`` set the chunk size (:func:`chunk_size_for`)
+    unless ``chunk_size`` is given; ``memory`` is what the evaluation may use, ``what``
+    names a point's cost in a refusal.  ``jobs > 1``: local worker processes, capped by
     :func:`plan_workers` and said through ``notify`` (default: a :class:`ResourceNote`).
     ``scheduler``: ``"local"`` (a Dask ``LocalCluster`` for this call), an address, or a
-    ``distributed.Client`` (or cluster) used as it is.  ``progress(n)`` after each chunk.
+    ``distributed.Client`` (or cluster).  ``progress(n)`` after each chunk of ``n`` points.
     """
     arrays = {name: np.asarray(value) for name, value in columns.items()}
     if not arrays:
@@ -216,8 +212,10 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
         chunk_bytes = check_memory(point_bytes, min(chunk_size, size), budget, what)
         if jobs > 1:
             jobs, note = plan_workers(jobs, len(bounds), chunk_bytes, budget)
-            if note:
-                (notify or _warn)(note)
+            if note and notify:
+                notify(note)
+            elif note:
+                warnings.warn(note, ResourceNote, stacklevel=2)
     out: dict[str, np.ndarray] = {}
 
     def task(i):  # made when submitted: broadcast columns are copied one chunk at a time
@@ -249,23 +247,19 @@ def evaluate(func: Callable[..., Mapping[str, Any]], columns: Mapping[str, Any],
     return {name: value.reshape(shape + value.shape[1:]) for name, value in out.items()}
 
 
-def _warn(note: str) -> None:
-    warnings.warn(note, ResourceNote, stacklevel=3)
-
-
 def _call(func, columns, options):
     return func(**columns, **options)
 
 
-def _feed(submit, first_done, task, finished, count, workers, stopped) -> None:
+def _feed(executor, task, finished, count, workers, stopped) -> None:
     """Submit ``task(i)`` (a function and its arguments) for every ``i``, at most ``2 workers
     + 2`` in flight, ``finished(i, result)`` as each ends, until all are or ``stopped``."""
     running, submitted = {}, 0
     while (submitted < count or running) and not stopped:
         while submitted < count and len(running) < 2 * workers + 2:
-            running[submit(*task(submitted))] = submitted
+            running[executor.submit(*task(submitted))] = submitted
             submitted += 1
-        for future in first_done(list(running)):
+        for future in wait(running, 0.1, FIRST_COMPLETED).done:
             finished(running.pop(future), future.result())
 
 
@@ -276,26 +270,21 @@ def run_in_processes(task, finished, count: int, workers: int, *, context=None,
                      "out-of-memory killer); try fewer --jobs") -> None:
     """:func:`_feed` on ``workers`` processes; an error or a signal ends them at once.
 
-    The signals are held while the pool runs and the loop polls for them: an exception
-    raised by a handler inside the pool's code (a ``submit``, a ``wait`` holding the
-    futures' locks) could leave a lock held and the stop hanging on it.  Each worker says
-    its process id from :func:`worker_init`, so that a stop sends it ``stop_signal``
-    (``shutdown`` alone would wait for its work); :class:`ComputationError` ``broken`` if
-    a worker died."""
+    The signals are held and polled: a handler's exception inside the pool's code could
+    leave a lock held and the stop hanging on it.  A stop sends each worker (its id said
+    by :func:`worker_init`) ``stop_signal``, as ``shutdown`` alone would wait for its work;
+    :class:`ComputationError` ``broken`` if a worker died."""
     context = context or multiprocessing.get_context()
     # a forkserver's workers are its children, not ours: they check their parent only
     parent = None if context.get_start_method() == "forkserver" else os.getpid()
     started = context.SimpleQueue()
     with signals_held() as stopped:
-        pool = concurrent.futures.ProcessPoolExecutor(workers, context, worker_init,
-                                                      (parent, started))
+        pool = ProcessPoolExecutor(workers, context, worker_init, (parent, started))
         ended = False
         try:
-            _feed(pool.submit, lambda running: concurrent.futures.wait(
-                running, 0.1, concurrent.futures.FIRST_COMPLETED).done, task, finished,
-                count, workers, stopped)
+            _feed(pool, task, finished, count, workers, stopped)
             ended = not stopped
-        except concurrent.futures.process.BrokenProcessPool:
+        except BrokenProcessPool:
             raise ComputationError(broken) from None
         finally:
             while not ended and not started.empty():  # an error or a signal: end them now
@@ -308,8 +297,7 @@ def run_in_processes(task, finished, count: int, workers: int, *, context=None,
 
 def worker_init(parent: Optional[int], started) -> None:
     """In each worker: say its process id, leave Ctrl-C to the parent (it stops the pool),
-    take the default action on SIGTERM/SIGHUP, use one BLAS thread (the workers are one
-    process per core already) and die with the parent."""
+    take the default action on SIGTERM/SIGHUP, use one BLAS thread, die with the parent."""
     started.put(os.getpid())
     keep_freed_memory()
     threadpoolctl.threadpool_limits(limits=1, user_api="blas")
@@ -334,8 +322,8 @@ _ALLOWED = ("tcp://HOST:PORT (port 8786 if left out), tls://, ws://, wss://, ucx
 
 
 def check_scheduler_address(address: str) -> str:
-    """``address`` with its scheme (``tcp://`` if none): :class:`SchedulerAddressError`
-    unless it is ``SCHEME://HOST[:PORT]`` with a known scheme and a port in 1-65535."""
+    """``address`` as ``SCHEME://HOST[:PORT]`` (``tcp://`` if no scheme), else
+    :class:`SchedulerAddressError`."""
     text = address.strip()
     scheme, sep, location = text.partition("://")
     scheme, location = (scheme, location) if sep else ("tcp", text)
@@ -357,9 +345,9 @@ def check_scheduler_address(address: str) -> str:
 
 
 def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
-    """``distributed.Client(address)`` after a plain TCP connection (the client retries a
-    refused connection until its timeout), given up on after ``timeout`` (the client's own
-    bounds its connection, not its wait for a server that does not speak Dask: minutes)."""
+    """``distributed.Client(address)``, given up on after ``timeout``: the client retries a
+    refused connection until its timeout (so a plain TCP connection is tried first), and
+    its timeout does not bound its wait for a server that does not speak Dask (minutes)."""
     scheme, _, location = address.partition("://")
     host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
     try:
@@ -394,31 +382,16 @@ def _run_dask(task, finished, count, scheduler, jobs) -> None:
         raise DaskNotInstalled("the Dask scheduler needs the optional extra 'dask': pip "
                                "install 'twosphere[dask]' (or pip install 'dask[distributed]')"
                                ) from error
-    with signals_held() as stopped:
-        owned = []
-        try:
-            if isinstance(scheduler, distributed.Client):
-                client = scheduler
-            elif isinstance(scheduler, str) and scheduler.strip() == "local":
-                owned.append(distributed.LocalCluster(n_workers=jobs if jobs > 1 else None,
-                                                      threads_per_worker=1,
-                                                      dashboard_address=None))
-                client = distributed.Client(owned[0])
-            elif isinstance(scheduler, str):
-                client = _connect(distributed, check_scheduler_address(scheduler))
-            else:
-                client = distributed.Client(scheduler)  # a cluster object
-            if client is not scheduler:
-                owned.insert(0, client)
-
-            def first_done(running):
-                try:
-                    return distributed.wait(running, 0.1, "FIRST_COMPLETED").done
-                except TimeoutError:
-                    return ()
-
-            _feed(lambda *call: client.submit(*call, pure=False), first_done, task, finished,
-                  count, max(1, sum(client.nthreads().values()), jobs), stopped)
-        finally:
-            for thing in owned:
-                thing.close()
+    with signals_held() as stopped, contextlib.ExitStack() as owned:
+        if isinstance(scheduler, str) and scheduler.strip() == "local":
+            scheduler = distributed.LocalCluster(n_workers=jobs if jobs > 1 else None,
+                                                 threads_per_worker=1, dashboard_address=None)
+            owned.callback(scheduler.close)
+        if isinstance(scheduler, distributed.Client):
+            client = scheduler
+        else:  # an address, or a cluster object
+            client = (_connect(distributed, check_scheduler_address(scheduler))
+                      if isinstance(scheduler, str) else distributed.Client(scheduler))
+            owned.callback(client.close)  # before the cluster's
+        _feed(client.get_executor(pure=False), task, finished, count,
+              max(1, sum(client.nthreads().values()), jobs), stopped)

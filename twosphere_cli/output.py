@@ -1,11 +1,9 @@
 """Writing results: CSV/JSON/table text, and all-or-nothing file output.
 
 A run's files are staged in a hidden directory inside the output directory and renamed into
-place together once the run has succeeded (:meth:`StagedOutput.commit`): under a lock on the
-directory, with the signals held, each earlier file moved aside into the stage (and back if
-a rename fails).  A failed run removes its stage and the directories it made.  The first
-line of a case file lists its run's files: the next run of the name removes those it no
-longer writes.
+place together (:meth:`StagedOutput.commit`); a failed run leaves the directory as it was.
+The first line of a case file lists its run's files, so that the next run of the name
+removes those it no longer writes.
 """
 
 from __future__ import annotations
@@ -15,8 +13,8 @@ import json
 import math
 import os
 import pathlib
+import secrets
 import shutil
-import tempfile
 import time
 from contextlib import contextmanager, nullcontext
 from typing import Callable, Iterator, Optional
@@ -29,8 +27,8 @@ from .errors import ComputationError, UserError
 from .solvers import status_names
 from .signals import committed, interruptible, raise_pending, signals_held
 
-__all__ = ["OutputError", "OutputBusy", "StagedOutput", "staged_output", "check_output_dir",
-           "check_file_name", "write_result", "format_rows", "records", "tidy", "note_counts"]
+__all__ = ["OutputError", "OutputBusy", "StagedOutput", "staged_output", "check_file_name",
+           "write_result", "format_rows", "records", "tidy", "note_counts"]
 
 
 class OutputError(UserError, OSError):
@@ -65,8 +63,7 @@ MAX_NAME_BYTES = NAME_MAX - MAX_SUFFIX_BYTES
 
 
 def check_file_name(name: str, limit: int = MAX_NAME_BYTES) -> str:
-    """``name`` if it is a plain file name (no directory part, no control character) of at
-    most ``limit`` bytes (:data:`MAX_NAME_BYTES` for an output's name)."""
+    """``name`` if it is a plain file name of at most ``limit`` bytes."""
     if any(ord(c) < 32 for c in name):
         raise OutputError(f"output name {name!r} contains a control character (NUL, newline, "
                           "...); give a plain file name")
@@ -92,14 +89,10 @@ class StagedOutput:
     together at the end of a run (:meth:`commit`), or removed with it (:meth:`discard`)."""
 
     def __init__(self, directory) -> None:
-        # the directories this run makes, removed again if it writes nothing
-        self._made = []
-        for path in (pathlib.Path(directory), *pathlib.Path(directory).parents):
-            try:
-                if not os.path.lexists(path):
-                    self._made.append(path)
-            except (OSError, ValueError):  # not ours to remove
-                pass
+        directory = pathlib.Path(directory)
+        # the directories this run makes, removed again (deepest first) if it writes nothing
+        self._made = [path for path in (directory, *directory.parents)
+                      if not os.path.lexists(path)]
         self.directory = check_output_dir(directory)
         self._stage: Optional[pathlib.Path] = None
         self._finals: list[pathlib.Path] = []
@@ -115,11 +108,9 @@ class StagedOutput:
         try:
             if self._stage is None:
                 with signals_held():  # the stage is never made without being recorded
-                    self._stage = pathlib.Path(tempfile.mkdtemp(".tmp", ".twosphere-",
-                                                                self.directory))
-                mask = os.umask(0)
-                os.umask(mask)
-                os.chmod(self._stage, 0o777 & ~mask)  # the files keep ordinary modes
+                    stage = self.directory / f".twosphere-{secrets.token_hex(8)}.tmp"
+                    stage.mkdir()  # ordinary modes (mkdtemp's are 0700)
+                    self._stage = stage
             self._finals.append(final)
             writer(self._stage / final.name)
         except OSError as error:  # permission, disk full, ...: the user's to fix, not ours
@@ -132,7 +123,7 @@ class StagedOutput:
 
     def write_csv(self, name: str, table: pd.DataFrame,
                   progress: Optional[Callable[[str, float], None]] = None) -> pathlib.Path:
-        """Stage ``NAME.csv``, in chunks of :data:`WRITE_CHUNK_ROWS` rows (the same bytes),
+        """Stage ``NAME.csv`` in chunks of :data:`WRITE_CHUNK_ROWS` rows, calling
         ``progress(label, fraction)`` after each if there are several."""
         _refuse_silent_nan(name, table)
         shown = tidy(table)
@@ -158,8 +149,7 @@ class StagedOutput:
         return list(self._finals)
 
     def commit(self) -> list[pathlib.Path]:
-        """Move every staged file into place, all or none (:class:`OutputError`: the
-        directory is as it was); returns the final paths."""
+        """Move every staged file into place, all or none; returns the final paths."""
         finals, done = list(self._finals), False
         try:
             raise_pending()  # nothing is committed after a signal (swallowed or not)
@@ -190,8 +180,8 @@ class StagedOutput:
         return [p for p in paths if p not in finals and p.is_file() and not p.is_symlink()]
 
     def _swap(self, files: list[pathlib.Path], new: int) -> None:
-        """Put the first ``new`` files in place and remove the others: each earlier file is
-        moved aside into the stage first, and back if a rename fails."""
+        """Put the first ``new`` files in place and remove the others, each earlier file
+        moved aside into the stage first (and back if a rename fails)."""
         aside, placed = [], []
         try:
             for index, final in enumerate(files):
@@ -224,7 +214,7 @@ class StagedOutput:
 
 
 def _listed(case_file: pathlib.Path) -> list[str]:
-    """The plain file names the first line of ``case_file`` lists (none if it lists none)."""
+    """The plain file names the first line of ``case_file`` lists."""
     try:
         with open(case_file, encoding="utf-8") as handle:
             first = handle.readline(1 << 20)
@@ -247,9 +237,8 @@ LOCK_TIMEOUT = 60.0
 
 @contextmanager
 def _directory_lock(directory: pathlib.Path) -> Iterator[None]:
-    """An exclusive ``flock`` on the directory itself, or where a file system cannot lock
-    one (NFS) on a hidden ``.twosphere.lock`` left in it; :class:`OutputBusy` after
-    :data:`LOCK_TIMEOUT` seconds."""
+    """An exclusive ``flock`` on the directory, or on a hidden ``.twosphere.lock`` in it
+    where the file system cannot lock a directory (NFS)."""
     try:
         import fcntl  # lazy: POSIX only
     except ImportError:  # no lock
@@ -295,8 +284,7 @@ def staged_output(directory) -> Iterator[StagedOutput]:
 
 def write_result(case, result, progress=None) -> list[pathlib.Path]:
     """Write a run (a resolved case and its :class:`~twosphere_cli.runs.RunResult`):
-    ``NAME.csv``, its figures, extra files and ``NAME.case.toml``, all or none; returns the
-    paths.  ``progress``: of a large CSV (:meth:`StagedOutput.write_csv`)."""
+    ``NAME.csv``, its figures, extra files and ``NAME.case.toml``, all or none."""
     output = case.output
     case_file = f"{output.name}.case.toml"
     with interruptible(), staged_output(output.dir) as out:
@@ -330,11 +318,9 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
     on every row of it, finite on another's: ``A, B, C`` of an exact row), never in
     :data:`RESULT_COLUMNS` (except ``R_x, V_x`` beside ``A, B, C``).
     """
-    notes = table["note"].fillna("").astype(str) if "note" in table else pd.Series(
-        "", index=table.index)
-    silent_rows = notes == ""
-    groups = (list(table.groupby("method", dropna=False).groups.values()) if "method" in table
-              else [table.index])
+    empty = pd.Series("", index=table.index)
+    silent_rows = table.get("note", empty).fillna("").astype(str) == ""
+    method = table.get("method", empty)
     produced_by_all = set(RESULT_COLUMNS) - ({"R_x", "V_x"} if "A" in table else set())
     for column in table.columns:
         # harmonics labels the method (its order N), empty for one without an order (exact)
@@ -342,24 +328,18 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
                 or pd.api.types.is_bool_dtype(table[column]):
             continue
         values = table[column].astype(float)
-        infinite = np.isinf(values) & silent_rows
-        if infinite.any():
-            raise RuntimeError(f"{name}: {int(infinite.sum())} infinite value(s) of {column} "
-                               "without a note; refusing to write them")
-        missing, finite = values.isna(), np.isfinite(values)
-        for rows in groups:
-            if (column not in produced_by_all and missing.loc[rows].all()
-                    and finite.drop(rows).any()):
-                continue  # the column does not apply to this method
-            silent = missing.loc[rows] & silent_rows.loc[rows]
-            if silent.any():
-                raise RuntimeError(f"{name}: {int(silent.sum())} NaN value(s) of {column} "
-                                   "without a note; refusing to write them")
+        missing = values.isna()
+        # a column that does not apply to a method: NaN on all its rows, finite on another's
+        not_applying = missing.groupby(method, dropna=False).transform("all") & bool(
+            column not in produced_by_all and np.isfinite(values).any())
+        for what, bad in (("infinite", np.isinf(values)), ("NaN", missing & ~not_applying)):
+            if (bad & silent_rows).any():
+                raise RuntimeError(f"{name}: {int((bad & silent_rows).sum())} {what} value(s) "
+                                   f"of {column} without a note; refusing to write them")
 
 
 def records(table: pd.DataFrame) -> list[dict]:
-    """Rows as plain dicts for JSON: numpy scalars as Python ones, non-finite numbers as
-    ``None`` (their rows' notes say why)."""
+    """Rows as plain dicts for JSON, non-finite numbers as ``None``."""
     def clean(value):
         value = value.item() if isinstance(value, np.generic) else value
         finite = not isinstance(value, float) or math.isfinite(value)
@@ -374,9 +354,8 @@ INTEGER_COLUMNS = ("harmonics", "mesh")
 
 
 def tidy(table: pd.DataFrame) -> pd.DataFrame:
-    """The table as every writer shows it: ``status`` as flag names
-    (:func:`~twosphere_cli.solvers.status_names`, empty where a row has none), whole-number
-    columns as integers, ``-0.0`` as ``0``.  The tables in Python keep the integers."""
+    """The table as every writer shows it: ``status`` as flag names, whole-number columns
+    as integers, ``-0.0`` as ``0``."""
     table = table.copy()
     for column in table.columns:
         values = table[column]
@@ -398,7 +377,7 @@ def tidy(table: pd.DataFrame) -> pd.DataFrame:
 def format_rows(table: pd.DataFrame, fmt: str, *, terminal: bool = False,
                 max_rows: int = 40) -> str:
     """``table`` for stdout as ``table`` (aligned text, cut at ``max_rows`` rows on a
-    terminal), ``csv``, ``json`` (an array of row objects) or ``ndjson``; NaN is ``null``."""
+    terminal), ``csv``, ``json`` or ``ndjson``."""
     if fmt == "json":
         return json.dumps(records(table), indent=2, allow_nan=False)
     if fmt == "ndjson":

@@ -1,11 +1,10 @@
 """``twosphere reproduce``: run every shipped case, then report every published number.
 
-Each case file is run and written exactly as ``twosphere COMMAND CASE --out DIR`` would;
-a study shared by several figures (Figs. 8-10) is computed once.  The report
-(``reproduction.md``) is written last: an interrupt keeps the cases written, and no report.
-``jobs > 1`` runs the studies on spawned workers, each writing its cases (the same bytes);
-a stop ends them by SIGTERM, which a worker turns into a clean stop (as an interrupt of
-one job: a case being written is discarded), once a long C call in it returns.
+Each case is run and written as ``twosphere COMMAND CASE --out DIR`` would; a study shared
+by several figures (Figs. 8-10) is computed once.  The report is written last: an
+interrupt keeps the cases written, and no report.  ``jobs > 1`` runs the studies on
+spawned workers, each writing its cases; a stop ends them by SIGTERM, which a worker turns
+into a clean stop (a case being written is discarded).
 """
 
 from __future__ import annotations
@@ -35,8 +34,8 @@ __all__ = ["shipped_cases", "find_case", "case_paths", "reproduce", "Reproductio
 
 @contextlib.contextmanager
 def batch_run():
-    """Around a run (the CLI's, a worker's): figures without a window, signals a clean
-    stop, numpy's warnings silenced (the notes say what is wrong)."""
+    """Around a run: figures without a window, signals a clean stop, numpy's warnings
+    silenced (the notes say what is wrong)."""
     import matplotlib  # here, not at import: start-up time
 
     matplotlib.use("Agg")
@@ -46,8 +45,8 @@ def batch_run():
 
 
 def shipped_cases() -> dict[str, pathlib.Path]:
-    """Every shipped case file by name (``fig01`` ... ``fig13``, ``table1``,
-    ``navier-stokes``, ...): the installed package's, else the repository's ``cases/``."""
+    """Every shipped case file by name (``fig01``, ``table1``, ...): the installed
+    package's, else the repository's ``cases/``."""
     try:
         directory = resources.files("twosphere_cli.paper_cases")
         if not any(entry.name.endswith(".toml") for entry in directory.iterdir()):
@@ -86,8 +85,8 @@ def case_paths(only: Optional[str] = None) -> list[pathlib.Path]:
 
 
 class Reproduction(NamedTuple):
-    """The outcome of :func:`reproduce`: the report table, its summary line and how many
-    published values differ without a documented note."""
+    """The report table, its summary line and how many published values differ without a
+    documented note."""
 
     report: Any
     summary: str
@@ -104,16 +103,13 @@ def reproduce(out_dir, *, only: Optional[str] = None,
     the published-values report.
 
     ``log`` gets one line per finished case; ``style`` and ``figure_formats`` replace every
-    drawing case's own (the case files written record them); ``jobs`` worker processes,
-    capped by :func:`~twosphere_cli.chunks.plan_workers`; ``progress(label, fraction)`` of
-    the long steps (in this process only); ``announce`` gets ``"[3/21] fig05: sweep-R ..."``
-    as each case starts (with ``jobs > 1``: ``"[3/21] cases done"`` as each study ends).
+    drawing case's own; ``jobs`` worker processes, capped by
+    :func:`~twosphere_cli.chunks.plan_workers`; ``progress(label, fraction)`` of the long
+    steps (in this process only); ``announce`` gets ``"[3/21] fig05: sweep-R ..."`` as each
+    case starts (with ``jobs > 1``: ``"[3/21] cases done"`` as each study ends).
     """
     start = time.perf_counter()
     paths = case_paths(only)
-    if style is not None:  # refused before anything is computed; a file found from anywhere
-        style = cases.locate_style(style)
-        cases.check_style(style)
     studies: dict[str, list] = {}  # every case resolved (checked) before any is computed
     for path in paths:
         command = cases.command_of(path)
@@ -122,7 +118,7 @@ def reproduce(out_dir, *, only: Optional[str] = None,
         if figure_formats and case.output.figure:  # a case without figures takes no formats
             given["output"]["figure_formats"] = list(figure_formats)
             case = cases.resolve(command, path, given, version=__version__)
-        if style is not None and case.output.figure:
+        if style is not None:  # the style located and checked (each time: the same file)
             case = case.restyled(style)
         studies.setdefault(case.study_key(), []).append((path.stem, command, case))
     groups = list(studies.values())
@@ -164,8 +160,8 @@ def reproduce(out_dir, *, only: Optional[str] = None,
 
 
 def run_cases(group, starting=None, progress=None) -> list[str]:
-    """Run and write ``[(name, command, case), ...]`` in order, sharing one study cache;
-    returns one log line per case.  ``starting(name, command)`` before each case."""
+    """Run and write ``[(name, command, case), ...]``, sharing one study cache; returns one
+    log line per case.  ``starting(name, command)`` before each case."""
     cache: dict = {}
     lines = []
     for name, command, case in group:

@@ -1,9 +1,8 @@
 """Signals: SIGINT, SIGTERM and SIGHUP turned into one clean stop of a run.
 
-Inside :func:`interruptible` they raise :class:`Interrupted` (exit code ``128 + signum``),
-saying what is true of the outputs; :func:`signals_held` defers them while a commit renames
-files or a process pool runs.  A signal inherited as ignored (``nohup``) stays ignored.  A
-leaf module, so that the CLI guards a command without importing the numeric layers.
+Inside :func:`interruptible` they raise :class:`Interrupted` (exit code ``128 + signum``);
+:func:`signals_held` defers them while a commit renames files or a process pool runs.  A
+signal inherited as ignored (``nohup``) stays ignored.
 """
 
 from __future__ import annotations
@@ -23,9 +22,8 @@ SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP"
 
 
 class Interrupted(KeyboardInterrupt):
-    """A run stopped by signal ``signum`` (``exit_code`` ``128 + signum``) after committing
-    the files ``written``; ``outcome`` says what that means for the outputs (a caller may
-    set another), ``message`` is the whole line."""
+    """A run stopped by signal ``signum`` after committing the files ``written``;
+    ``outcome`` says what that means for the outputs (a caller may set another)."""
 
     def __init__(self, signum: int, written=()) -> None:
         self.signum, self.written = int(signum), tuple(written)
@@ -45,17 +43,13 @@ _ACTIVE: Optional[dict] = None
 _HELD: Optional[list[int]] = None  # the signals noted by the active signals_held()
 
 
-def _main_thread() -> bool:
-    return threading.current_thread() is threading.main_thread()
-
-
 @contextmanager
 def interruptible() -> Iterator[None]:
     """Run a command so that SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted`; a
     signal whose handler is not the default is left alone.  Re-entrant; outside the main
     thread a no-op."""
     global _ACTIVE
-    if _ACTIVE is not None or not _main_thread():
+    if _ACTIVE is not None or threading.current_thread() is not threading.main_thread():
         yield
         return
     state = _ACTIVE = {"signum": None, "written": []}
@@ -88,7 +82,7 @@ def interruptible() -> Iterator[None]:
 
 def raise_pending() -> None:
     """Raise the :class:`Interrupted` of a signal that arrived in the active
-    :func:`interruptible`, in case its exception was swallowed."""
+    :func:`interruptible` (its exception may have been swallowed)."""
     if _ACTIVE is not None and _ACTIVE["signum"] is not None:
         raise Interrupted(_ACTIVE["signum"], _ACTIVE["written"])
 
@@ -105,7 +99,7 @@ def signals_held() -> Iterator[list[int]]:
     under the previous handlers.  Yields the signals that arrived (a loop may poll them).
     Re-entrant; outside the main thread it holds nothing."""
     global _HELD
-    if _HELD is not None or not _main_thread():
+    if _HELD is not None or threading.current_thread() is not threading.main_thread():
         yield [] if _HELD is None else _HELD
         return
     pending: list[int] = []
