@@ -288,10 +288,8 @@ def run_in_processes(task, finished, count: int, workers: int, *, context=None,
             raise ComputationError(broken) from None
         finally:
             while not ended and not started.empty():  # an error or a signal: end them now
-                try:
+                with contextlib.suppress(OSError):  # already gone
                     os.kill(started.get(), stop_signal)
-                except OSError:  # already gone
-                    pass
             pool.shutdown(wait=True, cancel_futures=True)
 
 

@@ -60,10 +60,7 @@ def shipped_cases() -> dict[str, pathlib.Path]:
 def find_case(argument):
     """A case argument as a path: an existing file, else a shipped case of that name
     (``fig05``), else the argument as given (its reading then says what is wrong)."""
-    try:
-        if argument is None or pathlib.Path(argument).exists():
-            return argument
-    except (OSError, ValueError):  # a name too long for the file system: reading says so
+    if argument is None or os.path.exists(argument):  # False for a name the system refuses
         return argument
     return shipped_cases().get(str(argument), argument)
 
