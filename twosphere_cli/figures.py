@@ -1,17 +1,11 @@
-"""Figure specifications, styles, and the drawing of a spec from a run's table (no physics).
+"""Figure specifications and styles, and the drawing of a spec from a run's table (no physics).
 
 A recipe (:mod:`twosphere_cli.runs`) describes each figure as a :class:`LineFigure` or
-:class:`SurfaceFigure`: the table's columns to plot, the rows of each curve and its line
-style; :func:`draw` draws it from the table, which is written beside it as CSV (the one
-derived quantity drawn, the lower panel of ratios, is computed from two of its columns).
-
-Styles are matplotlib style sheets: the shipped ones in ``twosphere_cli/styles`` (``paper``,
-the default, and ``talk``) or any ``.mplstyle`` file; draw and save inside :func:`styled`.
-A style with ``axes.titlecolor: none`` gets no title (a caption carries it); panels stack
-when its ``figure.figsize`` is narrower than 5 in.  Importing this module imports no
-matplotlib (start-up time) and selects no backend.  Line styles follow the paper's captions;
-curves the paper does not have are open circles labelled "(ours)"; points whose ``status``
-has an :data:`~twosphere_cli.solvers.UNTRUSTED` flag are drawn faint, with one legend entry.
+:class:`SurfaceFigure` (the table's columns to plot, each curve's rows and line style);
+:func:`draw` draws it from the table, which is written beside it as CSV.  Styles are
+matplotlib style sheets (the shipped ``paper`` and ``talk``, or any ``.mplstyle`` file):
+draw and save inside :func:`styled`.  Importing this module imports no matplotlib
+(start-up time) and selects no backend.
 """
 
 from __future__ import annotations
@@ -153,19 +147,19 @@ def style_path(style: Optional[str] = None) -> pathlib.Path:
     if style in style_names():
         return STYLE_DIRECTORY / f"{style}.mplstyle"
     path = pathlib.Path(style)
-    if path.is_file() and os.access(path, os.R_OK):
-        problem = style_file_problem(path)
-        if problem:
-            raise ValueError(f"style file {style!r}: {problem}")
-        return path
-    raise ValueError(f"{style!r} is neither a shipped style ({', '.join(style_names())}) nor "
-                     "a readable style file (.mplstyle)")
+    if not (path.is_file() and os.access(path, os.R_OK)):
+        raise ValueError(f"{style!r} is neither a shipped style ({', '.join(style_names())}) "
+                         "nor a readable style file (.mplstyle)")
+    problem = style_file_problem(path)
+    if problem:
+        raise ValueError(f"style file {style!r}: {problem}")
+    return path
 
 
 def style_file_problem(path) -> Optional[str]:
-    """The first thing matplotlib would complain about in a style file (a bad key or value,
-    a line without a colon), in one line; ``None`` if it reads cleanly.  matplotlib itself
-    only logs such lines and goes on, which would draw in a style the user did not ask for."""
+    """The first thing matplotlib would complain about in a style file, in one line (``None``
+    if it reads cleanly): matplotlib only logs a bad line and goes on, which would draw in a
+    style the user did not ask for."""
     import logging.handlers
     import warnings
 
@@ -174,18 +168,17 @@ def style_file_problem(path) -> Optional[str]:
     logger = logging.getLogger("matplotlib")
     heard = logging.handlers.BufferingHandler(capacity=math.inf)  # keeps every record
     heard.setLevel(logging.WARNING)
+    level, propagate = logger.level, logger.propagate
     logger.addHandler(heard)
-    propagate, logger.propagate = logger.propagate, False  # not on stderr
-    level = logger.level
+    logger.propagate = False  # not on stderr
     logger.setLevel(logging.WARNING)  # heard even where a script quieted matplotlib
     raised = []
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            try:
-                matplotlib.rc_params_from_file(str(path), use_default_template=False)
-            except (OSError, UnicodeDecodeError, ValueError) as error:
-                raised.append(str(error))
+            matplotlib.rc_params_from_file(str(path), use_default_template=False)
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raised.append(str(error))
     finally:
         logger.removeHandler(heard)
         logger.propagate = propagate
@@ -198,9 +191,9 @@ def style_file_problem(path) -> Optional[str]:
 
 
 def _without_content(message: str) -> str:
-    """matplotlib's complaint about a style file without the file's lines (a path that is
-    not a style file, ``/etc/shadow``, must not be echoed): only a key matplotlib knows and
-    why its value is refused are kept."""
+    """matplotlib's complaint without the file's lines (a path that is not a style file,
+    ``/etc/shadow``, must not be echoed): only a key matplotlib knows and why its value is
+    refused are kept."""
     import difflib
 
     text = message.strip()
@@ -233,22 +226,19 @@ MAX_FIGURE_PIXELS = 20000
 def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
     """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a size
     or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX, an
-    empty ``axes.prop_cycle``, ...), checked before anything is computed.  Kept per file
-    content: every case of ``reproduce`` checks its style, and the trial costs about 0.3 s."""
-    import hashlib
-
+    empty ``axes.prop_cycle``, ...), checked before anything is computed."""
     path = style_path(style)
     try:
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        content = path.read_bytes()
     except OSError as error:  # removed or made unreadable since style_path looked
         return f"cannot be read ({error.strerror or error})"
-    return _draw_problem(str(path), digest)
+    return _draw_problem(str(path), content)
 
 
+# keyed by the file's content too (an edited file is checked again): every case of
+# reproduce checks its style, and the trial costs about 0.3 s
 @functools.lru_cache(maxsize=64)
-def _draw_problem(path: str, digest: str) -> Optional[str]:
-    """:func:`style_draw_problem` of the file ``path`` whose content has SHA-256 ``digest``
-    (the key: an edited file is checked again)."""
+def _draw_problem(path: str, content: bytes) -> Optional[str]:
     import io
 
     import matplotlib.figure
@@ -329,11 +319,11 @@ class LineFigure:
     """Curves of ``y`` against ``x``; written as ``NAME{suffix}.{format}``.
 
     ``annotation`` (math text: what is held fixed) heads the legend, placed at ``legend`` (a
-    matplotlib ``loc``; ``"outside lower center"``: below the axes, for curves that leave no
-    corner free).  ``ratio_to`` adds a lower panel of every curve over that one at equal
-    ``x`` (``ratio_label`` says so there).  ``title`` shows where the style shows titles;
-    ``xlim``, ``ylim``: ``(low, high)`` (``None``: fitted); ``markevery``: a marker on every
-    n-th point of a curve of markers, with a thin line through all of them.
+    matplotlib ``loc``; ``"outside lower center"``: below the axes).  ``ratio_to`` adds a
+    lower panel of every curve over that one at equal ``x``, headed by ``ratio_label``.
+    ``title`` shows where the style shows titles; ``xlim``, ``ylim``: ``(low, high)``
+    (``None``: fitted); ``markevery``: a marker on every n-th point of a curve of markers,
+    with a thin line through all of them.
     """
 
     suffix: str
@@ -389,11 +379,9 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
     if rows.empty or y not in rows:
         return None
     rows = rows.drop_duplicates(x) if curve.y else rows
-    if "status" in rows:
-        # the integers of a computed table, or the names of a CSV read back
+    trusted = np.ones(len(rows), dtype=bool)
+    if "status" in rows:  # the integers of a computed table, or the names of a CSV read back
         trusted = trusted_status(parse_status(rows["status"].to_numpy(object)))
-    else:
-        trusted = np.ones(len(rows), dtype=bool)
     return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float),
                          "trusted": trusted})
 
@@ -401,9 +389,16 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
 def draw(spec, table: pd.DataFrame):
     """The matplotlib ``Figure`` of ``spec`` drawn from ``table`` (in the current style:
     call inside :func:`styled`)."""
-    if isinstance(spec, SurfaceFigure):
-        return _surface3d(spec, table) if spec.kind == "surface3d" else _contours(spec, table)
-    return _lines(spec, table)
+    if not isinstance(spec, SurfaceFigure):
+        return _lines(spec, table)
+    grids = []  # (panel, x, y, Z) of each panel with rows, Z[i, j] at y[i], x[j]
+    for panel in spec.panels:
+        rows = _select(table, panel.where)
+        if not rows.empty:
+            grid = rows.pivot_table(index=spec.y, columns=spec.x, values=spec.z)
+            grids.append((panel, grid.columns.to_numpy(), grid.index.to_numpy(),
+                          grid.to_numpy()))
+    return (_surface3d if spec.kind == "surface3d" else _contours)(spec, grids)
 
 
 def close(figure) -> None:
@@ -427,35 +422,26 @@ _NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use"
 
 def save(figure, path, fmt: str) -> None:
     """Write a drawn ``figure`` to ``path`` as ``fmt`` (``png``, ``pdf``, ``svg``) in the
-    current style (inside :func:`styled`).  Its layout is computed once, on the first save
-    (:func:`_fix_layout`): matplotlib would lay it out again in a draw of its own before
-    every ``savefig``."""
+    current style (inside :func:`styled`).  The first save runs the layout engine once, at
+    ``savefig.dpi`` (the text extents it places are those of the pixels written), then
+    detaches it, so the axes keep their places: matplotlib would lay the figure out again
+    in a draw of its own before every ``savefig``."""
     import matplotlib
 
     # a figure without a layout engine stays without one: savefig restores "none" as None,
     # which would mean the style's engine
     with matplotlib.rc_context(_NO_LAYOUT_ENGINE):
-        _fix_layout(figure)
+        engine = figure.get_layout_engine()
+        if engine is not None:
+            _plain_tick_labels(figure)
+            dpi, shown = _rc()["savefig.dpi"], figure.dpi
+            figure.dpi = shown if dpi == "figure" else dpi
+            try:
+                engine.execute(figure)
+            finally:
+                figure.dpi = shown
+            figure.set_layout_engine(None)
         figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
-
-
-def _fix_layout(figure) -> None:
-    """Run the figure's layout engine once at the style's ``savefig.dpi`` (the text extents
-    it places are those of the pixels written), then detach it (inside
-    :data:`_NO_LAYOUT_ENGINE`): the axes keep their places, and ``savefig`` draws once.
-    Linear tick labels become plain text first (:func:`_plain_tick_labels`)."""
-    engine = figure.get_layout_engine()
-    if engine is None:
-        return
-    _plain_tick_labels(figure)
-    dpi = _rc()["savefig.dpi"]
-    shown = figure.dpi
-    figure.dpi = shown if dpi == "figure" else dpi
-    try:
-        engine.execute(figure)
-    finally:
-        figure.dpi = shown
-    figure.set_layout_engine(None)
 
 
 def _plain_tick_labels(figure) -> None:
@@ -481,7 +467,8 @@ def _plain_tick_labels(figure) -> None:
 
 # --------------------------------------------------------------------------- axes
 def _titles_shown() -> bool:
-    """Whether the current style shows titles (not with ``axes.titlecolor: none``)."""
+    """Whether the current style shows titles (not with ``axes.titlecolor: none``: a
+    caption carries them)."""
     from matplotlib.colors import to_rgba
 
     color = _rc()["axes.titlecolor"]
@@ -585,11 +572,12 @@ def signed_log_functions(positive: float, negative: float, band: float = SIGNED_
     return forward, inverse
 
 
-def _signed_log_ticks(positive: float, negative: float, above: float, below: float):
-    """Major ticks ``0, +-10^k`` from each side's threshold up to its largest value, ``above``
-    and ``below`` (``0``: none on that side; every second decade on a long side), their
-    label (a function of the value), and minor ticks ``m 10^k``.  With values on both sides
-    the thresholds are minor ticks (a label there would overlap the ``0``)."""
+def _signed_log_ticks(positive: float, negative: float, values: np.ndarray):
+    """Major ticks ``0, +-10^k`` from each side's threshold up to the largest of ``values``
+    on that side (every second decade on a long side), their label (a function of the
+    value), and minor ticks ``m 10^k``.  With values on both sides the thresholds are minor
+    ticks (a label there would overlap the ``0``)."""
+    above, below = max(values.max(initial=0.0), 0.0), max(-values.min(initial=0.0), 0.0)
     major, minor = [0.0], []
     for sign, low, largest in ((1, positive, above), (-1, negative, below)):
         if largest <= 0:
@@ -632,9 +620,7 @@ def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) ->
         low, high = forward(np.array([finite.min(), finite.max()]))
         pad = margin * (high - low)
         getattr(axes, f"set_{which}lim")(*inverse(np.array([low - pad, high + pad])))
-    major, label, minor = _signed_log_ticks(positive, negative,
-                                            max(finite.max(initial=0.0), 0.0),
-                                            max(-finite.min(initial=0.0), 0.0))
+    major, label, minor = _signed_log_ticks(positive, negative, finite)
     axis = getattr(axes, f"{which}axis")
     axis.set_major_locator(FixedLocator(major))
     axis.set_major_formatter(FuncFormatter(label))
@@ -665,7 +651,7 @@ def _round_log_axes(panels) -> None:
 
 # --------------------------------------------------------------------------- curves
 #: How points that a solver or optimizer flags as not to be trusted are drawn: faint, lines
-#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why).
+#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why), with one legend entry.
 UNTRUSTED_LABEL = "not trusted (note in the CSV)"
 _UNTRUSTED_STYLE = {"alpha": 0.45}
 
@@ -675,37 +661,30 @@ def _plot(axes, x, y, curve: Curve, **extra):
                      **{**LINESTYLES[curve.style], **extra})
 
 
-def _thinned(markevery: Optional[int]) -> dict:
-    """A curve of markers thinned to every ``markevery``-th point: the markers, and a thin
-    line through every point (so every computed point is still drawn)."""
-    if not markevery or markevery <= 1:
-        return {}
-    return {"markevery": markevery, "linestyle": "-",
-            "linewidth": 0.5 * _rc()["lines.linewidth"]}
-
-
 def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = None) -> str:
     """Draw every point of a curve, its untrusted ones apart (:data:`UNTRUSTED_LABEL`); a
-    curve of markers has one on every point unless ``markevery`` thins them.  Returns how
-    untrusted points were drawn (``"line"``, ``"markers"``; ``""`` if there are none)."""
+    curve of markers has one on every point unless ``markevery`` thins them to every n-th,
+    with a thin line through every point.  Returns how untrusted points were drawn
+    (``"line"``, ``"markers"``; ``""`` if there are none)."""
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
     markers = LINESTYLES[curve.style].get("linestyle") == "none"
-    thin = _thinned(markevery) if markers else {}
+    thin = {}
+    if markers and markevery and markevery > 1:
+        thin = {"markevery": markevery, "linestyle": "-",
+                "linewidth": 0.5 * _rc()["lines.linewidth"]}
     if not markers:  # a point with no neighbour on its line is no line: a dot shows it
         shown = trusted & np.isfinite(y)
         alone = shown & ~np.r_[False, shown[:-1]] & ~np.r_[shown[1:], False]
         if alone.any():
             axes.plot(x[alone], y[alone], color=curve.color, label=None, linestyle="none",
                       marker=".")
+    _plot(axes, x, np.where(trusted, y, np.nan), curve, **thin)
     if trusted.all():
-        _plot(axes, x, y, curve, **thin)
         return ""
-    if markers:  # no line to break: the trusted points, and the others crossed
-        _plot(axes, x, np.where(trusted, y, np.nan), curve, **thin)
+    if markers:  # no line to break: the others crossed
         axes.plot(x, np.where(trusted, np.nan, y), color=curve.color, label=None,
                   **{"linestyle": "none", **thin, **_UNTRUSTED_STYLE, "marker": "x"})
         return "markers"
-    _plot(axes, x, np.where(trusted, y, np.nan), curve)
     # the untrusted stretches, joined to their trusted neighbours so the line is unbroken
     near = ~trusted | np.r_[~trusted[1:], False] | np.r_[False, ~trusted[:-1]]
     axes.plot(x, np.where(near, y, np.nan), color=curve.color, label=None,
@@ -717,6 +696,7 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
     import matplotlib.pyplot as plt
 
     width, height = _rc()["figure.figsize"]
+    lower = None
     if spec.ratio_to is not None:
         height *= 1.4
         figure, (axes, lower) = plt.subplots(
@@ -724,8 +704,6 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
             gridspec_kw={"height_ratios": (3, 1.3)})
     else:
         figure, axes = plt.subplots(figsize=(width, height), layout="constrained")
-        lower = None
-    linewidth = _rc()["lines.linewidth"]
     drawn = []
     untrusted = set()
     for curve in spec.curves:
@@ -741,17 +719,17 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
                   marker="x" if "markers" in untrusted else "none")
     for line in spec.hlines:
         axes.axhline(line.value, color="0.35" if line.label else "0.6",
-                     linewidth=linewidth * (0.8 if line.label else 0.5), label=line.label,
-                     **LINESTYLES[line.style])
+                     linewidth=_rc()["lines.linewidth"] * (0.8 if line.label else 0.5),
+                     label=line.label, **LINESTYLES[line.style])
     if spec.hlines:  # keep reference lines off the frame
         low, high = axes.get_ylim()
         values = [line.value for line in spec.hlines]
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
-    margins = _rc()["axes.xmargin"], _rc()["axes.ymargin"]
-    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim, margins[0])
+    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim,
+               _rc()["axes.xmargin"])
     _set_scale(axes, "y", spec.yscale, [d["y"] for _, d in drawn]
-               + [[line.value for line in spec.hlines]], spec.ylim, margins[1])
+               + [[line.value for line in spec.hlines]], spec.ylim, _rc()["axes.ymargin"])
     _set_limits(axes, spec)
     for text in _points_not_drawn(spec, drawn):  # said in the legend, never silently left out
         axes.plot([], [], linestyle="none", label=text)
@@ -779,12 +757,8 @@ def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
         y = data["y"].to_numpy(dtype=float)
         missing += int(np.sum(~np.isfinite(y)))
         shown = np.isfinite(x) & np.isfinite(y)
-        off = np.zeros(len(y), dtype=bool)
-        if spec.xscale == "log":
-            off |= shown & (x <= 0)
-        if spec.yscale == "log":
-            off |= shown & (y <= 0)
-        off_log += int(np.sum(off))
+        off_log += int(np.sum(shown & (((x <= 0) & (spec.xscale == "log"))
+                                       | ((y <= 0) & (spec.yscale == "log")))))
     counted = ((missing, "not computed (note in the CSV)"),
                (off_log, "$\\leq 0$, not on the log axis (in the CSV)"))
     return [f"{count} point{'s' if count > 1 else ''} {what}" for count, what in counted if count]
@@ -792,24 +766,23 @@ def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
 
 def _outside_legend(figure, axes, spec: LineFigure, width: float, height: float) -> None:
     """The legend outside the axes, which keep their size (the figure grows by the legend):
-    below them in two columns if they fit the figure's width, else in one; on a wide
-    figure (a slide, :func:`_wide`) to their right in one column, so it stays landscape."""
+    on a wide figure (a slide, :func:`_wide`) to their right in one column, so it stays
+    landscape; else below them, in two columns if they fit the figure's width, else in one."""
     handles, labels = axes.get_legend_handles_labels()
     renderer = figure.canvas.get_renderer()
-    if _wide():
-        legend = figure.legend(handles, labels, loc="outside right upper", ncols=1,
-                               title=spec.annotation or None, alignment="left")
-        box = legend.get_window_extent(renderer)
-        figure.set_size_inches(width + box.width / figure.dpi + 0.05, height)
-        return
-    for columns in (2, 1):
-        legend = figure.legend(handles, labels, loc=spec.legend, ncols=columns,
-                               title=spec.annotation or None)
+    wide = _wide()
+    for columns in (1,) if wide else (2, 1):
+        legend = figure.legend(handles, labels, loc="outside right upper" if wide else spec.legend,
+                               ncols=columns, title=spec.annotation or None,
+                               alignment="left" if wide else "center")
         box = legend.get_window_extent(renderer)
         if columns == 1 or box.width <= 0.98 * figure.bbox.width:
             break
         legend.remove()
-    figure.set_size_inches(width, height + box.height / figure.dpi + 0.05)
+    if wide:
+        figure.set_size_inches(width + box.width / figure.dpi + 0.05, height)
+    else:
+        figure.set_size_inches(width, height + box.height / figure.dpi + 0.05)
 
 
 def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
@@ -840,18 +813,6 @@ def _header(figure, spec):
     if text:
         return figure.suptitle(text, fontsize=None if title else _small_font())
     return None
-
-
-def _panel_grids(spec: SurfaceFigure, table: pd.DataFrame):
-    """``(panel, x, y, Z)`` for each panel with rows (``Z[i, j]`` at ``y[i]``, ``x[j]``)."""
-    grids = []
-    for panel in spec.panels:
-        rows = _select(table, panel.where)
-        if rows.empty:
-            continue
-        grid = rows.pivot_table(index=spec.y, columns=spec.x, values=spec.z)
-        grids.append((panel, grid.columns.to_numpy(), grid.index.to_numpy(), grid.to_numpy()))
-    return grids
 
 
 def _levels(low: float, high: float) -> np.ndarray:
@@ -888,11 +849,10 @@ def _label_points(axis, lines, labelled) -> list:
     return points
 
 
-def _contours(spec: SurfaceFigure, table: pd.DataFrame):
+def _contours(spec: SurfaceFigure, grids):
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FormatStrFormatter
 
-    grids = _panel_grids(spec, table)
     count = max(len(grids), 1)
     width, height = _rc()["figure.figsize"]
     rows, columns = (1, count) if _wide() else (count, 1)
@@ -902,14 +862,13 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
                                 squeeze=False, sharex=True, sharey=True)
     panels = axes.ravel()
     levels = _levels(min(np.nanmin(z) for *_, z in grids), max(np.nanmax(z) for *_, z in grids))
-    linewidth = _rc()["lines.linewidth"]
     filled = None
     for axis, (panel, x, y, z) in zip(panels, grids):
         _set_scale(axis, "x", spec.xscale, [x], spec.xlim)
         _set_scale(axis, "y", spec.yscale, [y], spec.ylim)
         filled = axis.contourf(x, y, z, levels=levels, cmap="viridis")
         lines = axis.contour(x, y, z, levels=levels, colors="black",
-                             linewidths=0.45 * linewidth)
+                             linewidths=0.45 * _rc()["lines.linewidth"])
         labelled = levels[1::2]
         labels = axis.clabel(lines, labelled, inline=True, fmt=_decimals(levels),
                              fontsize=_small_font(), manual=_label_points(axis, lines, labelled))
@@ -950,8 +909,7 @@ def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=
     if scale == "symlog":
         positive, negative = signed_log_thresholds([values])
         forward, _ = signed_log_functions(positive, negative)
-        major, label, _ = _signed_log_ticks(positive, negative, max(values.max(), 0.0),
-                                            max(-values.min(), 0.0))
+        major, label, _ = _signed_log_ticks(positive, negative, values)
         shown = [v for v in major if values.min() <= v <= values.max()]
         set_ticks(forward(np.array(shown)))
         set_labels([label(v) for v in shown])
@@ -959,20 +917,18 @@ def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=
     return values, limits
 
 
-def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
+def _surface3d(spec: SurfaceFigure, grids):
     import matplotlib.pyplot as plt
     from matplotlib.font_manager import FontProperties
     from matplotlib.ticker import MaxNLocator
 
-    grids = _panel_grids(spec, table)
     count = max(len(grids), 1)
-    width, height = _rc()["figure.figsize"]
+    width = _rc()["figure.figsize"][0]
     wide = _wide()
     side = 0.85 * width if wide else width  # a square panel: 3-D axes need the room
     # placed by _fit_3d: constrained layout leaves a 3-D axes' labels off its box
     figure = plt.figure(figsize=(side * count, side) if wide else (side, side * count),
                         layout="none")
-    linewidth = _rc()["lines.linewidth"]
     placed = []
     for index, (panel, x, y, z) in enumerate(grids):
         axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
@@ -986,7 +942,7 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
         axis.plot_surface(X, Y, z, cmap="viridis", rcount=z.shape[0], ccount=z.shape[1],
                           linewidth=0, antialiased=True)
         axis.plot_wireframe(X, Y, z, rstride=stride, cstride=stride, color="black",
-                            linewidth=0.2 * linewidth, alpha=0.5)
+                            linewidth=0.2 * _rc()["lines.linewidth"], alpha=0.5)
         if xlim is not None:
             axis.set_xlim(*xlim)
         if ylim is not None:
