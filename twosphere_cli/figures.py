@@ -17,12 +17,15 @@ import math
 import os
 import pathlib
 import re
+import tomllib
 import zlib
+from importlib import resources
 from typing import Optional
 
 import numpy as np
 import pandas as pd
 
+from . import data
 from .solvers import parse_status, trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
@@ -49,67 +52,27 @@ LINESTYLES = {
 #: The style of the curves the paper does not have (labelled "(ours)").
 OURS = "circles"
 
-#: Axis labels in the paper's notation (math text).  Quantities are named without the
-#: ``(1)`` superscript: the legend says which method a curve is.
-LABELS = {
-    "R": r"$R = a^2\omega\rho/\eta$",
-    "V": r"$V$",
-    "V1": r"$V$",
-    "eps": r"$\varepsilon = f/a$",
-    "xi": r"$\xi = b/a$",
-    "delta": r"$\delta = d/a$",
-    "sigma_a": r"$\sigma_a = \rho_a/\rho$",
-    "sigma_b": r"$\sigma_b = \rho_b/\rho$",
-    "R_x": r"$R_x$",
-    "V_x": r"$V_x$",
-    "xi_x": r"$\xi_x$",
-    "R_xx": r"$R_{xx}$",
-    "V_xx": r"$V_{xx}$",
-    "R_2xx": r"$R_{2xx}$",
-    "V_2xx_per_eps2": r"$V_{2xx}/\varepsilon^2$",
-    "D_hat": r"$\hat{\mathcal{D}}$",
-    "L": r"$L$",
-    "R_a": r"$R_a = a^2\omega\rho_a/\eta$",
-    "S_a": r"$S_a = \rho/\rho_a$",
-    "omega": r"$\omega$",
-    "chi2": r"$\chi″$",  # U+2033 DOUBLE PRIME (mathtext spaces '' apart)
-    "v2": r"$v_2 = V/\varepsilon^2$",
-    "R_rev": r"$R_{\mathrm{rev}}$",
-    "R_peak": r"$R_{\mathrm{peak}}$",
-    "V_peak": r"$V_{\mathrm{peak}}$",
-}
-
-#: The models' names, colours and line styles in the paper (Figs. 3, 4, 6-12), then the
-#: extension model (not the paper's) and the Navier-Stokes data.  A colour means one model
-#: in every figure: no curve of another kind is drawn in one of these.
-MODELS = {"oseen-dipole": ("Oseen-Dipole", "black", "solid"),
-          "oseen-star": ("Oseen*", "tab:blue", "long-dash"),
-          "oseen": ("Oseen", "tab:red", "dot-dash"),
-          "oseen-dipole-streaming": ("Oseen-Dipole + streaming", "tab:green", "solid"),
-          "navier-stokes": ("Navier-Stokes (Derr et al.)", "tab:orange", "points")}
-MODEL_NAMES = {model: name for model, (name, _, _) in MODELS.items()}
-MODEL_COLORS = {model: color for model, (_, color, _) in MODELS.items()}
-MODEL_STYLES = {model: style for model, (_, _, style) in MODELS.items()}
-#: The colours of models not in :data:`MODELS` (a plugin's), by name.
-OTHER_MODEL_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
-#: Curves of no model: the laws of Fig. 5 (Eq. 6.1 and its Oseen-model analogue), reference
-#: functions (``V_asxx``); and the colours of several swimmers on one V(R) figure.
-NEUTRAL_COLOR = "0.4"
-SWIMMER_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "teal",
-                  "indigo", "darkgoldenrod")
+#: The figures' words and colours (data/figures.toml): axis labels in the paper's notation
+#: (math text), each model's (name, colour, line style), the methods in the paper's words.
+_WORDS = tomllib.loads(resources.files(data).joinpath("figures.toml").read_text("utf-8"))
+LABELS = _WORDS["labels"]
+MODEL_NAMES = {model: name for model, (name, _, _) in _WORDS["models"].items()}
+MODEL_COLORS = {model: color for model, (_, color, _) in _WORDS["models"].items()}
+MODEL_STYLES = {model: style for model, (_, _, style) in _WORDS["models"].items()}
+METHOD_NAMES = _WORDS["methods"]
+OTHER_MODEL_COLORS = tuple(_WORDS["colors"]["other_models"])
+NEUTRAL_COLOR = _WORDS["colors"]["neutral"]
+SWIMMER_COLORS = tuple(_WORDS["colors"]["swimmers"])
 
 
 def model_color(name: str) -> str:
-    """The colour of a model in every figure: its own in :data:`MODELS`, or one of
-    :data:`OTHER_MODEL_COLORS` chosen by its name (the same in every run)."""
+    """The colour of a model in every figure: its own, or one chosen by its name."""
     if name in MODEL_COLORS:
         return MODEL_COLORS[name]
     return OTHER_MODEL_COLORS[zlib.crc32(str(name).encode()) % len(OTHER_MODEL_COLORS)]
 
 
-#: The methods in the paper's words, and the V(R) curves of Fig. 5: (style, label).
-METHOD_NAMES = {"first-harmonic": "first harmonics", "exact": "exact",
-                "harmonics": "harmonic balance", "small-amplitude": "small amplitude"}
+#: The V(R) curves of Fig. 5: (style, label).
 CURVE_STYLES = {
     "exact": ("solid", "exact"),
     "harmonics": (OURS, "harmonic balance (ours)"),
@@ -141,8 +104,8 @@ def style_names() -> list[str]:
 
 
 def style_path(style: Optional[str] = None) -> pathlib.Path:
-    """The style sheet of a shipped style's name, or ``style`` as a path to a readable file.
-    Raises ``ValueError`` for anything else (the case resolver says what styles there are)."""
+    """The sheet of a shipped style's name, or ``style`` as a path to a readable, clean
+    style file; ``ValueError`` for anything else."""
     style = style or DEFAULT_STYLE
     if style in style_names():
         return STYLE_DIRECTORY / f"{style}.mplstyle"
@@ -158,8 +121,7 @@ def style_path(style: Optional[str] = None) -> pathlib.Path:
 
 def style_file_problem(path) -> Optional[str]:
     """The first thing matplotlib would complain about in a style file, in one line (``None``
-    if it reads cleanly): matplotlib only logs a bad line and goes on, which would draw in a
-    style the user did not ask for."""
+    if none): matplotlib only logs a bad line and draws on in a style nobody asked for."""
     import logging.handlers
     import warnings
 
@@ -191,9 +153,7 @@ def style_file_problem(path) -> Optional[str]:
 
 
 def _without_content(message: str) -> str:
-    """matplotlib's complaint without the file's lines (a path that is not a style file,
-    ``/etc/shadow``, must not be echoed): only a key matplotlib knows and why its value is
-    refused are kept."""
+    """matplotlib's complaint without the file's lines (``/etc/shadow`` must not be echoed)."""
     import difflib
 
     text = message.strip()
@@ -225,8 +185,7 @@ MAX_FIGURE_PIXELS = 20000
 
 def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
     """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a size
-    or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX, an
-    empty ``axes.prop_cycle``, ...), checked before anything is computed."""
+    or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX)."""
     path = style_path(style)
     try:
         content = path.read_bytes()
@@ -276,8 +235,7 @@ BASE_STYLE = {"svg.fonttype": "none"}
 
 @contextlib.contextmanager
 def styled(style: Optional[str] = None):
-    """Draw (and save) inside this context: matplotlib's defaults and :data:`BASE_STYLE`
-    with ``style`` on top."""
+    """Draw and save inside this: matplotlib's defaults, :data:`BASE_STYLE`, ``style``."""
     import matplotlib.style
 
     with matplotlib.style.context(["default", BASE_STYLE, str(style_path(style))]):
@@ -287,8 +245,8 @@ def styled(style: Optional[str] = None):
 # --------------------------------------------------------------------------- specs
 @dataclasses.dataclass(frozen=True)
 class Curve:
-    """One line: the rows of the table whose columns equal ``where``, column ``y`` (default:
-    the figure's ``y``) against the figure's ``x``."""
+    """The rows of the table whose columns equal ``where``: column ``y`` (default: the
+    figure's) against the figure's ``x``."""
 
     where: dict
     label: Optional[str]
@@ -316,14 +274,12 @@ class Panel:
 
 @dataclasses.dataclass(frozen=True)
 class LineFigure:
-    """Curves of ``y`` against ``x``; written as ``NAME{suffix}.{format}``.
+    """Curves of ``y`` against ``x``, written as ``NAME{suffix}.{format}``.
 
-    ``annotation`` (math text: what is held fixed) heads the legend, placed at ``legend`` (a
-    matplotlib ``loc``; ``"outside lower center"``: below the axes).  ``ratio_to`` adds a
-    lower panel of every curve over that one at equal ``x``, headed by ``ratio_label``.
-    ``title`` shows where the style shows titles; ``xlim``, ``ylim``: ``(low, high)``
-    (``None``: fitted); ``markevery``: a marker on every n-th point of a curve of markers,
-    with a thin line through all of them.
+    ``annotation`` (what is held fixed) heads the legend at ``legend`` (a matplotlib ``loc``;
+    ``"outside ..."``: outside the axes); ``ratio_to`` adds a lower panel of every curve over
+    that one (headed by ``ratio_label``); ``markevery`` thins a curve of markers to every n-th
+    point; ``xlim``, ``ylim``: ``(low, high)``, ``None``: fitted.
     """
 
     suffix: str
@@ -347,8 +303,7 @@ class LineFigure:
 
 @dataclasses.dataclass(frozen=True)
 class SurfaceFigure:
-    """``z`` over the ``(x, y)`` grid: labelled filled contours, one panel per selection
-    (``kind="contour"``), or the 3-D surface of each panel (``kind="surface3d"``)."""
+    """``z`` over the ``(x, y)`` grid of each panel: labelled filled contours, or a 3-D surface."""
 
     suffix: str
     x: str
@@ -372,8 +327,8 @@ def _select(table: pd.DataFrame, where: dict) -> pd.DataFrame:
 
 
 def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[pd.DataFrame]:
-    """The curve's rows sorted by ``x``, as columns ``x``, ``"y"`` and ``"trusted"`` (no
-    :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the ``status``); ``None`` if none."""
+    """The curve's rows sorted by ``x`` as columns ``x``, ``"y"`` and ``"trusted"`` (no
+    :data:`~twosphere_cli.solvers.UNTRUSTED` flag); ``None`` if none."""
     rows = _select(table, curve.where).sort_values(x)
     y = curve.y or y
     if rows.empty or y not in rows:
@@ -387,8 +342,7 @@ def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[p
 
 
 def draw(spec, table: pd.DataFrame):
-    """The matplotlib ``Figure`` of ``spec`` drawn from ``table`` (in the current style:
-    call inside :func:`styled`)."""
+    """The matplotlib ``Figure`` of ``spec`` drawn from ``table`` (inside :func:`styled`)."""
     if not isinstance(spec, SurfaceFigure):
         return _lines(spec, table)
     grids = []  # (panel, x, y, Z) of each panel with rows, Z[i, j] at y[i], x[j]
@@ -421,11 +375,9 @@ _NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use"
 
 
 def save(figure, path, fmt: str) -> None:
-    """Write a drawn ``figure`` to ``path`` as ``fmt`` (``png``, ``pdf``, ``svg``) in the
-    current style (inside :func:`styled`).  The first save runs the layout engine once, at
-    ``savefig.dpi`` (the text extents it places are those of the pixels written), then
-    detaches it, so the axes keep their places: matplotlib would lay the figure out again
-    in a draw of its own before every ``savefig``."""
+    """Write a drawn ``figure`` as ``fmt`` (``png``, ``pdf``, ``svg``), inside :func:`styled`.
+    The layout engine runs once, at ``savefig.dpi``, and is then detached: matplotlib would
+    lay the figure out again before every ``savefig``."""
     import matplotlib
 
     # a figure without a layout engine stays without one: savefig restores "none" as None,
@@ -445,10 +397,8 @@ def save(figure, path, fmt: str) -> None:
 
 
 def _plain_tick_labels(figure) -> None:
-    """Linear axes' tick labels as plain text in the style's font, their offset (``x 10^k``)
-    still math text: matplotlib writes each as ``$\\mathdefault{0.5}$``, the same glyphs,
-    whose math-text layout is about half the cost of laying out a figure.  Only matplotlib's
-    default formatter is replaced (a formatter a figure chose stays)."""
+    """Linear axes' default tick labels as plain text: matplotlib writes ``$\\mathdefault{0.5}$``,
+    the same glyphs, whose math-text layout is about half the cost of laying out a figure."""
     from matplotlib.ticker import ScalarFormatter
 
     class PlainScalarFormatter(ScalarFormatter):
@@ -467,8 +417,7 @@ def _plain_tick_labels(figure) -> None:
 
 # --------------------------------------------------------------------------- axes
 def _titles_shown() -> bool:
-    """Whether the current style shows titles (not with ``axes.titlecolor: none``: a
-    caption carries them)."""
+    """Whether the style shows titles (not with ``axes.titlecolor: none``: a caption does)."""
     from matplotlib.colors import to_rgba
 
     color = _rc()["axes.titlecolor"]
@@ -491,9 +440,8 @@ def _flat(columns) -> np.ndarray:
 
 
 def log_ticks(low: float, high: float):
-    """Round ticks of a log axis over ``[low, high]`` and their labels, or ``None`` to keep
-    matplotlib's: 1, 2, 5 per decade on a short axis, decades on a long one; plain numbers
-    between 0.001 and 10^4 (``0.5, 1, 2``), powers of ten beyond."""
+    """Round ticks of a log axis over ``[low, high]`` and their labels (``None``: keep
+    matplotlib's): 1, 2, 5 per decade on a short axis; plain numbers from 0.001 to 10^4."""
     if not (0 < low < high) or not math.isfinite(high):
         return None
     decades = math.log10(high / low)
@@ -517,9 +465,8 @@ def log_ticks(low: float, high: float):
 
 
 def symlog_threshold(columns) -> float:
-    """The linear range of a symlog axis: a power of ten at or below 1 % of the largest
-    ``|y|`` drawn and below all but the smallest 2 % of the non-zero ``|y|``, so that the
-    curves bend only where they cross zero; 1 where nothing finite and non-zero is drawn."""
+    """The linear range of a symlog axis: a power of ten at most 1 % of the largest ``|y|``
+    and below all but 2 % of the non-zero ``|y|``, so curves bend only where they cross 0."""
     values = np.abs(_flat(columns))
     values = values[np.isfinite(values) & (values > 0)]
     if not values.size:
@@ -534,9 +481,8 @@ SIGNED_LOG_BAND = 0.3
 
 
 def signed_log_thresholds(columns) -> tuple[float, float]:
-    """``(positive, negative)``: where a signed-log axis turns from log to linear above and
-    below zero, each side's :func:`symlog_threshold` of its own values (a side with none
-    takes the other's), so that neither side spends decades on values it does not have."""
+    """``(positive, negative)``: each side's :func:`symlog_threshold` of its own values (a side
+    with none takes the other's), so that neither side spends decades on values it lacks."""
     values = _flat(columns)
     values = values[np.isfinite(values)]
     above, below = values[values > 0], -values[values < 0]
@@ -548,35 +494,31 @@ def signed_log_thresholds(columns) -> tuple[float, float]:
 
 
 def signed_log_functions(positive: float, negative: float, band: float = SIGNED_LOG_BAND):
-    """``(forward, inverse)`` of a signed-log axis: ``log10`` of ``y/positive`` above
-    ``positive``, ``-log10(-y/negative)`` below ``-negative``, linear between them in a band
-    ``band`` decades wide (continuous and increasing: a curve crosses zero only at zero)."""
+    """``(forward, inverse)`` of a signed-log axis: ``+-log10(|y|/threshold)`` beyond each
+    side's threshold, linear in a band ``band`` decades wide between (continuous, increasing)."""
     half = band / 2
 
     def forward(y):
         y = np.asarray(y, dtype=float)
+        threshold = np.where(y >= 0, positive, negative)
         with np.errstate(divide="ignore", invalid="ignore"):
-            up = half + np.log10(np.maximum(y, positive) / positive)
-            down = -half - np.log10(np.maximum(-y, negative) / negative)
-        inside = np.where(y >= 0, half * y / positive, half * y / negative)
-        return np.where(y >= positive, up, np.where(y <= -negative, down, inside))
+            logged = np.sign(y) * (half + np.log10(np.abs(y) / threshold))
+        return np.where(np.abs(y) >= threshold, logged, half * y / threshold)
 
     def inverse(t):
         t = np.asarray(t, dtype=float)
+        threshold = np.where(t >= 0, positive, negative)
         with np.errstate(over="ignore", invalid="ignore"):
-            up = positive * 10.0 ** np.maximum(t - half, 0.0)
-            down = -negative * 10.0 ** np.maximum(-t - half, 0.0)
-        inside = np.where(t >= 0, t / half * positive, t / half * negative)
-        return np.where(t >= half, up, np.where(t <= -half, down, inside))
+            logged = np.sign(t) * threshold * 10.0 ** (np.abs(t) - half)
+        return np.where(np.abs(t) >= half, logged, t / half * threshold)
 
     return forward, inverse
 
 
 def _signed_log_ticks(positive: float, negative: float, values: np.ndarray):
-    """Major ticks ``0, +-10^k`` from each side's threshold up to the largest of ``values``
-    on that side (every second decade on a long side), their label (a function of the
-    value), and minor ticks ``m 10^k``.  With values on both sides the thresholds are minor
-    ticks (a label there would overlap the ``0``)."""
+    """Major ticks ``0, +-10^k`` up to the extent of ``values`` (every second decade on a long
+    side), their label function, and minor ticks; with values on both sides the thresholds
+    are minor ticks (a label there would overlap the ``0``)."""
     above, below = max(values.max(initial=0.0), 0.0), max(-values.min(initial=0.0), 0.0)
     major, minor = [0.0], []
     for sign, low, largest in ((1, positive, above), (-1, negative, below)):
@@ -601,10 +543,9 @@ def _signed_log_ticks(positive: float, negative: float, values: np.ndarray):
 
 
 def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) -> None:
-    """Set the ``x`` or ``y`` scale of ``axes``: ``linear``, ``log`` or ``symlog`` (a signed
-    log, :func:`signed_log_functions`, fitted to ``values`` and the ``limits`` asked; without
-    limits, the values' range with ``margin`` of it beyond each end, on the axis as drawn:
-    matplotlib would add its margins to the values, which a log-like axis does not show)."""
+    """Set the ``x`` or ``y`` scale: ``linear``, ``log`` or ``symlog`` (a signed log fitted to
+    ``values``; without ``limits``, their range with ``margin`` beyond each end on the axis as
+    drawn, where matplotlib would pad the values)."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
     setter = getattr(axes, f"set_{which}scale")
@@ -656,16 +597,10 @@ UNTRUSTED_LABEL = "not trusted (note in the CSV)"
 _UNTRUSTED_STYLE = {"alpha": 0.45}
 
 
-def _plot(axes, x, y, curve: Curve, **extra):
-    return axes.plot(x, y, color=curve.color, label=curve.label,
-                     **{**LINESTYLES[curve.style], **extra})
-
-
 def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = None) -> str:
-    """Draw every point of a curve, its untrusted ones apart (:data:`UNTRUSTED_LABEL`); a
-    curve of markers has one on every point unless ``markevery`` thins them to every n-th,
-    with a thin line through every point.  Returns how untrusted points were drawn
-    (``"line"``, ``"markers"``; ``""`` if there are none)."""
+    """Draw every point of a curve, the untrusted ones apart; a curve of markers thinned by
+    ``markevery`` keeps a thin line through every point.  Returns how untrusted points were
+    drawn (``"line"``, ``"markers"``, ``""``: none)."""
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
     markers = LINESTYLES[curve.style].get("linestyle") == "none"
     thin = {}
@@ -678,7 +613,8 @@ def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = No
         if alone.any():
             axes.plot(x[alone], y[alone], color=curve.color, label=None, linestyle="none",
                       marker=".")
-    _plot(axes, x, np.where(trusted, y, np.nan), curve, **thin)
+    axes.plot(x, np.where(trusted, y, np.nan), color=curve.color, label=curve.label,
+              **{**LINESTYLES[curve.style], **thin})
     if trusted.all():
         return ""
     if markers:  # no line to break: the others crossed
@@ -749,8 +685,7 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
 
 
 def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
-    """Legend lines for the computed rows a curve could not show: a value that is not
-    finite (its row's ``note`` says why), a value <= 0 on a log axis."""
+    """Legend lines for the rows a curve cannot show: not finite, or <= 0 on a log axis."""
     missing = off_log = 0
     for _, data in drawn:
         x = data[spec.x].to_numpy(dtype=float)
@@ -765,9 +700,8 @@ def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
 
 
 def _outside_legend(figure, axes, spec: LineFigure, width: float, height: float) -> None:
-    """The legend outside the axes, which keep their size (the figure grows by the legend):
-    on a wide figure (a slide, :func:`_wide`) to their right in one column, so it stays
-    landscape; else below them, in two columns if they fit the figure's width, else in one."""
+    """The legend outside the axes, which keep their size: to their right on a wide figure
+    (it stays landscape), else below in two columns if they fit, else one."""
     handles, labels = axes.get_legend_handles_labels()
     renderer = figure.canvas.get_renderer()
     wide = _wide()
@@ -806,8 +740,7 @@ def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
 
 # --------------------------------------------------------------------------- surfaces
 def _header(figure, spec):
-    """Above the panels of a surface figure: the title (where the style shows titles) and
-    the annotation; returns the text drawn (``None`` if none)."""
+    """The title (where shown) and annotation above a surface figure's panels, or ``None``."""
     title = spec.title if spec.title and _titles_shown() else ""
     text = "\n".join(line for line in (title, spec.annotation) if line)
     if text:
@@ -834,8 +767,8 @@ def _decimals(levels: np.ndarray) -> str:
 
 
 def _label_points(axis, lines, labelled) -> list:
-    """Where to label each contour line: the point nearest mid-height of the panel
-    (alternately a little above and below), well inside the frame."""
+    """Where to label each contour line: nearest mid-height (alternately a little above and
+    below), well inside the frame."""
     to_axes = axis.transData + axis.transAxes.inverted()
     points = []
     for level, path in zip(lines.levels, lines.get_paths()):
@@ -897,9 +830,8 @@ def _contours(spec: SurfaceFigure, grids):
 
 
 def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=None):
-    """Coordinates of a 3-D axis, which has no scales of its own: log10 of the values on a
-    log axis, the signed log (:func:`signed_log_functions`) on a symlog one, with round ticks
-    labelled by the values; and the ``limits`` in those coordinates (``None`` if none)."""
+    """A 3-D axis's coordinates (it has no scales): log10 on a log axis, the signed log on a
+    symlog one, with round ticks labelled by the values; and ``limits`` in them."""
     if scale == "log":
         ticks = log_ticks(float(values.min()), float(values.max()))
         if ticks is not None:
@@ -962,10 +894,9 @@ def _surface3d(spec: SurfaceFigure, grids):
 
 
 def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> None:
-    """Place each 3-D axes so that what it draws (box, ticks, labels) fills its share of the
-    figure below the header, centred, with ``margin`` (a fraction of the figure) around; its
-    panel label at the top left of what it draws.  The drawn extent of a 3-D axes is known
-    only once drawn, and its text does not scale with it: three rounds converge."""
+    """Place each 3-D axes so that what it draws fills its share of the figure below the
+    header, its label at the top left.  Its drawn extent is known only once drawn and its
+    text does not scale with it: three rounds converge."""
     if not placed:
         return
     renderer = figure.canvas.get_renderer()
