@@ -829,22 +829,20 @@ def _contours(spec: SurfaceFigure, grids):
     return figure
 
 
-def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=None):
+def _surface_axis(axis, values: np.ndarray, scale: str, limits=None):
     """A 3-D axis's coordinates (it has no scales): log10 on a log axis, the signed log on a
     symlog one, with round ticks labelled by the values; and ``limits`` in them."""
     if scale == "log":
         ticks = log_ticks(float(values.min()), float(values.max()))
         if ticks is not None:
-            set_ticks(np.log10(ticks[0]))
-            set_labels(ticks[1])
+            axis.set_ticks(np.log10(ticks[0]), ticks[1])
         return np.log10(values), None if limits is None else np.log10(limits)
     if scale == "symlog":
         positive, negative = signed_log_thresholds([values])
         forward, _ = signed_log_functions(positive, negative)
         major, label, _ = _signed_log_ticks(positive, negative, values)
         shown = [v for v in major if values.min() <= v <= values.max()]
-        set_ticks(forward(np.array(shown)))
-        set_labels([label(v) for v in shown])
+        axis.set_ticks(forward(np.array(shown)), [label(v) for v in shown])
         return forward(values), None if limits is None else forward(np.asarray(limits))
     return values, limits
 
@@ -865,10 +863,8 @@ def _surface3d(spec: SurfaceFigure, grids):
     for index, (panel, x, y, z) in enumerate(grids):
         axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
                                   projection="3d")
-        X, xlim = _surface_axis(axis.set_xticks, axis.set_xticklabels, x, spec.xscale,
-                                spec.xlim)
-        Y, ylim = _surface_axis(axis.set_yticks, axis.set_yticklabels, y, spec.yscale,
-                                spec.ylim)
+        X, xlim = _surface_axis(axis.xaxis, x, spec.xscale, spec.xlim)
+        Y, ylim = _surface_axis(axis.yaxis, y, spec.yscale, spec.ylim)
         X, Y = np.meshgrid(X, Y)
         stride = max(1, round(max(z.shape) / 24))  # a mesh of about 24 lines a side
         axis.plot_surface(X, Y, z, cmap="viridis", rcount=z.shape[0], ccount=z.shape[1],
@@ -905,7 +901,6 @@ def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> N
     if header is not None:  # below the header
         top = header.get_window_extent(renderer).transformed(to_figure).y0 - margin
     count = len(placed)
-    labels = []
     for index, (axis, label) in enumerate(placed):
         if wide:
             cell = (index / count, 0.0, (index + 1) / count, top)
@@ -922,7 +917,5 @@ def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> N
             left = x0 + ((x1 - x0) - drawn.width * scale) / 2 - (drawn.x0 - box.x0) * scale
             bottom = y0 + ((y1 - y0) - drawn.height * scale) / 2 - (drawn.y0 - box.y0) * scale
             axis.set_position([left, bottom, box.width * scale, box.height * scale])
-        labels.append((text, axis))
-    for text, axis in labels:  # the label over the top left of what its axes draws
         drawn = axis.get_tightbbox(renderer).transformed(to_figure)
-        text.set_x(max(drawn.x0, margin))
+        text.set_x(max(drawn.x0, margin))  # the label over the top left of what it draws
