@@ -303,7 +303,8 @@ class LineFigure:
 
 @dataclasses.dataclass(frozen=True)
 class SurfaceFigure:
-    """``z`` over the ``(x, y)`` grid of each panel: labelled filled contours, or a 3-D surface."""
+    """``z`` over the ``(x, y)`` grid of each panel: labelled filled contours
+    (``kind="contour"``) or a 3-D surface (``kind="surface3d"``)."""
 
     suffix: str
     x: str
@@ -441,7 +442,8 @@ def _flat(columns) -> np.ndarray:
 
 def log_ticks(low: float, high: float):
     """Round ticks of a log axis over ``[low, high]`` and their labels (``None``: keep
-    matplotlib's): 1, 2, 5 per decade on a short axis; plain numbers from 0.001 to 10^4."""
+    matplotlib's): 1, 2, 5 per decade on a short axis, decades on a long one; plain numbers
+    from 0.001 to 10^4, powers of ten beyond."""
     if not (0 < low < high) or not math.isfinite(high):
         return None
     decades = math.log10(high / low)
