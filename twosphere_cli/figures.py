@@ -186,18 +186,20 @@ MAX_FIGURE_PIXELS = 20000
 def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
     """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a size
     or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX)."""
+    import hashlib  # lazy: start-up time
+
     path = style_path(style)
     try:
-        content = path.read_bytes()
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
     except OSError as error:  # removed or made unreadable since style_path looked
         return f"cannot be read ({error.strerror or error})"
-    return _draw_problem(str(path), content)
+    return _draw_problem(str(path), digest)
 
 
-# keyed by the file's content too (an edited file is checked again): every case of
+# keyed by the file's SHA-256 too (an edited file is checked again): every case of
 # reproduce checks its style, and the trial costs about 0.3 s
 @functools.lru_cache(maxsize=64)
-def _draw_problem(path: str, content: bytes) -> Optional[str]:
+def _draw_problem(path: str, digest: str) -> Optional[str]:
     import io
 
     import matplotlib.figure
