@@ -1,17 +1,11 @@
-"""Figure specifications, styles, and the drawing of a spec from a run's table (no physics).
+"""Figure specifications and styles, and the drawing of a spec from a run's table (no physics).
 
 A recipe (:mod:`twosphere_cli.runs`) describes each figure as a :class:`LineFigure` or
-:class:`SurfaceFigure`: the table's columns to plot, the rows of each curve and its line
-style; :func:`draw` draws it from the table, which is written beside it as CSV (the one
-derived quantity drawn, the lower panel of ratios, is computed from two of its columns).
-
-Styles are matplotlib style sheets: the shipped ones in ``twosphere_cli/styles`` (``paper``,
-the default, and ``talk``) or any ``.mplstyle`` file; draw and save inside :func:`styled`.
-A style with ``axes.titlecolor: none`` gets no title (a caption carries it); panels stack
-when its ``figure.figsize`` is narrower than 5 in.  Importing this module imports no
-matplotlib (start-up time) and selects no backend.  Line styles follow the paper's captions;
-curves the paper does not have are open circles labelled "(ours)"; points whose ``status``
-has an :data:`~twosphere_cli.solvers.UNTRUSTED` flag are drawn faint, with one legend entry.
+:class:`SurfaceFigure` (the table's columns to plot, each curve's rows and line style);
+:func:`draw` draws it from the table, which is written beside it as CSV.  Styles are
+matplotlib style sheets (the shipped ``paper`` and ``talk``, or any ``.mplstyle`` file):
+draw and save inside :func:`styled`.  Importing this module imports no matplotlib
+(start-up time) and selects no backend.
 """
 
 from __future__ import annotations
@@ -23,12 +17,15 @@ import math
 import os
 import pathlib
 import re
+import tomllib
 import zlib
+from importlib import resources
 from typing import Optional
 
 import numpy as np
 import pandas as pd
 
+from . import data
 from .solvers import parse_status, trusted as trusted_status
 
 __all__ = ["LINESTYLES", "LABELS", "Curve", "HLine", "Panel", "LineFigure", "SurfaceFigure",
@@ -55,67 +52,27 @@ LINESTYLES = {
 #: The style of the curves the paper does not have (labelled "(ours)").
 OURS = "circles"
 
-#: Axis labels in the paper's notation (math text).  Quantities are named without the
-#: ``(1)`` superscript: the legend says which method a curve is.
-LABELS = {
-    "R": r"$R = a^2\omega\rho/\eta$",
-    "V": r"$V$",
-    "V1": r"$V$",
-    "eps": r"$\varepsilon = f/a$",
-    "xi": r"$\xi = b/a$",
-    "delta": r"$\delta = d/a$",
-    "sigma_a": r"$\sigma_a = \rho_a/\rho$",
-    "sigma_b": r"$\sigma_b = \rho_b/\rho$",
-    "R_x": r"$R_x$",
-    "V_x": r"$V_x$",
-    "xi_x": r"$\xi_x$",
-    "R_xx": r"$R_{xx}$",
-    "V_xx": r"$V_{xx}$",
-    "R_2xx": r"$R_{2xx}$",
-    "V_2xx_per_eps2": r"$V_{2xx}/\varepsilon^2$",
-    "D_hat": r"$\hat{\mathcal{D}}$",
-    "L": r"$L$",
-    "R_a": r"$R_a = a^2\omega\rho_a/\eta$",
-    "S_a": r"$S_a = \rho/\rho_a$",
-    "omega": r"$\omega$",
-    "chi2": r"$\chi″$",  # U+2033 DOUBLE PRIME (mathtext spaces '' apart)
-    "v2": r"$v_2 = V/\varepsilon^2$",
-    "R_rev": r"$R_{\mathrm{rev}}$",
-    "R_peak": r"$R_{\mathrm{peak}}$",
-    "V_peak": r"$V_{\mathrm{peak}}$",
-}
-
-#: The models' names, colours and line styles in the paper (Figs. 3, 4, 6-12), then the
-#: extension model (not the paper's) and the Navier-Stokes data.  A colour means one model
-#: in every figure: no curve of another kind is drawn in one of these.
-MODELS = {"oseen-dipole": ("Oseen-Dipole", "black", "solid"),
-          "oseen-star": ("Oseen*", "tab:blue", "long-dash"),
-          "oseen": ("Oseen", "tab:red", "dot-dash"),
-          "oseen-dipole-streaming": ("Oseen-Dipole + streaming", "tab:green", "solid"),
-          "navier-stokes": ("Navier-Stokes (Derr et al.)", "tab:orange", "points")}
-MODEL_NAMES = {model: name for model, (name, _, _) in MODELS.items()}
-MODEL_COLORS = {model: color for model, (_, color, _) in MODELS.items()}
-MODEL_STYLES = {model: style for model, (_, _, style) in MODELS.items()}
-#: The colours of models not in :data:`MODELS` (a plugin's), by name.
-OTHER_MODEL_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
-#: Curves of no model: the laws of Fig. 5 (Eq. 6.1 and its Oseen-model analogue), reference
-#: functions (``V_asxx``); and the colours of several swimmers on one V(R) figure.
-NEUTRAL_COLOR = "0.4"
-SWIMMER_COLORS = ("tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "teal",
-                  "indigo", "darkgoldenrod")
+#: The figures' words and colours (data/figures.toml): axis labels in the paper's notation
+#: (math text), each model's (name, colour, line style), the methods in the paper's words.
+_WORDS = tomllib.loads(resources.files(data).joinpath("figures.toml").read_text("utf-8"))
+LABELS = _WORDS["labels"]
+MODEL_NAMES = {model: name for model, (name, _, _) in _WORDS["models"].items()}
+MODEL_COLORS = {model: color for model, (_, color, _) in _WORDS["models"].items()}
+MODEL_STYLES = {model: style for model, (_, _, style) in _WORDS["models"].items()}
+METHOD_NAMES = _WORDS["methods"]
+OTHER_MODEL_COLORS = tuple(_WORDS["colors"]["other_models"])
+NEUTRAL_COLOR = _WORDS["colors"]["neutral"]
+SWIMMER_COLORS = tuple(_WORDS["colors"]["swimmers"])
 
 
 def model_color(name: str) -> str:
-    """The colour of a model in every figure: its own in :data:`MODELS`, or one of
-    :data:`OTHER_MODEL_COLORS` chosen by its name (the same in every run)."""
+    """The colour of a model in every figure: its own, or one chosen by its name."""
     if name in MODEL_COLORS:
         return MODEL_COLORS[name]
     return OTHER_MODEL_COLORS[zlib.crc32(str(name).encode()) % len(OTHER_MODEL_COLORS)]
 
 
-#: The methods in the paper's words, and the V(R) curves of Fig. 5: (style, label).
-METHOD_NAMES = {"first-harmonic": "first harmonics", "exact": "exact",
-                "harmonics": "harmonic balance", "small-amplitude": "small amplitude"}
+#: The V(R) curves of Fig. 5: (style, label).
 CURVE_STYLES = {
     "exact": ("solid", "exact"),
     "harmonics": (OURS, "harmonic balance (ours)"),
@@ -147,25 +104,24 @@ def style_names() -> list[str]:
 
 
 def style_path(style: Optional[str] = None) -> pathlib.Path:
-    """The style sheet of a shipped style's name, or ``style`` as a path to a readable file.
-    Raises ``ValueError`` for anything else (the case resolver says what styles there are)."""
+    """The sheet of a shipped style's name, or ``style`` as a path to a readable, clean
+    style file; ``ValueError`` for anything else."""
     style = style or DEFAULT_STYLE
     if style in style_names():
         return STYLE_DIRECTORY / f"{style}.mplstyle"
     path = pathlib.Path(style)
-    if path.is_file() and os.access(path, os.R_OK):
-        problem = style_file_problem(path)
-        if problem:
-            raise ValueError(f"style file {style!r}: {problem}")
-        return path
-    raise ValueError(f"{style!r} is neither a shipped style ({', '.join(style_names())}) nor "
-                     "a readable style file (.mplstyle)")
+    if not (path.is_file() and os.access(path, os.R_OK)):
+        raise ValueError(f"{style!r} is neither a shipped style ({', '.join(style_names())}) "
+                         "nor a readable style file (.mplstyle)")
+    problem = style_file_problem(path)
+    if problem:
+        raise ValueError(f"style file {style!r}: {problem}")
+    return path
 
 
 def style_file_problem(path) -> Optional[str]:
-    """The first thing matplotlib would complain about in a style file (a bad key or value,
-    a line without a colon), in one line; ``None`` if it reads cleanly.  matplotlib itself
-    only logs such lines and goes on, which would draw in a style the user did not ask for."""
+    """The first thing matplotlib would complain about in a style file, in one line (``None``
+    if none): matplotlib only logs a bad line and draws on in a style nobody asked for."""
     import logging.handlers
     import warnings
 
@@ -174,18 +130,17 @@ def style_file_problem(path) -> Optional[str]:
     logger = logging.getLogger("matplotlib")
     heard = logging.handlers.BufferingHandler(capacity=math.inf)  # keeps every record
     heard.setLevel(logging.WARNING)
+    level, propagate = logger.level, logger.propagate
     logger.addHandler(heard)
-    propagate, logger.propagate = logger.propagate, False  # not on stderr
-    level = logger.level
+    logger.propagate = False  # not on stderr
     logger.setLevel(logging.WARNING)  # heard even where a script quieted matplotlib
     raised = []
     try:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            try:
-                matplotlib.rc_params_from_file(str(path), use_default_template=False)
-            except (OSError, UnicodeDecodeError, ValueError) as error:
-                raised.append(str(error))
+            matplotlib.rc_params_from_file(str(path), use_default_template=False)
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raised.append(str(error))
     finally:
         logger.removeHandler(heard)
         logger.propagate = propagate
@@ -198,9 +153,7 @@ def style_file_problem(path) -> Optional[str]:
 
 
 def _without_content(message: str) -> str:
-    """matplotlib's complaint about a style file without the file's lines (a path that is
-    not a style file, ``/etc/shadow``, must not be echoed): only a key matplotlib knows and
-    why its value is refused are kept."""
+    """matplotlib's complaint without the file's lines (``/etc/shadow`` must not be echoed)."""
     import difflib
 
     text = message.strip()
@@ -232,10 +185,8 @@ MAX_FIGURE_PIXELS = 20000
 
 def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
     """Why matplotlib cannot draw and save a figure in ``style`` (``None`` if it can): a size
-    or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX, an
-    empty ``axes.prop_cycle``, ...), checked before anything is computed.  Kept per file
-    content: every case of ``reproduce`` checks its style, and the trial costs about 0.3 s."""
-    import hashlib
+    or resolution out of range, or a trial figure failing (``text.usetex`` without LaTeX)."""
+    import hashlib  # lazy: start-up time
 
     path = style_path(style)
     try:
@@ -245,10 +196,10 @@ def style_draw_problem(style: Optional[str] = None) -> Optional[str]:
     return _draw_problem(str(path), digest)
 
 
+# keyed by the file's SHA-256 too (an edited file is checked again): every case of
+# reproduce checks its style, and the trial costs about 0.3 s
 @functools.lru_cache(maxsize=64)
 def _draw_problem(path: str, digest: str) -> Optional[str]:
-    """:func:`style_draw_problem` of the file ``path`` whose content has SHA-256 ``digest``
-    (the key: an edited file is checked again)."""
     import io
 
     import matplotlib.figure
@@ -286,8 +237,7 @@ BASE_STYLE = {"svg.fonttype": "none"}
 
 @contextlib.contextmanager
 def styled(style: Optional[str] = None):
-    """Draw (and save) inside this context: matplotlib's defaults and :data:`BASE_STYLE`
-    with ``style`` on top."""
+    """Draw and save inside this: matplotlib's defaults, :data:`BASE_STYLE`, ``style``."""
     import matplotlib.style
 
     with matplotlib.style.context(["default", BASE_STYLE, str(style_path(style))]):
@@ -297,8 +247,8 @@ def styled(style: Optional[str] = None):
 # --------------------------------------------------------------------------- specs
 @dataclasses.dataclass(frozen=True)
 class Curve:
-    """One line: the rows of the table whose columns equal ``where``, column ``y`` (default:
-    the figure's ``y``) against the figure's ``x``."""
+    """The rows of the table whose columns equal ``where``: column ``y`` (default: the
+    figure's) against the figure's ``x``."""
 
     where: dict
     label: Optional[str]
@@ -326,14 +276,12 @@ class Panel:
 
 @dataclasses.dataclass(frozen=True)
 class LineFigure:
-    """Curves of ``y`` against ``x``; written as ``NAME{suffix}.{format}``.
+    """Curves of ``y`` against ``x``, written as ``NAME{suffix}.{format}``.
 
-    ``annotation`` (math text: what is held fixed) heads the legend, placed at ``legend`` (a
-    matplotlib ``loc``; ``"outside lower center"``: below the axes, for curves that leave no
-    corner free).  ``ratio_to`` adds a lower panel of every curve over that one at equal
-    ``x`` (``ratio_label`` says so there).  ``title`` shows where the style shows titles;
-    ``xlim``, ``ylim``: ``(low, high)`` (``None``: fitted); ``markevery``: a marker on every
-    n-th point of a curve of markers, with a thin line through all of them.
+    ``annotation`` (what is held fixed) heads the legend at ``legend`` (a matplotlib ``loc``;
+    ``"outside ..."``: outside the axes); ``ratio_to`` adds a lower panel of every curve over
+    that one (headed by ``ratio_label``); ``markevery`` thins a curve of markers to every n-th
+    point; ``xlim``, ``ylim``: ``(low, high)``, ``None``: fitted.
     """
 
     suffix: str
@@ -357,8 +305,8 @@ class LineFigure:
 
 @dataclasses.dataclass(frozen=True)
 class SurfaceFigure:
-    """``z`` over the ``(x, y)`` grid: labelled filled contours, one panel per selection
-    (``kind="contour"``), or the 3-D surface of each panel (``kind="surface3d"``)."""
+    """``z`` over the ``(x, y)`` grid of each panel: labelled filled contours
+    (``kind="contour"``) or a 3-D surface (``kind="surface3d"``)."""
 
     suffix: str
     x: str
@@ -382,28 +330,32 @@ def _select(table: pd.DataFrame, where: dict) -> pd.DataFrame:
 
 
 def _curve_data(table: pd.DataFrame, curve: Curve, x: str, y: str) -> Optional[pd.DataFrame]:
-    """The curve's rows sorted by ``x``, as columns ``x``, ``"y"`` and ``"trusted"`` (no
-    :data:`~twosphere_cli.solvers.UNTRUSTED` flag in the ``status``); ``None`` if none."""
+    """The curve's rows sorted by ``x`` as columns ``x``, ``"y"`` and ``"trusted"`` (no
+    :data:`~twosphere_cli.solvers.UNTRUSTED` flag); ``None`` if none."""
     rows = _select(table, curve.where).sort_values(x)
     y = curve.y or y
     if rows.empty or y not in rows:
         return None
     rows = rows.drop_duplicates(x) if curve.y else rows
-    if "status" in rows:
-        # the integers of a computed table, or the names of a CSV read back
+    trusted = np.ones(len(rows), dtype=bool)
+    if "status" in rows:  # the integers of a computed table, or the names of a CSV read back
         trusted = trusted_status(parse_status(rows["status"].to_numpy(object)))
-    else:
-        trusted = np.ones(len(rows), dtype=bool)
     return pd.DataFrame({x: rows[x].to_numpy(), "y": rows[y].to_numpy(dtype=float),
                          "trusted": trusted})
 
 
 def draw(spec, table: pd.DataFrame):
-    """The matplotlib ``Figure`` of ``spec`` drawn from ``table`` (in the current style:
-    call inside :func:`styled`)."""
-    if isinstance(spec, SurfaceFigure):
-        return _surface3d(spec, table) if spec.kind == "surface3d" else _contours(spec, table)
-    return _lines(spec, table)
+    """The matplotlib ``Figure`` of ``spec`` drawn from ``table`` (inside :func:`styled`)."""
+    if not isinstance(spec, SurfaceFigure):
+        return _lines(spec, table)
+    grids = []  # (panel, x, y, Z) of each panel with rows, Z[i, j] at y[i], x[j]
+    for panel in spec.panels:
+        rows = _select(table, panel.where)
+        if not rows.empty:
+            grid = rows.pivot_table(index=spec.y, columns=spec.x, values=spec.z)
+            grids.append((panel, grid.columns.to_numpy(), grid.index.to_numpy(),
+                          grid.to_numpy()))
+    return (_surface3d if spec.kind == "surface3d" else _contours)(spec, grids)
 
 
 def close(figure) -> None:
@@ -426,43 +378,30 @@ _NO_LAYOUT_ENGINE = {"figure.autolayout": False, "figure.constrained_layout.use"
 
 
 def save(figure, path, fmt: str) -> None:
-    """Write a drawn ``figure`` to ``path`` as ``fmt`` (``png``, ``pdf``, ``svg``) in the
-    current style (inside :func:`styled`).  Its layout is computed once, on the first save
-    (:func:`_fix_layout`): matplotlib would lay it out again in a draw of its own before
-    every ``savefig``."""
+    """Write a drawn ``figure`` as ``fmt`` (``png``, ``pdf``, ``svg``), inside :func:`styled`.
+    The layout engine runs once, at ``savefig.dpi``, and is then detached: matplotlib would
+    lay the figure out again before every ``savefig``."""
     import matplotlib
 
     # a figure without a layout engine stays without one: savefig restores "none" as None,
     # which would mean the style's engine
     with matplotlib.rc_context(_NO_LAYOUT_ENGINE):
-        _fix_layout(figure)
+        engine = figure.get_layout_engine()
+        if engine is not None:
+            _plain_tick_labels(figure)
+            dpi, shown = _rc()["savefig.dpi"], figure.dpi
+            figure.dpi = shown if dpi == "figure" else dpi
+            try:
+                engine.execute(figure)
+            finally:
+                figure.dpi = shown
+            figure.set_layout_engine(None)
         figure.savefig(path, format=fmt, **SAVE_OPTIONS.get(fmt, {}))
 
 
-def _fix_layout(figure) -> None:
-    """Run the figure's layout engine once at the style's ``savefig.dpi`` (the text extents
-    it places are those of the pixels written), then detach it (inside
-    :data:`_NO_LAYOUT_ENGINE`): the axes keep their places, and ``savefig`` draws once.
-    Linear tick labels become plain text first (:func:`_plain_tick_labels`)."""
-    engine = figure.get_layout_engine()
-    if engine is None:
-        return
-    _plain_tick_labels(figure)
-    dpi = _rc()["savefig.dpi"]
-    shown = figure.dpi
-    figure.dpi = shown if dpi == "figure" else dpi
-    try:
-        engine.execute(figure)
-    finally:
-        figure.dpi = shown
-    figure.set_layout_engine(None)
-
-
 def _plain_tick_labels(figure) -> None:
-    """Linear axes' tick labels as plain text in the style's font, their offset (``x 10^k``)
-    still math text: matplotlib writes each as ``$\\mathdefault{0.5}$``, the same glyphs,
-    whose math-text layout is about half the cost of laying out a figure.  Only matplotlib's
-    default formatter is replaced (a formatter a figure chose stays)."""
+    """Linear axes' default tick labels as plain text: matplotlib writes ``$\\mathdefault{0.5}$``,
+    the same glyphs, whose math-text layout is about half the cost of laying out a figure."""
     from matplotlib.ticker import ScalarFormatter
 
     class PlainScalarFormatter(ScalarFormatter):
@@ -481,7 +420,7 @@ def _plain_tick_labels(figure) -> None:
 
 # --------------------------------------------------------------------------- axes
 def _titles_shown() -> bool:
-    """Whether the current style shows titles (not with ``axes.titlecolor: none``)."""
+    """Whether the style shows titles (not with ``axes.titlecolor: none``: a caption does)."""
     from matplotlib.colors import to_rgba
 
     color = _rc()["axes.titlecolor"]
@@ -504,9 +443,9 @@ def _flat(columns) -> np.ndarray:
 
 
 def log_ticks(low: float, high: float):
-    """Round ticks of a log axis over ``[low, high]`` and their labels, or ``None`` to keep
-    matplotlib's: 1, 2, 5 per decade on a short axis, decades on a long one; plain numbers
-    between 0.001 and 10^4 (``0.5, 1, 2``), powers of ten beyond."""
+    """Round ticks of a log axis over ``[low, high]`` and their labels (``None``: keep
+    matplotlib's): 1, 2, 5 per decade on a short axis, decades on a long one; plain numbers
+    from 0.001 to 10^4, powers of ten beyond."""
     if not (0 < low < high) or not math.isfinite(high):
         return None
     decades = math.log10(high / low)
@@ -530,9 +469,8 @@ def log_ticks(low: float, high: float):
 
 
 def symlog_threshold(columns) -> float:
-    """The linear range of a symlog axis: a power of ten at or below 1 % of the largest
-    ``|y|`` drawn and below all but the smallest 2 % of the non-zero ``|y|``, so that the
-    curves bend only where they cross zero; 1 where nothing finite and non-zero is drawn."""
+    """The linear range of a symlog axis: a power of ten at most 1 % of the largest ``|y|``
+    and below all but 2 % of the non-zero ``|y|``, so curves bend only where they cross 0."""
     values = np.abs(_flat(columns))
     values = values[np.isfinite(values) & (values > 0)]
     if not values.size:
@@ -547,9 +485,8 @@ SIGNED_LOG_BAND = 0.3
 
 
 def signed_log_thresholds(columns) -> tuple[float, float]:
-    """``(positive, negative)``: where a signed-log axis turns from log to linear above and
-    below zero, each side's :func:`symlog_threshold` of its own values (a side with none
-    takes the other's), so that neither side spends decades on values it does not have."""
+    """``(positive, negative)``: each side's :func:`symlog_threshold` of its own values (a side
+    with none takes the other's), so that neither side spends decades on values it lacks."""
     values = _flat(columns)
     values = values[np.isfinite(values)]
     above, below = values[values > 0], -values[values < 0]
@@ -561,35 +498,32 @@ def signed_log_thresholds(columns) -> tuple[float, float]:
 
 
 def signed_log_functions(positive: float, negative: float, band: float = SIGNED_LOG_BAND):
-    """``(forward, inverse)`` of a signed-log axis: ``log10`` of ``y/positive`` above
-    ``positive``, ``-log10(-y/negative)`` below ``-negative``, linear between them in a band
-    ``band`` decades wide (continuous and increasing: a curve crosses zero only at zero)."""
+    """``(forward, inverse)`` of a signed-log axis: ``+-log10(|y|/threshold)`` beyond each
+    side's threshold, linear in a band ``band`` decades wide between (continuous, increasing)."""
     half = band / 2
 
     def forward(y):
         y = np.asarray(y, dtype=float)
+        threshold = np.where(y >= 0, positive, negative)
         with np.errstate(divide="ignore", invalid="ignore"):
-            up = half + np.log10(np.maximum(y, positive) / positive)
-            down = -half - np.log10(np.maximum(-y, negative) / negative)
-        inside = np.where(y >= 0, half * y / positive, half * y / negative)
-        return np.where(y >= positive, up, np.where(y <= -negative, down, inside))
+            logged = np.sign(y) * (half + np.log10(np.abs(y) / threshold))
+        return np.where(np.abs(y) >= threshold, logged, half * y / threshold)
 
     def inverse(t):
         t = np.asarray(t, dtype=float)
+        threshold = np.where(t >= 0, positive, negative)
         with np.errstate(over="ignore", invalid="ignore"):
-            up = positive * 10.0 ** np.maximum(t - half, 0.0)
-            down = -negative * 10.0 ** np.maximum(-t - half, 0.0)
-        inside = np.where(t >= 0, t / half * positive, t / half * negative)
-        return np.where(t >= half, up, np.where(t <= -half, down, inside))
+            logged = np.sign(t) * threshold * 10.0 ** (np.abs(t) - half)
+        return np.where(np.abs(t) >= half, logged, t / half * threshold)
 
     return forward, inverse
 
 
-def _signed_log_ticks(positive: float, negative: float, above: float, below: float):
-    """Major ticks ``0, +-10^k`` from each side's threshold up to its largest value, ``above``
-    and ``below`` (``0``: none on that side; every second decade on a long side), their
-    label (a function of the value), and minor ticks ``m 10^k``.  With values on both sides
-    the thresholds are minor ticks (a label there would overlap the ``0``)."""
+def _signed_log_ticks(positive: float, negative: float, values: np.ndarray):
+    """Major ticks ``0, +-10^k`` up to the extent of ``values`` (every second decade on a long
+    side), their label function, and minor ticks; with values on both sides the thresholds
+    are minor ticks (a label there would overlap the ``0``)."""
+    above, below = max(values.max(initial=0.0), 0.0), max(-values.min(initial=0.0), 0.0)
     major, minor = [0.0], []
     for sign, low, largest in ((1, positive, above), (-1, negative, below)):
         if largest <= 0:
@@ -613,10 +547,9 @@ def _signed_log_ticks(positive: float, negative: float, above: float, below: flo
 
 
 def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) -> None:
-    """Set the ``x`` or ``y`` scale of ``axes``: ``linear``, ``log`` or ``symlog`` (a signed
-    log, :func:`signed_log_functions`, fitted to ``values`` and the ``limits`` asked; without
-    limits, the values' range with ``margin`` of it beyond each end, on the axis as drawn:
-    matplotlib would add its margins to the values, which a log-like axis does not show)."""
+    """Set the ``x`` or ``y`` scale: ``linear``, ``log`` or ``symlog`` (a signed log fitted to
+    ``values``; without ``limits``, their range with ``margin`` beyond each end on the axis as
+    drawn, where matplotlib would pad the values)."""
     from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 
     setter = getattr(axes, f"set_{which}scale")
@@ -632,9 +565,7 @@ def _set_scale(axes, which: str, scale: str, values, limits=None, margin=0.0) ->
         low, high = forward(np.array([finite.min(), finite.max()]))
         pad = margin * (high - low)
         getattr(axes, f"set_{which}lim")(*inverse(np.array([low - pad, high + pad])))
-    major, label, minor = _signed_log_ticks(positive, negative,
-                                            max(finite.max(initial=0.0), 0.0),
-                                            max(-finite.min(initial=0.0), 0.0))
+    major, label, minor = _signed_log_ticks(positive, negative, finite)
     axis = getattr(axes, f"{which}axis")
     axis.set_major_locator(FixedLocator(major))
     axis.set_major_formatter(FuncFormatter(label))
@@ -665,47 +596,35 @@ def _round_log_axes(panels) -> None:
 
 # --------------------------------------------------------------------------- curves
 #: How points that a solver or optimizer flags as not to be trusted are drawn: faint, lines
-#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why).
+#: dotted, markers crossed (the CSV's ``status`` and ``note`` say why), with one legend entry.
 UNTRUSTED_LABEL = "not trusted (note in the CSV)"
 _UNTRUSTED_STYLE = {"alpha": 0.45}
 
 
-def _plot(axes, x, y, curve: Curve, **extra):
-    return axes.plot(x, y, color=curve.color, label=curve.label,
-                     **{**LINESTYLES[curve.style], **extra})
-
-
-def _thinned(markevery: Optional[int]) -> dict:
-    """A curve of markers thinned to every ``markevery``-th point: the markers, and a thin
-    line through every point (so every computed point is still drawn)."""
-    if not markevery or markevery <= 1:
-        return {}
-    return {"markevery": markevery, "linestyle": "-",
-            "linewidth": 0.5 * _rc()["lines.linewidth"]}
-
-
 def _plot_curve(axes, x, y, trusted, curve: Curve, markevery: Optional[int] = None) -> str:
-    """Draw every point of a curve, its untrusted ones apart (:data:`UNTRUSTED_LABEL`); a
-    curve of markers has one on every point unless ``markevery`` thins them.  Returns how
-    untrusted points were drawn (``"line"``, ``"markers"``; ``""`` if there are none)."""
+    """Draw every point of a curve, the untrusted ones apart; a curve of markers thinned by
+    ``markevery`` keeps a thin line through every point.  Returns how untrusted points were
+    drawn (``"line"``, ``"markers"``, ``""``: none)."""
     x, y, trusted = np.asarray(x), np.asarray(y, dtype=float), np.asarray(trusted, dtype=bool)
     markers = LINESTYLES[curve.style].get("linestyle") == "none"
-    thin = _thinned(markevery) if markers else {}
+    thin = {}
+    if markers and markevery and markevery > 1:
+        thin = {"markevery": markevery, "linestyle": "-",
+                "linewidth": 0.5 * _rc()["lines.linewidth"]}
     if not markers:  # a point with no neighbour on its line is no line: a dot shows it
         shown = trusted & np.isfinite(y)
         alone = shown & ~np.r_[False, shown[:-1]] & ~np.r_[shown[1:], False]
         if alone.any():
             axes.plot(x[alone], y[alone], color=curve.color, label=None, linestyle="none",
                       marker=".")
+    axes.plot(x, np.where(trusted, y, np.nan), color=curve.color, label=curve.label,
+              **{**LINESTYLES[curve.style], **thin})
     if trusted.all():
-        _plot(axes, x, y, curve, **thin)
         return ""
-    if markers:  # no line to break: the trusted points, and the others crossed
-        _plot(axes, x, np.where(trusted, y, np.nan), curve, **thin)
+    if markers:  # no line to break: the others crossed
         axes.plot(x, np.where(trusted, np.nan, y), color=curve.color, label=None,
                   **{"linestyle": "none", **thin, **_UNTRUSTED_STYLE, "marker": "x"})
         return "markers"
-    _plot(axes, x, np.where(trusted, y, np.nan), curve)
     # the untrusted stretches, joined to their trusted neighbours so the line is unbroken
     near = ~trusted | np.r_[~trusted[1:], False] | np.r_[False, ~trusted[:-1]]
     axes.plot(x, np.where(near, y, np.nan), color=curve.color, label=None,
@@ -717,6 +636,7 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
     import matplotlib.pyplot as plt
 
     width, height = _rc()["figure.figsize"]
+    lower = None
     if spec.ratio_to is not None:
         height *= 1.4
         figure, (axes, lower) = plt.subplots(
@@ -724,8 +644,6 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
             gridspec_kw={"height_ratios": (3, 1.3)})
     else:
         figure, axes = plt.subplots(figsize=(width, height), layout="constrained")
-        lower = None
-    linewidth = _rc()["lines.linewidth"]
     drawn = []
     untrusted = set()
     for curve in spec.curves:
@@ -741,17 +659,17 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
                   marker="x" if "markers" in untrusted else "none")
     for line in spec.hlines:
         axes.axhline(line.value, color="0.35" if line.label else "0.6",
-                     linewidth=linewidth * (0.8 if line.label else 0.5), label=line.label,
-                     **LINESTYLES[line.style])
+                     linewidth=_rc()["lines.linewidth"] * (0.8 if line.label else 0.5),
+                     label=line.label, **LINESTYLES[line.style])
     if spec.hlines:  # keep reference lines off the frame
         low, high = axes.get_ylim()
         values = [line.value for line in spec.hlines]
         span = max(high, *values) - min(low, *values)
         axes.set_ylim(min(low, min(values) - 0.05 * span), max(high, max(values) + 0.05 * span))
-    margins = _rc()["axes.xmargin"], _rc()["axes.ymargin"]
-    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim, margins[0])
+    _set_scale(axes, "x", spec.xscale, [d[spec.x] for _, d in drawn], spec.xlim,
+               _rc()["axes.xmargin"])
     _set_scale(axes, "y", spec.yscale, [d["y"] for _, d in drawn]
-               + [[line.value for line in spec.hlines]], spec.ylim, margins[1])
+               + [[line.value for line in spec.hlines]], spec.ylim, _rc()["axes.ymargin"])
     _set_limits(axes, spec)
     for text in _points_not_drawn(spec, drawn):  # said in the legend, never silently left out
         axes.plot([], [], linestyle="none", label=text)
@@ -771,45 +689,38 @@ def _lines(spec: LineFigure, table: pd.DataFrame):
 
 
 def _points_not_drawn(spec: LineFigure, drawn) -> list[str]:
-    """Legend lines for the computed rows a curve could not show: a value that is not
-    finite (its row's ``note`` says why), a value <= 0 on a log axis."""
+    """Legend lines for the rows a curve cannot show: not finite, or <= 0 on a log axis."""
     missing = off_log = 0
     for _, data in drawn:
         x = data[spec.x].to_numpy(dtype=float)
         y = data["y"].to_numpy(dtype=float)
         missing += int(np.sum(~np.isfinite(y)))
         shown = np.isfinite(x) & np.isfinite(y)
-        off = np.zeros(len(y), dtype=bool)
-        if spec.xscale == "log":
-            off |= shown & (x <= 0)
-        if spec.yscale == "log":
-            off |= shown & (y <= 0)
-        off_log += int(np.sum(off))
+        off_log += int(np.sum(shown & (((x <= 0) & (spec.xscale == "log"))
+                                       | ((y <= 0) & (spec.yscale == "log")))))
     counted = ((missing, "not computed (note in the CSV)"),
                (off_log, "$\\leq 0$, not on the log axis (in the CSV)"))
     return [f"{count} point{'s' if count > 1 else ''} {what}" for count, what in counted if count]
 
 
 def _outside_legend(figure, axes, spec: LineFigure, width: float, height: float) -> None:
-    """The legend outside the axes, which keep their size (the figure grows by the legend):
-    below them in two columns if they fit the figure's width, else in one; on a wide
-    figure (a slide, :func:`_wide`) to their right in one column, so it stays landscape."""
+    """The legend outside the axes, which keep their size: to their right on a wide figure
+    (it stays landscape), else below in two columns if they fit, else one."""
     handles, labels = axes.get_legend_handles_labels()
     renderer = figure.canvas.get_renderer()
-    if _wide():
-        legend = figure.legend(handles, labels, loc="outside right upper", ncols=1,
-                               title=spec.annotation or None, alignment="left")
-        box = legend.get_window_extent(renderer)
-        figure.set_size_inches(width + box.width / figure.dpi + 0.05, height)
-        return
-    for columns in (2, 1):
-        legend = figure.legend(handles, labels, loc=spec.legend, ncols=columns,
-                               title=spec.annotation or None)
+    wide = _wide()
+    for columns in (1,) if wide else (2, 1):
+        legend = figure.legend(handles, labels, loc="outside right upper" if wide else spec.legend,
+                               ncols=columns, title=spec.annotation or None,
+                               alignment="left" if wide else "center")
         box = legend.get_window_extent(renderer)
         if columns == 1 or box.width <= 0.98 * figure.bbox.width:
             break
         legend.remove()
-    figure.set_size_inches(width, height + box.height / figure.dpi + 0.05)
+    if wide:
+        figure.set_size_inches(width + box.width / figure.dpi + 0.05, height)
+    else:
+        figure.set_size_inches(width, height + box.height / figure.dpi + 0.05)
 
 
 def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
@@ -833,25 +744,12 @@ def _ratios(lower, spec: LineFigure, table: pd.DataFrame, drawn) -> None:
 
 # --------------------------------------------------------------------------- surfaces
 def _header(figure, spec):
-    """Above the panels of a surface figure: the title (where the style shows titles) and
-    the annotation; returns the text drawn (``None`` if none)."""
+    """The title (where shown) and annotation above a surface figure's panels, or ``None``."""
     title = spec.title if spec.title and _titles_shown() else ""
     text = "\n".join(line for line in (title, spec.annotation) if line)
     if text:
         return figure.suptitle(text, fontsize=None if title else _small_font())
     return None
-
-
-def _panel_grids(spec: SurfaceFigure, table: pd.DataFrame):
-    """``(panel, x, y, Z)`` for each panel with rows (``Z[i, j]`` at ``y[i]``, ``x[j]``)."""
-    grids = []
-    for panel in spec.panels:
-        rows = _select(table, panel.where)
-        if rows.empty:
-            continue
-        grid = rows.pivot_table(index=spec.y, columns=spec.x, values=spec.z)
-        grids.append((panel, grid.columns.to_numpy(), grid.index.to_numpy(), grid.to_numpy()))
-    return grids
 
 
 def _levels(low: float, high: float) -> np.ndarray:
@@ -873,8 +771,8 @@ def _decimals(levels: np.ndarray) -> str:
 
 
 def _label_points(axis, lines, labelled) -> list:
-    """Where to label each contour line: the point nearest mid-height of the panel
-    (alternately a little above and below), well inside the frame."""
+    """Where to label each contour line: nearest mid-height (alternately a little above and
+    below), well inside the frame."""
     to_axes = axis.transData + axis.transAxes.inverted()
     points = []
     for level, path in zip(lines.levels, lines.get_paths()):
@@ -888,11 +786,10 @@ def _label_points(axis, lines, labelled) -> list:
     return points
 
 
-def _contours(spec: SurfaceFigure, table: pd.DataFrame):
+def _contours(spec: SurfaceFigure, grids):
     import matplotlib.pyplot as plt
     from matplotlib.ticker import FormatStrFormatter
 
-    grids = _panel_grids(spec, table)
     count = max(len(grids), 1)
     width, height = _rc()["figure.figsize"]
     rows, columns = (1, count) if _wide() else (count, 1)
@@ -902,14 +799,13 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
                                 squeeze=False, sharex=True, sharey=True)
     panels = axes.ravel()
     levels = _levels(min(np.nanmin(z) for *_, z in grids), max(np.nanmax(z) for *_, z in grids))
-    linewidth = _rc()["lines.linewidth"]
     filled = None
     for axis, (panel, x, y, z) in zip(panels, grids):
         _set_scale(axis, "x", spec.xscale, [x], spec.xlim)
         _set_scale(axis, "y", spec.yscale, [y], spec.ylim)
         filled = axis.contourf(x, y, z, levels=levels, cmap="viridis")
         lines = axis.contour(x, y, z, levels=levels, colors="black",
-                             linewidths=0.45 * linewidth)
+                             linewidths=0.45 * _rc()["lines.linewidth"])
         labelled = levels[1::2]
         labels = axis.clabel(lines, labelled, inline=True, fmt=_decimals(levels),
                              fontsize=_small_font(), manual=_label_points(axis, lines, labelled))
@@ -937,56 +833,48 @@ def _contours(spec: SurfaceFigure, table: pd.DataFrame):
     return figure
 
 
-def _surface_axis(set_ticks, set_labels, values: np.ndarray, scale: str, limits=None):
-    """Coordinates of a 3-D axis, which has no scales of its own: log10 of the values on a
-    log axis, the signed log (:func:`signed_log_functions`) on a symlog one, with round ticks
-    labelled by the values; and the ``limits`` in those coordinates (``None`` if none)."""
+def _surface_axis(axis, values: np.ndarray, scale: str, limits=None):
+    """A 3-D axis's coordinates (it has no scales): log10 on a log axis, the signed log on a
+    symlog one, with round ticks labelled by the values; and ``limits`` in them."""
     if scale == "log":
         ticks = log_ticks(float(values.min()), float(values.max()))
         if ticks is not None:
-            set_ticks(np.log10(ticks[0]))
-            set_labels(ticks[1])
+            axis.set_ticks(np.log10(ticks[0]), ticks[1])
         return np.log10(values), None if limits is None else np.log10(limits)
     if scale == "symlog":
         positive, negative = signed_log_thresholds([values])
         forward, _ = signed_log_functions(positive, negative)
-        major, label, _ = _signed_log_ticks(positive, negative, max(values.max(), 0.0),
-                                            max(-values.min(), 0.0))
+        major, label, _ = _signed_log_ticks(positive, negative, values)
         shown = [v for v in major if values.min() <= v <= values.max()]
-        set_ticks(forward(np.array(shown)))
-        set_labels([label(v) for v in shown])
+        axis.set_ticks(forward(np.array(shown)), [label(v) for v in shown])
         return forward(values), None if limits is None else forward(np.asarray(limits))
     return values, limits
 
 
-def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
+def _surface3d(spec: SurfaceFigure, grids):
     import matplotlib.pyplot as plt
     from matplotlib.font_manager import FontProperties
     from matplotlib.ticker import MaxNLocator
 
-    grids = _panel_grids(spec, table)
     count = max(len(grids), 1)
-    width, height = _rc()["figure.figsize"]
+    width = _rc()["figure.figsize"][0]
     wide = _wide()
     side = 0.85 * width if wide else width  # a square panel: 3-D axes need the room
     # placed by _fit_3d: constrained layout leaves a 3-D axes' labels off its box
     figure = plt.figure(figsize=(side * count, side) if wide else (side, side * count),
                         layout="none")
-    linewidth = _rc()["lines.linewidth"]
     placed = []
     for index, (panel, x, y, z) in enumerate(grids):
         axis = figure.add_subplot(1 if wide else count, count if wide else 1, index + 1,
                                   projection="3d")
-        X, xlim = _surface_axis(axis.set_xticks, axis.set_xticklabels, x, spec.xscale,
-                                spec.xlim)
-        Y, ylim = _surface_axis(axis.set_yticks, axis.set_yticklabels, y, spec.yscale,
-                                spec.ylim)
+        X, xlim = _surface_axis(axis.xaxis, x, spec.xscale, spec.xlim)
+        Y, ylim = _surface_axis(axis.yaxis, y, spec.yscale, spec.ylim)
         X, Y = np.meshgrid(X, Y)
         stride = max(1, round(max(z.shape) / 24))  # a mesh of about 24 lines a side
         axis.plot_surface(X, Y, z, cmap="viridis", rcount=z.shape[0], ccount=z.shape[1],
                           linewidth=0, antialiased=True)
         axis.plot_wireframe(X, Y, z, rstride=stride, cstride=stride, color="black",
-                            linewidth=0.2 * linewidth, alpha=0.5)
+                            linewidth=0.2 * _rc()["lines.linewidth"], alpha=0.5)
         if xlim is not None:
             axis.set_xlim(*xlim)
         if ylim is not None:
@@ -1006,10 +894,9 @@ def _surface3d(spec: SurfaceFigure, table: pd.DataFrame):
 
 
 def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> None:
-    """Place each 3-D axes so that what it draws (box, ticks, labels) fills its share of the
-    figure below the header, centred, with ``margin`` (a fraction of the figure) around; its
-    panel label at the top left of what it draws.  The drawn extent of a 3-D axes is known
-    only once drawn, and its text does not scale with it: three rounds converge."""
+    """Place each 3-D axes so that what it draws fills its share of the figure below the
+    header, its label at the top left.  Its drawn extent is known only once drawn and its
+    text does not scale with it: three rounds converge."""
     if not placed:
         return
     renderer = figure.canvas.get_renderer()
@@ -1018,7 +905,6 @@ def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> N
     if header is not None:  # below the header
         top = header.get_window_extent(renderer).transformed(to_figure).y0 - margin
     count = len(placed)
-    labels = []
     for index, (axis, label) in enumerate(placed):
         if wide:
             cell = (index / count, 0.0, (index + 1) / count, top)
@@ -1035,7 +921,5 @@ def _fit_3d(figure, placed, wide: bool, header=None, margin: float = 0.012) -> N
             left = x0 + ((x1 - x0) - drawn.width * scale) / 2 - (drawn.x0 - box.x0) * scale
             bottom = y0 + ((y1 - y0) - drawn.height * scale) / 2 - (drawn.y0 - box.y0) * scale
             axis.set_position([left, bottom, box.width * scale, box.height * scale])
-        labels.append((text, axis))
-    for text, axis in labels:  # the label over the top left of what its axes draws
         drawn = axis.get_tightbbox(renderer).transformed(to_figure)
-        text.set_x(max(drawn.x0, margin))
+        text.set_x(max(drawn.x0, margin))  # the label over the top left of what it draws
