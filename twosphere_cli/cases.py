@@ -1,13 +1,9 @@
 """TOML case files: the schema, loading, and resolution into one typed :class:`Case`.
 
-A case says what to compute.  Every value may come from a case file or from a flag (flags
-win), on top of the command's defaults; :func:`resolve` merges the three levels in one place,
-validates every value, refuses every key or flag that the command (or its mode) does not
-use, and returns a :class:`Case` whose ``document`` is exactly what runs (defaults filled in,
-package version recorded).  That document is written beside the outputs as
-``NAME.case.toml``, so re-running it reproduces the result.
-
-The schema, annotated: docs/case-files.md.
+:func:`resolve` merges the command's defaults, a case file and flags (flags win), validates
+every value, refuses every key the command's mode does not use (saying why), and returns a
+:class:`Case` whose ``document`` is exactly what runs, written as ``NAME.case.toml``.  The
+schema, annotated: docs/case-files.md.
 """
 
 from __future__ import annotations
@@ -17,7 +13,6 @@ import copy
 import dataclasses
 import difflib
 import math
-import os
 import pathlib
 import re
 import stat
@@ -70,8 +65,7 @@ class CaseError(UserError):
 # --------------------------------------------------------------------------- schema
 @dataclasses.dataclass(frozen=True)
 class Kind:
-    """What a key holds: ``number`` (value spec), ``names`` (list of choices), ``choice``,
-    ``int``, ``bool`` or ``text``."""
+    """What a key holds (a ``number`` is a value spec, ``names`` a name or list of names)."""
 
     kind: str
     choices: Any = ()  # a tuple, or a function giving the names registered now
@@ -123,10 +117,8 @@ SCHEMA: dict[str, Any] = {
     "twosphere_version": Kind("text"),
 }
 
-#: The command line of the case keys that have one: ``(section, key) -> (flag, --help group,
-#: help)``, from data/commands.toml; a command takes the flags of the keys its modes read
-#: (:class:`CommandSpec`).  ``--x/--no-x`` is a switch.  Messages name a key given as a flag
-#: by its flag.
+#: ``(section, key) -> (flag, --help group, help)`` from data/commands.toml (``--x/--no-x``:
+#: a switch); a command takes the flags of the keys its modes read (:class:`CommandSpec`).
 _TEXTS = tomllib.loads(resources.files(data).joinpath("commands.toml").read_text("utf-8"))
 FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
     tuple(key.split(".")): (flag, group, text)
@@ -163,15 +155,10 @@ class FigureOptions:
 
 @dataclasses.dataclass(frozen=True)
 class Case:
-    """One resolved case: what a command computes, exactly, and where it writes.
-
-    ``command`` is canonical, ``mode`` a key of its spec's modes; ``document`` the resolved
-    case (defaults filled in, version recorded), written as ``NAME.case.toml``; ``source``
-    the case file or ``"flags"``.  ``values``: the groups (:data:`GROUPS`) as 0-d or 1-d
-    arrays, not yet combined, converted from units where given (``None`` where unused);
-    ``units``: a swimmer given in units (:class:`Units`; ``None`` for groups);
-    ``settings``: the command's own section, value specs as arrays.
-    """
+    """One resolved case: ``document`` is written as ``NAME.case.toml``; ``source`` is the
+    case file or ``"flags"``; ``values`` the groups (:data:`GROUPS`) as arrays, from units
+    where given (``None`` where unused); ``units`` a swimmer in units (else ``None``);
+    ``settings`` the command's own section, value specs as arrays."""
 
     command: str
     mode: str
@@ -226,9 +213,8 @@ class Case:
                           if k not in ("output", "figure", "title")})
 
     def restyled(self, style: str) -> "Case":
-        """The same case drawn in another figure style (a shipped style's name or a style
-        file, relative to the working directory; checked): ``twosphere reproduce --style``.
-        A case that draws no figure is returned as it is."""
+        """The case drawn in another (checked) style, ``reproduce --style``; one that draws
+        no figure is returned as it is."""
         style = locate_style(style)
         check_style(style)
         if not self.output.figure:
@@ -330,16 +316,17 @@ def parse_flag_value(flag: str, text: str):
 
 
 # --------------------------------------------------------------------------- documents
+#: The kinds a type check alone validates, with what their values must be.
+_TYPED = {"text": (str, "a string"), "bool": (bool, "true or false")}
+
+
 def _check(where: str, kind: Kind, value: Any):
     if kind.kind == "number":
         return _value(where, value)
-    if kind.kind == "text":
-        if not isinstance(value, str):
-            raise CaseError(f"{where} = {value!r} must be a string")
-        return value
-    if kind.kind == "bool":
-        if not isinstance(value, bool):
-            raise CaseError(f"{where} = {value!r} must be true or false")
+    if kind.kind in _TYPED:
+        expected, what = _TYPED[kind.kind]
+        if not isinstance(value, expected):
+            raise CaseError(f"{where} = {value!r} must be {what}")
         return value
     if kind.kind == "int":
         if (isinstance(value, bool) or not isinstance(value, int) or value < kind.minimum
@@ -419,20 +406,16 @@ def command_of(path) -> str:
 
 def load_case(path) -> dict:
     """Read and validate a TOML case file; syntax errors name the line and column.  Only
-    a regular file is read (a FIFO or a device would block or never end)."""
+    a regular file is opened (a FIFO or a device would block or never end)."""
     path = pathlib.Path(path)
     try:
-        # O_NONBLOCK: opening a FIFO does not wait for a writer; it is refused below
-        handle = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        try:
-            if not stat.S_ISREG(os.fstat(handle).st_mode):
-                raise CaseError(f"case file {str(path)!r} is not a regular file (a FIFO, "
-                                "device or directory); give a TOML case file")
-            with os.fdopen(os.dup(handle), "rb") as reader:
-                data = reader.read(MAX_CASE_BYTES + 1)
-        finally:
-            os.close(handle)
+        if not stat.S_ISREG(path.stat().st_mode):
+            raise CaseError(f"case file {str(path)!r} is not a regular file (a FIFO, "
+                            "device or directory); give a TOML case file")
+        with path.open("rb") as reader:
+            data = reader.read(MAX_CASE_BYTES + 1)
     except OSError as error:
+
         raise CaseError(f"cannot read case file {str(path)!r}: {error.strerror}") from None
     if len(data) > MAX_CASE_BYTES:
         raise CaseError(f"case file {str(path)!r} is larger than {MAX_CASE_BYTES >> 20} MiB; "
@@ -482,22 +465,18 @@ def dump_case(case: dict) -> str:
 
 # --------------------------------------------------------------------------- resolution
 #: ((section, keys), (section, their alternatives)): a value given on a higher level (file
-#: over defaults, flag over file) replaces the lower level's alternatives to it, e.g.
-#: ``--eps`` replaces a file's ``stroke``, ``--eta --rho --omega`` replace a default ``R``
-#: range, and ``--delta`` replaces a file's ``optimize.exact_delta`` (which would otherwise
-#: keep its own delta values for the exact optimum).
-ALTERNATIVES = [
-    (("swimmer", ("eps",)), ("swimmer", ("f", "stroke"))),
-    (("swimmer", ("f",)), ("swimmer", ("eps", "stroke"))),
-    (("swimmer", ("stroke",)), ("swimmer", ("eps", "f"))),
-    (("swimmer", GROUP_KEYS), ("swimmer", UNIT_KEYS)),
-    (("swimmer", UNIT_KEYS), ("swimmer", GROUP_KEYS)),
-    (("fluid", ("R",)), ("fluid", FLUID_UNIT_KEYS)),
-    (("fluid", FLUID_UNIT_KEYS), ("fluid", ("R",))),
-    (("fluid", FLUID_UNIT_KEYS), ("power", ("R_a", "S_a"))),  # R_a, S_a of the units
+#: over defaults, flag over file) replaces the lower level's alternatives to it (``--eps`` a
+#: file's ``stroke``, ``--delta`` its ``optimize.exact_delta``, ``--eta --rho --omega`` a
+#: default ``R`` range and the units' ``R_a, S_a``).  Within a set each replaces the others.
+_EXCLUSIVE = [("swimmer", (("eps",), ("f",), ("stroke",))),
+              ("swimmer", (GROUP_KEYS, UNIT_KEYS)), ("fluid", (("R",), FLUID_UNIT_KEYS))]
+ALTERNATIVES = [((section, keys), (section, sum((o for o in sets if o != keys), ())))
+                for section, sets in _EXCLUSIVE for keys in sets] + [
+    (("fluid", FLUID_UNIT_KEYS), ("power", ("R_a", "S_a"))),
     (("fluid", FLUID_UNIT_KEYS), ("navier_stokes", ("R",))),
     (("swimmer", ("delta",)), ("optimize", ("exact_delta",))),
 ]
+
 
 
 def _without_alternatives(lower: dict, higher: dict) -> dict:
@@ -514,9 +493,8 @@ def _without_alternatives(lower: dict, higher: dict) -> dict:
 
 
 def _check_units_replaced(lower: dict, higher: dict, name: "_Names", command: str) -> None:
-    """A swimmer in units replaced by groups leaves its fluid units without their length
-    (``R = a^2 omega rho / eta`` needs ``a``): refuse, unless ``R`` is given too; the advice
-    is the group's unit, and ``--R`` only where the command takes it."""
+    """Refuse groups over a swimmer in units that leave its fluid units without their
+    length (``R = a^2 omega rho / eta`` needs ``a``), unless ``R`` is given too."""
     swimmer, fluid = lower.get("swimmer", {}), lower.get("fluid", {})
     given = [k for k in GROUP_KEYS if k in higher.get("swimmer", {})]
     if (given and any(k in swimmer for k in UNIT_KEYS) and "R" not in higher.get("fluid", {})
@@ -583,8 +561,7 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
 def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
                   grid: bool = False) -> None:
     """Ranges and the no-overlap rule of the groups, worst combination of the lists
-    (``overlap_allowed``: the points that overlap are skipped, see ``--skip-invalid``;
-    ``grid``: the command could skip them, say so)."""
+    (``overlap_allowed``: ``--skip-invalid``; ``grid``: the refusal says it would serve)."""
     least = {k: float(np.min(v)) for k, v in values.items() if k in GROUPS and v is not None}
     try:  # the ranges, in their one place (overflow and overlap are looked at below)
         Swimmer.from_groups(**{**dict.fromkeys(GROUPS, 1.0), **least})
@@ -623,8 +600,7 @@ _UNITS_OF_GROUP = {"xi": ("b", "a"), "delta": ("d", "a"), "eps": ("f", "a"),
 
 
 def _named(error: ParameterError, name: "_Names") -> CaseError:
-    """The swimmer's refusal (``a = 0 is not allowed; a must be > 0``) naming the flag or key
-    the user typed."""
+    """The swimmer's refusal (``a = 0 is not allowed; a must be > 0``) naming what was typed."""
     text = str(error)
     key = text.split(" ", 1)[0]
     section = "fluid" if key in ("R", *FLUID_UNIT_KEYS) else "swimmer"
@@ -632,11 +608,9 @@ def _named(error: ParameterError, name: "_Names") -> CaseError:
 
 
 def _groups_from_units(document: dict, name: _Names, uses: frozenset) -> dict:
-    """The groups of a swimmer given in units (with the fluid in units), validated by
-    :class:`Swimmer` (the one place of the ranges and the no-overlap rule).  A mode that
-    searches ``R`` itself (``uses`` no ``fluid.R``) may leave ``omega`` out (then ``R`` is
-    ``None``), one that chooses ``xi`` (no ``swimmer.xi``) takes no ``b``; ``sweep --over
-    sigma`` sets ``rho_b = rho_a``."""
+    """The groups of a swimmer and fluid in units, validated by :class:`Swimmer`.  A mode
+    that searches ``R`` (``uses`` no ``fluid.R``) may leave ``omega`` out (``R`` is ``None``),
+    one that chooses ``xi`` takes no ``b``; ``sweep --over sigma`` sets ``rho_b = rho_a``."""
     swimmer, fluid = document.get("swimmer", {}), document.get("fluid", {})
     frequency, chosen = "omega" in fluid, ("swimmer", "xi") not in uses
     # what the mode finds itself stands in the checks as a value that cannot fail them
@@ -818,9 +792,8 @@ def check_point_memory(method: Method, name: "_Names") -> None:
 
 def _check_points(document: dict, force: bool, name: "_Names") -> None:
     """Refuse more than :data:`MAX_POINTS` evaluations before any array is made: the outer
-    product of every value list, times the models and methods (and the laws of a V(R)
-    sweep); ``optimize.exact_delta`` stands in for ``swimmer.delta`` of the costly methods,
-    and the S_a of ``--pairs`` go along with R_a."""
+    product of the value lists times the models, methods and laws (``exact_delta`` stands
+    in for ``delta`` of the costly methods; ``--pairs`` pair S_a with R_a)."""
     sizes = {}
     for section, kinds in SCHEMA.items():
         if isinstance(kinds, dict):
@@ -849,8 +822,7 @@ def _check_points(document: dict, force: bool, name: "_Names") -> None:
 
 
 def _check_name(output: dict, name: _Names) -> None:
-    """``output.name`` and ``output.dir`` before anything is made (the file-name rule is
-    :func:`twosphere_cli.output.check_file_name`, which the writer applies too)."""
+    """``output.name`` (:func:`twosphere_cli.output.check_file_name`) and ``output.dir``."""
     try:
         check_file_name(output["name"])
     except OutputError as error:
@@ -866,10 +838,8 @@ def _check_name(output: dict, name: _Names) -> None:
 
 
 def locate_style(style: str, case_path=None) -> str:
-    """A style file as an absolute path, so that the written case finds it from anywhere:
-    relative to the case file that names it, or to the working directory for ``--style``.
-    A shipped style's name, or a path that is no file, is returned as it is (and
-    :func:`check_style` says what is wrong)."""
+    """A style file as an absolute path (relative to the case file naming it, else to the
+    working directory), so the written case finds it; anything else is returned as it is."""
     if style in style_names():
         return style
     located = pathlib.Path(style).expanduser()
@@ -879,8 +849,7 @@ def locate_style(style: str, case_path=None) -> str:
 
 
 def check_style(style: str, label: str = "--style") -> None:
-    """A shipped style's name or a readable style file (checked before anything is
-    computed); ``label`` names the flag or key in the message."""
+    """Refuse what is no shipped style's name or readable style file (``label``: the flag)."""
     try:
         style_path(style)
     except ValueError as error:
@@ -891,8 +860,7 @@ def check_style(style: str, label: str = "--style") -> None:
 
 
 def _math_error(text: str):
-    """Why matplotlib's math text cannot typeset ``text`` (``None`` if it can): an unpaired
-    ``$`` or a bad expression between two.  Checked before anything is computed, and in
+    """Why matplotlib's math text cannot typeset ``text`` (``None`` if it can), checked in
     every style (the paper style hides titles, the talk style draws them)."""
     if "$" not in text:
         return None
@@ -921,12 +889,10 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
             version: str = "", labels: Optional[dict] = None) -> Case:
     """Resolve a case file and flags into one :class:`Case` for ``command`` (or an alias).
 
-    ``flags`` are values from the command line shaped like a case document (``{"swimmer":
-    {"xi": 0.5}}``, numbers parsed by :func:`parse_flag_value`); ``labels`` names them in
-    messages (``(section, key) -> name``; default the flags, :data:`FLAG_NAMES`; the Python
-    API passes its argument names).  ``force`` allows more than :data:`MAX_POINTS` points;
-    ``version`` is recorded as ``twosphere_version``.  Anything the user can correct raises
-    :class:`CaseError` naming the key or flag (a key the mode does not use: with the reason).
+    ``flags`` is shaped like a case document (``{"swimmer": {"xi": 0.5}}``); ``labels`` name
+    its keys in messages (default :data:`FLAG_NAMES`; the Python API passes its argument
+    names); ``force`` allows more than :data:`MAX_POINTS` points; ``version`` is recorded.
+    Anything the user can correct raises :class:`CaseError` naming the key or flag.
     """
     command = canonical_command(command)
     if command not in COMMANDS:
@@ -944,6 +910,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     mode = spec.mode_of(user)
     declared, given = spec.modes[mode], _keys_of(user)
     document = merge(_without_alternatives(declared.defaults(user), user), user)
+
     _check_applies(command, mode, document, given, name)
     document["command"] = command
     stem = (pathlib.Path(path).stem if path is not None
@@ -1021,9 +988,8 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
 
 
 def _check_mode(mode: "Mode", c: "_Checking") -> None:
-    """The checks of a mode, declared by its spec: the figure's quantity, the groups it needs
-    and those that must be single numbers, the ranges and the no-overlap rule of the groups
-    (``--skip-invalid`` where the mode is a grid), then the mode's own ``check``."""
+    """The checks its spec declares: the figure's quantity, the groups needed and single,
+    their ranges and no-overlap rule, then the mode's own ``check``."""
     quantity = c.document.get("figure", {}).get("quantity")
     drawn, also = mode.drawn(c.document), mode.also
     if quantity is not None and drawn and quantity not in drawn + also:
@@ -1047,9 +1013,8 @@ def _keys(section: str, *keys: str) -> frozenset:
 
 
 def _with_units(keys: frozenset, frequency: bool = False) -> frozenset:
-    """``keys`` and, for the swimmer in units, the unit of each group among them
-    (:data:`_UNIT_OF`), the radius ``a`` and the fluid's ``eta``, ``rho`` (and ``omega``
-    where ``frequency`` may be given: a mode that otherwise searches ``R`` itself)."""
+    """``keys`` with, for a swimmer in units, their units (:data:`_UNIT_OF`), ``a``, ``eta``,
+    ``rho`` (and ``omega`` with ``frequency``: a mode that otherwise searches ``R``)."""
     units = {("fluid" if _UNIT_OF[k] == "omega" else "swimmer", _UNIT_OF[k])
              for _, k in keys if k in _UNIT_OF}
     return keys | units | _keys("swimmer", "a") | _keys(
@@ -1066,6 +1031,7 @@ _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
 _MARKERS = _keys("figure", "markevery")
 _SOLVER_DEFAULTS = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
 _DENSITIES = {"sigma_a": 1.0, "sigma_b": 1.0}
+_GROUPS_DEFAULTS = {"swimmer": _DENSITIES, "solver": _SOLVER_DEFAULTS}  # copied by merge
 
 
 def _log_range(start, stop, num):
@@ -1089,22 +1055,19 @@ def _table1_fixes() -> str:
 class Mode:
     """One way a command runs.
 
-    ``uses``: the case keys it reads; any other key given is refused, saying why:
-    ``reasons`` by key, by ``"units"`` (a swimmer or fluid in units), by section, or ``"*"``
-    (texts from data/commands.toml, merged in by :class:`CommandSpec`; here only a function
-    giving one); ``phrase`` names the mode in that message.
-    ``defaults(user)``: its defaults, given what the user set.  ``when(user)``: the mode runs
-    (the first mode of a command whose ``when`` holds; the one without, otherwise).
-    ``needs``: the groups it requires; ``single``: ``(why, *groups)`` that must be one
-    number; ``grid``: a grid of points (``--skip-invalid`` may skip overlapping ones);
-    ``check(c)``: its own checks; ``inertialess``: its recipe takes ``rho = 0`` (the spheres'
-    inertia as ``R_a, R_b``).  ``drawn(doc)``: the quantities drawn by default (a
-    figure each), ``also`` those ``figure.quantity`` may choose instead.  ``name(doc)``: the
-    files' base name without a case file (default the command's), so it says what ran.
+    ``uses``: the case keys it reads; any other key given is refused with a reason from
+    data/commands.toml (by key, ``"units"``, section or ``"*"``; ``reasons`` here: functions
+    giving one), ``phrase`` naming the mode.  ``defaults``: a document, or a function of the
+    user's.  ``when(user)``: the mode runs (else the command's mode without ``when``).
+    ``needs``: the groups required; ``single``: ``(why, *groups)`` that must be one number;
+    ``grid``: ``--skip-invalid`` may skip points; ``check(c)``: its own checks;
+    ``inertialess``: takes ``rho = 0``.  ``drawn(doc)``: the quantities drawn by default,
+    ``also`` the others ``figure.quantity`` may choose; ``name(doc)``: the files' base name
+    without a case file (default the command's).
     """
 
     uses: frozenset
-    defaults: Callable[[dict], dict]
+    defaults: Callable[[dict], dict]  # or a dict: the same whatever the user gives
     reasons: dict = dataclasses.field(default_factory=dict)
     phrase: str = "to {command}"
     when: Optional[Callable[[dict], bool]] = None
@@ -1117,15 +1080,18 @@ class Mode:
     also: tuple = ()
     name: Optional[Callable[[dict], str]] = None
 
+    def __post_init__(self) -> None:  # a dict: the function giving it
+        if isinstance(self.defaults, dict):
+            object.__setattr__(self, "defaults", lambda user, fixed=self.defaults: fixed)
+
+
 
 @dataclasses.dataclass(frozen=True)
 class CommandSpec:
-    """A command, declared once: its ``--help`` text, its modes, the section of its own
-    settings, and whether it takes ``--jobs``/``--scheduler`` (``parallel``) and ``--force``.
-    Its flags are those of the keys its modes read (:data:`FLAGS`), and of the keys in
-    ``refused`` that no mode reads but a user may type (hidden in ``--help``; the mode's
-    reason says why they do not apply, where click would only say "no such option"); its
-    recipe is :data:`twosphere_cli.runs.RECIPES` ``[name]``."""
+    """A command, declared once: its modes, its own settings' section, whether it takes
+    ``--jobs``/``--scheduler`` (``parallel``) and ``--force``.  Its flags are those of the keys
+    its modes read and of ``refused``: keys users type that no mode reads (hidden in
+    ``--help``, refused with the reason); its recipe is ``twosphere_cli.runs.RECIPES[name]``."""
 
     name: str
     modes: dict
@@ -1353,9 +1319,8 @@ def _check_navier_stokes(c: _Checking) -> None:
                         f"{name(*_key_of(values, 'xi'))}); the solver needs delta > 1 + xi")
 
 
-def _solver_swimmer(user: dict) -> dict:
-    """The default swimmer of ``navier-stokes --solve``: the first shipped Navier-Stokes
-    series' (xi = 0.5, delta = 3, neutrally buoyant), so that its data check the solver."""
+def _solver_swimmer() -> dict:
+    """The first shipped Navier-Stokes series' swimmer, so that its data check the solver."""
     series = navier_stokes_document()["series"][0]
     return {key: float(series[key]) for key in ("xi", "delta", "sigma_a", "sigma_b")}
 
@@ -1364,8 +1329,7 @@ _ONE_PAIR = ("optimize-xi draws xi_x(delta) for one pair of densities", "sigma_a
 
 
 def _dimensional(document: dict, quantities: tuple) -> tuple:
-    """The quantities drawn: for a swimmer in units (``swimmer.a``) the dimensional column of
-    each that has one (``R_x -> omega_x``, :data:`UNIT_COLUMNS`)."""
+    """The quantities drawn, dimensional (``R_x -> omega_x``) for a swimmer in units."""
     if "a" not in document.get("swimmer", {}):
         return quantities
     return tuple(q if q == "xi_x" else UNIT_COLUMNS.get(q, q) for q in quantities)
@@ -1374,20 +1338,17 @@ def _dimensional(document: dict, quantities: tuple) -> tuple:
 def _groups_swimmer(user: dict) -> dict:
     """The default densities; ``--over sigma`` sets sigma_b = sigma_a itself."""
     over_sigma = user.get("sweep", {}).get("over") == "sigma"
-    return {"swimmer": {"sigma_a": 1.0} if over_sigma else dict(_DENSITIES),
-            "solver": dict(_SOLVER_DEFAULTS)}
+    return {**_GROUPS_DEFAULTS, "swimmer": {"sigma_a": 1.0} if over_sigma else _DENSITIES}
 
 
 COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec("velocity", parallel=True, modes={"grid": Mode(
-        _SWIMMER_ALL | _SOLVER | _FILES,
-        lambda user: {"swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS)},
-        grid=True, needs=("xi", "delta", "eps", "R"), inertialess=True)}),
+        _SWIMMER_ALL | _SOLVER | _FILES, _GROUPS_DEFAULTS, grid=True, needs=("xi", "delta", "eps", "R"), inertialess=True)}),
     CommandSpec("sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
         "over-R": Mode(
             _SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS | _keys("sweep", "over", "curves"),
-            lambda user: {"swimmer": dict(_DENSITIES), "solver": dict(_SOLVER_DEFAULTS),
-                          "sweep": {"over": "R"}, "fluid": {"R": _log_range(0.01, 100.0, 121)}},
+            {**_GROUPS_DEFAULTS, "sweep": {"over": "R"},
+             "fluid": {"R": _log_range(0.01, 100.0, 121)}},
             phrase="to sweep-R over R", grid=True, needs=("xi", "delta", "eps", "R"),
             check=_check_sweep_R),
         "over-group": Mode(
@@ -1407,9 +1368,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                             frequency=True) | _SOLVER | _DRAWN | _MARKERS
                 | _keys("optimize", "small_amplitude", "exact_delta")
                 | _keys("figure", "quantity"),
-                lambda user: {"swimmer": {**_DENSITIES, "stroke": "d-2a"},
-                              "solver": dict(_SOLVER_DEFAULTS),
-                              "optimize": {"small_amplitude": False}},
+                {"swimmer": {**_DENSITIES, "stroke": "d-2a"}, "solver": _SOLVER_DEFAULTS,
+                 "optimize": {"small_amplitude": False}},
                 drawn=lambda d: ("xi_x", "mean_speed") if "omega" in d.get("fluid", {}) else
                 _dimensional(d, ("xi_x", "R_xx", "V_xx")), needs=("delta",), single=_ONE_PAIR,
                 check=_check_optimize),
@@ -1417,8 +1377,8 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
                 | _keys("solver", "model") | _DRAWN | _MARKERS
                 | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
-                lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]},
-                              "optimize": {"small_amplitude": True}},
+                {"swimmer": _DENSITIES, "solver": {"model": ["oseen-dipole"]},
+                 "optimize": {"small_amplitude": True}},
                 phrase="with [optimize.small_amplitude]",
                 drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx", "omega_2xx"),
                 when=_on("optimize", "small_amplitude"), needs=("delta",), single=_ONE_PAIR,
@@ -1426,8 +1386,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec("expand", force=False, modes={"expansion": Mode(
         _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
         | _keys("solver", "model") | _DRAWN | _MARKERS,
-        lambda user: {"swimmer": dict(_DENSITIES), "solver": {"model": ["oseen-dipole"]}},
-        needs=("xi", "delta", "R"), check=_check_expand,
+        {"swimmer": _DENSITIES, "solver": {"model": ["oseen-dipole"]}}, needs=("xi", "delta", "R"), check=_check_expand,
         single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
                 "sigma_b"))}),
     CommandSpec("power", section="power", refused=_keys("swimmer", "rho_b"), modes={
@@ -1435,7 +1394,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             _with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
             | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
             | _keys("power", "R_a", "S_a", "grid", "table1") | _keys("figure", "quantity"),
-            lambda user: {"swimmer": published.table1().parameters(),
+            lambda user: {"swimmer": published.table1().parameters(),  # read when used
                           "solver": {"model": ["oseen-dipole"],
                                      "method": ["first-harmonic", "exact"]},
                           "power": {"R_a": _log_range(*POWER_R_A_RANGE),
@@ -1443,13 +1402,13 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"), check=_check_power,
             single=("the power study is over (R_a, S_a)", "xi", "delta", "eps")),
         "table1": Mode(
-            _FILES | _keys("power", "table1"), lambda user: {"power": {"table1": True}},
+            _FILES | _keys("power", "table1"), {"power": {"table1": True}},
             phrase="with [power.table1]", when=_on("power", "table1"),
             reasons={"*": _table1_fixes})}),
     CommandSpec("relaxation", section="relaxation", force=False, modes={"relaxation": Mode(
         _keys("relaxation", "omega", "chi0", "gamma", "chi02", "gamma2") | _DRAWN,
-        lambda user: {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0,
-                                     "gamma": 1.0, "chi02": -1.0, "gamma2": 10.0}},
+        {"relaxation": {"omega": _log_range(0.01, 1000.0, 241), "chi0": 1.0, "gamma": 1.0,
+                        "chi02": -1.0, "gamma2": 10.0}},
         check=_check_relaxation)}),
     CommandSpec(
         "navier-stokes", section="navier_stokes", force=False,
@@ -1460,13 +1419,13 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             "comparison": Mode(
                 _keys("solver", "model") | _DRAWN | _MARKERS
                 | _keys("navier_stokes", "R", "solve"),
-                lambda user: {"solver": {"model": list(MEASURED_MODELS)},
-                              "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
+                {"solver": {"model": list(MEASURED_MODELS)},
+                 "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
                 check=_check_navier_stokes),
             "solve": Mode(
                 _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
                 | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
-                lambda user: {"swimmer": _solver_swimmer(user),
+                lambda user: {"swimmer": _solver_swimmer(),  # read when used
                               "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
                 phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
                 single=("the solver computes v2(R) of one swimmer a run", "xi", "delta",
@@ -1474,7 +1433,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
             "optimum": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
                 | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
-                lambda user: {"swimmer": {k: v for k, v in _solver_swimmer(user).items()
+                lambda user: {"swimmer": {k: v for k, v in _solver_swimmer().items()
                                           if k != "xi"},
                               "solver": {"model": list(MEASURED_MODELS)},
                               "navier_stokes": {"optimum": True}},
@@ -1491,8 +1450,8 @@ def canonical_command(name: str) -> str:
 
 
 def figure_quantities(command: str, mode: str, document: dict):
-    """``(drawn, also)``: the quantities a mode draws by default (one figure each) and the
-    others ``figure.quantity`` may choose instead; ``((), ())`` where it draws one figure of
-    its own."""
+    """``(drawn, also)``: what a mode draws by default (a figure each) and what else
+    ``figure.quantity`` may choose; ``((), ())`` where it draws one figure of its own."""
+
     spec = COMMANDS[command].modes[mode]
     return spec.drawn(document), spec.also
