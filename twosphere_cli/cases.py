@@ -153,8 +153,22 @@ class FigureOptions:
     markevery: Optional[int] = None
 
 
+class _Solver:
+    """The ``[solver]`` lists of a resolved ``document`` (names, or objects from Python)."""
+
+    document: dict
+
+    @property
+    def models(self) -> tuple:
+        return tuple(self.document.get("solver", {}).get("model", ()))
+
+    @property
+    def methods(self) -> tuple:
+        return tuple(self.document.get("solver", {}).get("method", ()))
+
+
 @dataclasses.dataclass(frozen=True)
-class Case:
+class Case(_Solver):
     """One resolved case: ``document`` is written as ``NAME.case.toml``; ``source`` is the
     case file or ``"flags"``; ``values`` the groups (:data:`GROUPS`) as arrays, from units
     where given (``None`` where unused); ``units`` a swimmer in units (else ``None``);
@@ -168,14 +182,6 @@ class Case:
     units: Optional[Units]
     settings: dict
     output: Output
-
-    @property
-    def models(self) -> tuple:
-        return tuple(self.document.get("solver", {}).get("model", ()))
-
-    @property
-    def methods(self) -> tuple:
-        return tuple(self.document.get("solver", {}).get("method", ()))
 
     @property
     def harmonics(self) -> Optional[int]:
@@ -288,9 +294,7 @@ def values_of(spec) -> np.ndarray:
 
 def _spec_size(spec) -> int:
     """How many numbers a validated value spec stands for, without making them."""
-    if isinstance(spec, dict):
-        return int(spec["num"])
-    return len(spec) if isinstance(spec, list) else 1
+    return int(spec["num"]) if isinstance(spec, dict) else np.size(spec)
 
 
 def parse_flag_value(flag: str, text: str):
@@ -794,12 +798,9 @@ def _check_points(document: dict, force: bool, name: "_Names") -> None:
     """Refuse more than :data:`MAX_POINTS` evaluations before any array is made: the outer
     product of the value lists times the models, methods and laws (``exact_delta`` stands
     in for ``delta`` of the costly methods; ``--pairs`` pair S_a with R_a)."""
-    sizes = {}
-    for section, kinds in SCHEMA.items():
-        if isinstance(kinds, dict):
-            for key, value in document.get(section, {}).items():
-                if kinds.get(key) is NUMBER:
-                    sizes[(section, key)] = _spec_size(value)
+    sizes = {(section, key): _spec_size(value) for section, kinds in SCHEMA.items()
+             if isinstance(kinds, dict) for key, value in document.get(section, {}).items()
+             if kinds.get(key) is NUMBER}
     if document.get("power", {}).get("grid") is False:
         sizes.pop(("power", "S_a"), None)
     exact_delta = sizes.pop(("optimize", "exact_delta"), None)
@@ -878,11 +879,8 @@ def _math_error(text: str):
 
 def _settings(section: Optional[str], document: dict) -> dict:
     """The command's own section, value specs as arrays."""
-    settings = dict(document.get(section, {})) if section else {}
-    for key, value in settings.items():
-        if SCHEMA[section].get(key) is NUMBER:
-            settings[key] = values_of(value)
-    return settings
+    return {key: values_of(value) if SCHEMA[section].get(key) is NUMBER else value
+            for key, value in document.get(section, {}).items()} if section else {}
 
 
 def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: bool = False,
@@ -1128,7 +1126,7 @@ class CommandSpec:
 
 
 @dataclasses.dataclass
-class _Checking:
+class _Checking(_Solver):
     """What a mode's checks look at."""
 
     document: dict
@@ -1137,13 +1135,6 @@ class _Checking:
     name: "_Names"
     given: set
 
-    @property
-    def methods(self) -> list:
-        return self.document.get("solver", {}).get("method", [])
-
-    @property
-    def models(self) -> list:
-        return self.document.get("solver", {}).get("model", [])
 
 
 def _check_sweep_R(c: _Checking) -> None:
