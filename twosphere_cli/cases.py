@@ -169,15 +169,14 @@ class _Solver:
 
 @dataclasses.dataclass(frozen=True)
 class Case(_Solver):
-    """One resolved case: ``document`` is written as ``NAME.case.toml``; ``source`` is the
-    case file or ``"flags"``; ``values`` the groups (:data:`GROUPS`) as arrays, from units
-    where given (``None`` where unused); ``units`` a swimmer in units (else ``None``);
-    ``settings`` the command's own section, value specs as arrays."""
+    """One resolved case: ``document`` is written as ``NAME.case.toml``; ``values`` the
+    groups (:data:`GROUPS`) as arrays, from units where given (``None`` where unused);
+    ``units`` a swimmer in units (else ``None``); ``settings`` the command's own section,
+    value specs as arrays."""
 
     command: str
     mode: str
     document: dict
-    source: str
     values: dict
     units: Optional[Units]
     settings: dict
@@ -419,7 +418,6 @@ def load_case(path) -> dict:
         with path.open("rb") as reader:
             data = reader.read(MAX_CASE_BYTES + 1)
     except OSError as error:
-
         raise CaseError(f"cannot read case file {str(path)!r}: {error.strerror}") from None
     if len(data) > MAX_CASE_BYTES:
         raise CaseError(f"case file {str(path)!r} is larger than {MAX_CASE_BYTES >> 20} MiB; "
@@ -480,7 +478,6 @@ ALTERNATIVES = [((section, keys), (section, sum((o for o in sets if o != keys), 
     (("fluid", FLUID_UNIT_KEYS), ("navier_stokes", ("R",))),
     (("swimmer", ("delta",)), ("optimize", ("exact_delta",))),
 ]
-
 
 
 def _without_alternatives(lower: dict, higher: dict) -> dict:
@@ -703,9 +700,9 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
         if key in document.get(section, {}) and other in document.get(section, {}):
             raise CaseError(f"{name(section, key)} and {name(section, other)} are mutually "
                             f"exclusive (swimmer.{key} and swimmer.{other}: give one)")
-    if "R" in fluid and any(k in fluid for k in FLUID_UNIT_KEYS):
-        given = next(k for k in FLUID_UNIT_KEYS if k in fluid)
-        raise CaseError(f"{name('fluid', 'R')} and {name('fluid', given)} are mutually "
+    fluid_units = [k for k in FLUID_UNIT_KEYS if k in fluid]
+    if "R" in fluid and fluid_units:
+        raise CaseError(f"{name('fluid', 'R')} and {name('fluid', fluid_units[0])} are mutually "
                         "exclusive (fluid.R, or fluid.eta, rho and omega)")
     if units and groups:  # the pair that gives one quantity twice, if there is one
         group, unit = next(((g, u) for g, u in _UNIT_OF.items() if g in groups and u in units),
@@ -722,11 +719,10 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
         return _groups_from_units(document, name, uses)
     out: dict[str, Any] = {key: values_of(swimmer[key]) if key in swimmer else None
                            for key in GROUP_KEYS}
-    if any(k in fluid for k in FLUID_UNIT_KEYS) and ("fluid", "R") not in uses:
-        given = next(k for k in FLUID_UNIT_KEYS if k in fluid)
-        raise CaseError(f"{name('fluid', given)} applies here only with the swimmer in units "
-                        "(--a --b --d --f --rho-a --rho-b), not as groups")
-    if any(k in fluid for k in FLUID_UNIT_KEYS):
+    if fluid_units and ("fluid", "R") not in uses:
+        raise CaseError(f"{name('fluid', fluid_units[0])} applies here only with the swimmer in "
+                        "units (--a --b --d --f --rho-a --rho-b), not as groups")
+    if fluid_units:
         missing = [k for k in FLUID_UNIT_KEYS if k not in fluid]
         if missing:
             raise CaseError("fluid in units needs " + ", ".join("fluid." + k for k in missing))
@@ -908,7 +904,6 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
     mode = spec.mode_of(user)
     declared, given = spec.modes[mode], _keys_of(user)
     document = merge(_without_alternatives(declared.defaults(user), user), user)
-
     _check_applies(command, mode, document, given, name)
     document["command"] = command
     stem = (pathlib.Path(path).stem if path is not None
@@ -977,7 +972,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
                         f"{', '.join(takers)} only; {command} works with "
                         "R = a^2 omega rho/eta > 0")
     _check_mode(declared, _Checking(document, values, settings, name, given))
-    return Case(command=command, mode=mode, document=document, source=source,
+    return Case(command=command, mode=mode, document=document,
                 values={k: v for k, v in values.items() if k != "units"},
                 units=values.get("units"), settings=settings,
                 output=Output(dir=output.get("dir"), name=output.get("name", stem),
@@ -1083,7 +1078,6 @@ class Mode:
             object.__setattr__(self, "defaults", lambda user, fixed=self.defaults: fixed)
 
 
-
 @dataclasses.dataclass(frozen=True)
 class CommandSpec:
     """A command, declared once: its modes, its own settings' section, whether it takes
@@ -1134,7 +1128,6 @@ class _Checking(_Solver):
     settings: dict
     name: "_Names"
     given: set
-
 
 
 def _check_sweep_R(c: _Checking) -> None:
@@ -1443,6 +1436,5 @@ def canonical_command(name: str) -> str:
 def figure_quantities(command: str, mode: str, document: dict):
     """``(drawn, also)``: what a mode draws by default (a figure each) and what else
     ``figure.quantity`` may choose; ``((), ())`` where it draws one figure of its own."""
-
     spec = COMMANDS[command].modes[mode]
     return spec.drawn(document), spec.also
