@@ -324,6 +324,8 @@ _TYPED = {"text": (str, "a string"), "bool": (bool, "true or false")}
 
 
 def _check(where: str, kind: Kind, value: Any):
+    # the choices are looked up now: a registry may have grown
+    choices = kind.choices() if callable(kind.choices) else kind.choices
     if kind.kind == "number":
         return _value(where, value)
     if kind.kind in _TYPED:
@@ -348,13 +350,10 @@ def _check(where: str, kind: Kind, value: Any):
                             "< HIGH")
         return [low, high]
     if kind.kind == "choice":
-        choices = kind.choices() if callable(kind.choices) else kind.choices
         if value not in choices:
             raise CaseError(f"{where} = {value!r} is not allowed; allowed: {', '.join(choices)}")
         return value
-    # names: a string or a list of strings from the choices (looked up now: a registry may
-    # have grown), or from Python the objects they name (a Model)
-    choices = kind.choices() if callable(kind.choices) else kind.choices
+    # names: a string or a list of strings from the choices, or from Python their objects
     names = [value] if isinstance(value, (str, Model, Method)) else value
     if not isinstance(names, list) or not names or not all(
             isinstance(n, str) or (isinstance(n, (Model, Method)) and kind.objects)
