@@ -27,7 +27,7 @@ from . import data, published
 from .data import navier_stokes_document
 from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
-from .output import OutputError, check_file_name
+from .output import NAME_MAX, OutputError, check_file_name
 from .studies.optimize import STROKES
 from .studies.reproduction import MEASURED_MODELS
 from .studies.tables import (CURVE_R_RANGE, LAWS, POWER_R_A_RANGE, POWER_S_A_RANGE, SWEPT,
@@ -53,8 +53,6 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 MAX_POINTS = 20_000_000
 #: The largest magnitude of a relaxation parameter (see the check of that command).
 RELAXATION_MAX = 1e100
-#: The longest file or directory name most file systems take, in bytes.
-NAME_MAX = 255
 #: A case file is a few hundred bytes; anything beyond this is not one.
 MAX_CASE_BYTES = 1 << 20
 
@@ -521,14 +519,11 @@ class _Names:
         return self.labels.get((section, key), f"{section}.{key}").split("/")[0]
 
     def __call__(self, section: str, key: str) -> str:
-        if (section, key) in self.from_flags:
-            flag = self.labels.get((section, key), f"{section}.{key}")
-            if "/" in flag:  # a --x/--no-x pair: the one given
-                positive, negative = flag.split("/")
-                return positive if self.flags[section][key] else negative
-            return flag
-        where = f"{self.path}: " if self.path else ""
-        return f"{where}{section}.{key}"
+        if (section, key) not in self.from_flags:
+            return f"{self.path}: {section}.{key}" if self.path else f"{section}.{key}"
+        flag = self.labels.get((section, key), f"{section}.{key}")
+        positive, _, negative = flag.partition("/")  # a --x/--no-x pair: the one given
+        return negative if negative and not self.flags[section][key] else positive
 
 
 def _keys_of(document: dict) -> set[tuple[str, str]]:
@@ -1019,9 +1014,12 @@ _SOLVER = _keys("solver", "model", "method", "harmonics")
 _FILES = _keys("output", "dir", "name")
 _DRAWN = _FILES | _keys("output", "figure", "figure_formats") | _keys(
     "figure", "xscale", "yscale", "xlim", "ylim", "style", "annotation")
-#: What figures of curves drawn as markers read besides (not surfaces, not Fig. 1's lines).
-_MARKERS = _keys("figure", "markevery")
-_SOLVER_DEFAULTS = {"model": ["oseen-dipole"], "method": ["first-harmonic"]}
+#: What figures of curves drawn as markers read (not surfaces, not Fig. 1's lines).
+_MARKERS = _DRAWN | _keys("figure", "markevery")
+_QUANTITY = _keys("figure", "quantity")
+_MODEL = _keys("solver", "model")
+_OSEEN = {"model": ["oseen-dipole"]}
+_SOLVER_DEFAULTS = {**_OSEEN, "method": ["first-harmonic"]}
 _DENSITIES = {"sigma_a": 1.0, "sigma_b": 1.0}
 _GROUPS_DEFAULTS = {"swimmer": _DENSITIES, "solver": _SOLVER_DEFAULTS}  # copied by merge
 
@@ -1326,17 +1324,18 @@ def _groups_swimmer(user: dict) -> dict:
 
 COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec("velocity", parallel=True, modes={"grid": Mode(
-        _SWIMMER_ALL | _SOLVER | _FILES, _GROUPS_DEFAULTS, grid=True, needs=("xi", "delta", "eps", "R"), inertialess=True)}),
+        _SWIMMER_ALL | _SOLVER | _FILES, _GROUPS_DEFAULTS, grid=True,
+        needs=("xi", "delta", "eps", "R"), inertialess=True)}),
     CommandSpec("sweep-R", aliases=("sweep",), section="sweep", parallel=True, modes={
         "over-R": Mode(
-            _SWIMMER_ALL | _SOLVER | _DRAWN | _MARKERS | _keys("sweep", "over", "curves"),
+            _SWIMMER_ALL | _SOLVER | _MARKERS | _keys("sweep", "over", "curves"),
             {**_GROUPS_DEFAULTS, "sweep": {"over": "R"},
              "fluid": {"R": _log_range(0.01, 100.0, 121)}},
             phrase="to sweep-R over R", grid=True, needs=("xi", "delta", "eps", "R"),
             check=_check_sweep_R),
         "over-group": Mode(
-            _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _DRAWN
-            | _MARKERS | _keys("sweep", "over", "find") | _keys("figure", "quantity"),
+            _with_units(_keys("swimmer", *GROUP_KEYS, "skip_invalid")) | _SOLVER | _MARKERS
+            | _keys("sweep", "over", "find") | _QUANTITY,
             _groups_swimmer, phrase="with [sweep.over] {over}", grid=True,
             needs=("xi", "delta", "eps"), check=_check_sweep_over,
             name=lambda d: f"sweep-{d['sweep']['over']}",
@@ -1348,38 +1347,34 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
         refused=_keys("swimmer", "xi", "b"), modes={  # typed by users: refused with the reason
             "large-amplitude": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b", "eps", "stroke"),
-                            frequency=True) | _SOLVER | _DRAWN | _MARKERS
-                | _keys("optimize", "small_amplitude", "exact_delta")
-                | _keys("figure", "quantity"),
+                            frequency=True) | _SOLVER | _MARKERS | _QUANTITY
+                | _keys("optimize", "small_amplitude", "exact_delta"),
                 {"swimmer": {**_DENSITIES, "stroke": "d-2a"}, "solver": _SOLVER_DEFAULTS,
                  "optimize": {"small_amplitude": False}},
                 drawn=lambda d: ("xi_x", "mean_speed") if "omega" in d.get("fluid", {}) else
                 _dimensional(d, ("xi_x", "R_xx", "V_xx")), needs=("delta",), single=_ONE_PAIR,
                 check=_check_optimize),
             "small-amplitude": Mode(
-                _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
-                | _keys("solver", "model") | _DRAWN | _MARKERS
-                | _keys("optimize", "small_amplitude") | _keys("figure", "quantity"),
-                {"swimmer": _DENSITIES, "solver": {"model": ["oseen-dipole"]},
-                 "optimize": {"small_amplitude": True}},
+                _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b")) | _MODEL | _MARKERS
+                | _keys("optimize", "small_amplitude") | _QUANTITY,
+                {"swimmer": _DENSITIES, "solver": _OSEEN, "optimize": {"small_amplitude": True}},
                 phrase="with [optimize.small_amplitude]",
                 drawn=lambda d: ("xi_x", "V_2xx_per_eps2"), also=("R_2xx", "omega_2xx"),
                 when=_on("optimize", "small_amplitude"), needs=("delta",), single=_ONE_PAIR,
                 check=_check_optimize)}),
     CommandSpec("expand", force=False, modes={"expansion": Mode(
         _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
-        | _keys("solver", "model") | _DRAWN | _MARKERS,
-        {"swimmer": _DENSITIES, "solver": {"model": ["oseen-dipole"]}}, needs=("xi", "delta", "R"), check=_check_expand,
+        | _MODEL | _MARKERS, {"swimmer": _DENSITIES, "solver": _OSEEN},
+        needs=("xi", "delta", "R"), check=_check_expand,
         single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
                 "sigma_b"))}),
     CommandSpec("power", section="power", refused=_keys("swimmer", "rho_b"), modes={
         "grid": Mode(  # by default Table I's swimmer (Sec. VIII)
             _with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
-            | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN
-            | _keys("power", "R_a", "S_a", "grid", "table1") | _keys("figure", "quantity"),
+            | _keys("swimmer", "rho_a") | _SOLVER | _DRAWN | _QUANTITY
+            | _keys("power", "R_a", "S_a", "grid", "table1"),
             lambda user: {"swimmer": published.table1().parameters(),  # read when used
-                          "solver": {"model": ["oseen-dipole"],
-                                     "method": ["first-harmonic", "exact"]},
+                          "solver": {**_OSEEN, "method": ["first-harmonic", "exact"]},
                           "power": {"R_a": _log_range(*POWER_R_A_RANGE),
                                     "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
             drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"), check=_check_power,
@@ -1400,14 +1395,13 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                  | _keys("solver", "method", "harmonics")),
         modes={
             "comparison": Mode(
-                _keys("solver", "model") | _DRAWN | _MARKERS
-                | _keys("navier_stokes", "R", "solve"),
+                _MODEL | _MARKERS | _keys("navier_stokes", "R", "solve"),
                 {"solver": {"model": list(MEASURED_MODELS)},
                  "navier_stokes": {"R": _log_range(*CURVE_R_RANGE)}},
                 check=_check_navier_stokes),
             "solve": Mode(
                 _with_units(_keys("swimmer", "xi", "delta", "sigma_a", "sigma_b"), frequency=True)
-                | _DRAWN | _MARKERS | _keys("navier_stokes", "R", "solve"),
+                | _MARKERS | _keys("navier_stokes", "R", "solve"),
                 lambda user: {"swimmer": _solver_swimmer(),  # read when used
                               "navier_stokes": {"R": [1.0, 10.0, 100.0], "solve": True}},
                 phrase="with [navier_stokes.solve]", when=_on("navier_stokes", "solve"),
@@ -1415,7 +1409,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                         "sigma_a", "sigma_b"), check=_check_navier_stokes),
             "optimum": Mode(
                 _with_units(_keys("swimmer", "delta", "sigma_a", "sigma_b"))
-                | _keys("solver", "model") | _keys("navier_stokes", "optimum") | _FILES,
+                | _MODEL | _keys("navier_stokes", "optimum") | _FILES,
                 lambda user: {"swimmer": {k: v for k, v in _solver_swimmer().items()
                                           if k != "xi"},
                               "solver": {"model": list(MEASURED_MODELS)},
