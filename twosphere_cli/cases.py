@@ -136,19 +136,11 @@ class Output:
     figure_formats: tuple[str, ...] = ("png",)
 
 
-@dataclasses.dataclass(frozen=True)
-class FigureOptions:
-    """The ``[figure]`` keys (``None``: the command's default; ``style``: a shipped style's
-    name or a style file, :func:`twosphere_cli.figures.style_path`; limits ``(low, high)``)."""
-
-    quantity: Optional[str] = None
-    xscale: Optional[str] = None
-    yscale: Optional[str] = None
-    style: Optional[str] = None
-    annotation: Optional[str] = None
-    xlim: Optional[tuple[float, float]] = None
-    ylim: Optional[tuple[float, float]] = None
-    markevery: Optional[int] = None
+#: The ``[figure]`` keys of :data:`SCHEMA`, a field each (``None``: the command's default;
+#: ``style``: :func:`twosphere_cli.figures.style_path`; limits ``(low, high)``).
+FigureOptions = dataclasses.make_dataclass(
+    "FigureOptions", [(key, Any, None) for key in SCHEMA["figure"]], frozen=True)
+FigureOptions.__module__ = __name__  # so that it pickles (make_dataclass names "types")
 
 
 class _Solver:
@@ -566,9 +558,8 @@ def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
     R = values.get("R")
     for key in ("sigma_a", "sigma_b"):  # the solvers work with rho_a = R sigma_a
         if R is not None and values.get(key) is not None and "R_a" not in values:
-            with np.errstate(all="ignore"):
-                product = float(np.max(R)) * float(np.max(values[key]))
-            if not np.isfinite(product):
+            product = float(np.max(R)) * float(np.max(values[key]))  # inf on overflow
+            if not math.isfinite(product):
                 raise CaseError(f"R {key} overflows double precision ({name('fluid', 'R')}, "
                                 f"{name('swimmer', key)}); give smaller values")
     eps = values.get("eps")
