@@ -13,6 +13,7 @@ import copy
 import dataclasses
 import difflib
 import math
+import os
 import pathlib
 import re
 import stat
@@ -136,11 +137,19 @@ class Output:
     figure_formats: tuple[str, ...] = ("png",)
 
 
-#: The ``[figure]`` keys of :data:`SCHEMA`, a field each (``None``: the command's default;
-#: ``style``: :func:`twosphere_cli.figures.style_path`; limits ``(low, high)``).
-FigureOptions = dataclasses.make_dataclass(
-    "FigureOptions", [(key, Any, None) for key in SCHEMA["figure"]], frozen=True)
-FigureOptions.__module__ = __name__  # so that it pickles (make_dataclass names "types")
+@dataclasses.dataclass(frozen=True)
+class FigureOptions:
+    """The ``[figure]`` keys (``None``: the command's default; ``style``: a shipped style's
+    name or a style file, :func:`twosphere_cli.figures.style_path`; limits ``(low, high)``)."""
+
+    quantity: Optional[str] = None
+    xscale: Optional[str] = None
+    yscale: Optional[str] = None
+    xlim: Optional[tuple[float, float]] = None
+    ylim: Optional[tuple[float, float]] = None
+    markevery: Optional[int] = None
+    style: Optional[str] = None
+    annotation: Optional[str] = None
 
 
 class _Solver:
@@ -401,10 +410,11 @@ def load_case(path) -> dict:
     a regular file is opened (a FIFO or a device would block or never end)."""
     path = pathlib.Path(path)
     try:
-        if not stat.S_ISREG(path.stat().st_mode):
-            raise CaseError(f"case file {str(path)!r} is not a regular file (a FIFO, "
-                            "device or directory); give a TOML case file")
-        with path.open("rb") as reader:
+        # O_NONBLOCK: opening a FIFO does not wait for a writer (no race with a check first)
+        with open(os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)), "rb") as reader:
+            if not stat.S_ISREG(os.fstat(reader.fileno()).st_mode):
+                raise CaseError(f"case file {str(path)!r} is not a regular file (a FIFO, "
+                                "device or directory); give a TOML case file")
             data = reader.read(MAX_CASE_BYTES + 1)
     except OSError as error:
         raise CaseError(f"cannot read case file {str(path)!r}: {error.strerror}") from None
