@@ -315,6 +315,8 @@ def test_interrupt_exits_130_and_keeps_outputs(workdir, monkeypatch):
 
 LONG_SWEEP = ["sweep-R", "--xi", "0.5", "--delta", "3.5", "--eps", "2",
               "--R", "0.01:100:300000:log", "--method", "exact", "--out", "out", "--name", "run"]
+#: A sweep that reaches its writing at once (the pauses of SLOW_WRITES hold it there).
+SHORT_SWEEP = [*LONG_SWEEP[:8], "0.01:100:2000:log", *LONG_SWEEP[9:]]
 
 
 #: Run the CLI with every staged file's write followed by a pause, so that a signal sent
@@ -380,7 +382,7 @@ def _wait_for_guard(process, timeout=60.0):
 @pytest.mark.slow
 def test_sigterm_while_writing_loses_nothing(workdir):
     before = snapshot(workdir / "out")
-    process = _start(workdir, LONG_SWEEP, slow_writes=True)
+    process = _start(workdir, SHORT_SWEEP, slow_writes=True)
     staged = _wait_for_staging(process, workdir / "out")
     process.send_signal(signal.SIGTERM)
     _, stderr = process.communicate(timeout=60)
