@@ -8,6 +8,11 @@ The CI set uses the default mesh at few points (about a minute on an idle core);
 
 from __future__ import annotations
 
+import signal
+import subprocess
+import sys
+import textwrap
+
 import numpy as np
 import pytest
 
@@ -259,19 +264,24 @@ def test_bad_input_is_refused(kwargs, match):
 
 
 # --------------------------------------------------------------------- the process it runs in
-def test_meshing_leaves_a_closed_pipe_an_error_not_a_kill():
-    """gmsh's initialization resets SIGPIPE to its default under Python: a run that made a
-    mesh and then wrote to a closed pipe (a stopped pool worker's, ``| head``) died of the
-    signal (CI: pytest killed, exit 141) instead of seeing BrokenPipeError."""
-    import subprocess
-    import sys
-    import textwrap
-
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
+def test_meshing_leaves_the_signal_dispositions_as_they_were():
+    """gmsh's initialization sets most signals back to their defaults under Python: a run
+    that made a mesh then died of a write to a closed pipe (a stopped pool worker's,
+    ``| head``; CI: pytest killed, exit 141) instead of seeing BrokenPipeError, and one
+    under nohup would have died of SIGHUP.  The child starts as nohup and ``cmd &`` do."""
     script = textwrap.dedent("""
         import os
         from twosphere_cli.solvers.navier_stokes import MESH_LEVELS
         from twosphere_cli.solvers.navier_stokes.mesh import sphere_mesh
+
+        def ignored():
+            with open("/proc/self/status") as status:
+                return next(line.split()[1] for line in status if line.startswith("SigIgn"))
+
+        before = ignored()
         sphere_mesh(1.0, MESH_LEVELS["coarse"])
+        print("unchanged" if ignored() == before else f"SigIgn {before} -> {ignored()}")
         read, write = os.pipe()
         os.close(read)
         try:
@@ -279,6 +289,11 @@ def test_meshing_leaves_a_closed_pipe_an_error_not_a_kill():
         except BrokenPipeError:
             print("BrokenPipeError")
     """)
+
+    def as_nohup_in_the_background():
+        for signum in (signal.SIGHUP, signal.SIGINT, signal.SIGQUIT):
+            signal.signal(signum, signal.SIG_IGN)
+
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                          timeout=120)
-    assert (done.returncode, done.stdout.strip()) == (0, "BrokenPipeError"), done
+                          timeout=120, preexec_fn=as_nohup_in_the_background)
+    assert (done.returncode, done.stdout.split()) == (0, ["unchanged", "BrokenPipeError"]), done

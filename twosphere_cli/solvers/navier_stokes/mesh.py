@@ -165,18 +165,18 @@ def _triangulate(xi, delta, spec, R):
     return points, index[triangles].T
 
 
-#: Signals whose disposition gmsh's initialization may change under Python: it sets SIGPIPE
-#: back to its default (seen with gmsh 4.15), so a later write to a closed pipe, e.g. to a process
-#: pool's stopped worker, would kill this process instead of raising BrokenPipeError.
-_KEPT_SIGNALS = tuple(getattr(signal, name) for name in
-                      ("SIGPIPE", "SIGXFSZ", "SIGINT", "SIGTERM", "SIGHUP")
-                      if hasattr(signal, name))
+#: The signals a process may set: gmsh's initialization sets most of them back to their
+#: default (seen with gmsh 4.15: SIGPIPE, SIGHUP, SIGTERM, SIGQUIT, SIGSEGV, ...), so that a
+#: later write to a closed pipe would kill this process instead of raising BrokenPipeError,
+#: and a run under nohup would die when its terminal closes.
+_KEPT_SIGNALS = tuple(sorted(set(signal.valid_signals()) - {
+    getattr(signal, name) for name in ("SIGKILL", "SIGSTOP") if hasattr(signal, name)}))
 
 
 @contextlib.contextmanager
 def _signal_dispositions_kept():
-    """Put back, after the block, the dispositions Python has recorded for
-    :data:`_KEPT_SIGNALS` (only the main thread may set them; elsewhere nothing is done)."""
+    """Put back, after the block, the dispositions Python has recorded for every signal
+    (only the main thread may set them; elsewhere nothing is done)."""
     kept = {signum: signal.getsignal(signum) for signum in _KEPT_SIGNALS}
     try:
         yield
