@@ -1,13 +1,14 @@
 """The numbers the paper prints, read from ``twosphere_cli/data/published-values.toml``.
 
-The one place the paper's data is read (the numeric layers may import it; it imports
-nothing of the project).  Its schema (``schema = 2``): ``[[value]]`` entries (``id``,
-``where``, ``quantity``, optional ``model``, ``params``, ``compute`` (a computation of
-``studies.reproduction``), optional ``method``, ``value`` as printed, optional ``errata``
-ids of docs/errata.md) and Table I as ``[table1]`` (``where``, ``model``, ``params``,
-``errata``, ``columns``, ``rows``).  Numbers are read as ``decimal.Decimal``, so
-``3.270`` keeps its last zero and ``569e-6`` its three digits: a value is reproduced when
-ours rounds to the printed digits (:func:`rounds_to_printed`).
+Its schema (``schema = 2``): ``[[value]]`` entries with the fields of
+:class:`PublishedValue` (``value`` as printed, ``compute`` a computation of
+``studies.reproduction``, ``errata`` ids of docs/errata.md), and ``[table1]`` with those of
+:class:`PublishedTable`.
+
+Numbers are read as ``decimal.Decimal``, so ``3.270`` keeps its last zero and ``569e-6`` its
+three digits: a value is reproduced when ours rounds to the printed digits
+(:func:`rounds_to_printed`).  The numeric layers may import this module; it imports only
+:mod:`twosphere_cli.data`.
 
 References
 ----------
@@ -19,10 +20,9 @@ from __future__ import annotations
 
 import dataclasses
 import decimal
-import functools
-import tomllib
-from importlib import resources
 from typing import Optional
+
+from .data import toml_document
 
 __all__ = ["PublishedValue", "PublishedTable", "published_values", "published_value",
            "table1", "rounds_to_printed", "DATA_FILE"]
@@ -31,8 +31,16 @@ __all__ = ["PublishedValue", "PublishedTable", "published_values", "published_va
 DATA_FILE = "published-values.toml"
 
 
+class _Parameters:
+    params: dict
+
+    def parameters(self) -> dict[str, float]:
+        """``params`` (the swimmer's groups) as floats."""
+        return {key: float(value) for key, value in self.params.items()}
+
+
 @dataclasses.dataclass(frozen=True)
-class PublishedValue:
+class PublishedValue(_Parameters):
     """One number the paper states, as printed, and the computation that reproduces it."""
 
     id: str
@@ -54,13 +62,9 @@ class PublishedValue:
         """The printed digits (``"3.270"``, ``"0.000569"``)."""
         return str(self.printed)
 
-    def parameters(self) -> dict[str, float]:
-        """``params`` as floats."""
-        return {key: float(value) for key, value in self.params.items()}
-
 
 @dataclasses.dataclass(frozen=True)
-class PublishedTable:
+class PublishedTable(_Parameters):
     """Table I: its fixed parameters and its rows ``(R_a, S_a, V1, L1)`` as printed (the
     headings' scale factors folded in)."""
 
@@ -70,10 +74,6 @@ class PublishedTable:
     columns: tuple[str, ...]
     rows: tuple[tuple, ...]
     errata: tuple[str, ...] = ()
-
-    def parameters(self) -> dict[str, float]:
-        """The fixed parameters (``xi, delta, eps``) as floats."""
-        return {key: float(value) for key, value in self.params.items()}
 
     def column(self, name: str) -> list:
         """One column, as printed (``Decimal`` or ``int``)."""
@@ -85,10 +85,8 @@ class PublishedTable:
         return [float(v) for v in self.column(name)]
 
 
-@functools.lru_cache(maxsize=1)
 def _document() -> dict:
-    text = resources.files("twosphere_cli.data").joinpath(DATA_FILE).read_text(encoding="utf-8")
-    document = tomllib.loads(text, parse_float=decimal.Decimal)
+    document = toml_document(DATA_FILE, parse_float=decimal.Decimal)
     if document.get("schema") != 2:
         raise RuntimeError(f"{DATA_FILE}: schema = {document.get('schema')!r}, expected 2")
     return document
