@@ -66,13 +66,12 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
     """
     recipe = RECIPES[case.command]
     check_figure(case)  # before the computation: a bad axis is bad input
-    key = case.study_key() if cache is not None else None
-    if cache is None or key not in cache:
-        reported = recipe.reports_progress and progress is not None
-        table = recipe.table(case, evaluate, **({"progress": progress} if reported else {}))
-        if cache is None:
-            return recipe.present(case, table)
-        cache[key] = table
+    heard = {"progress": progress} if recipe.reports_progress and progress is not None else {}
+    if cache is None:
+        return recipe.present(case, recipe.table(case, evaluate, **heard))
+    key = case.study_key()
+    if key not in cache:
+        cache[key] = recipe.table(case, evaluate, **heard)
     return recipe.present(case, cache[key].copy())
 
 
@@ -157,6 +156,14 @@ def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str) -> dict:
                 ylabel=UNIT_LABELS.get(y))
 
 
+def _line(case: Case, table: pd.DataFrame, x: str, y: str, title: str, suffix: str = "",
+          **fields) -> LineFigure:
+    """A :class:`LineFigure` of ``y`` against ``x``: the case's title (else ``title``) and
+    the axes of :func:`_unit_axes`, unless ``fields`` set them."""
+    return LineFigure(suffix=suffix, x=x, y=y, title=case.title or title,
+                      **{**_unit_axes(case, table, x, y), **fields})
+
+
 def _in_units(case: Case, column: str) -> str:
     """The column drawn for ``column``: its dimensional one for a swimmer in units."""
     return tables.UNIT_COLUMNS.get(column, column) if case.units is not None else column
@@ -192,17 +199,19 @@ def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
     small-amplitude) curves, open circles for the others (ours, not in the paper).  The
     legend names the method where there are several (else :func:`_annotation` does), and
     the model unless ``name_model`` is False (one model, named by the annotation)."""
-    curves = []
-    for method in methods:
-        ours = method not in PAPER_METHODS
-        for model in models:
-            names = [MODEL_NAMES.get(model, model)] if name_model else []
-            if len(methods) > 1 or not name_model:
-                names.append(METHOD_NAMES.get(method, method))
-            label = ", ".join(names) + (" (ours)" if ours else "")
-            curves.append(_model_curve(model, {"model": model, "method": method}, label,
-                                       OURS if ours else None))
-    return curves
+    return [_model_curve(model, {"model": model, "method": method},
+                         _label(model, method, name_model, len(methods) > 1 or not name_model),
+                         None if method in PAPER_METHODS else OURS)
+            for method in methods for model in models]
+
+
+def _label(model: str, method: str, name_model: bool = True, name_method: bool = True) -> str:
+    """The legend of a model's curve by a method: the names asked for, "(ours)" for a
+    method not the paper's."""
+    names = [MODEL_NAMES.get(model, model)] if name_model else []
+    if name_method:
+        names.append(METHOD_NAMES.get(method, method))
+    return ", ".join(names) + ("" if method in PAPER_METHODS else " (ours)")
 
 
 #: The groups in the paper's symbols (annotations).
@@ -216,16 +225,16 @@ def _equalities(pairs) -> str:
         pairs) else ""
 
 
-def _pairs(values, keys) -> list[tuple[str, float]]:
-    """``(symbol, value)`` of the single-valued groups among ``keys`` in ``values`` (a case's
-    values or a table's row); ``sigma_a = sigma_b`` once if equal."""
+def _held(values, keys) -> str:
+    """The :func:`_equalities` of the single-valued groups among ``keys`` in ``values`` (a
+    case's values or a table's row); ``sigma_a = sigma_b`` once if equal."""
     found = {k: float(values[k]) for k in keys
              if values.get(k) is not None and np.ndim(values[k]) == 0}
+    symbols = dict(SYMBOLS)
     if "sigma_b" in found and found.get("sigma_a") == found["sigma_b"]:
         del found["sigma_b"]
-        return [(r"\sigma_a = \sigma_b" if k == "sigma_a" else SYMBOLS[k], v)
-                for k, v in found.items()]
-    return [(SYMBOLS[k], v) for k, v in found.items()]
+        symbols["sigma_a"] = r"\sigma_a = \sigma_b"
+    return _equalities([(symbols[k], v) for k, v in found.items()])
 
 
 def _floats(case: Case, keys) -> dict:
@@ -280,18 +289,17 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     one_model = reversal and len(case.model_names) == 1  # its name in the annotation
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES) if one_model else "",
                              _sole(case.methods, METHOD_NAMES),
-                             _equalities(_pairs(case.values, fixed)))
+                             _held(case.values, fixed))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity in ("V_x", "mean_speed_x") and len(curves) > 1 \
             else None
-        figures.append(LineFigure(
-            suffix=suffix, x=drawn_x, y=quantity, curves=curves, annotation=annotation,
-            title=case.title or _against(quantity, x), ratio_to=reference,
-            ratio_label=f"ratio to {reference.label}" if reference else "",
-            **_unit_axes(case, table, drawn_x, quantity)))
+        figures.append(_line(
+            case, table, drawn_x, quantity, _against(quantity, x), suffix, curves=curves,
+            annotation=annotation, ratio_to=reference,
+            ratio_label=f"ratio to {reference.label}" if reference else ""))
     return RunResult(table, figures)
 
 
@@ -325,15 +333,13 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
                 curves.append(Curve(where=selection, label=text, style=style, color=color))
     held = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b") if k not in varying]
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES),
-                             _equalities(_pairs(swimmers.iloc[0], held)))
+                             _held(swimmers.iloc[0], held))
     # in units: the mean speed against the frequency swept (against R where eta is swept)
     x, y = ("R", "V") if case.units is None else (
         "omega" if table["omega"].nunique() > 1 else "R", "mean_speed")
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
-    return RunResult(table, [LineFigure(
-        suffix="", x=x, y=y, curves=curves, annotation=annotation,
-        legend="outside lower center", title=case.title or r"$V(R)$",
-        **_unit_axes(case, table, x, y))])
+    return RunResult(table, [_line(case, table, x, y, r"$V(R)$", curves=curves,
+                                   annotation=annotation, legend="outside lower center")])
 
 
 # ----------------------------------------------------------------------------- optimize-xi
@@ -370,10 +376,10 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     small = case.mode == "small-amplitude"
     methods = ["small-amplitude"] if small else list(case.methods)
     # the amplitude where one is held, else the stroke rule
-    rule = "" if small else (_equalities(_pairs(case.values, ("eps",))) or STROKE_RULES.get(
+    rule = "" if small else (_held(case.values, ("eps",)) or STROKE_RULES.get(
         case.document["swimmer"].get("stroke"), ""))
     annotation = _annotation(case, _sole(methods, METHOD_NAMES), rule,
-                             _equalities(_pairs(case.values, ("sigma_a", "sigma_b"))))
+                             _held(case.values, ("sigma_a", "sigma_b")))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, methods)
@@ -386,10 +392,8 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
             curves.append(Curve(where={}, y="V_asxx_per_eps2",  # of no model
                                 label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
                                 style="short-dash", color=NEUTRAL_COLOR))
-        figures.append(LineFigure(
-            suffix=suffix, x=x, y=quantity, curves=curves, hlines=hlines,
-            annotation=annotation, title=case.title or _against(quantity, x),
-            **_unit_axes(case, table, x, quantity)))
+        figures.append(_line(case, table, x, quantity, _against(quantity, x), suffix,
+                             curves=curves, hlines=hlines, annotation=annotation))
     return RunResult(table, figures)
 
 
@@ -417,14 +421,12 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
               # the caption: indistinguishable from the dashed curve; the paper does not draw it
               Curve(where={}, y=_in_units(case, "V_eps4"), style=OURS, color=color,
                     label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$, Eq. (5.1) (ours)")]
-    pairs = _pairs(case.values, EXPAND_GROUPS)
     x, y = _in_units(case, "eps"), _in_units(case, "V1")  # f, mean_speed1 in units
-    figure = LineFigure(suffix="", x=x, y=y, curves=curves,
-                        annotation=_annotation(case, _sole(case.model_names, MODEL_NAMES),
-                                               _equalities(pairs)),
-                        title=case.title or "amplitude expansion (Sec. V)", ratio_to=exact,
-                        ratio_label=r"ratio to $V^{(1)}$",
-                        **{"ylabel": r"$V$", **_unit_axes(case, table, x, y)})
+    figure = _line(case, table, x, y, "amplitude expansion (Sec. V)", curves=curves,
+                   annotation=_annotation(case, _sole(case.model_names, MODEL_NAMES),
+                                          _held(case.values, EXPAND_GROUPS)),
+                   ratio_to=exact, ratio_label=r"ratio to $V^{(1)}$",
+                   ylabel=r"$V$" if case.units is None else UNIT_LABELS.get(y))
     return RunResult(table, [figure], stdout=stdout)
 
 
@@ -454,20 +456,14 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     if table["R_a"].nunique() < 2 or table["S_a"].nunique() < 2:
         return _no_figure(case, table, "one value of R_a or S_a (the surface needs a range "
                                        "of each)")
-    panels = []
-    for model in case.model_names:
-        for method in case.methods:
-            label = METHOD_NAMES.get(method, method) + (
-                "" if method in PAPER_METHODS else " (ours)")
-            if len(case.model_names) > 1:
-                label = f"{MODEL_NAMES.get(model, model)}, {label}"
-            panels.append(Panel(where={"model": model, "method": method}, label=label))
+    panels = [Panel(where={"model": model, "method": method},
+                    label=_label(model, method, name_model=len(case.model_names) > 1))
+              for model in case.model_names for method in case.methods]
     (_, quantity), = _quantities(case)
-    pairs = _pairs(case.values, ("xi", "delta", "eps"))
     title = case.title or f"{POWER_WORDS[quantity]} {label_of(quantity)}$(R_a, S_a)$"
     options = dict(x="R_a", y="S_a", z=quantity, title=title, annotation=_annotation(
-        case, _sole(case.model_names, MODEL_NAMES), _equalities(pairs), r"$\rho_a = \rho_b$"),
-        **_axes(case, markers=False))
+        case, _sole(case.model_names, MODEL_NAMES), _held(case.values, ("xi", "delta", "eps")),
+        r"$\rho_a = \rho_b$"), **_axes(case, markers=False))
     # labelled contour maps of every panel, and the paper's 3-D surface of the first
     figures = [SurfaceFigure(suffix="", panels=panels, **options),
                SurfaceFigure(suffix="-surface", panels=panels[:1], kind="surface3d", **options)]
@@ -494,10 +490,9 @@ def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
                     curve.label, rf"$\rho_a = {rho_a:g}$"))))
             for index, rho_a in enumerate(densities) for curve in curves]
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES),
-                             _equalities(_pairs(case.values, held)), r"$\rho_a = \rho_b$")
-    return RunResult(table, [LineFigure(
-        suffix="", x=x, y=y, curves=curves, annotation=annotation,
-        title=case.title or _against(quantity, x), **_unit_axes(case, table, x, y))])
+                             _held(case.values, held), r"$\rho_a = \rho_b$")
+    return RunResult(table, [_line(case, table, x, y, _against(quantity, x), curves=curves,
+                                   annotation=annotation)])
 
 
 # ----------------------------------------------------------------------------- relaxation
@@ -521,11 +516,10 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
               Curve(where={}, y="chi_two_poles", label=r"$\chi_2″(\omega)$, Eq. (4.13)",
                     style="solid")]
     pairs = [(symbol, float(case.settings[key])) for key, symbol in RELAXATION_SYMBOLS.items()]
-    figure = LineFigure(suffix="", x="omega", y="chi_single", curves=curves,
-                        hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
-                        annotation=_annotation(case, _equalities(pairs)),
-                        title=case.title or "relaxation analogy (Sec. IV)", **_axes(case))
-    return RunResult(table, [figure])
+    return RunResult(table, [_line(
+        case, table, "omega", "chi_single", "relaxation analogy (Sec. IV)", curves=curves,
+        hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
+        annotation=_annotation(case, _equalities(pairs)))])
 
 
 # ----------------------------------------------------------------------------- navier-stokes
@@ -577,15 +571,13 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
         curves = [data] + [_model_curve(model, {"series": row.series, "model": model,
                                                 "method": "curve"})
                            for model in case.model_names]
-        pairs = _pairs(row._asdict(), ("xi", "delta", "sigma_a", "sigma_b"))
         suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
-        figures.append(LineFigure(
-            suffix=suffix, x="R", y="v2", curves=curves, hlines=[HLine(0.0, None, "solid")],
-            annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-            legend="outside lower center", ratio_to=data,
-            ratio_label="ratio to Navier-Stokes",
-            title=case.title or r"$v_2(R)$ against Navier-Stokes",
-            **_axes(case)))
+        figures.append(_line(
+            case, table, "R", "v2", r"$v_2(R)$ against Navier-Stokes", suffix, curves=curves,
+            hlines=[HLine(0.0, None, "solid")], legend="outside lower center",
+            annotation=_annotation(case, "small amplitude", _held(
+                row._asdict(), ("xi", "delta", "sigma_a", "sigma_b"))),
+            ratio_to=data, ratio_label="ratio to Navier-Stokes"))
     text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
             + navier_stokes.summary_markdown(summary))
     return RunResult(table, figures, files={".md": text}, stdout=summary)
@@ -598,14 +590,13 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
                                        "against R)")
     curve = _model_curve(navier_stokes.NAVIER_STOKES, {},
                          label="Navier-Stokes, finite elements (ours)")
-    pairs = _pairs(table.iloc[0], ("xi", "delta", "sigma_a", "sigma_b"))
+    held = _held(table.iloc[0], ("xi", "delta", "sigma_a", "sigma_b"))
     x, y = _in_units(case, "R"), _in_units(case, "v2")  # omega, mean_speed_per_f2 in units
-    return RunResult(table, [LineFigure(
-        suffix="", x=x, y=y, curves=[curve], hlines=[HLine(0.0, None, "solid")],
-        annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-        title=case.title or r"$v_2(R)$, Navier-Stokes",
-        # v2 changes sign: its signed-log axis in units too
-        **{**_unit_axes(case, table, x, y), "yscale": _scales(case)[1]})])
+    return RunResult(table, [_line(
+        case, table, x, y, r"$v_2(R)$, Navier-Stokes", curves=[curve],
+        hlines=[HLine(0.0, None, "solid")],
+        annotation=_annotation(case, "small amplitude", held),
+        yscale=_scales(case)[1])])  # v2 changes sign: its signed-log axis in units too
 
 
 # ----------------------------------------------------------------------------- registry
