@@ -250,9 +250,8 @@ def test_markevery_is_refused_where_no_curve_has_markers(tmp_path):
 
 def test_axis_options_are_one_decorator_on_every_command_that_draws():
     from twosphere_cli import cli
-    from twosphere_cli.options import AXIS_KEYS
-
-    flags = {cases.FLAG_NAMES[key] for key in AXIS_KEYS}
+    axis_keys = [("figure", key) for key in ("xscale", "yscale", "xlim", "ylim", "markevery")]
+    flags = {cases.FLAG_NAMES[key] for key in axis_keys}
     for name, spec in cases.COMMANDS.items():
         options = {opt for param in cli.main.commands[name].params for opt in param.opts}
         draws = ("output", "figure") in spec.uses()

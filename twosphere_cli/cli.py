@@ -6,6 +6,7 @@ run (:func:`~twosphere_cli.runs.run`), written all or nothing
 
 from __future__ import annotations
 
+import functools
 import os
 import pathlib
 import signal
@@ -18,7 +19,7 @@ import numpy as np
 from . import __version__, cases, chunks, output, reproduce, runs
 from .solvers import resolve_method
 from .studies.sweeps import velocity_chunk
-from .data import column_docs, shipped_docs
+from .data import column_docs, shipped_docs, toml_document
 from .errors import UserError
 from .reproduce import batch_run
 from .signals import interruptible
@@ -128,11 +129,10 @@ def evaluator(options, progress: Optional[Progress] = None):
     jobs, scheduler = options.get("jobs", 1), options.get("scheduler")
     quiet = options.get("quiet", False)
     progress = Progress(quiet) if progress is None else progress
-    said: set = set()
 
-    def notify(note: str) -> None:  # e.g. the --jobs cap, once a run
-        if not quiet and note not in said:
-            said.add(note)
+    @functools.cache  # each note (e.g. the --jobs cap) once a run
+    def notify(note: str) -> None:
+        if not quiet:
             click.echo(f"twosphere: {note}", err=True)
 
     def evaluate(*, model, method, method_options=None, **points):
@@ -189,25 +189,15 @@ def execute(command: str, ctx: click.Context, **options) -> None:
             click.echo(f"warning: {count} row(s): {note}", err=True)
 
 
-@click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"],
-                                          "max_content_width": 100})
+#: The --help texts of the commands below, beside those of the case commands.
+HELP = toml_document("commands.toml")["help"]
+
+
+@click.group(cls=Group, help=HELP["twosphere"],
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="twosphere")
 def main() -> None:
-    """Mean swimming velocity of a two-sphere swimmer (Felderhof, arXiv 2206.05272).
-
-    Every command takes an optional TOML case file (a path, or the name of a shipped case:
-    see 'twosphere cases') and flags, which override the file.  Values are numbers, lists
-    (0.5,1,2) or ranges (0.01:100:121:log).
-
-    \b
-    Examples:
-      twosphere velocity --xi 0.5 --delta 3.5 --eps 2 --R 3.117 --format json
-      twosphere sweep-R --xi 0.5 --delta 3.5 --eps 2 --method exact --method first-harmonic
-      twosphere optimize --delta 3.5 --format json
-      twosphere reproduce --check
-      twosphere reproduce --fig-format pdf,svg
-      twosphere reproduce --jobs 2
-    """
+    pass
 
 
 def _add_command(spec: cases.CommandSpec) -> None:
@@ -223,22 +213,10 @@ for _spec in cases.COMMANDS.values():
     _add_command(_spec)
 
 
-@main.group("cases", invoke_without_command=True,
+@main.group("cases", invoke_without_command=True, help=HELP["cases"],
             short_help="The shipped case files: list them, or show one")
 @click.pass_context
 def cases_group(ctx):
-    """The case files shipped with twosphere: the paper's figures 1-13, Table I, and more.
-
-    Also navier-stokes (the models against Navier-Stokes) and the extension model at large
-    amplitude (extension-fig05, extension-reversal).  Without a subcommand: one line per
-    case (name, command, title).  A shipped case runs by its name from any directory.
-
-    \b
-    Examples:
-      twosphere cases
-      twosphere cases show fig05 > my-case.toml
-      twosphere sweep-R fig05 --R 0.1:10:50:log --out results
-    """
     if ctx.invoked_subcommand is None:
         found = reproduce.shipped_cases()
         width = max(map(len, found))
@@ -247,31 +225,15 @@ def cases_group(ctx):
             click.echo(f"{name:<{width}}  {case.get('command', ''):<13}  {case.get('title', '')}")
 
 
-@cases_group.command("show")
+@cases_group.command("show", help=HELP["cases show"])
 @click.argument("name")
 def cases_show(name):
-    """Print a shipped case file (TOML, with its comments).
-
-    \b
-    Example:
-      twosphere cases show fig05
-    """
     _print_shipped(reproduce.shipped_cases(), name, name, "shipped case")
 
 
-@main.command("docs", cls=Command)
+@main.command("docs", cls=Command, help=HELP["docs"])
 @click.argument("name", required=False)
 def docs_command(name):
-    """The documents the notes point to: list them, or print one (Markdown).
-
-    'see twosphere docs errata' in a note: the paper's misprints, each with its id.
-
-    \b
-    Examples:
-      twosphere docs
-      twosphere docs errata
-      twosphere docs navier-stokes > navier-stokes.md
-    """
     found = shipped_docs()
     if name is None:
         width = max(map(len, found))
@@ -290,19 +252,9 @@ def _print_shipped(found: dict, key: str, typed: str, what: str) -> None:
     click.echo(found[key].read_text(encoding="utf-8"), nl=False)
 
 
-@main.command("columns", cls=Command)
+@main.command("columns", cls=Command, help=HELP["columns"])
 @click.argument("command", required=False)
 def columns_command(command):
-    """The columns the commands write: name, unit and meaning (of one COMMAND, or all).
-
-    Units: "1" is dimensionless; V and its kin are in units of a*omega; with the swimmer
-    in units, the dimensional columns are in the units of the input.
-
-    \b
-    Examples:
-      twosphere columns sweep-R
-      twosphere columns
-    """
     docs = column_docs()
     known = sorted({c for doc in docs.values() for c in doc["commands"]})
     wanted = cases.canonical_command(command) if command else None
@@ -316,7 +268,7 @@ def columns_command(command):
                 click.echo(f"  {column}{unit}: {doc['meaning']}")
 
 
-@main.command("reproduce", cls=Command)
+@main.command("reproduce", cls=Command, help=HELP["reproduce"])
 @apply([option("--out", "out_dir", default="outputs", show_default=True, type=click.Path(),
                group="Output", help="output directory"),
         option("--only", group="Output", help="comma-separated case names, e.g. fig05,table1"),
@@ -335,21 +287,6 @@ def columns_command(command):
                group="Parallel", help="worker processes, one study (case) at a time each; "
                "the outputs are the same")])
 def reproduce_command(out_dir, only, style, fig_formats, check, quiet, jobs):
-    """Every figure (1-13), Table I and the published-values report, from the case files.
-
-    Writes figNN.png + figNN.csv, table1.csv + table1.md, the Navier-Stokes comparison and
-    the extension model's cases, reproduction.md + .csv (every number the paper states
-    against ours; the measured Navier-Stokes errors in a section of their own) into --out.
-    An interrupt stops the run: the cases already written stay, no report is written.
-
-    \b
-    Examples:
-      twosphere reproduce
-      twosphere reproduce --only fig05,table1 --out /tmp/check
-      twosphere reproduce --check
-      twosphere reproduce --fig-format pdf,svg
-      twosphere reproduce --jobs 2
-    """
     log = None if quiet else (lambda line: click.echo(line, err=True))
     progress = Progress(quiet)  # on a terminal: each case as it starts, and its long steps
     announce = (lambda line: click.echo(line, err=True)) if progress.shown else None

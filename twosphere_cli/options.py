@@ -161,31 +161,25 @@ def key_option(spec: cases.CommandSpec, section: str, key: str):
         text += " (default outputs/)" if draws else " (default: print only)"
     settings = dict(group=group, key=(section, key), help=text,
                     hidden=(section, key) in spec.hidden())
-    decls = (flag, f"opt_{section}_{key}")
     if key == "figure_formats":
-        return option(*decls, to_case=_formats, **settings)
-    if kind.kind == "bool":
-        return option(*decls, default=None, **settings)
-    if kind.kind == "number":
-        return option(*decls, type=VALUE, metavar="VALUE", **settings)
-    if kind.kind == "limits":
-        return option(*decls, type=LIMITS, metavar="LOW,HIGH", **settings)
-    if kind.kind == "int":
-        return option(*decls, type=click.IntRange(kind.minimum, kind.maximum), **settings)
-    if kind.kind == "names":
-        choice = (LiveChoice(kind.choices) if callable(kind.choices)
-                  else click.Choice(kind.choices))
-        return option(*decls, multiple=True, type=choice,
-                      to_case=lambda names: list(names) or None, **settings)
-    if kind.kind == "choice":
-        return option(*decls, type=click.Choice(kind.choices), **settings)
-    return option(*decls, metavar="NAME|PATH" if key == "style" else None,
-                  type=click.Path() if key == "dir" else None, **settings)
-
-
-#: The keys of a figure's axes: the same options on every command that draws a figure they
-#: apply to.
-AXIS_KEYS = tuple(("figure", key) for key in ("xscale", "yscale", "xlim", "ylim", "markevery"))
+        settings["to_case"] = _formats
+    elif kind.kind == "names":
+        settings.update(multiple=True, to_case=lambda names: list(names) or None, type=(
+            LiveChoice(kind.choices) if callable(kind.choices) else click.Choice(kind.choices)))
+    elif kind.kind == "bool":
+        settings["default"] = None
+    elif kind.kind == "number":
+        settings.update(type=VALUE, metavar="VALUE")
+    elif kind.kind == "limits":
+        settings.update(type=LIMITS, metavar="LOW,HIGH")
+    elif kind.kind == "int":
+        settings["type"] = click.IntRange(kind.minimum, kind.maximum)
+    elif kind.kind == "choice":
+        settings["type"] = click.Choice(kind.choices)
+    else:
+        settings.update(metavar="NAME|PATH" if key == "style" else None,
+                        type=click.Path() if key == "dir" else None)
+    return option(flag, f"opt_{section}_{key}", **settings)
 
 
 def command_options(spec: cases.CommandSpec) -> list:
