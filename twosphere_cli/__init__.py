@@ -1,11 +1,10 @@
 """twosphere: the mean swimming velocity of a two-sphere swimmer at intermediate Reynolds number.
 
-The physics is B. U. Felderhof, *Optimizing the mean swimming velocity of a model two-sphere
-swimmer* (arXiv 2206.05272): the Oseen, Oseen* and Oseen-Dipole models, solved in the
-first-harmonic approximation, by harmonic balance of any order, and exactly.  Beside them,
-not the paper's: an extension model, ``oseen-dipole-streaming``, with the unsteady drag of
-each sphere and the steady streaming between them, which reverses the swimming direction
-at high frequency as small-amplitude Navier-Stokes computations do (docs/navier-stokes.md).
+The Oseen, Oseen* and Oseen-Dipole models of Felderhof [1]_, solved in the first-harmonic
+approximation, by harmonic balance of any order, and exactly; and, not the paper's, the
+extension model ``oseen-dipole-streaming`` (unsteady drag and steady streaming), which
+reverses the swimming direction at high frequency as Navier-Stokes does
+(docs/navier-stokes.md).
 
 Quick start::
 
@@ -17,9 +16,7 @@ Quick start::
 
 A model (:data:`MODELS`) or a method (:data:`METHODS`) is given by its name or as an
 object.  Every result carries a per-point :class:`Status`; :func:`velocity` warns
-(:class:`TrustWarning`) when a value is not to be trusted.  Layers, each importing only
-those below it: ``data``, ``physics``, ``solvers``, ``studies``, then the case files,
-figures and the CLI.
+(:class:`TrustWarning`) when a value is not to be trusted.
 
 References
 ----------
@@ -45,6 +42,8 @@ try:
 except _metadata.PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0+unknown"
 
+#: The studies as DataFrames (:mod:`twosphere_cli.api`), imported on first use.
+_STUDIES = ("sweep", "optimize", "expand", "power", "navier_stokes", "run_case")
 __all__ = [
     # models and methods (registries, by name or as objects)
     "MODELS", "METHODS", "Model", "OseenModel", "get_model", "register_model", "Method",
@@ -54,13 +53,8 @@ __all__ = [
     "TrustWarning", "ParameterError",
     # arrays in, arrays out
     "solve", "solution", "velocity", "mean_swimming_speed", "speed_from_velocity_function",
-    # the studies as DataFrames (twosphere_cli.api)
-    "sweep", "optimize", "expand", "power", "navier_stokes", "run_case",
-    "__version__",
+    *_STUDIES, "__version__",
 ]
-
-#: The DataFrame studies of :mod:`twosphere_cli.api`, imported on first use.
-_STUDIES = ("sweep", "optimize", "expand", "power", "navier_stokes", "run_case")
 
 
 def __getattr__(name):

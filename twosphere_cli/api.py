@@ -1,9 +1,7 @@
-"""Studies as DataFrames, for notebooks and scripts: the commands without the command line.
-
-Each function calls the study-level table of its command (:mod:`twosphere_cli.studies.tables`)
-and returns the table the command writes as CSV.  Groups are numbers, lists, 1-d arrays or
-pandas Series (several combine as an outer product; a Series or Index passed for one group
-labels the rows by its index); models and methods are names or objects, one or a list::
+"""Studies as DataFrames: each function returns the table its command writes as CSV
+(:mod:`twosphere_cli.studies.tables`).  Groups are numbers, lists, 1-d arrays or pandas
+Series (several combine as an outer product; a Series or Index passed for one group labels
+the rows by its index); models and methods are names or objects, one or a list::
 
     import twosphere_cli as ts
 
@@ -72,15 +70,13 @@ def sweep(*, xi, delta, eps, R=None, sigma_a=1.0, sigma_b=None, model="oseen-dip
           find: Optional[str] = None, skip_invalid: bool = False) -> pd.DataFrame:
     """``V`` over a grid of swimmers (the ``velocity`` / ``sweep-R`` table).
 
-    ``xi, delta, eps, R, sigma_a, sigma_b``: the groups of Eq. 4.4 (``sigma_a = sigma_b = 1``
-    by default); ``model``, ``method``: default ``oseen-dipole``, ``first-harmonic`` (or the
-    methods among ``curves``: methods and the laws ``"asymptotic"``, ``"hubert"``, Eq. 6.1);
-    ``harmonics``: the order of ``method="harmonics"`` (default 8).  ``over="R"`` gives ``V``
-    at every point; another group (``"eps"``, ``"xi"``, ``"delta"``, ``"sigma_a"``,
-    ``"sigma_b"``, ``"sigma"``; no ``R``) gives the peak ``R_x, V_x`` over ``R`` at each of
-    its values (Figs. 6, 7), or with ``find="reversal"`` the reversal ``R_rev``.
-    ``skip_invalid``: points whose spheres overlap stay as rows with a note.  The columns
-    are the command's CSV's, ``note`` saying why a value is missing or not to be trusted.
+    ``xi, delta, eps, R, sigma_a, sigma_b``: the groups of Eq. 4.4; ``method`` default
+    first-harmonic (or the methods among ``curves``: methods and the laws ``"asymptotic"``,
+    ``"hubert"``, Eq. 6.1); ``harmonics``: the order of ``method="harmonics"`` (default 8).
+    ``over="R"`` gives ``V`` at every point; another group (``"eps"``, ``"xi"``,
+    ``"delta"``, ``"sigma_a"``, ``"sigma_b"``, ``"sigma"``; no ``R``) the peak ``R_x, V_x``
+    over ``R`` at each of its values (Figs. 6, 7), or with ``find="reversal"`` the reversal
+    ``R_rev``.  ``skip_invalid``: points whose spheres overlap stay as rows with a note.
     """
     over = over or "R"
     if (R is None) == (over == "R"):

@@ -157,7 +157,7 @@ def execute(command: str, ctx: click.Context, **options) -> None:
     """Resolve, run, write and report one command."""
     case = cases.resolve(command, reproduce.find_case(options.get("case")), flags_of(ctx),
                          force=options.get("force", False), version=__version__)
-    parallel = runs.uses_parallel_evaluation(case)
+    parallel = runs.RECIPES[case.command].parallel(case)
     for flag, given in (("--jobs", options.get("jobs", 1) > 1),
                         ("--scheduler", options.get("scheduler"))):
         if given and not parallel:

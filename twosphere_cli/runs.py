@@ -8,7 +8,6 @@ from Python (``runs.run(cases.resolve("sweep-R", "cases/fig05.toml"))``); the CL
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 from typing import Callable, Optional
 
@@ -21,7 +20,7 @@ from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_NAMES, MODEL_STYLES, NEU
                       OURS, SWIMMER_COLORS, model_color, Curve, HLine, LineFigure, Panel,
                       SurfaceFigure, label_of)
 
-__all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
+__all__ = ["RunResult", "Recipe", "RECIPES", "run"]
 
 #: ``evaluate(model=, method=, method_options=, **points) -> dict of arrays``: how a velocity
 #: table is evaluated (default: one call per model and method; the CLI passes a chunked,
@@ -59,7 +58,7 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
         cache: Optional[dict] = None, progress=None) -> RunResult:
     """Compute ``case`` (from :func:`twosphere_cli.cases.resolve`) by its command's recipe.
 
-    ``evaluate`` evaluates velocity tables where :func:`uses_parallel_evaluation`; ``cache``
+    ``evaluate`` evaluates velocity tables where :attr:`Recipe.parallel`; ``cache``
     holds tables by :meth:`Case.study_key`, so that a case computing what an earlier one did
     reuses its table (``twosphere reproduce`` passes one for all of its cases);
     ``progress(label, fraction)`` hears how far a long search (optimize-xi) is.
@@ -73,11 +72,6 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
     if key not in cache:
         cache[key] = recipe.table(case, evaluate, **heard)
     return recipe.present(case, cache[key].copy())
-
-
-def uses_parallel_evaluation(case: Case) -> bool:
-    """Whether ``--jobs``/``--scheduler`` apply to ``case``."""
-    return RECIPES[case.command].parallel(case)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -101,8 +95,8 @@ def _scales(case: Case, defaults=None) -> tuple[str, str]:
 
 
 def _axes(case: Case, markers: bool = True, defaults=None) -> dict:
-    """The axes of the case's figures: scales (the case's, else ``defaults``, else the
-    command's), limits, and (line figures, ``markers``) the thinning of markers asked for."""
+    """Scales (the case's, else ``defaults``, else the command's), limits and (``markers``)
+    the thinning of markers of the case's figures."""
     xscale, yscale = _scales(case, defaults)
     axes = {"xscale": xscale, "yscale": yscale, "xlim": case.figure.xlim,
             "ylim": case.figure.ylim}
@@ -141,9 +135,8 @@ DECADES = 100.0
 
 
 def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str) -> dict:
-    """The axes of a figure of a swimmer in units: the dimensional columns' labels, and a
-    log scale where the data span :data:`DECADES` or more and are all positive (unless the
-    case sets the scale); for groups just :func:`_axes`."""
+    """:func:`_axes`; in units also the dimensional columns' labels, and a log scale where
+    the data are positive and span :data:`DECADES` (unless the case sets the scale)."""
     if case.units is None:
         return _axes(case)
     scales = []
@@ -170,8 +163,8 @@ def _in_units(case: Case, column: str) -> str:
 
 
 def _quantities(case: Case) -> list[tuple[str, str]]:
-    """``(file suffix, quantity)``: the case's ``figure.quantity`` alone (no suffix), or one
-    figure per quantity the mode draws by default (:func:`cases.figure_quantities`)."""
+    """``(file suffix, quantity)`` of each figure: the case's ``figure.quantity``, else the
+    mode's (:func:`cases.figure_quantities`)."""
     if case.figure.quantity:
         return [("", case.figure.quantity)]
     drawn, _ = figure_quantities(case.command, case.mode, case.document)
@@ -195,10 +188,9 @@ def _model_curve(model: str, where: dict, label: Optional[str] = None,
 
 
 def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
-    """One curve per method and model: the paper's style for the first-harmonic (or
-    small-amplitude) curves, open circles for the others (ours, not in the paper).  The
-    legend names the method where there are several (else :func:`_annotation` does), and
-    the model unless ``name_model`` is False (one model, named by the annotation)."""
+    """One curve per method and model, the methods not the paper's in open circles; the
+    legend names the method where there are several, the model unless ``name_model`` is
+    False (else the annotation names them)."""
     return [_model_curve(model, {"model": model, "method": method},
                          _label(model, method, name_model, len(methods) > 1 or not name_model),
                          None if method in PAPER_METHODS else OURS)
@@ -243,15 +235,13 @@ def _floats(case: Case, keys) -> dict:
 
 
 def _annotation(case: Case, *parts: str) -> str:
-    """What a figure holds fixed, for its legend: the non-empty ``parts`` on one line, the
-    case's ``figure.annotation`` on the next."""
+    """The legend's heading: the non-empty ``parts``, the case's ``figure.annotation``."""
     first = ", ".join(part for part in parts if part)
     return "\n".join(line for line in (first, case.figure.annotation or "") if line)
 
 
 def _sole(names, words: dict) -> str:
-    """The one method or model of ``names`` in ``words``, for an annotation (the legend then
-    need not name it); ``""`` for several."""
+    """The name (in ``words``) of the only one of ``names``, for an annotation; ``""``."""
     return words.get(names[0], names[0]) if len(names) == 1 else ""
 
 
@@ -288,8 +278,7 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     reversal = case.settings.get("find") == "reversal"
     one_model = reversal and len(case.model_names) == 1  # its name in the annotation
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES) if one_model else "",
-                             _sole(case.methods, METHOD_NAMES),
-                             _held(case.values, fixed))
+                             _sole(case.methods, METHOD_NAMES), _held(case.values, fixed))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, case.methods, name_model=not one_model)
@@ -523,34 +512,25 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
 
 
 # ----------------------------------------------------------------------------- navier-stokes
-@contextlib.contextmanager
-def _needs_navier_stokes_extra(flag: str):
-    """An ImportError of the optional extra as bad input that says how to install it."""
-    try:
-        yield
-    except ImportError as error:
-        raise CaseError(f"{flag} needs the optional extra navier-stokes (pip install "
-                        f"'twosphere[navier-stokes]'): {error}") from None
-
-
 def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
-    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
-    reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`);
-    with ``--solve`` the finite-element ``v2`` of the case's swimmer at each ``R``, with
-    ``--optimum`` the optimum swimmers (:mod:`twosphere_cli.studies.navier_stokes`)."""
-    if case.mode == "solve":
-        with _needs_navier_stokes_extra("--solve"):
+    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data
+    (:func:`~twosphere_cli.studies.tables.comparison`); with ``--solve`` the finite-element
+    ``v2`` of the case's swimmer at each ``R``, with ``--optimum`` the optimum swimmers."""
+    if case.mode == "comparison":
+        return tables.comparison(case.models, case.settings["R"])
+    try:
+        if case.mode == "solve":
             table = navier_stokes.navier_stokes_v2_table(
                 **_floats(case, ("xi", "delta", "sigma_a", "sigma_b")),
                 R=np.atleast_1d(case.settings["R"]))
-        # the timings differ from run to run: the table is what the case determines
-        return tables.in_units(table.drop(columns="seconds"), case.units)
-    if case.mode == "optimum":
-        with _needs_navier_stokes_extra("--optimum"):
-            return tables.in_units(navier_stokes.optimum_table(
-                **_floats(case, ("delta", "sigma_a", "sigma_b")), models=case.model_names),
-                case.units)
-    return tables.comparison(case.models, case.settings["R"])
+            # the timings differ from run to run: the table is what the case determines
+            return tables.in_units(table.drop(columns="seconds"), case.units)
+        return tables.in_units(navier_stokes.optimum_table(
+            **_floats(case, ("delta", "sigma_a", "sigma_b")), models=case.model_names),
+            case.units)
+    except ImportError as error:  # the optional extra is missing: say how to install it
+        raise CaseError(f"--{case.mode} needs the optional extra navier-stokes (pip install "
+                        f"'twosphere[navier-stokes]'): {error}") from None
 
 
 def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
