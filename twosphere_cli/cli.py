@@ -6,6 +6,7 @@ run (:func:`~twosphere_cli.runs.run`), written all or nothing
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import pathlib
@@ -158,26 +159,21 @@ def execute(command: str, ctx: click.Context, **options) -> None:
     case = cases.resolve(command, reproduce.find_case(options.get("case")), flags_of(ctx),
                          force=options.get("force", False), version=__version__)
     parallel = runs.RECIPES[case.command].parallel(case)
-    for flag, given in (("--jobs", options.get("jobs", 1) > 1),
-                        ("--scheduler", options.get("scheduler"))):
+    scheduler, jobs = options.get("scheduler"), options.get("jobs", 1)
+    for flag, given in (("--jobs", jobs > 1), ("--scheduler", scheduler)):
         if given and not parallel:
             raise BadInput(f"{flag} does not apply here: only velocity tables (velocity, "
                            "sweep-R over R) are evaluated in chunks")
-    scheduler, jobs = options.get("scheduler"), options.get("jobs", 1)
     if scheduler and scheduler.strip() != "local" and jobs > 1:
         raise BadInput(f"--jobs {jobs} does not apply with --scheduler {scheduler}: a Dask "
                        "cluster runs on its own workers (--jobs sets the workers of "
                        "--scheduler local)")
     quiet = options.get("quiet", False)
-    progress = Progress(quiet)
-    try:
-        with batch_run():
-            result = runs.run(case, evaluate=evaluator(options, progress) if parallel else None,
-                              progress=progress)
-            paths = output.write_result(case, result, progress=progress) \
-                if case.output.dir is not None else []
-    finally:
-        progress.close()
+    with contextlib.closing(Progress(quiet)) as progress, batch_run():
+        result = runs.run(case, evaluate=evaluator(options, progress) if parallel else None,
+                          progress=progress)
+        paths = output.write_result(case, result, progress=progress) \
+            if case.output.dir is not None else []
     click.echo(output.format_rows(result.stdout if result.stdout is not None else result.table,
                                   options.get("fmt", "table"), terminal=sys.stdout.isatty()))
     if not quiet:
@@ -291,7 +287,7 @@ def reproduce_command(out_dir, only, style, fig_formats, check, quiet, jobs):
     progress = Progress(quiet)  # on a terminal: each case as it starts, and its long steps
     announce = (lambda line: click.echo(line, err=True)) if progress.shown else None
     try:
-        with batch_run():
+        with contextlib.closing(progress), batch_run():
             outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs,
                                           progress=progress, announce=announce,
                                           figure_formats=fig_formats)
@@ -302,8 +298,6 @@ def reproduce_command(out_dir, only, style, fig_formats, check, quiet, jobs):
             pathlib.Path(p).name == "reproduction.md" for p in written) else
             "cases written before the interrupt are kept; no report was written")
         raise
-    finally:
-        progress.close()
     if check and outcome.failures:
         raise Failed(f"{outcome.failures} published value(s) differ without a documented "
                      "note (see reproduction.md)")

@@ -46,13 +46,11 @@ class Limits(click.ParamType):
     def convert(self, value, param, ctx):
         if isinstance(value, (list, tuple)):
             return list(value)
-        parts = str(value).split(",")
         try:
-            if len(parts) != 2:
-                raise ValueError
-            return [float(part) for part in parts]
-        except ValueError:
+            low, high = map(float, str(value).split(","))
+        except ValueError:  # not numbers, or not two of them
             self.fail(f"{value!r} is not two numbers LOW,HIGH (e.g. 0,0.05)", param, ctx)
+        return [low, high]
 
 
 LIMITS = Limits()

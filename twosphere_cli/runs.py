@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from .cases import FLAG_NAMES, GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
+from .data import column_docs
 from .studies import asymptotics, navier_stokes, power, relaxation, tables
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_NAMES, MODEL_STYLES, NEUTRAL_COLOR,
                       OURS, SWIMMER_COLORS, model_color, Curve, HLine, LineFigure, Panel,
@@ -117,19 +118,6 @@ def check_figure(case: Case) -> None:
                             f"{FLAG_NAMES[('figure', f'{axis}scale')]} linear or symlog)")
 
 
-#: The axis labels of the dimensional columns (a swimmer in units; the user's own units).
-UNIT_LABELS = {"omega": r"frequency $\omega$ (1/time)", "mean_speed": "mean speed (length/time)",
-               "omega_x": r"frequency $\omega_x$ of the peak of $V$ (1/time)",
-               "mean_speed_x": r"mean speed at $\omega_x$ (length/time)",
-               "omega_xx": r"frequency $\omega_{xx}$ of the optimum (1/time)",
-               "mean_speed_xx": r"mean speed at $\omega_{xx}$ (length/time)",
-               "omega_rev": r"reversal frequency $\omega_{rev}$ (1/time)",
-               "omega_2xx": r"frequency $\omega_{2xx}$ of the optimum (1/time)",
-               "b": "radius $b$ (length)", "d": "mean distance $d$ (length)",
-               "f": "stroke amplitude $f$ (length)", "rho_a": r"density $\rho_a$",
-               "rho_b": r"density $\rho_b$", "mean_speed1": "mean speed (length/time)",
-               "P": "power $P$ (energy/time)",
-               "mean_speed_per_f2": r"mean speed / $f^2$ (1/(length time))"}
 #: Data spanning at least this ratio (all positive) are drawn on a log axis (in units).
 DECADES = 100.0
 
@@ -145,8 +133,12 @@ def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str) -> dict:
         values = values[np.isfinite(values)]
         spans = values.size > 1 and values.min() > 0 and values.max() >= DECADES * values.min()
         scales.append("log" if spans else "linear")
-    return dict(_axes(case, defaults=scales), xlabel=UNIT_LABELS.get(x),
-                ylabel=UNIT_LABELS.get(y))
+    return dict(_axes(case, defaults=scales), xlabel=_unit_label(x), ylabel=_unit_label(y))
+
+
+def _unit_label(column: str):
+    """The axis label of a dimensional column (data/columns.toml), else None."""
+    return column_docs().get(column, {}).get("label")
 
 
 def _line(case: Case, table: pd.DataFrame, x: str, y: str, title: str, suffix: str = "",
@@ -415,7 +407,7 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
                    annotation=_annotation(case, _sole(case.model_names, MODEL_NAMES),
                                           _held(case.values, EXPAND_GROUPS)),
                    ratio_to=exact, ratio_label=r"ratio to $V^{(1)}$",
-                   ylabel=r"$V$" if case.units is None else UNIT_LABELS.get(y))
+                   ylabel=r"$V$" if case.units is None else _unit_label(y))
     return RunResult(table, [figure], stdout=stdout)
 
 
