@@ -124,7 +124,7 @@ def table1() -> PublishedTable:
 def rounds_to_printed(value: float, printed) -> bool:
     """True when ``value`` rounded at the last digit of ``printed`` (a ``Decimal`` as read,
     or its text: ``"0.570"``, ``"70e-5"``) equals it."""
-    literal = decimal.Decimal(printed) if not isinstance(printed, decimal.Decimal) else printed
+    literal = decimal.Decimal(printed)
     quantum = decimal.Decimal(1).scaleb(literal.as_tuple().exponent)
     ours = decimal.Decimal(repr(float(value))).quantize(quantum, rounding=decimal.ROUND_HALF_EVEN)
     return ours == literal

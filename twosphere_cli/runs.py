@@ -345,12 +345,11 @@ STROKE_RULES = {"d-2a": "$f = d - 2a$", "d-a-b": "$f = d - a - b$"}
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     # in units against d, or at given frequencies (one d) against the frequency
-    x = "delta" if case.units is None else "d"
-    if "omega" in table and table["omega"].nunique() > 1 and table["delta"].nunique() < 2:
-        x = "omega"
-    elif "omega" in table and table["omega"].nunique() > 1:
+    at_frequencies = "omega" in table and table["omega"].nunique() > 1
+    if at_frequencies and table["delta"].nunique() > 1:
         return _no_figure(case, table, "a grid of d and omega (a range of one of them draws "
                                        "the optimum)")
+    x = "omega" if at_frequencies else "delta" if case.units is None else "d"
     if table[x].nunique() < 2:
         return _no_figure(case, table, "one value of delta (a range of delta draws the "
                                        "optimum against it)")
