@@ -22,7 +22,6 @@ from .solvers import resolve_method
 from .studies.sweeps import velocity_chunk
 from .data import column_docs, shipped_docs, toml_document
 from .errors import UserError
-from .reproduce import batch_run
 from .signals import interruptible
 from .options import BadInput, Command, _formats, apply, command_options, flags_of, option
 
@@ -169,7 +168,7 @@ def execute(command: str, ctx: click.Context, **options) -> None:
                        "cluster runs on its own workers (--jobs sets the workers of "
                        "--scheduler local)")
     quiet = options.get("quiet", False)
-    with contextlib.closing(Progress(quiet)) as progress, batch_run():
+    with contextlib.closing(Progress(quiet)) as progress, reproduce.batch_run():
         result = runs.run(case, evaluate=evaluator(options, progress) if parallel else None,
                           progress=progress)
         paths = output.write_result(case, result, progress=progress) \
@@ -287,7 +286,7 @@ def reproduce_command(out_dir, only, style, fig_formats, check, quiet, jobs):
     progress = Progress(quiet)  # on a terminal: each case as it starts, and its long steps
     announce = (lambda line: click.echo(line, err=True)) if progress.shown else None
     try:
-        with contextlib.closing(progress), batch_run():
+        with contextlib.closing(progress), reproduce.batch_run():
             outcome = reproduce.reproduce(out_dir, only=only, log=log, style=style, jobs=jobs,
                                           progress=progress, announce=announce,
                                           figure_formats=fig_formats)

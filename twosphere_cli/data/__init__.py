@@ -43,19 +43,11 @@ def toml_document(name: str, parse_float=float) -> dict:
     return tomllib.loads(_bytes(name).decode("utf-8"), parse_float=parse_float)
 
 
-def navier_stokes_document() -> dict:
-    """The Navier-Stokes data (``{"series": [...]}``)."""
-    return toml_document(NAVIER_STOKES_FILE)
-
-
-def derr_refined_document() -> dict:
-    """The Navier-Stokes data re-run on finer meshes (``{"refinement": [...]}``)."""
-    return toml_document(DERR_REFINED_FILE)
-
-
-def mesh_reference_document() -> dict:
-    """Our solver's converged reference values (``{"point": [...]}``)."""
-    return toml_document(MESH_REFERENCE_FILE)
+#: The Navier-Stokes data (``{"series": [...]}``), re-run on finer meshes (``{"refinement":
+#: [...]}``), and our solver's converged reference values (``{"point": [...]}``).
+navier_stokes_document = functools.partial(toml_document, NAVIER_STOKES_FILE)
+derr_refined_document = functools.partial(toml_document, DERR_REFINED_FILE)
+mesh_reference_document = functools.partial(toml_document, MESH_REFERENCE_FILE)
 
 
 def solver_cache_document() -> dict:
