@@ -8,7 +8,6 @@ from Python (``runs.run(cases.resolve("sweep-R", "cases/fig05.toml"))``); the CL
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 from typing import Callable, Optional
 
@@ -16,12 +15,13 @@ import numpy as np
 import pandas as pd
 
 from .cases import FLAG_NAMES, GROUP_KEYS, LAWS, Case, CaseError, figure_quantities
+from .data import column_docs
 from .studies import asymptotics, navier_stokes, power, relaxation, tables
 from .figures import (CURVE_STYLES, METHOD_NAMES, MODEL_NAMES, MODEL_STYLES, NEUTRAL_COLOR,
                       OURS, SWIMMER_COLORS, model_color, Curve, HLine, LineFigure, Panel,
                       SurfaceFigure, label_of)
 
-__all__ = ["RunResult", "Recipe", "RECIPES", "run", "uses_parallel_evaluation"]
+__all__ = ["RunResult", "Recipe", "RECIPES", "run"]
 
 #: ``evaluate(model=, method=, method_options=, **points) -> dict of arrays``: how a velocity
 #: table is evaluated (default: one call per model and method; the CLI passes a chunked,
@@ -59,26 +59,20 @@ def run(case: Case, *, evaluate: Optional[Evaluator] = None,
         cache: Optional[dict] = None, progress=None) -> RunResult:
     """Compute ``case`` (from :func:`twosphere_cli.cases.resolve`) by its command's recipe.
 
-    ``evaluate`` evaluates velocity tables where :func:`uses_parallel_evaluation`; ``cache``
+    ``evaluate`` evaluates velocity tables where :attr:`Recipe.parallel`; ``cache``
     holds tables by :meth:`Case.study_key`, so that a case computing what an earlier one did
     reuses its table (``twosphere reproduce`` passes one for all of its cases);
     ``progress(label, fraction)`` hears how far a long search (optimize-xi) is.
     """
     recipe = RECIPES[case.command]
     check_figure(case)  # before the computation: a bad axis is bad input
-    key = case.study_key() if cache is not None else None
-    if cache is None or key not in cache:
-        reported = recipe.reports_progress and progress is not None
-        table = recipe.table(case, evaluate, **({"progress": progress} if reported else {}))
-        if cache is None:
-            return recipe.present(case, table)
-        cache[key] = table
+    heard = {"progress": progress} if recipe.reports_progress and progress is not None else {}
+    if cache is None:
+        return recipe.present(case, recipe.table(case, evaluate, **heard))
+    key = case.study_key()
+    if key not in cache:
+        cache[key] = recipe.table(case, evaluate, **heard)
     return recipe.present(case, cache[key].copy())
-
-
-def uses_parallel_evaluation(case: Case) -> bool:
-    """Whether ``--jobs``/``--scheduler`` apply to ``case``."""
-    return RECIPES[case.command].parallel(case)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -102,8 +96,8 @@ def _scales(case: Case, defaults=None) -> tuple[str, str]:
 
 
 def _axes(case: Case, markers: bool = True, defaults=None) -> dict:
-    """The axes of the case's figures: scales (the case's, else ``defaults``, else the
-    command's), limits, and (line figures, ``markers``) the thinning of markers asked for."""
+    """Scales (the case's, else ``defaults``, else the command's), limits and (``markers``)
+    the thinning of markers of the case's figures."""
     xscale, yscale = _scales(case, defaults)
     axes = {"xscale": xscale, "yscale": yscale, "xlim": case.figure.xlim,
             "ylim": case.figure.ylim}
@@ -124,27 +118,13 @@ def check_figure(case: Case) -> None:
                             f"{FLAG_NAMES[('figure', f'{axis}scale')]} linear or symlog)")
 
 
-#: The axis labels of the dimensional columns (a swimmer in units; the user's own units).
-UNIT_LABELS = {"omega": r"frequency $\omega$ (1/time)", "mean_speed": "mean speed (length/time)",
-               "omega_x": r"frequency $\omega_x$ of the peak of $V$ (1/time)",
-               "mean_speed_x": r"mean speed at $\omega_x$ (length/time)",
-               "omega_xx": r"frequency $\omega_{xx}$ of the optimum (1/time)",
-               "mean_speed_xx": r"mean speed at $\omega_{xx}$ (length/time)",
-               "omega_rev": r"reversal frequency $\omega_{rev}$ (1/time)",
-               "omega_2xx": r"frequency $\omega_{2xx}$ of the optimum (1/time)",
-               "b": "radius $b$ (length)", "d": "mean distance $d$ (length)",
-               "f": "stroke amplitude $f$ (length)", "rho_a": r"density $\rho_a$",
-               "rho_b": r"density $\rho_b$", "mean_speed1": "mean speed (length/time)",
-               "P": "power $P$ (energy/time)",
-               "mean_speed_per_f2": r"mean speed / $f^2$ (1/(length time))"}
 #: Data spanning at least this ratio (all positive) are drawn on a log axis (in units).
 DECADES = 100.0
 
 
 def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str) -> dict:
-    """The axes of a figure of a swimmer in units: the dimensional columns' labels, and a
-    log scale where the data span :data:`DECADES` or more and are all positive (unless the
-    case sets the scale); for groups just :func:`_axes`."""
+    """:func:`_axes`; in units also the dimensional columns' labels, and a log scale where
+    the data are positive and span :data:`DECADES` (unless the case sets the scale)."""
     if case.units is None:
         return _axes(case)
     scales = []
@@ -153,8 +133,20 @@ def _unit_axes(case: Case, table: pd.DataFrame, x: str, y: str) -> dict:
         values = values[np.isfinite(values)]
         spans = values.size > 1 and values.min() > 0 and values.max() >= DECADES * values.min()
         scales.append("log" if spans else "linear")
-    return dict(_axes(case, defaults=scales), xlabel=UNIT_LABELS.get(x),
-                ylabel=UNIT_LABELS.get(y))
+    return dict(_axes(case, defaults=scales), xlabel=_unit_label(x), ylabel=_unit_label(y))
+
+
+def _unit_label(column: str):
+    """The axis label of a dimensional column (data/columns.toml), else None."""
+    return column_docs().get(column, {}).get("label")
+
+
+def _line(case: Case, table: pd.DataFrame, x: str, y: str, title: str, suffix: str = "",
+          **fields) -> LineFigure:
+    """A :class:`LineFigure` of ``y`` against ``x``: the case's title (else ``title``) and
+    the axes of :func:`_unit_axes`, unless ``fields`` set them."""
+    return LineFigure(suffix=suffix, x=x, y=y, title=case.title or title,
+                      **{**_unit_axes(case, table, x, y), **fields})
 
 
 def _in_units(case: Case, column: str) -> str:
@@ -163,8 +155,8 @@ def _in_units(case: Case, column: str) -> str:
 
 
 def _quantities(case: Case) -> list[tuple[str, str]]:
-    """``(file suffix, quantity)``: the case's ``figure.quantity`` alone (no suffix), or one
-    figure per quantity the mode draws by default (:func:`cases.figure_quantities`)."""
+    """``(file suffix, quantity)`` of each figure: the case's ``figure.quantity``, else the
+    mode's (:func:`cases.figure_quantities`)."""
     if case.figure.quantity:
         return [("", case.figure.quantity)]
     drawn, _ = figure_quantities(case.command, case.mode, case.document)
@@ -188,21 +180,22 @@ def _model_curve(model: str, where: dict, label: Optional[str] = None,
 
 
 def _model_curves(models, methods, name_model: bool = True) -> list[Curve]:
-    """One curve per method and model: the paper's style for the first-harmonic (or
-    small-amplitude) curves, open circles for the others (ours, not in the paper).  The
-    legend names the method where there are several (else :func:`_annotation` does), and
-    the model unless ``name_model`` is False (one model, named by the annotation)."""
-    curves = []
-    for method in methods:
-        ours = method not in PAPER_METHODS
-        for model in models:
-            names = [MODEL_NAMES.get(model, model)] if name_model else []
-            if len(methods) > 1 or not name_model:
-                names.append(METHOD_NAMES.get(method, method))
-            label = ", ".join(names) + (" (ours)" if ours else "")
-            curves.append(_model_curve(model, {"model": model, "method": method}, label,
-                                       OURS if ours else None))
-    return curves
+    """One curve per method and model, the methods not the paper's in open circles; the
+    legend names the method where there are several, the model unless ``name_model`` is
+    False (else the annotation names them)."""
+    return [_model_curve(model, {"model": model, "method": method},
+                         _label(model, method, name_model, len(methods) > 1 or not name_model),
+                         None if method in PAPER_METHODS else OURS)
+            for method in methods for model in models]
+
+
+def _label(model: str, method: str, name_model: bool = True, name_method: bool = True) -> str:
+    """The legend of a model's curve by a method: the names asked for, "(ours)" for a
+    method not the paper's."""
+    names = [MODEL_NAMES.get(model, model)] if name_model else []
+    if name_method:
+        names.append(METHOD_NAMES.get(method, method))
+    return ", ".join(names) + ("" if method in PAPER_METHODS else " (ours)")
 
 
 #: The groups in the paper's symbols (annotations).
@@ -216,16 +209,16 @@ def _equalities(pairs) -> str:
         pairs) else ""
 
 
-def _pairs(values, keys) -> list[tuple[str, float]]:
-    """``(symbol, value)`` of the single-valued groups among ``keys`` in ``values`` (a case's
-    values or a table's row); ``sigma_a = sigma_b`` once if equal."""
+def _held(values, keys) -> str:
+    """The :func:`_equalities` of the single-valued groups among ``keys`` in ``values`` (a
+    case's values or a table's row); ``sigma_a = sigma_b`` once if equal."""
     found = {k: float(values[k]) for k in keys
              if values.get(k) is not None and np.ndim(values[k]) == 0}
+    symbols = dict(SYMBOLS)
     if "sigma_b" in found and found.get("sigma_a") == found["sigma_b"]:
         del found["sigma_b"]
-        return [(r"\sigma_a = \sigma_b" if k == "sigma_a" else SYMBOLS[k], v)
-                for k, v in found.items()]
-    return [(SYMBOLS[k], v) for k, v in found.items()]
+        symbols["sigma_a"] = r"\sigma_a = \sigma_b"
+    return _equalities([(symbols[k], v) for k, v in found.items()])
 
 
 def _floats(case: Case, keys) -> dict:
@@ -234,15 +227,13 @@ def _floats(case: Case, keys) -> dict:
 
 
 def _annotation(case: Case, *parts: str) -> str:
-    """What a figure holds fixed, for its legend: the non-empty ``parts`` on one line, the
-    case's ``figure.annotation`` on the next."""
+    """The legend's heading: the non-empty ``parts``, the case's ``figure.annotation``."""
     first = ", ".join(part for part in parts if part)
     return "\n".join(line for line in (first, case.figure.annotation or "") if line)
 
 
 def _sole(names, words: dict) -> str:
-    """The one method or model of ``names`` in ``words``, for an annotation (the legend then
-    need not name it); ``""`` for several."""
+    """The name (in ``words``) of the only one of ``names``, for an annotation; ``""``."""
     return words.get(names[0], names[0]) if len(names) == 1 else ""
 
 
@@ -279,19 +270,17 @@ def sweep_result(case: Case, table: pd.DataFrame) -> RunResult:
     reversal = case.settings.get("find") == "reversal"
     one_model = reversal and len(case.model_names) == 1  # its name in the annotation
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES) if one_model else "",
-                             _sole(case.methods, METHOD_NAMES),
-                             _equalities(_pairs(case.values, fixed)))
+                             _sole(case.methods, METHOD_NAMES), _held(case.values, fixed))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, case.methods, name_model=not one_model)
         # the V_x curves differ by a few per cent: a lower panel shows their ratios
         reference = curves[0] if quantity in ("V_x", "mean_speed_x") and len(curves) > 1 \
             else None
-        figures.append(LineFigure(
-            suffix=suffix, x=drawn_x, y=quantity, curves=curves, annotation=annotation,
-            title=case.title or _against(quantity, x), ratio_to=reference,
-            ratio_label=f"ratio to {reference.label}" if reference else "",
-            **_unit_axes(case, table, drawn_x, quantity)))
+        figures.append(_line(
+            case, table, drawn_x, quantity, _against(quantity, x), suffix, curves=curves,
+            annotation=annotation, ratio_to=reference,
+            ratio_label=f"ratio to {reference.label}" if reference else ""))
     return RunResult(table, figures)
 
 
@@ -325,15 +314,13 @@ def _v_of_R_result(case: Case, table: pd.DataFrame) -> RunResult:
                 curves.append(Curve(where=selection, label=text, style=style, color=color))
     held = [k for k in ("xi", "delta", "eps", "sigma_a", "sigma_b") if k not in varying]
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES),
-                             _equalities(_pairs(swimmers.iloc[0], held)))
+                             _held(swimmers.iloc[0], held))
     # in units: the mean speed against the frequency swept (against R where eta is swept)
     x, y = ("R", "V") if case.units is None else (
         "omega" if table["omega"].nunique() > 1 else "R", "mean_speed")
     # V(R) peaks mid-range and fills the top of the axes: the legend goes below them
-    return RunResult(table, [LineFigure(
-        suffix="", x=x, y=y, curves=curves, annotation=annotation,
-        legend="outside lower center", title=case.title or r"$V(R)$",
-        **_unit_axes(case, table, x, y))])
+    return RunResult(table, [_line(case, table, x, y, r"$V(R)$", curves=curves,
+                                   annotation=annotation, legend="outside lower center")])
 
 
 # ----------------------------------------------------------------------------- optimize-xi
@@ -358,22 +345,21 @@ STROKE_RULES = {"d-2a": "$f = d - 2a$", "d-a-b": "$f = d - a - b$"}
 
 def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
     # in units against d, or at given frequencies (one d) against the frequency
-    x = "delta" if case.units is None else "d"
-    if "omega" in table and table["omega"].nunique() > 1 and table["delta"].nunique() < 2:
-        x = "omega"
-    elif "omega" in table and table["omega"].nunique() > 1:
+    at_frequencies = "omega" in table and table["omega"].nunique() > 1
+    if at_frequencies and table["delta"].nunique() > 1:
         return _no_figure(case, table, "a grid of d and omega (a range of one of them draws "
                                        "the optimum)")
+    x = "omega" if at_frequencies else "delta" if case.units is None else "d"
     if table[x].nunique() < 2:
         return _no_figure(case, table, "one value of delta (a range of delta draws the "
                                        "optimum against it)")
     small = case.mode == "small-amplitude"
     methods = ["small-amplitude"] if small else list(case.methods)
     # the amplitude where one is held, else the stroke rule
-    rule = "" if small else (_equalities(_pairs(case.values, ("eps",))) or STROKE_RULES.get(
+    rule = "" if small else (_held(case.values, ("eps",)) or STROKE_RULES.get(
         case.document["swimmer"].get("stroke"), ""))
     annotation = _annotation(case, _sole(methods, METHOD_NAMES), rule,
-                             _equalities(_pairs(case.values, ("sigma_a", "sigma_b"))))
+                             _held(case.values, ("sigma_a", "sigma_b")))
     figures = []
     for suffix, quantity in _quantities(case):
         curves = _model_curves(case.model_names, methods)
@@ -386,10 +372,8 @@ def optimize_result(case: Case, table: pd.DataFrame) -> RunResult:
             curves.append(Curve(where={}, y="V_asxx_per_eps2",  # of no model
                                 label=r"$V_{asxx}/\varepsilon^2 = 0.05647/\delta^2$ (ours)",
                                 style="short-dash", color=NEUTRAL_COLOR))
-        figures.append(LineFigure(
-            suffix=suffix, x=x, y=quantity, curves=curves, hlines=hlines,
-            annotation=annotation, title=case.title or _against(quantity, x),
-            **_unit_axes(case, table, x, quantity)))
+        figures.append(_line(case, table, x, quantity, _against(quantity, x), suffix,
+                             curves=curves, hlines=hlines, annotation=annotation))
     return RunResult(table, figures)
 
 
@@ -417,14 +401,12 @@ def expand_result(case: Case, table: pd.DataFrame) -> RunResult:
               # the caption: indistinguishable from the dashed curve; the paper does not draw it
               Curve(where={}, y=_in_units(case, "V_eps4"), style=OURS, color=color,
                     label=r"$v_2\varepsilon^2 + v_4\varepsilon^4$, Eq. (5.1) (ours)")]
-    pairs = _pairs(case.values, EXPAND_GROUPS)
     x, y = _in_units(case, "eps"), _in_units(case, "V1")  # f, mean_speed1 in units
-    figure = LineFigure(suffix="", x=x, y=y, curves=curves,
-                        annotation=_annotation(case, _sole(case.model_names, MODEL_NAMES),
-                                               _equalities(pairs)),
-                        title=case.title or "amplitude expansion (Sec. V)", ratio_to=exact,
-                        ratio_label=r"ratio to $V^{(1)}$",
-                        **{"ylabel": r"$V$", **_unit_axes(case, table, x, y)})
+    figure = _line(case, table, x, y, "amplitude expansion (Sec. V)", curves=curves,
+                   annotation=_annotation(case, _sole(case.model_names, MODEL_NAMES),
+                                          _held(case.values, EXPAND_GROUPS)),
+                   ratio_to=exact, ratio_label=r"ratio to $V^{(1)}$",
+                   ylabel=r"$V$" if case.units is None else _unit_label(y))
     return RunResult(table, [figure], stdout=stdout)
 
 
@@ -454,20 +436,14 @@ def power_result(case: Case, table: pd.DataFrame) -> RunResult:
     if table["R_a"].nunique() < 2 or table["S_a"].nunique() < 2:
         return _no_figure(case, table, "one value of R_a or S_a (the surface needs a range "
                                        "of each)")
-    panels = []
-    for model in case.model_names:
-        for method in case.methods:
-            label = METHOD_NAMES.get(method, method) + (
-                "" if method in PAPER_METHODS else " (ours)")
-            if len(case.model_names) > 1:
-                label = f"{MODEL_NAMES.get(model, model)}, {label}"
-            panels.append(Panel(where={"model": model, "method": method}, label=label))
+    panels = [Panel(where={"model": model, "method": method},
+                    label=_label(model, method, name_model=len(case.model_names) > 1))
+              for model in case.model_names for method in case.methods]
     (_, quantity), = _quantities(case)
-    pairs = _pairs(case.values, ("xi", "delta", "eps"))
     title = case.title or f"{POWER_WORDS[quantity]} {label_of(quantity)}$(R_a, S_a)$"
     options = dict(x="R_a", y="S_a", z=quantity, title=title, annotation=_annotation(
-        case, _sole(case.model_names, MODEL_NAMES), _equalities(pairs), r"$\rho_a = \rho_b$"),
-        **_axes(case, markers=False))
+        case, _sole(case.model_names, MODEL_NAMES), _held(case.values, ("xi", "delta", "eps")),
+        r"$\rho_a = \rho_b$"), **_axes(case, markers=False))
     # labelled contour maps of every panel, and the paper's 3-D surface of the first
     figures = [SurfaceFigure(suffix="", panels=panels, **options),
                SurfaceFigure(suffix="-surface", panels=panels[:1], kind="surface3d", **options)]
@@ -494,10 +470,9 @@ def _power_in_units(case: Case, table: pd.DataFrame) -> RunResult:
                     curve.label, rf"$\rho_a = {rho_a:g}$"))))
             for index, rho_a in enumerate(densities) for curve in curves]
     annotation = _annotation(case, _sole(case.model_names, MODEL_NAMES),
-                             _equalities(_pairs(case.values, held)), r"$\rho_a = \rho_b$")
-    return RunResult(table, [LineFigure(
-        suffix="", x=x, y=y, curves=curves, annotation=annotation,
-        title=case.title or _against(quantity, x), **_unit_axes(case, table, x, y))])
+                             _held(case.values, held), r"$\rho_a = \rho_b$")
+    return RunResult(table, [_line(case, table, x, y, _against(quantity, x), curves=curves,
+                                   annotation=annotation)])
 
 
 # ----------------------------------------------------------------------------- relaxation
@@ -521,42 +496,32 @@ def relaxation_result(case: Case, table: pd.DataFrame) -> RunResult:
               Curve(where={}, y="chi_two_poles", label=r"$\chi_2″(\omega)$, Eq. (4.13)",
                     style="solid")]
     pairs = [(symbol, float(case.settings[key])) for key, symbol in RELAXATION_SYMBOLS.items()]
-    figure = LineFigure(suffix="", x="omega", y="chi_single", curves=curves,
-                        hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
-                        annotation=_annotation(case, _equalities(pairs)),
-                        title=case.title or "relaxation analogy (Sec. IV)", **_axes(case))
-    return RunResult(table, [figure])
+    return RunResult(table, [_line(
+        case, table, "omega", "chi_single", "relaxation analogy (Sec. IV)", curves=curves,
+        hlines=[HLine(0.0, None, "solid")], ylabel=label_of("chi2"),
+        annotation=_annotation(case, _equalities(pairs)))])
 
 
 # ----------------------------------------------------------------------------- navier-stokes
-@contextlib.contextmanager
-def _needs_navier_stokes_extra(flag: str):
-    """An ImportError of the optional extra as bad input that says how to install it."""
-    try:
-        yield
-    except ImportError as error:
-        raise CaseError(f"{flag} needs the optional extra navier-stokes (pip install "
-                        f"'twosphere[navier-stokes]'): {error}") from None
-
-
 def navier_stokes_table(case: Case, evaluate=None) -> pd.DataFrame:
-    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data, their
-    reversals and dense curves (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`);
-    with ``--solve`` the finite-element ``v2`` of the case's swimmer at each ``R``, with
-    ``--optimum`` the optimum swimmers (:mod:`twosphere_cli.studies.navier_stokes`)."""
-    if case.mode == "solve":
-        with _needs_navier_stokes_extra("--solve"):
+    """The models' small-amplitude ``v2`` beside the shipped Navier-Stokes data
+    (:func:`~twosphere_cli.studies.tables.comparison`); with ``--solve`` the finite-element
+    ``v2`` of the case's swimmer at each ``R``, with ``--optimum`` the optimum swimmers."""
+    if case.mode == "comparison":
+        return tables.comparison(case.models, case.settings["R"])
+    try:
+        if case.mode == "solve":
             table = navier_stokes.navier_stokes_v2_table(
                 **_floats(case, ("xi", "delta", "sigma_a", "sigma_b")),
                 R=np.atleast_1d(case.settings["R"]))
-        # the timings differ from run to run: the table is what the case determines
-        return tables.in_units(table.drop(columns="seconds"), case.units)
-    if case.mode == "optimum":
-        with _needs_navier_stokes_extra("--optimum"):
-            return tables.in_units(navier_stokes.optimum_table(
-                **_floats(case, ("delta", "sigma_a", "sigma_b")), models=case.model_names),
-                case.units)
-    return tables.comparison(case.models, case.settings["R"])
+            # the timings differ from run to run: the table is what the case determines
+            return tables.in_units(table.drop(columns="seconds"), case.units)
+        return tables.in_units(navier_stokes.optimum_table(
+            **_floats(case, ("delta", "sigma_a", "sigma_b")), models=case.model_names),
+            case.units)
+    except ImportError as error:  # the optional extra is missing: say how to install it
+        raise CaseError(f"--{case.mode} needs the optional extra navier-stokes (pip install "
+                        f"'twosphere[navier-stokes]'): {error}") from None
 
 
 def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
@@ -577,15 +542,13 @@ def navier_stokes_result(case: Case, table: pd.DataFrame) -> RunResult:
         curves = [data] + [_model_curve(model, {"series": row.series, "model": model,
                                                 "method": "curve"})
                            for model in case.model_names]
-        pairs = _pairs(row._asdict(), ("xi", "delta", "sigma_a", "sigma_b"))
         suffix = "".join(f"-{k}{float(getattr(row, k)):g}" for k in varying)
-        figures.append(LineFigure(
-            suffix=suffix, x="R", y="v2", curves=curves, hlines=[HLine(0.0, None, "solid")],
-            annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-            legend="outside lower center", ratio_to=data,
-            ratio_label="ratio to Navier-Stokes",
-            title=case.title or r"$v_2(R)$ against Navier-Stokes",
-            **_axes(case)))
+        figures.append(_line(
+            case, table, "R", "v2", r"$v_2(R)$ against Navier-Stokes", suffix, curves=curves,
+            hlines=[HLine(0.0, None, "solid")], legend="outside lower center",
+            annotation=_annotation(case, "small amplitude", _held(
+                row._asdict(), ("xi", "delta", "sigma_a", "sigma_b"))),
+            ratio_to=data, ratio_label="ratio to Navier-Stokes"))
     text = ("# The models against small-amplitude Navier-Stokes (measured, not published)\n\n"
             + navier_stokes.summary_markdown(summary))
     return RunResult(table, figures, files={".md": text}, stdout=summary)
@@ -598,14 +561,13 @@ def _solved_result(case: Case, table: pd.DataFrame) -> RunResult:
                                        "against R)")
     curve = _model_curve(navier_stokes.NAVIER_STOKES, {},
                          label="Navier-Stokes, finite elements (ours)")
-    pairs = _pairs(table.iloc[0], ("xi", "delta", "sigma_a", "sigma_b"))
+    held = _held(table.iloc[0], ("xi", "delta", "sigma_a", "sigma_b"))
     x, y = _in_units(case, "R"), _in_units(case, "v2")  # omega, mean_speed_per_f2 in units
-    return RunResult(table, [LineFigure(
-        suffix="", x=x, y=y, curves=[curve], hlines=[HLine(0.0, None, "solid")],
-        annotation=_annotation(case, "small amplitude", _equalities(pairs)),
-        title=case.title or r"$v_2(R)$, Navier-Stokes",
-        # v2 changes sign: its signed-log axis in units too
-        **{**_unit_axes(case, table, x, y), "yscale": _scales(case)[1]})])
+    return RunResult(table, [_line(
+        case, table, x, y, r"$v_2(R)$, Navier-Stokes", curves=[curve],
+        hlines=[HLine(0.0, None, "solid")],
+        annotation=_annotation(case, "small amplitude", held),
+        yscale=_scales(case)[1])])  # v2 changes sign: its signed-log axis in units too
 
 
 # ----------------------------------------------------------------------------- registry
