@@ -18,7 +18,6 @@ import pathlib
 import re
 import stat
 import tomllib
-from importlib import resources
 from typing import Any, Callable, Optional
 
 import numpy as np
@@ -118,7 +117,7 @@ SCHEMA: dict[str, Any] = {
 
 #: ``(section, key) -> (flag, --help group, help)`` from data/commands.toml (``--x/--no-x``:
 #: a switch); a command takes the flags of the keys its modes read (:class:`CommandSpec`).
-_TEXTS = tomllib.loads(resources.files(data).joinpath("commands.toml").read_text("utf-8"))
+_TEXTS = data.toml_document("commands.toml")
 FLAGS: dict[tuple[str, str], tuple[str, str, str]] = {
     tuple(key.split(".")): (flag, group, text)
     for group, flags in _TEXTS["flags"].items() for key, (flag, text) in flags.items()}

@@ -17,9 +17,7 @@ import math
 import os
 import pathlib
 import re
-import tomllib
 import zlib
-from importlib import resources
 from typing import Optional
 
 import numpy as np
@@ -54,7 +52,7 @@ OURS = "circles"
 
 #: The figures' words and colours (data/figures.toml): axis labels in the paper's notation
 #: (math text), each model's (name, colour, line style), the methods in the paper's words.
-_WORDS = tomllib.loads(resources.files(data).joinpath("figures.toml").read_text("utf-8"))
+_WORDS = data.toml_document("figures.toml")
 LABELS = _WORDS["labels"]
 MODEL_NAMES = {model: name for model, (name, _, _) in _WORDS["models"].items()}
 MODEL_COLORS = {model: color for model, (_, color, _) in _WORDS["models"].items()}

@@ -3,10 +3,11 @@
 Each TOML file states its provenance in its header: the paper's printed numbers
 (``published-values.toml``, read by :mod:`twosphere_cli.published`), the small-amplitude
 Navier-Stokes data and their re-runs on finer meshes, our solver's cache and converged
-references, every column a command writes (``columns.toml``) and the command line's texts
-(``commands.toml``).  ``single-sphere-streaming.npz`` tabulates the steady streaming of one
-sphere (:mod:`twosphere_cli.physics.streaming`).  Each file is read once per process;
-arrays are read-only, never pickles (``allow_pickle=False``).
+references, every column a command writes (``columns.toml``), the command line's texts
+(``commands.toml``) and the figures' words and colours (``figures.toml``).
+``single-sphere-streaming.npz`` tabulates the steady streaming of one sphere
+(:mod:`twosphere_cli.physics.streaming`).  Each file is read once per process; arrays are
+read-only, never pickles (``allow_pickle=False``).
 """
 
 from __future__ import annotations
