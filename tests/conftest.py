@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import pathlib
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -125,14 +126,34 @@ def default_signals():
             signal.signal(signum, handler)
 
 
-def _ignored_signals() -> "int | None":
-    """The kernel's set of ignored signals of this process (Linux), or None."""
+def signal_set(field: str, pid="self") -> "int | None":
+    """A signal set of a process from ``/proc/PID/status`` (``"SigIgn"``: ignored,
+    ``"SigCgt"``: caught; bit ``n - 1`` is signal ``n``), or None without one (not Linux,
+    the process gone)."""
     try:
-        with open("/proc/self/status") as status:
+        with open(f"/proc/{pid}/status") as status:
             return next(int(line.split()[1], 16) for line in status
-                        if line.startswith("SigIgn:"))
+                        if line.startswith(f"{field}:"))
     except (OSError, StopIteration):
         return None
+
+
+def wait_for_guard(process, timeout: float = 60.0) -> bool:
+    """Wait until a run's signal guard is in place (its SIGTERM handler shows in
+    ``/proc/PID/status``), not a fixed time: a signal during the imports on a busy machine
+    would meet Python's own handlers, not the tool's.  False if the run ended first."""
+    if signal_set("SigCgt", process.pid) is None:  # no /proc: a fixed pause is all there is
+        time.sleep(1.2)
+        return process.poll() is None
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and process.poll() is None:
+        caught = signal_set("SigCgt", process.pid)
+        if caught is None:
+            return False
+        if caught >> (signal.SIGTERM - 1) & 1:
+            return True
+        time.sleep(0.005)
+    return False
 
 
 @pytest.fixture(autouse=True)
@@ -140,9 +161,9 @@ def ignored_signals_unchanged():
     """No test (nor a library it calls) leaves this process's ignored signals changed: a
     SIGPIPE set back to its default (gmsh did) made a later test's write to a stopped
     worker's pipe kill pytest on CI, 30 tests further on."""
-    before = _ignored_signals()
+    before = signal_set("SigIgn")
     yield
-    after = _ignored_signals()
+    after = signal_set("SigIgn")
     if before is not None and after != before:
         pytest.fail(f"the ignored signals changed: SigIgn {before:x} -> {after:x}",
                     pytrace=False)

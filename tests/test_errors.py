@@ -29,7 +29,7 @@ from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import default_signals_in_child
+from tests.conftest import default_signals_in_child, wait_for_guard
 from twosphere_cli import cases
 from twosphere_cli.cli import main
 
@@ -358,27 +358,6 @@ def _wait_for_staging(process, directory, timeout=60.0):
     return False
 
 
-def _wait_for_guard(process, timeout=60.0):
-    """Wait until the run's signal guard is in place (its SIGTERM handler shows in
-    ``/proc/PID/status``), not a fixed time: a signal during the imports on a busy machine
-    would meet Python's own handlers, not the tool's."""
-    status = pathlib.Path(f"/proc/{process.pid}/status")
-    if not status.exists():  # no /proc: a fixed pause is all there is
-        time.sleep(1.2)
-        return process.poll() is None
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and process.poll() is None:
-        try:
-            caught = next(int(line.split()[1], 16) for line in status.read_text().splitlines()
-                          if line.startswith("SigCgt:"))
-        except (OSError, StopIteration):
-            return False
-        if caught >> (signal.SIGTERM - 1) & 1:
-            return True
-        time.sleep(0.005)
-    return False
-
-
 @pytest.mark.slow
 def test_sigterm_while_writing_loses_nothing(workdir):
     before = snapshot(workdir / "out")
@@ -398,7 +377,7 @@ def test_sigterm_while_writing_loses_nothing(workdir):
 def test_signal_while_computing_loses_nothing(workdir, signum):
     before = snapshot(workdir / "out")
     process = _start(workdir, LONG_SWEEP)
-    guarded = _wait_for_guard(process)
+    guarded = wait_for_guard(process)
     time.sleep(0.3)  # the exact solutions under way (about 3 s in all)
     assert guarded and process.poll() is None, "the sweep ended too soon to be interrupted"
     process.send_signal(signum)

@@ -27,7 +27,7 @@ import pandas as pd
 import pytest
 
 import twosphere_cli as ts
-from tests.conftest import default_signals, default_signals_in_child, invoke
+from tests.conftest import default_signals, default_signals_in_child, invoke, wait_for_guard
 from twosphere_cli import output, reproduce
 from twosphere_cli.output import format_rows
 
@@ -103,14 +103,7 @@ def test_an_inherited_ignored_sigint_stays_ignored_and_sigterm_still_stops(in_tm
          "0.01:100:30000:log", "--method", "exact", "--out", "out", "--name", "run"],
         cwd=in_tmp, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         preexec_fn=ignore_sigint)
-    status = pathlib.Path(f"/proc/{process.pid}/status")
-    deadline = time.monotonic() + 60
-    while process.poll() is None and time.monotonic() < deadline:  # the guard is in place
-        caught = [int(line.split()[1], 16) for line in status.read_text().splitlines()
-                  if line.startswith("SigCgt:")] if status.exists() else [1 << 14]
-        if caught and caught[0] >> (signal.SIGTERM - 1) & 1:
-            break
-        time.sleep(0.01)
+    wait_for_guard(process)
     process.send_signal(signal.SIGINT)
     time.sleep(0.5)
     assert process.poll() is None, "an ignored SIGINT stopped the run"
