@@ -201,7 +201,7 @@ def test_api_errors_name_the_argument_without_flags():
         (lambda: ts.sweep(xi=0.5, delta=3.5, eps=1, over="omega"), "over = 'omega'"),
         (lambda: ts.sweep(xi=0.5, delta=3.5, eps=1, R=1, model="stokes"), "stokes"),
         (lambda: ts.sweep(xi=0.5, delta=3.5, eps=1, R=1, method="exact", harmonics=3),
-         "harmonics = 3 applies only with method 'harmonics'"),
+         "harmonics = 3 applies only with method harmonics"),
         (lambda: ts.sweep(xi=0.5, delta=3.5, eps=3, R=[1, 2], skip_invalid=True),
          "every point of the grid has overlapping spheres"),
         (lambda: ts.optimize(delta=2), "delta must be > 2"),

@@ -28,12 +28,13 @@ from .data import navier_stokes_document
 from .errors import ParameterError, UserError
 from .figures import DEFAULT_STYLE, style_draw_problem, style_names, style_path
 from .output import NAME_MAX, OutputError, check_file_name
+from .studies import checks
 from .studies.optimize import STROKES
 from .studies.reproduction import MEASURED_MODELS
-from .studies.tables import (CURVE_R_RANGE, LAWS, POWER_R_A_RANGE, POWER_S_A_RANGE, SWEPT,
-                             UNIT_COLUMNS, Units, expansion_eps_range)
-from .physics.parameters import (GROUPS, Swimmer, distinct_digits, overlapping,
-                                 scale_number)
+from .studies.tables import (AT_R_ONE, COMPARISON_R_WHY, CURVE_R_RANGE, EXPAND_ONE,
+                             EXPAND_ONE_MODEL, FINDS, LAWS, POWER_ONE, POWER_R_A_RANGE,
+                             POWER_S_A_RANGE, SWEPT, UNIT_COLUMNS, Units, expansion_eps_range)
+from .physics.parameters import GROUPS, Swimmer, distinct_digits, scale_number
 from .physics.models import Model, model_names, plugin_problem
 from . import chunks
 from .solvers import METHODS, Method, resolve_method
@@ -82,8 +83,6 @@ QUANTITIES = ("V", "R_x", "V_x", "xi_x", "R_xx", "V_xx", "D_hat", "L", "V_2xx_pe
               "mean_speed_xx", "omega_2xx", "omega_rev")
 #: The scales of a figure's axes (``symlog``: signed, log-like on either side of zero).
 AXIS_SCALES = ("linear", "log", "symlog")
-#: What ``sweep --over`` finds at each value: the peak over R (R_x, V_x) or the reversal.
-FINDS = ("peak", "reversal")
 
 SCHEMA: dict[str, Any] = {
     "command": Kind("choice", lambda: (*COMMANDS, *ALIASES)),
@@ -527,6 +526,34 @@ class _Names:
         return negative if negative and not self.flags[section][key] else positive
 
 
+#: Where the shared checks' arguments (:mod:`twosphere_cli.studies.checks`) that are no
+#: group are in a case.
+_ARGUMENT_KEYS = {"method": ("solver", "method"), "model": ("solver", "model"),
+                  "harmonics": ("solver", "harmonics"), "curves": ("sweep", "curves"),
+                  "exact_delta": ("optimize", "exact_delta"), "R_a": ("power", "R_a"),
+                  "S_a": ("power", "S_a"), "skip_invalid": ("swimmer", "skip_invalid")}
+
+
+class _Arguments:
+    """The shared checks' :class:`~twosphere_cli.studies.checks.Names`: each argument by
+    what the user typed, a group by its key (its unit for a swimmer in units, ``values``),
+    the others by :data:`_ARGUMENT_KEYS` (``keys``: where they differ, ``R`` of
+    navier-stokes)."""
+
+    def __init__(self, name: _Names, values: dict, keys: Optional[dict] = None):
+        self.name, self.values = name, values
+        self.keys = {**_ARGUMENT_KEYS, **(keys or {})}
+
+    def _key(self, argument: str) -> tuple[str, str]:
+        return self.keys.get(argument) or _key_of(self.values, argument)
+
+    def __call__(self, argument: str) -> str:
+        return self.name(*self._key(argument))
+
+    def label(self, argument: str) -> str:
+        return self.name.label(*self._key(argument))
+
+
 def _keys_of(document: dict) -> set[tuple[str, str]]:
     return {(section, key) for section, value in document.items() if isinstance(value, dict)
             for key in value}
@@ -554,52 +581,10 @@ def _check_applies(command: str, mode: str, document: dict, given: set, name: _N
         raise CaseError(f"{name(section, key)} does not apply {phrase}: {reason}")
 
 
-def _check_groups(values: dict, name: _Names, overlap_allowed: bool = False,
-                  grid: bool = False) -> None:
-    """Ranges and the no-overlap rule of the groups, worst combination of the lists
-    (``overlap_allowed``: ``--skip-invalid``; ``grid``: the refusal says it would serve)."""
-    least = {k: float(np.min(v)) for k, v in values.items() if k in GROUPS and v is not None}
-    try:  # the ranges, in their one place (overflow and overlap are looked at below)
-        Swimmer.from_groups(**{**dict.fromkeys(GROUPS, 1.0), **least})
-    except ParameterError as error:
-        if "is not allowed" in str(error):
-            raise _named(error, name) from None
-    R = values.get("R")
-    for key in ("sigma_a", "sigma_b"):  # the solvers work with rho_a = R sigma_a
-        if R is not None and values.get(key) is not None and "R_a" not in values:
-            product = float(np.max(R)) * float(np.max(values[key]))  # inf on overflow
-            if not math.isfinite(product):
-                raise CaseError(f"R {key} overflows double precision ({name('fluid', 'R')}, "
-                                f"{name('swimmer', key)}); give smaller values")
-    eps = values.get("eps")
-    if overlap_allowed:
-        return
-    if eps is not None and values.get("xi") is not None and values.get("delta") is not None:
-        # lists combine as an outer product: the worst combination is evaluated
-        worst_eps, delta, xi = (float(np.max(eps)), float(np.min(values["delta"])),
-                                float(np.max(values["xi"])))
-        gap = delta - 1 - xi
-        if overlapping(worst_eps, delta, 1.0, xi):
-            e, g = distinct_digits(worst_eps, gap)
-            several = grid and any(np.ndim(values[k]) for k in ("xi", "delta", "eps"))
-            raise CaseError(f"the spheres overlap: eps = {e} > delta - 1 - xi = {g} "
-                            f"({name('swimmer', 'eps')}); the stroke amplitude must satisfy "
-                            "eps <= delta - 1 - xi"
-                            + ("; --skip-invalid skips such points of a grid" if several else ""))
-
-
 #: The units each group is made of (for messages).
 _UNITS_OF_GROUP = {"xi": ("b", "a"), "delta": ("d", "a"), "eps": ("f", "a"),
                    "R": ("a", "omega", "rho", "eta"), "sigma_a": ("rho_a", "rho"),
                    "sigma_b": ("rho_b", "rho")}
-
-
-def _named(error: ParameterError, name: "_Names") -> CaseError:
-    """The swimmer's refusal (``a = 0 is not allowed; a must be > 0``) naming what was typed."""
-    text = str(error)
-    key = text.split(" ", 1)[0]
-    section = "fluid" if key in ("R", *FLUID_UNIT_KEYS) else "swimmer"
-    return CaseError(text.replace(f"; {key} must", f"; {name(section, key)} must", 1))
 
 
 def _groups_from_units(document: dict, name: _Names, uses: frozenset) -> dict:
@@ -644,7 +629,7 @@ def _groups_from_units(document: dict, name: _Names, uses: frozenset) -> dict:
                               for k in (*UNIT_KEYS, *FLUID_UNIT_KEYS)})
     except ParameterError as error:  # overlapping points of --skip-invalid are rows with a note
         if "overlap" not in str(error):
-            raise _named(error, name) from None
+            raise checks.renamed(error, _Arguments(name, {})) from None
         if "f" in units and not swimmer.get("skip_invalid"):  # said in the user's units
             a, b, d = closest["a"], closest["b"], closest["d"]
             shown_f, shown_gap = distinct_digits(closest["f"], d - a - b)
@@ -722,7 +707,8 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
             raise CaseError("fluid in units needs " + ", ".join("fluid." + k for k in missing))
         eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
         for key, array in zip(FLUID_UNIT_KEYS, (eta, rho, omega)):
-            _refuse_below(key, array, name("fluid", key), ">= 0" if key == "rho" else "> 0")
+            checks.refuse_below(key, array, ">= 0" if key == "rho" else "> 0",
+                                name=_Arguments(name, {}))
         if sum(np.ndim(v) > 0 for v in (eta, rho, omega)) > 1:
             raise CaseError("at most one of fluid.eta, rho and omega can be a list (all three "
                             "enter R)")
@@ -947,12 +933,9 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         solver["method"] = [c for c in document["sweep"]["curves"] if c in METHODS] or [
             "first-harmonic"]
     methods = tuple(solver.get("method", ()))
+    checks.harmonics_applies(solver.get("harmonics"), methods, _Arguments(name, {}))
     if "harmonics" in methods:
         solver.setdefault("harmonics", 8)
-    elif "harmonics" in solver:
-        raise CaseError(f"{name('solver', 'harmonics')} applies only with "
-                        f"{name.label('solver', 'method')} harmonics "
-                        f"(methods: {', '.join(methods) or 'none'})")
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
         check_point_memory(solver_method(method, solver.get("harmonics")), name)
     _check_points(document, force, name)
@@ -983,13 +966,11 @@ def _check_mode(mode: "Mode", c: "_Checking") -> None:
         raise CaseError(f"{c.name('figure', 'quantity')} = {quantity!r} is not drawn here; "
                         f"allowed: {', '.join(drawn + also)}")
     _require(c.values, mode.needs)
-    for key in mode.single[1:]:
-        if c.values.get(key) is not None and np.ndim(c.values[key]):
-            raise CaseError(f"{c.name(*_key_of(c.values, key))} must be a single number "
-                            f"({np.size(c.values[key])} given): {mode.single[0]}")
+    if mode.single:
+        checks.single(c.values, mode.single, c.arguments())
     if c.values:
         skip = mode.grid and c.document.get("swimmer", {}).get("skip_invalid", False)
-        _check_groups(c.values, c.name, skip, grid=mode.grid)
+        checks.groups(c.values, c.arguments(), skip, grid=mode.grid)
     if mode.check:
         mode.check(c)
 
@@ -1126,16 +1107,17 @@ class _Checking(_Solver):
     name: "_Names"
     given: set
 
+    def arguments(self, **keys) -> _Arguments:
+        """The shared checks' names of this case's keys (``keys``: where they differ)."""
+        return _Arguments(self.name, self.values, keys)
+
 
 def _check_sweep_R(c: _Checking) -> None:
     if np.ndim(c.values["R"]) == 0:
         raise CaseError(f"sweep-R needs a range or list of R ({c.name('fluid', 'R')}, e.g. "
                         "--R 0.01:100:121:log)")
-    curves = c.document.get("sweep", {}).get("curves")
-    missing = [k for k in curves or () if k not in LAWS and k not in c.methods]
-    if missing:
-        raise CaseError(f"{c.name('sweep', 'curves')} = {', '.join(missing)} needs "
-                        f"{c.name('solver', 'method')} to include {', '.join(missing)}")
+    checks.curves_computed(c.document.get("sweep", {}).get("curves"), c.methods, LAWS,
+                           c.arguments())
 
 
 def _check_sweep_over(c: _Checking) -> None:
@@ -1156,8 +1138,7 @@ def _check_sweep_over(c: _Checking) -> None:
 
 
 def _check_optimize(c: _Checking) -> None:
-    name, methods = c.name, c.methods
-    delta_low = float(np.min(c.values["delta"]))
+    name = c.name
     units = c.values.get("units")
     if units is not None and units.omega is None and np.ndim(units.eta):
         raise CaseError(f"{name('fluid', 'eta')} must be a single number without "
@@ -1167,43 +1148,18 @@ def _check_optimize(c: _Checking) -> None:
         raise CaseError(f"{name('optimize', 'exact_delta')} does not apply with "
                         f"{name('fluid', 'omega')}: the optimum at a given frequency takes the "
                         f"delta values of {name.label('swimmer', 'd')} for every method")
-    method = name.label("solver", "method")
-    if "exact_delta" in c.settings:
-        if not [m for m in methods if m != "first-harmonic"]:
-            raise CaseError(f"{name('optimize', 'exact_delta')} applies only with {method} "
-                            "exact or harmonics (it samples their optimum apart from the "
-                            "first harmonic's)")
-        if "first-harmonic" not in methods:  # then --delta would be used by no method
-            raise CaseError(f"{name('optimize', 'exact_delta')} applies only beside {method} "
-                            "first-harmonic (it samples the costly optima apart from the first "
-                            f"harmonic's); without it give those delta values with "
-                            f"{name.label('swimmer', 'delta')} (swimmer.delta)")
-        delta_low = min(delta_low, float(np.min(c.settings["exact_delta"])))
-    eps, stroke = c.values.get("eps"), c.document.get("swimmer", {}).get("stroke")
-    delta = name("swimmer", "delta")
-    if c.document["optimize"].get("small_amplitude"):
-        if delta_low <= 1:
-            raise CaseError(f"delta = {delta_low:g} is not allowed: {delta} must be > 1")
-    elif eps is not None:
-        worst = float(np.max(eps))
-        if delta_low - 1 - worst <= 1e-3:
-            raise CaseError(f"no radius ratio avoids overlap at delta = {delta_low:g}, eps = "
-                            f"{worst:g}: need delta - 1 - eps > 0.001 ({delta})")
-    elif stroke == "d-2a" and delta_low <= 2:
-        raise CaseError(f"delta = {delta_low:g} is not allowed with stroke = 'd-2a' (eps = "
-                        f"delta - 2 must be > 0): {delta} must be > 2")
-    elif stroke == "d-a-b" and delta_low <= 1.001:
-        raise CaseError(f"delta = {delta_low:g} leaves no room for a second sphere: {delta} "
-                        "must be > 1.001")
+    if c.values.get("R") is not None:  # the optimum over xi alone, R held
+        checks.single(c.values, AT_R_ONE, c.arguments())
+    checks.optimum(c.values["delta"], methods=c.methods, eps=c.values.get("eps"),
+                   stroke=c.document.get("swimmer", {}).get("stroke"),
+                   small_amplitude=c.document["optimize"].get("small_amplitude", False),
+                   exact_delta=c.settings.get("exact_delta"), name=c.arguments())
 
 
 def _check_expand(c: _Checking) -> None:
     values, name = c.values, c.name
     if values.get("eps") is None:  # default: up to nine tenths of contact
-        gap = float(values["delta"] - 1 - values["xi"])
-        if gap <= 0:
-            raise CaseError(f"the spheres overlap at rest: delta = {float(values['delta']):g} "
-                            f"<= 1 + xi = {1 + float(values['xi']):g}")
+        checks.apart_at_rest(values["xi"], values["delta"], c.arguments())
         start, stop, num = expansion_eps_range(values["xi"], values["delta"])
         # written as given (f = eps a for a swimmer in units): NAME.case.toml runs again
         length = 1.0 if values.get("units") is None else values["units"].a
@@ -1213,9 +1169,7 @@ def _check_expand(c: _Checking) -> None:
     elif np.ndim(values["eps"]) == 0:
         raise CaseError(f"expand needs a range or list of eps "
                         f"({name(*_key_of(values, 'eps'))}): it draws V^(1)(eps)")
-    if len(c.models) > 1:
-        raise CaseError(f"{name('solver', 'model')} names {len(c.models)} models; expand "
-                        "expands one model at a time")
+    checks.one_model(c.models, EXPAND_ONE_MODEL, c.arguments())
 
 
 def _check_power(c: _Checking) -> None:
@@ -1229,12 +1183,8 @@ def _check_power(c: _Checking) -> None:
         R, sigma_a = np.meshgrid(np.atleast_1d(c.values["R"]),
                                  np.atleast_1d(c.values["sigma_a"]))
         c.settings.update(R_a=(R * sigma_a).ravel(), S_a=(1 / sigma_a).ravel(), grid=False)
-    R_a, S_a = c.settings["R_a"], c.settings["S_a"]
-    _refuse_below("R_a", R_a, c.name("power", "R_a"))
-    _refuse_below("S_a", S_a, c.name("power", "S_a"), "> 0")
-    if not c.settings["grid"] and np.size(R_a) != np.size(S_a):
-        raise CaseError(f"{c.name.label('power', 'grid').replace('grid', 'pairs')} needs as "
-                        f"many R_a as S_a values (got {np.size(R_a)} and {np.size(S_a)})")
+    checks.power_grid(c.settings["R_a"], c.settings["S_a"], c.settings["grid"],
+                      c.arguments())
 
 
 def _check_relaxation(c: _Checking) -> None:
@@ -1260,15 +1210,8 @@ def _given_with_units(c: _Checking, *keys) -> None:
 
 def _check_massive(c: _Checking) -> None:
     for key in ("sigma_a", "sigma_b"):
-        _refuse_below(key, c.values[key], c.name(*_key_of(c.values, key)), "> 0",
-                      " (the solver takes spheres with mass)")
-
-
-def _refuse_below(key: str, array, label: str, allowed: str = ">= 0", why: str = "") -> None:
-    """Refuse values of ``key`` outside ``allowed`` (``>= 0`` or ``> 0``), naming the least."""
-    if np.any(array <= 0) if allowed == "> 0" else np.any(array < 0):
-        raise CaseError(f"{key} = {float(np.min(array)):g} is not allowed; {label} must be "
-                        f"{allowed}{why}")
+        checks.refuse_below(key, c.values[key], "> 0", " (the solver takes spheres with mass)",
+                            c.arguments())
 
 
 def _check_navier_stokes_optimum(c: _Checking) -> None:
@@ -1288,16 +1231,12 @@ def _check_navier_stokes(c: _Checking) -> None:
         _require(c.values, ("R",))
         _given_with_units(c, ("navier_stokes", "R"))
         c.settings["R"] = np.atleast_1d(c.values["R"])
-    _refuse_below("R", c.settings["R"], c.name("navier_stokes", "R"), "> 0", " (a log axis)")
+    checks.refuse_below("R", c.settings["R"], "> 0", COMPARISON_R_WHY,
+                        c.arguments(R=("navier_stokes", "R")))
     if not c.values:  # the comparison with the shipped data
         return
-    values, name = c.values, c.name
     _check_massive(c)
-    xi, delta = float(values["xi"]), float(values["delta"])
-    if delta <= 1 + xi:
-        raise CaseError(f"the spheres overlap at rest: delta = {delta:g} <= 1 + xi = "
-                        f"{1 + xi:g} ({name(*_key_of(values, 'delta'))}, "
-                        f"{name(*_key_of(values, 'xi'))}); the solver needs delta > 1 + xi")
+    checks.apart_at_rest(c.values["xi"], c.values["delta"], c.arguments())
 
 
 def _solver_swimmer() -> dict:
@@ -1365,9 +1304,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
     CommandSpec("expand", force=False, modes={"expansion": Mode(
         _keys("swimmer", *GROUP_KEYS, *UNIT_KEYS) | _keys("fluid", "R", *FLUID_UNIT_KEYS)
         | _MODEL | _MARKERS, {"swimmer": _DENSITIES, "solver": _OSEEN},
-        needs=("xi", "delta", "R"), check=_check_expand,
-        single=("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
-                "sigma_b"))}),
+        needs=("xi", "delta", "R"), check=_check_expand, single=EXPAND_ONE)}),
     CommandSpec("power", section="power", refused=_keys("swimmer", "rho_b"), modes={
         "grid": Mode(  # by default Table I's swimmer (Sec. VIII)
             _with_units(_keys("swimmer", "xi", "delta", "eps"), frequency=True)
@@ -1378,7 +1315,7 @@ COMMANDS: dict[str, CommandSpec] = {spec.name: spec for spec in (
                           "power": {"R_a": _log_range(*POWER_R_A_RANGE),
                                     "S_a": _log_range(*POWER_S_A_RANGE), "grid": True}},
             drawn=lambda d: _dimensional(d, ("D_hat",)), also=("V", "L"), check=_check_power,
-            single=("the power study is over (R_a, S_a)", "xi", "delta", "eps")),
+            single=POWER_ONE),
         "table1": Mode(
             _FILES | _keys("power", "table1"), {"power": {"table1": True}},
             phrase="with [power.table1]", when=_on("power", "table1"),

@@ -21,34 +21,41 @@ import pandas as pd
 from ..errors import UserError
 from ..physics.parameters import Swimmer, overlapping, scale_number
 from ..solvers import flag_non_finite, solve
-from . import asymptotics, expansion, navier_stokes, optimize as searches, power as power_study
-from . import sweeps
+from . import asymptotics, checks, expansion, navier_stokes, optimize as searches
+from . import power as power_study, sweeps
 
 __all__ = ["velocity", "sweep", "optimize", "optimize_at_R", "expand", "power", "comparison",
-           "Units", "in_units", "UNIT_COLUMNS", "LAWS", "SWEPT"]
+           "Units", "in_units", "UNIT_COLUMNS", "LAWS", "SWEPT", "FINDS"]
 
 #: The small-amplitude laws a V(R) sweep draws beside the methods (Eq. 6.1).
 LAWS = ("asymptotic", "hubert")
 #: What a sweep runs over: ``R`` (V(R)), or a group whose peak over R is searched at each of
 #: its values (``sigma``: ``sigma_a = sigma_b``).
 SWEPT = ("R", "eps", "xi", "delta", "sigma_a", "sigma_b", "sigma")
+#: What a sweep over another group finds at each value: the peak over R, or the reversal.
+FINDS = ("peak", "reversal")
 #: The groups of a V(R) sweep in column order (``R`` last, varying fastest).
 V_OF_R = ("xi", "delta", "eps", "sigma_a", "sigma_b", "R")
 #: The note of every row of a swimmer without fluid inertia (``R_a``, ``R_b`` given).
 INERTIALESS = ("no fluid inertia (rho = 0): R = 0, sigma_a and sigma_b infinite, R_a and R_b "
                "the spheres' inertia")
+#: The groups each study takes as one number, and why (:func:`~.checks.single`).
+EXPAND_ONE = ("expand expands V^(1)(eps) of one swimmer", "xi", "delta", "R", "sigma_a",
+              "sigma_b")
+POWER_ONE = ("the power study is over (R_a, S_a)", "xi", "delta", "eps")
+AT_R_ONE = ("the optimum at a fixed R takes one stroke amplitude", "eps")
+#: Why expand takes one model (:func:`~.checks.one_model`).
+EXPAND_ONE_MODEL = "expand expands one model at a time"
 
 
 def _valid(points: dict, skip_invalid: bool) -> Optional[np.ndarray]:
-    """Where the spheres do not overlap, if ``skip_invalid`` and some do (``None``: all)."""
+    """Where the spheres do not overlap, if ``skip_invalid`` and some do (``None``: all;
+    :func:`~.checks.groups` has refused a grid without such a point)."""
     if not skip_invalid:
-        return None  # the swimmer refuses an overlap, naming it
+        return None  # checks.groups has refused an overlap, naming it
     shape = np.broadcast_shapes(*(np.shape(v) for v in points.values()))  # open grids too
     valid = np.broadcast_to(~overlapping(points["eps"], points["delta"], 1.0, points["xi"]),
                             shape).ravel()
-    if not valid.any():
-        raise UserError("every point of the grid has overlapping spheres (eps > delta - 1 - "
-                        "xi); skip_invalid leaves nothing to compute")
     return None if valid.all() else valid
 
 
@@ -63,10 +70,7 @@ def _one(values, name: str) -> list:
 def _methods(methods, harmonics) -> list:
     """The methods as a list; ``harmonics`` only beside the ``harmonics`` method by name."""
     methods = _one(methods, "method")
-    if harmonics is not None and "harmonics" not in methods:
-        named = ", ".join(getattr(m, "name", str(m)) for m in methods)
-        raise UserError(f"harmonics = {harmonics!r} applies only with method 'harmonics' "
-                        f"(methods: {named}); a method object carries its own options")
+    checks.harmonics_applies(harmonics, methods)
     return methods
 
 
@@ -196,6 +200,7 @@ def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic
     """
     inertialess = "R_a" in groups
     keys = tuple(order) + (("R_a", "R_b") if inertialess else ())
+    checks.groups({key: groups[key] for key in keys}, skip_invalid=skip_invalid, grid=True)
     points = sweeps.open_grid({key: groups[key] for key in keys})
     table = sweeps.velocity_table(points, models=_one(models, "model"),
                                   methods=_methods(methods, harmonics),
@@ -223,17 +228,16 @@ def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
         methods = [c for c in curves if c not in LAWS] or ["first-harmonic"]
     if over == "R":
         laws = [c for c in curves if c in LAWS]
-        missing = [c for c in curves if c not in LAWS and c not in _one(methods, "method")]
-        if missing:
-            raise UserError(f"curves = {', '.join(missing)} needs method to include them")
+        checks.curves_computed(curves, _one(methods, "method"), LAWS)
         return velocity(groups, models=models, methods=methods, harmonics=harmonics,
                         skip_invalid=skip_invalid, laws=laws, evaluate=evaluate,
                         order=V_OF_R)  # V(R) curves: R varies fastest
     if curves:
         raise UserError(f"curves do not apply with over = {over!r}: they are V(R) curves")
-    if find not in ("peak", "reversal"):
-        raise UserError(f"find = {find!r} is not known; allowed: peak, reversal")
+    if find not in FINDS:
+        raise UserError(f"find = {find!r} is not known; allowed: {', '.join(FINDS)}")
     keys = ("xi", "delta", "eps", "sigma_a") + (() if over == "sigma" else ("sigma_b",))
+    checks.groups({key: groups[key] for key in keys}, skip_invalid=skip_invalid, grid=True)
     points = sweeps.combine({key: groups[key] for key in keys})
     if over == "sigma":  # one density for both spheres
         points["sigma_b"] = points["sigma_a"]
@@ -262,8 +266,7 @@ def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str]
             if value is not None:
                 raise UserError(f"{name} does not apply with small_amplitude: the "
                                 "small-amplitude theory (Sec. VI) is its own method, per eps^2")
-        if np.min(delta) <= 1:
-            raise UserError(f"delta = {np.min(delta):g} is not allowed: delta must be > 1")
+        checks.optimum(delta, methods=(), small_amplitude=True)
         return asymptotics.small_amplitude_optimum_table(
             delta, sigma_a=sigma_a, sigma_b=sigma_b, models=models).assign(
             method="small-amplitude")
@@ -271,19 +274,12 @@ def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str]
         raise UserError("eps and stroke are mutually exclusive: give one")
     stroke = stroke or "d-2a"
     methods = _methods(["first-harmonic"] if methods is None else methods, harmonics)
+    checks.optimum(delta, methods=methods, eps=eps, stroke=stroke, exact_delta=exact_delta)
     grids = [(delta, methods)]
-    if exact_delta is not None:
+    if exact_delta is not None:  # the costly methods at their own delta values
         costly = [m for m in methods if getattr(m, "name", m) != "first-harmonic"]
-        if not costly or len(costly) == len(methods):
-            raise UserError("exact_delta applies beside method first-harmonic and one of exact "
-                            "or harmonics (their optima at other delta values)")
         grids = [(delta, [m for m in methods if m not in costly]),
                  (np.atleast_1d(np.asarray(exact_delta, dtype=float)), costly)]
-    low = min(float(np.min(values)) for values, _ in grids)
-    if eps is None and low <= {"d-2a": 2.0, "d-a-b": 1.001}.get(stroke, -np.inf):
-        bound = {"d-2a": 2, "d-a-b": 1.001}[stroke]
-        raise UserError(f"delta = {low:g} leaves no stroke with stroke = {stroke!r}: delta "
-                        f"must be > {bound:g}")
     return pd.concat([sweeps.optimum_table(values, sigma_a=sigma_a, sigma_b=sigma_b,
                                            models=models, methods=group, stroke=stroke,
                                            eps=eps, harmonics=harmonics or 8,
@@ -309,14 +305,14 @@ def optimize_at_R(delta, R, *, sigma_a=1.0, sigma_b=1.0, eps=None,
     """
     if eps is not None and stroke is not None:
         raise UserError("eps and stroke are mutually exclusive: give one")
-    if eps is not None and np.ndim(eps):
-        raise UserError("eps must be a single number for the optimum at a fixed R")
+    checks.single({"eps": eps}, AT_R_ONE)
     stroke = stroke or "d-2a"
+    methods = _methods(["first-harmonic"] if methods is None else methods, harmonics)
+    checks.optimum(delta, methods=methods, eps=eps, stroke=stroke)
     points = sweeps.combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b, "R": R})
     low, high = searches.radius_ratio_bounds(points["delta"], stroke, eps)
     blocks = []
-    for model, method in itertools.product(_one(models, "model"), _methods(
-            ["first-harmonic"] if methods is None else methods, harmonics)):
+    for model, method in itertools.product(_one(models, "model"), methods):
         solver = searches.method_for(method, harmonics or 8)
 
         def at(xi, index, model=model, solver=solver):
@@ -356,14 +352,11 @@ def expand(*, xi, delta, R, sigma_a=1.0, sigma_b=1.0, eps=None,
     v4`` of Eq. 5.1 on every row, as ``twosphere expand``; ``eps`` default: 61 values up to
     nine tenths of contact."""
     scalars = dict(xi=xi, delta=delta, R=R, sigma_a=sigma_a, sigma_b=sigma_b)
-    for name, value in scalars.items():
-        if np.ndim(value):
-            raise UserError(f"{name} must be a single number: expand expands V^(1)(eps) of "
-                            "one swimmer")
+    checks.single(scalars, EXPAND_ONE)
     models = _one(model, "model")
-    if len(models) > 1:
-        raise UserError(f"model names {len(models)} models; expand expands one at a time")
+    checks.one_model(models, EXPAND_ONE_MODEL)
     if eps is None:
+        checks.apart_at_rest(xi, delta)
         eps = np.linspace(*expansion_eps_range(xi, delta))
     table = expansion.expansion_table(**scalars, model=models[0], eps=eps)
     summary = expansion.velocity_expansion(**scalars, model=models[0])
@@ -396,22 +389,12 @@ def power(*, R_a=None, S_a=None, grid: Optional[bool] = None, xi=None, delta=Non
     table = power_study.table1_parameters()  # by default Table I's swimmer
     swimmer = {k: table[k] if v is None else v for k, v in dict(xi=xi, delta=delta,
                                                                 eps=eps).items()}
-    for name, value in swimmer.items():
-        if np.ndim(value):
-            raise UserError(f"{name} must be a single number: the power study is over "
-                            "(R_a, S_a)")
+    checks.single(swimmer, POWER_ONE)
     R_a = POWER_R_A if R_a is None else np.atleast_1d(np.asarray(R_a, dtype=float))
     S_a = POWER_S_A if S_a is None else np.atleast_1d(np.asarray(S_a, dtype=float))
-    for name, value, bad, allowed in (("R_a", R_a, R_a < 0, ">= 0"),
-                                      ("S_a", S_a, S_a <= 0, "> 0")):
-        if np.any(bad):
-            raise UserError(f"{name} = {float(np.min(value)):g} is not allowed; {name} must be "
-                            f"{allowed}")
+    checks.power_grid(R_a, S_a, grid)
     if grid is None or grid:
         R_a, S_a = (g.ravel() for g in np.meshgrid(R_a, S_a))
-    elif R_a.size != S_a.size:
-        raise UserError(f"pairs of (R_a, S_a) need as many R_a as S_a values (got {R_a.size} "
-                        f"and {S_a.size})")
     methods = _methods(("first-harmonic", "exact") if methods is None else methods, harmonics)
     return pd.concat([power_study.power_table(
         R_a=R_a, S_a=S_a, **{k: float(v) for k, v in swimmer.items()}, model=model,
@@ -422,6 +405,8 @@ def power(*, R_a=None, S_a=None, grid: Optional[bool] = None, xi=None, delta=Non
 #: The ``R`` of the dense model curves beside the Navier-Stokes data (a log range).
 CURVE_R_RANGE = (0.05, 1000.0, 121)
 CURVE_R = np.geomspace(*CURVE_R_RANGE)
+#: Why the comparison's ``R`` must be > 0 (:func:`~.checks.refuse_below`).
+COMPARISON_R_WHY = " (a log axis)"
 
 
 def comparison(models, R=None) -> pd.DataFrame:
@@ -429,6 +414,5 @@ def comparison(models, R=None) -> pd.DataFrame:
     (:func:`~twosphere_cli.studies.navier_stokes.comparison_table`), as ``twosphere
     navier-stokes``; ``R``: the dense curves' (> 0; default :data:`CURVE_R`)."""
     R = CURVE_R if R is None else np.atleast_1d(np.asarray(R, dtype=float))
-    if R is not None and np.any(np.asarray(R) <= 0):
-        raise UserError(f"R = {float(np.min(R)):g} is not allowed; R must be > 0 (a log axis)")
+    checks.refuse_below("R", R, "> 0", COMPARISON_R_WHY)
     return navier_stokes.comparison_table(_one(models, "model"), R)
