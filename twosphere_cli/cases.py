@@ -1144,11 +1144,11 @@ def _check_optimize(c: _Checking) -> None:
         raise CaseError(f"{name('fluid', 'eta')} must be a single number without "
                         f"{name.label('fluid', 'omega')}: the best frequency is searched at "
                         "one viscosity")
-    if c.values.get("R") is not None and "exact_delta" in c.settings:
-        raise CaseError(f"{name('optimize', 'exact_delta')} does not apply with "
-                        f"{name('fluid', 'omega')}: the optimum at a given frequency takes the "
-                        f"delta values of {name.label('swimmer', 'd')} for every method")
-    if c.values.get("R") is not None:  # the optimum over xi alone, R held
+    if c.values.get("R") is not None:  # at a given frequency: the optimum over xi alone
+        if "exact_delta" in c.settings:
+            raise CaseError(f"{name('optimize', 'exact_delta')} does not apply with "
+                            f"{name('fluid', 'omega')}: the optimum at a given frequency takes "
+                            f"the delta values of {name.label('swimmer', 'd')} for every method")
         checks.single(c.values, AT_R_ONE, c.arguments())
     checks.optimum(c.values["delta"], methods=c.methods, eps=c.values.get("eps"),
                    stroke=c.document.get("swimmer", {}).get("stroke"),

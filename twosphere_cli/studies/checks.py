@@ -2,11 +2,12 @@
 (:mod:`~twosphere_cli.studies.tables`, what ``ts.*`` call) and the case resolver
 (:func:`twosphere_cli.cases.resolve`, before anything is computed) call the same check.
 
-A check raises :class:`~twosphere_cli.errors.UserError`, one line naming the key and what
-is allowed.  The keys are the API's argument names (``delta``, ``exact_delta``,
-``method``); ``name`` says how the caller names them (:class:`Names`): the API by those
-names (:data:`ARGUMENTS`), the resolver by the flag or case-file key the user typed
-(``--delta``, ``case.toml: swimmer.delta``, ``--d`` for a swimmer in units).
+A check raises :class:`~twosphere_cli.errors.UserError` (a swimmer outside its range:
+:class:`~twosphere_cli.errors.ParameterError`, as the numeric core does), one line naming
+the key and what is allowed.  The keys are the API's argument names (``delta``,
+``exact_delta``, ``method``); ``name`` says how the caller names them (:class:`Names`):
+the API by those names (:data:`ARGUMENTS`), the resolver by the flag or case-file key the
+user typed (``--delta``, ``case.toml: swimmer.delta``, ``--d`` for a swimmer in units).
 """
 
 from __future__ import annotations
@@ -19,8 +20,9 @@ import numpy as np
 from ..errors import ParameterError, UserError
 from ..physics.parameters import GROUPS, Swimmer, distinct_digits, overlapping
 
-__all__ = ["Names", "ARGUMENTS", "renamed", "groups", "apart_at_rest", "refuse_below", "single",
-           "harmonics_applies", "curves_computed", "optimum", "one_model", "power_grid"]
+__all__ = ["Names", "ARGUMENTS", "renamed", "groups", "apart_at_rest", "refuse_below",
+           "single", "harmonics_applies", "curves_computed", "optimum", "one_model",
+           "power_grid"]
 
 
 class Names(Protocol):
@@ -51,12 +53,12 @@ def _named(methods) -> list[str]:
     return [getattr(method, "name", method) for method in methods]
 
 
-def renamed(error: ParameterError, name: Names) -> UserError:
+def renamed(error: ParameterError, name: Names) -> ParameterError:
     """The swimmer's refusal (``a = 0 is not allowed; a must be > 0``) naming the key as
     ``name`` does."""
     text = str(error)
     key = text.split(" ", 1)[0]
-    return UserError(text.replace(f"; {key} must", f"; {name(key)} must", 1))
+    return ParameterError(text.replace(f"; {key} must", f"; {name(key)} must", 1))
 
 
 def groups(values: dict, name: Names = ARGUMENTS, skip_invalid: bool = False,
@@ -68,7 +70,8 @@ def groups(values: dict, name: Names = ARGUMENTS, skip_invalid: bool = False,
     overlap; ``grid``: the refusal says that ``skip_invalid`` would serve."""
     least = {k: float(np.min(v)) for k, v in values.items() if k in GROUPS and v is not None}
     try:  # the ranges, in their one place (overflow and overlap are looked at below)
-        Swimmer.from_groups(**{**dict.fromkeys(GROUPS, 1.0), **least})
+        with np.errstate(over="ignore"):
+            Swimmer.from_groups(**{**dict.fromkeys(GROUPS, 1.0), **least})
     except ParameterError as error:
         if "is not allowed" in str(error):
             raise renamed(error, name) from None
@@ -77,33 +80,34 @@ def groups(values: dict, name: Names = ARGUMENTS, skip_invalid: bool = False,
         if R is not None and values.get(key) is not None and "R_a" not in values:
             product = float(np.max(R)) * float(np.max(values[key]))  # inf on overflow
             if not math.isfinite(product):
-                raise UserError(f"R {key} overflows double precision ({name('R')}, "
-                                f"{name(key)}); give smaller values")
+                raise ParameterError(f"R {key} overflows double precision ({name('R')}, "
+                                     f"{name(key)}); give smaller values")
     eps, xi, delta = (values.get(key) for key in ("eps", "xi", "delta"))
     if eps is None or xi is None or delta is None:
         return
     if skip_invalid:  # the best combination overlaps: so does every other
         if overlapping(float(np.min(eps)), float(np.max(delta)), 1.0, float(np.min(xi))):
-            raise UserError("every point of the grid has overlapping spheres (eps > delta - "
-                            f"1 - xi); {name('skip_invalid')} leaves nothing to compute")
+            raise ParameterError("every point of the grid has overlapping spheres (eps > "
+                                 f"delta - 1 - xi); {name('skip_invalid')} leaves nothing "
+                                 "to compute")
         return
     worst_eps, least_delta, largest_xi = (float(np.max(eps)), float(np.min(delta)),
                                           float(np.max(xi)))
     if overlapping(worst_eps, least_delta, 1.0, largest_xi):
         e, g = distinct_digits(worst_eps, least_delta - 1 - largest_xi)
         several = grid and any(np.ndim(v) for v in (xi, delta, eps))
-        raise UserError(f"the spheres overlap: eps = {e} > delta - 1 - xi = {g} "
-                        f"({name('eps')}); the stroke amplitude must satisfy eps <= delta - "
-                        "1 - xi" + (f"; {name.label('skip_invalid')} skips such points of a "
-                                    "grid" if several else ""))
+        advice = f"; {name.label('skip_invalid')} skips such points of a grid" if several else ""
+        raise ParameterError(f"the spheres overlap: eps = {e} > delta - 1 - xi = {g} "
+                             f"({name('eps')}); the stroke amplitude must satisfy eps <= "
+                             f"delta - 1 - xi{advice}")
 
 
 def apart_at_rest(xi, delta, name: Names = ARGUMENTS) -> None:
     """The spheres of one swimmer (numbers ``xi``, ``delta``) apart at rest."""
     if float(delta) <= 1 + float(xi):
-        raise UserError(f"the spheres overlap at rest: delta = {float(delta):g} <= 1 + xi = "
-                        f"{1 + float(xi):g} ({name('delta')}, {name('xi')}); the spheres must "
-                        "be apart: delta > 1 + xi")
+        raise ParameterError(f"the spheres overlap at rest: delta = {float(delta):g} <= 1 + "
+                             f"xi = {1 + float(xi):g} ({name('delta')}, {name('xi')}); a "
+                             "swimmer needs delta > 1 + xi")
 
 
 def refuse_below(key: str, values, allowed: str = ">= 0", why: str = "",
@@ -153,10 +157,12 @@ _EPS_MARGIN = 1e-3
 
 def optimum(delta, *, methods, eps=None, stroke=None, small_amplitude: bool = False,
             exact_delta=None, name: Names = ARGUMENTS) -> None:
-    """The optimum radius ratio's input (Secs. VI, VII): ``exact_delta`` only beside the
-    first harmonic and a costly method, and a radius ratio without overlap at every
-    ``delta`` (and ``exact_delta``) for the stroke (``eps``, else the rule ``stroke``,
-    default ``"d-2a"``; the small-amplitude theory needs ``delta > 1``)."""
+    """The optimum radius ratio's input (Secs. VI, VII): the stroke ``eps`` or the rule
+    ``stroke`` (default ``"d-2a"``), ``exact_delta`` only beside the first harmonic and a
+    costly method, and a radius ratio without overlap at every ``delta`` (and
+    ``exact_delta``) for the stroke (the small-amplitude theory needs ``delta > 1``)."""
+    if eps is not None and stroke is not None:
+        raise UserError(f"{name('eps')} and {name('stroke')} are mutually exclusive: give one")
     named = _named(methods)
     method = name.label("method")
     key, low = "delta", float(np.min(delta))

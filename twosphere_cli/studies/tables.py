@@ -200,8 +200,9 @@ def velocity(groups: dict, *, models=("oseen-dipole",), methods=("first-harmonic
     """
     inertialess = "R_a" in groups
     keys = tuple(order) + (("R_a", "R_b") if inertialess else ())
-    checks.groups({key: groups[key] for key in keys}, skip_invalid=skip_invalid, grid=True)
-    points = sweeps.open_grid({key: groups[key] for key in keys})
+    swimmers = {key: groups[key] for key in keys}
+    checks.groups(swimmers, skip_invalid=skip_invalid, grid=True)
+    points = sweeps.open_grid(swimmers)
     table = sweeps.velocity_table(points, models=_one(models, "model"),
                                   methods=_methods(methods, harmonics),
                                   harmonics=harmonics or 8, evaluate=evaluate,
@@ -237,8 +238,9 @@ def sweep(groups: dict, *, over: str = "R", curves=None, find: str = "peak",
     if find not in FINDS:
         raise UserError(f"find = {find!r} is not known; allowed: {', '.join(FINDS)}")
     keys = ("xi", "delta", "eps", "sigma_a") + (() if over == "sigma" else ("sigma_b",))
-    checks.groups({key: groups[key] for key in keys}, skip_invalid=skip_invalid, grid=True)
-    points = sweeps.combine({key: groups[key] for key in keys})
+    swimmers = {key: groups[key] for key in keys}
+    checks.groups(swimmers, skip_invalid=skip_invalid, grid=True)
+    points = sweeps.combine(swimmers)
     if over == "sigma":  # one density for both spheres
         points["sigma_b"] = points["sigma_a"]
     search = sweeps.reversal_table if find == "reversal" else sweeps.peak_table
@@ -270,11 +272,9 @@ def optimize(delta, *, sigma_a=1.0, sigma_b=1.0, eps=None, stroke: Optional[str]
         return asymptotics.small_amplitude_optimum_table(
             delta, sigma_a=sigma_a, sigma_b=sigma_b, models=models).assign(
             method="small-amplitude")
-    if eps is not None and stroke is not None:
-        raise UserError("eps and stroke are mutually exclusive: give one")
-    stroke = stroke or "d-2a"
     methods = _methods(["first-harmonic"] if methods is None else methods, harmonics)
     checks.optimum(delta, methods=methods, eps=eps, stroke=stroke, exact_delta=exact_delta)
+    stroke = stroke or "d-2a"
     grids = [(delta, methods)]
     if exact_delta is not None:  # the costly methods at their own delta values
         costly = [m for m in methods if getattr(m, "name", m) != "first-harmonic"]
@@ -303,12 +303,10 @@ def optimize_at_R(delta, R, *, sigma_a=1.0, sigma_b=1.0, eps=None,
     sigma_b, R, model, method, stroke, eps, xi_x, V, status, note`` (``AT_EDGE`` where
     ``xi_x`` is an end of the range).
     """
-    if eps is not None and stroke is not None:
-        raise UserError("eps and stroke are mutually exclusive: give one")
     checks.single({"eps": eps}, AT_R_ONE)
-    stroke = stroke or "d-2a"
     methods = _methods(["first-harmonic"] if methods is None else methods, harmonics)
     checks.optimum(delta, methods=methods, eps=eps, stroke=stroke)
+    stroke = stroke or "d-2a"
     points = sweeps.combine({"delta": delta, "sigma_a": sigma_a, "sigma_b": sigma_b, "R": R})
     low, high = searches.radius_ratio_bounds(points["delta"], stroke, eps)
     blocks = []
