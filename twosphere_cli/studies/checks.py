@@ -149,8 +149,9 @@ def curves_computed(curves, methods, laws, name: Names = ARGUMENTS) -> None:
 
 
 #: The least ``delta`` of each stroke rule (Sec. VII): ``d-2a`` needs ``eps = delta - 2 >
-#: 0``, ``d-a-b`` room for a second sphere; with ``eps`` fixed, ``delta - 1 - eps``
-#: above this margin.
+#: 0``, ``d-a-b`` room for a second sphere; with ``eps`` fixed, ``delta - 1 - eps`` above
+#: this margin (both: the least radius ratio of
+#: :func:`~twosphere_cli.studies.optimize.radius_ratio_bounds`, 1e-3).
 _STROKE_BOUNDS = {"d-2a": 2.0, "d-a-b": 1.001}
 _EPS_MARGIN = 1e-3
 
@@ -188,7 +189,8 @@ def optimum(delta, *, methods, eps=None, stroke=None, small_amplitude: bool = Fa
                             f"{worst:g}: need {key} - 1 - eps > {_EPS_MARGIN:g} ({name(key)})")
     elif (stroke or "d-2a") == "d-2a" and low <= _STROKE_BOUNDS["d-2a"]:
         raise UserError(f"{key} = {low:g} is not allowed with stroke = 'd-2a' (eps = "
-                        f"{key} - 2 must be > 0): {name(key)} must be > 2")
+                        f"{key} - 2 must be > 0): {name(key)} must be > "
+                        f"{_STROKE_BOUNDS['d-2a']:g}")
     elif stroke == "d-a-b" and low <= _STROKE_BOUNDS["d-a-b"]:
         raise UserError(f"{key} = {low:g} leaves no room for a second sphere: {name(key)} "
                         f"must be > {_STROKE_BOUNDS['d-a-b']:g}")
