@@ -550,7 +550,10 @@ def test_a_scheduler_that_is_not_dask_fails_fast_with_one_line(tmp_path):
     address = f"tcp://127.0.0.1:{server.server_address[1]}"
     try:
         began = time.monotonic()
-        process = start(tmp_path, ["velocity", *SWIMMER, "--R", "1", "--scheduler", address])
+        # Dask's connect timeout shortened through its config (the next test checks the
+        # default, 10 s): the run must still end at that timeout, not minutes later
+        process = start(tmp_path, ["velocity", *SWIMMER, "--R", "1", "--scheduler", address],
+                        env={"DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"})
         stderr = finish(process, 60)
         elapsed = time.monotonic() - began
     finally:
@@ -559,7 +562,17 @@ def test_a_scheduler_that_is_not_dask_fails_fast_with_one_line(tmp_path):
     assert process.returncode == 1, stderr
     lines = [line for line in stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and address in lines[0] and "Traceback" not in stderr, stderr
+    assert "within 2 s" in lines[0], lines[0]
     assert elapsed < 30, f"took {elapsed:.1f} s"
+
+
+def test_the_scheduler_wait_is_ten_seconds_or_dasks_shorter_timeout():
+    dask = pytest.importorskip("dask")
+    pytest.importorskip("distributed")
+    with dask.config.set({"distributed.comm.timeouts.connect": "30s"}):  # Dask's default
+        assert chunks._connect_timeout() == chunks.CONNECT_TIMEOUT == 10.0
+    with dask.config.set({"distributed.comm.timeouts.connect": "2500ms"}):
+        assert chunks._connect_timeout() == 2.5
 
 
 @pytest.mark.parametrize("address,needle", [

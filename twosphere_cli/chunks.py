@@ -342,10 +342,26 @@ def check_scheduler_address(address: str) -> str:
     return f"{scheme}://{location.rstrip('/')}{default}"
 
 
-def _connect(distributed, address: str, timeout: float = CONNECT_TIMEOUT):
-    """``distributed.Client(address)``, given up on after ``timeout``: the client retries a
-    refused connection until its timeout (so a plain TCP connection is tried first), and
-    its timeout does not bound its wait for a server that does not speak Dask (minutes)."""
+def _connect_timeout() -> float:
+    """Seconds to wait for a scheduler: :data:`CONNECT_TIMEOUT`, or Dask's own connect
+    timeout where that is shorter (its config ``distributed.comm.timeouts.connect``, e.g.
+    ``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=2s``; Dask's default, 30 s, is not)."""
+    import dask.config
+    from dask.utils import parse_timedelta
+
+    configured = dask.config.get("distributed.comm.timeouts.connect", None)
+    if configured is None:
+        return CONNECT_TIMEOUT
+    return min(CONNECT_TIMEOUT, parse_timedelta(configured, default="seconds"))
+
+
+def _connect(distributed, address: str, timeout: "float | None" = None):
+    """``distributed.Client(address)``, given up on after ``timeout`` (default
+    :func:`_connect_timeout`): the client retries a refused connection until its timeout
+    (so a plain TCP connection is tried first), and its timeout does not bound its wait for
+    a server that does not speak Dask (minutes)."""
+    if timeout is None:
+        timeout = _connect_timeout()
     scheme, _, location = address.partition("://")
     host, port = re.fullmatch(r"\[?(.*?)\]?(?::(\d+))?", location).groups()
     try:
