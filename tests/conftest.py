@@ -40,6 +40,21 @@ def refused(result, *needles) -> str:
     return errors[0]
 
 
+#: One solver point, ``navier-stokes --solve --R 1`` (the default swimmer), in JSON on
+#: stdout: the run :func:`solved_at_R_1` shares.
+SOLVE_AT_R_1 = ("navier-stokes", "--solve", "--R", 1, "--format", "json")
+
+
+@pytest.fixture(scope="session")
+def solved_at_R_1(tmp_path_factory):
+    """``(result, out)`` of one run of :data:`SOLVE_AT_R_1` into its own directory, for every
+    test that reads its output (a Navier-Stokes solve: seconds; read, never written to)."""
+    out = tmp_path_factory.mktemp("solved-at-R-1")
+    result = invoke(*SOLVE_AT_R_1, "--out", out)
+    assert result.exit_code == 0, result.output
+    return result, out
+
+
 def swimmer_spread(seed: int = 1, n: int = 40, near_contact: bool = True) -> Swimmer:
     """A spread of dimensional swimmers, a != 1, including touching and tiny strokes."""
     rng = np.random.default_rng(seed)

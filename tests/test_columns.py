@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import invoke
+from tests.conftest import SOLVE_AT_R_1, invoke
 from twosphere_cli.data import column_docs
 from twosphere_cli.solvers import Status, parse_status, status_names
 
@@ -54,7 +54,7 @@ RUNS = [
     ("power", ["power", "--table1"]),
     ("relaxation", ["relaxation"]),
     ("navier-stokes", ["navier-stokes"]),
-    ("navier-stokes", ["navier-stokes", "--solve", "--R", 1]),
+    ("navier-stokes", list(SOLVE_AT_R_1)),  # run once, in conftest (a solve)
     ("navier-stokes", ["navier-stokes", "navier-stokes-optimum"]),  # the shipped case: cached
     # in units whose groups are the cache's (xi = 0.7, delta = 3, R = 4 omega = 0.3 .. 100)
     ("navier-stokes", ["navier-stokes", "--solve", *NS_UNITS, "--omega",
@@ -65,13 +65,16 @@ RUNS = [
 
 
 @pytest.fixture(scope="module")
-def outputs(tmp_path_factory) -> dict[str, list[pd.DataFrame]]:
+def outputs(tmp_path_factory, solved_at_R_1) -> dict[str, list[pd.DataFrame]]:
     """The tables written, by command (every CSV of every run)."""
     tables: dict[str, list[pd.DataFrame]] = {}
     for index, (command, args) in enumerate(RUNS):
-        out = tmp_path_factory.mktemp(f"run{index}")
-        result = invoke(*args, "--out", out)
-        assert result.exit_code == 0, (args, result.output)
+        if tuple(args) == SOLVE_AT_R_1:
+            out = solved_at_R_1[1]
+        else:
+            out = tmp_path_factory.mktemp(f"run{index}")
+            result = invoke(*args, "--out", out)
+            assert result.exit_code == 0, (args, result.output)
         # reproduce's own table is the report; its cases' tables are their commands'
         pattern = "reproduction.csv" if command == "reproduce" else "*.csv"
         for csv in pathlib.Path(out).glob(pattern):

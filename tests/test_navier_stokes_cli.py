@@ -25,17 +25,10 @@ def shipped_series(delta: float) -> dict:
     return next(s for s in navier_stokes_document()["series"] if s["delta"] == delta)
 
 
-@pytest.fixture(scope="module")
-def solved(tmp_path_factory):
-    """One run of ``navier-stokes --solve --R 1`` (the default swimmer) with its files."""
-    out = tmp_path_factory.mktemp("solve")
-    result = invoke("navier-stokes", "--solve", "--R", 1, "--out", out, "--format", "json")
-    assert result.exit_code == 0, result.output
-    return result, out
-
-
-def test_solve_at_R_1_matches_the_shipped_data_in_csv_and_json(solved):
-    result, out = solved
+def test_solve_at_R_1_matches_the_shipped_data_in_csv_and_json(solved_at_R_1):
+    """``navier-stokes --solve --R 1 --format json`` (conftest's run, which test_columns
+    reads too)."""
+    result, out = solved_at_R_1
     series = shipped_series(3.0)
     shipped = series["v2"][series["R"].index(1)]
     # the default swimmer is the shipped series' (that is what makes it a check)
