@@ -91,12 +91,13 @@ def test_optimize_piped_carries_no_progress(tmp_path):
 
 
 def test_reproduce_says_each_case_as_it_starts_on_a_terminal_only(tmp_path):
-    args = ["reproduce", "--only", "fig01,fig08"]
+    # two cheap cases of two commands (table1: 0.1 s; fig08, an optimize, cost seconds)
+    args = ["reproduce", "--only", "fig01,table1"]
     stderr, _, code = _on_a_terminal(args, tmp_path / "t")
     assert code == 0, stderr
     lines = [line.strip("\r") for line in stderr.replace("\r\n", "\n").split("\n")]
     start = lines.index("[1/2] fig01: relaxation ...")
-    assert lines.index("[2/2] fig08: optimize-xi ...") > start
+    assert lines.index("[2/2] table1: power ...") > start
     assert any(line.startswith("fig01: relaxation (") for line in lines[start:])
     piped = _piped(args, tmp_path / "p")
     assert piped.returncode == 0, piped.stderr
