@@ -21,6 +21,8 @@ import textwrap
 
 import pytest
 
+from tests.conftest import invoke
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 POINT = ["--xi", "0.5", "--delta", "3.5", "--eps", "2"]
 
@@ -98,8 +100,11 @@ def rows(completed):
 def test_the_command_line_takes_a_plugin_model(plugin_path, tmp_path):
     plugin = rows(run(plugin_path, tmp_path, "velocity", *POINT, "--R", "0.5,3", "--model",
                       "mobility-star", "--method", "exact", "--format", "json"))
-    builtin = rows(run(plugin_path, tmp_path, "velocity", *POINT, "--R", "0.5,3", "--model",
-                       "oseen-star", "--method", "exact", "--format", "json"))
+    # the built-in needs no plugin on the path: the same command in this process
+    builtin = invoke("velocity", *POINT, "--R", "0.5,3", "--model", "oseen-star", "--method",
+                     "exact", "--format", "json", "--out", tmp_path / "builtin")
+    assert builtin.exit_code == 0, builtin.output
+    builtin = rows(builtin)
     assert [r["model"] for r in plugin] == ["mobility-star"] * 2
     assert [r["V"] for r in plugin] == pytest.approx([r["V"] for r in builtin], rel=1e-9)
     assert all(r["status"] == "OK" for r in plugin)
