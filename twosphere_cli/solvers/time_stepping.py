@@ -17,7 +17,6 @@ Two ways to reach the periodic solution are offered:
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ..physics.parameters import Swimmer
 from ..physics.models import Model, get_model
@@ -64,6 +63,9 @@ def time_stepping_velocity(swimmer: Swimmer, model="oseen-dipole", *,
     float
         ``mean(U) / (a omega)``.
     """
+    # lazy: scipy.integrate imports scipy.optimize, half a second of every start of the CLI
+    from scipy.integrate import solve_ivp
+
     model = get_model(model)
     if swimmer.a.size != 1:
         raise ValueError("time_stepping_velocity takes one parameter point")

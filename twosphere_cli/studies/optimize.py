@@ -32,7 +32,6 @@ import dataclasses
 from typing import Callable, Optional
 
 import numpy as np
-from scipy.optimize.elementwise import bracket_minimum, find_minimum, find_root
 
 from ..errors import ParameterError
 from ..physics.parameters import Swimmer
@@ -165,6 +164,10 @@ def _refine_maximum(func, abscissae, values, best, limits, xtol):
     maximum and ``at_limit``: the maximum is a limit itself (the bracket search reached
     it, scipy's status -1, or ``x`` is within ``2 xtol`` of it).
     """
+    # lazy: scipy.optimize is half a second of every start of the CLI, most of which
+    # search nothing
+    from scipy.optimize.elementwise import bracket_minimum, find_minimum
+
     rows, grid = abscissae.shape
     index = np.arange(rows)
     step = abscissae[:, 1] - abscissae[:, 0]
@@ -763,6 +766,8 @@ def search_reversal(value: Callable[[np.ndarray, np.ndarray], np.ndarray], lo, h
         is negative (a reversal further out, or none); ``NON_FINITE_OUTPUT`` where no value
         was finite, or where the root search met a non-finite value.
     """
+    from scipy.optimize.elementwise import find_root  # lazy, as in _refine_maximum
+
     lo, hi = (np.ravel(v).astype(float) for v in np.broadcast_arrays(
         np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)))
     shape = np.broadcast(np.asarray(lo), np.asarray(hi)).shape
