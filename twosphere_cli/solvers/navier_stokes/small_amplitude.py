@@ -86,6 +86,7 @@ import dataclasses
 
 import numpy as np
 
+from ...threads import single_blas_thread
 from .mesh import MeshSpec, pair_mesh
 from .stokes import Discretization, discretize
 
@@ -211,10 +212,11 @@ def mean_velocity(disc: Discretization, first: PairResponse, hat, *,
 
 def point_v2(xi, delta, sigma_a, sigma_b, R, spec: MeshSpec, *, form: str = "traction"):
     """``v2`` at one point on one mesh level (mesh, assembly, both problems, theorem)."""
-    disc = discretize(pair_mesh(xi, delta, R, spec))
-    hat = disc.solve(0.0, [[1.0, 1.0]])
-    first = first_order_response(disc, R, sigma_a, sigma_b)
-    return mean_velocity(disc, first, hat, form=form)
+    with single_blas_thread():  # see solver._Level.v2
+        disc = discretize(pair_mesh(xi, delta, R, spec))
+        hat = disc.solve(0.0, [[1.0, 1.0]])
+        first = first_order_response(disc, R, sigma_a, sigma_b)
+        return mean_velocity(disc, first, hat, form=form)
 
 
 def wall_slip(disc: Discretization, first: PairResponse) -> np.ndarray:

@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from ...threads import single_blas_thread
 from ..result import Status
 from .mesh import MESH_LEVELS, MeshSpec, pair_mesh, surface_sizes
 from .small_amplitude import first_order_response, mean_velocity
@@ -126,13 +127,17 @@ class _Level:
         self._cache = {}
 
     def v2(self, R, sigma_a, sigma_b) -> float:
-        key = surface_sizes(self.spec, self.xi, R)
-        if key not in self._cache:
-            self._cache.clear()            # one mesh at a time: R is visited in order
-            disc = discretize(pair_mesh(self.xi, self.delta, R, self.spec))
-            self._cache[key] = (disc, disc.solve(0.0, [[1.0, 1.0]]))
-        disc, hat = self._cache[key]
-        return mean_velocity(disc, first_order_response(disc, R, sigma_a, sigma_b), hat)
+        # one BLAS thread, as the other kernels (twosphere_cli.threads): beside a busy core a
+        # multi-threaded BLAS spins in assembly and factorization (a reference point took
+        # 40.7 s against 19.8 s), and on an idle machine it gained nothing
+        with single_blas_thread():
+            key = surface_sizes(self.spec, self.xi, R)
+            if key not in self._cache:
+                self._cache.clear()            # one mesh at a time: R is visited in order
+                disc = discretize(pair_mesh(self.xi, self.delta, R, self.spec))
+                self._cache[key] = (disc, disc.solve(0.0, [[1.0, 1.0]]))
+            disc, hat = self._cache[key]
+            return mean_velocity(disc, first_order_response(disc, R, sigma_a, sigma_b), hat)
 
 
 def solve_small_amplitude(xi, delta, sigma_a=1.0, sigma_b=1.0, R=(1.0,), *,
