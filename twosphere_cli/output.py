@@ -320,23 +320,25 @@ def _refuse_silent_nan(name: str, table: pd.DataFrame) -> None:
     """
     empty = pd.Series("", index=table.index)
     silent_rows = table.get("note", empty).fillna("").astype(str) == ""
-    method = table.get("method", empty)
     produced_by_all = set(RESULT_COLUMNS) - ({"R_x", "V_x"} if "A" in table else set())
-    for column in table.columns:
-        # harmonics labels the method (its order N), empty for one without an order (exact)
-        if column in ("note", "harmonics") or not pd.api.types.is_numeric_dtype(table[column]) \
-                or pd.api.types.is_bool_dtype(table[column]):
-            continue
-        values = table[column].astype(float)
-        missing = values.isna()
-        # a column that does not apply to a method: NaN on all its rows, finite on another's
-        not_applying = missing.groupby(method, dropna=False).transform("all") & bool(
-            column not in produced_by_all and np.isfinite(values).any())
-        for what, bad in (("infinite", np.isinf(values)), ("NaN", missing & ~not_applying)):
-            if (bad & silent_rows).any():
-                raise RuntimeError(f"{name}: {int((bad & silent_rows).sum())} {what} value(s) "
-                                   f"of {column} without a note; refusing to write them")
-
+    # harmonics labels the method (its order N), empty for one without an order (exact)
+    numeric = [column for column in table.columns if column not in ("note", "harmonics")
+               and pd.api.types.is_numeric_dtype(table[column])
+               and not pd.api.types.is_bool_dtype(table[column])]
+    values = table[numeric].astype(float)
+    missing = values.isna()
+    # a column that does not apply to a method: NaN on all its rows, finite on another's
+    optional = pd.Series([column not in produced_by_all for column in numeric], index=numeric,
+                         dtype=bool) & np.isfinite(values).any()
+    not_applying = missing.groupby(table.get("method", empty), dropna=False).transform("all")
+    silent = {"infinite": (np.isinf(values) & silent_rows.to_numpy()[:, None]).sum(),
+              "NaN": (missing & ~(not_applying & optional)
+                      & silent_rows.to_numpy()[:, None]).sum()}
+    for column in numeric:
+        for what, counts in silent.items():
+            if counts[column]:
+                raise RuntimeError(f"{name}: {int(counts[column])} {what} value(s) of "
+                                   f"{column} without a note; refusing to write them")
 
 def records(table: pd.DataFrame) -> list[dict]:
     """Rows as plain dicts for JSON, non-finite numbers as ``None``."""
