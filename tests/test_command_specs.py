@@ -5,8 +5,6 @@ place) while the message still names the flag or the case file's key."""
 from __future__ import annotations
 
 import re
-import tomllib
-from importlib import resources
 
 import pytest
 
@@ -69,7 +67,7 @@ def test_every_reason_in_the_data_names_a_mode_and_a_key_it_refuses():
     modes, and case keys (a section, ``section.key``, ``units`` or ``*``) that the mode does
     not read.  A misspelt name would be dropped without a word, and the refusal fall back
     to a generic reason."""
-    texts = tomllib.loads(resources.files(data).joinpath("commands.toml").read_text("utf-8"))
+    texts = data.toml_document("commands.toml")
     seen = 0
     for command, modes in texts["reasons"].items():
         spec = cases.COMMANDS[command]
