@@ -534,7 +534,7 @@ _ARGUMENT_KEYS = {"method": ("solver", "method"), "model": ("solver", "model"),
                   "S_a": ("power", "S_a"), "skip_invalid": ("swimmer", "skip_invalid")}
 
 
-class _Arguments:
+class _TypedNames:
     """The shared checks' :class:`~twosphere_cli.studies.checks.Names`: each argument by
     what the user typed, a group by its key (its unit for a swimmer in units, ``values``),
     the others by :data:`_ARGUMENT_KEYS` (``keys``: where they differ, ``R`` of
@@ -629,7 +629,7 @@ def _groups_from_units(document: dict, name: _Names, uses: frozenset) -> dict:
                               for k in (*UNIT_KEYS, *FLUID_UNIT_KEYS)})
     except ParameterError as error:  # overlapping points of --skip-invalid are rows with a note
         if "overlap" not in str(error):
-            raise checks.renamed(error, _Arguments(name, {})) from None
+            raise checks.renamed(error, _TypedNames(name, {})) from None
         if "f" in units and not swimmer.get("skip_invalid"):  # said in the user's units
             a, b, d = closest["a"], closest["b"], closest["d"]
             shown_f, shown_gap = distinct_digits(closest["f"], d - a - b)
@@ -708,7 +708,7 @@ def _groups_of(document: dict, name: _Names, uses: frozenset) -> dict:
         eta, rho, omega = (values_of(fluid[k]) for k in FLUID_UNIT_KEYS)
         for key, array in zip(FLUID_UNIT_KEYS, (eta, rho, omega)):
             checks.refuse_below(key, array, ">= 0" if key == "rho" else "> 0",
-                                name=_Arguments(name, {}))
+                                name=_TypedNames(name, {}))
         if sum(np.ndim(v) > 0 for v in (eta, rho, omega)) > 1:
             raise CaseError("at most one of fluid.eta, rho and omega can be a list (all three "
                             "enter R)")
@@ -933,7 +933,7 @@ def resolve(command: str, path=None, flags: Optional[dict] = None, *, force: boo
         solver["method"] = [c for c in document["sweep"]["curves"] if c in METHODS] or [
             "first-harmonic"]
     methods = tuple(solver.get("method", ()))
-    checks.harmonics_applies(solver.get("harmonics"), methods, _Arguments(name, {}))
+    checks.harmonics_applies(solver.get("harmonics"), methods, _TypedNames(name, {}))
     if "harmonics" in methods:
         solver.setdefault("harmonics", 8)
     for method in methods:  # one point must fit in memory (chunks are sized to fit)
@@ -1107,9 +1107,9 @@ class _Checking(_Solver):
     name: "_Names"
     given: set
 
-    def arguments(self, **keys) -> _Arguments:
+    def arguments(self, **keys) -> _TypedNames:
         """The shared checks' names of this case's keys (``keys``: where they differ)."""
-        return _Arguments(self.name, self.values, keys)
+        return _TypedNames(self.name, self.values, keys)
 
 
 def _check_sweep_R(c: _Checking) -> None:
