@@ -129,7 +129,7 @@ class _Level:
     def v2(self, R, sigma_a, sigma_b) -> float:
         # one BLAS thread, as the other kernels (twosphere_cli.threads): beside a busy core a
         # multi-threaded BLAS spins in assembly and factorization (a reference point took
-        # 40.7 s against 19.8 s), and on an idle machine it gained nothing
+        # 40.7 s against 19.3 s), and on an idle machine it gained nothing
         with single_blas_thread():
             key = surface_sizes(self.spec, self.xi, R)
             if key not in self._cache:
